@@ -1,0 +1,139 @@
+"""Footprints: shape specifications to simple polygons, placed at many poses at once.
+
+Everything here works on raw vertex arrays with numpy; shapely 2 geometry
+arrays are made from them in one vectorized call. Angles in poses are degrees,
+as in the scenario files.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+__all__ = [
+    "shape_vertices",
+    "shape_to_dict",
+    "circumradius",
+    "place",
+    "polygons",
+    "polygon_problem",
+]
+
+
+def _ccw(verts: np.ndarray) -> np.ndarray:
+    x, y = verts[:, 0], verts[:, 1]
+    signed = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    return verts if signed >= 0 else verts[::-1].copy()
+
+
+def _regular(n: int, radius: float) -> np.ndarray:
+    phi = 2.0 * np.pi * np.arange(n) / n
+    return np.column_stack([radius * np.cos(phi), radius * np.sin(phi)])
+
+
+def shape_vertices(shape) -> np.ndarray:
+    """Return the body-frame polygon of a shape specification.
+
+    Parameters
+    ----------
+    shape : object
+        A scenario shape (the pydantic ``Shape`` model or anything with the
+        same attributes): exactly one of ``polygon``, ``rectangle``,
+        ``regular``, ``circle`` or ``ellipse`` is set.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(N, 2)`` float array of vertices in counter-clockwise order, not
+        closed (the first vertex is not repeated). ``circle`` and ``ellipse``
+        give the regular polygon that circumscribes the true curve.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as S
+    >>> v = shape_vertices(S(polygon=None, rectangle=S(width=2.0, height=1.0),
+    ...                      regular=None, circle=None, ellipse=None))
+    >>> v.tolist()
+    [[-1.0, -0.5], [1.0, -0.5], [1.0, 0.5], [-1.0, 0.5]]
+    """
+    if getattr(shape, "polygon", None) is not None:
+        verts = np.asarray(shape.polygon, dtype=float).reshape(-1, 2)
+    elif getattr(shape, "rectangle", None) is not None:
+        w, h = shape.rectangle.width / 2.0, shape.rectangle.height / 2.0
+        verts = np.array([[-w, -h], [w, -h], [w, h], [-w, h]], dtype=float)
+    elif getattr(shape, "regular", None) is not None:
+        verts = _regular(int(shape.regular.sides), float(shape.regular.radius))
+    elif getattr(shape, "circle", None) is not None:
+        n = int(shape.circle.points)
+        verts = _regular(n, float(shape.circle.radius) / np.cos(np.pi / n))
+    elif getattr(shape, "ellipse", None) is not None:
+        n = int(shape.ellipse.points)
+        unit = _regular(n, 1.0 / np.cos(np.pi / n))
+        verts = unit * np.array([shape.ellipse.width / 2.0, shape.ellipse.height / 2.0])
+    else:
+        raise ValueError("shape has no kind set")
+    return _ccw(verts)
+
+
+def shape_to_dict(shape) -> dict:
+    """The shape as a plain mapping in the scenario format (for plan.json)."""
+    if hasattr(shape, "model_dump"):
+        return shape.model_dump(exclude_none=True)
+    return dict(shape)
+
+
+def polygon_problem(verts: np.ndarray) -> str | None:
+    """Why a vertex list is not a simple polygon of positive area, or None when it is."""
+    verts = np.asarray(verts, dtype=float)
+    if len(verts) < 3:
+        return "needs at least 3 points"
+    if len(np.unique(verts, axis=0)) != len(verts):
+        return "repeats a point"
+    poly = shapely.Polygon(verts)
+    if not poly.is_valid:
+        return "crosses itself"
+    if poly.area <= 1e-12:
+        return "has zero area"
+    return None
+
+
+def circumradius(verts: np.ndarray) -> float:
+    """Largest distance of a vertex from the body origin."""
+    return float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
+
+
+def place(verts: np.ndarray, poses: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+    """Place a body-frame polygon at many poses at once.
+
+    Parameters
+    ----------
+    verts : numpy.ndarray
+        ``(N, 2)`` body-frame vertices.
+    poses : numpy.ndarray
+        ``(P, 3)`` poses ``[x, y, theta_deg]`` (or ``(3,)`` for one pose).
+    scale : numpy.ndarray, optional
+        ``(P, 2)`` scale factors along the body axes, applied before the
+        rotation (about the body origin). Default: no scaling.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(P, N, 2)`` placed vertices.
+    """
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    th = np.radians(poses[:, 2])
+    c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+    bx = np.broadcast_to(verts[:, 0], (len(poses), len(verts)))
+    by = np.broadcast_to(verts[:, 1], (len(poses), len(verts)))
+    if scale is not None:
+        scale = np.atleast_2d(np.asarray(scale, dtype=float))
+        bx = bx * scale[:, 0:1]
+        by = by * scale[:, 1:2]
+    x = poses[:, 0:1] + c * bx - s * by
+    y = poses[:, 1:2] + s * bx + c * by
+    return np.stack([x, y], axis=-1)
+
+
+def polygons(placed: np.ndarray) -> np.ndarray:
+    """Shapely polygons from an ``(P, N, 2)`` array of placed vertices."""
+    return shapely.polygons(np.asarray(placed, dtype=float))

@@ -1,0 +1,222 @@
+"""q(t): pose and scale of an entity over time, evaluated at arrays of times.
+
+One type, :class:`Motion`, serves moving obstacles (waypoints, circles, scale
+keyframes) and planned robots (their trajectories are waypoint lists). Besides
+the pose it gives cumulative travel, turn and scale change, from which a bound
+on how far any point of the body moves between two times follows; the safe
+interval code uses that bound to make sampled steps conservative.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Motion", "PathMotion", "CircleMotionQ", "ScaleProfile", "from_spec", "stationary"]
+
+
+class _Profile:
+    """Piecewise-linear values over knot times, held outside, optionally repeating."""
+
+    def __init__(self, times, values, repeat: bool = False):
+        self.times = np.asarray(times, dtype=float)
+        self.values = np.atleast_2d(np.asarray(values, dtype=float))
+        if self.values.shape[0] != len(self.times):
+            self.values = self.values.T
+        self.repeat = bool(repeat) and len(self.times) > 1
+        self.period = float(self.times[-1] - self.times[0]) if len(self.times) > 1 else 0.0
+        steps = np.diff(self.values, axis=0)
+        self._seg_len = np.hypot.reduce(steps, axis=1) if len(steps) else np.zeros(0)
+        self._cum = np.concatenate([[0.0], np.cumsum(self._seg_len)])
+
+    def _local(self, t):
+        t = np.asarray(t, dtype=float)
+        if not self.repeat:
+            return t, np.zeros_like(t)
+        rel = np.maximum(t - self.times[0], 0.0)
+        laps = np.floor(rel / self.period)
+        return self.times[0] + rel - laps * self.period, laps
+
+    def value(self, t) -> np.ndarray:
+        tl, _ = self._local(t)
+        return np.stack([np.interp(tl, self.times, self.values[:, k]) for k in range(self.values.shape[1])], axis=-1)
+
+    def cumulative(self, t) -> np.ndarray:
+        """Length of the path the values have travelled (Euclidean norm) from the first knot to t."""
+        tl, laps = self._local(t)
+        return np.interp(tl, self.times, self._cum) + laps * self._cum[-1]
+
+    def knots(self, t0: float, t1: float) -> np.ndarray:
+        if not self.repeat:
+            k = self.times
+        else:
+            n0 = max(int(np.floor((t0 - self.times[0]) / self.period)), 0)
+            n1 = max(int(np.ceil((t1 - self.times[0]) / self.period)), 0)
+            laps = np.arange(n0, n1 + 1)[:, None] * self.period
+            k = (self.times[None, :] + laps).ravel()
+        return k[(k > t0) & (k < t1)]
+
+
+class ScaleProfile:
+    """Scale keyframes ``(t, [sx, sy])``; constant 1 when there are none."""
+
+    def __init__(self, times=None, values=None):
+        if times is None or len(times) == 0:
+            times, values = [0.0], [[1.0, 1.0]]
+        self._p = _Profile(times, values)
+        self.max_scale = float(np.max(self._p.values))
+
+    def __call__(self, t) -> np.ndarray:
+        return self._p.value(t)
+
+    def cumulative(self, t) -> np.ndarray:
+        return self._p.cumulative(t)
+
+    def knots(self, t0, t1):
+        return self._p.knots(t0, t1)
+
+
+class PathMotion:
+    """Waypoints ``(t, x, y, theta_deg)``, linear between them, held outside, optional repeat."""
+
+    def __init__(self, times, poses, repeat: bool = False):
+        poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+        self._xy = _Profile(times, poses[:, :2], repeat)
+        self._th = _Profile(times, np.radians(poses[:, 2:3]), repeat)
+
+    def pose(self, t) -> np.ndarray:
+        xy = self._xy.value(t)
+        th = np.degrees(self._th.value(t))
+        return np.concatenate([xy, th], axis=-1)
+
+    def travel(self, t):
+        return self._xy.cumulative(t)
+
+    def turn(self, t):
+        return self._th.cumulative(t)
+
+    def knots(self, t0, t1):
+        return self._xy.knots(t0, t1)
+
+
+class CircleMotionQ:
+    """Body origin on a circle: ``center + radius (cos phi, sin phi)``, ``phi = phase ± 360 t / period``."""
+
+    def __init__(self, center, radius, period, phase=0.0, clockwise=False, heading="tangent", theta=0.0):
+        self.center = np.asarray(center, dtype=float)
+        self.radius = float(radius)
+        self.period = float(period)
+        self.phase = float(phase)
+        self.sign = -1.0 if clockwise else 1.0
+        self.tangent = heading == "tangent"
+        self.theta = float(theta)
+
+    def _phi(self, t):
+        return self.phase + self.sign * 360.0 * np.asarray(t, dtype=float) / self.period
+
+    def pose(self, t) -> np.ndarray:
+        phi = self._phi(t)
+        r = np.radians(phi)
+        x = self.center[0] + self.radius * np.cos(r)
+        y = self.center[1] + self.radius * np.sin(r)
+        th = phi + self.sign * 90.0 if self.tangent else np.full_like(phi, self.theta)
+        return np.stack([x, y, th], axis=-1)
+
+    def travel(self, t):
+        return 2.0 * np.pi * self.radius * np.asarray(t, dtype=float) / self.period
+
+    def turn(self, t):
+        t = np.asarray(t, dtype=float)
+        return 2.0 * np.pi * t / self.period if self.tangent else np.zeros_like(t)
+
+    def knots(self, t0, t1):
+        return np.zeros(0)
+
+
+@dataclass(frozen=True)
+class Motion:
+    """Pose and scale over time of one body.
+
+    Parameters
+    ----------
+    path : PathMotion or CircleMotionQ
+        Where the body origin is and which way it faces.
+    scale : ScaleProfile
+        Scale along the body axes, about the body origin.
+    """
+
+    path: object
+    scale: ScaleProfile = field(default_factory=ScaleProfile)
+
+    def pose(self, t) -> np.ndarray:
+        """``(T, 3)`` poses ``[x, y, theta_deg]`` at times ``t``."""
+        return self.path.pose(np.atleast_1d(np.asarray(t, dtype=float)))
+
+    def scales(self, t) -> np.ndarray:
+        """``(T, 2)`` scale factors at times ``t``."""
+        return self.scale(np.atleast_1d(np.asarray(t, dtype=float)))
+
+    def knots(self, t0: float, t1: float) -> np.ndarray:
+        """Times in ``(t0, t1)`` where the motion changes its rate."""
+        return np.union1d(self.path.knots(t0, t1), self.scale.knots(t0, t1))
+
+    def max_displacement(self, ta, tb, body_radius: float) -> np.ndarray:
+        """Upper bound on how far any point of the body moves within ``[ta, tb]``.
+
+        Uses |dp| <= |dc| + |dtheta| * s_max * R + |ds| * R for a point at
+        body radius at most R (c the origin, s the scale).
+        """
+        ta = np.asarray(ta, dtype=float)
+        tb = np.asarray(tb, dtype=float)
+        travel = self.path.travel(tb) - self.path.travel(ta)
+        turn = self.path.turn(tb) - self.path.turn(ta)
+        grow = self.scale.cumulative(tb) - self.scale.cumulative(ta)
+        return travel + body_radius * (self.scale.max_scale * turn + grow)
+
+    def pieces(self, horizon: float, step: float, body_radius: float):
+        """Cut ``[0, horizon]`` into pieces with a conservative sweep bound each.
+
+        Pieces last at most ``step`` and break at every knot; consecutive pieces
+        in which nothing moves are merged into one. For each piece the body at
+        the midpoint pose, grown by ``pad``, contains the body at every instant
+        of the piece.
+
+        Returns
+        -------
+        t0, t1, mid_pose, mid_scale, pad : numpy.ndarray
+        """
+        n = max(int(np.ceil(horizon / step - 1e-9)), 1)
+        grid = np.union1d(np.linspace(0.0, horizon, n + 1), self.knots(0.0, horizon))
+        t0, t1 = grid[:-1], grid[1:]
+        still = self.max_displacement(t0, t1, body_radius) <= 1e-12
+        keep = np.ones(len(grid), dtype=bool)
+        keep[1:-1] = ~(still[:-1] & still[1:])
+        grid = grid[keep]
+        t0, t1 = grid[:-1], grid[1:]
+        tm = 0.5 * (t0 + t1)
+        pad = np.maximum(
+            self.max_displacement(t0, tm, body_radius), self.max_displacement(tm, t1, body_radius)
+        )
+        return t0, t1, self.pose(tm), self.scales(tm), pad
+
+
+def stationary(pose) -> Motion:
+    """A body that never moves."""
+    return Motion(PathMotion([0.0], [pose]))
+
+
+def from_spec(motion, scale=None) -> Motion:
+    """Build a :class:`Motion` from scenario ``motion`` and ``scale`` models."""
+    if motion.circle is not None:
+        c = motion.circle
+        path = CircleMotionQ(c.center, c.radius, c.period, c.phase, c.clockwise, c.heading, c.theta)
+    else:
+        wps = motion.waypoints
+        path = PathMotion([w.t for w in wps], [w.pose for w in wps], motion.repeat)
+    if scale:
+        vals = [(k.value, k.value) if isinstance(k.value, (int, float)) else k.value for k in scale]
+        prof = ScaleProfile([k.t for k in scale], vals)
+    else:
+        prof = ScaleProfile()
+    return Motion(path, prof)
