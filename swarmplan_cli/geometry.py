@@ -14,6 +14,7 @@ __all__ = [
     "shape_vertices",
     "shape_to_dict",
     "circumradius",
+    "inradius",
     "place",
     "polygons",
     "polygon_problem",
@@ -100,6 +101,15 @@ def polygon_problem(verts: np.ndarray) -> str | None:
 def circumradius(verts: np.ndarray) -> float:
     """Largest distance of a vertex from the body origin."""
     return float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
+
+
+def inradius(verts: np.ndarray) -> float:
+    """Radius of the largest disc about the body origin inside the polygon (0 when the origin is outside)."""
+    poly = shapely.Polygon(verts)
+    origin = shapely.Point(0.0, 0.0)
+    if not poly.contains(origin):
+        return 0.0
+    return float(poly.exterior.distance(origin))
 
 
 def place(verts: np.ndarray, poses: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:

@@ -1,32 +1,202 @@
 """Scenario format version 1: YAML to a validated, frozen model.
 
-The models mirror ``spec/scenario-format.md`` key for key. Loading (size and
-alias limits, YAML errors with line and column, messages with the field path)
-lives in :func:`load_scenario`.
+The models mirror ``spec/scenario-format.md`` key for key. :func:`load_scenario`
+reads a file with limits against hostile input (file size, alias expansion,
+nesting), turns YAML and validation problems into one-line
+:class:`ScenarioError` messages naming the file and the place in it, and then
+checks what a schema cannot express (self-crossing polygons, duplicate names,
+start and goal poses that collide with the floor's walls or static obstacles,
+and so on). :func:`scenario_json_schema` gives the JSON Schema for editors.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+import difflib
+import math
+import re
+import stat
+import types
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+import numpy as np
+import shapely
+import yaml
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    WithJsonSchema,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from .geometry import place, polygon_problem, shape_vertices
+
+__all__ = [
+    "Scenario",
+    "ScenarioError",
+    "load_scenario",
+    "parse_scenario",
+    "scenario_json_schema",
+]
 
 NAME_PATTERN = r"^[a-z0-9][a-z0-9_-]*$"
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-Name = Annotated[str, Field(pattern=NAME_PATTERN, max_length=64)]
+#: Largest scenario file read, in bytes.
+MAX_FILE_BYTES = 4 * 1024 * 1024
+#: How many nodes YAML aliases may add to a document beyond those written out.
+MAX_ALIAS_NODES = 100_000
+#: Size limits that keep a hostile file from exhausting memory.
+MAX_SAMPLES = 200_000
+MAX_MIN_EDGES = 1_000
+MAX_TIME_STEPS = 2_000_000
+MAX_FLOOR_SIZE = 10_000.0
+MAX_ROBOTS = 1_000
+MAX_TRANSLATION_STEPS = 1_000_000
+MAX_ROTATION_STEPS = 100_000
+
+SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
+
+# --------------------------------------------------------------------------
+# Field types
+# --------------------------------------------------------------------------
 
 
-def _pose_with_heading(value):
-    if isinstance(value, (list, tuple)) and len(value) == 2:
-        return [*value, 0.0]
+def _short(value: Any, limit: int = 40) -> str:
+    """A short one-line rendering of an input value for messages."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        if value.is_integer() and abs(value) < 1e15:
+            return str(int(value))
+        text = repr(value)
+    elif isinstance(value, int):
+        text = str(value)
+    elif isinstance(value, str):
+        text = repr(value)
+    elif isinstance(value, (list, tuple)):
+        text = "[" + ", ".join(_short(v, limit) for v in value[:8]) + (", ..." if len(value) > 8 else "") + "]"
+    elif isinstance(value, dict):
+        return "a mapping"
+    else:
+        text = type(value).__name__
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _kind(value: Any) -> str:
+    """What sort of YAML value this is, for type errors."""
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    if isinstance(value, str):
+        return f"text {_short(value)}"
+    return _short(value)
+
+
+def _number(value: Any) -> Any:
+    """Refuse text where a number is wanted (pydantic's lax mode would parse it)."""
+    if isinstance(value, str):
+        hint = ""
+        try:
+            float(value)
+            hint = "; remove the quotes"
+        except ValueError:
+            pass
+        raise PydanticCustomError("number_text", "must be a number, not text (got {got}{hint})", {"got": _short(value), "hint": hint})
     return value
 
 
-Pose = Annotated[tuple[Finite, Finite, Finite], BeforeValidator(_pose_with_heading)]
-Point = tuple[Finite, Finite]
+def _boolean(value: Any) -> Any:
+    """Refuse text where true or false is wanted."""
+    if isinstance(value, str):
+        raise PydanticCustomError("bool_text", "must be true or false, not text (got {got})", {"got": _short(value)})
+    return value
+
+
+def _pose_with_heading(value: Any) -> Any:
+    """Accept ``[x, y]`` for ``[x, y, 0]``; anything but a 2- or 3-list is an error."""
+    if not isinstance(value, (list, tuple)) or len(value) not in (2, 3):
+        got = f"{len(value)} numbers" if isinstance(value, (list, tuple)) else _kind(value)
+        raise PydanticCustomError("pose_shape", "must be [x, y] or [x, y, theta] (got {got})", {"got": got})
+    return [*value, 0.0] if len(value) == 2 else value
+
+
+def _point(value: Any) -> Any:
+    """A point is exactly ``[x, y]``."""
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        got = f"{len(value)} numbers" if isinstance(value, (list, tuple)) else _kind(value)
+        raise PydanticCustomError("point_shape", "must be [x, y] (got {got})", {"got": got})
+    return value
+
+
+def _version(value: Any) -> Any:
+    if isinstance(value, bool) or not isinstance(value, int) or value != 1:
+        raise PydanticCustomError(
+            "version", "unsupported format version {got}: this swarmplan reads version 1", {"got": _short(value)}
+        )
+    return value
+
+
+def _scale_kind(value: Any) -> str:
+    return "pair" if isinstance(value, (list, tuple)) else "number"
+
+
+_NUMBER = BeforeValidator(_number)
+
+
+def _real(**bounds):
+    """A finite float with bounds; text is refused (bounds first, so they reach the JSON Schema)."""
+    return Annotated[float, Field(allow_inf_nan=False, **bounds), _NUMBER]
+
+
+def _whole(**bounds):
+    """An integer with bounds; text is refused."""
+    return Annotated[int, Field(**bounds), _NUMBER]
+
+
+Finite = _real()
+Positive = _real(gt=0)
+NonNegative = _real(ge=0)
+Int = _whole()
+Bool = Annotated[bool, BeforeValidator(_boolean)]
+Name = Annotated[
+    str,
+    Field(
+        pattern=NAME_PATTERN,
+        max_length=64,
+        description="Lowercase letters, digits, '_' and '-', starting with a letter or digit.",
+    ),
+]
+
+_POSE_SCHEMA = {
+    "type": "array",
+    "items": {"type": "number"},
+    "minItems": 2,
+    "maxItems": 3,
+    "description": "[x, y] or [x, y, theta]: metres and degrees; theta defaults to 0.",
+}
+Pose = Annotated[
+    tuple[Finite, Finite, Finite],
+    BeforeValidator(_pose_with_heading),
+    WithJsonSchema(_POSE_SCHEMA),
+]
+Point = Annotated[tuple[Finite, Finite], BeforeValidator(_point)]
+_Vertices = _whole(ge=3, le=1024)
+
+# Segments that pydantic adds to an error location for the members of a union.
+_UNION_TAGS = ("number", "pair")
+
+# --------------------------------------------------------------------------
+# Models
+# --------------------------------------------------------------------------
 
 
 class _Model(BaseModel):
@@ -34,56 +204,82 @@ class _Model(BaseModel):
 
 
 class Floor(_Model):
-    width: Positive
-    height: Positive
+    """The floor rectangle [0, width] x [0, height] (m); the origin is its bottom-left corner."""
+
+    width: _real(gt=0, le=MAX_FLOOR_SIZE) = Field(description="Along x (m).")
+    height: _real(gt=0, le=MAX_FLOOR_SIZE) = Field(description="Along y (m).")
 
 
 class Time(_Model):
-    horizon: Positive = 60.0
-    step: Positive = 0.05
+    """Planning horizon and the sampling step of moving obstacles."""
+
+    horizon: Positive = Field(60.0, description="T (s): plans must end by T; obstacles are known on [0, T].")
+    step: Positive = Field(0.05, description="Δt (s): sampling step of moving obstacles.")
 
 
 class Resolution(_Model):
-    translation: Positive = 0.05
-    rotation: Positive = 5.0
+    """Step of the collision checks along roadmap edges."""
+
+    translation: Positive = Field(0.05, description="Metres between checked poses.")
+    rotation: Positive = Field(5.0, description="Degrees between checked poses.")
 
 
 class Planner(_Model):
-    samples: Annotated[int, Field(ge=1)] = 1000
-    min_edges: Annotated[int, Field(ge=1)] = 6
-    max_edge: Positive | None = None
-    dilation: NonNegative = 0.05
-    margin: NonNegative = 0.0
-    resolution: Resolution = Resolution()
-    seed: int = 1
-    reorder_attempts: Annotated[int, Field(ge=0)] = 10
+    """Roadmap (PRM) and search settings."""
+
+    samples: _whole(ge=1, le=MAX_SAMPLES) = Field(
+        1000, description="Collision-free PRM nodes to keep (start and goal come on top)."
+    )
+    min_edges: _whole(ge=1, le=MAX_MIN_EDGES) = Field(
+        6, description="Every node is connected to at least this many neighbours where any are reachable."
+    )
+    max_edge: Positive | None = Field(None, description="Longest edge (m); null: no limit beyond min_edges.")
+    dilation: NonNegative = Field(0.05, description="ε_dil (m): static obstacles are grown by this much.")
+    margin: NonNegative = Field(
+        0.0, description="Extra clearance (m) kept from moving obstacles and other robots."
+    )
+    resolution: Resolution = Field(Resolution(), description="Edge collision-check step.")
+    seed: _whole(ge=0) = Field(1, description="Seed of the roadmap sampler.")
+    reorder_attempts: _whole(ge=0) = Field(
+        10, description="Orders tried among equal-priority robots when one fails."
+    )
 
 
 class Rectangle(_Model):
+    """Centred on the body origin, width along body x."""
+
     width: Positive
     height: Positive
 
 
 class Regular(_Model):
-    sides: Annotated[int, Field(ge=3, le=1024)]
-    radius: Positive
+    """Regular polygon centred on the body origin, first vertex on body +x."""
+
+    sides: _Vertices
+    radius: Positive = Field(description="Circumradius (m).")
 
 
 class Circle(_Model):
+    """Regular polygon of ``points`` vertices circumscribing the circle."""
+
     radius: Positive
-    points: Annotated[int, Field(ge=3, le=1024)] = 16
+    points: _Vertices = 16
 
 
 class Ellipse(_Model):
+    """Polygon of ``points`` vertices circumscribing the ellipse (width along body x)."""
+
     width: Positive
     height: Positive
-    points: Annotated[int, Field(ge=3, le=1024)] = 24
+    points: _Vertices = 24
 
 
 class Shape(_Model):
-    """Exactly one of the keys is given."""
+    """A footprint in the body frame: exactly one of the keys is given."""
 
-    polygon: Annotated[list[Point], Field(min_length=3, max_length=4096)] | None = None
+    polygon: Annotated[list[Point], Field(min_length=3, max_length=4096)] | None = Field(
+        None, description="Control points [x, y], 3 or more, either winding; a simple polygon of positive area."
+    )
     rectangle: Rectangle | None = None
     regular: Regular | None = None
     circle: Circle | None = None
@@ -101,25 +297,35 @@ class Shape(_Model):
 
 
 class Waypoint(_Model):
-    t: Finite
+    """A pose at a time; poses are interpolated linearly between waypoints."""
+
+    t: Finite = Field(description="Time (s); strictly increasing along the list.")
     pose: Pose
 
 
 class CircleMotion(_Model):
+    """Uniform motion on a circle: origin at center + radius·(cos φ, sin φ), φ = phase ± 360°·t/period."""
+
     center: Point
     radius: Positive
-    period: Positive
-    phase: Finite = 0.0
-    clockwise: bool = False
-    heading: Literal["tangent", "fixed"] = "tangent"
-    theta: Finite = 0.0
+    period: Positive = Field(description="Seconds per turn.")
+    phase: Finite = Field(0.0, description="φ at t = 0 (deg).")
+    clockwise: Bool = False
+    heading: Literal["tangent", "fixed"] = Field(
+        "tangent", description="tangent: body +x along the direction of travel; fixed: keeps theta."
+    )
+    theta: Finite = Field(0.0, description="Heading (deg) when heading is fixed.")
 
 
 class Motion(_Model):
     """Exactly one of ``waypoints`` (optionally with ``repeat``) or ``circle``."""
 
-    waypoints: Annotated[list[Waypoint], Field(min_length=1, max_length=100_000)] | None = None
-    repeat: bool = False
+    waypoints: Annotated[list[Waypoint], Field(min_length=1, max_length=100_000)] | None = Field(
+        None, description="Poses over time, held before the first and after the last."
+    )
+    repeat: Bool = Field(
+        False, description="Loop the waypoints with period last.t - first.t; the last pose must equal the first."
+    )
     circle: CircleMotion | None = None
 
     @model_validator(mode="after")
@@ -132,78 +338,704 @@ class Motion(_Model):
 
 
 class ScaleKey(_Model):
-    t: Finite
-    value: Positive | tuple[Positive, Positive]
+    """Footprint scale at a time, about the body origin along the body axes."""
+
+    t: Finite = Field(description="Time (s); strictly increasing along the list.")
+    value: Annotated[
+        Union[Annotated[Positive, Tag("number")], Annotated[tuple[Positive, Positive], Tag("pair")]],
+        Discriminator(_scale_kind),
+        Field(description="One factor for both axes, or [sx, sy]."),
+    ]
 
 
 class StaticObstacle(_Model):
+    """An obstacle that never moves."""
+
     name: Name
     shape: Shape
     pose: Pose = (0.0, 0.0, 0.0)
 
 
 class DynamicObstacle(_Model):
+    """An obstacle that moves (and may grow) along a known motion."""
+
     name: Name
     shape: Shape
     motion: Motion
-    scale: Annotated[list[ScaleKey], Field(min_length=1, max_length=100_000)] | None = None
+    scale: Annotated[list[ScaleKey], Field(min_length=1, max_length=100_000)] | None = Field(
+        None, description="Scale keyframes, linear between them and held outside them."
+    )
 
 
 class Leg(_Model):
+    """One stop of a robot with several stops."""
+
     goal: Pose
-    dwell: NonNegative = 0.0
-    shape: Shape | None = None
+    dwell: NonNegative = Field(0.0, description="Seconds held at the stop with the old footprint.")
+    shape: Shape | None = Field(None, description="Footprint from the end of the dwell on; default: unchanged.")
 
 
 class Robot(_Model):
+    """A robot to plan: one start and either a goal or a list of legs."""
+
     name: Name
-    shape: Shape
+    shape: Shape = Field(description="Footprint (at the start, for a robot with legs).")
     start: Pose
-    goal: Pose | None = None
-    legs: list[Leg] | None = None
-    speed: Positive = 1.0
-    rotation: bool = False
-    turn_rate: Positive = 90.0
-    priority: int = 0
-    release: NonNegative = 0.0
+    goal: Pose | None = Field(None, description="Where the robot parks; give goal or legs, not both.")
+    legs: list[Leg] | None = Field(None, description="Stops visited in order, instead of goal.")
+    speed: Positive = Field(1.0, description="m/s, constant while moving.")
+    rotation: Bool = Field(False, description="May the heading change along the path?")
+    turn_rate: Positive = Field(90.0, description="deg/s; used when rotation is true.")
+    priority: Int = Field(0, description="Lower plans first; equal priorities may be re-ordered, file order first.")
+    release: NonNegative = Field(0.0, description="Earliest departure (s); the robot sits at its start until then.")
 
 
 class Expect(_Model):
-    solved: bool | None = None
-    arrival: dict[str, Finite] = {}
-    tolerance: NonNegative = 0.05
+    """What a regression run expects; read by ``swarmplan check`` only."""
+
+    solved: Bool | None = Field(None, description="false: the scenario must be reported unsolvable.")
+    arrival: dict[str, NonNegative] = Field({}, description="Arrival time (s) per robot name.")
+    tolerance: NonNegative = Field(0.05, description="Relative tolerance on arrival times.")
 
 
 class Scenario(_Model):
-    version: Literal[1]
-    name: Name
+    """A swarmplan scenario (format version 1): floor, entities, planner settings, expectations."""
+
+    version: Annotated[Literal[1], BeforeValidator(_version)] = Field(description="Format version; always 1.")
+    name: Name = Field(description="[a-z0-9][a-z0-9_-]*; names the output folder.")
     description: str = ""
     floor: Floor
     time: Time = Time()
     planner: Planner = Planner()
     static_obstacles: list[StaticObstacle] = []
     dynamic_obstacles: list[DynamicObstacle] = []
-    robots: Annotated[list[Robot], Field(min_length=1)]
+    robots: Annotated[list[Robot], Field(min_length=1, max_length=MAX_ROBOTS)]
     expect: Expect | None = None
 
 
+# --------------------------------------------------------------------------
+# Errors
+# --------------------------------------------------------------------------
+
+
 class ScenarioError(Exception):
-    """A scenario file that cannot be used; ``str()`` is the one-line message for the user."""
+    """A scenario that cannot be used.
+
+    ``str()`` is the one-line message for the user,
+    ``<file>: <place>: <what is wanted>`` (or ``<file>: <what>`` for problems
+    with the file as a whole).
+
+    Parameters
+    ----------
+    file : str
+        The file name as the user gave it.
+    place : str or None
+        Key path in the file (``robots[0].speed``), ``line L, column C`` for
+        YAML syntax errors, or None.
+    message : str
+        What is wrong and what is wanted.
+    """
+
+    def __init__(self, file: str, place: str | None, message: str):
+        self.file = str(file)
+        self.place = place
+        self.message = message
+        parts = [self.file] + ([place] if place else []) + [message]
+        super().__init__(" ".join(": ".join(parts).split("\n")))
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+class _Invalid(Exception):
+    """A semantic problem at a place; becomes a :class:`ScenarioError` with the file name."""
+
+    def __init__(self, place: str, message: str):
+        super().__init__(place, message)
+        self.place = place
+        self.message = message
+
+
+# --------------------------------------------------------------------------
+# Reading and YAML
+# --------------------------------------------------------------------------
+
+_BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Loader(_BaseLoader):
+    """Safe loader that also reads YAML 1.2 floats like ``1e3`` and ``1.5e-3`` as numbers.
+
+    PyYAML follows YAML 1.1, where an exponent without a dot or sign makes
+    text; editors (YAML 1.2) show those as numbers, so we agree with them.
+    """
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+# Characters YAML does not allow in a stream (as PyYAML's reader defines them).
+_NON_PRINTABLE = re.compile("[^\x09\x0a\x0d\x20-\x7e\x85\xa0-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+
+
+def _line_col(text: str, index: int) -> str:
+    line = text.count("\n", 0, index) + 1
+    column = index - (text.rfind("\n", 0, index) + 1) + 1
+    return f"line {line}, column {column}"
+
+
+def _mark(mark) -> str:
+    return f"line {mark.line + 1}, column {mark.column + 1}"
+
+
+def _read_text(path: Path) -> str:
+    """The file's text, refusing what is not a readable UTF-8 file of at most 4 MiB."""
+    source = str(path)
+    limit = f"scenario files are limited to {MAX_FILE_BYTES // (1024 * 1024)} MiB"
+    try:
+        info = path.stat()
+    except FileNotFoundError:
+        raise ScenarioError(source, None, "no such file") from None
+    except OSError as exc:
+        raise ScenarioError(source, None, f"cannot read the file ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ScenarioError(source, None, "is a directory, not a scenario file")
+    if stat.S_ISREG(info.st_mode) and info.st_size > MAX_FILE_BYTES:
+        raise ScenarioError(source, None, f"file is {info.st_size / (1024 * 1024):.1f} MiB; {limit}")
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
+    except PermissionError:
+        raise ScenarioError(source, None, "cannot read the file (permission denied)") from None
+    except OSError as exc:
+        raise ScenarioError(source, None, f"cannot read the file ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(source, None, f"file is larger than 4 MiB; {limit}")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise ScenarioError(
+            source,
+            None,
+            f"not UTF-8 text: byte 0x{data[exc.start]:02x} at offset {exc.start} (line {line}); save the file as UTF-8",
+        ) from None
+    return text
+
+
+def _check_nodes(root: yaml.Node, source: str) -> None:
+    """Refuse recursive aliases, alias expansion past :data:`MAX_ALIAS_NODES`, and duplicate keys.
+
+    The composed graph shares one node per anchor, so it stays small however
+    much the aliases expand. The expanded size (every alias use counted with
+    its whole subtree) is computed on the shared graph with memoization, in
+    time proportional to the composed nodes.
+    """
+    # Pass 1: distinct nodes, iteratively (nesting may be deep).
+    distinct: dict[int, yaml.Node] = {}
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if id(node) in distinct:
+            continue
+        distinct[id(node)] = node
+        stack.extend(_children(node))
+        if isinstance(node, yaml.MappingNode):
+            _no_duplicate_keys(node, source)
+    bound = len(distinct) + MAX_ALIAS_NODES
+
+    # Pass 2: expanded size, post-order; a node met again while open is a cycle.
+    size: dict[int, int] = {}
+    open_: set[int] = set()
+    stack2: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack2:
+        node, done = stack2.pop()
+        key = id(node)
+        if done:
+            open_.discard(key)
+            total = 1 + sum(size[id(c)] for c in _children(node))
+            if total > bound:
+                raise ScenarioError(
+                    source,
+                    _mark(node.start_mark),
+                    f"aliases expand this value past {MAX_ALIAS_NODES} extra nodes; refusing to expand it",
+                )
+            size[key] = total
+            continue
+        if key in size:
+            continue
+        if key in open_:
+            raise ScenarioError(source, _mark(node.start_mark), "an alias refers to a value that contains it")
+        open_.add(key)
+        stack2.append((node, True))
+        for child in _children(node):
+            if id(child) in open_:
+                raise ScenarioError(source, _mark(child.start_mark), "an alias refers to a value that contains it")
+            if id(child) not in size:
+                stack2.append((child, False))
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+def _no_duplicate_keys(node: yaml.MappingNode, source: str) -> None:
+    seen: dict[tuple[str, str], yaml.Node] = {}
+    for key, _ in node.value:
+        if not isinstance(key, yaml.ScalarNode):
+            continue
+        first = seen.setdefault((key.tag, key.value), key)
+        if first is not key:
+            raise ScenarioError(
+                source,
+                _mark(key.start_mark),
+                f"duplicate key {key.value!r} (first at line {first.start_mark.line + 1})",
+            )
+
+
+def _yaml_data(text: str, source: str) -> Any:
+    """Parse YAML safely: one document, bounded aliases, no duplicate keys."""
+    bad = _NON_PRINTABLE.search(text)
+    if bad:
+        raise ScenarioError(
+            source, _line_col(text, bad.start()), f"character U+{ord(bad.group()):04X} is not allowed in YAML"
+        )
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_nodes(node, source)
+        return loader.construct_document(node)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        problem = exc.problem or exc.context or "invalid YAML"
+        if exc.context and exc.problem and exc.context_mark is not None:
+            problem += f" ({exc.context} from line {exc.context_mark.line + 1})"
+        raise ScenarioError(source, _mark(mark) if mark is not None else None, problem) from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError(source, None, f"invalid YAML ({str(exc).splitlines()[0]})") from None
+    except RecursionError:
+        raise ScenarioError(source, None, "values are nested too deeply") from None
+    except (ValueError, TypeError, OverflowError) as exc:
+        raise ScenarioError(source, None, f"cannot read a value ({exc})") from None
+    finally:
+        loader.dispose()
+
+
+# --------------------------------------------------------------------------
+# Validation errors to one line
+# --------------------------------------------------------------------------
+
+
+def _place(loc: tuple) -> str:
+    out = ""
+    previous = None
+    for seg in loc:
+        if isinstance(seg, int):
+            out += f"[{seg}]"
+        elif previous == "value" and seg in _UNION_TAGS:
+            pass
+        elif seg == "[key]":
+            out += " (key)"
+        else:
+            out += f".{seg}" if out else str(seg)
+        previous = seg
+    return out or "top level"
+
+
+def _strip_type(tp: Any) -> Any:
+    """Remove ``Annotated`` and ``| None`` around a type."""
+    while True:
+        origin = get_origin(tp)
+        if origin is Annotated:
+            tp = get_args(tp)[0]
+            continue
+        if origin in (Union, types.UnionType):
+            args = [a for a in get_args(tp) if a is not type(None)]
+            if len(args) == 1:
+                tp = args[0]
+                continue
+        return tp
+
+
+def _model_at(loc: tuple) -> type[BaseModel] | None:
+    """The model class found at a validation error's location, if any."""
+    tp: Any = Scenario
+    for seg in loc:
+        tp = _strip_type(tp)
+        if isinstance(seg, int):
+            if get_origin(tp) is not list:
+                return None
+            tp = get_args(tp)[0]
+        elif isinstance(tp, type) and issubclass(tp, BaseModel):
+            field = tp.model_fields.get(seg)
+            if field is None:
+                return None
+            tp = field.annotation
+        else:
+            return None
+    tp = _strip_type(tp)
+    return tp if isinstance(tp, type) and issubclass(tp, BaseModel) else None
+
+
+def _unknown_key(loc: tuple) -> tuple[str, str]:
+    key = loc[-1]
+    parent = loc[:-1]
+    model = _model_at(parent)
+    what = "unknown shape kind" if model is Shape else "unknown key"
+    if model is None:
+        return _place(parent), f"{what} {_short(key)}"
+    allowed = list(model.model_fields)
+    close = difflib.get_close_matches(str(key), allowed, n=1)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    return _place(parent), f"{what} {_short(key)} ({hint}allowed: {', '.join(allowed)})"
+
+
+_TYPE_WANTED = {
+    "float_type": "must be a number",
+    "float_parsing": "must be a number",
+    "int_type": "must be a whole number",
+    "int_parsing": "must be a whole number",
+    "int_from_float": "must be a whole number",
+    "bool_type": "must be true or false",
+    "bool_parsing": "must be true or false",
+    "string_type": "must be text",
+    "list_type": "must be a list",
+    "tuple_type": "must be a list",
+    "dict_type": "must be a mapping",
+    "model_type": "must be a mapping",
+    "model_attributes_type": "must be a mapping",
+}
+
+
+def _wanted(error: dict) -> str:
+    """What a pydantic error asks for, in the words of the scenario format."""
+    kind = error["type"]
+    ctx = error.get("ctx") or {}
+    value = error.get("input")
+    if kind == "missing":
+        return "missing required key"
+    if kind in _TYPE_WANTED:
+        return f"{_TYPE_WANTED[kind]} (got {_kind(value)})"
+    if kind == "finite_number":
+        return f"must be a finite number; NaN and infinity are not allowed (got {_short(value)})"
+    bounds = {
+        "greater_than": ("must be greater than", "gt", ""),
+        "greater_than_equal": ("must be at least", "ge", ""),
+        "less_than": ("must be less than", "lt", ""),
+        "less_than_equal": ("must be at most", "le", ", the supported limit"),
+    }
+    if kind in bounds:
+        words, key, note = bounds[kind]
+        return f"{words} {_short(ctx.get(key))}{note} (got {_short(value)})"
+    if kind in ("too_short", "too_long"):
+        words = "at least" if kind == "too_short" else "at most"
+        count = ctx.get("min_length" if kind == "too_short" else "max_length")
+        note = ", the supported limit" if kind == "too_long" else ""
+        noun = "item" if count == 1 else "items"
+        return f"must have {words} {count} {noun}{note} (got {ctx.get('actual_length')})"
+    if kind == "string_pattern_mismatch":
+        return (
+            "must be lowercase letters, digits, '_' or '-', starting with a letter or digit"
+            f" (got {_short(value)})"
+        )
+    if kind == "string_too_long":
+        return f"must be at most {ctx.get('max_length')} characters long (got {len(value)})"
+    if kind == "literal_error":
+        return f"must be {ctx.get('expected')} (got {_short(value)})"
+    msg = error.get("msg", "is not valid")
+    if kind in ("value_error", "assertion_error"):
+        return re.sub(r"^(Value error|Assertion failed), ", "", msg)
+    if kind in ("number_text", "bool_text", "pose_shape", "point_shape", "version"):
+        return msg
+    msg = re.sub(r"^(Input|String|List|Tuple|Dictionary) should ", "must ", msg)
+    return f"{msg} (got {_short(value)})"
+
+
+def _from_validation(exc: ValidationError, source: str) -> ScenarioError:
+    """One-line error from the first problem pydantic found.
+
+    An unknown key is preferred to a missing key of the same mapping: it is
+    usually the typo that made the key go missing.
+    """
+    errors = exc.errors(include_url=False)
+    first = errors[0]
+    if first["type"] == "missing":
+        for other in errors:
+            if other["type"] == "extra_forbidden" and other["loc"][:-1] == first["loc"][:-1]:
+                first = other
+                break
+    loc = tuple(first["loc"])
+    if first["type"] == "extra_forbidden":
+        place_, message = _unknown_key(loc)
+    else:
+        place_, message = _place(loc), _wanted(first)
+    return ScenarioError(source, place_, message)
+
+
+# --------------------------------------------------------------------------
+# Checks beyond the schema
+# --------------------------------------------------------------------------
+
+
+def _same_heading(a: float, b: float) -> bool:
+    return abs((b - a + 180.0) % 360.0 - 180.0) <= 1e-9
+
+
+def _shape_ok(shape: Shape, where: str, name: str) -> np.ndarray:
+    verts = shape_vertices(shape)
+    problem = polygon_problem(verts)
+    if problem:
+        raise _Invalid(where, f"the polygon of {name!r} {problem}")
+    return verts
+
+
+class _Floor:
+    """The floor and the dilated static obstacles, for start and goal checks."""
+
+    def __init__(self, scenario: Scenario, obstacles: list[np.ndarray]):
+        self.width = scenario.floor.width
+        self.height = scenario.floor.height
+        self.dilation = scenario.planner.dilation
+        self.names = [o.name for o in scenario.static_obstacles]
+        placed = [shapely.Polygon(place(v, np.asarray(o.pose))[0]) for v, o in zip(obstacles, scenario.static_obstacles)]
+        grown = np.asarray(placed, dtype=object)
+        if self.dilation > 0 and len(grown):
+            grown = shapely.buffer(grown, self.dilation, quad_segs=8)
+        self.tree = shapely.STRtree(grown)
+
+    def check(self, verts: np.ndarray, pose: tuple, where: str, what: str) -> None:
+        body = place(verts, np.asarray(pose, dtype=float))[0]
+        lo, hi = body.min(axis=0), body.max(axis=0)
+        if lo[0] < 0 or lo[1] < 0 or hi[0] > self.width or hi[1] > self.height:
+            raise _Invalid(
+                where,
+                f"{what} leaves the floor [0, {_short(self.width)}] x [0, {_short(self.height)}]"
+                f" (it spans x {lo[0]:.4g}..{hi[0]:.4g}, y {lo[1]:.4g}..{hi[1]:.4g})",
+            )
+        hits = self.tree.query(shapely.Polygon(body), predicate="intersects")
+        if len(hits):
+            grown = f" grown by dilation {_short(self.dilation)} m" if self.dilation > 0 else ""
+            raise _Invalid(where, f"{what} overlaps static obstacle {self.names[int(np.min(hits))]!r}{grown}")
+
+
+def _check_limits(sc: Scenario) -> None:
+    steps = sc.time.horizon / sc.time.step
+    if steps > MAX_TIME_STEPS:
+        raise _Invalid(
+            "time.step",
+            f"horizon / step is {steps:.0f} steps; at most {MAX_TIME_STEPS} are supported (make step larger)",
+        )
+    res = sc.planner.resolution
+    extent = max(sc.floor.width, sc.floor.height)
+    if extent / res.translation > MAX_TRANSLATION_STEPS:
+        raise _Invalid(
+            "planner.resolution.translation",
+            f"must be at least {extent / MAX_TRANSLATION_STEPS:.3g} on this floor: at most"
+            f" {MAX_TRANSLATION_STEPS} steps across it are supported (got {_short(res.translation)})",
+        )
+    if 360.0 / res.rotation > MAX_ROTATION_STEPS:
+        raise _Invalid(
+            "planner.resolution.rotation",
+            f"must be at least {360.0 / MAX_ROTATION_STEPS:.3g}: at most {MAX_ROTATION_STEPS} steps"
+            f" per turn are supported (got {_short(res.rotation)})",
+        )
+
+
+def _check_motion(obstacle: DynamicObstacle, where: str) -> None:
+    motion = obstacle.motion
+    if motion.waypoints is not None:
+        wps = motion.waypoints
+        for k in range(1, len(wps)):
+            if not wps[k].t > wps[k - 1].t:
+                raise _Invalid(
+                    f"{where}.motion.waypoints[{k}].t",
+                    f"must be greater than the previous waypoint's t ({_short(wps[k - 1].t)}); times must"
+                    f" increase strictly (got {_short(wps[k].t)})",
+                )
+        if motion.repeat:
+            if len(wps) < 2:
+                raise _Invalid(f"{where}.motion.repeat", "repeat: true needs at least two waypoints")
+            a, b = wps[0].pose, wps[-1].pose
+            if not (math.isclose(a[0], b[0], abs_tol=1e-9) and math.isclose(a[1], b[1], abs_tol=1e-9)
+                    and _same_heading(a[2], b[2])):
+                raise _Invalid(
+                    f"{where}.motion.waypoints[{len(wps) - 1}].pose",
+                    f"with repeat: true the last pose must equal the first {_short(list(a))} (got {_short(list(b))})",
+                )
+    keys = obstacle.scale or []
+    for k in range(1, len(keys)):
+        if not keys[k].t > keys[k - 1].t:
+            raise _Invalid(
+                f"{where}.scale[{k}].t",
+                f"must be greater than the previous keyframe's t ({_short(keys[k - 1].t)}); times must"
+                f" increase strictly (got {_short(keys[k].t)})",
+            )
+
+
+def _check_robot(robot: Robot, where: str, floor: _Floor, horizon: float) -> None:
+    verts = _shape_ok(robot.shape, f"{where}.shape", robot.name)
+    legs = robot.legs
+    leg_verts = [
+        _shape_ok(leg.shape, f"{where}.legs[{i}].shape", robot.name) if leg.shape is not None else None
+        for i, leg in enumerate(legs or [])
+    ]
+    if robot.goal is not None and legs is not None:
+        raise _Invalid(where, "has both goal and legs; give one of them")
+    if robot.goal is None and legs is None:
+        raise _Invalid(where, "needs a goal or legs")
+    if legs is not None and not legs:
+        raise _Invalid(f"{where}.legs", "must list at least one stop")
+    stops = [(f"{where}.goal", robot.goal)] if robot.goal is not None else [
+        (f"{where}.legs[{i}].goal", leg.goal) for i, leg in enumerate(legs)
+    ]
+    if not robot.rotation:
+        for stop_place, pose in stops:
+            if not _same_heading(robot.start[2], pose[2]):
+                raise _Invalid(
+                    stop_place,
+                    f"heading {_short(pose[2])} differs from the start's {_short(robot.start[2])}; with"
+                    " rotation: false the heading cannot change (set rotation: true or match the start)",
+                )
+    if robot.release >= horizon:
+        raise _Invalid(
+            f"{where}.release", f"must be less than time.horizon ({_short(horizon)}) (got {_short(robot.release)})"
+        )
+    footprint = f"the footprint of {robot.name!r}"
+    floor.check(verts, robot.start, f"{where}.start", footprint)
+    if robot.goal is not None:
+        floor.check(verts, robot.goal, f"{where}.goal", footprint)
+        return
+    current = verts
+    for i, leg in enumerate(legs):
+        floor.check(current, leg.goal, f"{where}.legs[{i}].goal", footprint)
+        if leg_verts[i] is not None:
+            current = leg_verts[i]
+            floor.check(current, leg.goal, f"{where}.legs[{i}].shape", f"the new footprint of {robot.name!r} at this stop")
+
+
+def _check_semantics(sc: Scenario) -> None:
+    """Everything the schema cannot say, in file order; raises :class:`_Invalid`."""
+    _check_limits(sc)
+    seen: dict[str, str] = {}
+
+    def named(entity, where: str) -> None:
+        if entity.name in seen:
+            raise _Invalid(f"{where}.name", f"duplicate name {entity.name!r} (already used by {seen[entity.name]})")
+        seen[entity.name] = where
+
+    obstacles = []
+    for i, obstacle in enumerate(sc.static_obstacles):
+        where = f"static_obstacles[{i}]"
+        named(obstacle, where)
+        obstacles.append(_shape_ok(obstacle.shape, f"{where}.shape", obstacle.name))
+    for i, obstacle in enumerate(sc.dynamic_obstacles):
+        where = f"dynamic_obstacles[{i}]"
+        named(obstacle, where)
+        _shape_ok(obstacle.shape, f"{where}.shape", obstacle.name)
+        _check_motion(obstacle, where)
+    floor = _Floor(sc, obstacles)
+    for i, robot in enumerate(sc.robots):
+        named(robot, f"robots[{i}]")
+        _check_robot(robot, f"robots[{i}]", floor, sc.time.horizon)
+    if sc.expect is not None:
+        robots = [r.name for r in sc.robots]
+        for name in sc.expect.arrival:
+            if name not in robots:
+                listed = ", ".join(robots[:8]) + (", ..." if len(robots) > 8 else "")
+                raise _Invalid(f"expect.arrival.{name}", f"no robot is named {name!r} (robots: {listed})")
+
+
+# --------------------------------------------------------------------------
+# Public API
+# --------------------------------------------------------------------------
+
+
+def parse_scenario(text: str, source: str = "<string>") -> Scenario:
+    """Validate scenario text.
+
+    Parameters
+    ----------
+    text : str
+        The YAML text of a scenario.
+    source : str, optional
+        Name used for the file in messages.
+
+    Returns
+    -------
+    Scenario
+        The validated, frozen scenario.
+
+    Raises
+    ------
+    ScenarioError
+        When the text is not valid YAML, exceeds a size limit, does not match
+        the format, or describes something impossible (see the module doc).
+    """
+    if len(text) > MAX_FILE_BYTES:
+        raise ScenarioError(source, None, "text is larger than 4 MiB; scenario files are limited to 4 MiB")
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    data = _yaml_data(text, source)
+    if data is None:
+        raise ScenarioError(source, None, "the file is empty; a scenario is a mapping with version, name, floor, robots")
+    if not isinstance(data, dict):
+        raise ScenarioError(
+            source, "top level", f"must be a mapping with version, name, floor, robots (got {_kind(data)})"
+        )
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise _from_validation(exc, source) from None
+    except RecursionError:
+        raise ScenarioError(source, None, "values are nested too deeply") from None
+    try:
+        _check_semantics(scenario)
+    except _Invalid as exc:
+        raise ScenarioError(source, exc.place, exc.message) from None
+    return scenario
 
 
 def load_scenario(path) -> Scenario:
-    """Read and validate a scenario file (minimal version; hardened loader to follow)."""
-    import yaml
-    from pathlib import Path
+    """Read and validate a scenario file.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scenario file. It must be a regular (or streamed) UTF-8 file of
+        at most 4 MiB.
+
+    Returns
+    -------
+    Scenario
+        The validated, frozen scenario.
+
+    Raises
+    ------
+    ScenarioError
+        With a one-line message ``<file>: <place>: <what is wanted>``.
+    """
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        return Scenario.model_validate(data)
-    except Exception as exc:  # placeholder until the full loader lands
-        raise ScenarioError(f"{path}: {exc}") from exc
+    return parse_scenario(_read_text(path), str(path))
 
 
 def scenario_json_schema() -> dict:
-    """JSON Schema of the scenario format, from the models."""
-    return Scenario.model_json_schema()
+    """JSON Schema (draft 2020-12) of the scenario format, from the models.
+
+    Returns
+    -------
+    dict
+        A schema a YAML language server can use to complete and check
+        scenario files.
+    """
+    schema = Scenario.model_json_schema()
+    schema["title"] = "swarmplan scenario (format version 1)"
+    return {"$schema": SCHEMA_DIALECT, **schema}

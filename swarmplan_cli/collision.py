@@ -1,0 +1,129 @@
+"""Static validity of poses and motions (the point check / motion check split).
+
+A pose is valid when the placed footprint lies inside the floor and does not
+touch any static obstacle grown by the dilation. A straight motion between two
+poses is valid when every pose along it, at the translation and rotation
+resolution, is valid. Both checks take many poses or motions at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from .geometry import place, polygons
+
+__all__ = ["StaticWorld", "angle_delta", "interpolate_motions"]
+
+
+def angle_delta(a_deg, b_deg) -> np.ndarray:
+    """Signed shortest turn from heading a to heading b, in (-180, 180] degrees."""
+    d = np.mod(np.asarray(b_deg, dtype=float) - np.asarray(a_deg, dtype=float) + 180.0, 360.0) - 180.0
+    return np.where(d == -180.0, 180.0, d)
+
+
+def interpolate_motions(a: np.ndarray, b: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Poses along straight motions a[i] -> b[i], ``counts[i]`` evenly spaced poses each, ends included.
+
+    The heading turns the short way. Returns the ``(sum(counts), 3)`` poses, motion by motion.
+    """
+    owner = np.repeat(np.arange(len(a)), counts)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    local = np.arange(owner.size) - start[owner]
+    frac = local / np.maximum(counts[owner] - 1, 1)
+    delta = np.column_stack([b[:, 0] - a[:, 0], b[:, 1] - a[:, 1], angle_delta(a[:, 2], b[:, 2])])
+    return a[owner] + frac[:, None] * delta[owner]
+
+
+class StaticWorld:
+    """Floor and dilated static obstacles, with vectorized pose and motion checks.
+
+    Parameters
+    ----------
+    width, height : float
+        Floor size; the floor is ``[0, width] x [0, height]``.
+    obstacles : sequence of shapely.Polygon
+        Static obstacles placed in the spatial frame.
+    dilation : float
+        How much the obstacles are grown (m).
+    """
+
+    def __init__(self, width: float, height: float, obstacles, dilation: float):
+        self.width = float(width)
+        self.height = float(height)
+        self.dilation = float(dilation)
+        obstacles = np.asarray(list(obstacles), dtype=object)
+        self.dilated = shapely.buffer(obstacles, dilation, quad_segs=8) if dilation > 0 else obstacles
+        self.tree = shapely.STRtree(self.dilated)
+        if len(self.dilated):
+            self._union = shapely.union_all(self.dilated)
+            shapely.prepare(self._union)
+        else:
+            self._union = None
+
+    def poses_valid(self, verts: np.ndarray, poses: np.ndarray) -> np.ndarray:
+        """Which of the ``(P, 3)`` poses place the footprint ``verts`` validly."""
+        poses = np.atleast_2d(poses)
+        placed = place(verts, poses)
+        ok = (
+            (placed[..., 0].min(axis=1) >= 0.0)
+            & (placed[..., 0].max(axis=1) <= self.width)
+            & (placed[..., 1].min(axis=1) >= 0.0)
+            & (placed[..., 1].max(axis=1) <= self.height)
+        )
+        idx = np.flatnonzero(ok)
+        if len(idx) and len(self.dilated):
+            hit = self.tree.query(polygons(placed[idx]), predicate="intersects")[0]
+            ok[idx[np.unique(hit)]] = False
+        return ok
+
+    def clearance(self, points: np.ndarray) -> np.ndarray:
+        """Distance of ``(P, 2)`` points to the nearest dilated obstacle (inf when there is none)."""
+        if self._union is None:
+            return np.full(len(points), np.inf)
+        return shapely.distance(shapely.points(points), self._union)
+
+    def motions_valid(
+        self,
+        verts: np.ndarray,
+        a: np.ndarray,
+        b: np.ndarray,
+        res_translation: float,
+        res_rotation_deg: float,
+    ) -> np.ndarray:
+        """Which straight motions ``a[i] -> b[i]`` are valid at every checked pose.
+
+        Broad phase: a motion whose centre segment stays farther than the
+        footprint's circumradius from every dilated obstacle, and whose ends
+        keep that radius from the floor's walls, is valid without pose checks.
+        """
+        a = np.atleast_2d(np.asarray(a, dtype=float))
+        b = np.atleast_2d(np.asarray(b, dtype=float))
+        if len(a) == 0:
+            return np.zeros(0, dtype=bool)
+        radius = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
+        ok = np.ones(len(a), dtype=bool)
+        ends_clear = np.ones(len(a), dtype=bool)
+        for p in (a, b):
+            ends_clear &= (
+                (p[:, 0] >= radius) & (p[:, 0] <= self.width - radius)
+                & (p[:, 1] >= radius) & (p[:, 1] <= self.height - radius)
+            )
+        if self._union is not None:
+            segs = shapely.linestrings(np.stack([a[:, :2], b[:, :2]], axis=1))
+            near = self.tree.query(segs, predicate="dwithin", distance=radius)[0]
+            far = np.ones(len(a), dtype=bool)
+            far[np.unique(near)] = False
+        else:
+            far = np.ones(len(a), dtype=bool)
+        todo = np.flatnonzero(~(far & ends_clear))
+        if len(todo) == 0:
+            return ok
+        length = np.hypot(b[todo, 0] - a[todo, 0], b[todo, 1] - a[todo, 1])
+        turn = np.abs(angle_delta(a[todo, 2], b[todo, 2]))
+        counts = np.maximum(np.ceil(length / res_translation), np.ceil(turn / res_rotation_deg)).astype(int) + 1
+        poses = interpolate_motions(a[todo], b[todo], counts)
+        valid = self.poses_valid(verts, poses)
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        ok[todo] = np.logical_and.reduceat(valid, starts)
+        return ok

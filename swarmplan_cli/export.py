@@ -1,0 +1,69 @@
+"""plan.json: build the document of `spec/plan-format.md` and write it atomically."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+__all__ = ["PLAN_FORMAT", "plan_document", "write_atomic", "write_json"]
+
+PLAN_FORMAT = "swarmplan-plan/1"
+
+
+def plan_document(scenario, scenario_path, fleet) -> dict:
+    """The plan.json mapping of a fleet plan."""
+    data = Path(scenario_path).read_bytes()
+    robots = []
+    for r in fleet.robots:
+        robots.append({
+            "name": r.name,
+            "solved": r.solved,
+            "arrival_time": r.arrival,
+            "path_length": r.path_length if r.solved else None,
+            "wait_time": r.wait_time if r.solved else None,
+            "trajectory": r.trajectory,
+            "reason": r.reason,
+        })
+    solved = fleet.solved
+    arrivals = [r.arrival for r in fleet.robots]
+    p = scenario.planner
+    return {
+        "format": PLAN_FORMAT,
+        "scenario": {"name": scenario.name, "file": str(scenario_path), "sha256": hashlib.sha256(data).hexdigest()},
+        "solved": solved,
+        "makespan": max(arrivals) if solved else None,
+        "sum_of_arrival_times": sum(arrivals) if solved else None,
+        "robots": robots,
+        "order": {"planned": fleet.order, "attempts": fleet.attempts},
+        "roadmaps": fleet.roadmaps,
+        "timing": {k: round(v, 4) for k, v in fleet.timing.items()},
+        "settings": {
+            "samples": p.samples, "min_edges": p.min_edges, "dilation": p.dilation, "margin": p.margin,
+            "step": scenario.time.step, "horizon": scenario.time.horizon, "seed": p.seed,
+        },
+    }
+
+
+def write_atomic(path, data: bytes) -> None:
+    """Write a file whole or not at all: a temporary file beside it, then a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path, doc: dict) -> None:
+    """Write a JSON document atomically, UTF-8, with a final newline."""
+    write_atomic(path, (json.dumps(doc, indent=1, ensure_ascii=False, allow_nan=False) + "\n").encode("utf-8"))

@@ -1,0 +1,318 @@
+"""PRM roadmap over (x, y) or (x, y, theta), built against the static world, and its cache.
+
+Sampling: ``UNIFORM_SHARE`` of the nodes are drawn uniformly over the floor;
+the rest by Gaussian sampling near obstacles (a pair of poses at a
+footprint-sized distance, keeping the valid one when its partner is invalid),
+so narrow passages get nodes. Connection: each node is joined to its nearest
+neighbours, in a metric that weights rotation by the footprint's
+circumradius, until it has ``min_edges`` valid edges or its candidates run
+out. Query poses (start, goal, stops) are attached with more neighbours and
+never change the cached roadmap.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import warnings
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .collision import StaticWorld, angle_delta
+from .geometry import circumradius
+
+__all__ = ["Roadmap", "QueryGraph", "build_roadmap", "roadmap_key", "RoadmapCache", "CACHE_FORMAT"]
+
+CACHE_FORMAT = "swarmplan-roadmap/1"
+UNIFORM_SHARE = 0.7
+QUERY_NEIGHBOURS = 4  # query poses try this many times min_edges candidates
+_MAX_ROUNDS = 6
+
+
+@dataclass(frozen=True)
+class Roadmap:
+    """A static roadmap: node poses and undirected edges (``i < j``)."""
+
+    nodes: np.ndarray  # (n, 3) x, y, theta_deg
+    edges: np.ndarray  # (m, 2) int
+    key: str
+    rotation: bool
+    radius: float  # footprint circumradius used for the rotation metric
+
+    def to_networkx(self, speed: float = 1.0, turn_rate: float = 90.0):
+        """The roadmap as a ``networkx.Graph`` with ``pose`` node and ``time`` edge attributes."""
+        import networkx as nx
+
+        g = nx.Graph()
+        for i, p in enumerate(self.nodes):
+            g.add_node(i, pose=tuple(float(v) for v in p))
+        times = edge_times(self.nodes, self.edges, speed, turn_rate)
+        for (i, j), t in zip(self.edges.tolist(), times.tolist()):
+            g.add_edge(i, j, time=t)
+        return g
+
+
+def edge_times(nodes, edges, speed: float, turn_rate: float) -> np.ndarray:
+    """Travel time of each edge: ``max(distance / speed, |dtheta| / turn_rate)``."""
+    a, b = nodes[edges[:, 0]], nodes[edges[:, 1]]
+    dist = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
+    turn = np.abs(angle_delta(a[:, 2], b[:, 2]))
+    return np.maximum(dist / speed, turn / turn_rate)
+
+
+def roadmap_key(payload: dict) -> str:
+    """Hash of everything a roadmap depends on (a JSON-able mapping)."""
+    blob = json.dumps({"format": CACHE_FORMAT, **payload}, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def _metric_coords(poses: np.ndarray, radius: float, rotation: bool) -> np.ndarray:
+    if not rotation:
+        return poses[:, :2]
+    th = np.mod(np.radians(poses[:, 2]), 2 * np.pi) * radius
+    return np.column_stack([poses[:, :2], th])
+
+
+def _tree(poses, radius, rotation) -> cKDTree:
+    coords = _metric_coords(poses, radius, rotation)
+    if not rotation:
+        return cKDTree(coords)
+    big = float(np.max(np.abs(coords[:, :2]))) * 4 + 10.0
+    return cKDTree(coords, boxsize=[big, big, 2 * np.pi * radius])
+
+
+def _sample(world: StaticWorld, verts, rng, count: int, rotation: bool, heading: float) -> np.ndarray:
+    """Draw ``count`` valid poses (fewer if the free space is too small to find them)."""
+    radius = circumradius(verts)
+    want_gauss = int(round(count * (1.0 - UNIFORM_SHARE))) if len(world.dilated) else 0
+    want_uniform = count - want_gauss
+
+    def uniform(n):
+        th = rng.uniform(-180.0, 180.0, n) if rotation else np.full(n, heading)
+        return np.column_stack([rng.uniform(0, world.width, n), rng.uniform(0, world.height, n), th])
+
+    found_u, found_g = [], []
+    have_u = have_g = 0
+    for _ in range(200):
+        if have_u >= want_uniform and have_g >= want_gauss:
+            break
+        batch = max(2 * count, 256)
+        if have_u < want_uniform:
+            p = uniform(batch)
+            p = p[world.poses_valid(verts, p)]
+            found_u.append(p)
+            have_u += len(p)
+        if have_g < want_gauss:
+            p1 = uniform(batch)
+            p2 = p1.copy()
+            p2[:, :2] += rng.normal(0.0, radius, (batch, 2))
+            if rotation:
+                p2[:, 2] = np.mod(p2[:, 2] + rng.normal(0.0, 30.0, batch) + 180.0, 360.0) - 180.0
+            v1, v2 = world.poses_valid(verts, p1), world.poses_valid(verts, p2)
+            p = np.concatenate([p1[v1 & ~v2], p2[v2 & ~v1]])
+            found_g.append(p)
+            have_g += len(p)
+    u = np.concatenate(found_u)[:want_uniform] if found_u else np.zeros((0, 3))
+    g = np.concatenate(found_g)[:want_gauss] if found_g else np.zeros((0, 3))
+    if len(g) < want_gauss:  # top up the share with uniform nodes
+        extra = np.concatenate(found_u)[want_uniform:want_uniform + want_gauss - len(g)] if found_u else np.zeros((0, 3))
+        g = np.concatenate([g, extra])
+    return np.concatenate([u, g])
+
+
+def _connect(world, verts, nodes, tree_nodes, radius, rotation, query_idx, k_min, planner, max_edge, k_start):
+    """Edges from the nodes ``query_idx`` to their nearest valid neighbours among ``tree_nodes``.
+
+    Returns an array of pairs ``(query node, tree node)`` of valid motions.
+    """
+    tree = _tree(tree_nodes, radius, rotation)
+    coords = _metric_coords(nodes[query_idx], radius, rotation)
+    n_tree = len(tree_nodes)
+    found = []
+    degree = np.zeros(len(query_idx), dtype=int)
+    checked = 0
+    k = k_start
+    pending = np.arange(len(query_idx))
+    for _ in range(_MAX_ROUNDS):
+        kk = min(k + 1, n_tree)
+        if kk <= checked or len(pending) == 0:
+            break
+        dist, nbr = tree.query(coords[pending], k=list(range(checked + 1, kk + 1)))
+        q = np.repeat(query_idx[pending], nbr.shape[1])
+        t = nbr.ravel()
+        live = (t < n_tree) & np.isfinite(dist.ravel())
+        a_pose, b_pose = nodes[q], tree_nodes[np.minimum(t, n_tree - 1)]
+        live &= ~np.all(np.isclose(a_pose, b_pose), axis=1)
+        if max_edge is not None:
+            live &= np.hypot(b_pose[:, 0] - a_pose[:, 0], b_pose[:, 1] - a_pose[:, 1]) <= max_edge
+        q, t = q[live], t[live]
+        owner = np.repeat(pending, nbr.shape[1])[live]
+        ok = world.motions_valid(
+            verts, nodes[q], tree_nodes[t], planner.resolution.translation, planner.resolution.rotation
+        )
+        found.append(np.column_stack([q[ok], t[ok]]))
+        np.add.at(degree, owner[ok], 1)
+        checked = kk
+        pending = pending[degree[pending] < k_min]
+        k *= 2
+    return np.concatenate(found) if found else np.zeros((0, 2), dtype=int)
+
+
+def build_roadmap(world: StaticWorld, verts: np.ndarray, planner, *, rotation: bool, heading: float, key: str) -> Roadmap:
+    """Build the PRM roadmap of one footprint.
+
+    Parameters
+    ----------
+    world : StaticWorld
+        Floor and dilated static obstacles.
+    verts : numpy.ndarray
+        ``(N, 2)`` body-frame footprint.
+    planner : scenario.Planner
+        ``samples``, ``min_edges``, ``max_edge``, ``resolution`` and ``seed`` are used.
+    rotation : bool
+        Sample headings too; else every node has heading ``heading``.
+    heading : float
+        Fixed heading (deg) when ``rotation`` is false.
+    key : str
+        Cache key recorded in the roadmap.
+    """
+    rng = np.random.default_rng(planner.seed)
+    radius = circumradius(verts)
+    nodes = _sample(world, verts, rng, planner.samples, rotation, heading)
+    if len(nodes) < 2:
+        return Roadmap(nodes, np.zeros((0, 2), dtype=int), key, rotation, radius)
+    pairs = _connect(
+        world, verts, nodes, nodes, radius, rotation, np.arange(len(nodes)),
+        planner.min_edges, planner, planner.max_edge, planner.min_edges,
+    )
+    edges = np.unique(np.sort(pairs, axis=1), axis=0) if len(pairs) else np.zeros((0, 2), dtype=int)
+    return Roadmap(nodes, edges.astype(np.int64), key, rotation, radius)
+
+
+@dataclass(frozen=True)
+class QueryGraph:
+    """A roadmap with query poses attached, as CSR adjacency (both directions)."""
+
+    nodes: np.ndarray  # (n + q, 3)
+    edges: np.ndarray  # (m', 2) undirected
+    query_nodes: np.ndarray  # index of each query pose
+    indptr: np.ndarray
+    indices: np.ndarray  # neighbour node
+    edge_of: np.ndarray  # undirected edge id of each CSR entry
+
+
+def attach(roadmap: Roadmap, world: StaticWorld, verts, planner, poses) -> QueryGraph:
+    """Attach query poses (start, goal, stops) to a copy of the roadmap.
+
+    Each pose is joined to its nearest valid roadmap nodes (``QUERY_NEIGHBOURS``
+    times ``min_edges`` of them at first, more while fewer are valid) and to
+    the other query poses it can reach directly.
+    """
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    n = len(roadmap.nodes)
+    nodes = np.concatenate([roadmap.nodes, poses]) if n else poses.copy()
+    qidx = np.arange(n, n + len(poses))
+    parts = [roadmap.edges]
+    if n:
+        pairs = _connect(
+            world, verts, nodes, roadmap.nodes, roadmap.radius, roadmap.rotation, qidx,
+            planner.min_edges, planner, planner.max_edge, QUERY_NEIGHBOURS * planner.min_edges,
+        )
+        parts.append(pairs)
+    if len(poses) > 1:
+        ii, jj = np.triu_indices(len(poses), 1)
+        a, b = poses[ii], poses[jj]
+        keep = ~np.all(np.isclose(a, b), axis=1)
+        if planner.max_edge is not None:
+            keep &= np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) <= planner.max_edge
+        ok = np.zeros(len(ii), dtype=bool)
+        ok[keep] = world.motions_valid(verts, a[keep], b[keep], planner.resolution.translation, planner.resolution.rotation)
+        parts.append(np.column_stack([qidx[ii[ok]], qidx[jj[ok]]]))
+    edges = np.concatenate(parts).astype(np.int64)
+    edges = np.unique(np.sort(edges, axis=1), axis=0) if len(edges) else np.zeros((0, 2), dtype=np.int64)
+    # identical query poses share one node
+    for k in range(1, len(poses)):
+        same = np.flatnonzero(np.all(np.isclose(poses[:k], poses[k]), axis=1))
+        if len(same):
+            qidx[k] = qidx[same[0]]
+    src = np.concatenate([edges[:, 0], edges[:, 1]])
+    dst = np.concatenate([edges[:, 1], edges[:, 0]])
+    eid = np.concatenate([np.arange(len(edges)), np.arange(len(edges))])
+    order = np.lexsort((dst, src))
+    indptr = np.searchsorted(src[order], np.arange(len(nodes) + 1))
+    return QueryGraph(nodes, edges, qidx, indptr, dst[order], eid[order])
+
+
+class RoadmapCache:
+    """Roadmaps stored one file per key in a folder; corrupt files are rebuilt with a warning."""
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+
+    def path(self, key: str) -> Path:
+        return self.folder / f"{key}.npz"
+
+    @staticmethod
+    def _checksum(nodes, edges) -> str:
+        h = hashlib.sha256()
+        h.update(np.ascontiguousarray(nodes, dtype="<f8").tobytes())
+        h.update(np.ascontiguousarray(edges, dtype="<i8").tobytes())
+        return h.hexdigest()
+
+    def load(self, key: str) -> Roadmap | None:
+        """The cached roadmap for ``key``, or None when absent or unusable (warned)."""
+        path = self.path(key)
+        if not path.exists():
+            return None
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                meta = json.loads(str(data["meta"]))
+                nodes = np.array(data["nodes"], dtype=float)
+                edges = np.array(data["edges"], dtype=np.int64)
+            problem = None
+            if meta.get("format") != CACHE_FORMAT:
+                problem = f"format {meta.get('format')!r}, expected {CACHE_FORMAT!r}"
+            elif meta.get("key") != key:
+                problem = "its key does not match its name"
+            elif meta.get("checksum") != self._checksum(nodes, edges):
+                problem = "checksum mismatch"
+            elif nodes.ndim != 2 or nodes.shape[1] != 3 or edges.ndim != 2 or edges.shape[1] != 2:
+                problem = "arrays of the wrong shape"
+            elif len(edges) and (edges.min() < 0 or edges.max() >= len(nodes)):
+                problem = "edges name missing nodes"
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+            problem = f"unreadable ({type(exc).__name__})"
+        if problem:
+            warnings.warn(f"roadmap cache {path}: {problem}; rebuilding", RuntimeWarning, stacklevel=2)
+            return None
+        return Roadmap(nodes, edges, key, bool(meta["rotation"]), float(meta["radius"]))
+
+    def save(self, roadmap: Roadmap) -> Path:
+        """Write atomically (temporary file in the same folder, then rename)."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        meta = {
+            "format": CACHE_FORMAT,
+            "key": roadmap.key,
+            "rotation": roadmap.rotation,
+            "radius": roadmap.radius,
+            "checksum": self._checksum(roadmap.nodes, roadmap.edges),
+        }
+        path = self.path(roadmap.key)
+        fd, tmp = tempfile.mkstemp(prefix=f".{roadmap.key}.", suffix=".tmp", dir=self.folder)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, nodes=roadmap.nodes, edges=roadmap.edges, meta=np.array(json.dumps(meta)))
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        return path

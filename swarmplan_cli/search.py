@@ -1,0 +1,196 @@
+"""Safe Interval Path Planning (Phillips & Likhachev, 2011) over a roadmap.
+
+The search knows graphs, intervals and times only: CSR adjacency with a
+travel time per entry, the safe intervals of every node, and a function that
+gives the forbidden departure times of an edge traversal. States are
+``(node, safe interval)``; each keeps its earliest arrival, which dominates
+every later arrival in the same interval because waiting is free and safe
+there. With a consistent heuristic the first goal state popped in an interval
+that stays safe for ever is time-optimal on the roadmap.
+"""
+
+from __future__ import annotations
+
+import heapq
+from bisect import bisect_right
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure"]
+
+INF = float("inf")
+
+
+def earliest_departure(t: float, lo: np.ndarray, hi: np.ndarray) -> float:
+    """Earliest time >= t outside the closed, sorted, disjoint intervals ``[lo, hi]`` (end points are free)."""
+    k = bisect_right(lo, t) - 1 if len(lo) else -1
+    if k >= 0 and t < hi[k]:
+        return float(hi[k])
+    return t
+
+
+@dataclass
+class SearchProblem:
+    """One query.
+
+    Attributes
+    ----------
+    indptr, indices, edge_of : numpy.ndarray
+        CSR adjacency: the neighbours of ``u`` are ``indices[indptr[u]:indptr[u+1]]``,
+        ``edge_of`` the undirected edge id of each entry.
+    edge_time : numpy.ndarray
+        Travel time of each undirected edge.
+    edge_tail : numpy.ndarray
+        First node of each undirected edge (a traversal from it is "forward").
+    iv_ptr, iv_lo, iv_hi : numpy.ndarray
+        Safe intervals of each node, CSR.
+    unsafe_departures : callable
+        ``(edge, forward, t_lo, t_hi) -> (lo, hi)`` forbidden departure times,
+        exact for departures within ``[t_lo, t_hi]``.
+    heuristic : numpy.ndarray
+        Lower bound on the time from each node to the goal (consistent).
+    start, goal : int
+    release : float
+        Earliest departure from the start.
+    horizon : float
+        Arrivals later than this are not considered.
+    """
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    edge_of: np.ndarray
+    edge_time: np.ndarray
+    edge_tail: np.ndarray
+    iv_ptr: np.ndarray
+    iv_lo: np.ndarray
+    iv_hi: np.ndarray
+    unsafe_departures: Callable
+    heuristic: np.ndarray
+    start: int
+    goal: int
+    release: float = 0.0
+    horizon: float = INF
+    start_time: float = 0.0
+
+
+@dataclass
+class SearchResult:
+    """Outcome of a search: ``steps`` are ``(node, arrival, departure)``; the last departure is None."""
+
+    solved: bool
+    arrival: float | None
+    steps: list = field(default_factory=list)
+    reason: str | None = None
+    expansions: int = 0
+    generated: int = 0
+    pruned: bool = False  # some move was cut by the horizon: a later horizon might succeed
+
+
+def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
+    """Time-optimal path from ``p.start`` to ``p.goal`` on the roadmap, or the reason there is none."""
+    indptr, indices, edge_of = p.indptr, p.indices, p.edge_of
+    iv_ptr, iv_lo, iv_hi = p.iv_ptr, p.iv_lo.tolist(), p.iv_hi.tolist()
+    edge_time, edge_tail, h = p.edge_time.tolist(), p.edge_tail.tolist(), p.heuristic.tolist()
+    iv_start = iv_ptr.tolist()
+
+    t0 = p.start_time
+    s_first = iv_start[p.start]
+    s_iv = None
+    for k in range(s_first, iv_start[p.start + 1]):
+        if iv_lo[k] <= t0 <= iv_hi[k]:
+            s_iv = k
+            break
+    if s_iv is None:
+        return SearchResult(False, None, reason=f"the start is not free of moving bodies at t={t0:g}")
+    if iv_hi[s_iv] < p.release:
+        return SearchResult(
+            False, None, reason=f"the start is reached by a moving body at t={iv_hi[s_iv]:.2f}, before the release"
+        )
+    goal_last = iv_start[p.goal + 1] - 1
+    if goal_last < iv_start[p.goal] or iv_hi[goal_last] != INF:
+        return SearchResult(False, None, reason="the goal is not free for good before the horizon")
+
+    g = {s_iv: t0}
+    parent: dict[int, tuple[int, float]] = {s_iv: (-1, t0)}
+    closed = set()
+    depart_floor = max(p.release, t0)
+    heap = [(t0 + h[p.start], t0, s_iv, p.start)]
+    expansions = generated = 0
+    horizon = p.horizon
+    pruned = False
+    while heap:
+        f, gu, si, u = heapq.heappop(heap)
+        if si in closed or gu > g.get(si, INF):
+            continue
+        closed.add(si)
+        expansions += 1
+        if si == goal_last:
+            return SearchResult(True, gu, _steps(parent, si, g, indices, iv_start), None, expansions, generated)
+        if expansions > max_expansions:
+            return SearchResult(False, None, reason=f"search stopped after {max_expansions} expansions",
+                                expansions=expansions, generated=generated)
+        hi_u = iv_hi[si]
+        leave = max(gu, depart_floor) if u == p.start else gu
+        for k in range(indptr[u], indptr[u + 1]):
+            v = int(indices[k])
+            e = int(edge_of[k])
+            tau = edge_time[e]
+            if leave + tau > horizon:
+                pruned = True
+                continue
+            ulo, uhi = p.unsafe_departures(e, edge_tail[e] == u, leave, min(hi_u, horizon - tau))
+            for sj in range(iv_start[v], iv_start[v + 1]):
+                lo_v, hi_v = iv_lo[sj], iv_hi[sj]
+                if hi_v < leave + tau:
+                    continue
+                if lo_v > hi_u + tau:
+                    break
+                first = max(leave, lo_v - tau)
+                last = min(hi_u, hi_v - tau)
+                t = first
+                # skip forbidden departures; each jump lands on an end point, which is allowed
+                while t <= last:
+                    nt = earliest_departure(t, ulo, uhi)
+                    if nt == t:
+                        break
+                    t = nt
+                if t > last:
+                    continue
+                arrive = t + tau
+                if arrive > horizon:
+                    pruned = True
+                    continue
+                if sj in closed:
+                    continue
+                if arrive < g.get(sj, INF):
+                    g[sj] = arrive
+                    parent[sj] = (si, t)
+                    generated += 1
+                    heapq.heappush(heap, (arrive + h[v], arrive, sj, v))
+    return SearchResult(False, None, reason="no collision-free path on the roadmap before the horizon",
+                        expansions=expansions, generated=generated, pruned=pruned)
+
+
+def _steps(parent, si, g, indices, iv_start):
+    node_of = {}
+
+    def node(state):
+        if state not in node_of:
+            node_of[state] = bisect_right(iv_start, state) - 1
+        return node_of[state]
+
+    chain = []
+    cur = si
+    while cur != -1:
+        prev, dep = parent[cur]
+        chain.append((cur, dep))
+        cur = prev
+    chain.reverse()
+    steps = []
+    for k, (state, _dep) in enumerate(chain):
+        arrive = g[state]
+        depart = chain[k + 1][1] if k + 1 < len(chain) else None
+        steps.append((node(state), arrive, depart))
+    return steps
