@@ -27,7 +27,7 @@ dynamic_obstacles:
   - name: cart
     shape: {rectangle: {width: 0.9, height: 0.3}}
     motion:
-      circle: {center: [5.0, 5.0], radius: 1.0, period: 12.0, phase: -90}
+      circle: {center: [5.0, 5.0], radius: 1.0, period: 12.0, phase: 120}
 robots:
   - name: amr1
     shape: {regular: {sides: 8, radius: 0.5}}

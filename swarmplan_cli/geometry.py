@@ -90,6 +90,9 @@ def polygon_problem(verts: np.ndarray) -> str | None:
         return "needs at least 3 points"
     if len(np.unique(verts, axis=0)) != len(verts):
         return "repeats a point"
+    centred = verts - verts.mean(axis=0)
+    if np.linalg.matrix_rank(centred, tol=1e-12 * max(1.0, float(np.abs(centred).max()))) < 2:
+        return "has zero area"
     poly = shapely.Polygon(verts)
     if not poly.is_valid:
         return "crosses itself"

@@ -10,7 +10,7 @@ import numpy as np
 from .collision import StaticWorld, angle_delta
 from .intervals import EdgeSafety, NodeIntervals, ObstacleSet, node_intervals
 from .roadmap import Roadmap, attach, edge_times
-from .search import SearchProblem, sipp
+from .search import SearchProblem, SearchResult, connected, sipp
 
 __all__ = ["RobotPlan", "plan_robot", "trajectory_rows"]
 
@@ -72,6 +72,10 @@ def plan_robot(robot, verts, roadmap: Roadmap, world: StaticWorld, obstacles: Ob
     # then only look at moving bodies in the times that matter.
     cap = min(horizon, robot.release + 2.0 * float(heuristic[s_node]) + 10.0)
     while True:
+        if not connected(qg.indptr, qg.indices, s_node, g_node):
+            result = SearchResult(False, None, reason="start and goal are not connected on the roadmap "
+                                  "(no path even without moving obstacles)")
+            break
         problem = SearchProblem(
             qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo, ivs.hi,
             edges.unsafe, heuristic, s_node, g_node, release=robot.release, horizon=cap,

@@ -51,6 +51,8 @@ NAME_PATTERN = r"^[a-z0-9][a-z0-9_-]*$"
 MAX_FILE_BYTES = 4 * 1024 * 1024
 #: How many nodes YAML aliases may add to a document beyond those written out.
 MAX_ALIAS_NODES = 100_000
+#: Most YAML nodes (mappings, lists, scalars, counted with aliases expanded) in one file.
+MAX_NODES = 250_000
 #: Size limits that keep a hostile file from exhausting memory.
 MAX_SAMPLES = 200_000
 MAX_MIN_EDGES = 1_000
@@ -104,27 +106,35 @@ def _kind(value: Any) -> str:
 def _number(value: Any) -> Any:
     """Refuse text where a number is wanted (pydantic's lax mode would parse it)."""
     if isinstance(value, str):
-        hint = ""
         try:
-            float(value)
-            hint = "; remove the quotes"
+            hint = "; remove the quotes" if math.isfinite(float(value)) else ""
         except ValueError:
-            pass
-        raise PydanticCustomError("number_text", "must be a number, not text (got {got}{hint})", {"got": _short(value), "hint": hint})
+            hint = ""
+        raise PydanticCustomError(
+            "number_text", "must be a number, not text (got {got}{hint})", {"got": _short(value), "hint": hint}
+        )
     return value
 
 
 def _boolean(value: Any) -> Any:
     """Refuse text where true or false is wanted."""
     if isinstance(value, str):
-        raise PydanticCustomError("bool_text", "must be true or false, not text (got {got})", {"got": _short(value)})
+        raise PydanticCustomError(
+            "bool_text", "must be true or false, not text (got {got})", {"got": _short(value)}
+        )
     return value
+
+
+def _count_of(value: Any) -> str:
+    if isinstance(value, (list, tuple)):
+        return "1 number" if len(value) == 1 else f"{len(value)} numbers"
+    return _kind(value)
 
 
 def _pose_with_heading(value: Any) -> Any:
     """Accept ``[x, y]`` for ``[x, y, 0]``; anything but a 2- or 3-list is an error."""
     if not isinstance(value, (list, tuple)) or len(value) not in (2, 3):
-        got = f"{len(value)} numbers" if isinstance(value, (list, tuple)) else _kind(value)
+        got = _count_of(value)
         raise PydanticCustomError("pose_shape", "must be [x, y] or [x, y, theta] (got {got})", {"got": got})
     return [*value, 0.0] if len(value) == 2 else value
 
@@ -132,7 +142,7 @@ def _pose_with_heading(value: Any) -> Any:
 def _point(value: Any) -> Any:
     """A point is exactly ``[x, y]``."""
     if not isinstance(value, (list, tuple)) or len(value) != 2:
-        got = f"{len(value)} numbers" if isinstance(value, (list, tuple)) else _kind(value)
+        got = _count_of(value)
         raise PydanticCustomError("point_shape", "must be [x, y] (got {got})", {"got": got})
     return value
 
@@ -260,14 +270,14 @@ class Regular(_Model):
 
 
 class Circle(_Model):
-    """Regular polygon of ``points`` vertices circumscribing the circle."""
+    """Regular polygon of `points` vertices circumscribing the circle."""
 
     radius: Positive
     points: _Vertices = 16
 
 
 class Ellipse(_Model):
-    """Polygon of ``points`` vertices circumscribing the ellipse (width along body x)."""
+    """Polygon of `points` vertices circumscribing the ellipse (width along body x)."""
 
     width: Positive
     height: Positive
@@ -318,7 +328,7 @@ class CircleMotion(_Model):
 
 
 class Motion(_Model):
-    """Exactly one of ``waypoints`` (optionally with ``repeat``) or ``circle``."""
+    """Exactly one of `waypoints` (optionally with `repeat`) or `circle`."""
 
     waypoints: Annotated[list[Waypoint], Field(min_length=1, max_length=100_000)] | None = Field(
         None, description="Poses over time, held before the first and after the last."
@@ -391,7 +401,7 @@ class Robot(_Model):
 
 
 class Expect(_Model):
-    """What a regression run expects; read by ``swarmplan check`` only."""
+    """What a regression run expects; read by `swarmplan check` only."""
 
     solved: Bool | None = Field(None, description="false: the scenario must be reported unsolvable.")
     arrival: dict[str, NonNegative] = Field({}, description="Arrival time (s) per robot name.")
@@ -403,7 +413,7 @@ class Scenario(_Model):
 
     version: Annotated[Literal[1], BeforeValidator(_version)] = Field(description="Format version; always 1.")
     name: Name = Field(description="[a-z0-9][a-z0-9_-]*; names the output folder.")
-    description: str = ""
+    description: str = Field("", description="Free text.")
     floor: Floor
     time: Time = Time()
     planner: Planner = Planner()
@@ -441,10 +451,10 @@ class ScenarioError(Exception):
         self.place = place
         self.message = message
         parts = [self.file] + ([place] if place else []) + [message]
-        super().__init__(" ".join(": ".join(parts).split("\n")))
+        super().__init__(re.sub(r"[\r\n]+", " ", ": ".join(parts)))
 
-    def __str__(self) -> str:
-        return self.args[0]
+    def __reduce__(self):
+        return type(self), (self.file, self.place, self.message)
 
 
 class _Invalid(Exception):
@@ -461,14 +471,78 @@ class _Invalid(Exception):
 # --------------------------------------------------------------------------
 
 _BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+# libyaml's loader composes in C; the Python composer put first takes over
+# composition, on top of libyaml's fast events. SafeLoader has it already.
+_BASES = (_BaseLoader,) if issubclass(_BaseLoader, yaml.composer.Composer) else (yaml.composer.Composer, _BaseLoader)
 
 
-class _Loader(_BaseLoader):
-    """Safe loader that also reads YAML 1.2 floats like ``1e3`` and ``1.5e-3`` as numbers.
+class _Loader(*_BASES):
+    """Safe loader (libyaml's parser when available) with a composer that keeps count.
 
+    The composer counts every node it builds and, for each alias use, the
+    size of the value the alias stands for, so the size of the fully expanded
+    document is known while composing. It stops as soon as aliases add more
+    than :data:`MAX_ALIAS_NODES` nodes or the document exceeds
+    :data:`MAX_NODES` nodes: a "billion laughs" file fails after composing a
+    few hundred nodes. It also refuses aliases to a value that contains them
+    and duplicate keys in a mapping.
+
+    It also reads YAML 1.2 floats such as ``1e3`` and ``1.5e-3`` as numbers:
     PyYAML follows YAML 1.1, where an exponent without a dot or sign makes
-    text; editors (YAML 1.2) show those as numbers, so we agree with them.
+    text, while editors (YAML 1.2) show them as numbers.
     """
+
+    def __init__(self, stream: str):
+        _BaseLoader.__init__(self, stream)
+        yaml.composer.Composer.__init__(self)
+        self._nodes = 0
+        self._alias_nodes = 0
+        self._sizes: dict[int, int] = {}
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            target = self.anchors.get(event.anchor)
+            if target is not None:
+                size = self._sizes.get(id(target))
+                if size is None:
+                    raise yaml.composer.ComposerError(
+                        None, None, "an alias refers to a value that contains it", event.start_mark
+                    )
+                self._alias_nodes += size
+                self._count(size, event.start_mark)
+            return super().compose_node(parent, index)
+        before = self._nodes
+        self._count(1, event.start_mark)
+        node = super().compose_node(parent, index)
+        if event.anchor is not None:
+            self._sizes[id(node)] = self._nodes - before
+        if isinstance(node, yaml.MappingNode):
+            _no_duplicate_keys(node)
+        return node
+
+    def _count(self, added: int, mark) -> None:
+        self._nodes += added
+        if self._alias_nodes > MAX_ALIAS_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"aliases expand past {MAX_ALIAS_NODES} nodes; refusing to expand them", mark
+            )
+        if self._nodes > MAX_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"more than {MAX_NODES} values in one file; this is the supported limit", mark
+            )
+
+
+def _no_duplicate_keys(node: yaml.MappingNode) -> None:
+    seen: dict[tuple[str, str], yaml.Node] = {}
+    for key, _ in node.value:
+        if isinstance(key, yaml.ScalarNode):
+            first = seen.setdefault((key.tag, key.value), key)
+            if first is not key:
+                raise yaml.composer.ComposerError(
+                    None, None, f"duplicate key {key.value!r} (first at line {first.start_mark.line + 1})",
+                    key.start_mark,
+                )
 
 
 _Loader.add_implicit_resolver(
@@ -479,6 +553,9 @@ _Loader.add_implicit_resolver(
 
 # Characters YAML does not allow in a stream (as PyYAML's reader defines them).
 _NON_PRINTABLE = re.compile("[^\x09\x0a\x0d\x20-\x7e\x85\xa0-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+
+
+_LIMIT_TEXT = f"{MAX_FILE_BYTES / 2**20:g} MiB limit for scenario files"
 
 
 def _line_col(text: str, index: int) -> str:
@@ -494,7 +571,6 @@ def _mark(mark) -> str:
 def _read_text(path: Path) -> str:
     """The file's text, refusing what is not a readable UTF-8 file of at most 4 MiB."""
     source = str(path)
-    limit = f"scenario files are limited to {MAX_FILE_BYTES // (1024 * 1024)} MiB"
     try:
         info = path.stat()
     except FileNotFoundError:
@@ -504,7 +580,7 @@ def _read_text(path: Path) -> str:
     if stat.S_ISDIR(info.st_mode):
         raise ScenarioError(source, None, "is a directory, not a scenario file")
     if stat.S_ISREG(info.st_mode) and info.st_size > MAX_FILE_BYTES:
-        raise ScenarioError(source, None, f"file is {info.st_size / (1024 * 1024):.1f} MiB; {limit}")
+        raise ScenarioError(source, None, f"file is {info.st_size / 2**20:.1f} MiB, over the {_LIMIT_TEXT}")
     try:
         with open(path, "rb") as handle:
             data = handle.read(MAX_FILE_BYTES + 1)
@@ -513,7 +589,7 @@ def _read_text(path: Path) -> str:
     except OSError as exc:
         raise ScenarioError(source, None, f"cannot read the file ({exc.strerror or exc})") from None
     if len(data) > MAX_FILE_BYTES:
-        raise ScenarioError(source, None, f"file is larger than 4 MiB; {limit}")
+        raise ScenarioError(source, None, f"file is larger than the {_LIMIT_TEXT}")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -521,83 +597,10 @@ def _read_text(path: Path) -> str:
         raise ScenarioError(
             source,
             None,
-            f"not UTF-8 text: byte 0x{data[exc.start]:02x} at offset {exc.start} (line {line}); save the file as UTF-8",
+            f"not UTF-8 text: byte 0x{data[exc.start]:02x} at offset {exc.start} (line {line});"
+            " save the file as UTF-8",
         ) from None
     return text
-
-
-def _check_nodes(root: yaml.Node, source: str) -> None:
-    """Refuse recursive aliases, alias expansion past :data:`MAX_ALIAS_NODES`, and duplicate keys.
-
-    The composed graph shares one node per anchor, so it stays small however
-    much the aliases expand. The expanded size (every alias use counted with
-    its whole subtree) is computed on the shared graph with memoization, in
-    time proportional to the composed nodes.
-    """
-    # Pass 1: distinct nodes, iteratively (nesting may be deep).
-    distinct: dict[int, yaml.Node] = {}
-    stack = [root]
-    while stack:
-        node = stack.pop()
-        if id(node) in distinct:
-            continue
-        distinct[id(node)] = node
-        stack.extend(_children(node))
-        if isinstance(node, yaml.MappingNode):
-            _no_duplicate_keys(node, source)
-    bound = len(distinct) + MAX_ALIAS_NODES
-
-    # Pass 2: expanded size, post-order; a node met again while open is a cycle.
-    size: dict[int, int] = {}
-    open_: set[int] = set()
-    stack2: list[tuple[yaml.Node, bool]] = [(root, False)]
-    while stack2:
-        node, done = stack2.pop()
-        key = id(node)
-        if done:
-            open_.discard(key)
-            total = 1 + sum(size[id(c)] for c in _children(node))
-            if total > bound:
-                raise ScenarioError(
-                    source,
-                    _mark(node.start_mark),
-                    f"aliases expand this value past {MAX_ALIAS_NODES} extra nodes; refusing to expand it",
-                )
-            size[key] = total
-            continue
-        if key in size:
-            continue
-        if key in open_:
-            raise ScenarioError(source, _mark(node.start_mark), "an alias refers to a value that contains it")
-        open_.add(key)
-        stack2.append((node, True))
-        for child in _children(node):
-            if id(child) in open_:
-                raise ScenarioError(source, _mark(child.start_mark), "an alias refers to a value that contains it")
-            if id(child) not in size:
-                stack2.append((child, False))
-
-
-def _children(node: yaml.Node) -> list[yaml.Node]:
-    if isinstance(node, yaml.SequenceNode):
-        return list(node.value)
-    if isinstance(node, yaml.MappingNode):
-        return [n for pair in node.value for n in pair]
-    return []
-
-
-def _no_duplicate_keys(node: yaml.MappingNode, source: str) -> None:
-    seen: dict[tuple[str, str], yaml.Node] = {}
-    for key, _ in node.value:
-        if not isinstance(key, yaml.ScalarNode):
-            continue
-        first = seen.setdefault((key.tag, key.value), key)
-        if first is not key:
-            raise ScenarioError(
-                source,
-                _mark(key.start_mark),
-                f"duplicate key {key.value!r} (first at line {first.start_mark.line + 1})",
-            )
 
 
 def _yaml_data(text: str, source: str) -> Any:
@@ -612,13 +615,15 @@ def _yaml_data(text: str, source: str) -> Any:
         node = loader.get_single_node()
         if node is None:
             return None
-        _check_nodes(node, source)
         return loader.construct_document(node)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or exc.context or "invalid YAML"
-        if exc.context and exc.problem and exc.context_mark is not None:
-            problem += f" ({exc.context} from line {exc.context_mark.line + 1})"
+        if exc.context and exc.problem:
+            if exc.context.startswith("while") and exc.context_mark is not None:
+                problem += f" ({exc.context} from line {exc.context_mark.line + 1})"
+            else:
+                problem = f"{exc.context}, {exc.problem}"
         raise ScenarioError(source, _mark(mark) if mark is not None else None, problem) from None
     except yaml.YAMLError as exc:
         raise ScenarioError(source, None, f"invalid YAML ({str(exc).splitlines()[0]})") from None
@@ -643,8 +648,6 @@ def _place(loc: tuple) -> str:
             out += f"[{seg}]"
         elif previous == "value" and seg in _UNION_TAGS:
             pass
-        elif seg == "[key]":
-            out += " (key)"
         else:
             out += f".{seg}" if out else str(seg)
         previous = seg
@@ -739,7 +742,7 @@ def _wanted(error: dict) -> str:
     if kind in ("too_short", "too_long"):
         words = "at least" if kind == "too_short" else "at most"
         count = ctx.get("min_length" if kind == "too_short" else "max_length")
-        note = ", the supported limit" if kind == "too_long" else ""
+        note = ", the supported limit" if kind == "too_long" and ctx.get("field_type") == "List" else ""
         noun = "item" if count == 1 else "items"
         return f"must have {words} {count} {noun}{note} (got {ctx.get('actual_length')})"
     if kind == "string_pattern_mismatch":
@@ -776,6 +779,8 @@ def _from_validation(exc: ValidationError, source: str) -> ScenarioError:
     loc = tuple(first["loc"])
     if first["type"] == "extra_forbidden":
         place_, message = _unknown_key(loc)
+    elif loc[-1:] == ("[key]",):
+        place_, message = _place(loc[:-2]), f"key {_short(loc[-2])} {_wanted(first)}"
     else:
         place_, message = _place(loc), _wanted(first)
     return ScenarioError(source, place_, message)
@@ -790,9 +795,19 @@ def _same_heading(a: float, b: float) -> bool:
     return abs((b - a + 180.0) % 360.0 - 180.0) <= 1e-9
 
 
+def _collinear(verts: np.ndarray) -> bool:
+    """All points on one line (a polygon of zero area that GEOS calls invalid)."""
+    d = verts - verts[0]
+    cross = d[:, 0, None] * d[None, :, 1] - d[:, 1, None] * d[None, :, 0]
+    scale = max(float(np.max(np.abs(d))), 1e-300) ** 2
+    return bool(np.max(np.abs(cross)) <= 1e-12 * scale)
+
+
 def _shape_ok(shape: Shape, where: str, name: str) -> np.ndarray:
     verts = shape_vertices(shape)
     problem = polygon_problem(verts)
+    if problem == "crosses itself" and _collinear(verts):
+        problem = "has zero area"
     if problem:
         raise _Invalid(where, f"the polygon of {name!r} {problem}")
     return verts
@@ -806,7 +821,10 @@ class _Floor:
         self.height = scenario.floor.height
         self.dilation = scenario.planner.dilation
         self.names = [o.name for o in scenario.static_obstacles]
-        placed = [shapely.Polygon(place(v, np.asarray(o.pose))[0]) for v, o in zip(obstacles, scenario.static_obstacles)]
+        placed = [
+            shapely.Polygon(place(verts, np.asarray(o.pose))[0])
+            for verts, o in zip(obstacles, scenario.static_obstacles)
+        ]
         grown = np.asarray(placed, dtype=object)
         if self.dilation > 0 and len(grown):
             grown = shapely.buffer(grown, self.dilation, quad_segs=8)
@@ -869,7 +887,8 @@ def _check_motion(obstacle: DynamicObstacle, where: str) -> None:
                     and _same_heading(a[2], b[2])):
                 raise _Invalid(
                     f"{where}.motion.waypoints[{len(wps) - 1}].pose",
-                    f"with repeat: true the last pose must equal the first {_short(list(a))} (got {_short(list(b))})",
+                    f"with repeat: true the last pose must equal the first {_short(list(a))}"
+                    f" (got {_short(list(b))})",
                 )
     keys = obstacle.scale or []
     for k in range(1, len(keys)):
@@ -919,7 +938,8 @@ def _check_robot(robot: Robot, where: str, floor: _Floor, horizon: float) -> Non
         floor.check(current, leg.goal, f"{where}.legs[{i}].goal", footprint)
         if leg_verts[i] is not None:
             current = leg_verts[i]
-            floor.check(current, leg.goal, f"{where}.legs[{i}].shape", f"the new footprint of {robot.name!r} at this stop")
+            new = f"the new footprint of {robot.name!r} at this stop"
+            floor.check(current, leg.goal, f"{where}.legs[{i}].shape", new)
 
 
 def _check_semantics(sc: Scenario) -> None:
@@ -929,7 +949,9 @@ def _check_semantics(sc: Scenario) -> None:
 
     def named(entity, where: str) -> None:
         if entity.name in seen:
-            raise _Invalid(f"{where}.name", f"duplicate name {entity.name!r} (already used by {seen[entity.name]})")
+            raise _Invalid(
+                f"{where}.name", f"duplicate name {entity.name!r} (already used by {seen[entity.name]})"
+            )
         seen[entity.name] = where
 
     obstacles = []
@@ -981,12 +1003,14 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
         the format, or describes something impossible (see the module doc).
     """
     if len(text) > MAX_FILE_BYTES:
-        raise ScenarioError(source, None, "text is larger than 4 MiB; scenario files are limited to 4 MiB")
+        raise ScenarioError(source, None, f"text is larger than the {_LIMIT_TEXT}")
     if text.startswith("\ufeff"):
         text = text[1:]
     data = _yaml_data(text, source)
     if data is None:
-        raise ScenarioError(source, None, "the file is empty; a scenario is a mapping with version, name, floor, robots")
+        raise ScenarioError(
+            source, None, "the file is empty; a scenario is a mapping with version, name, floor, robots"
+        )
     if not isinstance(data, dict):
         raise ScenarioError(
             source, "top level", f"must be a mapping with version, name, floor, robots (got {_kind(data)})"
@@ -1037,5 +1061,5 @@ def scenario_json_schema() -> dict:
         scenario files.
     """
     schema = Scenario.model_json_schema()
-    schema["title"] = "swarmplan scenario (format version 1)"
-    return {"$schema": SCHEMA_DIALECT, **schema}
+    schema.pop("title", None)
+    return {"$schema": SCHEMA_DIALECT, "title": "swarmplan scenario (format version 1)", **schema}

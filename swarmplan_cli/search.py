@@ -18,9 +18,20 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure"]
+__all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure", "connected"]
 
 INF = float("inf")
+
+
+def connected(indptr: np.ndarray, indices: np.ndarray, start: int, goal: int) -> bool:
+    """Whether ``goal`` can be reached from ``start`` on the graph at all (ignoring time)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    n = len(indptr) - 1
+    graph = csr_matrix((np.ones(len(indices)), indices, indptr), shape=(n, n))
+    order = breadth_first_order(graph, start, directed=False, return_predecessors=False)
+    return bool(np.any(order == goal))
 
 
 def earliest_departure(t: float, lo: np.ndarray, hi: np.ndarray) -> float:
@@ -158,7 +169,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                     t = nt
                 if t > last:
                     continue
-                arrive = t + tau
+                arrive = max(t + tau, lo_v)  # no rounding below the interval's start
                 if arrive > horizon:
                     pruned = True
                     continue

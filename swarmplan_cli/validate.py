@@ -11,8 +11,11 @@ placed here with numpy (rotation and translation of the body vertices) and
 tested with plain shapely 2 predicates on the placed polygons, so a mistake in
 the planner's own geometry cannot hide itself. Work is vectorized over time:
 every robot's footprints at all sampled instants form one shapely array, moving
-obstacles one array each, and robot-robot pairs are pre-filtered with
-circumradius sums in numpy before exact tests.
+obstacles one array each. Before exact shapely tests, pairs are sorted out in
+numpy: centres farther apart than the sum of the circumradii surely miss,
+centres closer than the sum of the inner radii (largest discs about the body
+origins inside the polygons) surely touch; samples at which a robot stands
+still share one polygon and are tested once.
 """
 
 from __future__ import annotations
@@ -81,7 +84,8 @@ class Violation:
     time : float
         First instant (s) of the reported interval.
     robot : str
-        The robot at fault (for robot pairs: the one planned later).
+        The robot at fault (for robot pairs: the one planned later, unless
+        only the earlier one was solved); ``"plan"`` for the plan's summary.
     other : str or None
         The other entity involved (obstacle or robot name), if any.
     kind : str
@@ -423,6 +427,17 @@ def _interp_rows(rows: np.ndarray, times: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(times, rows[:, 0], rows[:, c]) for c in (1, 2, 3)], axis=-1)
 
 
+def _inner_radius(verts: np.ndarray) -> float:
+    """Radius of the largest disc about the body origin inside the polygon (0 if the origin is outside).
+
+    Two bodies whose such discs overlap surely collide: a cheap sure-hit test in numpy.
+    """
+    poly = shapely.polygons(verts)
+    if not shapely.contains_xy(poly, 0.0, 0.0):
+        return 0.0
+    return float(shapely.distance(shapely.points(0.0, 0.0), shapely.get_exterior_ring(poly)))
+
+
 def _same_shape(a, b) -> bool:
     if a.area == 0 or b.area == 0:
         return False
@@ -437,15 +452,16 @@ class _Findings:
 
     def __init__(self, times: np.ndarray):
         self.times = times
-        self.collisions: dict = {}  # key -> list of (idx, geom_a, geom_b)
+        self.collisions: dict = {}  # key -> list of (idx, geoms_a, index_a, geoms_b, index_b)
         self.valued: dict = {}  # key -> list of (idx, value), value to maximise
         self.closeness: dict = {}  # key -> (limit, [(idx, distance)])
         self.violations: list[Violation] = []
         self.notes: list[Note] = []
 
-    def collision(self, kind, robot, other, idx, a, b):
+    def collision(self, kind, robot, other, idx, a, ia, b, ib):
+        """Contact at samples ``idx``; the polygons are ``a[ia]`` and ``b[ib]`` (gathered lazily)."""
         if len(idx):
-            self.collisions.setdefault((kind, robot, other), []).append((idx, a, b))
+            self.collisions.setdefault((kind, robot, other), []).append((idx, a, ia, b, ib))
 
     def valued_hit(self, kind, robot, other, idx, value, what):
         if len(idx):
@@ -487,18 +503,23 @@ class _Findings:
     def finish(self):
         for (kind, robot, other), parts in self.collisions.items():
             idx = np.concatenate([p[0] for p in parts])
-            a = np.concatenate([p[1] for p in parts])
-            b = np.concatenate([p[2] for p in parts])
+            a = np.concatenate([p[1][p[2]] if len(parts) > 1 else p[2] for p in parts])
+            b = np.concatenate([p[3][p[4]] if len(parts) > 1 else p[4] for p in parts])
+            src_a, src_b = (parts[0][1], parts[0][3]) if len(parts) == 1 else (None, None)
             idx, first = np.unique(idx, return_index=True)
             a, b = a[first], b[first]
-            verb = {"static": "touches", "dynamic": "touches", "robot": "touches"}[kind]
 
-            def describe(lo, hi, a=a, b=b, verb=verb):
-                sel = slice(lo, min(hi + 1, lo + 2000))
-                area = float(np.max(shapely.area(shapely.intersection(a[sel], b[sel]))))
+            def describe(lo, hi, a=a, b=b, src_a=src_a, src_b=src_b):
+                # overlap area at up to 16 spread instants of the run, each distinct pair once
+                sel = np.unique(np.linspace(lo, hi, min(hi - lo + 1, 16)).round().astype(int))
+                ga = a[sel] if src_a is None else src_a[a[sel]]
+                gb = b[sel] if src_b is None else src_b[b[sel]]
+                ids = np.array([(id(x), id(y)) for x, y in zip(ga, gb)])
+                keep = np.unique(ids, axis=0, return_index=True)[1]
+                area = float(np.max(shapely.area(shapely.intersection(ga[keep], gb[keep]))))
                 if area > 1e-12:
-                    return f"overlaps (area up to {area:.4g} m²)"
-                return f"{verb}"
+                    return f"overlaps (sampled overlap area up to {area:.4g} m²)"
+                return "touches"
 
             self._emit_runs(kind, robot, other, idx, describe)
 
@@ -527,10 +548,14 @@ class _Findings:
             lo, hi = runs[0]
             t_deep = float(self.times[idx[k]])
             what = "dilation margin" if kind == "dilation" else "margin"
+            where = (
+                self._span(idx, lo, hi)
+                if len(runs) == 1
+                else f"{len(runs)} intervals, {len(idx)} samples, first {self._span(idx, lo, hi)}"
+            )
             detail = (
                 f"enters the {limit:.3f} m {what}: deepest intrusion {limit - dist[k]:.4f} m"
-                f" at t={t_deep:.3f} (clearance {dist[k]:.4f} m); {len(runs)} interval(s),"
-                f" {len(idx)} samples, first {self._span(idx, lo, hi)}"
+                f" at t={t_deep:.3f} (clearance {dist[k]:.4f} m); {where}"
             )
             self.notes.append(Note(t_deep, robot, other, kind, detail))
 
@@ -590,11 +615,13 @@ def _check_rows(rp: _RobotPlan, scenario, out: _Findings) -> None:
         )
     end = max(rp.arrival, float(rows[-1, 0]))
     if end > scenario.time.horizon + TIME_TOL:
-        add(Violation(end, name, None, "horizon", f"arrives at t={end:.3f}, after the horizon {scenario.time.horizon:g}"))
+        detail = f"arrives at t={end:.3f}, after the horizon {scenario.time.horizon:g}"
+        add(Violation(end, name, None, "horizon", detail))
 
     # release: the pose must stay at the first row's until the release time
     moved = np.flatnonzero(
-        (np.hypot(rows[:, 1] - rows[0, 1], rows[:, 2] - rows[0, 2]) > POSE_TOL) | (np.abs(rows[:, 3] - rows[0, 3]) > ANGLE_TOL)
+        (np.hypot(rows[:, 1] - rows[0, 1], rows[:, 2] - rows[0, 2]) > POSE_TOL)
+        | (np.abs(rows[:, 3] - rows[0, 3]) > ANGLE_TOL)
     )
     if len(moved):
         depart = float(rows[moved[0] - 1, 0])
@@ -629,7 +656,8 @@ def _check_rows(rp: _RobotPlan, scenario, out: _Findings) -> None:
             )
         n_runs = len(_Findings._runs(idx))
         if n_runs > MAX_RUNS:
-            add(Violation(float(seg_t[idx[-1]]), name, None, "speed", f"{label}: {n_runs - MAX_RUNS} more stretch(es) not listed"))
+            detail = f"{label}: {n_runs - MAX_RUNS} more stretch(es) not listed"
+            add(Violation(float(seg_t[idx[-1]]), name, None, "speed", detail))
 
     jump = (seg_dt <= 0) & ((dist > POSE_TOL) | (turn > ANGLE_TOL))
     report(jump, "moves in zero time (rows with equal t), by up to", np.maximum(dist, turn), " m or °")
@@ -695,6 +723,15 @@ def _check_stops(rp: _RobotPlan, out: _Findings) -> list[float]:
     return switches
 
 
+def _expected_footprints(spec, switches: list) -> list:
+    """``[(from, shape)]`` the scenario prescribes, given the end times of the honoured dwells."""
+    out, shape = [], spec.shape
+    for leg, t in zip(spec.legs or [], switches):
+        shape = leg.shape if leg.shape is not None else shape
+        out.append((t, shape))
+    return out
+
+
 def _check_footprints(rp: _RobotPlan, shapes: list, which: np.ndarray, switches: list, times, out: _Findings):
     """The declared footprint must be the scenario's: the robot shape, then each stop's from the end of its dwell."""
     spec = rp.spec
@@ -721,7 +758,8 @@ def _check_summary(plan: dict, plans: list[_RobotPlan], out: _Findings) -> None:
     add = out.violations.append
     if "solved" in plan and plan["solved"] != all_solved:
         add(Violation(0.0, "plan", None, "summary",
-                      f"solved is {str(plan['solved']).lower()} but {'every' if all_solved else 'not every'} robot is solved"))
+                      f"solved is {str(plan['solved']).lower()} but"
+                      f" {'every' if all_solved else 'not every'} robot is solved"))
     arrivals = [rp.arrival for rp in plans]
     for key, value in (("makespan", max(arrivals) if all_solved else None),
                        ("sum_of_arrival_times", math.fsum(arrivals) if all_solved else None)):
@@ -730,26 +768,36 @@ def _check_summary(plan: dict, plans: list[_RobotPlan], out: _Findings) -> None:
         got = plan[key]
         if value is None:
             if got is not None:
-                add(Violation(0.0, "plan", None, "summary", f"{key} is {got:g} but should be null (a robot is unsolved)"))
+                detail = f"{key} is {got:g} but should be null (a robot is unsolved)"
+                add(Violation(0.0, "plan", None, "summary", detail))
         elif got is None or abs(got - value) > 1e-6 * (1.0 + abs(value)):
             add(Violation(0.0, "plan", None, "summary",
-                          f"{key} is {'null' if got is None else f'{got:g}'}, the robots' arrival times give {value:g}"))
+                          f"{key} is {'null' if got is None else f'{got:g}'},"
+                          f" the robots' arrival times give {value:g}"))
 
 
 # --------------------------------------------------------------------------- the checker
 
 
 def _sample_times(scenario, plans: list[_RobotPlan], dt: float) -> np.ndarray:
+    """Every ``dt`` on ``[0, horizon]`` (on to the last row if it is later and affordable), plus event times."""
     rows_t = np.concatenate([rp.rows[:, 0] for rp in plans])
-    t_end = max(float(scenario.time.horizon), float(rows_t.max()))
+    horizon = float(scenario.time.horizon)
+    budget = MAX_FOOTPRINTS // max(len(plans), 1) - len(rows_t)
+    t_end = max(horizon, float(rows_t.max()))
     n = max(int(math.ceil(t_end / dt - 1e-9)), 1)
+    if n >= budget:
+        t_end = horizon
+        n = max(int(math.ceil(t_end / dt - 1e-9)), 1)
+        if n >= budget:
+            raise ValueError(f"{n} instants x {len(plans)} robots is too many footprints to check; use a larger dt")
     parts = [np.linspace(0.0, t_end, n + 1), rows_t]
     parts += [np.array([fp[0] for fp in rp.footprints]) for rp in plans if rp.footprints]
     parts.append(np.array([rp.spec.release for rp in plans]))
     for ob in scenario.dynamic_obstacles:
         parts.append(from_spec(ob.motion, ob.scale).knots(0.0, t_end))
     t = np.unique(np.concatenate(parts))
-    return t[(t >= 0.0) & (t <= t_end)]
+    return t[t >= 0.0]
 
 
 def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport:
@@ -787,8 +835,6 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
         raise ValueError(f"dt must be a positive number, got {dt!r}")
     times = _sample_times(scenario, plans, float(dt))
     T, R = len(times), len(plans)
-    if T * R > MAX_FOOTPRINTS:
-        raise ValueError(f"{T} instants x {R} robots is too many footprints to check; use a larger dt")
     out = _Findings(times)
     margin = float(scenario.planner.margin)
     dilation = float(scenario.planner.dilation)
@@ -797,12 +843,18 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
     _check_summary(plan, plans, out)
     sc_name = plan.get("scenario", {}).get("name") if isinstance(plan.get("scenario"), dict) else None
     if isinstance(sc_name, str) and sc_name != scenario.name:
-        out.notes.append(Note(0.0, "-", None, "scenario", f"plan is for scenario {sc_name!r}, validating against {scenario.name!r}"))
+        detail = f"plan is for scenario {sc_name!r}, validating against {scenario.name!r}"
+        out.notes.append(Note(0.0, "plan", None, "scenario", detail))
 
     # ---- robots at every instant: poses, footprints, circumradii
+    # Consecutive samples at which a robot keeps its pose and footprint share one polygon
+    # object; ``rep`` maps every flat index (robot * T + sample) to the first sample of its
+    # run, so exact tests of parked robots are done once per run and not once per sample.
     pos = np.empty((R, T, 2))
-    rad = np.empty((R, T))
+    rad = np.empty((R, T))  # circumradius about the body origin (sure-miss filter)
+    inr = np.empty((R, T))  # inner radius about the body origin (sure-hit filter)
     flat = np.empty(R * T, dtype=object)
+    rep = np.empty(R * T, dtype=np.int64)
     W, H = float(scenario.floor.width), float(scenario.floor.height)
     for r, rp in enumerate(plans):
         _check_rows(rp, scenario, out)
@@ -813,19 +865,35 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
             poses = np.broadcast_to(np.asarray(rp.spec.start, dtype=float), (T, 3))
         pos[r] = poses[:, :2]
 
-        # footprint in force: the plan's declaration (scenario shape before its first entry)
-        shapes = [rp.spec.shape] + [s for _, s in rp.footprints]
-        froms = np.array([fp[0] for fp in rp.footprints])
+        # footprint in force: the plan's declaration (scenario shape before its first entry);
+        # a robot with legs whose plan declares none gets the scenario's sequence, and a violation
+        declared = rp.footprints
+        if not declared and rp.spec.legs and switches:
+            out.violations.append(
+                Violation(0.0, rp.spec.name, None, "footprint",
+                          "the plan lists no footprints for a robot with legs; checked with the scenario's")
+            )
+            declared = _expected_footprints(rp.spec, switches)
+        shapes = [rp.spec.shape] + [s for _, s in declared]
+        froms = np.array([fp[0] for fp in declared])
         which = np.searchsorted(froms, times, side="right") if len(froms) else np.zeros(T, dtype=int)
-        excess = np.empty(T)
+        same = np.all(poses[1:] == poses[:-1], axis=1) & (which[1:] == which[:-1])
+        run_id = np.concatenate([[0], np.cumsum(~same)])
+        starts = np.concatenate([[0], np.flatnonzero(~same) + 1])
+        rep[r * T : (r + 1) * T] = r * T + starts[run_id]
+        polys = np.empty(len(starts), dtype=object)
+        excess_u = np.empty(len(starts))
         for k in np.unique(which):
-            sel = np.flatnonzero(which == k)
+            sel = np.flatnonzero(which[starts] == k)
             verts = shape_vertices(shapes[k])
-            placed = _place(verts, poses[sel])
-            flat[r * T + sel] = shapely.polygons(placed)
-            rad[r, sel] = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
+            placed = _place(verts, poses[starts[sel]])
+            polys[sel] = shapely.polygons(placed)
             lo, hi = placed.min(axis=1), placed.max(axis=1)
-            excess[sel] = np.max(np.stack([-lo[:, 0], -lo[:, 1], hi[:, 0] - W, hi[:, 1] - H], axis=-1), axis=-1)
+            excess_u[sel] = np.max(np.stack([-lo[:, 0], -lo[:, 1], hi[:, 0] - W, hi[:, 1] - H], axis=-1), axis=-1)
+            rad[r, which == k] = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
+            inr[r, which == k] = _inner_radius(verts)
+        flat[r * T : (r + 1) * T] = polys[run_id]
+        excess = excess_u[run_id]
         bad = np.flatnonzero(excess > FLOOR_TOL)
         out.valued_hit("floor", rp.spec.name, None, bad, excess[bad], "leaves the floor by up to {:.4g} m")
 
@@ -840,14 +908,24 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
         ]
         s_names = [s.name for s in scenario.static_obstacles]
         tree = shapely.STRtree(statics)
-        fi, si = tree.query(flat, predicate="intersects")
+        uniq = np.flatnonzero(rep == np.arange(R * T))  # run starts; each robot's sample 0 is one
+        run_len = np.diff(np.append(uniq, R * T))
+
+        def expand(u, *values):
+            """Per-run hits to per-sample flat indices (and repeated values)."""
+            n = run_len[u]
+            offset = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+            return (np.repeat(uniq[u], n) + offset, *(np.repeat(v, n) for v in values))
+
+        ui, si = tree.query(flat[uniq], predicate="intersects")
+        fi, si = expand(ui, si)
         for r, s, p in _groups(fi, si, T):
-            out.collision("static", names[r], s_names[s], fi[p] % T, flat[fi[p]], statics[si[p]])
+            out.collision("static", names[r], s_names[s], fi[p] % T, flat, fi[p], statics, si[p])
         if dilation > 0:
-            fi, si = tree.query(flat, predicate="dwithin", distance=dilation)
-            d = shapely.distance(flat[fi], statics[si])
+            ui, si = tree.query(flat[uniq], predicate="dwithin", distance=dilation)
+            d = shapely.distance(flat[uniq[ui]], statics[si])
             keep = (d > 0) & (d < dilation - 1e-12)
-            fi, si, d = fi[keep], si[keep], d[keep]
+            fi, si, d = expand(ui[keep], si[keep], d[keep])
             for r, s, p in _groups(fi, si, T):
                 out.close("dilation", names[r], s_names[s], fi[p] % T, d[p], dilation)
 
@@ -859,14 +937,16 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
         verts = shape_vertices(ob.shape)
         opolys = shapely.polygons(_place(verts, opose, oscale))
         orad = np.max(np.hypot(verts[None, :, 0] * oscale[:, 0:1], verts[None, :, 1] * oscale[:, 1:2]), axis=1)
+        oinr = _inner_radius(verts) * np.min(oscale, axis=1)
         for r in range(R):
             centre = np.hypot(pos[r, :, 0] - opose[:, 0], pos[r, :, 1] - opose[:, 1])
             cand = np.flatnonzero(centre <= rad[r] + orad + margin + 1e-9)
             if not len(cand):
                 continue
             fps = flat[r * T + cand]
-            inter = shapely.intersects(fps, opolys[cand])
-            out.collision("dynamic", names[r], ob.name, cand[inter], fps[inter], opolys[cand][inter])
+            inter = centre[cand] < (inr[r, cand] + oinr[cand]) * (1 - 1e-9)
+            inter[~inter] = shapely.intersects(fps[~inter], opolys[cand][~inter])
+            out.collision("dynamic", names[r], ob.name, cand[inter], flat, r * T + cand[inter], opolys, cand[inter])
             if margin > 0:
                 rest = cand[~inter]
                 dd = shapely.distance(flat[r * T + rest], opolys[rest])
@@ -879,22 +959,36 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
         cand_j, cand_t = np.nonzero(d <= rad[i, None, :] + rad[i + 1 :] + margin + 1e-9)
         if not len(cand_t):
             continue
+        d = d[cand_j, cand_t]
         cand_j = cand_j + i + 1
-        a = flat[i * T + cand_t]
-        b = flat[cand_j * T + cand_t]
-        inter = shapely.intersects(a, b)
+        fa = i * T + cand_t  # flat indices of both footprints
+        fb = cand_j * T + cand_t
+        # one exact test per distinct pair of polygons (parked robots repeat theirs), none
+        # where the inner discs already overlap
+        key = rep[fa] * (R * T) + rep[fb]
+        ukey, first, inv = np.unique(key, return_index=True, return_inverse=True)
+        sure = d[first] < (inr[i, cand_t[first]] + inr[cand_j[first], cand_t[first]]) * (1 - 1e-9)
+        u_inter = sure.copy()
+        test = first[~sure]
+        u_inter[~sure] = shapely.intersects(flat[fa[test]], flat[fb[test]])
+        inter = u_inter[inv]
         dist = None
         if margin > 0:
-            dist = np.full(len(cand_t), np.inf)
-            dist[~inter] = shapely.distance(a[~inter], b[~inter])
-        for j in np.unique(cand_j):
-            m = cand_j == j
-            # the later-planned robot should have avoided the earlier one
-            hit = m & inter
-            out.collision("robot", names[j], names[i], cand_t[hit], b[hit], a[hit])
+            u_dist = np.full(len(ukey), np.inf)
+            test = first[~u_inter]
+            u_dist[~u_inter] = shapely.distance(flat[fa[test]], flat[fb[test]])
+            dist = u_dist[inv]
+        cuts = np.flatnonzero(np.diff(cand_j)) + 1  # np.nonzero gives candidates grouped by j
+        for seg in np.split(np.arange(len(cand_j)), cuts):
+            j = int(cand_j[seg[0]])
+            # blame the later-planned robot (it had to avoid the earlier one), unless only the
+            # earlier one was solved: an unsolved robot just sits at its start
+            victim, culprit = (i, j) if plans[j].solved or not plans[i].solved else (j, i)
+            hit = seg[inter[seg]]
+            out.collision("robot", names[culprit], names[victim], cand_t[hit], flat, fa[hit], flat, fb[hit])
             if dist is not None:
-                close = m & ~inter & (dist < margin - 1e-12)
-                out.close("margin", names[j], names[i], cand_t[close], dist[close], margin)
+                close = seg[~inter[seg] & (dist[seg] < margin - 1e-12)]
+                out.close("margin", names[culprit], names[victim], cand_t[close], dist[close], margin)
 
     out.finish()
     return ValidationReport(out.violations, out.notes, T)

@@ -1,0 +1,32 @@
+# swarmplan: `make demo` plans every scenario into outputs/, `make test` runs the test suite.
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+
+.PHONY: install test demo bench docs clean
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+test: install
+	$(BIN)/python -m pytest
+
+# Exit code 1 means "some robot could not be planned", which some shipped scenarios expect.
+demo: install
+	@set -e; for f in scenarios/*.yaml; do \
+	  echo "== $$f"; \
+	  $(BIN)/swarmplan run "$$f" --quiet || [ $$? -eq 1 ]; \
+	done
+
+bench: install
+	$(BIN)/python bench/run.py
+
+clean:
+	rm -rf build *.egg-info .pytest_cache .hypothesis
+	find outputs -mindepth 1 ! -name README.md -exec rm -rf {} +

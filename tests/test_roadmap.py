@@ -1,0 +1,174 @@
+import warnings
+
+import numpy as np
+import pytest
+import shapely
+from shapely import affinity
+
+from helpers import scenario
+from swarmplan_cli.collision import angle_delta
+from swarmplan_cli.geometry import shape_vertices
+from swarmplan_cli.roadmap import RoadmapCache, attach
+from swarmplan_cli.world import get_roadmap, roadmap_specs, static_world
+
+
+def plain_valid(sc, verts, pose) -> bool:
+    """Reference check with plain shapely: inside the floor, clear of the dilated obstacles."""
+    body = affinity.translate(affinity.rotate(shapely.Polygon(verts), pose[2], origin=(0, 0)), pose[0], pose[1])
+    floor = shapely.box(0, 0, sc.floor.width, sc.floor.height)
+    if not floor.buffer(1e-9).contains(body):
+        return False
+    for o in sc.static_obstacles:
+        ob = affinity.translate(affinity.rotate(shapely.Polygon(shape_vertices(o.shape)), o.pose[2], origin=(0, 0)), o.pose[0], o.pose[1])
+        if body.intersects(ob.buffer(sc.planner.dilation - 1e-6)):
+            return False
+    return True
+
+
+def build(sc):
+    spec = roadmap_specs(sc)[0]
+    rm, _, _ = get_roadmap(spec, static_world(sc), sc.planner, None)
+    return spec, rm
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("robot", [
+    {"shape": {"regular": {"sides": 8, "radius": 0.3}}, "rotation": False},
+    {"shape": {"rectangle": {"width": 0.9, "height": 0.3}}, "rotation": True},
+])
+def test_roadmap_invariants(seed, robot):
+    sc = scenario(
+        planner={"samples": 200, "min_edges": 5, "dilation": 0.05, "seed": seed},
+        robots=[{"name": "r", "start": [1, 1, 0], "goal": [9, 9, 0], **robot}],
+    )
+    spec, rm = build(sc)
+    assert len(rm.nodes) == 200
+    assert all(plain_valid(sc, spec.verts, p) for p in rm.nodes)
+    deg = np.bincount(rm.edges.ravel(), minlength=len(rm.nodes))
+    assert np.mean(deg >= 5) > 0.97  # min_edges met where candidates allow
+    assert np.all(rm.edges[:, 0] < rm.edges[:, 1])
+    # every edge valid when checked 4x finer with plain shapely (a sample of them, to stay quick)
+    rng = np.random.default_rng(seed)
+    for e in rng.choice(len(rm.edges), 40, replace=False):
+        a, b = rm.nodes[rm.edges[e]]
+        d = np.array([b[0] - a[0], b[1] - a[1], angle_delta(a[2], b[2])])
+        n = int(max(np.hypot(d[0], d[1]) / 0.0125, abs(d[2]) / 1.25)) + 2
+        for f in np.linspace(0, 1, n):
+            # the dilation covers the gap between the planner's checked poses
+            assert plain_valid(sc.model_copy(update={"planner": sc.planner.model_copy(update={"dilation": 0.0})}), spec.verts, a + f * d)
+
+
+def test_same_seed_same_roadmap_and_other_seed_differs():
+    sc = scenario()
+    _, a = build(sc)
+    _, b = build(sc)
+    assert np.array_equal(a.nodes, b.nodes) and np.array_equal(a.edges, b.edges)
+    _, c = build(scenario(planner={"samples": 300, "min_edges": 6, "seed": 7}))
+    assert not np.array_equal(a.nodes, c.nodes)
+
+
+def test_max_edge_respected():
+    _, rm = build(scenario(planner={"samples": 300, "min_edges": 6, "max_edge": 0.8}))
+    a, b = rm.nodes[rm.edges[:, 0]], rm.nodes[rm.edges[:, 1]]
+    assert np.hypot(*(a[:, :2] - b[:, :2]).T).max() <= 0.8 + 1e-12
+
+
+def test_no_rotation_keeps_start_heading():
+    sc = scenario(robots=[{"name": "r", "shape": {"rectangle": {"width": 0.6, "height": 0.3}}, "start": [1, 1, 30], "goal": [9, 9, 30]}])
+    _, rm = build(sc)
+    assert np.all(rm.nodes[:, 2] == 30.0)
+
+
+def test_attach_does_not_touch_the_roadmap():
+    sc = scenario()
+    spec, rm = build(sc)
+    before = rm.nodes.copy(), rm.edges.copy()
+    qg = attach(rm, static_world(sc), spec.verts, sc.planner, np.array([[1.0, 1.0, 0], [9.0, 9.0, 0]]))
+    assert np.array_equal(rm.nodes, before[0]) and np.array_equal(rm.edges, before[1])
+    s, g = qg.query_nodes
+    assert qg.indptr[s + 1] - qg.indptr[s] >= 6 and qg.indptr[g + 1] - qg.indptr[g] >= 6
+
+
+def test_gaussian_share_puts_nodes_near_obstacles():
+    sc = scenario(planner={"samples": 400, "min_edges": 6, "seed": 1})
+    _, rm = build(sc)
+    world = static_world(sc)
+    spec = roadmap_specs(sc)[0]
+    rng = np.random.default_rng(0)
+    uniform = np.column_stack([rng.uniform(0, 10, 4000), rng.uniform(0, 10, 4000), np.zeros(4000)])
+    uniform = uniform[world.poses_valid(spec.verts, uniform)]
+    near = lambda p: np.mean(world.clearance(p[:, :2]) < 0.5)  # noqa: E731
+    assert near(rm.nodes) > 1.3 * near(uniform)
+
+
+class TestCache:
+    def test_hit_and_miss(self, tmp_path):
+        sc = scenario()
+        cache = RoadmapCache(tmp_path)
+        spec = roadmap_specs(sc)[0]
+        world = static_world(sc)
+        rm1, cached1, _ = get_roadmap(spec, world, sc.planner, cache)
+        rm2, cached2, _ = get_roadmap(spec, world, sc.planner, cache)
+        assert (cached1, cached2) == (False, True)
+        assert np.array_equal(rm1.nodes, rm2.nodes) and np.array_equal(rm1.edges, rm2.edges)
+        assert list(tmp_path.glob("*.npz")) == [cache.path(spec.key)]
+        assert not list(tmp_path.glob("*.tmp"))
+
+    @pytest.mark.parametrize("change", [
+        {"planner": {"samples": 301}},
+        {"planner": {"seed": 2}},
+        {"planner": {"dilation": 0.06}},
+        {"planner": {"min_edges": 7}},
+        {"floor": {"width": 11.0, "height": 10.0}},
+        {"static_obstacles": []},
+        {"robots": [{"name": "r1", "shape": {"regular": {"sides": 8, "radius": 0.31}}, "start": [1, 1, 0], "goal": [9, 9, 0]}]},
+        {"robots": [{"name": "r1", "shape": {"regular": {"sides": 8, "radius": 0.3}}, "start": [1, 1, 0], "goal": [9, 9, 0], "rotation": True}]},
+    ])
+    def test_key_changes_with_every_input(self, change):
+        base = scenario()
+        data = {}
+        for k, v in change.items():
+            if k == "planner":
+                data[k] = {**base.planner.model_dump(), **v}
+            else:
+                data[k] = v
+        assert roadmap_specs(scenario(**data))[0].key != roadmap_specs(base)[0].key
+
+    def test_key_ignores_what_the_roadmap_does_not_depend_on(self):
+        base = scenario()
+        other = scenario(
+            time={"horizon": 20.0, "step": 0.1},
+            robots=[{"name": "zz", "shape": {"regular": {"sides": 8, "radius": 0.3}}, "start": [2, 1, 0], "goal": [8, 9, 0], "speed": 2.0}],
+        )
+        assert roadmap_specs(other)[0].key == roadmap_specs(base)[0].key
+
+    @pytest.mark.parametrize("damage", ["truncate", "garbage", "checksum", "rename"])
+    def test_rebuild_on_corrupt_file(self, tmp_path, damage):
+        sc = scenario()
+        cache = RoadmapCache(tmp_path)
+        spec = roadmap_specs(sc)[0]
+        world = static_world(sc)
+        rm, _, _ = get_roadmap(spec, world, sc.planner, cache)
+        path = cache.path(spec.key)
+        if damage == "truncate":
+            path.write_bytes(path.read_bytes()[:200])
+        elif damage == "garbage":
+            path.write_bytes(b"not a roadmap")
+        elif damage == "checksum":
+            with np.load(path) as d:
+                nodes, edges, meta = d["nodes"].copy(), d["edges"], d["meta"]
+            nodes[0, 0] += 0.5
+            np.savez(path, nodes=nodes, edges=edges, meta=meta)
+        elif damage == "rename":
+            other = scenario(planner={**sc.planner.model_dump(), "seed": 9})
+            ospec = roadmap_specs(other)[0]
+            get_roadmap(ospec, world, other.planner, cache)
+            cache.path(ospec.key).replace(path)
+        with pytest.warns(RuntimeWarning, match="rebuilding"):
+            again, cached, _ = get_roadmap(spec, world, sc.planner, cache)
+        assert not cached
+        assert np.array_equal(again.nodes, rm.nodes)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            _, cached, _ = get_roadmap(spec, world, sc.planner, cache)
+        assert cached

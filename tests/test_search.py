@@ -1,0 +1,222 @@
+"""SIPP against brute force on small random graphs with random safe intervals and edge constraints."""
+
+import heapq
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from swarmplan_cli.intervals import merge_intervals
+from swarmplan_cli.search import SearchProblem, earliest_departure, sipp
+
+INF = math.inf
+
+
+def random_problem(seed: int, n: int = 7, horizon: float = 30.0):
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0, 6, (n, 2))
+    pairs = {(k, k + 1) for k in range(n - 1)}  # a chain keeps it connected
+    for _ in range(n):
+        a, b = sorted(rng.choice(n, 2, replace=False).tolist())
+        pairs.add((a, b))
+    edges = np.array(sorted(pairs))
+    times = np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T) / rng.uniform(0.8, 1.5)
+    # unsafe node times: a few closed intervals, never for ever
+    g, lo, hi = [], [], []
+    for v in range(n):
+        for _ in range(rng.integers(0, 4)):
+            a = rng.uniform(0, horizon)
+            g.append(v); lo.append(a); hi.append(a + rng.uniform(0.2, 4.0))
+    uptr, ulo, uhi = merge_intervals(np.array(g, dtype=int), np.array(lo), np.array(hi), n)
+    ivs = []
+    for v in range(n):
+        cuts = list(zip(ulo[uptr[v]:uptr[v + 1]], uhi[uptr[v]:uptr[v + 1]]))
+        safe, t = [], 0.0
+        for a, b in cuts:
+            if a > t:
+                safe.append((t, a))
+            t = max(t, b)
+        safe.append((t, INF))
+        if cuts and cuts[0][0] <= 0.0:
+            safe = [s for s in safe if s[0] > 0.0 or s[1] < 0]
+        ivs.append(safe)
+    ptr = np.cumsum([0] + [len(s) for s in ivs])
+    ilo = np.array([a for s in ivs for a, _ in s])
+    ihi = np.array([b for s in ivs for _, b in s])
+    unsafe = {}
+    for e in range(len(edges)):
+        for fwd in (True, False):
+            k = rng.integers(0, 3)
+            a = np.sort(rng.uniform(0, horizon, k))
+            b = a + rng.uniform(0.1, 3.0, k)
+            _, mlo, mhi = merge_intervals(np.zeros(k, dtype=int), a, b, 1)
+            unsafe[(e, fwd)] = (mlo, mhi)
+    src = np.concatenate([edges[:, 0], edges[:, 1]])
+    dst = np.concatenate([edges[:, 1], edges[:, 0]])
+    eid = np.concatenate([np.arange(len(edges))] * 2)
+    order = np.lexsort((dst, src))
+    indptr = np.searchsorted(src[order], np.arange(n + 1))
+    goal = n - 1
+    heur = np.hypot(*(pos - pos[goal]).T) / 1.5 * 0.999
+    # heuristic must be consistent with the edge times: use the graph lower bound instead
+    heur = np.minimum(heur, dijkstra_static(n, edges, times, goal))
+    release = float(rng.choice([0.0, 0.0, rng.uniform(0, 5)]))
+    return SearchProblem(indptr, dst[order], eid[order], times, edges[:, 0], ptr, ilo, ihi,
+                         lambda e, f, a=0.0, b=INF: unsafe[(e, f)], heur, 0, goal,
+                         release=release, horizon=horizon), (edges, times, ivs, unsafe)
+
+
+def dijkstra_static(n, edges, times, goal):
+    dist = np.full(n, INF)
+    dist[goal] = 0.0
+    heap = [(0.0, goal)]
+    adj = [[] for _ in range(n)]
+    for (a, b), t in zip(edges.tolist(), times.tolist()):
+        adj[a].append((b, t)); adj[b].append((a, t))
+    while heap:
+        d, u = heapq.heappop(heap)
+        if d > dist[u]:
+            continue
+        for v, t in adj[u]:
+            if d + t < dist[v]:
+                dist[v] = d + t
+                heapq.heappush(heap, (d + t, v))
+    return dist
+
+
+def interval_at(ivs, v, t, eps=1e-9):
+    for k, (a, b) in enumerate(ivs[v]):
+        if a - eps <= t <= b + eps:
+            return k
+    return None
+
+
+def departure_ok(unsafe, t):
+    lo, hi = unsafe
+    return not any(a <= t < b for a, b in zip(lo, hi))
+
+
+def brute_force(problem, data):
+    """Dijkstra over (node, exact time): every candidate departure, no interval states."""
+    edges, times, ivs, unsafe = data
+    n = len(ivs)
+    adj = [[] for _ in range(n)]
+    for e, (a, b) in enumerate(edges.tolist()):
+        adj[a].append((b, e, True)); adj[b].append((a, e, False))
+    k0 = interval_at(ivs, problem.start, 0.0)
+    if k0 is None or ivs[problem.start][k0][1] < problem.release:
+        return None
+    heap = [(0.0, problem.start)]
+    seen = set()
+    while heap:
+        t, u = heapq.heappop(heap)
+        k = interval_at(ivs, u, t)
+        # popped in time order: a robot here earlier in the same safe interval could have waited
+        if (u, k) in seen:
+            continue
+        seen.add((u, k))
+        if u == problem.goal and ivs[u][k][1] == INF:
+            return t
+        hi_u = ivs[u][k][1]
+        floor = max(t, problem.release) if u == problem.start else t
+        for v, e, fwd in adj[u]:
+            tau = times[e]
+            cands = {floor} | {b for b in unsafe[(e, fwd)][1] if floor <= b <= hi_u}
+            cands |= {a - tau for a, _ in ivs[v] if floor <= a - tau <= hi_u}
+            for d in cands:
+                arr = d + tau
+                if arr > problem.horizon or not departure_ok(unsafe[(e, fwd)], d):
+                    continue
+                if interval_at(ivs, v, arr) is not None:
+                    heapq.heappush(heap, (arr, v))
+    return None
+
+
+def grid_brute_force(problem, data, dt=0.05):
+    """A time-expanded graph on a grid of dt: wait one step, or move and wait up to the next grid time."""
+    edges, times, ivs, unsafe = data
+    n = len(ivs)
+    adj = [[] for _ in range(n)]
+    for e, (a, b) in enumerate(edges.tolist()):
+        adj[a].append((b, e, True)); adj[b].append((a, e, False))
+    if interval_at(ivs, problem.start, 0.0) is None:
+        return None
+    steps = int(problem.horizon / dt)
+    seen = np.zeros((n, steps + 2), dtype=bool)
+    heap = [(0, problem.start, 0.0)]
+    best = None
+    while heap:
+        k, u, exact = heapq.heappop(heap)
+        if seen[u, k]:
+            continue
+        seen[u, k] = True
+        t = k * dt
+        iv = interval_at(ivs, u, t)
+        if iv is None:
+            continue
+        hi_u = ivs[u][iv][1]
+        if u == problem.goal and hi_u == INF:
+            best = exact if best is None else min(best, exact)
+            continue
+        if (k + 1) * dt <= hi_u and k + 1 <= steps:
+            heapq.heappush(heap, (k + 1, u, (k + 1) * dt))
+        if u == problem.start and t < problem.release:
+            continue
+        for v, e, fwd in adj[u]:
+            arr = t + times[e]
+            j = interval_at(ivs, v, arr)
+            if arr > problem.horizon or j is None or not departure_ok(unsafe[(e, fwd)], t):
+                continue
+            kk = int(math.ceil(arr / dt - 1e-9))
+            if kk * dt <= ivs[v][j][1] and kk <= steps + 1:
+                heapq.heappush(heap, (kk, v, arr))
+    return best
+
+
+def check_path(problem, data, result):
+    """The returned path obeys every constraint it was given."""
+    edges, times, ivs, unsafe = data
+    steps = result.steps
+    assert steps[0][0] == problem.start and steps[-1][0] == problem.goal
+    for (u, arr, dep), (v, arr_v, _) in zip(steps[:-1], steps[1:]):
+        k = interval_at(ivs, u, arr)
+        assert k is not None and dep <= ivs[u][k][1] + 1e-12 and dep >= arr - 1e-12
+        e = next(e for e, (a, b) in enumerate(edges.tolist()) if {a, b} == {u, v})
+        assert departure_ok(unsafe[(e, edges[e][0] == u)], dep)
+        assert arr_v == pytest.approx(dep + times[e])
+        assert interval_at(ivs, v, arr_v) is not None
+    assert steps[0][2] is None or steps[0][2] >= problem.release - 1e-12
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_sipp_equals_brute_force(seed):
+    problem, data = random_problem(seed)
+    result = sipp(problem)
+    best = brute_force(problem, data)
+    if best is None:
+        assert not result.solved
+        return
+    assert result.solved
+    assert result.arrival == pytest.approx(best, abs=1e-9)
+    check_path(problem, data, result)
+    grid = grid_brute_force(problem, data)
+    if grid is not None:
+        assert result.arrival <= grid + 1e-9  # never later than the time-expanded graph
+
+
+def test_earliest_departure():
+    lo, hi = np.array([1.0, 4.0]), np.array([2.0, 5.0])
+    assert earliest_departure(0.5, lo, hi) == 0.5
+    assert earliest_departure(1.0, lo, hi) == 2.0
+    assert earliest_departure(2.0, lo, hi) == 2.0
+    assert earliest_departure(4.5, lo, hi) == 5.0
+
+
+def test_unsolvable_ends_with_reason():
+    problem, data = random_problem(5)
+    problem.horizon = 0.01
+    result = sipp(problem)
+    assert not result.solved and "horizon" in result.reason
