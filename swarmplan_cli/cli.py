@@ -117,7 +117,7 @@ def run(
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>/)."),
     cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
     seed: Optional[int] = typer.Option(None, "--seed", help="Override planner.seed."),
-    pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw PNG pictures beside plan.json."),
+    pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw the PNG pictures beside plan.json."),
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
     frames: Optional[int] = typer.Option(None, "--frames", min=2, help="Number of GIF frames (default 10 per simulated second, at most 300)."),
     dpi: int = typer.Option(100, "--dpi", min=30, max=600, help="Resolution of the pictures."),
@@ -145,13 +145,14 @@ def run(
         typer.echo(f"warning: {w.message}", err=True)
     doc = plan_document(sc, scenario, fleet)
     write_json(out_dir / "plan.json", doc)
-    if pictures:
-        try:
-            from .render import render_run
-        except ImportError:
-            render_run = None
-        if render_run is not None:
-            render_run(sc, doc, out_dir, fleet=fleet, gif=gif, frames=frames, dpi=dpi)
+    if pictures or gif:
+        from .render import render_run
+
+        say = _progress(quiet)
+        if say:
+            say("drawing pictures")
+        render_run(sc, doc, out_dir, roadmaps=fleet.roadmap_data, path_intervals=fleet.path_intervals(),
+                   gif=gif, pictures=pictures, frames=frames, dpi=dpi)
     _print_plan(doc)
     typer.echo(f"wrote {out_dir / 'plan.json'}")
     raise typer.Exit(0 if doc["solved"] else 1)
@@ -172,3 +173,62 @@ def _print_plan(doc: dict) -> None:
         f"makespan {ms}; roadmap {t['roadmap_s']:.3f} s, intervals {t['intervals_s']:.3f} s, "
         f"search {t['search_s']:.3f} s, total {t['total_s']:.3f} s"
     )
+
+
+def _load_plan(path: Path, sc):
+    from .validate import PlanFormatError, check_plan_format, load_plan
+
+    try:
+        plan = load_plan(path)
+        check_plan_format(plan, sc)
+    except PlanFormatError as exc:
+        if _state["debug"]:
+            raise
+        msg = str(exc)
+        _fail(msg if msg.startswith(str(path)) else f"{path}: {msg}")
+    return plan
+
+
+@app.command()
+def validate(
+    scenario: Path = typer.Argument(..., help="Scenario YAML file."),
+    plan: Path = typer.Argument(..., help="plan.json to check (ours or another tool's)."),
+    dt: float = typer.Option(0.01, "--dt", min=1e-4, max=1.0, help="Sampling step of the dense check (s)."),
+) -> None:
+    """Check a plan densely in time: floor, static and moving obstacles, other robots, speeds, start and goal.
+
+    Exit code 0 when clean, 1 on any violation, 2 on unreadable input.
+    """
+    from .validate import format_report, validate_plan
+
+    sc = _load(scenario)
+    doc = _load_plan(plan, sc)
+    try:
+        report = validate_plan(sc, doc, dt=dt)
+    except ValueError as exc:
+        _fail(f"{plan}: {exc}")
+    typer.echo(format_report(report))
+    raise typer.Exit(0 if report.ok else 1)
+
+
+@app.command()
+def render(
+    scenario: Path = typer.Argument(..., help="Scenario YAML file."),
+    plan: Path = typer.Argument(..., help="plan.json to draw (ours or another tool's)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: the plan's folder)."),
+    at: Optional[float] = typer.Option(None, "--at", help="Mark this instant (e.g. a validator's collision time) in red."),
+    gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
+    frames: Optional[int] = typer.Option(None, "--frames", min=2, help="Number of GIF frames."),
+    dpi: int = typer.Option(100, "--dpi", min=30, max=600, help="Resolution of the pictures."),
+) -> None:
+    """Draw snapshots, animation and safe-interval chart of an existing plan."""
+    from .multi import path_intervals_of_plan
+    from .render import render_run
+
+    sc = _load(scenario)
+    doc = _load_plan(plan, sc)
+    out_dir = out if out is not None else plan.parent
+    written = render_run(sc, doc, out_dir, path_intervals=path_intervals_of_plan(sc, doc), gif=gif,
+                         frames=frames, dpi=dpi, at=at)
+    for p in written:
+        typer.echo(f"wrote {p}")

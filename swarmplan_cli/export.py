@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
 
-__all__ = ["PLAN_FORMAT", "plan_document", "write_atomic", "write_json"]
+from .files import write_bytes_atomic
+
+__all__ = ["PLAN_FORMAT", "plan_document", "write_json"]
 
 PLAN_FORMAT = "swarmplan-plan/1"
 
@@ -47,23 +47,6 @@ def plan_document(scenario, scenario_path, fleet) -> dict:
     }
 
 
-def write_atomic(path, data: bytes) -> None:
-    """Write a file whole or not at all: a temporary file beside it, then a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write_json(path, doc: dict) -> None:
     """Write a JSON document atomically, UTF-8, with a final newline."""
-    write_atomic(path, (json.dumps(doc, indent=1, ensure_ascii=False, allow_nan=False) + "\n").encode("utf-8"))
+    write_bytes_atomic(path, (json.dumps(doc, indent=1, ensure_ascii=False, allow_nan=False) + "\n").encode("utf-8"))

@@ -35,6 +35,14 @@ class FleetPlan:
     timing: dict
     attempts: int = 1
     order: list[str] = field(default_factory=list)
+    roadmap_data: list[dict] = field(default_factory=list)  # arrays, for pictures
+
+    def path_intervals(self) -> dict:
+        """Safe intervals of the nodes along each solved robot's path (for the interval chart)."""
+        return {
+            r.name: [{"pose": pose, "arrival": a, "departure": d, "intervals": iv} for pose, a, d, iv in r.path_nodes]
+            for r in self.robots if r.solved
+        }
 
     @property
     def solved(self) -> bool:
@@ -79,12 +87,13 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     say = progress or (lambda _m: None)
     t0 = time.perf_counter()
     world = static_world(scenario)
-    roadmaps, by_key, roadmap_s = [], {}, 0.0
+    roadmaps, by_key, roadmap_s, roadmap_data = [], {}, 0.0, []
     for spec in roadmap_specs(scenario):
         say(f"roadmap for {', '.join(spec.robots)}")
         rm, cached, secs = get_roadmap(spec, world, scenario.planner, cache)
         roadmap_s += secs
         by_key[spec.key] = rm
+        roadmap_data.append({"robots": list(spec.robots), "nodes": rm.nodes, "edges": rm.edges, "rotation": rm.rotation})
         for name in spec.robots:
             roadmaps.append({
                 "robot": name, "nodes": int(len(rm.nodes)), "edges": int(len(rm.edges)), "key": spec.key,
@@ -139,4 +148,45 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     names = [robots[i].name for i in order]
     rank = {n: k for k, n in enumerate(names)}
     roadmaps.sort(key=lambda r: rank[r["robot"]])
-    return FleetPlan(plans, roadmaps, timing, attempts, names)
+    return FleetPlan(plans, roadmaps, timing, attempts, names, roadmap_data)
+
+
+def path_intervals_of_plan(scenario, plan: dict) -> dict:
+    """Safe intervals at the trajectory poses of each solved robot of an existing plan.
+
+    Each robot is judged against the moving obstacles and every other robot of
+    the plan (any order: a plan made elsewhere has no priorities we know of).
+    """
+    from .intervals import node_intervals
+
+    robots = {r.name: r for r in scenario.robots}
+    rows_of = {e["name"]: np.asarray(e["trajectory"], dtype=float) for e in plan["robots"]}
+    bodies = {}
+    for name, rows in rows_of.items():
+        verts = shape_vertices(robots[name].shape)
+        bodies[name] = Body(name, verts, Motion(PathMotion(rows[:, 0], rows[:, 1:4])))
+    out = {}
+    for entry in plan["robots"]:
+        if not entry.get("solved"):
+            continue
+        name = entry["name"]
+        obstacles = ObstacleSet(scenario.time.horizon, scenario.time.step)
+        for ob in scenario.dynamic_obstacles:
+            obstacles.add(Body(ob.name, shape_vertices(ob.shape), from_spec(ob.motion, ob.scale)))
+        for other, body in bodies.items():
+            if other != name:
+                obstacles.add(body)
+        rows = rows_of[name]
+        ivs = node_intervals(obstacles, bodies[name].verts, rows[:, 1:4], scenario.planner.margin)
+        visits = []
+        for k, row in enumerate(rows):
+            if visits and np.allclose(visits[-1]["pose"], row[1:4]):
+                visits[-1]["departure"] = float(row[0])
+                continue
+            visits.append({"pose": row[1:4].tolist(), "arrival": float(row[0]), "departure": None,
+                           "intervals": ivs.of(k)})
+        for a, b in zip(visits[:-1], visits[1:]):
+            if a["departure"] is None:
+                a["departure"] = a["arrival"]
+        out[name] = visits
+    return out

@@ -21,8 +21,7 @@ shape.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
+
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -39,6 +38,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon, Rectangle
 from PIL import Image
 
+from .files import atomic_write
 from .geometry import place, shape_vertices
 from .motion import from_spec
 from .scenario import Shape
@@ -846,34 +846,12 @@ def _intervals(scene: _Scene, path_intervals: dict, dpi: int) -> Figure:
 # --------------------------------------------------------------------------- files
 
 
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def _atomic(path: Path, write: Callable[[str], None]) -> Path:
-    """Run ``write(tmp)`` for a temporary file beside ``path``, then rename it to ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes owner-only files; pictures are for sharing
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
-
-
 def _save_png(fig: Figure, path: Path) -> Path:
-    return _atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=fig.dpi))
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=fig.dpi))
 
 
 def render_run(scenario, plan: dict, out_dir, *, roadmaps=None, path_intervals=None, gif=True, pictures=True,
-               frames=None, dpi=100, at=None, fleet=None) -> list[Path]:
+               frames=None, dpi=100, at=None) -> list[Path]:
     """Draw the pictures of a plan into a folder.
 
     Parameters
@@ -909,15 +887,12 @@ def render_run(scenario, plan: dict, out_dir, *, roadmaps=None, path_intervals=N
         An instant to mark (a validator's collision time): ``snapshots.png``
         gets a panel at that time with the colliding footprints outlined in
         red and its time in red; the GIF frame nearest it has a red title.
-    fleet : object, optional
-        Ignored; accepted so older callers keep working.
 
     Returns
     -------
     list of pathlib.Path
         The files written, in the order above.
     """
-    del fleet
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scene = _Scene(scenario, plan)
@@ -925,7 +900,7 @@ def render_run(scenario, plan: dict, out_dir, *, roadmaps=None, path_intervals=N
     if pictures:
         written.append(_save_png(_snapshots(scene, dpi, at), out / "snapshots.png"))
     if gif:
-        written.append(_atomic(out / "animation.gif", lambda tmp: _animation(scene, dpi, frames, tmp, at)))
+        written.append(atomic_write(out / "animation.gif", lambda tmp: _animation(scene, dpi, frames, tmp, at)))
     if pictures and roadmaps:
         written.append(_save_png(_roadmaps(scene, list(roadmaps), dpi), out / "roadmap.png"))
     if pictures and path_intervals:

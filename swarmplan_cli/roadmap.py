@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 import warnings
 import zipfile
 from dataclasses import dataclass
@@ -25,6 +23,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .collision import StaticWorld, angle_delta
+from .files import atomic_write
 from .geometry import circumradius
 
 __all__ = ["Roadmap", "QueryGraph", "build_roadmap", "roadmap_key", "RoadmapCache", "CACHE_FORMAT"]
@@ -304,15 +303,10 @@ class RoadmapCache:
             "checksum": self._checksum(roadmap.nodes, roadmap.edges),
         }
         path = self.path(roadmap.key)
-        fd, tmp = tempfile.mkstemp(prefix=f".{roadmap.key}.", suffix=".tmp", dir=self.folder)
-        try:
-            with os.fdopen(fd, "wb") as fh:
+
+        def write(tmp: str) -> None:
+            with open(tmp, "wb") as fh:
                 np.savez(fh, nodes=roadmap.nodes, edges=roadmap.edges, meta=np.array(json.dumps(meta)))
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+
+        atomic_write(path, write)
         return path
