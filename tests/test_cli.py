@@ -1,0 +1,142 @@
+"""The command line through Typer's CliRunner: exit codes, messages, files written."""
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from helpers import BASE, write
+from swarmplan_cli.cli import app
+from swarmplan_cli.scenario import load_scenario
+from swarmplan_cli.validate import validate_plan
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+runner = CliRunner()
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args], catch_exceptions=False)
+
+
+def run_plan(tmp_path, scenario, *extra):
+    out = tmp_path / "out"
+    res = invoke("run", scenario, "--out", out, "--cache-dir", tmp_path / "cache", "--no-pictures", "--no-gif", *extra)
+    plan = json.loads((out / "plan.json").read_text()) if (out / "plan.json").exists() else None
+    return res, plan
+
+
+def assert_valid(scenario_path, plan):
+    report = validate_plan(load_scenario(scenario_path), plan)
+    assert report.ok, [str(v) for v in report.violations]
+
+
+def test_run_paper_case_1_writes_a_valid_plan(tmp_path):
+    res, plan = run_plan(tmp_path, SCENARIOS / "paper-case-1.yaml")
+    assert res.exit_code == 0, res.output
+    assert plan["format"] == "swarmplan-plan/1" and plan["solved"]
+    r = plan["robots"][0]
+    assert r["trajectory"][0][0] == 0.0 and r["trajectory"][-1][0] == r["arrival_time"]
+    assert plan["makespan"] == r["arrival_time"] == plan["sum_of_arrival_times"]
+    assert "amr1" in res.output and "makespan" in res.output
+    assert_valid(SCENARIOS / "paper-case-1.yaml", plan)
+    v = invoke("validate", SCENARIOS / "paper-case-1.yaml", tmp_path / "out" / "plan.json")
+    assert v.exit_code == 0 and "no violations" in v.output
+
+
+def test_same_seed_same_plan_with_and_without_cache(tmp_path):
+    sc = SCENARIOS / "paper-case-2.yaml"
+    _, first = run_plan(tmp_path, sc)
+    _, second = run_plan(tmp_path, sc)
+    assert first["roadmaps"][0]["cached"] is False and second["roadmaps"][0]["cached"] is True
+    for doc in (first, second):
+        doc.pop("timing")
+        for rm in doc["roadmaps"]:
+            rm.pop("cached")
+    assert first == second
+    assert_valid(sc, first)
+
+
+def test_seed_option_changes_the_roadmap(tmp_path):
+    _, a = run_plan(tmp_path, SCENARIOS / "paper-case-1.yaml")
+    _, b = run_plan(tmp_path, SCENARIOS / "paper-case-1.yaml", "--seed", "5")
+    assert a["roadmaps"][0]["key"] != b["roadmaps"][0]["key"] and b["settings"]["seed"] == 5
+    assert_valid(SCENARIOS / "paper-case-1.yaml", b)
+
+
+def test_unsolvable_exits_1_with_reason(tmp_path):
+    res, plan = run_plan(tmp_path, SCENARIOS / "paper-case-3-no-rotation.yaml")
+    assert res.exit_code == 1
+    r = plan["robots"][0]
+    assert not plan["solved"] and plan["makespan"] is None and r["arrival_time"] is None
+    assert len(r["trajectory"]) == 1 and r["reason"]
+    assert "reason:" in res.output
+    assert_valid(SCENARIOS / "paper-case-3-no-rotation.yaml", plan)
+
+
+def test_run_with_pictures(tmp_path):
+    out = tmp_path / "pics"
+    res = invoke("run", SCENARIOS / "paper-case-1.yaml", "--out", out, "--cache-dir", tmp_path / "c",
+                 "--frames", "4", "--dpi", "40")
+    assert res.exit_code == 0, res.output
+    for name in ("plan.json", "snapshots.png", "animation.gif", "roadmap.png", "intervals.png"):
+        assert (out / name).stat().st_size > 0
+    again = invoke("render", SCENARIOS / "paper-case-1.yaml", out / "plan.json", "--out", tmp_path / "r",
+                   "--no-gif", "--dpi", "40", "--at", "3.0")
+    assert again.exit_code == 0, again.output
+    assert (tmp_path / "r" / "snapshots.png").exists() and (tmp_path / "r" / "intervals.png").exists()
+
+
+@pytest.mark.parametrize("change, place", [
+    ({"robots": [{"name": "r1", "shape": {"regular": {"sides": 8, "radius": 0.3}}, "start": [1, 1, 0], "goal": [9, 9, 0], "speed": -1}]}, "robots[0].speed"),
+    ({"floor": {"width": 10.0, "height": "wide"}}, "floor.height"),
+    ({"robots": [{"name": "r1", "shape": {"regular": {"sides": 8, "radius": 0.3}}, "start": [5, 5, 0], "goal": [9, 9, 0]}]}, "robots[0].start"),
+    ({"static_obstacles": [{"name": "x", "shape": {"polygon": [[0, 0], [1, 1], [1, 0], [0, 1]]}, "pose": [5, 5, 0]}]}, "static_obstacles[0].shape"),
+])
+def test_bad_input_exits_2_with_place_and_writes_nothing(tmp_path, change, place):
+    path = write(tmp_path, {**BASE, **change})
+    out = tmp_path / "never"
+    res = runner.invoke(app, ["run", str(path), "--out", str(out), "--cache-dir", str(tmp_path / "c")])
+    assert res.exit_code == 2
+    assert place in res.output and str(path) in res.output
+    assert "Traceback" not in res.output
+    assert not out.exists() and not (tmp_path / "c").exists()
+
+
+def test_missing_file_and_directory(tmp_path):
+    for target in (tmp_path / "nope.yaml", tmp_path):
+        res = runner.invoke(app, ["run", str(target)])
+        assert res.exit_code == 2 and "Traceback" not in res.output
+
+
+def test_schema_is_json_schema():
+    res = invoke("schema")
+    schema = json.loads(res.output)
+    assert res.exit_code == 0 and "robots" in schema["properties"]
+
+
+def test_build_roadmap_reports_cache(tmp_path):
+    sc = write(tmp_path, BASE)
+    a = invoke("build-roadmap", sc, "--cache-dir", tmp_path / "c", "--json")
+    b = invoke("build-roadmap", sc, "--cache-dir", tmp_path / "c", "--json")
+    ra, rb = json.loads(a.output)["roadmaps"][0], json.loads(b.output)["roadmaps"][0]
+    assert (ra["cached"], rb["cached"]) == (False, True)
+    assert ra["nodes"] == 300 and Path(ra["file"]).exists()
+    text = invoke("build-roadmap", sc, "--cache-dir", tmp_path / "c")
+    assert "cached" in text.output and "nodes" in text.output
+
+
+def test_validate_catches_a_bad_plan_and_refuses_a_foreign_file(tmp_path):
+    sc_path = SCENARIOS / "paper-case-1.yaml"
+    _, plan = run_plan(tmp_path, sc_path)
+    rows = plan["robots"][0]["trajectory"]
+    plan["robots"][0]["trajectory"] = [rows[0], [rows[-1][0] / 3, 5.0, 5.0, 0.0], rows[-1]]  # through the pillar
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(plan))
+    res = invoke("validate", sc_path, bad)
+    assert res.exit_code == 1 and "pillar" in res.output
+    foreign = tmp_path / "foreign.json"
+    foreign.write_text('{"hello": 1}')
+    res = runner.invoke(app, ["validate", str(sc_path), str(foreign)])
+    assert res.exit_code == 2 and "Traceback" not in res.output

@@ -1,0 +1,112 @@
+"""Safe intervals and edge departures are safe at every instant, checked densely with plain shapely."""
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from swarmplan_cli.collision import angle_delta
+from swarmplan_cli.geometry import place, polygons
+from swarmplan_cli.intervals import INF, Body, EdgeSafety, ObstacleSet, node_intervals
+from swarmplan_cli.motion import CircleMotionQ, Motion, PathMotion, ScaleProfile
+
+OCTAGON = np.column_stack([0.3 * np.cos(np.arange(8) * np.pi / 4), 0.3 * np.sin(np.arange(8) * np.pi / 4)])
+BAR = np.array([[-0.01, -0.5], [0.01, -0.5], [0.01, 0.5], [-0.01, 0.5]])
+
+
+def inside(intervals, t):
+    return any(lo <= t <= hi for lo, hi in intervals)
+
+
+def overlaps_at(verts, pose, ob_verts, motion, times, margin=0.0):
+    robot = polygons(place(verts, np.asarray(pose)))[0]
+    obs = polygons(place(ob_verts, motion.pose(times), motion.scales(times)))
+    return shapely.distance(robot, obs) <= margin
+
+
+def test_fast_thin_obstacle_between_samples_is_not_missed():
+    # 40 m/s: crosses the robot (0.6 m wide) in 15 ms, between samples 0.35 s and 0.40 s
+    motion = Motion(PathMotion([0.0, 1.0], [[-10.0, 5.0, 0], [30.0, 5.0, 0]]))
+    obs = ObstacleSet(horizon=10.0, step=0.05)
+    obs.add(Body("bar", BAR, motion))
+    pose = np.array([[5.0, 5.0, 0.0]])
+    ivs = node_intervals(obs, OCTAGON, pose, 0.0).of(0)
+    assert not inside(ivs, 0.375)
+    # the sampled instants alone would have missed it
+    assert not overlaps_at(OCTAGON, pose[0], BAR, motion, np.array([0.35, 0.40])).any()
+    assert overlaps_at(OCTAGON, pose[0], BAR, motion, np.array([0.375])).all()
+
+
+def test_untouched_node_has_one_interval_for_ever():
+    obs = ObstacleSet(horizon=10.0, step=0.05)
+    obs.add(Body("cart", BAR, Motion(CircleMotionQ([0, 0], 1.0, 5.0))))
+    ivs = node_intervals(obs, OCTAGON, np.array([[8.0, 8.0, 0.0]]), 0.0)
+    assert ivs.of(0) == [(0.0, INF)]
+
+
+def test_node_covered_at_start_has_no_interval_at_zero():
+    obs = ObstacleSet(horizon=10.0, step=0.05)
+    obs.add(Body("box", BAR, Motion(PathMotion([0.0, 2.0], [[5.0, 5.0, 0], [9.0, 5.0, 0]]))))
+    ivs = node_intervals(obs, OCTAGON, np.array([[5.0, 5.0, 0.0]]), 0.0).of(0)
+    assert ivs and ivs[0][0] > 0.0 and ivs[-1][1] == INF
+
+
+def random_motion(rng):
+    if rng.random() < 0.5:
+        m = Motion(CircleMotionQ(rng.uniform(2, 8, 2), rng.uniform(0.5, 3), rng.uniform(2, 10),
+                                 phase=rng.uniform(0, 360), clockwise=bool(rng.random() < 0.5)))
+    else:
+        k = rng.integers(2, 5)
+        times = np.cumsum(rng.uniform(0.2, 3.0, k))
+        poses = np.column_stack([rng.uniform(0, 10, (k, 2)), rng.uniform(-400, 400, k)])
+        m = Motion(PathMotion(times, poses), ScaleProfile([0.0, 8.0], [[1, 1], rng.uniform(0.5, 2.5, 2)]))
+    return m
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_safe_intervals_are_safe_at_every_instant(seed):
+    rng = np.random.default_rng(seed)
+    obs_verts = np.array([[-0.6, -0.15], [0.6, -0.15], [0.6, 0.15], [0.0, 0.4], [-0.6, 0.15]])
+    motion = random_motion(rng)
+    margin = float(rng.choice([0.0, 0.1]))
+    obs = ObstacleSet(horizon=12.0, step=0.1)
+    obs.add(Body("x", obs_verts, motion))
+    poses = np.column_stack([rng.uniform(0, 10, (40, 2)), rng.uniform(-180, 180, 40)])
+    ivs = node_intervals(obs, OCTAGON, poses, margin)
+    times = np.linspace(0, 12.0, 2401)
+    for i in range(len(poses)):
+        hit = overlaps_at(OCTAGON, poses[i], obs_verts, motion, times, margin)
+        safe = np.array([inside(ivs.of(i), t) for t in times])
+        assert not np.any(hit & safe), f"pose {i} declared safe at a time it touches the obstacle"
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_safe_departures_are_safe_along_the_whole_edge(seed):
+    rng = np.random.default_rng(seed)
+    rect = np.array([[-0.4, -0.15], [0.4, -0.15], [0.4, 0.15], [-0.4, 0.15]])
+    motion = random_motion(rng)
+    obs = ObstacleSet(horizon=12.0, step=0.1)
+    ob_verts = np.array([[-0.5, -0.2], [0.5, -0.2], [0.5, 0.2], [-0.5, 0.2]])
+    obs.add(Body("x", ob_verts, motion))
+    nodes = np.column_stack([rng.uniform(2, 8, (6, 2)), rng.uniform(-180, 180, 6)])
+    edges = np.array([[0, 1], [2, 3], [4, 5]])
+    a, b = nodes[edges[:, 0]], nodes[edges[:, 1]]
+    dur = np.maximum(np.hypot(*(b[:, :2] - a[:, :2]).T) / 1.0, np.abs(angle_delta(a[:, 2], b[:, 2])) / 90.0)
+    es = EdgeSafety(obs, rect, nodes, edges, dur, margin=0.0, step=0.1)
+    for e in range(len(edges)):
+        for fwd in (True, False):
+            lo, hi = es.unsafe(e, fwd)
+            u, v = (edges[e] if fwd else edges[e][::-1])
+            delta = np.array([*(nodes[v, :2] - nodes[u, :2]), angle_delta(nodes[u, 2], nodes[v, 2])])
+            for dep in rng.uniform(0, 12.0 - dur[e], 15) if dur[e] < 12.0 else []:
+                if any(l <= dep < h for l, h in zip(lo, hi)):
+                    continue
+                frac = np.linspace(0, 1, 200)
+                poses = nodes[u] + frac[:, None] * delta
+                times = dep + frac * dur[e]
+                robot = polygons(place(rect, poses))
+                ob = polygons(place(ob_verts, motion.pose(times), motion.scales(times)))
+                assert not np.any(shapely.intersects(robot, ob)), "a departure declared safe collides"
