@@ -1,0 +1,126 @@
+"""Fleets: prioritized planning, parked and unplanned robots as obstacles, re-ordering."""
+
+import copy
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from swarmplan_cli.export import plan_document
+from swarmplan_cli.multi import plan_scenario
+from swarmplan_cli.scenario import Scenario
+from swarmplan_cli.validate import validate_plan
+
+OCT = {"regular": {"sides": 8, "radius": 0.3}}
+
+CORRIDOR = {
+    "version": 1,
+    "name": "corridor",
+    "floor": {"width": 14.0, "height": 3.0},
+    "time": {"horizon": 60.0, "step": 0.05},
+    "planner": {"samples": 500, "min_edges": 8, "dilation": 0.05, "seed": 3},
+    "static_obstacles": [
+        {"name": "south", "shape": {"rectangle": {"width": 11.0, "height": 1.1}}, "pose": [5.5, 0.55, 0]},
+        {"name": "north-west", "shape": {"rectangle": {"width": 7.5, "height": 1.1}}, "pose": [3.75, 2.45, 0]},
+        {"name": "north-east", "shape": {"rectangle": {"width": 2.1, "height": 1.1}}, "pose": [9.95, 2.45, 0]},
+        {"name": "bay-back", "shape": {"rectangle": {"width": 1.4, "height": 0.3}}, "pose": [8.2, 2.85, 0]},
+    ],
+    "robots": [
+        {"name": "b", "shape": OCT, "start": [10.3, 1.5, 0], "goal": [0.5, 1.5, 0]},
+        {"name": "a", "shape": OCT, "start": [0.5, 1.5, 0], "goal": [13.0, 1.5, 0]},
+    ],
+}
+
+
+def plan(data, tmp_path=None):
+    sc = Scenario.model_validate(data)
+    fleet = plan_scenario(sc, None)
+    path = (tmp_path or __import__("pathlib").Path("/tmp")) / "s.yaml"
+    path.write_text("x")
+    doc = plan_document(sc, path, fleet)
+    report = validate_plan(sc, doc)
+    # robots planned earlier do not avoid the starts of robots planned later, so the only
+    # contacts a plan may have are with a robot that could not be planned, standing at its start
+    failed = {r.name for r in fleet.robots if not r.solved}
+    bad = [v for v in report.violations if not (v.kind == "robot" and {v.robot, v.other} & failed)]
+    assert not bad, [str(v) for v in bad]
+    if fleet.solved:
+        assert report.ok
+    return fleet, doc
+
+
+def test_corridor_swap_is_solved_by_reordering(tmp_path):
+    fleet, doc = plan(CORRIDOR, tmp_path)
+    assert fleet.solved
+    assert fleet.order == ["a", "b"] and fleet.attempts == 2
+    assert [r["name"] for r in doc["robots"]] == ["a", "b"]
+    b = next(r for r in fleet.robots if r.name == "b")
+    assert b.wait_time > 0.5
+    # b waits in the bay (its y leaves the lane) while a passes
+    rows = np.asarray(b.trajectory)
+    assert rows[:, 2].max() > 1.9
+
+
+def test_right_order_needs_one_attempt(tmp_path):
+    data = copy.deepcopy(CORRIDOR)
+    data["robots"] = data["robots"][::-1]
+    fleet, _ = plan(data, tmp_path)
+    assert fleet.solved and fleet.attempts == 1
+
+
+def test_explicit_priorities_are_kept_and_failure_reported(tmp_path):
+    data = copy.deepcopy(CORRIDOR)
+    data["robots"][0]["priority"] = 0
+    data["robots"][1]["priority"] = 1
+    fleet, doc = plan(data, tmp_path)
+    assert not fleet.solved and fleet.order == ["b", "a"]
+    a = doc["robots"][1]
+    assert a["name"] == "a" and not a["solved"] and a["reason"]
+    assert doc["makespan"] is None and doc["solved"] is False
+
+
+def test_unplanned_robot_is_an_obstacle_at_its_start(tmp_path):
+    data = copy.deepcopy(CORRIDOR)
+    data["planner"]["reorder_attempts"] = 0
+    data["robots"].append({"name": "c", "shape": OCT, "start": [12.0, 2.4, 0], "goal": [13.0, 0.6, 0]})
+    fleet, doc = plan(data, tmp_path)  # validation covers c against the robot stuck at its start
+    assert [r.solved for r in fleet.robots] == [True, False, True]
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_random_fleets_are_valid(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 5))
+    obstacles = []
+    for k in range(int(rng.integers(0, 4))):
+        obstacles.append({"name": f"o{k}", "shape": {"rectangle": {"width": float(rng.uniform(0.5, 2)), "height": float(rng.uniform(0.5, 2))}},
+                          "pose": [float(rng.uniform(2, 6)), float(rng.uniform(2, 6)), float(rng.uniform(0, 90))]})
+    data = {
+        "version": 1, "name": "r", "floor": {"width": 8.0, "height": 8.0},
+        "time": {"horizon": 30.0, "step": 0.1},
+        "planner": {"samples": 150, "min_edges": 6, "seed": int(seed % 1000)},
+        "static_obstacles": obstacles,
+        "dynamic_obstacles": [{"name": "cart", "shape": {"rectangle": {"width": 0.8, "height": 0.3}},
+                               "motion": {"circle": {"center": [4, 4], "radius": float(rng.uniform(1, 3)), "period": float(rng.uniform(5, 15))}}}],
+        "robots": [],
+    }
+    from swarmplan_cli.scenario import ScenarioError, parse_scenario
+    import yaml
+
+    corners = [(0.6, 0.6), (7.4, 7.4), (0.6, 7.4), (7.4, 0.6), (4.0, 0.6), (0.6, 4.0)]
+    for i in range(n):
+        s, g = corners[i], corners[(i + 3) % len(corners)]
+        data["robots"].append({"name": f"r{i}", "shape": {"regular": {"sides": 6, "radius": 0.25}},
+                               "start": [*s, 0], "goal": [*g, 0], "speed": float(rng.uniform(0.5, 1.5)),
+                               "release": float(rng.choice([0.0, 1.5]))})
+    try:
+        parse_scenario(yaml.safe_dump(data), "random.yaml")
+    except ScenarioError:
+        return  # an obstacle landed on a start or goal: not a fleet case
+    fleet, doc = plan(data)
+    for r in doc["robots"]:
+        if r["solved"]:
+            assert r["arrival_time"] <= 30.0
+            assert r["trajectory"][-1][1:3] == pytest.approx(next(x["goal"][:2] for x in data["robots"] if x["name"] == r["name"]))
