@@ -30,3 +30,9 @@ bench: install
 clean:
 	rm -rf build *.egg-info .pytest_cache .hypothesis
 	find outputs -mindepth 1 ! -name README.md -exec rm -rf {} +
+
+# The pictures shown in README.md.
+docs: install
+	$(BIN)/swarmplan run scenarios/paper-case-4.yaml --quiet --out outputs/docs-paper-case-4 --dpi 70 --frames 80
+	cp outputs/docs-paper-case-4/snapshots.png docs/paper-case-4-snapshots.png
+	cp outputs/docs-paper-case-4/animation.gif docs/paper-case-4.gif

@@ -53,12 +53,30 @@ def schema() -> None:
     typer.echo(json.dumps(scenario_json_schema(), indent=2))
 
 
+class _Stopped(BaseException):
+    """Raised from the signal handlers; not caught by click, so files being written are cleaned up."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_signal(signum, _frame):
+    raise _Stopped(signum)
+
+
 def main() -> None:
+    """Entry point of the ``swarmplan`` console script."""
+    import signal
+
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
     try:
         app()
-    except KeyboardInterrupt:
-        typer.echo("interrupted", err=True)
-        sys.exit(130)
+    except _Stopped as stop:
+        name = "interrupted (Ctrl-C)" if stop.signum == signal.SIGINT else "terminated"
+        sys.stderr.write(f"swarmplan: {name}; files being written were discarded, earlier ones are intact\n")
+        sys.exit(130 if stop.signum == signal.SIGINT else 143)
 
 
 # ---------------------------------------------------------------- commands

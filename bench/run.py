@@ -1,0 +1,284 @@
+"""Speed benchmarks (`make bench`). Timings are reported, never asserted; each is set beside a baseline
+measured in the same run.
+
+1. roadmap: PRM build for a 10 m x 10 m floor with eight obstacles against a plain reference checker
+   (per-pose shapely.affinity + intersects against a prepared union, in a Python loop).
+2. sipp: intervals + search on a paper-size case, and SIPP against a space-time A* on the same roadmap.
+3. fleet: N octagon robots crossing a 20 m x 20 m hall with racks and two circling carts.
+
+Usage: python bench/run.py [--only roadmap,sipp,fleet] [--fleet-sizes 10,25,50,100]
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely import affinity
+from shapely.prepared import prep
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from swarmplan_cli.collision import StaticWorld, interpolate_motions, angle_delta  # noqa: E402
+from swarmplan_cli.geometry import place, polygons, shape_vertices  # noqa: E402
+from swarmplan_cli.intervals import INF, Body, EdgeSafety, ObstacleSet, node_intervals  # noqa: E402
+from swarmplan_cli.motion import from_spec  # noqa: E402
+from swarmplan_cli.multi import plan_scenario  # noqa: E402
+from swarmplan_cli.roadmap import attach, build_roadmap, edge_times  # noqa: E402
+from swarmplan_cli.scenario import Scenario, parse_scenario  # noqa: E402
+from swarmplan_cli.search import SearchProblem, sipp  # noqa: E402
+from swarmplan_cli.world import static_world  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class ReferenceWorld(StaticWorld):
+    """The same floor and obstacles, checked one pose at a time with plain shapely."""
+
+    def __init__(self, width, height, obstacles, dilation):
+        super().__init__(width, height, obstacles, dilation)
+        self._prepared = prep(shapely.union_all(self.dilated))
+        self._floor = prep(shapely.box(0, 0, width, height))
+
+    def poses_valid(self, verts, poses):
+        body = shapely.Polygon(verts)
+        out = np.zeros(len(poses), dtype=bool)
+        for k, (x, y, th) in enumerate(np.atleast_2d(poses)):
+            placed = affinity.translate(affinity.rotate(body, th, origin=(0, 0)), x, y)
+            out[k] = self._floor.contains(placed) and not self._prepared.intersects(placed)
+        return out
+
+    def motions_valid(self, verts, a, b, res_translation, res_rotation_deg):
+        a, b = np.atleast_2d(a), np.atleast_2d(b)
+        out = np.zeros(len(a), dtype=bool)
+        for k in range(len(a)):
+            length = math.hypot(b[k, 0] - a[k, 0], b[k, 1] - a[k, 1])
+            turn = abs(float(angle_delta(a[k, 2], b[k, 2])))
+            n = int(max(math.ceil(length / res_translation), math.ceil(turn / res_rotation_deg))) + 1
+            poses = interpolate_motions(a[k:k + 1], b[k:k + 1], np.array([n]))
+            out[k] = bool(np.all(self.poses_valid(verts, poses)))
+        return out
+
+
+EIGHT_OBSTACLES = """
+static_obstacles:
+  - {name: a, shape: {rectangle: {width: 0.8, height: 3.5}}, pose: [5.0, 1.75, 0]}
+  - {name: b, shape: {rectangle: {width: 0.8, height: 3.5}}, pose: [5.0, 8.25, 0]}
+  - {name: c, shape: {rectangle: {width: 0.6, height: 0.6}}, pose: [5.0, 5.0, 0]}
+  - {name: d, shape: {rectangle: {width: 1.6, height: 1.0}}, pose: [2.2, 7.6, 0]}
+  - {name: e, shape: {polygon: [[1.5, 2.5], [3.2, 2.5], [3.2, 3.1], [2.1, 3.1], [2.1, 4.4], [1.5, 4.4]]}, pose: [0, 0, 0]}
+  - {name: f, shape: {rectangle: {width: 0.6, height: 2.2}}, pose: [7.6, 2.4, 20]}
+  - {name: g, shape: {rectangle: {width: 1.4, height: 0.8}}, pose: [7.8, 7.6, -15]}
+  - {name: h, shape: {regular: {sides: 6, radius: 0.5}}, pose: [8.5, 5.0, 0]}
+"""
+
+
+def paper_floor(robot: str) -> Scenario:
+    text = f"""
+version: 1
+name: bench
+floor: {{width: 10.0, height: 10.0}}
+time: {{horizon: 40.0, step: 0.05}}
+planner: {{samples: 1000, min_edges: 6, dilation: 0.05, seed: 1}}
+{EIGHT_OBSTACLES}
+dynamic_obstacles:
+  - name: cart
+    shape: {{rectangle: {{width: 0.9, height: 0.3}}}}
+    motion: {{circle: {{center: [5.0, 5.0], radius: 1.0, period: 12.0, phase: 120}}}}
+robots:
+  - {robot}
+"""
+    return parse_scenario(text, "bench.yaml")
+
+
+def best_of(fn, repeat=3):
+    times, out = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return min(times), out
+
+
+def bench_roadmap():
+    print("== roadmap: 10 m x 10 m, eight obstacles (one non-convex), 1000 samples, min_edges 6")
+    print(f"{'robot':<34} {'ours s':>8} {'reference s':>12} {'ratio':>7} {'target':>7} {'nodes':>6} {'edges':>6}")
+    cases = [
+        ("octagon 0.3 m, no rotation", "{name: r, shape: {regular: {sides: 8, radius: 0.3}}, start: [1, 1, 0], goal: [9, 9, 0]}"),
+        ("rectangle 0.8 x 0.3 m, rotation", "{name: r, shape: {rectangle: {width: 0.8, height: 0.3}}, start: [1, 1, 0], goal: [9, 9, 0], rotation: true}"),
+    ]
+    for label, robot in cases:
+        sc = paper_floor(robot)
+        r = sc.robots[0]
+        verts = shape_vertices(r.shape)
+        world = static_world(sc)
+        ref_world = ReferenceWorld(world.width, world.height,
+                                   [polygons(place(shape_vertices(o.shape), np.asarray(o.pose)))[0] for o in sc.static_obstacles],
+                                   world.dilation)
+        ours, rm = best_of(lambda: build_roadmap(world, verts, sc.planner, rotation=r.rotation, heading=0.0, key="b"))
+        ref, rm_ref = best_of(lambda: build_roadmap(ref_world, verts, sc.planner, rotation=r.rotation, heading=0.0, key="b"), repeat=1)
+        same = np.array_equal(rm.nodes, rm_ref.nodes) and np.array_equal(rm.edges, rm_ref.edges)
+        print(f"{label:<34} {ours:8.3f} {ref:12.3f} {ours / ref:7.3f} {'<=0.04':>7} {len(rm.nodes):6d} {len(rm.edges):6d}"
+              + ("" if same else "  (roadmaps differ!)"))
+
+
+def spacetime_astar(qg, durations, ivs, edges: EdgeSafety, heuristic, start, goal, dt, horizon):
+    """A* over (node, time step) on a grid of dt: the baseline SIPP is compared with."""
+    n_steps = int(horizon / dt)
+    ptr, lo, hi = ivs.ptr, ivs.lo, ivs.hi
+
+    def safe_at(v, t):
+        a, b = ptr[v], ptr[v + 1]
+        return bool(np.any((lo[a:b] <= t) & (t <= hi[a:b])))
+
+    def wait_ok(v, t0, t1):
+        a, b = ptr[v], ptr[v + 1]
+        return bool(np.any((lo[a:b] <= t0) & (t1 <= hi[a:b])))
+
+    seen = set()
+    heap = [(heuristic[start], 0, start)]
+    expansions = 0
+    while heap:
+        f, k, u = heapq.heappop(heap)
+        if (u, k) in seen:
+            continue
+        seen.add((u, k))
+        expansions += 1
+        t = k * dt
+        if u == goal and hi[ptr[u + 1] - 1] == INF and lo[ptr[u + 1] - 1] <= t:
+            return t, expansions
+        if k + 1 <= n_steps and wait_ok(u, t, t + dt):
+            heapq.heappush(heap, ((k + 1) * dt + heuristic[u], k + 1, u))
+        for j in range(qg.indptr[u], qg.indptr[u + 1]):
+            v, e = int(qg.indices[j]), int(qg.edge_of[j])
+            tau = float(durations[e])
+            ulo, uhi = edges.unsafe(e, bool(qg.edges[e, 0] == u), t, t)
+            if np.any((ulo <= t) & (t < uhi)):
+                continue
+            kk = int(math.ceil((t + tau) / dt - 1e-9))
+            if kk > n_steps or not safe_at(v, t + tau) or not wait_ok(v, t + tau, kk * dt):
+                continue
+            heapq.heappush(heap, (kk * dt + heuristic[v], kk, v))
+    return None, expansions
+
+
+def bench_sipp():
+    print("\n== sipp: paper-size case (1000 nodes, one moving obstacle, horizon 40 s, step 0.05 s)")
+    sc = paper_floor("{name: r, shape: {regular: {sides: 8, radius: 0.2}}, start: [1, 1, 0], goal: [9, 9, 0]}")
+    r = sc.robots[0]
+    verts = shape_vertices(r.shape)
+    world = static_world(sc)
+    rm = build_roadmap(world, verts, sc.planner, rotation=False, heading=0.0, key="b")
+    qg = attach(rm, world, verts, sc.planner, np.array([r.start, r.goal]))
+    s, g = map(int, qg.query_nodes)
+    durations = edge_times(qg.nodes, qg.edges, r.speed, r.turn_rate)
+    heuristic = np.hypot(qg.nodes[:, 0] - r.goal[0], qg.nodes[:, 1] - r.goal[1]) / r.speed
+    ob = sc.dynamic_obstacles[0]
+
+    def intervals_and_search():
+        obstacles = ObstacleSet(sc.time.horizon, sc.time.step)
+        obstacles.add(Body(ob.name, shape_vertices(ob.shape), from_spec(ob.motion, ob.scale)))
+        t0 = time.perf_counter()
+        ivs = node_intervals(obstacles, verts, qg.nodes, sc.planner.margin)
+        es = EdgeSafety(obstacles, verts, qg.nodes, qg.edges, durations, sc.planner.margin, sc.time.step)
+        t1 = time.perf_counter()
+        res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo,
+                                 ivs.hi, es.unsafe, heuristic, s, g, horizon=sc.time.horizon))
+        t2 = time.perf_counter()
+        return t1 - t0, t2 - t1, res, ivs, es
+
+    runs = [intervals_and_search() for _ in range(3)]
+    iv_s = min(x[0] for x in runs)
+    se_s = min(x[1] for x in runs)
+    res = runs[0][2]
+    print(f"intervals {iv_s * 1000:.1f} ms + search {se_s * 1000:.1f} ms (incl. lazy edge checks) = "
+          f"{(iv_s + se_s) * 1000:.1f} ms (target <= 20 ms); arrival {res.arrival:.3f} s, {res.expansions} expansions")
+    _, _, _, ivs, es = runs[-1]
+    t = time.perf_counter()
+    sipp_res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo,
+                                  ivs.hi, es.unsafe, heuristic, s, g, horizon=sc.time.horizon))
+    sipp_s = time.perf_counter() - t
+    t = time.perf_counter()
+    st_arr, st_exp = spacetime_astar(qg, durations, ivs, es, heuristic, s, g, sc.time.step, sc.time.horizon)
+    st_s = time.perf_counter() - t
+    print(f"{'search (edge checks cached)':<30} {'arrival s':>10} {'expansions':>11} {'seconds':>9}")
+    print(f"{'SIPP':<30} {sipp_res.arrival:10.3f} {sipp_res.expansions:11d} {sipp_s:9.4f}")
+    print(f"{'space-time A*, dt = step':<30} {st_arr if st_arr is not None else float('nan'):10.3f} {st_exp:11d} {st_s:9.4f}")
+    print(f"ratio SIPP / space-time A*: time {sipp_s / st_s:.3f}, expansions {sipp_res.expansions / st_exp:.4f}")
+
+
+def hall(n: int, samples: int = 2000) -> Scenario:
+    """N octagon robots crossing a 20 m x 20 m hall with racks and two circling carts."""
+    racks = []
+    k = 0
+    for x in (5.0, 10.0, 15.0):
+        for y in (5.0, 10.0, 15.0):
+            racks.append(f"  - {{name: rack{k}, shape: {{rectangle: {{width: 2.4, height: 0.8}}}}, pose: [{x}, {y}, 0]}}")
+            k += 1
+    robots = []
+    side = int(math.ceil(n / 2))
+    for i in range(n):
+        row, col = divmod(i, 2)
+        y = 0.6 + (18.8 * (row + 0.5) / side)
+        left = col == 0
+        sx, gx = (0.6, 19.4) if left else (19.4, 0.6)
+        gy = 20.0 - y
+        robots.append(f"  - {{name: r{i:03d}, shape: {{regular: {{sides: 8, radius: 0.2}}}}, start: [{sx}, {y:.3f}, 0], goal: [{gx}, {gy:.3f}, 0]}}")
+    text = f"""
+version: 1
+name: hall-{n}
+floor: {{width: 20.0, height: 20.0}}
+time: {{horizon: 90.0, step: 0.1}}
+planner: {{samples: {samples}, min_edges: 6, dilation: 0.05, seed: 1}}
+static_obstacles:
+{chr(10).join(racks)}
+dynamic_obstacles:
+  - name: cart-west
+    shape: {{rectangle: {{width: 1.2, height: 0.5}}}}
+    motion: {{circle: {{center: [7.5, 10.0], radius: 2.5, period: 20.0}}}}
+  - name: cart-east
+    shape: {{rectangle: {{width: 1.2, height: 0.5}}}}
+    motion: {{circle: {{center: [12.5, 10.0], radius: 2.5, period: 20.0, clockwise: true}}}}
+robots:
+{chr(10).join(robots)}
+"""
+    return parse_scenario(text, f"hall-{n}.yaml")
+
+
+def bench_fleet(sizes):
+    print("\n== fleet: octagon robots crossing a 20 m x 20 m hall, racks, two circling carts, 2000 samples")
+    print(f"{'N':>4} {'total s':>8} {'s/robot':>8} {'solved':>7} {'attempts':>8} {'makespan':>9} {'flowtime':>9}")
+    for n in sizes:
+        sc = hall(n)
+        t = time.perf_counter()
+        fleet = plan_scenario(sc, None)
+        total = time.perf_counter() - t
+        solved = sum(r.solved for r in fleet.robots)
+        arr = [r.arrival for r in fleet.robots if r.solved]
+        ms = max(arr) if arr else float("nan")
+        print(f"{n:4d} {total:8.2f} {total / n:8.3f} {solved:4d}/{n:<3d} {fleet.attempts:8d} {ms:9.2f} {sum(arr):9.1f}", flush=True)
+    print("targets: 50 robots <= 30 s, 100 <= 90 s, all solved, s/robot nearly flat")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--only", default="roadmap,sipp,fleet")
+    ap.add_argument("--fleet-sizes", default="10,25,50,100")
+    args = ap.parse_args()
+    only = set(args.only.split(","))
+    if "roadmap" in only:
+        bench_roadmap()
+    if "sipp" in only:
+        bench_sipp()
+    if "fleet" in only:
+        bench_fleet([int(x) for x in args.fleet_sizes.split(",")])
+
+
+if __name__ == "__main__":
+    main()
