@@ -189,7 +189,7 @@ def bench_sipp():
         es = EdgeSafety(obstacles, verts, qg.nodes, qg.edges, durations, sc.planner.margin, sc.time.step)
         t1 = time.perf_counter()
         res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo,
-                                 ivs.hi, es.unsafe, heuristic, s, g, horizon=sc.time.horizon))
+                                 ivs.hi, es.unsafe_many, heuristic, s, g, horizon=sc.time.horizon))
         t2 = time.perf_counter()
         return t1 - t0, t2 - t1, res, ivs, es
 
@@ -202,7 +202,7 @@ def bench_sipp():
     _, _, _, ivs, es = runs[-1]
     t = time.perf_counter()
     sipp_res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo,
-                                  ivs.hi, es.unsafe, heuristic, s, g, horizon=sc.time.horizon))
+                                  ivs.hi, es.unsafe_many, heuristic, s, g, horizon=sc.time.horizon))
     sipp_s = time.perf_counter() - t
     t = time.perf_counter()
     st_arr, st_exp = spacetime_astar(qg, durations, ivs, es, heuristic, s, g, sc.time.step, sc.time.horizon)

@@ -7,6 +7,8 @@ as in the scenario files.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import shapely
 
@@ -15,6 +17,10 @@ __all__ = [
     "shape_to_dict",
     "circumradius",
     "inradius",
+    "Extent",
+    "extent",
+    "oriented_boxes",
+    "boxes_apart",
     "place",
     "polygons",
     "polygon_problem",
@@ -113,6 +119,58 @@ def inradius(verts: np.ndarray) -> float:
     if not poly.contains(origin):
         return 0.0
     return float(poly.exterior.distance(origin))
+
+
+@dataclass(frozen=True)
+class Extent:
+    """Bounds of a footprint about its body origin, for broad-phase tests.
+
+    ``radius`` bounds it from outside (circumradius), ``inner`` from inside
+    (a disc about the origin, 0 when the origin is outside), and the body-frame
+    box ``centre +- half`` contains it.
+    """
+
+    radius: float
+    inner: float
+    centre: tuple[float, float]
+    half: tuple[float, float]
+
+
+def extent(verts: np.ndarray) -> Extent:
+    """The :class:`Extent` of a body-frame polygon."""
+    lo, hi = verts.min(axis=0), verts.max(axis=0)
+    return Extent(circumradius(verts), inradius(verts), tuple((0.5 * (lo + hi)).tolist()), tuple((0.5 * (hi - lo)).tolist()))
+
+
+def oriented_boxes(ext: Extent, poses: np.ndarray, scale: np.ndarray | None = None, grow=0.0) -> np.ndarray:
+    """``(P, 5)`` boxes ``[cx, cy, angle_rad, half_x, half_y]`` containing the footprint at each pose, grown by ``grow``."""
+    poses = np.atleast_2d(poses)
+    s = np.ones((len(poses), 2)) if scale is None else np.atleast_2d(scale)
+    th = np.radians(poses[:, 2])
+    c, si = np.cos(th), np.sin(th)
+    ox, oy = ext.centre[0] * s[:, 0], ext.centre[1] * s[:, 1]
+    return np.column_stack([
+        poses[:, 0] + c * ox - si * oy,
+        poses[:, 1] + si * ox + c * oy,
+        th,
+        ext.half[0] * s[:, 0] + grow,
+        ext.half[1] * s[:, 1] + grow,
+    ])
+
+
+def boxes_apart(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Which pairs of oriented boxes ``a[k]``, ``b[k]`` are disjoint (separating-axis test)."""
+    ua = np.stack([np.cos(a[:, 2]), np.sin(a[:, 2])], axis=1)
+    va = np.stack([-ua[:, 1], ua[:, 0]], axis=1)
+    ub = np.stack([np.cos(b[:, 2]), np.sin(b[:, 2])], axis=1)
+    vb = np.stack([-ub[:, 1], ub[:, 0]], axis=1)
+    d = b[:, :2] - a[:, :2]
+    apart = np.zeros(len(a), dtype=bool)
+    for axis in (ua, va, ub, vb):
+        ra = a[:, 3] * np.abs(np.sum(ua * axis, 1)) + a[:, 4] * np.abs(np.sum(va * axis, 1))
+        rb = b[:, 3] * np.abs(np.sum(ub * axis, 1)) + b[:, 4] * np.abs(np.sum(vb * axis, 1))
+        apart |= np.abs(np.sum(d * axis, 1)) > ra + rb
+    return apart
 
 
 def place(verts: np.ndarray, poses: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:

@@ -27,7 +27,7 @@ import numpy as np
 import shapely
 
 from .collision import angle_delta, interpolate_motions
-from .geometry import circumradius, inradius, place, polygons
+from .geometry import boxes_apart, circumradius, extent, oriented_boxes, place, polygons
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "EdgeSafety"]
 
@@ -73,10 +73,12 @@ class ObstacleSet:
         t0, t1 = np.maximum(t0[keep], lo), np.minimum(t1[keep], hi)
         t1 = np.where(t1 >= self.horizon, INF, t1)
         geoms = polygons(place(body.verts, pose[keep], scale[keep]))
+        ext = extent(body.verts)
         reach = radius * np.max(scale[keep], axis=1) + pad[keep]
-        inner = inradius(body.verts) * np.min(scale[keep], axis=1)
+        inner = ext.inner * np.min(scale[keep], axis=1)
+        boxes = oriented_boxes(ext, pose[keep], scale[keep]) + np.column_stack([np.zeros((keep.sum(), 3)), pad[keep], pad[keep]])
         owner = np.full(len(t0), len(self.names))
-        self._parts.append((t0, t1, geoms, pad[keep], owner, pose[keep, :2], reach, inner))
+        self._parts.append((t0, t1, geoms, pad[keep], owner, pose[keep, :2], reach, inner, boxes))
         self.names.append(body.name)
         self._built = None
 
@@ -93,7 +95,7 @@ class ObstacleSet:
                 cols = [np.concatenate(c) for c in zip(*self._parts)]
             else:
                 cols = [np.zeros(0), np.zeros(0), np.zeros(0, dtype=object), np.zeros(0),
-                        np.zeros(0, dtype=int), np.zeros((0, 2)), np.zeros(0), np.zeros(0)]
+                        np.zeros(0, dtype=int), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros((0, 5))]
             # boxes around each piece's reach (centre +- circumradius + pad) for the broad phase
             c, r = cols[5], cols[6]
             boxes = shapely.box(c[:, 0] - r, c[:, 1] - r, c[:, 0] + r, c[:, 1] + r)
@@ -103,18 +105,17 @@ class ObstacleSet:
     def __len__(self) -> int:
         return len(self._arrays()[0])
 
-    def conflicts(self, geoms, centers, radius: float, inner: float, grow, t_lo=None, t_hi=None):
+    def conflicts(self, geoms, poses, ext, grow, t_lo=None, t_hi=None):
         """Pairs (query, piece) where ``geoms[q]`` is within ``grow[q] + pad[piece]`` of the piece.
 
         Parameters
         ----------
         geoms : numpy.ndarray of shapely.Polygon
             Query footprints.
-        centers : numpy.ndarray
-            ``(Q, 2)`` body origins of the queries.
-        radius, inner : float
-            Every query lies within ``radius`` of its centre and contains the
-            disc of radius ``inner`` about it.
+        poses : numpy.ndarray
+            ``(Q, 3)`` poses the queries are placed at.
+        ext : geometry.Extent
+            Bounds of the query footprint about its body origin.
         grow : float or numpy.ndarray
             Clearance asked of each query.
         t_lo, t_hi : numpy.ndarray, optional
@@ -128,10 +129,12 @@ class ObstacleSet:
         Notes
         -----
         Phases: boxes from the spatial index, the time window, a circle test in
-        numpy (far pairs out, pairs whose inscribed discs meet in for sure),
-        and the exact polygon distance for the pairs left in between.
+        numpy (far pairs out, pairs whose inscribed discs meet in for sure), a
+        separating-axis test of oriented boxes, and the exact polygon distance
+        for the pairs left in between.
         """
-        t0, t1, pg, pad, _owner, pc, reach, p_in, tree = self._arrays()
+        t0, t1, pg, pad, _owner, pc, reach, p_in, p_box, tree = self._arrays()
+        centers, radius, inner = poses[:, :2], ext.radius, ext.inner
         grow = np.broadcast_to(np.asarray(grow, dtype=float), (len(geoms),))
         if len(t0) == 0 or len(geoms) == 0:
             return np.zeros(0, dtype=int), np.zeros(0), np.zeros(0)
@@ -148,6 +151,13 @@ class ObstacleSet:
             sure = cd <= inner + p_in[p] + grow[q] + pad[p]
             unsure = np.flatnonzero(~sure)
             if len(unsure):
+                q_box = oriented_boxes(ext, poses[q[unsure]], grow=grow[q[unsure]])
+                far = boxes_apart(q_box, p_box[p[unsure]])
+                keep = np.ones(len(q), dtype=bool)
+                keep[unsure[far]] = False
+                q, p, sure = q[keep], p[keep], sure[keep]
+                unsure = np.flatnonzero(~sure)
+            if len(unsure):
                 hit = shapely.distance(geoms[q[unsure]], pg[p[unsure]]) <= grow[q[unsure]] + pad[p[unsure]]
                 sure[unsure[hit]] = True
             q, p = q[sure], p[sure]
@@ -155,7 +165,7 @@ class ObstacleSet:
 
     def near_segments(self, a: np.ndarray, b: np.ndarray, grow: float) -> np.ndarray:
         """Which segments ``a[i] -> b[i]`` pass within ``grow`` of any piece's reach (broad phase)."""
-        t0, t1, pg, pad, _owner, pc, reach, _in, tree = self._arrays()
+        t0, t1, pg, pad, _owner, pc, reach, _in, _box, tree = self._arrays()
         out = np.zeros(len(a), dtype=bool)
         if len(t0) == 0 or len(a) == 0:
             return out
@@ -228,7 +238,7 @@ def node_intervals(obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray,
     """
     n = len(poses)
     geoms = polygons(place(verts, poses))
-    q, t0, t1 = obstacles.conflicts(geoms, poses[:, :2], circumradius(verts), inradius(verts), margin)
+    q, t0, t1 = obstacles.conflicts(geoms, poses, extent(verts), margin)
     uptr, ulo, uhi = merge_intervals(q, t0, t1, n)
     counts = np.diff(uptr)
     # complement: gaps before, between and after the unsafe runs
@@ -289,7 +299,7 @@ class EdgeSafety:
         self.margin = float(margin)
         self.step = float(step)
         self.radius = circumradius(verts)
-        self.inner = inradius(verts)
+        self.ext = extent(verts)
         self._cache: dict[tuple[int, bool], tuple] = {}
         self.computed = 0
         a, b = nodes[edges[:, 0], :2], nodes[edges[:, 1], :2]
@@ -297,45 +307,66 @@ class EdgeSafety:
         self._empty = (np.zeros(0), np.zeros(0))
 
     def unsafe(self, edge: int, forward: bool, t_lo: float = 0.0, t_hi: float = INF):
-        """Sorted, disjoint closed intervals of forbidden departure times.
+        """Sorted, disjoint closed intervals of forbidden departure times of one traversal.
 
         Exact for departures in ``[t_lo, t_hi]`` (only moving bodies present
         then are looked at); ``forward`` is the direction
-        ``edges[edge, 0] -> edges[edge, 1]``. Results are cached per direction
-        and reused while a later window fits inside one already computed.
+        ``edges[edge, 0] -> edges[edge, 1]``.
         """
-        if not self.near[edge]:
-            return self._empty
-        key = (edge, forward)
-        hit = self._cache.get(key)
-        if hit is not None and hit[0] <= t_lo and t_hi <= hit[1]:
-            return hit[2]
-        if hit is not None:
-            t_lo, t_hi = min(t_lo, hit[0]), max(t_hi, hit[1])
-        result = self._compute(edge, forward, t_lo, t_hi)
-        self._cache[key] = (t_lo, t_hi, result)
-        return result
+        return self.unsafe_many([edge], [forward], t_lo, [t_hi])[0]
 
-    def _compute(self, edge: int, forward: bool, t_lo: float, t_hi: float):
-        self.computed += 1
-        i, j = self.edges[edge]
-        if not forward:
-            i, j = j, i
-        a, b = self.nodes[i], self.nodes[j]
-        tau = float(self.durations[edge])
-        sweep = float(np.hypot(*(b[:2] - a[:2])) + self.radius * np.radians(abs(angle_delta(a[2], b[2]))))
-        parts = max(1, int(np.ceil(tau / self.step)), int(np.ceil(sweep / max(self.step, 1e-3))))
-        # mid poses of the sub-motions: 2*parts+1 evenly spaced poses, odd ones are the midpoints
-        poses = interpolate_motions(a[None, :], b[None, :], np.array([2 * parts + 1]))[1::2]
+    def unsafe_many(self, edges, forwards, t_lo: float, t_his):
+        """Forbidden departure times of several traversals, computed together.
+
+        Results are cached per edge and direction and reused while a later
+        window fits inside one already computed; the rest are computed in one
+        vectorized pass over all their sub-motions.
+
+        Returns
+        -------
+        list of (numpy.ndarray, numpy.ndarray)
+            ``(lo, hi)`` per requested traversal.
+        """
+        out = [self._empty] * len(edges)
+        todo = []
+        for k, (e, fwd, t_hi) in enumerate(zip(edges, forwards, t_his)):
+            if not self.near[e]:
+                continue
+            hit = self._cache.get((e, fwd))
+            if hit is not None and hit[0] <= t_lo and t_hi <= hit[1]:
+                out[k] = hit[2]
+                continue
+            lo, hi = (min(t_lo, hit[0]), max(t_hi, hit[1])) if hit is not None else (t_lo, t_hi)
+            todo.append((k, e, fwd, lo, hi))
+        if todo:
+            ks, es, fw, los, his = (np.array(c) for c in zip(*todo))
+            for k, e, f, lo, hi, res in zip(ks, es, fw, los, his, self._compute(es, fw, los, his)):
+                self._cache[(int(e), bool(f))] = (lo, hi, res)
+                out[k] = res
+        return out
+
+    def _compute(self, edges, forwards, t_lo, t_hi):
+        """Unsafe departures of traversals ``edges[k]`` (direction ``forwards[k]``) in windows ``[t_lo, t_hi]``."""
+        self.computed += len(edges)
+        ij = self.edges[edges]
+        ij = np.where(forwards[:, None], ij, ij[:, ::-1])
+        a, b = self.nodes[ij[:, 0]], self.nodes[ij[:, 1]]
+        tau = self.durations[edges]
+        sweep = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) + self.radius * np.radians(np.abs(angle_delta(a[:, 2], b[:, 2])))
+        parts = np.maximum.reduce([np.ones(len(edges)), np.ceil(tau / self.step), np.ceil(sweep / max(self.step, 1e-3))]).astype(int)
+        # mid poses of the sub-motions: 2*parts+1 evenly spaced poses per traversal, odd ones are the midpoints
+        dense = interpolate_motions(a, b, 2 * parts + 1)
+        owner = np.repeat(np.arange(len(edges)), parts)
+        first = np.concatenate([[0], np.cumsum(parts)[:-1]])
+        local = np.arange(len(owner)) - first[owner]
+        dense_first = np.concatenate([[0], np.cumsum(2 * parts + 1)[:-1]])
+        poses = dense[dense_first[owner] + 2 * local + 1]
         geoms = polygons(place(self.verts, poses))
-        grow = self.margin + 0.5 * sweep / parts
-        s = tau * np.arange(parts + 1) / parts
+        grow = self.margin + 0.5 * (sweep / parts)[owner]
+        s_start = (tau / parts)[owner] * local
+        s_end = (tau / parts)[owner] * (local + 1)
         q, t0, t1 = self.obstacles.conflicts(
-            geoms, poses[:, :2], self.radius, self.inner, grow, t_lo + s[:-1], t_hi + s[1:]
+            geoms, poses, self.ext, grow, t_lo[owner] + s_start, t_hi[owner] + s_end
         )
-        if len(q) == 0:
-            return self._empty
-        lo = t0 - s[q + 1]
-        hi = t1 - s[q]
-        _, mlo, mhi = merge_intervals(np.zeros(len(lo), dtype=int), lo, hi, 1)
-        return mlo, mhi
+        ptr, mlo, mhi = merge_intervals(owner[q], t0 - s_end[q], t1 - s_start[q], len(edges))
+        return [(mlo[ptr[k]:ptr[k + 1]], mhi[ptr[k]:ptr[k + 1]]) for k in range(len(edges))]

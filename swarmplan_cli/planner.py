@@ -78,7 +78,7 @@ def plan_robot(robot, verts, roadmap: Roadmap, world: StaticWorld, obstacles: Ob
             break
         problem = SearchProblem(
             qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo, ivs.hi,
-            edges.unsafe, heuristic, s_node, g_node, release=robot.release, horizon=cap,
+            edges.unsafe_many, heuristic, s_node, g_node, release=robot.release, horizon=cap,
         )
         result = sipp(problem)
         if result.solved or not result.pruned or cap >= horizon:

@@ -58,8 +58,9 @@ class SearchProblem:
     iv_ptr, iv_lo, iv_hi : numpy.ndarray
         Safe intervals of each node, CSR.
     unsafe_departures : callable
-        ``(edge, forward, t_lo, t_hi) -> (lo, hi)`` forbidden departure times,
-        exact for departures within ``[t_lo, t_hi]``.
+        ``(edges, forwards, t_lo, t_his) -> [(lo, hi), ...]``: forbidden
+        departure times of several traversals out of one node, each exact for
+        departures within ``[t_lo, t_his[k]]``.
     heuristic : numpy.ndarray
         Lower bound on the time from each node to the goal (consistent).
     start, goal : int
@@ -144,14 +145,21 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                                 expansions=expansions, generated=generated)
         hi_u = iv_hi[si]
         leave = max(gu, depart_floor) if u == p.start else gu
+        moves = []
         for k in range(indptr[u], indptr[u + 1]):
-            v = int(indices[k])
             e = int(edge_of[k])
-            tau = edge_time[e]
-            if leave + tau > horizon:
+            if leave + edge_time[e] > horizon:
                 pruned = True
-                continue
-            ulo, uhi = p.unsafe_departures(e, edge_tail[e] == u, leave, min(hi_u, horizon - tau))
+            else:
+                moves.append((int(indices[k]), e))
+        if not moves:
+            continue
+        forbidden = p.unsafe_departures(
+            [e for _, e in moves], [edge_tail[e] == u for _, e in moves], leave,
+            [min(hi_u, horizon - edge_time[e]) for _, e in moves],
+        )
+        for (v, e), (ulo, uhi) in zip(moves, forbidden):
+            tau = edge_time[e]
             for sj in range(iv_start[v], iv_start[v + 1]):
                 lo_v, hi_v = iv_lo[sj], iv_hi[sj]
                 if hi_v < leave + tau:
