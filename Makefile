@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install test demo bench docs clean
+.PHONY: install test demo bench bench-peers docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -16,6 +16,7 @@ install: $(STAMP)
 
 test: install
 	$(BIN)/python -m pytest
+	$(BIN)/swarmplan check scenarios/ --cache-dir outputs/roadmaps
 
 # Exit code 1 means "some robot could not be planned", which some shipped scenarios expect.
 demo: install
@@ -26,6 +27,9 @@ demo: install
 
 bench: install
 	$(BIN)/python bench/run.py
+
+bench-peers: install
+	$(BIN)/python bench/peers.py
 
 clean:
 	rm -rf build *.egg-info .pytest_cache .hypothesis

@@ -34,3 +34,7 @@ robots:
     start: [1.0, 1.0, 0]
     goal: [9.0, 9.0, 0]
     speed: 1.0
+expect:
+  solved: true
+  arrival: {amr1: 15.81}
+  tolerance: 0.01

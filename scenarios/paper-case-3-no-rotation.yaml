@@ -36,3 +36,7 @@ robots:
     speed: 1.0
     rotation: false
     turn_rate: 90.0
+expect:
+  solved: false
+  arrival: {}
+  tolerance: 0.01

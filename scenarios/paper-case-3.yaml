@@ -36,3 +36,7 @@ robots:
     speed: 1.0
     rotation: true
     turn_rate: 90.0
+expect:
+  solved: true
+  arrival: {amr1: 14.78}
+  tolerance: 0.01

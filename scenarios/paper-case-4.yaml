@@ -44,3 +44,7 @@ robots:
     start: [9.0, 1.0, 0]
     goal: [1.0, 9.0, 0]
     speed: 1.0
+expect:
+  solved: true
+  arrival: {amr1: 12.55, amr2: 14.11}
+  tolerance: 0.01

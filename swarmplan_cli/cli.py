@@ -250,3 +250,22 @@ def render(
                          frames=frames, dpi=dpi, at=at)
     for p in written:
         typer.echo(f"wrote {p}")
+
+
+@app.command()
+def check(
+    folder: Path = typer.Argument(..., help="Folder of scenarios (searched recursively for *.yaml)."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Parallel processes (default: number of cores)."),
+    update: bool = typer.Option(False, "--update", help="Rewrite each file's expect block from the current results."),
+    junit: Optional[Path] = typer.Option(None, "--junit", help="Also write a JUnit XML report here."),
+    cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Also write each plan to OUT/<name>/plan.json."),
+) -> None:
+    """Plan every scenario of a folder and compare with its expect block; every plan is validated too.
+
+    Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used.
+    """
+    from .regress import check_folder
+
+    raise typer.Exit(check_folder(folder, jobs=jobs, update=update, junit=junit, cache_dir=cache_dir,
+                                  out_dir=out, echo=typer.echo))
