@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from .files import write_bytes_atomic
+from .geometry import shape_to_dict
 
 __all__ = ["PLAN_FORMAT", "plan_document", "write_json"]
 
@@ -16,9 +17,10 @@ PLAN_FORMAT = "swarmplan-plan/1"
 def plan_document(scenario, scenario_path, fleet) -> dict:
     """The plan.json mapping of a fleet plan."""
     data = Path(scenario_path).read_bytes()
+    specs = {r.name: r for r in scenario.robots}
     robots = []
     for r in fleet.robots:
-        robots.append({
+        entry = {
             "name": r.name,
             "solved": r.solved,
             "arrival_time": r.arrival,
@@ -26,7 +28,11 @@ def plan_document(scenario, scenario_path, fleet) -> dict:
             "wait_time": r.wait_time if r.solved else None,
             "trajectory": r.trajectory,
             "reason": r.reason,
-        })
+        }
+        if specs[r.name].legs:
+            entry["stops"] = r.stops if r.solved else []
+            entry["footprints"] = [{"from": t, "shape": shape_to_dict(sh)} for t, sh in r.footprints]
+        robots.append(entry)
     solved = fleet.solved
     arrivals = [r.arrival for r in fleet.robots]
     p = scenario.planner

@@ -202,13 +202,14 @@ def merge_intervals(group: np.ndarray, lo: np.ndarray, hi: np.ndarray, n_groups:
     g, lo, hi = group[order], lo[order], hi[order]
     # one running maximum over all groups, each group offset above the previous one;
     # offsets only steer the merge decision, the merged bounds are taken exactly
-    finite = np.abs(np.concatenate([lo, hi[np.isfinite(hi)]]))
-    top = float(finite.max()) + 1.0
-    span = 4.0 * top
+    both = np.concatenate([lo, hi])
+    finite = np.abs(both[np.isfinite(both)])
+    top = (float(finite.max()) if len(finite) else 0.0) + 1.0
+    span = 8.0 * top
     off = g * span
-    run = np.maximum.accumulate(np.minimum(hi, 2.0 * top) + off)
+    run = np.maximum.accumulate(np.clip(hi, -2.0 * top, 2.0 * top) + off)
     new = np.ones(len(lo), dtype=bool)
-    new[1:] = (g[1:] != g[:-1]) | (lo[1:] + off[1:] > run[:-1])
+    new[1:] = (g[1:] != g[:-1]) | (np.clip(lo[1:], -2.0 * top, 2.0 * top) + off[1:] > run[:-1])
     starts = np.flatnonzero(new)
     m_lo = lo[starts]
     m_hi = np.maximum.reduceat(hi, starts)

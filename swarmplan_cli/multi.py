@@ -19,11 +19,11 @@ import numpy as np
 from .geometry import shape_vertices
 from .intervals import Body, ObstacleSet
 from .motion import Motion, PathMotion, from_spec, stationary
-from .planner import RobotPlan, plan_robot
+from .planner import Leg, RobotPlan, plan_robot
 from .roadmap import RoadmapCache
-from .world import get_roadmap, roadmap_specs, static_world
+from .world import footprints_of, get_roadmap, roadmap_specs, static_world
 
-__all__ = ["FleetPlan", "plan_scenario", "robot_body", "initial_order"]
+__all__ = ["FleetPlan", "plan_scenario", "robot_bodies", "footprint_schedule", "initial_order", "path_intervals_of_plan"]
 
 
 @dataclass
@@ -49,13 +49,54 @@ class FleetPlan:
         return all(r.solved for r in self.robots)
 
 
-def robot_body(robot, plan: RobotPlan | None) -> Body:
-    """The moving body a robot is for robots planned after it (at its start when unplanned)."""
-    verts = shape_vertices(robot.shape)
+def robot_bodies(robot, plan: RobotPlan | None) -> list[Body]:
+    """The moving bodies a robot is for robots planned after it (at its start when unplanned).
+
+    A robot whose footprint changes at its stops is one body per footprint,
+    each for the time that footprint is in force.
+    """
+    shapes = footprints_of(robot)
     if plan is None or not plan.solved:
-        return Body(robot.name, verts, stationary(robot.start))
+        return [Body(robot.name, shape_vertices(robot.shape), stationary(robot.start))]
     rows = np.asarray(plan.trajectory, dtype=float)
-    return Body(robot.name, verts, Motion(PathMotion(rows[:, 0], rows[:, 1:4])))
+    motion = Motion(PathMotion(rows[:, 0], rows[:, 1:4]))
+    schedule = footprint_schedule(robot, plan)
+    bodies = []
+    for k, (t_from, shape) in enumerate(schedule):
+        t_to = schedule[k + 1][0] if k + 1 < len(schedule) else float("inf")
+        bodies.append(Body(robot.name, shape_vertices(shape), motion, t_from, t_to))
+    return bodies
+
+
+def footprint_schedule(robot, plan: RobotPlan) -> list:
+    """``[(from, shape)]``: the robot's footprint in force from each time on."""
+    out = [(0.0, robot.shape)]
+    shape = robot.shape
+    for t, leg_index in plan.switches:
+        leg = robot.legs[leg_index] if robot.legs else None
+        if leg is not None and leg.shape is not None:
+            shape = leg.shape
+        out.append((t, shape))
+    # drop switches that keep the same shape
+    merged = [out[0]]
+    for t, sh in out[1:]:
+        if sh != merged[-1][1]:
+            merged.append((t, sh))
+    return merged
+
+
+def mission(robot, roadmap_of) -> list[Leg]:
+    """The legs of a robot: its ``legs``, or one leg to its ``goal``."""
+    shape = robot.shape
+    legs = []
+    for leg in robot.legs or [None]:
+        goal = robot.goal if leg is None else leg.goal
+        dwell = 0.0 if leg is None else leg.dwell
+        new = shape if leg is None or leg.shape is None else leg.shape
+        legs.append(Leg(shape_vertices(shape), roadmap_of(shape), tuple(goal), float(dwell), shape_vertices(new),
+                        None if leg is None else leg.shape))
+        shape = new
+    return legs
 
 
 def initial_order(scenario) -> list[int]:
@@ -99,10 +140,14 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 "robot": name, "nodes": int(len(rm.nodes)), "edges": int(len(rm.edges)), "key": spec.key,
                 "file": str(cache.path(spec.key)) if cache is not None else None, "cached": cached,
             })
-    key_of = {}
-    for spec in roadmap_specs(scenario):
-        for name in spec.robots:
-            key_of.setdefault(name, spec.key)
+    specs = roadmap_specs(scenario)
+
+    def roadmap_for(robot):
+        def of(shape):
+            verts = shape_vertices(shape)
+            spec = next(sp for sp in specs if robot.name in sp.robots and np.array_equal(sp.verts, verts))
+            return by_key[spec.key]
+        return of
 
     base = ObstacleSet(scenario.time.horizon, scenario.time.step)
     for ob in scenario.dynamic_obstacles:
@@ -123,13 +168,14 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             if plan is None:
                 robot = robots[i]
                 say(f"planning {robot.name} ({pos + 1}/{len(order)}, attempt {attempts})")
-                rm = by_key[key_of[robot.name]]
-                plan = plan_robot(robot, shape_vertices(robot.shape), rm, world, obstacles, scenario)
+                plan = plan_robot(robot, mission(robot, roadmap_for(robot)), world, obstacles, scenario)
+                plan.footprints = footprint_schedule(robot, plan) if plan.solved else [(0.0, robot.shape)]
                 memo[prefix] = plan
             plans.append(plan)
             if not plan.solved and failed_pos is None:
                 failed_pos = pos
-            obstacles.add(robot_body(robots[i], plan))
+            for body in robot_bodies(robots[i], plan):
+                obstacles.add(body)
         score = sum(p.solved for p in plans)
         if best is None or score > best[0]:
             best = (score, plans, list(order), attempts)

@@ -1,4 +1,18 @@
-"""One robot's query: attach start and goal, project the moving bodies, run SIPP, make the trajectory."""
+"""One robot's query: attach its poses, project the moving bodies, run SIPP, make the trajectory.
+
+A mission is a list of legs. Leg ``l`` drives from the previous stop (or the
+start) to stop ``l`` with the footprint in force then, on that footprint's
+roadmap; at the stop the robot holds the pose for ``dwell`` seconds with the
+old footprint, after which the new one applies. The search runs over one
+layered graph: one copy of the query graph per leg, joined by *dwell moves*
+from stop ``l`` in layer ``l`` to the same pose in layer ``l + 1``, and a last
+one-node layer where the robot parks with its final footprint. A dwell move
+takes ``dwell`` seconds; it may start only when the stop stays safe for the
+old footprint throughout, and it must end in a safe interval of the stop for
+the new footprint. SIPP on this graph is time-optimal over the whole mission,
+not leg by leg. A robot with a plain ``goal`` is a one-leg mission without
+dwell.
+"""
 
 from __future__ import annotations
 
@@ -8,11 +22,23 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .collision import StaticWorld, angle_delta
-from .intervals import EdgeSafety, NodeIntervals, ObstacleSet, node_intervals
+from .intervals import INF, EdgeSafety, NodeIntervals, ObstacleSet, merge_intervals, node_intervals
 from .roadmap import Roadmap, attach, edge_times
 from .search import SearchProblem, SearchResult, connected, sipp
 
-__all__ = ["RobotPlan", "plan_robot", "trajectory_rows"]
+__all__ = ["Leg", "RobotPlan", "plan_robot", "trajectory_rows"]
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One leg of a mission: drive with ``verts`` on ``roadmap`` to ``goal``, hold ``dwell`` s, then become ``next_verts``."""
+
+    verts: np.ndarray
+    roadmap: Roadmap
+    goal: tuple
+    dwell: float
+    next_verts: np.ndarray
+    next_shape: object = None  # scenario shape after the dwell (None: unchanged)
 
 
 @dataclass
@@ -28,6 +54,9 @@ class RobotPlan:
     wait_time: float = 0.0
     stats: dict = field(default_factory=dict)
     path_nodes: list = field(default_factory=list)  # (pose, arrival, departure, safe intervals)
+    stops: list = field(default_factory=list)  # [{"goal", "arrival_time", "depart_time"}]
+    switches: list = field(default_factory=list)  # [(time, leg index)]: end of each stop's dwell
+    footprints: list = field(default_factory=list)  # [(from, scenario shape)], filled in by the fleet planner
 
 
 def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0) -> list:
@@ -42,43 +71,154 @@ def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0) -> 
         x, y, th = (float(v) for v in poses[node])
         theta = th if theta is None else theta + float(angle_delta(theta, th))
         t_in = start_time if k == 0 else arrive
-        rows.append([float(t_in), x, y, theta])
+        if not rows or rows[-1] != [float(t_in), x, y, theta]:
+            rows.append([float(t_in), x, y, theta])
         if depart is not None and depart > t_in + 1e-12:
             rows.append([float(depart), x, y, theta])
+    # the robot stays at its last pose anyway: a final hold (the last dwell) needs no row
+    while len(rows) > 1 and rows[-1][1:] == rows[-2][1:]:
+        rows.pop()
     return rows
 
 
-def plan_robot(robot, verts, roadmap: Roadmap, world: StaticWorld, obstacles: ObstacleSet, scenario) -> RobotPlan:
-    """Plan one robot against the static world and every body in ``obstacles``.
+@dataclass
+class _Layer:
+    offset: int
+    nodes: np.ndarray
+    edges: np.ndarray
+    durations: np.ndarray
+    ivs: NodeIntervals
+    safety: EdgeSafety | None
+    entry: int  # local index of the pose the layer starts from
+    exit: int  # local index of the stop it ends at
+
+
+def _unsafe_to_hold(ivs: NodeIntervals, node: int, dwell: float):
+    """Start times ``t`` for which holding ``node`` during ``[t, t + dwell]`` is not safe.
+
+    Holding is safe when some safe interval ``[a, b]`` has ``a <= t`` and
+    ``t + dwell <= b``; the forbidden starts are the complement, as the closed
+    sorted intervals the search expects.
+    """
+    safe = ivs.of(node)
+    lo = [-INF] + [b - dwell for _, b in safe]
+    hi = [a for a, _ in safe] + [INF]
+    keep = [k for k in range(len(lo)) if hi[k] > lo[k]]
+    _, mlo, mhi = merge_intervals(np.zeros(len(keep), dtype=int), np.array([lo[k] for k in keep]),
+                                  np.array([hi[k] for k in keep]), 1)
+    return mlo, mhi
+
+
+def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario) -> RobotPlan:
+    """Plan one robot's mission against the static world and every body in ``obstacles``.
 
     Never raises for an unsolvable query: the result says why.
     """
     t_start = time.perf_counter()
     planner = scenario.planner
+    margin, step, horizon = planner.margin, scenario.time.step, scenario.time.horizon
     start = np.asarray(robot.start, dtype=float)
-    goal = np.asarray(robot.goal, dtype=float)
-    qg = attach(roadmap, world, verts, planner, np.stack([start, goal]))
-    s_node, g_node = int(qg.query_nodes[0]), int(qg.query_nodes[1])
-    durations = edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate)
+
+    layers: list[_Layer] = []
+    offset = 0
+    here = start
+    degrees = []
+    for leg in legs:
+        goal = np.asarray(leg.goal, dtype=float)
+        qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
+        s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
+        durations = edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate)
+        layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g))
+        degrees.append((int(qg.indptr[s + 1] - qg.indptr[s]), int(qg.indptr[g + 1] - qg.indptr[g])))
+        offset += len(qg.nodes)
+        here = goal
+    park_verts = legs[-1].next_verts
+    park_pose = np.asarray(legs[-1].goal, dtype=float)[None, :]
     t_graph = time.perf_counter()
-    ivs: NodeIntervals = node_intervals(obstacles, verts, qg.nodes, planner.margin)
-    edges = EdgeSafety(obstacles, verts, qg.nodes, qg.edges, durations, planner.margin, scenario.time.step)
+    for layer, leg in zip(layers, legs):
+        layer.ivs = node_intervals(obstacles, leg.verts, layer.nodes, margin)
+        layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step)
+    park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
     t_iv = time.perf_counter()
-    dist = np.hypot(qg.nodes[:, 0] - goal[0], qg.nodes[:, 1] - goal[1])
-    turn = np.abs(angle_delta(qg.nodes[:, 2], goal[2]))
-    heuristic = np.maximum(dist / robot.speed, turn / robot.turn_rate)
-    horizon = scenario.time.horizon
-    # Search with a time cap first and widen it while moves were cut by it: edge checks
-    # then only look at moving bodies in the times that matter.
+
+    # ---- one graph: layers, dwell moves between them, the parking node last
+    park = offset
+    n_total = offset + 1
+    edge_parts, time_parts, tail_parts = [], [], []
+    for layer in layers:
+        edge_parts.append(layer.edges + layer.offset)
+        time_parts.append(layer.durations)
+    n_layer_edges = sum(len(e) for e in edge_parts)
+    dwell_edges = []
+    for k, (layer, leg) in enumerate(zip(layers, legs)):
+        nxt = layers[k + 1].offset + layers[k + 1].entry if k + 1 < len(layers) else park
+        dwell_edges.append((layer.offset + layer.exit, nxt))
+        time_parts.append(np.array([leg.dwell]))
+    edges_all = np.concatenate(edge_parts + [np.array(dwell_edges, dtype=np.int64)])
+    times_all = np.concatenate(time_parts)
+    dwell_forbid = [_unsafe_to_hold(layer.ivs, layer.exit, leg.dwell) for layer, leg in zip(layers, legs)]
+    edge_layer = np.concatenate([np.full(len(layer.edges), i) for i, layer in enumerate(layers)] + [np.full(len(legs), -1)])
+    edge_local = np.concatenate([np.arange(len(layer.edges)) for layer in layers] + [np.arange(len(legs))])
+
+    # CSR: layer edges both ways, dwell moves one way only
+    src = np.concatenate([edges_all[:n_layer_edges, 0], edges_all[:n_layer_edges, 1], edges_all[n_layer_edges:, 0]])
+    dst = np.concatenate([edges_all[:n_layer_edges, 1], edges_all[:n_layer_edges, 0], edges_all[n_layer_edges:, 1]])
+    eid = np.concatenate([np.arange(n_layer_edges), np.arange(n_layer_edges), n_layer_edges + np.arange(len(legs))])
+    order = np.lexsort((dst, src))
+    indptr = np.searchsorted(src[order], np.arange(n_total + 1))
+    indices, edge_of = dst[order], eid[order]
+
+    iv_parts_ptr, iv_lo, iv_hi = [np.zeros(1, dtype=np.int64)], [], []
+    base = 0
+    for ivs in [layer.ivs for layer in layers] + [park_ivs]:
+        iv_parts_ptr.append(ivs.ptr[1:] + base)
+        iv_lo.append(ivs.lo)
+        iv_hi.append(ivs.hi)
+        base += len(ivs.lo)
+    iv_ptr = np.concatenate(iv_parts_ptr)
+
+    def unsafe_departures(edges, forwards, t_lo, t_his):
+        out = [None] * len(edges)
+        by_layer: dict[int, list] = {}
+        for k, e in enumerate(edges):
+            li = int(edge_layer[e])
+            if li < 0:
+                out[k] = dwell_forbid[int(edge_local[e])]
+            else:
+                by_layer.setdefault(li, []).append(k)
+        for li, ks in by_layer.items():
+            res = layers[li].safety.unsafe_many(
+                [int(edge_local[edges[k]]) for k in ks], [forwards[k] for k in ks], t_lo, [t_his[k] for k in ks]
+            )
+            for k, r in zip(ks, res):
+                out[k] = r
+        return out
+
+    # consistent heuristic: time to this leg's stop, then straight lines and dwells to the end
+    def lower_time(a, b):
+        d = np.hypot(a[..., 0] - b[0], a[..., 1] - b[1]) / robot.speed
+        return np.maximum(d, np.abs(angle_delta(a[..., 2], b[2])) / robot.turn_rate)
+
+    rest = [0.0] * len(legs)
+    for k in range(len(legs) - 1, -1, -1):
+        tail = rest[k + 1] + float(lower_time(np.asarray(legs[k].goal, float), np.asarray(legs[k + 1].goal, float))) if k + 1 < len(legs) else 0.0
+        rest[k] = legs[k].dwell + tail
+    heuristic = np.concatenate(
+        [lower_time(layer.nodes, np.asarray(leg.goal, float)) + rest[k] for k, (layer, leg) in enumerate(zip(layers, legs))]
+        + [np.zeros(1)]
+    )
+    edge_tail = edges_all[:, 0]
+    s_node = layers[0].offset + layers[0].entry
+
     cap = min(horizon, robot.release + 2.0 * float(heuristic[s_node]) + 10.0)
     while True:
-        if not connected(qg.indptr, qg.indices, s_node, g_node):
+        if not connected(indptr, indices, s_node, park):
             result = SearchResult(False, None, reason="start and goal are not connected on the roadmap "
                                   "(no path even without moving obstacles)")
             break
         problem = SearchProblem(
-            qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo, ivs.hi,
-            edges.unsafe_many, heuristic, s_node, g_node, release=robot.release, horizon=cap,
+            indptr, indices, edge_of, times_all, edge_tail, iv_ptr, np.concatenate(iv_lo), np.concatenate(iv_hi),
+            unsafe_departures, heuristic, s_node, park, release=robot.release, horizon=cap,
         )
         result = sipp(problem)
         if result.solved or not result.pruned or cap >= horizon:
@@ -90,35 +230,47 @@ def plan_robot(robot, verts, roadmap: Roadmap, world: StaticWorld, obstacles: Ob
         "intervals_s": t_iv - t_graph,
         "search_s": t_end - t_iv,  # includes lazily computed edge checks
         "expansions": result.expansions,
-        "edges_checked": edges.computed,
-        "start_degree": int(qg.indptr[s_node + 1] - qg.indptr[s_node]),
-        "goal_degree": int(qg.indptr[g_node + 1] - qg.indptr[g_node]),
+        "edges_checked": sum(layer.safety.computed for layer in layers),
+        "start_degree": degrees[0][0],
+        "goal_degree": degrees[-1][1],
     }
     if not result.solved:
         reason = result.reason
-        if stats["start_degree"] == 0:
-            reason = "the start cannot be connected to the roadmap"
-        elif stats["goal_degree"] == 0:
-            reason = "the goal cannot be connected to the roadmap"
+        for k, (ds, dg) in enumerate(degrees):
+            what = "the goal" if len(legs) == 1 else f"stop {k}"
+            if ds == 0:
+                reason = "the start cannot be connected to the roadmap" if k == 0 else f"stop {k - 1} cannot be left on the roadmap"
+                break
+            if dg == 0:
+                reason = f"{what} cannot be connected to the roadmap"
+                break
         row = [0.0, *(float(v) for v in start)]
         return RobotPlan(robot.name, False, None, [row], reason, stats=stats)
-    rows = trajectory_rows(qg.nodes, result.steps)
+
+    poses = np.concatenate([layer.nodes for layer in layers] + [park_pose])
+    steps = result.steps
+    # the parking node repeats the last stop: its arrival is the end of the last dwell
+    rows = trajectory_rows(poses, steps)
     arr = np.asarray(rows)
     length = float(np.sum(np.hypot(np.diff(arr[:, 1]), np.diff(arr[:, 2])))) if len(arr) > 1 else 0.0
-    moving = float(sum(durations_between(qg, result.steps, durations)))
-    path_nodes = [
-        (qg.nodes[n].tolist(), a, d, ivs.of(n)) for n, a, d in result.steps
-    ]
-    return RobotPlan(
-        robot.name, True, float(result.arrival), rows, None, length, float(result.arrival) - moving, stats, path_nodes
-    )
-
-
-def durations_between(qg, steps, durations):
-    """Travel time of each edge of a visit list."""
-    out = []
-    for (u, _, _), (v, _, _) in zip(steps[:-1], steps[1:]):
-        a, b = qg.indptr[u], qg.indptr[u + 1]
-        k = a + int(np.flatnonzero(qg.indices[a:b] == v)[0])
-        out.append(float(durations[qg.edge_of[k]]))
-    return out
+    layer_of = np.searchsorted([layer.offset for layer in layers] + [park], np.arange(n_total), side="right") - 1
+    stops, switches, moving, path_nodes = [], [], 0.0, []
+    for (u, a_u, d_u), (v, a_v, _) in zip(steps[:-1], steps[1:]):
+        lu, lv = int(layer_of[u]), int(layer_of[v])
+        if lu != lv:  # a dwell move from stop lu
+            stops.append({"goal": [float(x) for x in legs[lu].goal], "arrival_time": float(d_u), "depart_time": None})
+            switches.append((float(a_v), lu))
+        else:
+            moving += float(a_v - d_u)
+    for k, st in enumerate(stops):
+        # it leaves the stop when it departs from the next layer's entry (or never, for the last)
+        nxt = [d for (u, a, d) in steps if layer_of[u] == k + 1 and u == layers[k + 1].offset + layers[k + 1].entry] if k + 1 < len(layers) else []
+        st["depart_time"] = float(nxt[0]) if nxt and nxt[0] is not None else None
+    for u, a, d in steps:
+        li = int(layer_of[u])
+        ivs = park_ivs if li == len(layers) else layers[li].ivs
+        local = 0 if li == len(layers) else u - layers[li].offset
+        path_nodes.append((poses[u].tolist(), a, d, ivs.of(local)))
+    arrival = stops[-1]["arrival_time"] if stops else float(result.arrival)
+    waits = float(result.arrival) - moving - sum(leg.dwell for leg in legs)
+    return RobotPlan(robot.name, True, arrival, rows, None, length, waits, stats, path_nodes, stops, switches)
