@@ -222,13 +222,13 @@ def hall(n: int, samples: int = 2000) -> Scenario:
             racks.append(f"  - {{name: rack{k}, shape: {{rectangle: {{width: 2.4, height: 0.8}}}}, pose: [{x}, {y}, 0]}}")
             k += 1
     robots = []
-    side = int(math.ceil(n / 2))
+    rows = int(math.ceil(n / 4))  # two columns of starts on each side wall, goals mirrored
+    columns = (0.6, 1.3, 19.4, 18.7)
     for i in range(n):
-        row, col = divmod(i, 2)
-        y = 0.6 + (18.8 * (row + 0.5) / side)
-        left = col == 0
-        sx, gx = (0.6, 19.4) if left else (19.4, 0.6)
-        gy = 20.0 - y
+        row, col = divmod(i, 4)
+        sx = columns[col]
+        y = 0.6 + 18.8 * (row + 0.5) / rows
+        gx, gy = 20.0 - sx, 20.0 - y
         robots.append(f"  - {{name: r{i:03d}, shape: {{regular: {{sides: 8, radius: 0.2}}}}, start: [{sx}, {y:.3f}, 0], goal: [{gx}, {gy:.3f}, 0]}}")
     text = f"""
 version: 1
