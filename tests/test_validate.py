@@ -522,7 +522,7 @@ def test_format_report_lines():
     assert lines[-1] == "FAIL: 2 violations, 0 notes, 10 instants checked"
 
 
-def test_hundred_robots_four_thousand_samples_in_seconds():
+def test_hundred_robots_four_thousand_samples():
     # 100 robots in 10 lanes of 10, all driving +x at 0.2 m/s for 40 s, 0.55 m apart (margin 0.1 m
     # makes every neighbour a candidate), with a circling cart and a static post
     robots, entries = [], []
@@ -547,12 +547,9 @@ def test_hundred_robots_four_thousand_samples_in_seconds():
         ],
         robots=robots,
     )
-    t0 = time.perf_counter()
-    rep = validate_plan(sc, make_plan(*entries))
-    elapsed = time.perf_counter() - t0
+    rep = validate_plan(sc, make_plan(*entries))  # its speed is measured by `make bench`, not asserted here
     assert rep.checked_times == 4001
     assert rep.ok, format_report(rep)[:2000]
-    assert elapsed < 20.0, f"took {elapsed:.1f} s"
 
 
 def test_legs_robot_without_footprints_is_checked_with_the_scenarios():
