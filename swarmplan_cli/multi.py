@@ -21,7 +21,7 @@ from .intervals import Body, ObstacleSet
 from .motion import Motion, PathMotion, from_spec, stationary
 from .planner import Leg, RobotPlan, plan_robot
 from .roadmap import RoadmapCache
-from .world import footprints_of, get_roadmap, roadmap_specs, static_world
+from .world import get_roadmap, roadmap_specs, static_world
 
 __all__ = ["FleetPlan", "plan_scenario", "robot_bodies", "footprint_schedule", "initial_order", "path_intervals_of_plan"]
 
@@ -55,7 +55,6 @@ def robot_bodies(robot, plan: RobotPlan | None) -> list[Body]:
     A robot whose footprint changes at its stops is one body per footprint,
     each for the time that footprint is in force.
     """
-    shapes = footprints_of(robot)
     if plan is None or not plan.solved:
         return [Body(robot.name, shape_vertices(robot.shape), stationary(robot.start))]
     rows = np.asarray(plan.trajectory, dtype=float)

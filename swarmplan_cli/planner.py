@@ -144,7 +144,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     # ---- one graph: layers, dwell moves between them, the parking node last
     park = offset
     n_total = offset + 1
-    edge_parts, time_parts, tail_parts = [], [], []
+    edge_parts, time_parts = [], []
     for layer in layers:
         edge_parts.append(layer.edges + layer.offset)
         time_parts.append(layer.durations)

@@ -24,7 +24,6 @@ import math
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import matplotlib
 import numpy as np

@@ -1,7 +1,6 @@
 """Every command against broken or hostile input: exit 2, one located message, no traceback, nothing written."""
 
 import copy
-import json
 from pathlib import Path
 
 import pytest

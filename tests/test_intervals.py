@@ -1,7 +1,6 @@
 """Safe intervals and edge departures are safe at every instant, checked densely with plain shapely."""
 
 import numpy as np
-import pytest
 import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st

@@ -1,7 +1,6 @@
 """Interrupted runs leave earlier files intact and no partial file; concurrent runs share the cache."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
