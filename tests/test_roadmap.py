@@ -142,7 +142,7 @@ class TestCache:
         )
         assert roadmap_specs(other)[0].key == roadmap_specs(base)[0].key
 
-    @pytest.mark.parametrize("damage", ["truncate", "garbage", "checksum", "rename"])
+    @pytest.mark.parametrize("damage", ["truncate", "garbage", "checksum", "rename", "version"])
     def test_rebuild_on_corrupt_file(self, tmp_path, damage):
         sc = scenario()
         cache = RoadmapCache(tmp_path)
@@ -159,6 +159,13 @@ class TestCache:
                 nodes, edges, meta = d["nodes"].copy(), d["edges"], d["meta"]
             nodes[0, 0] += 0.5
             np.savez(path, nodes=nodes, edges=edges, meta=meta)
+        elif damage == "version":
+            import json
+
+            with np.load(path) as d:
+                nodes, edges, meta = d["nodes"], d["edges"], json.loads(str(d["meta"]))
+            meta["format"] = "swarmplan-roadmap/0"
+            np.savez(path, nodes=nodes, edges=edges, meta=np.array(json.dumps(meta)))
         elif damage == "rename":
             other = scenario(planner={**sc.planner.model_dump(), "seed": 9})
             ospec = roadmap_specs(other)[0]
