@@ -21,6 +21,7 @@ import numpy as np
 __all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure", "connected"]
 
 INF = float("inf")
+LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
 
 
 def connected(indptr: np.ndarray, indices: np.ndarray, start: int, goal: int) -> bool:
@@ -154,12 +155,15 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                 moves.append((int(indices[k]), e))
         if not moves:
             continue
-        forbidden = p.unsafe_departures(
-            [e for _, e in moves], [edge_tail[e] == u for _, e in moves], leave,
-            [min(hi_u, horizon - edge_time[e]) for _, e in moves],
-        )
-        for (v, e), (ulo, uhi) in zip(moves, forbidden):
+        # Ask for the forbidden departures a short way ahead first; look further only when
+        # the earliest free departure lies beyond what is known exactly.
+        full_hi = [min(hi_u, horizon - edge_time[e]) for _, e in moves]
+        near_hi = [min(fh, leave + LOOK_AHEAD) for fh in full_hi]
+        forwards = [edge_tail[e] == u for _, e in moves]
+        forbidden = p.unsafe_departures([e for _, e in moves], forwards, leave, near_hi)
+        for idx, ((v, e), (ulo, uhi)) in enumerate(zip(moves, forbidden)):
             tau = edge_time[e]
+            known = near_hi[idx]
             for sj in range(iv_start[v], iv_start[v + 1]):
                 lo_v, hi_v = iv_lo[sj], iv_hi[sj]
                 if hi_v < leave + tau:
@@ -168,13 +172,18 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                     break
                 first = max(leave, lo_v - tau)
                 last = min(hi_u, hi_v - tau)
-                t = first
-                # skip forbidden departures; each jump lands on an end point, which is allowed
-                while t <= last:
-                    nt = earliest_departure(t, ulo, uhi)
-                    if nt == t:
+                while True:
+                    t = first
+                    # skip forbidden departures; each jump lands on an end point, which is allowed
+                    while t <= last:
+                        nt = earliest_departure(t, ulo, uhi)
+                        if nt == t:
+                            break
+                        t = nt
+                    if t <= known or t > last or known >= full_hi[idx]:
                         break
-                    t = nt
+                    ulo, uhi = p.unsafe_departures([e], [forwards[idx]], leave, [full_hi[idx]])[0]
+                    known = full_hi[idx]
                 if t > last:
                     continue
                 arrive = max(t + tau, lo_v)  # no rounding below the interval's start
