@@ -272,5 +272,5 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         local = 0 if li == len(layers) else u - layers[li].offset
         path_nodes.append((poses[u].tolist(), a, d, ivs.of(local)))
     arrival = stops[-1]["arrival_time"] if stops else float(result.arrival)
-    waits = float(result.arrival) - moving - sum(leg.dwell for leg in legs)
+    waits = max(0.0, float(result.arrival) - moving - sum(leg.dwell for leg in legs))
     return RobotPlan(robot.name, True, arrival, rows, None, length, waits, stats, path_nodes, stops, switches)
