@@ -107,6 +107,10 @@ def test_footprint_switch_timing_matters(tmp_path):
         moved = copy.deepcopy(doc)
         moved["robots"][0]["footprints"][1]["from"] += delta
         assert any(v.kind == "footprint" for v in validate_plan(sc, moved).violations)
+    # with the part attached while the robot still waits for the cart beside the station, it collides
+    early = copy.deepcopy(doc)
+    early["robots"][0]["footprints"][1]["from"] = 4.0
+    assert any(v.kind == "dynamic" for v in validate_plan(sc, early).violations)
 
 
 @pytest.mark.parametrize("safe, dwell", [
