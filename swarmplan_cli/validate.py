@@ -447,6 +447,15 @@ def _same_shape(a, b) -> bool:
 # --------------------------------------------------------------------------- collecting findings
 
 
+def _first_per_sample(parts):
+    """Concatenate ``(sample indices, values)`` parts; sorted indices, the first value found for each."""
+    idx = np.concatenate([p[0] for p in parts])
+    val = np.concatenate([p[1] for p in parts])
+    order = np.argsort(idx, kind="stable")
+    idx, first = np.unique(idx[order], return_index=True)
+    return idx, val[order][first]
+
+
 class _Findings:
     """Hits keyed by (kind, robot, other, label), collapsed into intervals at the end."""
 
@@ -524,12 +533,7 @@ class _Findings:
             self._emit_runs(kind, robot, other, idx, describe)
 
         for (kind, robot, other, what), parts in self.valued.items():
-            idx = np.concatenate([p[0] for p in parts])
-            val = np.concatenate([p[1] for p in parts])
-            order = np.argsort(idx, kind="stable")
-            idx, val = idx[order], val[order]
-            idx, first = np.unique(idx, return_index=True)
-            val = val[first]
+            idx, val = _first_per_sample(parts)
 
             def describe(lo, hi, val=val, what=what):
                 return what.format(float(np.max(val[lo : hi + 1])))
@@ -537,12 +541,7 @@ class _Findings:
             self._emit_runs(kind, robot, other, idx, describe)
 
         for (kind, robot, other, limit), parts in self.closeness.items():
-            idx = np.concatenate([p[0] for p in parts])
-            dist = np.concatenate([p[1] for p in parts])
-            order = np.argsort(idx, kind="stable")
-            idx, dist = idx[order], dist[order]
-            idx, first = np.unique(idx, return_index=True)
-            dist = dist[first]
+            idx, dist = _first_per_sample(parts)
             k = int(np.argmin(dist))
             runs = self._runs(idx)
             lo, hi = runs[0]
