@@ -23,6 +23,8 @@ import numpy as np
 
 from .collision import StaticWorld, angle_delta
 from .intervals import INF, EdgeSafety, NodeIntervals, ObstacleSet, merge_intervals, node_intervals
+from .lattice import attach_lattice
+from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
 from .search import SearchProblem, SearchResult, connected, sipp
 
@@ -125,7 +127,11 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     degrees = []
     for leg in legs:
         goal = np.asarray(leg.goal, dtype=float)
-        qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
+        if planner.roadmap is not None:  # a lattice: query poses join it the way grid planners do
+            qg = attach_lattice(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]),
+                                cell=lattice_frame(scenario)[0], connect=planner.roadmap.lattice.connect)
+        else:
+            qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
         s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
         durations = edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate)
         layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g))

@@ -39,6 +39,7 @@ from PIL import Image
 
 from .files import atomic_write
 from .geometry import place, shape_vertices
+from .maps import expand_maps
 from .motion import from_spec
 from .scenario import Shape
 
@@ -240,6 +241,7 @@ class _Scene:
     """Everything of a scenario and a plan that pictures need, computed once."""
 
     def __init__(self, scenario, plan: dict):
+        scenario = expand_maps(scenario)  # map cells become plain rectangle obstacles
         self.scenario = scenario
         self.width = float(scenario.floor.width)
         self.height = float(scenario.floor.height)

@@ -28,6 +28,7 @@ from pydantic import (
     ConfigDict,
     Discriminator,
     Field,
+    PrivateAttr,
     Tag,
     ValidationError,
     WithJsonSchema,
@@ -36,6 +37,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from .geometry import place, polygon_problem, shape_vertices
+from .maps import MapError, lattice_frame, obstacle_cells
 
 __all__ = [
     "Scenario",
@@ -61,6 +63,7 @@ MAX_FLOOR_SIZE = 10_000.0
 MAX_ROBOTS = 1_000
 MAX_TRANSLATION_STEPS = 1_000_000
 MAX_ROTATION_STEPS = 100_000
+MAX_LATTICE_CELLS = 1024 * 1024
 
 SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
 
@@ -234,8 +237,28 @@ class Resolution(_Model):
     rotation: Positive = Field(5.0, description="Degrees between checked poses.")
 
 
+class Lattice(_Model):
+    """A roadmap over the centres of a square lattice of cells, instead of sampled PRM nodes."""
+
+    connect: Annotated[Literal[4, 8, 16], _NUMBER] = Field(
+        8, description="Neighbours joined to each cell: 4 (sides), 8 (and diagonals) or 16 (and knight moves)."
+    )
+    cell: Positive | None = Field(
+        None, description="Cell size (m); default: the first map obstacle's cell (resolution), else 1."
+    )
+    origin: Point | None = Field(
+        None, description="Corner of the lattice's cell (0, 0) (m); default: the first map obstacle's origin, else [0, 0]."
+    )
+
+
+class RoadmapChoice(_Model):
+    """Which roadmap to build instead of the default sampled PRM."""
+
+    lattice: Lattice = Field(description="Nodes at cell centres, edges to lattice neighbours.")
+
+
 class Planner(_Model):
-    """Roadmap (PRM) and search settings."""
+    """Roadmap (PRM or lattice) and search settings."""
 
     samples: _whole(ge=1, le=MAX_SAMPLES) = Field(
         1000, description="Collision-free PRM nodes to keep (start and goal come on top)."
@@ -252,6 +275,9 @@ class Planner(_Model):
     seed: _whole(ge=0) = Field(1, description="Seed of the roadmap sampler.")
     reorder_attempts: _whole(ge=0) = Field(
         10, description="Orders tried among equal-priority robots when one fails."
+    )
+    roadmap: RoadmapChoice | None = Field(
+        None, description="{lattice: {connect: 8}} for a lattice roadmap; absent or null: the sampled PRM."
     )
 
 
@@ -358,12 +384,63 @@ class ScaleKey(_Model):
     ]
 
 
+_MapFile = Annotated[str, Field(min_length=1, max_length=4096)]
+
+
+class _MapSource(_Model):
+    """A map file; a relative path is relative to the scenario file's folder."""
+
+    _path: Path | None = PrivateAttr(None)
+
+    def path(self) -> Path:
+        """The map file: resolved against the scenario file's folder when loaded from a file."""
+        return self._path if self._path is not None else Path(self.file)
+
+
+class GridMap(_MapSource):
+    """A MovingAI ``.map`` grid: ``.``, ``G``, ``S`` free, ``@``, ``O``, ``T``, ``W`` blocked."""
+
+    file: _MapFile = Field(description="Path of the .map file, relative to the scenario file.")
+    cell: Positive = Field(1.0, description="Cell size (m).")
+    origin: Point = Field((0.0, 0.0), description="Where the map's bottom-left corner lies on the floor (m).")
+
+
+class OccupancyMap(_MapSource):
+    """A ROS map_server map: a YAML file (image, resolution, origin, thresholds, negate) and its PGM/PNG image."""
+
+    file: _MapFile = Field(description="Path of the map's YAML file, relative to the scenario file.")
+    origin: Point | None = Field(
+        None, description="Where the map's bottom-left corner lies on the floor (m); default: the YAML's origin."
+    )
+    unknown: Literal["blocked", "free"] = Field(
+        "blocked", description="What pixels between free_thresh and occupied_thresh become."
+    )
+
+
 class StaticObstacle(_Model):
-    """An obstacle that never moves."""
+    """An obstacle that never moves: a shape at a pose, or the blocked cells of a map file."""
+
+    model_config = ConfigDict(
+        json_schema_extra={"oneOf": [{"required": [k]} for k in ("shape", "grid", "occupancy")]}
+    )
 
     name: Name
-    shape: Shape
-    pose: Pose = (0.0, 0.0, 0.0)
+    shape: Shape | None = Field(None, description="Footprint; give exactly one of shape, grid, occupancy.")
+    pose: Pose = Field((0.0, 0.0, 0.0), description="Pose of the shape (not used by maps).")
+    grid: GridMap | None = Field(None, description="Blocked cells of a MovingAI .map file.")
+    occupancy: OccupancyMap | None = Field(None, description="Occupied cells of a ROS map_server map.")
+
+    @model_validator(mode="after")
+    def _exactly_one(self):
+        given = [k for k in ("shape", "grid", "occupancy") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "a static obstacle needs exactly one of shape, grid, occupancy"
+                + (f" (got {', '.join(given)})" if given else "")
+            )
+        if self.shape is None and "pose" in self.model_fields_set:
+            raise ValueError(f"pose places a shape; a {given[0]} map is placed by its origin (remove pose)")
+        return self
 
 
 class DynamicObstacle(_Model):
@@ -814,20 +891,30 @@ def _shape_ok(shape: Shape, where: str, name: str) -> np.ndarray:
 
 
 class _Floor:
-    """The floor and the dilated static obstacles, for start and goal checks."""
+    """The floor and the dilated static obstacles (map cells included), for start and goal checks.
+
+    ``obstacles`` holds, per static obstacle, its body-frame vertices or the
+    ``(k, 4)`` boxes of its map.
+    """
 
     def __init__(self, scenario: Scenario, obstacles: list[np.ndarray]):
         self.width = scenario.floor.width
         self.height = scenario.floor.height
         self.dilation = scenario.planner.dilation
-        self.names = [o.name for o in scenario.static_obstacles]
-        placed = [
-            shapely.Polygon(place(verts, np.asarray(o.pose))[0])
-            for verts, o in zip(obstacles, scenario.static_obstacles)
-        ]
-        grown = np.asarray(placed, dtype=object)
+        geoms, names, boxes = [], [], []
+        for item, o in zip(obstacles, scenario.static_obstacles):
+            if o.shape is not None:
+                geoms.append(np.asarray([shapely.Polygon(place(item, np.asarray(o.pose))[0])], dtype=object))
+                names.append(o.name)
+                boxes.append(None)
+            else:
+                geoms.append(shapely.box(item[:, 0], item[:, 1], item[:, 2], item[:, 3]))
+                names.extend([o.name] * len(item))
+                boxes.extend(item.tolist())
+        grown = np.concatenate(geoms) if geoms else np.zeros(0, dtype=object)
         if self.dilation > 0 and len(grown):
             grown = shapely.buffer(grown, self.dilation, quad_segs=8)
+        self.names, self.boxes = names, boxes
         self.tree = shapely.STRtree(grown)
 
     def check(self, verts: np.ndarray, pose: tuple, where: str, what: str) -> None:
@@ -841,8 +928,13 @@ class _Floor:
             )
         hits = self.tree.query(shapely.Polygon(body), predicate="intersects")
         if len(hits):
+            first = int(np.min(hits))
             grown = f" grown by dilation {_short(self.dilation)} m" if self.dilation > 0 else ""
-            raise _Invalid(where, f"{what} overlaps static obstacle {self.names[int(np.min(hits))]!r}{grown}")
+            cells = ""
+            if self.boxes[first] is not None:
+                x0, y0, x1, y1 = self.boxes[first]
+                cells = f" (its blocked cells x {x0:.4g}..{x1:.4g}, y {y0:.4g}..{y1:.4g})"
+            raise _Invalid(where, f"{what} overlaps static obstacle {self.names[first]!r}{cells}{grown}")
 
 
 def _check_limits(sc: Scenario) -> None:
@@ -865,6 +957,21 @@ def _check_limits(sc: Scenario) -> None:
             "planner.resolution.rotation",
             f"must be at least {360.0 / MAX_ROTATION_STEPS:.3g}: at most {MAX_ROTATION_STEPS} steps"
             f" per turn are supported (got {_short(res.rotation)})",
+        )
+
+
+def _check_lattice(sc: Scenario) -> None:
+    """A lattice roadmap must have a bounded number of cells on the floor (maps are read already)."""
+    if sc.planner.roadmap is None:
+        return
+    cell, origin = lattice_frame(sc)
+    nx = math.floor((sc.floor.width - origin[0]) / cell) - math.ceil(-origin[0] / cell) + 1
+    ny = math.floor((sc.floor.height - origin[1]) / cell) - math.ceil(-origin[1] / cell) + 1
+    if max(nx, 0) * max(ny, 0) > MAX_LATTICE_CELLS:
+        raise _Invalid(
+            "planner.roadmap.lattice.cell",
+            f"gives about {nx} x {ny} lattice cells on the floor; at most {MAX_LATTICE_CELLS} are supported"
+            f" (make cell larger than {_short(cell)})",
         )
 
 
@@ -958,7 +1065,15 @@ def _check_semantics(sc: Scenario) -> None:
     for i, obstacle in enumerate(sc.static_obstacles):
         where = f"static_obstacles[{i}]"
         named(obstacle, where)
-        obstacles.append(_shape_ok(obstacle.shape, f"{where}.shape", obstacle.name))
+        if obstacle.shape is not None:
+            obstacles.append(_shape_ok(obstacle.shape, f"{where}.shape", obstacle.name))
+            continue
+        kind = "grid" if obstacle.grid is not None else "occupancy"
+        try:
+            obstacles.append(obstacle_cells(obstacle).boxes)
+        except MapError as exc:
+            raise _Invalid(f"{where}.{kind}.file", f"cannot use the map: {exc}") from None
+    _check_lattice(sc)
     for i, obstacle in enumerate(sc.dynamic_obstacles):
         where = f"dynamic_obstacles[{i}]"
         named(obstacle, where)
@@ -981,7 +1096,15 @@ def _check_semantics(sc: Scenario) -> None:
 # --------------------------------------------------------------------------
 
 
-def parse_scenario(text: str, source: str = "<string>") -> Scenario:
+def _resolve_maps(scenario: Scenario, base_dir: Path) -> None:
+    """Record each map file's path resolved against the scenario file's folder."""
+    for o in scenario.static_obstacles:
+        for spec in (o.grid, o.occupancy):
+            if spec is not None:
+                spec._path = Path(spec.file) if Path(spec.file).is_absolute() else base_dir / spec.file
+
+
+def parse_scenario(text: str, source: str = "<string>", *, base_dir=None) -> Scenario:
     """Validate scenario text.
 
     Parameters
@@ -990,6 +1113,9 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
         The YAML text of a scenario.
     source : str, optional
         Name used for the file in messages.
+    base_dir : str or os.PathLike, optional
+        Folder that relative map paths (``grid.file``, ``occupancy.file``)
+        are relative to; default the current directory.
 
     Returns
     -------
@@ -1021,6 +1147,8 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
         raise _from_validation(exc, source) from None
     except RecursionError:
         raise ScenarioError(source, None, "values are nested too deeply") from None
+    if base_dir is not None:
+        _resolve_maps(scenario, Path(base_dir).absolute())
     try:
         _check_semantics(scenario)
     except _Invalid as exc:
@@ -1040,7 +1168,8 @@ def load_scenario(path) -> Scenario:
     Returns
     -------
     Scenario
-        The validated, frozen scenario.
+        The validated, frozen scenario. Relative map paths (``grid.file``,
+        ``occupancy.file``) are resolved against the file's folder.
 
     Raises
     ------
@@ -1048,7 +1177,7 @@ def load_scenario(path) -> Scenario:
         With a one-line message ``<file>: <place>: <what is wanted>``.
     """
     path = Path(path)
-    return parse_scenario(_read_text(path), str(path))
+    return parse_scenario(_read_text(path), str(path), base_dir=path.parent)
 
 
 def scenario_json_schema() -> dict:

@@ -31,6 +31,7 @@ import shapely
 from pydantic import ValidationError
 
 from .geometry import shape_vertices
+from .maps import expand_maps
 from .motion import from_spec
 from .scenario import Shape
 
@@ -829,6 +830,7 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
         ``dt`` is not a positive number, or the sampling would need too many
         footprints.
     """
+    scenario = expand_maps(scenario)  # map cells become plain rectangle obstacles
     plans = _parse_plan(plan, scenario)
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a positive number, got {dt!r}")

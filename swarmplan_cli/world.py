@@ -2,24 +2,51 @@
 
 from __future__ import annotations
 
+import hashlib
 import time
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 from .collision import StaticWorld
 from .geometry import place, polygons, shape_vertices
+from .maps import lattice_frame, obstacle_cells
 from .roadmap import Roadmap, RoadmapCache, build_roadmap, roadmap_key
 
-__all__ = ["static_world", "RoadmapSpec", "roadmap_specs", "get_roadmap"]
+__all__ = ["static_world", "static_polygons", "RoadmapSpec", "roadmap_specs", "get_roadmap"]
+
+
+def static_polygons(scenario) -> list:
+    """Every static obstacle placed in the floor frame: one polygon per shape, one rectangle per merged map box.
+
+    Parameters
+    ----------
+    scenario : scenario.Scenario
+
+    Returns
+    -------
+    list of shapely.Polygon
+        Not dilated, in file order; a map obstacle contributes one rectangle per merged box.
+
+    Raises
+    ------
+    maps.MapError
+        A map file cannot be used (it changed since the scenario was loaded).
+    """
+    polys = []
+    for o in scenario.static_obstacles:
+        if o.shape is not None:
+            polys.append(polygons(place(shape_vertices(o.shape), np.asarray(o.pose)))[0])
+        else:
+            b = obstacle_cells(o).boxes
+            polys.extend(shapely.box(b[:, 0], b[:, 1], b[:, 2], b[:, 3]).tolist())
+    return polys
 
 
 def static_world(scenario) -> StaticWorld:
-    """The floor and the placed static obstacles of a scenario, grown by ``planner.dilation``."""
-    polys = [
-        polygons(place(shape_vertices(o.shape), np.asarray(o.pose)))[0] for o in scenario.static_obstacles
-    ]
-    return StaticWorld(scenario.floor.width, scenario.floor.height, polys, scenario.planner.dilation)
+    """The floor and the placed static obstacles (map cells included) of a scenario, grown by ``planner.dilation``."""
+    return StaticWorld(scenario.floor.width, scenario.floor.height, static_polygons(scenario), scenario.planner.dilation)
 
 
 @dataclass(frozen=True)
@@ -31,19 +58,33 @@ class RoadmapSpec:
     rotation: bool
     heading: float
     robots: tuple[str, ...]
+    lattice: tuple | None = None  # (cell, (x, y) origin, connect) of a lattice roadmap; None: PRM
 
 
-def _payload(scenario, verts, rotation, heading) -> dict:
+def _static_entry(o) -> dict:
+    """An obstacle for the cache key: a map by the hash of its merged boxes (its content), not its path."""
+    if o.shape is not None:
+        return o.model_dump(mode="json", exclude={"grid", "occupancy"})
+    boxes = np.ascontiguousarray(obstacle_cells(o).boxes, dtype="<f8")
+    return {"name": o.name, "map": hashlib.sha256(boxes.tobytes()).hexdigest()}
+
+
+def _payload(scenario, verts, rotation, heading, lattice=None) -> dict:
     p = scenario.planner
+    if lattice is None:
+        roadmap = {"kind": "prm", "samples": p.samples, "min_edges": p.min_edges, "seed": p.seed}
+    else:
+        cell, origin, connect = lattice
+        roadmap = {"kind": "lattice", "cell": cell, "origin": list(origin), "connect": connect}
     return {
         "floor": [scenario.floor.width, scenario.floor.height],
-        "static": [o.model_dump(mode="json") for o in scenario.static_obstacles],
+        "static": [_static_entry(o) for o in scenario.static_obstacles],
         "footprint": np.round(verts, 12).tolist(),
         "rotation": rotation,
         "heading": None if rotation else heading,
+        "roadmap": roadmap,
         "planner": {
-            "samples": p.samples, "min_edges": p.min_edges, "max_edge": p.max_edge, "dilation": p.dilation,
-            "resolution": p.resolution.model_dump(mode="json"), "seed": p.seed,
+            "max_edge": p.max_edge, "dilation": p.dilation, "resolution": p.resolution.model_dump(mode="json"),
         },
     }
 
@@ -60,19 +101,27 @@ def footprints_of(robot) -> list:
 def roadmap_specs(scenario) -> list[RoadmapSpec]:
     """The distinct roadmaps of a scenario, in robot file order; robots that share one are listed together."""
     found: dict[str, list] = {}
+    lattice = None
+    if scenario.planner.roadmap is not None:
+        cell, origin = lattice_frame(scenario)
+        lattice = (cell, origin, int(scenario.planner.roadmap.lattice.connect))
     for robot in scenario.robots:
         for shape in footprints_of(robot):
             verts = shape_vertices(shape)
             heading = float(robot.start[2])
-            key = roadmap_key(_payload(scenario, verts, robot.rotation, heading))
+            key = roadmap_key(_payload(scenario, verts, robot.rotation, heading, lattice))
             entry = found.setdefault(key, [verts, robot.rotation, heading, []])
             if robot.name not in entry[3]:
                 entry[3].append(robot.name)
-    return [RoadmapSpec(k, v[0], v[1], v[2], tuple(v[3])) for k, v in found.items()]
+    return [RoadmapSpec(k, v[0], v[1], v[2], tuple(v[3]), lattice) for k, v in found.items()]
 
 
 def get_roadmap(spec: RoadmapSpec, world: StaticWorld, planner, cache: RoadmapCache | None):
     """The roadmap of ``spec`` from the cache, or built (and saved) when missing.
+
+    ``planner.roadmap`` chooses the kind: a lattice (:func:`lattice.build_lattice`,
+    over ``spec.lattice``'s cell, origin and neighbourhood) or, when None, the
+    sampled PRM (:func:`roadmap.build_roadmap`).
 
     Returns
     -------
@@ -84,7 +133,19 @@ def get_roadmap(spec: RoadmapSpec, world: StaticWorld, planner, cache: RoadmapCa
         hit = cache.load(spec.key)
         if hit is not None:
             return hit, True, time.perf_counter() - t0
-    rm: Roadmap = build_roadmap(world, spec.verts, planner, rotation=spec.rotation, heading=spec.heading, key=spec.key)
+    if planner.roadmap is not None:
+        from .lattice import build_lattice
+
+        cell, origin, connect = spec.lattice or (
+            planner.roadmap.lattice.cell or 1.0, planner.roadmap.lattice.origin or (0.0, 0.0),
+            planner.roadmap.lattice.connect,
+        )
+        rm: Roadmap = build_lattice(
+            world, spec.verts, planner, rotation=spec.rotation, heading=spec.heading, key=spec.key,
+            cell=cell, origin=origin, connect=connect,
+        )
+    else:
+        rm = build_roadmap(world, spec.verts, planner, rotation=spec.rotation, heading=spec.heading, key=spec.key)
     if cache is not None:
         cache.save(rm)
     return rm, False, time.perf_counter() - t0

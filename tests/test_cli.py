@@ -140,3 +140,22 @@ def test_validate_catches_a_bad_plan_and_refuses_a_foreign_file(tmp_path):
     foreign.write_text('{"hello": 1}')
     res = runner.invoke(app, ["validate", str(sc_path), str(foreign)])
     assert res.exit_code == 2 and "Traceback" not in res.output
+
+
+def test_map_scenario_runs_validates_and_renders(tmp_path):
+    import shutil
+
+    shutil.copy(ROOT / "tests" / "data" / "tiny.map", tmp_path / "tiny.map")
+    sc = tmp_path / "grid.yaml"
+    sc.write_text(
+        "version: 1\nname: grid\nfloor: {width: 7.0, height: 5.0}\ntime: {horizon: 30.0, step: 0.1}\n"
+        "planner: {dilation: 0.0, min_edges: 8, max_edge: 1.5, roadmap: {lattice: {connect: 8}}}\n"
+        "static_obstacles:\n  - {name: walls, grid: {file: tiny.map}}\n"
+        "robots:\n  - {name: a, shape: {circle: {radius: 0.3, points: 16}}, start: [1.5, 1.5], goal: [5.5, 3.5]}\n"
+    )
+    out = tmp_path / "out"
+    res = invoke("run", sc, "--out", out, "--cache-dir", tmp_path / "c", "--no-gif", "--dpi", "40")
+    assert res.exit_code == 0, res.output
+    assert invoke("validate", sc, out / "plan.json").exit_code == 0
+    assert (out / "snapshots.png").exists() and (out / "roadmap.png").exists()
+    assert invoke("render", sc, out / "plan.json", "--no-gif", "--dpi", "40").exit_code == 0

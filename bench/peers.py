@@ -1,0 +1,343 @@
+"""swarmplan beside published grid MAPF planners (Continuous-CBS and AA-SIPP-m) on their own instances.
+
+For every map and task of the shared benchmark slice (``../shared/bench`` from
+the repository root, or ``$SWARMPLAN_BENCH_DIR``) and every agent count k
+found in its ``peer-results.csv``, this builds a scenario (the MovingAI map as
+a ``grid`` static obstacle, the first k agents as 32-gon discs), plans it with
+``plan_scenario`` under a time limit, checks every plan with ``validate_plan``,
+and prints a table beside the peers' numbers. Two roadmaps are run: the
+8-connected lattice over cell centres (the peers' graph) and our sampled PRM
+with as many nodes as the map has free cells.
+
+Run ``.venv/bin/python bench/peers.py`` (``make bench-peers``); ``--quick``,
+``--maps``, ``--tasks``, ``--max-agents`` and ``--variants`` run a part of it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import csv
+import io
+import json
+import math
+import os
+import pstats
+import signal
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from swarmplan_cli.export import plan_document  # noqa: E402
+from swarmplan_cli.maps import expand_maps, read_movingai  # noqa: E402
+from swarmplan_cli.multi import plan_scenario  # noqa: E402
+from swarmplan_cli.roadmap import RoadmapCache  # noqa: E402
+from swarmplan_cli.scenario import load_scenario  # noqa: E402
+from swarmplan_cli.validate import validate_plan  # noqa: E402
+from swarmplan_cli.world import get_roadmap, roadmap_specs, static_world  # noqa: E402
+
+#: The peers' disc radius (m) and speed (m/s).
+RADIUS = 0.353553
+SPEED = 1.0
+VARIANTS = ("lattice", "prm")
+PRM_DILATION = 0.025  # half of the default translation resolution (0.05 m)
+FOOTPRINTS = {
+    # what the issue asks: a 32-point circle of the peers' radius, circumscribing it (slightly larger)
+    "circumscribed": {"circle": {"radius": RADIUS, "points": 32}},
+    # the bench README's suggestion: a 32-gon just inside the peers' open disc
+    "inscribed": {"regular": {"sides": 32, "radius": 0.3535}},
+}
+
+
+class _Timeout(Exception):
+    pass
+
+
+def bench_dir() -> Path:
+    """The shared benchmark folder: ``$SWARMPLAN_BENCH_DIR`` or ``../shared/bench`` beside the repository."""
+    env = os.environ.get("SWARMPLAN_BENCH_DIR")
+    return Path(env) if env else REPO.parent / "shared" / "bench"
+
+
+def read_peers(path: Path) -> dict:
+    """Peer results keyed by ``(map, task, agents, solver)``."""
+    out = {}
+    with open(path, newline="") as fh:
+        for row in csv.DictReader(fh):
+            num = lambda v: float(v) if v not in ("", None) else None  # noqa: E731
+            out[(row["map"], int(row["task"]), int(row["agents"]), row["solver"])] = {
+                "solved": row["solved"].strip().lower() == "true",
+                "flowtime": num(row["flowtime"]), "makespan": num(row["makespan"]),
+                "runtime_s": num(row["runtime_s"]), "wall_s": num(row["wall_s"]),
+            }
+    return out
+
+
+def scenario_data(map_name, map_path, width, height, free, agents, variant, footprint, reorder) -> dict:
+    """The scenario of one instance, as the mapping a YAML file would hold."""
+    planner = {"dilation": 0.0, "margin": 0.0, "reorder_attempts": reorder, "seed": 1}
+    if variant == "lattice":
+        # start and goal are lattice nodes; joining them only within one diagonal step keeps
+        # the searched graph the 8-connected lattice
+        planner.update(roadmap={"lattice": {"connect": 8}}, min_edges=8, max_edge=math.sqrt(2.0) + 1e-6)
+    else:
+        # PRM edges run at any angle: a motion is checked at poses 0.05 m apart, and the
+        # dilation must cover the gap between them (half a step); lattice moves never graze
+        # a blocked cell, so the lattice needs none
+        planner.update(samples=free, dilation=PRM_DILATION)
+    return {
+        "version": 1,
+        "name": f"{map_name}-k{len(agents)}-{variant}",
+        "description": f"{map_name}, {len(agents)} agents, {variant} roadmap (bench/peers.py)",
+        "floor": {"width": float(width), "height": float(height)},
+        "time": {"horizon": 4.0 * (width + height), "step": 0.1},
+        "planner": planner,
+        "static_obstacles": [{"name": "map", "grid": {"file": str(map_path), "cell": 1.0, "origin": [0.0, 0.0]}}],
+        "robots": [
+            {"name": f"a{i:02d}", "shape": FOOTPRINTS[footprint], "start": list(a["start"]), "goal": list(a["goal"]),
+             "speed": SPEED, "rotation": False}
+            for i, a in enumerate(agents)
+        ],
+    }
+
+
+def _plan_with_limit(sc, cache, budget: float, profile: bool):
+    """``plan_scenario`` stopped after ``budget`` seconds (None then); also the profile when asked."""
+    def alarm(_sig, _frame):
+        raise _Timeout()
+
+    old = signal.signal(signal.SIGALRM, alarm)
+    prof = cProfile.Profile() if profile else None
+    signal.setitimer(signal.ITIMER_REAL, budget)
+    t0 = time.perf_counter()
+    try:
+        if prof:
+            prof.enable()
+        fleet = plan_scenario(sc, cache)
+    except _Timeout:
+        fleet = None
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        if prof:
+            prof.disable()
+        signal.signal(signal.SIGALRM, old)
+    return fleet, time.perf_counter() - t0, prof
+
+
+def run_instance(path: Path, cache, budget: float, dt: float, profile: bool) -> dict:
+    """Plan and validate one scenario file."""
+    sc = load_scenario(path)
+    fleet, wall, prof = _plan_with_limit(sc, cache, budget, profile)
+    out = {"wall_s": wall, "timeout": fleet is None, "prof": prof, "robots": len(sc.robots)}
+    if fleet is None:
+        out.update(solved=False, n_solved=0, flowtime=None, makespan=None, valid=None, problem="time limit")
+        return out
+    arrivals = [r.arrival for r in fleet.robots]
+    out["n_solved"] = sum(r.solved for r in fleet.robots)
+    out["solved"] = fleet.solved
+    out["flowtime"] = sum(arrivals) if fleet.solved else None
+    out["makespan"] = max(arrivals) if fleet.solved else None
+    out["attempts"] = fleet.attempts
+    doc = plan_document(sc, path, fleet)
+    # Nothing moves after the last arrival, so checking up to just past it covers the whole horizon.
+    last = max(row[0] for r in fleet.robots for row in r.trajectory)
+    check = expand_maps(sc).model_copy(update={"time": sc.time.model_copy(update={"horizon": min(sc.time.horizon, last + 1.0)})})
+    report = validate_plan(check, doc, dt=dt)
+    out["valid"] = report.ok
+    out["problem"] = None if report.ok else f"{len(report.violations)} violations, first: {report.violations[0]}"
+    return out
+
+
+def _fmt(v, spec=".3f", none="-"):
+    return none if v is None else format(v, spec)
+
+
+def _mean(xs):
+    return sum(xs) / len(xs) if xs else None
+
+
+def summarise(results, peers, variants, maps, ks) -> str:
+    """The side-by-side table: one line per (map, k)."""
+    short = {"lattice": "lat", "prm": "prm"}
+    solvers = ["ccbs", "aa", *[short[v] for v in variants]]
+    groups = [("solved", solvers, 5), ("flowtime / ccbs (pairs)", solvers[1:], 13),
+              ("mean wall s", solvers[1:], 8), ("wall / aa", solvers[2:], 7)]
+    top = f"{'':<24}{'':>3}{'':>3}"
+    sub = f"{'map':<24}{'k':>3}{'n':>3}"
+    for title, cols, w in groups:
+        top += " | " + title.ljust(len(cols) * w)
+        sub += " | " + "".join(f"{c:>{w}}" for c in cols)
+    lines = [top, sub, "-" * len(sub)]
+    for m in maps:
+        for k in ks[m]:
+            rows = [r for r in results if r["map"] == m and r["k"] == k]
+            tasks = sorted({r["task"] for r in rows})
+            if not tasks:
+                continue
+            cc = {t: peers.get((m, t, k, "ccbs")) for t in tasks}
+            aa = {t: peers.get((m, t, k, "aa-sipp-m")) for t in tasks}
+            ours = [{r["task"]: r for r in rows if r["variant"] == v} for v in variants]
+            everyone = [aa, *ours]
+
+            def ok(src, t):
+                return bool(src.get(t) and src[t]["solved"])
+
+            line = f"{m:<24}{k:>3}{len(tasks):>3} | "
+            line += "".join(f"{sum(ok(src, t) for t in tasks):>5}" for src in [cc, *everyone])
+            line += " | "
+            for src in everyone:
+                pairs = [src[t]["flowtime"] / cc[t]["flowtime"] for t in tasks if ok(cc, t) and ok(src, t)]
+                line += f"{_mean(pairs):>9.4f} ({len(pairs)})" if pairs else f"{'-':>13}"
+            line += " | "
+            for src in everyone:
+                w = _mean([src[t]["wall_s"] for t in tasks if ok(src, t)])
+                line += f"{_fmt(w, '.3f'):>8}"
+            line += " | "
+            for src in ours:
+                both = [(src[t]["wall_s"], aa[t]["wall_s"]) for t in tasks if ok(src, t) and ok(aa, t)]
+                line += f"{sum(a for a, _ in both) / sum(b for _, b in both):>6.0f}x" if both else f"{'-':>7}"
+            lines.append(line)
+    return "\n".join(lines)
+
+
+HEADER = """\
+swarmplan vs Continuous-CBS (optimal) and AA-SIPP-m (prioritised SIPP): peers' numbers from peer-results.csv.
+Model differences, read before comparing:
+  * peers: open discs r = 0.353553, touching allowed (centres exactly 1/sqrt(2) apart is legal).
+    swarmplan: footprint {footprint} ({fdesc}); touching counts as a collision, and moving
+    bodies are checked conservatively in {step} s pieces. So exact-touch moves the peers use may be refused here.
+  * solved = all k agents planned within the {budget:g} s limit (in-process; timeouts count as unsolved).
+  * flow/ccbs = mean of per-instance flowtime ratios where both CCBS and that solver solved (pairs in brackets);
+    flowtime = sum of arrival times. The PRM is not grid-restricted, so it may legally beat CCBS.
+  * wall s = mean wall time of solved instances. Ours: plan_scenario in this process with the roadmap cached
+    (its one-off build time is listed below), excluding validation. Theirs: whole process (startup, XML I/O).
+    wall/aa = our total wall / AA-SIPP-m's total wall over instances both solved.
+  * lattice: dilation 0 (its moves keep >= 0.14 m from blocked cells); PRM: dilation {prm_dil} m, which covers the
+    gap between the poses checked along an any-angle edge. The PRM has as many nodes as the map has free cells.
+  * every plan is checked with validate_plan (dense sampling every {dt:g} s, up to just past the last arrival).
+"""
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--bench-dir", type=Path, default=None, help="benchmark folder (default $SWARMPLAN_BENCH_DIR or ../shared/bench)")
+    ap.add_argument("--maps", default="", help="comma-separated map names or parts of them (default: all)")
+    ap.add_argument("--tasks", default="", help="comma-separated task numbers (default: all)")
+    ap.add_argument("--max-agents", type=int, default=None, help="largest k to run")
+    ap.add_argument("--variants", default=None, help="lattice, prm or both, comma-separated (default both; --quick: lattice)")
+    ap.add_argument("--footprint", choices=sorted(FOOTPRINTS), default="circumscribed", help="agent polygon (default circumscribed)")
+    ap.add_argument("--quick", action="store_true", help="task 1 only, k <= 10, lattice only (unless --variants/--tasks/--max-agents say otherwise)")
+    ap.add_argument("--budget", type=float, default=30.0, help="time limit per instance, s (default 30)")
+    ap.add_argument("--reorder", type=int, default=1000, help="planner.reorder_attempts (the time limit bounds it; default 1000)")
+    ap.add_argument("--dt", type=float, default=0.01, help="validation sampling step, s (default 0.01)")
+    ap.add_argument("--csv", type=Path, default=None, help="write one row per instance to this CSV file")
+    ap.add_argument("--profile", action="store_true", help="profile every run; print the slowest one's top functions")
+    ap.add_argument("-v", "--verbose", action="store_true", help="print every instance as it finishes")
+    args = ap.parse_args(argv)
+
+    root = args.bench_dir or bench_dir()
+    if not (root / "peer-results.csv").is_file():
+        print(f"error: no peer-results.csv in {root} (set SWARMPLAN_BENCH_DIR or --bench-dir)", file=sys.stderr)
+        return 2
+    peers = read_peers(root / "peer-results.csv")
+    if args.variants is None:
+        variants = ["lattice"] if args.quick else list(VARIANTS)
+    else:
+        variants = [v.strip() for v in args.variants.split(",") if v.strip()]
+    if any(v not in VARIANTS for v in variants):
+        print(f"error: --variants takes {', '.join(VARIANTS)}", file=sys.stderr)
+        return 2
+    want_maps = [m.strip() for m in args.maps.split(",") if m.strip()]
+    maps = sorted({m for m, *_ in peers})
+    maps = [m for m in maps if not want_maps or any(w in m for w in want_maps)]
+    want_tasks = {int(t) for t in args.tasks.split(",") if t.strip()} or ({1} if args.quick else None)
+    max_k = args.max_agents if args.max_agents is not None else (10 if args.quick else None)
+    ks = {m: sorted({k for mm, _, k, _ in peers if mm == m and (max_k is None or k <= max_k)}) for m in maps}
+    tasks = {m: sorted({t for mm, t, _, _ in peers if mm == m and (want_tasks is None or t in want_tasks)}) for m in maps}
+    fdesc = {"circumscribed": f"32-gon circumscribing r = {RADIUS}", "inscribed": "32-gon inscribed in r = 0.3535"}
+    print(HEADER.format(footprint=args.footprint, fdesc=fdesc[args.footprint], step=0.1, budget=args.budget, dt=args.dt,
+                        prm_dil=PRM_DILATION))
+
+    results, builds, slowest = [], [], None
+    with tempfile.TemporaryDirectory(prefix="swarmplan-peers-") as tmp:
+        tmp = Path(tmp)
+        cache = RoadmapCache(tmp / "roadmaps")
+        for m in maps:
+            map_path = (root / "maps" / f"{m}.map").resolve()
+            blocked = read_movingai(map_path)
+            height, width = blocked.shape
+            free = int((~blocked).sum())
+            for v in variants:
+                built = False
+                for task in tasks[m]:
+                    agents = json.loads((root / "tasks" / f"{m}-{task}.json").read_text())
+                    for k in ks[m]:
+                        if k > len(agents):
+                            continue
+                        data = scenario_data(m, map_path, width, height, free, agents[:k], v, args.footprint, args.reorder)
+                        path = tmp / f"{m}-{task}-{k}-{v}.yaml"
+                        path.write_text(yaml.safe_dump(data, sort_keys=False))
+                        if not built:  # the roadmap is the same for every instance of a map: build it once, untimed
+                            sc = load_scenario(path)
+                            t0 = time.perf_counter()
+                            world = static_world(sc)
+                            spec = roadmap_specs(sc)[0]
+                            rm, _, _ = get_roadmap(spec, world, sc.planner, cache)
+                            builds.append((m, v, len(rm.nodes), len(rm.edges), time.perf_counter() - t0))
+                            built = True
+                        r = run_instance(path, cache, args.budget, args.dt, args.profile)
+                        r.update(map=m, task=task, k=k, variant=v)
+                        prof = r.pop("prof")
+                        if prof is not None and (slowest is None or r["wall_s"] > slowest[0]):
+                            slowest = (r["wall_s"], f"{m} task {task} k {k} {v}", prof)
+                        results.append(r)
+                        if args.verbose:
+                            cc = peers.get((m, task, k, "ccbs")) or {}
+                            aa = peers.get((m, task, k, "aa-sipp-m")) or {}
+                            print(f"  {m} task {task} k {k:>2} {v:<7}: solved {r['n_solved']}/{k}"
+                                  f"{' (time limit)' if r['timeout'] else ''}, flowtime {_fmt(r['flowtime'])}"
+                                  f" (ccbs {_fmt(cc.get('flowtime'))}, aa {_fmt(aa.get('flowtime'))}),"
+                                  f" wall {r['wall_s']:.2f} s (aa {_fmt(aa.get('wall_s'))}), valid {r['valid']}",
+                                  flush=True)
+
+    for m, v, n, e, s in builds:
+        print(f"roadmap {m} {v}: {n} nodes, {e} edges, built in {s:.2f} s (once per map, not in the wall times)")
+    print()
+    print(summarise(results, peers, variants, maps, ks))
+    print()
+    checked = [r for r in results if r["valid"] is not None]
+    bad = [r for r in checked if not r["valid"]]
+    full = [r for r in checked if r["solved"]]
+    print(f"validation: {len(checked) - len(bad)}/{len(checked)} plans valid; of the fully solved ones"
+          f" {sum(r['valid'] for r in full)}/{len(full)} ({sum(r['timeout'] for r in results)} runs hit the"
+          " time limit and have no plan)")
+    if any(not r["solved"] for r in bad):
+        print("  (a partial plan parks its unsolved robots at their starts, which robots planned before them"
+              " did not avoid)")
+    for r in bad:
+        print(f"  INVALID {r['map']} task {r['task']} k {r['k']} {r['variant']}"
+              f" ({r['n_solved']}/{r['k']} solved): {r['problem']}")
+    if args.csv:
+        cols = ["map", "task", "k", "variant", "solved", "n_solved", "flowtime", "makespan", "wall_s", "timeout", "valid", "problem"]
+        with open(args.csv, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
+            w.writeheader()
+            w.writerows(results)
+        print(f"wrote {args.csv}")
+    if slowest is not None:
+        buf = io.StringIO()
+        pstats.Stats(slowest[2], stream=buf).sort_stats("cumulative").print_stats(25)
+        print(f"\nprofile of the slowest run ({slowest[1]}, {slowest[0]:.2f} s with profiling):")
+        print(buf.getvalue())
+    return 1 if any(r["solved"] for r in bad) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

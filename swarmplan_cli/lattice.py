@@ -1,0 +1,211 @@
+"""Lattice roadmaps: nodes at the centres of square cells, edges to their 4, 8 or 16 lattice neighbours.
+
+A lattice is the graph grid planners search; building it as a
+:class:`~swarmplan_cli.roadmap.Roadmap` lets swarmplan plan on exactly that
+graph. A node is kept where the footprint fits (:meth:`StaticWorld.poses_valid`);
+an edge is kept where the straight motion is valid at every checked pose
+(:meth:`StaticWorld.motions_valid`), like any roadmap edge. So with a disc
+robot a diagonal move past a blocked corner is refused, as in grid planners
+that require both side cells free.
+
+With ``rotation`` the lattice has four headings per cell (0, 90, 180 and 270
+degrees), joined by in-place quarter turns, and moves keep their heading.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .collision import StaticWorld
+from .geometry import circumradius
+from .roadmap import QueryGraph, Roadmap
+
+__all__ = ["OFFSETS", "lattice_cells", "build_lattice", "attach_lattice"]
+
+#: Half of each neighbourhood, as (column step, row step); the other half is the reverse.
+OFFSETS = {
+    4: ((1, 0), (0, 1)),
+    8: ((1, 0), (0, 1), (1, 1), (1, -1)),
+    16: ((1, 0), (0, 1), (1, 1), (1, -1), (1, 2), (2, 1), (2, -1), (1, -2)),
+}
+_HEADINGS = (0.0, 90.0, 180.0, 270.0)
+_CHUNK = 8192  # motions checked per call (bounds the memory of the pose checks)
+
+
+def lattice_cells(width: float, height: float, cell: float, origin) -> tuple[np.ndarray, np.ndarray]:
+    """Centres of the lattice cells whose centre lies on the floor.
+
+    Parameters
+    ----------
+    width, height : float
+        Floor size (m).
+    cell : float
+        Cell size (m).
+    origin : sequence of float
+        Corner of cell (0, 0); cell ``(j, i)`` spans ``origin + cell * [j, j + 1] x [i, i + 1]``.
+
+    Returns
+    -------
+    xs, ys : numpy.ndarray
+        Increasing centre coordinates along x and along y.
+    """
+    ox, oy = float(origin[0]), float(origin[1])
+    eps = 1e-9
+    j = np.arange(np.ceil(-ox / cell - 0.5 - eps), np.floor((width - ox) / cell - 0.5 + eps) + 1)
+    i = np.arange(np.ceil(-oy / cell - 0.5 - eps), np.floor((height - oy) / cell - 0.5 + eps) + 1)
+    return ox + (j + 0.5) * cell, oy + (i + 0.5) * cell
+
+
+def _valid_motions(world, verts, a, b, planner) -> np.ndarray:
+    res = planner.resolution
+    out = np.zeros(len(a), dtype=bool)
+    for k in range(0, len(a), _CHUNK):
+        out[k:k + _CHUNK] = world.motions_valid(verts, a[k:k + _CHUNK], b[k:k + _CHUNK], res.translation, res.rotation)
+    return out
+
+
+def build_lattice(
+    world: StaticWorld, verts: np.ndarray, planner, *, rotation: bool, heading: float, key: str,
+    cell: float, origin, connect: int,
+) -> Roadmap:
+    """Build the lattice roadmap of one footprint.
+
+    Parameters
+    ----------
+    world : StaticWorld
+        Floor and dilated static obstacles.
+    verts : numpy.ndarray
+        ``(N, 2)`` body-frame footprint.
+    planner : scenario.Planner
+        ``resolution`` (edge checks) and ``max_edge`` (longer lattice edges
+        are left out) are used.
+    rotation : bool
+        Four headings per cell with quarter turns between them; else every
+        node has heading ``heading``.
+    heading : float
+        Fixed heading (deg) when ``rotation`` is false.
+    key : str
+        Cache key recorded in the roadmap.
+    cell : float
+        Cell size (m).
+    origin : sequence of float
+        Corner of cell (0, 0).
+    connect : {4, 8, 16}
+        Neighbourhood: sides; sides and diagonals; and also knight moves.
+
+    Returns
+    -------
+    Roadmap
+        Nodes ordered by heading, then row (bottom first), then column; edges
+        ``i < j``, each a valid straight motion.
+    """
+    if connect not in OFFSETS:
+        raise ValueError(f"connect must be 4, 8 or 16, got {connect!r}")
+    radius = circumradius(verts)
+    xs, ys = lattice_cells(world.width, world.height, cell, origin)
+    headings = np.array(_HEADINGS if rotation else (float(heading),))
+    nh, ny, nx = len(headings), len(ys), len(xs)
+    gh, gy, gx = np.meshgrid(headings, ys, xs, indexing="ij")
+    poses = np.column_stack([gx.ravel(), gy.ravel(), gh.ravel()])
+    valid = np.zeros(len(poses), dtype=bool)
+    for k in range(0, len(poses), _CHUNK * 4):
+        valid[k:k + _CHUNK * 4] = world.poses_valid(verts, poses[k:k + _CHUNK * 4])
+    ids = np.full(len(poses), -1, dtype=np.int64)
+    ids[valid] = np.arange(int(valid.sum()))
+    ids = ids.reshape(nh, ny, nx)
+    nodes = poses[valid]
+
+    pairs = []
+    for dx, dy in OFFSETS[connect]:
+        if planner.max_edge is not None and np.hypot(dx, dy) * cell > planner.max_edge * (1 + 1e-12):
+            continue
+        # a: cells (row i, col j), b: cells (i + dy, j + dx), over the overlap of the shifted grids
+        if abs(dy) >= ny or dx >= nx:
+            continue
+        ya, yb = (slice(0, ny - dy), slice(dy, ny)) if dy >= 0 else (slice(-dy, ny), slice(0, ny + dy))
+        xa, xb = slice(0, nx - dx), slice(dx, nx)
+        a, b = ids[:, ya, xa].ravel(), ids[:, yb, xb].ravel()
+        keep = (a >= 0) & (b >= 0)
+        pairs.append(np.column_stack([a[keep], b[keep]]))
+    if rotation:
+        a, b = ids.reshape(nh, -1), np.roll(ids, -1, axis=0).reshape(nh, -1)
+        keep = (a >= 0) & (b >= 0)
+        pairs.append(np.column_stack([a[keep], b[keep]]))
+    pairs = np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
+    if len(pairs):
+        pairs = pairs[_valid_motions(world, verts, nodes[pairs[:, 0]], nodes[pairs[:, 1]], planner)]
+    edges = np.unique(np.sort(pairs, axis=1), axis=0) if len(pairs) else np.zeros((0, 2), dtype=np.int64)
+    return Roadmap(nodes, edges.astype(np.int64), key, rotation, radius)
+
+
+def attach_lattice(
+    roadmap: Roadmap, world: StaticWorld, verts, planner, poses, *, cell: float, connect: int,
+) -> QueryGraph:
+    """Attach query poses (start, goal, stops) to a lattice roadmap the way grid planners do.
+
+    A query pose that is a lattice node (same position and heading) *is* that
+    node: it gets no extra edges, so the robot moves on the lattice graph
+    only. Any other pose becomes a new node joined by valid straight motions
+    to the nodes within one lattice step (the longest move of the
+    neighbourhood) plus half a cell diagonal.
+
+    Parameters
+    ----------
+    roadmap : Roadmap
+        A roadmap from :func:`build_lattice`.
+    world : StaticWorld
+    verts : numpy.ndarray
+        Body-frame footprint.
+    planner : scenario.Planner
+        ``resolution`` is used.
+    poses : array_like
+        ``(q, 3)`` query poses.
+    cell : float
+        The lattice's cell size.
+    connect : {4, 8, 16}
+        The lattice's neighbourhood.
+
+    Returns
+    -------
+    QueryGraph
+        Same layout as :func:`roadmap.attach` returns.
+    """
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    nodes = roadmap.nodes
+    n = len(nodes)
+    qidx = np.full(len(poses), -1, dtype=np.int64)
+    if n:
+        tree = cKDTree(nodes[:, :2])
+        near = tree.query_ball_point(poses[:, :2], r=1e-9 * max(cell, 1.0))
+        for k, cand in enumerate(near):
+            same = [c for c in cand if abs((nodes[c, 2] - poses[k, 2] + 180.0) % 360.0 - 180.0) <= 1e-9]
+            if same:
+                qidx[k] = same[0]
+    extra = []  # new nodes for poses off the lattice, identical ones shared
+    for k in np.flatnonzero(qidx < 0):
+        for m in extra:
+            if np.allclose(poses[m], poses[k]):
+                qidx[k] = qidx[m]
+                break
+        else:
+            qidx[k] = n + len(extra)
+            extra.append(k)
+    all_nodes = np.concatenate([nodes, poses[extra]]) if extra else nodes.copy()
+    parts = [roadmap.edges]
+    if extra and n:
+        reach = (max(np.hypot(dx, dy) for dx, dy in OFFSETS[connect]) + np.sqrt(0.5)) * cell
+        cand = tree.query_ball_point(poses[extra, :2], r=reach)
+        q = np.concatenate([np.full(len(c), n + i, dtype=np.int64) for i, c in enumerate(cand)])
+        t = np.concatenate([np.asarray(c, dtype=np.int64) for c in cand])
+        if len(t):
+            ok = _valid_motions(world, verts, all_nodes[q], all_nodes[t], planner)
+            parts.append(np.column_stack([t[ok], q[ok]]))
+    edges = np.concatenate(parts).astype(np.int64)
+    edges = np.unique(np.sort(edges, axis=1), axis=0) if len(edges) else np.zeros((0, 2), dtype=np.int64)
+    src = np.concatenate([edges[:, 0], edges[:, 1]])
+    dst = np.concatenate([edges[:, 1], edges[:, 0]])
+    eid = np.concatenate([np.arange(len(edges)), np.arange(len(edges))])
+    order = np.lexsort((dst, src))
+    indptr = np.searchsorted(src[order], np.arange(len(all_nodes) + 1))
+    return QueryGraph(all_nodes, edges, qidx, indptr, dst[order], eid[order])
