@@ -263,7 +263,7 @@ def check(
 ) -> None:
     """Plan every scenario of a folder and compare with its expect block; every plan is validated too.
 
-    Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used.
+    Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used or a scenario is unreadable.
     """
     from .regress import check_folder
 

@@ -740,7 +740,9 @@ def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outp
     int
         0 when every scenario passed, 1 when any failed, 2 when the folder
         is missing, is not a folder, cannot be listed or holds no
-        ``*.yaml`` file, or the JUnit report cannot be written. The last
+        ``*.yaml`` file, when some scenario file is unreadable or invalid
+        (reported as that file's failure; the others still run), or the
+        JUnit report cannot be written. The last
         line printed before returning 0 or 1 is ``N passed, M failed``.
 
     Raises
@@ -827,6 +829,6 @@ def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outp
 
     failed = sum(not r.passed for r in results)
     echo(f"{len(results) - failed} passed, {failed} failed")
-    if junit_error:
-        return 2
+    if junit_error or any(r.kind == "scenario" for r in results):
+        return 2  # unreadable input: reported as that file's failure above, the others still ran
     return 0 if failed == 0 else 1

@@ -112,4 +112,4 @@ def test_check_on_missing_folder_and_bad_file(tmp_path):
     assert res.exit_code == 2
     (tmp_path / "bad.yaml").write_bytes(BAD_SCENARIOS["nan"][0])
     res = runner.invoke(app, ["check", str(tmp_path), "--jobs", "1", "--cache-dir", str(tmp_path / "c")])
-    assert res.exit_code == 1 and "robots[0].speed" in res.output and res.output.strip().endswith("0 passed, 1 failed")
+    assert res.exit_code == 2 and "robots[0].speed" in res.output and res.output.strip().endswith("0 passed, 1 failed")

@@ -150,7 +150,7 @@ def test_malformed_file_is_its_own_failure_and_others_run(tmp_path):
     scenario_file(tmp_path, "c.yaml")
     (tmp_path / "d.yaml").write_text(TINY.format(name="d").replace("speed", "x") + "bogus: 1\n")
     code, lines = run(tmp_path)
-    assert code == 1
+    assert code == 2  # unreadable input, yet the good files were checked and counted
     assert final_counts(lines) == (2, 2)
     assert any(line.strip().startswith("FAIL") and "b.yaml: line" in line for line in lines)
     assert any("bogus" in line for line in lines if "FAIL" in line)
@@ -213,7 +213,7 @@ def test_parallel_run_keeps_order_and_results(tmp_path):
     (tmp_path / "bad.yaml").write_text("version: [\n")
     code1, serial = run(tmp_path, jobs=1)
     code2, parallel = run(tmp_path, jobs=2)
-    assert code1 == code2 == 1
+    assert code1 == code2 == 2
     order = ["a.yaml", "b.yaml", "bad.yaml", "d.yaml", "sub/c.yaml"]
 
     def rows(lines):
@@ -261,7 +261,7 @@ def test_update_rewrites_only_the_expect_block(tmp_path):
     broken.write_bytes(b"version: 1\n# keep\nname: [\n")
 
     code, lines = run(tmp_path, update=True)
-    assert code == 1  # the check ran against the old expectations
+    assert code == 2  # c.yaml is unreadable; the others were checked against the old expectations
     assert any(line.startswith("--- a/a.yaml") for line in lines)
     assert any(line.startswith("+++ b/b.yaml") for line in lines)
     assert FINAL.match(lines[-1])
@@ -344,7 +344,7 @@ def test_junit_report(tmp_path):
     (folder / "c.yaml").write_text("version: 1\nname: [\n")
     report = tmp_path / "reports" / "junit.xml"
     code, _ = run(folder, junit=report)
-    assert code == 1
+    assert code == 2
     root = ET.parse(report).getroot()
     cases = root.findall(".//testcase")
     assert [c.get("name") for c in cases] == ["a.yaml", "c.yaml", "sub/b.yaml"]
