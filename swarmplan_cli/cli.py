@@ -36,15 +36,19 @@ def _load(path: Path):
         _fail(str(exc))
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"swarmplan {__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
 def _main(
     debug: bool = typer.Option(False, "--debug", help="Show a traceback on errors."),
-    version: bool = typer.Option(False, "--version", help="Print the version and exit."),
+    version: bool = typer.Option(False, "--version", is_eager=True, callback=_print_version,
+                                 help="Print the version and exit."),
 ) -> None:
     _state["debug"] = debug
-    if version:
-        typer.echo(f"swarmplan {__version__}")
-        raise typer.Exit(0)
 
 
 @app.command()
@@ -135,11 +139,11 @@ def run(
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>/)."),
     cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
     seed: Optional[int] = typer.Option(None, "--seed", help="Override planner.seed."),
-    pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw the PNG pictures beside plan.json."),
+    pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw pictures beside plan.json (--no-pictures: none at all, GIF included)."),
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
     frames: Optional[int] = typer.Option(None, "--frames", min=2, help="Number of GIF frames (default 10 per simulated second, at most 300)."),
     dpi: int = typer.Option(100, "--dpi", min=30, max=600, help="Resolution of the pictures."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress messages."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress display on stderr (it only shows in a terminal)."),
 ) -> None:
     """Plan every robot of a scenario and write plan.json (and pictures) to the output folder.
 
@@ -163,17 +167,30 @@ def run(
         typer.echo(f"warning: {w.message}", err=True)
     doc = plan_document(sc, scenario, fleet)
     write_json(out_dir / "plan.json", doc)
-    if pictures or gif:
+    written = []
+    if pictures:
         from .render import render_run
 
         say = _progress(quiet)
         if say:
             say("drawing pictures")
-        render_run(sc, doc, out_dir, roadmaps=fleet.roadmap_data, path_intervals=fleet.path_intervals(),
-                   gif=gif, pictures=pictures, frames=frames, dpi=dpi)
+        written = render_run(sc, doc, out_dir, roadmaps=fleet.roadmap_data, path_intervals=fleet.path_intervals(),
+                             gif=gif, frames=frames, dpi=dpi)
+    _drop_stale_pictures(out_dir, written)
     _print_plan(doc)
     typer.echo(f"wrote {out_dir / 'plan.json'}")
     raise typer.Exit(0 if doc["solved"] else 1)
+
+
+PICTURES = ("snapshots.png", "animation.gif", "roadmap.png", "intervals.png")
+
+
+def _drop_stale_pictures(out_dir: Path, written) -> None:
+    """Remove pictures of an earlier run that this run did not redraw (they would show another plan)."""
+    keep = {Path(p).name for p in written}
+    for name in PICTURES:
+        if name not in keep and (out_dir / name).is_file():
+            (out_dir / name).unlink()
 
 
 def _print_plan(doc: dict) -> None:
@@ -225,8 +242,39 @@ def validate(
         report = validate_plan(sc, doc, dt=dt)
     except ValueError as exc:
         _fail(f"{plan}: {exc}")
+    import hashlib
+
+    made_for = (doc.get("scenario") or {}).get("sha256") if isinstance(doc.get("scenario"), dict) else None
+    if made_for and made_for != hashlib.sha256(scenario.read_bytes()).hexdigest():
+        typer.echo(f"note: {plan} was made for another version of {scenario} (sha256 differs)")
+    for r in doc.get("robots", []):
+        if isinstance(r, dict) and r.get("solved") is False:
+            typer.echo(f"note: {r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
     typer.echo(format_report(report))
     raise typer.Exit(0 if report.ok else 1)
+
+
+def _cached_roadmaps(doc: dict):
+    """The roadmaps a plan of ours names, from their cache files (None when any is missing)."""
+    import warnings
+
+    from .roadmap import RoadmapCache
+
+    out, seen = [], {}
+    for entry in doc.get("roadmaps") or []:
+        if not isinstance(entry, dict) or not entry.get("file") or not entry.get("key"):
+            return None
+        key = entry["key"]
+        if key not in seen:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                rm = RoadmapCache(Path(entry["file"]).parent).load(key)
+            if rm is None:
+                return None
+            seen[key] = {"robots": [], "nodes": rm.nodes, "edges": rm.edges, "rotation": rm.rotation}
+            out.append(seen[key])
+        seen[key]["robots"].append(entry.get("robot"))
+    return out or None
 
 
 @app.command()
@@ -245,9 +293,11 @@ def render(
 
     sc = _load(scenario)
     doc = _load_plan(plan, sc)
+    if at is not None and not (0.0 <= at <= sc.time.horizon):
+        _fail(f"--at {at:g}: must be a time within the scenario's [0, {sc.time.horizon:g}] s")
     out_dir = out if out is not None else plan.parent
-    written = render_run(sc, doc, out_dir, path_intervals=path_intervals_of_plan(sc, doc), gif=gif,
-                         frames=frames, dpi=dpi, at=at)
+    written = render_run(sc, doc, out_dir, roadmaps=_cached_roadmaps(doc), path_intervals=path_intervals_of_plan(sc, doc),
+                         gif=gif, frames=frames, dpi=dpi, at=at)
     for p in written:
         typer.echo(f"wrote {p}")
 

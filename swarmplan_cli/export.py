@@ -24,8 +24,8 @@ def plan_document(scenario, scenario_path, fleet) -> dict:
             "name": r.name,
             "solved": r.solved,
             "arrival_time": r.arrival,
-            "path_length": r.path_length if r.solved else None,
-            "wait_time": r.wait_time if r.solved else None,
+            "path_length": round(r.path_length, 9) if r.solved else None,
+            "wait_time": round(max(r.wait_time, 0.0), 9) if r.solved else None,
             "trajectory": r.trajectory,
             "reason": r.reason,
         }

@@ -108,6 +108,22 @@ class ObstacleSet:
     def conflicts(self, geoms, poses, ext, grow, t_lo=None, t_hi=None):
         """Pairs (query, piece) where ``geoms[q]`` is within ``grow[q] + pad[piece]`` of the piece.
 
+        Returns ``(q, t0, t1)``: query index and the piece's time span, one row
+        per conflict; see :meth:`pairs` for the parameters.
+        """
+        q, p = self.pairs(geoms, poses, ext, grow, t_lo, t_hi)
+        t0, t1 = self._arrays()[:2]
+        return q, t0[p], t1[p]
+
+    def owners(self, geoms, poses, ext, grow=0.0) -> set:
+        """Names of the bodies that come within ``grow`` of any of ``geoms`` at some time."""
+        _, p = self.pairs(geoms, poses, ext, grow)
+        owner = self._arrays()[4]
+        return {self.names[k] for k in np.unique(owner[p])}
+
+    def pairs(self, geoms, poses, ext, grow, t_lo=None, t_hi=None):
+        """Indices (query, piece) where ``geoms[q]`` is within ``grow[q] + pad[piece]`` of the piece.
+
         Parameters
         ----------
         geoms : numpy.ndarray of shapely.Polygon
@@ -123,8 +139,8 @@ class ObstacleSet:
 
         Returns
         -------
-        q, t0, t1 : numpy.ndarray
-            Query index and the piece's time span, one row per conflict.
+        q, p : numpy.ndarray
+            Query and piece index, one row per conflict.
 
         Notes
         -----
@@ -137,7 +153,7 @@ class ObstacleSet:
         centers, radius, inner = poses[:, :2], ext.radius, ext.inner
         grow = np.broadcast_to(np.asarray(grow, dtype=float), (len(geoms),))
         if len(t0) == 0 or len(geoms) == 0:
-            return np.zeros(0, dtype=int), np.zeros(0), np.zeros(0)
+            return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
         r = radius + grow
         qb = shapely.box(centers[:, 0] - r, centers[:, 1] - r, centers[:, 0] + r, centers[:, 1] + r)
         q, p = tree.query(qb)
@@ -161,7 +177,7 @@ class ObstacleSet:
                 hit = shapely.distance(geoms[q[unsure]], pg[p[unsure]]) <= grow[q[unsure]] + pad[p[unsure]]
                 sure[unsure[hit]] = True
             q, p = q[sure], p[sure]
-        return q, t0[p], t1[p]
+        return q, p
 
     def near_segments(self, a: np.ndarray, b: np.ndarray, grow: float) -> np.ndarray:
         """Which segments ``a[i] -> b[i]`` pass within ``grow`` of any piece's reach (broad phase)."""

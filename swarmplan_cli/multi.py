@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from .geometry import shape_vertices
+from .geometry import extent, place, polygons, shape_vertices
 from .intervals import Body, ObstacleSet
 from .motion import Motion, PathMotion, from_spec, stationary
 from .planner import Leg, RobotPlan, plan_robot
@@ -96,6 +96,28 @@ def mission(robot, roadmap_of) -> list[Leg]:
                         None if leg is None else leg.shape))
         shape = new
     return legs
+
+
+def _note_blocked_starts(scenario, plans, order) -> None:
+    """Say so in the reason of an unplanned robot when robots planned before it pass over its start.
+
+    Robots planned earlier do not avoid the starts of later ones, so such a plan
+    is not collision-free there; the reason names who passes.
+    """
+    robots = scenario.robots
+    for pos, (i, plan) in enumerate(zip(order, plans)):
+        if plan.solved or pos == 0:
+            continue
+        earlier = ObstacleSet(scenario.time.horizon, scenario.time.step)
+        for j, other in zip(order[:pos], plans[:pos]):
+            for body in robot_bodies(robots[j], other):
+                earlier.add(body)
+        verts = shape_vertices(robots[i].shape)
+        pose = np.asarray([robots[i].start], float)
+        names = earlier.owners(polygons(place(verts, pose)), pose, extent(verts))
+        if names:
+            plan.reason = (f"{plan.reason}; it stays at its start, which {', '.join(sorted(names))} (planned "
+                           "before it) passes over: the plan is not collision-free there")
 
 
 def initial_order(scenario) -> list[int]:
@@ -183,6 +205,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         order = _next_order(order, failed_pos, robots)
 
     _, plans, order, _ = best
+    _note_blocked_starts(scenario, plans, order)
     stats = [p.stats for p in plans]
     timing = {
         "roadmap_s": roadmap_s,

@@ -159,3 +159,22 @@ def test_map_scenario_runs_validates_and_renders(tmp_path):
     assert invoke("validate", sc, out / "plan.json").exit_code == 0
     assert (out / "snapshots.png").exists() and (out / "roadmap.png").exists()
     assert invoke("render", sc, out / "plan.json", "--no-gif", "--dpi", "40").exit_code == 0
+
+
+def test_version_alone():
+    res = runner.invoke(app, ["--version"])
+    assert res.exit_code == 0 and res.output.startswith("swarmplan ")
+
+
+def test_stale_pictures_are_removed_and_at_is_checked(tmp_path):
+    out = tmp_path / "o"
+    res = invoke("run", SCENARIOS / "paper-case-1.yaml", "--out", out, "--cache-dir", tmp_path / "c",
+                 "--no-gif", "--dpi", "40")
+    assert res.exit_code == 0 and (out / "intervals.png").exists()
+    res = invoke("run", SCENARIOS / "paper-case-3-no-rotation.yaml", "--out", out, "--cache-dir", tmp_path / "c",
+                 "--no-gif", "--dpi", "40")
+    assert res.exit_code == 1 and not (out / "intervals.png").exists() and (out / "snapshots.png").exists()
+    invoke("run", SCENARIOS / "paper-case-1.yaml", "--out", out, "--cache-dir", tmp_path / "c", "--no-pictures")
+    assert sorted(p.name for p in out.iterdir()) == ["plan.json"]
+    res = runner.invoke(app, ["render", str(SCENARIOS / "paper-case-1.yaml"), str(out / "plan.json"), "--at", "99"])
+    assert res.exit_code == 2 and "--at" in res.output
