@@ -65,7 +65,7 @@ ARRIVAL_SLACK = 0.005
 #: Violations quoted per failing scenario (the rest are counted).
 MAX_QUOTED = 3
 #: Width of the "expected vs actual" column; longer summaries are cut (details follow the row).
-SUMMARY_WIDTH = 40
+SUMMARY_WIDTH = 56
 
 _JUNIT_CLASS = "swarmplan.check"
 # YAML line breaks as PyYAML counts them (marks' line numbers follow these).
