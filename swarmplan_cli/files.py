@@ -7,7 +7,9 @@ import tempfile
 from pathlib import Path
 from typing import Callable
 
-__all__ = ["atomic_write", "write_bytes_atomic"]
+__all__ = ["atomic_write", "write_bytes_atomic", "discard_in_flight"]
+
+_IN_FLIGHT: set[str] = set()  # temporary files of writes under way in this process
 
 
 def _umask() -> int:
@@ -27,6 +29,7 @@ def atomic_write(path, write: Callable[[str], None]) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.tmp-", suffix=path.suffix, dir=path.parent)
     os.close(fd)
+    _IN_FLIGHT.add(tmp)
     try:
         write(tmp)
         with open(tmp, "rb+") as fh:
@@ -37,7 +40,19 @@ def atomic_write(path, write: Callable[[str], None]) -> Path:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+    finally:
+        _IN_FLIGHT.discard(tmp)
     return path
+
+
+def discard_in_flight() -> None:
+    """Remove the temporary files of writes under way (for a process about to exit at once)."""
+    for tmp in list(_IN_FLIGHT):
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        _IN_FLIGHT.discard(tmp)
 
 
 def write_bytes_atomic(path, data: bytes) -> Path:

@@ -40,7 +40,7 @@ from typing import Callable
 import yaml
 
 from .export import plan_document, write_json
-from .files import write_bytes_atomic
+from .files import discard_in_flight, write_bytes_atomic
 from .multi import plan_scenario
 from .roadmap import RoadmapCache
 from .scenario import ScenarioError, load_scenario, parse_scenario
@@ -302,18 +302,19 @@ _stopping = False
 
 
 def _stop_worker(signum, frame):
+    # Exit at once, without an exception the pool's worker loop could catch and carry on from;
+    # writes in progress leave no temporary file behind.
     global _stopping
     _stopping = True
-    raise SystemExit(128 + signum)
+    discard_in_flight()
+    os._exit(128 + signum)
 
 
 def _init_worker() -> None:
-    """Worker set-up: Ctrl-C is the parent's to handle; SIGTERM ends the task cleanly.
+    """Worker set-up: Ctrl-C is the parent's to handle; SIGTERM ends the worker at once and cleanly.
 
-    SIGTERM raises :class:`SystemExit` inside the running scenario, so that
-    atomic writes in progress (roadmap cache files) remove their temporary
-    files before the worker exits; scenarios already queued to the worker
-    are then refused.
+    The temporary files of atomic writes in progress (roadmap cache files) are
+    removed before the worker exits.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _stop_worker)
@@ -805,6 +806,10 @@ def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outp
             for process in running:
                 if process.is_alive():
                     process.terminate()
+            for process in running:
+                process.join(timeout=10)
+                if process.is_alive():  # stuck in native code: no clean way left
+                    process.kill()
             raise
         pool.shutdown(wait=True)
     for r in failed_dirs:
