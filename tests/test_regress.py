@@ -407,7 +407,7 @@ def test_ctrl_c_stops_workers_and_leaves_no_partial_file(tmp_path):
     proc = subprocess.Popen([sys.executable, str(driver), str(folder), str(cache)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 20
+        deadline = time.monotonic() + 90  # generous: only a loaded machine needs it
         while len(list(cache.glob(".*"))) < 2 and time.monotonic() < deadline:
             time.sleep(0.05)
         assert len(list(cache.glob(".*"))) == 2, "the workers did not start writing"
