@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Optional
@@ -80,7 +81,11 @@ def main() -> None:
     except _Stopped as stop:
         name = "interrupted (Ctrl-C)" if stop.signum == signal.SIGINT else "terminated"
         sys.stderr.write(f"swarmplan: {name}; files being written were discarded, earlier ones are intact\n")
-        sys.exit(130 if stop.signum == signal.SIGINT else 143)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        # Leave at once: exit handlers would join worker pools that were just stopped, and every
+        # file is written atomically, so nothing is left to finish.
+        os._exit(130 if stop.signum == signal.SIGINT else 143)
 
 
 # ---------------------------------------------------------------- commands

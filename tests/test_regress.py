@@ -387,8 +387,9 @@ regress.plan_scenario = slow
 try:
     sys.exit(regress.check_folder(sys.argv[1], jobs=2, cache_dir=sys.argv[2]))
 except KeyboardInterrupt:
-    print("interrupted", file=sys.stderr)
-    sys.exit(130)
+    import os
+    print("interrupted", file=sys.stderr, flush=True)
+    os._exit(130)  # as swarmplan's main does: no exit handlers joining the stopped pool
 """
 
 
