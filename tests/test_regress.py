@@ -383,6 +383,10 @@ def slow(scenario, cache, progress=None):
     atomic_write(cache.folder / (scenario.name + ".npz"), write)
 
 multiprocessing.set_start_method("fork")  # the workers inherit the stand-in above
+import signal
+# a process started in the background by a shell inherits SIGINT ignored; swarmplan's main sets its
+# own handler, this driver stands in for it
+signal.signal(signal.SIGINT, signal.default_int_handler)
 regress.plan_scenario = slow
 try:
     sys.exit(regress.check_folder(sys.argv[1], jobs=2, cache_dir=sys.argv[2]))
