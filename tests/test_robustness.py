@@ -11,6 +11,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios" / "paper-case-3.yaml"
+SLOW = ROOT / "scenarios" / "pickup-and-deliver.yaml"  # two roadmaps, two robots, pictures: several seconds
 
 
 def swarmplan(*args, **kw):
@@ -24,8 +25,8 @@ def test_interrupt_keeps_previous_files(tmp_path, sig, code):
     out.mkdir()
     (out / "plan.json").write_text('{"previous": true}')
     (out / "snapshots.png").write_bytes(b"previous")
-    proc = swarmplan("run", SCENARIO, "--out", out, "--cache-dir", tmp_path / "cache", "--quiet")
-    time.sleep(2.0)  # mid-way: imports done, roadmap or search or pictures under way
+    proc = swarmplan("run", SLOW, "--out", out, "--cache-dir", tmp_path / "cache", "--quiet")
+    time.sleep(1.5)  # mid-way: imports done, roadmap or search or pictures under way
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     if proc.returncode in (0, 1):
