@@ -150,7 +150,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     t0 = time.perf_counter()
     world = static_world(scenario)
     roadmaps, by_key, roadmap_s, roadmap_data = [], {}, 0.0, []
-    for spec in roadmap_specs(scenario):
+    specs = roadmap_specs(scenario)
+    for spec in specs:
         say(f"roadmap for {', '.join(spec.robots)}")
         rm, cached, secs = get_roadmap(spec, world, scenario.planner, cache)
         roadmap_s += secs
@@ -161,7 +162,6 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 "robot": name, "nodes": int(len(rm.nodes)), "edges": int(len(rm.edges)), "key": spec.key,
                 "file": str(cache.path(spec.key)) if cache is not None else None, "cached": cached,
             })
-    specs = roadmap_specs(scenario)
 
     def roadmap_for(robot):
         def of(shape):

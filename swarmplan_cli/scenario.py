@@ -975,17 +975,22 @@ def _check_lattice(sc: Scenario) -> None:
         )
 
 
+def _check_increasing(items, where: str, what: str) -> None:
+    """Times ``items[k].t`` must increase strictly; the first that does not is reported at ``where[k].t``."""
+    for k in range(1, len(items)):
+        if not items[k].t > items[k - 1].t:
+            raise _Invalid(
+                f"{where}[{k}].t",
+                f"must be greater than the previous {what}'s t ({_short(items[k - 1].t)}); times must"
+                f" increase strictly (got {_short(items[k].t)})",
+            )
+
+
 def _check_motion(obstacle: DynamicObstacle, where: str) -> None:
     motion = obstacle.motion
     if motion.waypoints is not None:
         wps = motion.waypoints
-        for k in range(1, len(wps)):
-            if not wps[k].t > wps[k - 1].t:
-                raise _Invalid(
-                    f"{where}.motion.waypoints[{k}].t",
-                    f"must be greater than the previous waypoint's t ({_short(wps[k - 1].t)}); times must"
-                    f" increase strictly (got {_short(wps[k].t)})",
-                )
+        _check_increasing(wps, f"{where}.motion.waypoints", "waypoint")
         if motion.repeat:
             if len(wps) < 2:
                 raise _Invalid(f"{where}.motion.repeat", "repeat: true needs at least two waypoints")
@@ -997,14 +1002,7 @@ def _check_motion(obstacle: DynamicObstacle, where: str) -> None:
                     f"with repeat: true the last pose must equal the first {_short(list(a))}"
                     f" (got {_short(list(b))})",
                 )
-    keys = obstacle.scale or []
-    for k in range(1, len(keys)):
-        if not keys[k].t > keys[k - 1].t:
-            raise _Invalid(
-                f"{where}.scale[{k}].t",
-                f"must be greater than the previous keyframe's t ({_short(keys[k - 1].t)}); times must"
-                f" increase strictly (got {_short(keys[k].t)})",
-            )
+    _check_increasing(obstacle.scale or [], f"{where}.scale", "keyframe")
 
 
 def _check_robot(robot: Robot, where: str, floor: _Floor, horizon: float) -> None:
