@@ -46,5 +46,5 @@ robots:
     speed: 1.0
 expect:
   solved: true
-  arrival: {amr1: 12.55, amr2: 14.11}
+  arrival: {amr1: 12.55, amr2: 14.04}
   tolerance: 0.01

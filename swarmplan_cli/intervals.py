@@ -26,8 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from .collision import angle_delta, interpolate_motions
-from .geometry import boxes_apart, circumradius, extent, oriented_boxes, place, polygons
+from .collision import angle_delta
+from .contact import chains, clip, convex_parts, halfplanes
+from .geometry import circumradius, place
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "EdgeSafety"]
 
@@ -45,8 +46,42 @@ class Body:
     t_to: float = INF
 
 
+MAX_CACHED_HEADINGS = 16
+
+
+class _PlaneCache:
+    """C-obstacle half-planes of piece parts against one robot part at one heading, filled on first use."""
+
+    def __init__(self, n_elems: int, robot):
+        self.robot = robot  # chains of the reflected robot parts
+        self.slot = np.full(n_elems, -1, dtype=np.int64)
+        self.planes = None  # (nx, ny, support), rows by slot
+        self.used = 0
+
+    def lookup(self, elem: np.ndarray, compute):
+        need = np.unique(elem[self.slot[elem] < 0])
+        if len(need):
+            planes = compute(need)
+            if self.planes is None or self.used + len(need) > len(self.planes[0]):
+                cap = max(2 * (self.used + len(need)), 256)
+                grown = [np.empty((cap, planes[0].shape[1])) for _ in planes]
+                for old, new in zip(self.planes or (), grown):
+                    new[:self.used] = old[:self.used]
+                self.planes = grown
+            for store, new in zip(self.planes, planes):
+                store[self.used:self.used + len(need)] = new
+            self.slot[need] = np.arange(self.used, self.used + len(need))
+            self.used += len(need)
+        idx = self.slot[elem]
+        return tuple(store[idx] for store in self.planes)
+
+
 class ObstacleSet:
     """Space-time pieces of moving bodies, with a spatial index over them.
+
+    Each piece is kept as the convex parts of its polygon (edge chains, see
+    :mod:`contact`), so that a robot translating along a segment can be
+    clipped against it exactly.
 
     Parameters
     ----------
@@ -63,6 +98,7 @@ class ObstacleSet:
         self._parts: list[tuple] = []
         self.names: list[str] = []
         self._built = None
+        self._planes: dict = {}
 
     def add(self, body: Body) -> None:
         """Add one body (its pieces are computed now)."""
@@ -72,15 +108,17 @@ class ObstacleSet:
         keep = (t1 >= lo) & (t0 <= hi)
         t0, t1 = np.maximum(t0[keep], lo), np.minimum(t1[keep], hi)
         t1 = np.where(t1 >= self.horizon, INF, t1)
-        geoms = polygons(place(body.verts, pose[keep], scale[keep]))
-        ext = extent(body.verts)
-        reach = radius * np.max(scale[keep], axis=1) + pad[keep]
-        inner = ext.inner * np.min(scale[keep], axis=1)
-        boxes = oriented_boxes(ext, pose[keep], scale[keep]) + np.column_stack([np.zeros((keep.sum(), 3)), pad[keep], pad[keep]])
-        owner = np.full(len(t0), len(self.names))
-        self._parts.append((t0, t1, geoms, pad[keep], owner, pose[keep, :2], reach, inner, boxes))
+        pose, scale, pad = pose[keep], scale[keep], pad[keep]
+        parts = convex_parts(body.verts)
+        n, k, v = len(t0), len(parts), parts.shape[1]
+        placed = np.stack([place(part, pose, scale) for part in parts], axis=1).reshape(n * k, v, 2)
+        start, edges, angles = chains(placed)
+        reach = radius * np.max(scale, axis=1) + pad
+        owner = np.full(n, len(self.names))
+        self._parts.append((t0, t1, pad, owner, pose[:, :2], reach, np.full(n, k), start, edges, angles))
         self.names.append(body.name)
         self._built = None
+        self._planes = {}
 
     def copy(self) -> "ObstacleSet":
         """A new set with the same bodies (pieces are shared, not recomputed)."""
@@ -92,109 +130,146 @@ class ObstacleSet:
     def _arrays(self):
         if self._built is None:
             if self._parts:
-                cols = [np.concatenate(c) for c in zip(*self._parts)]
+                width = max(part[8].shape[1] for part in self._parts)
+                cols = [np.concatenate(c) for c in zip(*(part[:8] for part in self._parts))]
+                # pad every chain to one width with zero-length edges in front (angle 0 keeps them sorted)
+                edges = np.concatenate([np.pad(p[8], ((0, 0), (width - p[8].shape[1], 0), (0, 0))) for p in self._parts])
+                angles = np.concatenate([np.pad(p[9], ((0, 0), (width - p[9].shape[1], 0))) for p in self._parts])
             else:
-                cols = [np.zeros(0), np.zeros(0), np.zeros(0, dtype=object), np.zeros(0),
-                        np.zeros(0, dtype=int), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros((0, 5))]
-            # boxes around each piece's reach (centre +- circumradius + pad) for the broad phase
-            c, r = cols[5], cols[6]
+                cols = [np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, dtype=int), np.zeros((0, 2)),
+                        np.zeros(0), np.zeros(0, dtype=int), np.zeros((0, 2))]
+                edges, angles = np.zeros((0, 1, 2)), np.zeros((0, 1))
+            c, r = cols[4], cols[5]
             boxes = shapely.box(c[:, 0] - r, c[:, 1] - r, c[:, 0] + r, c[:, 1] + r)
-            self._built = (*cols, shapely.STRtree(boxes))
+            first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
+            self._built = (*cols, edges, angles, first, shapely.STRtree(boxes))
         return self._built
 
     def __len__(self) -> int:
         return len(self._arrays()[0])
 
-    def conflicts(self, geoms, poses, ext, grow, t_lo=None, t_hi=None):
-        """Pairs (query, piece) where ``geoms[q]`` is within ``grow[q] + pad[piece]`` of the piece.
+    def sweeps(self, verts, a, b, heading, grow, t_lo=None, t_hi=None, cache=False):
+        """Where footprints translating along segments come near pieces.
 
-        Returns ``(q, t0, t1)``: query index and the piece's time span, one row
-        per conflict; see :meth:`pairs` for the parameters.
-        """
-        q, p = self.pairs(geoms, poses, ext, grow, t_lo, t_hi)
-        t0, t1 = self._arrays()[:2]
-        return q, t0[p], t1[p]
-
-    def owners(self, geoms, poses, ext, grow=0.0) -> set:
-        """Names of the bodies that come within ``grow`` of any of ``geoms`` at some time."""
-        _, p = self.pairs(geoms, poses, ext, grow)
-        owner = self._arrays()[4]
-        return {self.names[k] for k in np.unique(owner[p])}
-
-    def pairs(self, geoms, poses, ext, grow, t_lo=None, t_hi=None):
-        """Indices (query, piece) where ``geoms[q]`` is within ``grow[q] + pad[piece]`` of the piece.
+        Footprint ``verts`` at heading ``heading[q]`` moves with its origin from
+        ``a[q]`` to ``b[q]`` (``a == b`` for one standing still). A row is
+        reported for each piece it comes within ``grow[q] + pad[piece]`` of,
+        with the range of the segment parameter (0 at ``a``, 1 at ``b``) where
+        it does (conservative, see :mod:`contact`); a piece may give several
+        rows when the shapes are not convex.
 
         Parameters
         ----------
-        geoms : numpy.ndarray of shapely.Polygon
-            Query footprints.
-        poses : numpy.ndarray
-            ``(Q, 3)`` poses the queries are placed at.
-        ext : geometry.Extent
-            Bounds of the query footprint about its body origin.
+        verts : numpy.ndarray
+            Body-frame footprint.
+        a, b : numpy.ndarray
+            ``(Q, 2)`` ends of each segment.
+        heading : numpy.ndarray
+            ``(Q,)`` headings (degrees).
         grow : float or numpy.ndarray
             Clearance asked of each query.
         t_lo, t_hi : numpy.ndarray, optional
             Only pieces whose span meets ``[t_lo[q], t_hi[q]]`` are considered.
+        cache : bool
+            Keep the configuration-space obstacles built for reuse by later
+            calls; pays when the footprint comes back at the same heading
+            (a robot that does not turn).
 
         Returns
         -------
-        q, p : numpy.ndarray
-            Query and piece index, one row per conflict.
-
-        Notes
-        -----
-        Phases: boxes from the spatial index, the time window, a circle test in
-        numpy (far pairs out, pairs whose inscribed discs meet in for sure), a
-        separating-axis test of oriented boxes, and the exact polygon distance
-        for the pairs left in between.
+        q, p, s_lo, s_hi : numpy.ndarray
+            Query, piece, and the parameter range, one row per contact.
         """
-        t0, t1, pg, pad, _owner, pc, reach, p_in, p_box, tree = self._arrays()
-        centers, radius, inner = poses[:, :2], ext.radius, ext.inner
-        grow = np.broadcast_to(np.asarray(grow, dtype=float), (len(geoms),))
-        if len(t0) == 0 or len(geoms) == 0:
-            return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
-        r = radius + grow
-        qb = shapely.box(centers[:, 0] - r, centers[:, 1] - r, centers[:, 0] + r, centers[:, 1] + r)
-        q, p = tree.query(qb)
+        t0, t1, pad, _owner, pc, reach, n_parts, p_start, p_edges, p_ang, first, tree = self._arrays()
+        a, b = np.atleast_2d(np.asarray(a, float)), np.atleast_2d(np.asarray(b, float))
+        grow = np.broadcast_to(np.asarray(grow, dtype=float), (len(a),))
+        none = np.zeros(0, dtype=int)
+        if len(t0) == 0 or len(a) == 0:
+            return none, none, np.zeros(0), np.zeros(0)
+        r = circumradius(verts) + grow
+        lo, hi = np.minimum(a, b) - r[:, None], np.maximum(a, b) + r[:, None]
+        q, p = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
         if len(q) and t_lo is not None:
             keep = (t1[p] >= t_lo[q]) & (t0[p] <= t_hi[q])
             q, p = q[keep], p[keep]
         if len(q):
-            cd = np.hypot(*(centers[q] - pc[p]).T)
-            keep = cd <= r[q] + reach[p]
-            q, p, cd = q[keep], p[keep], cd[keep]
-            sure = cd <= inner + p_in[p] + grow[q] + pad[p]
-            unsure = np.flatnonzero(~sure)
-            if len(unsure):
-                q_box = oriented_boxes(ext, poses[q[unsure]], grow=grow[q[unsure]])
-                far = boxes_apart(q_box, p_box[p[unsure]])
-                keep = np.ones(len(q), dtype=bool)
-                keep[unsure[far]] = False
-                q, p, sure = q[keep], p[keep], sure[keep]
-                unsure = np.flatnonzero(~sure)
-            if len(unsure):
-                hit = shapely.distance(geoms[q[unsure]], pg[p[unsure]]) <= grow[q[unsure]] + pad[p[unsure]]
-                sure[unsure[hit]] = True
-            q, p = q[sure], p[sure]
-        return q, p
+            keep = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
+            q, p = q[keep], p[keep]
+        if len(q) == 0:
+            return none, none, np.zeros(0), np.zeros(0)
+        parts = convex_parts(verts)
+        nr = len(parts)
+        heads, which = np.unique(heading[q], return_inverse=True)
+        # one row per (query, piece, piece part, robot part)
+        per = n_parts[p] * nr
+        row = np.repeat(np.arange(len(q)), per)
+        local = np.arange(len(row)) - np.repeat(np.cumsum(per) - per, per)
+        elem = first[p][row] + local // nr
+        rpart = which[row] * nr + local % nr
+        qq = q[row]
+        if cache and len(heads) == 1:
+            planes = self._cached_halfplanes(verts, float(heads[0]), elem, rpart)
+        else:
+            rob = np.stack([place(part, np.column_stack([np.zeros((len(heads), 2)), heads])) for part in parts], axis=1)
+            r_start, r_edges, r_ang = chains(-rob.reshape(len(heads) * nr, -1, 2))
+            planes = halfplanes(p_start[elem], p_edges[elem], p_ang[elem], r_start[rpart], r_edges[rpart], r_ang[rpart])
+        still = not np.any(a != b)
+        s_lo, s_hi = clip(*planes, a[qq], None if still else b[qq] - a[qq], grow[qq] + pad[p[row]])
+        hit = s_lo <= s_hi
+        return qq[hit], p[row][hit], s_lo[hit], s_hi[hit]
+
+    def _cached_halfplanes(self, verts, heading: float, elem, rpart):
+        """C-obstacle half-planes of piece parts against robot parts at one heading, kept for reuse."""
+        p_start, p_edges, p_ang = self._arrays()[7:10]
+        key = (np.ascontiguousarray(verts, dtype=float).tobytes(), heading)
+        cache = self._planes.get(key)
+        if cache is None:
+            if len(self._planes) >= MAX_CACHED_HEADINGS:
+                self._planes.pop(next(iter(self._planes)))
+            parts = convex_parts(verts)
+            rob = chains(-np.stack([place(part, np.array([0.0, 0.0, heading]))[0] for part in parts]))
+            cache = self._planes[key] = _PlaneCache(len(p_start) * len(parts), rob)
+        nr = len(cache.robot[0])
+        r_start, r_edges, r_ang = cache.robot
+
+        def compute(ids):
+            el, rp = ids // nr, ids % nr
+            return halfplanes(p_start[el], p_edges[el], p_ang[el], r_start[rp], r_edges[rp], r_ang[rp])
+
+        return cache.lookup(elem * nr + rpart, compute)
+
+    def spans(self, pieces):
+        """Time spans ``(t0, t1)`` of pieces."""
+        t0, t1 = self._arrays()[:2]
+        return t0[pieces], t1[pieces]
+
+    def owners(self, verts, poses, grow=0.0) -> set:
+        """Names of the bodies that come within ``grow`` of ``verts`` standing at any of ``poses``."""
+        poses = np.atleast_2d(np.asarray(poses, float))
+        _, p, _, _ = self.sweeps(verts, poses[:, :2], poses[:, :2], poses[:, 2], grow)
+        owner = self._arrays()[3]
+        return {self.names[k] for k in np.unique(owner[p])}
 
     def near_segments(self, a: np.ndarray, b: np.ndarray, grow: float) -> np.ndarray:
         """Which segments ``a[i] -> b[i]`` pass within ``grow`` of any piece's reach (broad phase)."""
-        t0, t1, pg, pad, _owner, pc, reach, _in, _box, tree = self._arrays()
+        built = self._arrays()
+        pc, reach, tree = built[4], built[5], built[-1]
         out = np.zeros(len(a), dtype=bool)
-        if len(t0) == 0 or len(a) == 0:
+        if len(pc) == 0 or len(a) == 0:
             return out
         lo, hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
         q, p = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
         if len(q):
-            # distance from each piece centre to the segment
-            d = b[q] - a[q]
-            w = pc[p] - a[q]
-            s = np.clip(np.sum(w * d, axis=1) / np.maximum(np.sum(d * d, axis=1), 1e-300), 0.0, 1.0)
-            gap = np.hypot(*(w - s[:, None] * d).T)
-            out[q[gap <= grow + reach[p]]] = True
+            out[q[_segment_gap(a[q], b[q], pc[p]) <= grow + reach[p]]] = True
         return out
+
+
+def _segment_gap(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Distance from each point ``c[i]`` to the segment ``a[i] -> b[i]``."""
+    d = b - a
+    w = c - a
+    s = np.clip(np.sum(w * d, axis=1) / np.maximum(np.sum(d * d, axis=1), 1e-300), 0.0, 1.0)
+    return np.hypot(*(w - s[:, None] * d).T)
 
 
 def merge_intervals(group: np.ndarray, lo: np.ndarray, hi: np.ndarray, n_groups: int):
@@ -254,8 +329,10 @@ def node_intervals(obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray,
     pose unsafe at time 0 has no interval starting at 0.
     """
     n = len(poses)
-    geoms = polygons(place(verts, poses))
-    q, t0, t1 = obstacles.conflicts(geoms, poses, extent(verts), margin)
+    poses = np.asarray(poses, dtype=float)
+    same = len(poses) > 0 and np.ptp(poses[:, 2]) == 0.0
+    q, p, _, _ = obstacles.sweeps(verts, poses[:, :2], poses[:, :2], poses[:, 2], margin, cache=same)
+    t0, t1 = obstacles.spans(p)
     uptr, ulo, uhi = merge_intervals(q, t0, t1, n)
     counts = np.diff(uptr)
     # complement: gaps before, between and after the unsafe runs
@@ -316,11 +393,11 @@ class EdgeSafety:
         self.margin = float(margin)
         self.step = float(step)
         self.radius = circumradius(verts)
-        self.ext = extent(verts)
         self._cache: dict[tuple[int, bool], tuple] = {}
         self.computed = 0
         a, b = nodes[edges[:, 0], :2], nodes[edges[:, 1], :2]
         self.near = obstacles.near_segments(a, b, self.radius + self.margin)
+        self.fixed = len(nodes) > 0 and np.ptp(nodes[:, 2]) == 0.0  # one heading: obstacles in C-space are reused
         self._empty = (np.zeros(0), np.zeros(0))
 
     def unsafe(self, edge: int, forward: bool, t_lo: float = 0.0, t_hi: float = INF):
@@ -330,11 +407,12 @@ class EdgeSafety:
         then are looked at); ``forward`` is the direction
         ``edges[edge, 0] -> edges[edge, 1]``.
         """
-        return self.unsafe_many([edge], [forward], t_lo, [t_hi])[0]
+        return self.unsafe_many([edge], [forward], [t_lo], [t_hi])[0]
 
-    def unsafe_many(self, edges, forwards, t_lo: float, t_his):
+    def unsafe_many(self, edges, forwards, t_los, t_his):
         """Forbidden departure times of several traversals, computed together.
 
+        Traversal ``k`` is exact for departures in ``[t_los[k], t_his[k]]``.
         Results are cached per edge and direction and reused while a later
         window fits inside one already computed; the rest are computed in one
         vectorized pass over all their sub-motions.
@@ -346,7 +424,7 @@ class EdgeSafety:
         """
         out = [self._empty] * len(edges)
         todo = []
-        for k, (e, fwd, t_hi) in enumerate(zip(edges, forwards, t_his)):
+        for k, (e, fwd, t_lo, t_hi) in enumerate(zip(edges, forwards, t_los, t_his)):
             if not self.near[e]:
                 continue
             hit = self._cache.get((e, fwd))
@@ -356,10 +434,21 @@ class EdgeSafety:
             lo, hi = (min(t_lo, hit[0]), max(t_hi, hit[1])) if hit is not None else (t_lo, t_hi)
             todo.append((k, e, fwd, lo, hi))
         if todo:
-            ks, es, fw, los, his = (np.array(c) for c in zip(*todo))
-            for k, e, f, lo, hi, res in zip(ks, es, fw, los, his, self._compute(es, fw, los, his)):
-                self._cache[(int(e), bool(f))] = (lo, hi, res)
-                out[k] = res
+            # a traversal asked twice in one batch is computed once, over both windows
+            merged: dict = {}
+            for k, e, fwd, lo, hi in todo:
+                m = merged.get((e, fwd))
+                merged[(e, fwd)] = (min(lo, m[0]), max(hi, m[1]), m[2] + [k]) if m else (lo, hi, [k])
+            keys = list(merged)
+            es = np.array([e for e, _ in keys])
+            fw = np.array([f for _, f in keys])
+            los = np.array([merged[k][0] for k in keys])
+            his = np.array([merged[k][1] for k in keys])
+            for key, res in zip(keys, self._compute(es, fw, los, his)):
+                lo, hi, ks = merged[key]
+                self._cache[(int(key[0]), bool(key[1]))] = (lo, hi, res)
+                for k in ks:
+                    out[k] = res
         return out
 
     def _compute(self, edges, forwards, t_lo, t_hi):
@@ -369,21 +458,26 @@ class EdgeSafety:
         ij = np.where(forwards[:, None], ij, ij[:, ::-1])
         a, b = self.nodes[ij[:, 0]], self.nodes[ij[:, 1]]
         tau = self.durations[edges]
-        sweep = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) + self.radius * np.radians(np.abs(angle_delta(a[:, 2], b[:, 2])))
-        parts = np.maximum.reduce([np.ones(len(edges)), np.ceil(tau / self.step), np.ceil(sweep / max(self.step, 1e-3))]).astype(int)
-        # mid poses of the sub-motions: 2*parts+1 evenly spaced poses per traversal, odd ones are the midpoints
-        dense = interpolate_motions(a, b, 2 * parts + 1)
+        turn = angle_delta(a[:, 2], b[:, 2])
+        # Translation is clipped exactly; a turn is cut into sub-motions, each at its mid heading and grown
+        # by the farthest a point moves turning half of it.
+        rot_sweep = self.radius * np.radians(np.abs(turn))
+        parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
         owner = np.repeat(np.arange(len(edges)), parts)
-        first = np.concatenate([[0], np.cumsum(parts)[:-1]])
-        local = np.arange(len(owner)) - first[owner]
-        dense_first = np.concatenate([[0], np.cumsum(2 * parts + 1)[:-1]])
-        poses = dense[dense_first[owner] + 2 * local + 1]
-        geoms = polygons(place(self.verts, poses))
-        grow = self.margin + 0.5 * (sweep / parts)[owner]
-        s_start = (tau / parts)[owner] * local
-        s_end = (tau / parts)[owner] * (local + 1)
-        q, t0, t1 = self.obstacles.conflicts(
-            geoms, poses, self.ext, grow, t_lo[owner] + s_start, t_hi[owner] + s_end
+        local = np.arange(len(owner)) - np.repeat(np.cumsum(parts) - parts, parts)
+        frac0, frac1 = local / parts[owner], (local + 1) / parts[owner]
+        pa, pb = a[owner, :2], b[owner, :2]
+        seg_a = pa + frac0[:, None] * (pb - pa)
+        seg_b = pa + frac1[:, None] * (pb - pa)
+        heading = a[owner, 2] + 0.5 * (frac0 + frac1) * turn[owner]
+        grow = self.margin + 0.5 * (rot_sweep / parts)[owner]
+        s_start, s_end = tau[owner] * frac0, tau[owner] * frac1
+        q, p, f_lo, f_hi = self.obstacles.sweeps(
+            self.verts, seg_a, seg_b, heading, grow, t_lo[owner] + s_start, t_hi[owner] + s_end, cache=self.fixed
         )
-        ptr, mlo, mhi = merge_intervals(owner[q], t0 - s_end[q], t1 - s_start[q], len(edges))
+        t0, t1 = self.obstacles.spans(p)
+        # the robot is inside between edge times s_in and s_out, so departures in [t0 - s_out, t1 - s_in] meet the piece
+        span = s_end[q] - s_start[q]
+        s_in, s_out = s_start[q] + f_lo * span, s_start[q] + f_hi * span
+        ptr, mlo, mhi = merge_intervals(owner[q], t0 - s_out, t1 - s_in, len(edges))
         return [(mlo[ptr[k]:ptr[k + 1]], mhi[ptr[k]:ptr[k + 1]]) for k in range(len(edges))]

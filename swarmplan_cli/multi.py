@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from .geometry import extent, place, polygons, shape_vertices
+from .geometry import shape_vertices
 from .intervals import Body, ObstacleSet
 from .motion import Motion, PathMotion, from_spec, stationary
 from .planner import Leg, RobotPlan, plan_robot
@@ -114,7 +114,7 @@ def _note_blocked_starts(scenario, plans, order) -> None:
                 earlier.add(body)
         verts = shape_vertices(robots[i].shape)
         pose = np.asarray([robots[i].start], float)
-        names = earlier.owners(polygons(place(verts, pose)), pose, extent(verts))
+        names = earlier.owners(verts, pose)
         if names:
             plan.reason = (f"{plan.reason}; it stays at its start, which {', '.join(sorted(names))} (planned "
                            "before it) passes over: the plan is not collision-free there")

@@ -183,7 +183,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         base += len(ivs.lo)
     iv_ptr = np.concatenate(iv_parts_ptr)
 
-    def unsafe_departures(edges, forwards, t_lo, t_his):
+    def unsafe_departures(edges, forwards, t_los, t_his):
         out = [None] * len(edges)
         by_layer: dict[int, list] = {}
         for k, e in enumerate(edges):
@@ -194,7 +194,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
                 by_layer.setdefault(li, []).append(k)
         for li, ks in by_layer.items():
             res = layers[li].safety.unsafe_many(
-                [int(edge_local[edges[k]]) for k in ks], [forwards[k] for k in ks], t_lo, [t_his[k] for k in ks]
+                [int(edge_local[edges[k]]) for k in ks], [forwards[k] for k in ks], [t_los[k] for k in ks],
+                [t_his[k] for k in ks],
             )
             for k, r in zip(ks, res):
                 out[k] = r

@@ -22,6 +22,7 @@ __all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure", "conne
 
 INF = float("inf")
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
+PREFETCH = 6  # states at the top of the open list whose edges are asked for along with the expanded one
 
 
 def connected(indptr: np.ndarray, indices: np.ndarray, start: int, goal: int) -> bool:
@@ -59,9 +60,9 @@ class SearchProblem:
     iv_ptr, iv_lo, iv_hi : numpy.ndarray
         Safe intervals of each node, CSR.
     unsafe_departures : callable
-        ``(edges, forwards, t_lo, t_his) -> [(lo, hi), ...]``: forbidden
-        departure times of several traversals out of one node, each exact for
-        departures within ``[t_lo, t_his[k]]``.
+        ``(edges, forwards, t_los, t_his) -> [(lo, hi), ...]``: forbidden
+        departure times of several traversals, each exact for departures
+        within ``[t_los[k], t_his[k]]``.
     heuristic : numpy.ndarray
         Lower bound on the time from each node to the goal (consistent).
     start, goal : int
@@ -133,6 +134,25 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     expansions = generated = 0
     horizon = p.horizon
     pruned = False
+
+    asked = set()  # (state, arrival) whose edges were asked for ahead of time
+
+    def moves_of(u, gu, si):
+        """Departure floor, moves within the horizon, and the windows asked for, out of state si."""
+        leave = max(gu, depart_floor) if u == p.start else gu
+        hi_u = iv_hi[si]
+        moves, cut = [], False
+        for k in range(indptr[u], indptr[u + 1]):
+            e = int(edge_of[k])
+            if leave + edge_time[e] > horizon:
+                cut = True
+            else:
+                moves.append((int(indices[k]), e))
+        full_hi = [min(hi_u, horizon - edge_time[e]) for _, e in moves]
+        near_hi = [min(fh, leave + LOOK_AHEAD) for fh in full_hi]
+        forwards = [edge_tail[e] == u for _, e in moves]
+        return leave, moves, full_hi, near_hi, forwards, cut
+
     while heap:
         f, gu, si, u = heapq.heappop(heap)
         if si in closed or gu > g.get(si, INF):
@@ -145,22 +165,24 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             return SearchResult(False, None, reason=f"search stopped after {max_expansions} expansions",
                                 expansions=expansions, generated=generated)
         hi_u = iv_hi[si]
-        leave = max(gu, depart_floor) if u == p.start else gu
-        moves = []
-        for k in range(indptr[u], indptr[u + 1]):
-            e = int(edge_of[k])
-            if leave + edge_time[e] > horizon:
-                pruned = True
-            else:
-                moves.append((int(indices[k]), e))
+        leave, moves, full_hi, near_hi, forwards, cut = moves_of(u, gu, si)
+        pruned = pruned or cut
         if not moves:
             continue
-        # Ask for the forbidden departures a short way ahead first; look further only when
-        # the earliest free departure lies beyond what is known exactly.
-        full_hi = [min(hi_u, horizon - edge_time[e]) for _, e in moves]
-        near_hi = [min(fh, leave + LOOK_AHEAD) for fh in full_hi]
-        forwards = [edge_tail[e] == u for _, e in moves]
-        forbidden = p.unsafe_departures([e for _, e in moves], forwards, leave, near_hi)
+        # Ask for the forbidden departures a short way ahead first (further only when the earliest
+        # free departure lies beyond what is known exactly), together with those of the states
+        # next in line, which are likely to be expanded soon: one batch instead of many.
+        ask_e, ask_f, ask_lo, ask_hi = [e for _, e in moves], list(forwards), [leave] * len(moves), list(near_hi)
+        for _, gw, sw, w in heap[:PREFETCH]:
+            if sw in closed or gw > g.get(sw, INF) or sw == goal_last or (sw, gw) in asked:
+                continue
+            asked.add((sw, gw))
+            w_leave, w_moves, _, w_near, w_fwd, _ = moves_of(w, gw, sw)
+            ask_e += [e for _, e in w_moves]
+            ask_f += w_fwd
+            ask_lo += [w_leave] * len(w_moves)
+            ask_hi += w_near
+        forbidden = p.unsafe_departures(ask_e, ask_f, ask_lo, ask_hi)[:len(moves)]
         for idx, ((v, e), (ulo, uhi)) in enumerate(zip(moves, forbidden)):
             tau = edge_time[e]
             known = near_hi[idx]
@@ -182,7 +204,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                         t = nt
                     if t <= known or t > last or known >= full_hi[idx]:
                         break
-                    ulo, uhi = p.unsafe_departures([e], [forwards[idx]], leave, [full_hi[idx]])[0]
+                    ulo, uhi = p.unsafe_departures([e], [forwards[idx]], [leave], [full_hi[idx]])[0]
                     known = full_hi[idx]
                 if t > last:
                     continue

@@ -1,0 +1,186 @@
+"""Where a translating footprint comes near a polygon: configuration-space obstacles, vectorized.
+
+A convex robot part ``R`` whose origin moves along ``a + s u`` (``s`` in
+``[0, 1]``) comes within ``d`` of a convex polygon ``O`` exactly when the point
+``a + s u`` lies within ``d`` of the Minkowski sum ``O + (-R)``. That sum is
+built by merging the two polygons' edge chains sorted by angle (O(n + m) per
+pair, here one ``argsort`` over a batch), and the segment is clipped against
+its faces pushed out by ``d`` (Cyrus-Beck). The faces alone give a region with
+sharp corners; a cut through every corner, normal to the bisector of its two
+faces, keeps the region within ``d (1 / cos(a / 4) - 1)`` of the true rounded
+one (``a`` the corner's turn), never inside it, so the test is conservative:
+it never misses a contact and over-reports by at most a fraction of ``d`` near
+corners.
+
+Non-convex polygons are split into convex parts once per shape.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import shapely
+
+__all__ = ["convex_parts", "chains", "halfplanes", "clip", "clip_segments"]
+
+TWO_PI = 2.0 * np.pi
+TOUCH = 1e-9  # m: touching counts as contact; this absorbs rounding in the sums
+
+
+def _ccw(verts: np.ndarray) -> np.ndarray:
+    x, y = verts[:, 0], verts[:, 1]
+    signed = float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    return verts if signed >= 0 else verts[::-1].copy()
+
+
+def _is_convex(poly: shapely.Polygon) -> bool:
+    return poly.convex_hull.area - poly.area <= 1e-12 * max(poly.area, 1e-300)
+
+
+def _merge_convex(parts: list[shapely.Polygon]) -> list[shapely.Polygon]:
+    """Greedily join neighbouring parts while the union stays convex (Hertel-Mehlhorn style)."""
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(parts)):
+            for j in range(i + 1, len(parts)):
+                if parts[i].intersection(parts[j]).length <= 1e-12:
+                    continue
+                union = shapely.union(parts[i], parts[j])
+                if isinstance(union, shapely.Polygon) and _is_convex(union):
+                    parts[i] = shapely.simplify(union, 0.0)
+                    del parts[j]
+                    merged = True
+                    break
+            if merged:
+                break
+    return parts
+
+
+@lru_cache(maxsize=256)
+def _parts_of(key: bytes, n: int) -> np.ndarray:
+    verts = np.frombuffer(key, dtype=float).reshape(n, 2)
+    poly = shapely.Polygon(verts)
+    if _is_convex(poly):
+        pieces = [verts]
+    else:
+        tris = list(shapely.get_parts(shapely.constrained_delaunay_triangles(poly)))
+        if len(tris) <= 64:
+            tris = _merge_convex(tris)
+        pieces = [np.asarray(t.exterior.coords)[:-1] for t in tris]
+    width = max(len(p) for p in pieces)
+    # pad with the last vertex repeated: a zero-length edge changes no test below
+    out = np.array([np.vstack([_ccw(p), np.repeat(_ccw(p)[-1:], width - len(p), axis=0)]) for p in pieces])
+    out.setflags(write=False)
+    return out
+
+
+def convex_parts(verts: np.ndarray) -> np.ndarray:
+    """Convex parts whose union is the simple polygon ``verts``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(parts, V, 2)`` counter-clockwise vertices, each part padded to ``V``
+        by repeating its last vertex. A convex polygon is its own single part.
+    """
+    verts = np.ascontiguousarray(verts, dtype=float)
+    return _parts_of(verts.tobytes(), len(verts))
+
+
+def chains(placed: np.ndarray):
+    """Edge chains of convex counter-clockwise polygons, sorted by direction.
+
+    Parameters
+    ----------
+    placed : numpy.ndarray
+        ``(K, V, 2)`` vertices.
+
+    Returns
+    -------
+    start : numpy.ndarray
+        ``(K, 2)`` the vertex the chain starts from (the tail of its edge of least angle).
+    edges : numpy.ndarray
+        ``(K, V, 2)`` edge vectors in order of direction angle.
+    angles : numpy.ndarray
+        ``(K, V)`` their angles in ``[0, 2 pi)``; zero-length edges get 0.
+    """
+    e = np.roll(placed, -1, axis=1) - placed
+    real = (e[..., 0] != 0.0) | (e[..., 1] != 0.0)
+    ang = np.where(real, np.mod(np.arctan2(e[..., 1], e[..., 0]), TWO_PI), 0.0)
+    # the chain starts where the edge of least angle leaves: taking it from the sorted angles
+    # themselves keeps the order consistent however rounding settles near-horizontal edges
+    k = np.argmin(np.where(real, ang, np.inf), axis=1)
+    start = placed[np.arange(len(placed)), k]
+    order = np.argsort(ang, axis=1)
+    ang = np.take_along_axis(ang, order, axis=1)
+    e = np.take_along_axis(e, order[..., None], axis=1)
+    return start, e, ang
+
+
+def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b):
+    """Faces and corner cuts of the Minkowski sums ``A + B`` of convex polygons, one pair per row.
+
+    ``A`` and ``B`` are given by their :func:`chains`.
+
+    Returns
+    -------
+    nx, ny, support : numpy.ndarray
+        ``(K, F)`` each: the sum lies in ``nx x + ny y <= support`` (unit
+        outward normals, zero for zero-length edges); pushed out by ``d``
+        these half-planes contain every point within ``d`` of it.
+    """
+    ang = np.concatenate([ang_a, ang_b], axis=1)
+    order = np.argsort(ang, axis=1)
+    e = np.take_along_axis(np.concatenate([edges_a, edges_b], axis=1), order[..., None], axis=1)
+    v = (start_a + start_b)[:, None, :] + np.cumsum(e, axis=1) - e
+    length = np.hypot(e[..., 0], e[..., 1])
+    real = length > 0.0
+    inv = np.divide(1.0, length, out=np.zeros_like(length), where=real)
+    fx, fy = e[..., 1] * inv, -e[..., 0] * inv
+    # the face before each vertex, skipping zero-length ones (cyclically)
+    idx = np.where(real, np.arange(real.shape[1]), -1)
+    upto = np.maximum.accumulate(idx, axis=1)
+    prev = np.roll(upto, 1, axis=1)
+    prev[:, 0] = upto[:, -1]
+    prev = np.maximum(np.where(prev < 0, upto[:, -1:], prev), 0)
+    bx, by = fx + np.take_along_axis(fx, prev, axis=1), fy + np.take_along_axis(fy, prev, axis=1)
+    bl = np.hypot(bx, by)
+    inv = np.divide(1.0, bl, out=np.zeros_like(bl), where=bl > 1e-12)
+    bx, by = bx * inv, by * inv
+    vx, vy = v[..., 0], v[..., 1]
+    nx, ny = np.concatenate([fx, bx], axis=1), np.concatenate([fy, by], axis=1)
+    return nx, ny, np.concatenate([fx * vx + fy * vy, bx * vx + by * vy], axis=1)
+
+
+def clip(nx, ny, support, a, u, d):
+    """Where points ``a + s u`` (``s`` in ``[0, 1]``) lie in the half-planes pushed out by ``d``, one row each.
+
+    ``u`` may be None for points standing still (``s`` is then all of
+    ``[0, 1]`` or nothing).
+
+    Returns
+    -------
+    s_lo, s_hi : numpy.ndarray
+        The parameter range inside, per row; empty where ``s_lo > s_hi``.
+    """
+    num = support + (np.asarray(d, dtype=float) + TOUCH)[:, None] - nx * a[:, 0:1] - ny * a[:, 1:2]
+    if u is None:
+        inside = np.min(num, axis=1) >= 0.0
+        return np.where(inside, 0.0, 1.0), np.where(inside, 1.0, -1.0)
+    den = nx * u[:, 0:1] + ny * u[:, 1:2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = num / den
+    s_lo = np.maximum(np.max(np.where(den < 0.0, ratio, -np.inf), axis=1), 0.0)
+    s_hi = np.minimum(np.min(np.where(den > 0.0, ratio, np.where((den == 0.0) & (num < 0.0), -np.inf, np.inf)), axis=1), 1.0)
+    return s_lo, s_hi
+
+
+def clip_segments(start_a, edges_a, ang_a, start_b, edges_b, ang_b, a, u, d):
+    """Where points ``a + s u`` (``s`` in ``[0, 1]``) lie within ``d`` of ``A + B``, one pair per row.
+
+    :func:`halfplanes` then :func:`clip`: the region tested contains every
+    point within ``d`` of the sum (see the module notes).
+    """
+    return clip(*halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b), a, u, d)

@@ -1,0 +1,90 @@
+"""The configuration-space clip: never misses a contact, over-reports only near corners, checked densely with shapely."""
+
+import numpy as np
+import pytest
+import shapely
+
+from swarmplan_cli.contact import chains, clip_segments, convex_parts
+from swarmplan_cli.geometry import place
+
+
+def regular(n, r, phase=0.0):
+    phi = phase + 2 * np.pi * np.arange(n) / n
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi)])
+
+
+def random_convex(rng):
+    pts = rng.uniform(-1, 1, (int(rng.integers(3, 12)), 2))
+    hull = shapely.convex_hull(shapely.multipoints(pts))
+    return np.asarray(hull.exterior.coords)[:-1]
+
+
+SHAPES = [
+    regular(4, 0.5, np.pi / 4),  # axis-aligned square: horizontal edges at equal heights
+    regular(6, 0.25),
+    regular(8, 0.3),
+    regular(32, 0.35),
+    np.array([[-0.45, -0.15], [0.45, -0.15], [0.45, 0.15], [-0.45, 0.15]]),
+]
+
+
+def dense_range(robot, obstacle, a, u, d, n=2001):
+    s = np.linspace(0.0, 1.0, n)
+    placed = shapely.polygons(robot[None] + (a + s[:, None] * u)[:, None, :])
+    dist = shapely.distance(placed, shapely.Polygon(obstacle))
+    return s, dist
+
+
+def clip_pair(robot, obstacle, a, u, d):
+    """Robot parts x obstacle parts, as the obstacle set does it: the union of the parts' ranges."""
+    out = []
+    for op in convex_parts(obstacle):
+        for rp in convex_parts(robot):
+            sa, ea, aa = chains(op[None])
+            sb, eb, ab = chains(-rp[None])
+            lo, hi = clip_segments(sa, ea, aa, sb, eb, ab, a[None], u[None], np.array([d]))
+            if lo[0] <= hi[0]:
+                out.append((lo[0], hi[0]))
+    return out
+
+
+def inside(ranges, s, tol=1e-9):
+    return np.any([(s >= lo - tol) & (s <= hi + tol) for lo, hi in ranges], axis=0) if ranges else np.zeros_like(s, bool)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_clip_never_misses_and_is_tight(seed):
+    rng = np.random.default_rng(seed)
+    worst = 0.0
+    for trial in range(60):
+        pick = rng.integers(0, len(SHAPES) + 1, 2)
+        shapes = [SHAPES[k] if k < len(SHAPES) else random_convex(rng) for k in pick]
+        # headings that keep edges exactly horizontal, and arbitrary ones
+        heads = rng.choice([0.0, 90.0, 45.0, float(rng.uniform(-180, 180))], 2)
+        robot = place(shapes[0], np.array([0.0, 0.0, heads[0]]))[0]
+        obstacle = place(shapes[1], np.array([rng.uniform(-1, 1), rng.uniform(-1, 1), heads[1]]))[0]
+        d = float(rng.choice([0.0, 0.05, 0.2]))
+        a = rng.uniform(-3, 3, 2)
+        u = rng.uniform(-5, 5, 2) if trial % 5 else np.zeros(2)
+        s, dist = dense_range(robot, obstacle, a, u, d)
+        ranges = clip_pair(robot, obstacle, a, u, d)
+        got = inside(ranges, s)
+        assert not np.any((dist <= d) & ~got), f"trial {trial}: a contact was missed"
+        if got.any() and d > 0:
+            worst = max(worst, float(dist[got].max()) - d)
+    # corners are cut at their bisectors: the excess stays a small fraction of d
+    assert worst <= 0.2 * 0.08 + 1e-3
+
+
+def test_non_convex_shapes_are_split_and_exact():
+    ell = np.array([[0, 0], [2, 0], [2, 0.5], [0.5, 0.5], [0.5, 2], [0, 2]], dtype=float)
+    parts = convex_parts(ell)
+    assert shapely.union_all(shapely.polygons(parts)).symmetric_difference(shapely.Polygon(ell)).area < 1e-9
+    # a small square passing through the L's notch touches nothing; clipped against the hull it would
+    square = regular(4, 0.2, np.pi / 4)
+    a, u = np.array([1.4, 1.4]), np.array([0.0, 0.0])
+    assert clip_pair(square, ell, a, u, 0.0) == []
+    s, dist = dense_range(square, ell, np.array([1.4, 3.0]), np.array([0.0, -2.5]), 0.0)
+    ranges = clip_pair(square, ell, np.array([1.4, 3.0]), np.array([0.0, -2.5]), 0.0)
+    assert not np.any((dist <= 0.0) & ~inside(ranges, s))
+    assert not inside(ranges, s)[s < 0.6].any()
