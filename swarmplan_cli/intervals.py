@@ -409,10 +409,26 @@ class EdgeSafety:
         """
         return self.unsafe_many([edge], [forward], [t_lo], [t_hi])[0]
 
-    def unsafe_many(self, edges, forwards, t_los, t_his):
+    def _missing(self, edges, forwards, t_los, t_his, out=None):
+        todo = []
+        for k, (e, fwd, t_lo, t_hi) in enumerate(zip(edges, forwards, t_los, t_his)):
+            if not self.near[e]:
+                continue
+            hit = self._cache.get((e, fwd))
+            if hit is not None and hit[0] <= t_lo and t_hi <= hit[1]:
+                if out is not None:
+                    out[k] = hit[2]
+                continue
+            lo, hi = (min(t_lo, hit[0]), max(t_hi, hit[1])) if hit is not None else (t_lo, t_hi)
+            todo.append((k, e, fwd, lo, hi))
+        return todo
+
+    def unsafe_many(self, edges, forwards, t_los, t_his, ahead=None):
         """Forbidden departure times of several traversals, computed together.
 
         Traversal ``k`` is exact for departures in ``[t_los[k], t_his[k]]``.
+        When some must be computed, the requests ``ahead()`` returns (same
+        form, not answered) are computed and cached in the same pass.
         Results are cached per edge and direction and reused while a later
         window fits inside one already computed; the rest are computed in one
         vectorized pass over all their sub-motions.
@@ -423,16 +439,9 @@ class EdgeSafety:
             ``(lo, hi)`` per requested traversal.
         """
         out = [self._empty] * len(edges)
-        todo = []
-        for k, (e, fwd, t_lo, t_hi) in enumerate(zip(edges, forwards, t_los, t_his)):
-            if not self.near[e]:
-                continue
-            hit = self._cache.get((e, fwd))
-            if hit is not None and hit[0] <= t_lo and t_hi <= hit[1]:
-                out[k] = hit[2]
-                continue
-            lo, hi = (min(t_lo, hit[0]), max(t_hi, hit[1])) if hit is not None else (t_lo, t_hi)
-            todo.append((k, e, fwd, lo, hi))
+        todo = self._missing(edges, forwards, t_los, t_his, out)
+        if todo and ahead is not None:
+            todo += [(-1, *rest) for _, *rest in self._missing(*ahead())]
         if todo:
             # a traversal asked twice in one batch is computed once, over both windows
             merged: dict = {}
@@ -448,7 +457,8 @@ class EdgeSafety:
                 lo, hi, ks = merged[key]
                 self._cache[(int(key[0]), bool(key[1]))] = (lo, hi, res)
                 for k in ks:
-                    out[k] = res
+                    if k >= 0:
+                        out[k] = res
         return out
 
     def _compute(self, edges, forwards, t_lo, t_hi):

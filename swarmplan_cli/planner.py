@@ -183,19 +183,32 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         base += len(ivs.lo)
     iv_ptr = np.concatenate(iv_parts_ptr)
 
-    def unsafe_departures(edges, forwards, t_los, t_his):
-        out = [None] * len(edges)
-        by_layer: dict[int, list] = {}
+    def by_layer(edges):
+        groups: dict[int, list] = {}
         for k, e in enumerate(edges):
-            li = int(edge_layer[e])
+            groups.setdefault(int(edge_layer[e]), []).append(k)
+        return groups
+
+    def unsafe_departures(edges, forwards, t_los, t_his, ahead=None):
+        out = [None] * len(edges)
+        extra = []
+
+        def ahead_in(li):
+            # the search's look-ahead, split by layer; asked for at most once per call
+            if not extra:
+                extra.append(ahead())
+            e, f, lo, hi = extra[0]
+            ks = by_layer(e).get(li, [])
+            return [int(edge_local[e[k]]) for k in ks], [f[k] for k in ks], [lo[k] for k in ks], [hi[k] for k in ks]
+
+        for li, ks in by_layer(edges).items():
             if li < 0:
-                out[k] = dwell_forbid[int(edge_local[e])]
-            else:
-                by_layer.setdefault(li, []).append(k)
-        for li, ks in by_layer.items():
+                for k in ks:
+                    out[k] = dwell_forbid[int(edge_local[edges[k]])]
+                continue
             res = layers[li].safety.unsafe_many(
                 [int(edge_local[edges[k]]) for k in ks], [forwards[k] for k in ks], [t_los[k] for k in ks],
-                [t_his[k] for k in ks],
+                [t_his[k] for k in ks], None if ahead is None else (lambda li=li: ahead_in(li)),
             )
             for k, r in zip(ks, res):
                 out[k] = r

@@ -22,7 +22,7 @@ __all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure", "conne
 
 INF = float("inf")
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
-PREFETCH = 6  # states at the top of the open list whose edges are asked for along with the expanded one
+PREFETCH = 63  # open-list entries (its first six heap levels) whose edges come along when some must be computed
 
 
 def connected(indptr: np.ndarray, indices: np.ndarray, start: int, goal: int) -> bool:
@@ -60,9 +60,11 @@ class SearchProblem:
     iv_ptr, iv_lo, iv_hi : numpy.ndarray
         Safe intervals of each node, CSR.
     unsafe_departures : callable
-        ``(edges, forwards, t_los, t_his) -> [(lo, hi), ...]``: forbidden
-        departure times of several traversals, each exact for departures
-        within ``[t_los[k], t_his[k]]``.
+        ``(edges, forwards, t_los, t_his, ahead=None) -> [(lo, hi), ...]``:
+        forbidden departure times of several traversals, each exact for
+        departures within ``[t_los[k], t_his[k]]``. ``ahead``, when given, is
+        a function returning more requests in the same form, likely to come
+        soon; the callee may compute them along with the ones it must.
     heuristic : numpy.ndarray
         Lower bound on the time from each node to the goal (consistent).
     start, goal : int
@@ -137,6 +139,20 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
 
     asked = set()  # (state, arrival) whose edges were asked for ahead of time
 
+    def ahead():
+        """Requests for the states near the top of the open list not asked for yet."""
+        ask_e, ask_f, ask_lo, ask_hi = [], [], [], []
+        for _, gw, sw, w in heap[:PREFETCH]:
+            if sw in closed or gw > g.get(sw, INF) or sw == goal_last or (sw, gw) in asked:
+                continue
+            asked.add((sw, gw))
+            w_leave, w_moves, _, w_near, w_fwd, _ = moves_of(w, gw, sw)
+            ask_e += [e for _, e in w_moves]
+            ask_f += w_fwd
+            ask_lo += [w_leave] * len(w_moves)
+            ask_hi += w_near
+        return ask_e, ask_f, ask_lo, ask_hi
+
     def moves_of(u, gu, si):
         """Departure floor, moves within the horizon, and the windows asked for, out of state si."""
         leave = max(gu, depart_floor) if u == p.start else gu
@@ -169,58 +185,72 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         pruned = pruned or cut
         if not moves:
             continue
-        # Ask for the forbidden departures a short way ahead first (further only when the earliest
-        # free departure lies beyond what is known exactly), together with those of the states
-        # next in line, which are likely to be expanded soon: one batch instead of many.
-        ask_e, ask_f, ask_lo, ask_hi = [e for _, e in moves], list(forwards), [leave] * len(moves), list(near_hi)
-        for _, gw, sw, w in heap[:PREFETCH]:
-            if sw in closed or gw > g.get(sw, INF) or sw == goal_last or (sw, gw) in asked:
-                continue
-            asked.add((sw, gw))
-            w_leave, w_moves, _, w_near, w_fwd, _ = moves_of(w, gw, sw)
-            ask_e += [e for _, e in w_moves]
-            ask_f += w_fwd
-            ask_lo += [w_leave] * len(w_moves)
-            ask_hi += w_near
-        forbidden = p.unsafe_departures(ask_e, ask_f, ask_lo, ask_hi)[:len(moves)]
+        # Ask for the forbidden departures a short way ahead first; look further only when the
+        # earliest free departure lies beyond what is known exactly. When something must be
+        # computed, the edges of the states next in line come along in the same batch.
+        forbidden = p.unsafe_departures([e for _, e in moves], forwards, [leave] * len(moves), near_hi, ahead)
+        # successor intervals of each move, with the earliest free departure into each
+        found = []
+        again = []  # moves whose earliest free departure lies beyond the window known exactly
         for idx, ((v, e), (ulo, uhi)) in enumerate(zip(moves, forbidden)):
             tau = edge_time[e]
-            known = near_hi[idx]
             for sj in range(iv_start[v], iv_start[v + 1]):
                 lo_v, hi_v = iv_lo[sj], iv_hi[sj]
                 if hi_v < leave + tau:
                     continue
                 if lo_v > hi_u + tau:
                     break
-                first = max(leave, lo_v - tau)
-                last = min(hi_u, hi_v - tau)
-                while True:
-                    t = first
-                    # skip forbidden departures; each jump lands on an end point, which is allowed
-                    while t <= last:
-                        nt = earliest_departure(t, ulo, uhi)
-                        if nt == t:
-                            break
-                        t = nt
-                    if t <= known or t > last or known >= full_hi[idx]:
+                first, last = max(leave, lo_v - tau), min(hi_u, hi_v - tau)
+                t = _free_from(first, last, ulo, uhi)
+                if near_hi[idx] < t <= last and near_hi[idx] < full_hi[idx]:
+                    again.append(idx)
+                    break
+                found.append((idx, sj, t, last))
+        if again:
+            fetched = p.unsafe_departures([moves[i][1] for i in again], [forwards[i] for i in again],
+                                          [leave] * len(again), [full_hi[i] for i in again], ahead)
+            redo = set(again)
+            found = [f for f in found if f[0] not in redo]
+            for idx, (ulo, uhi) in zip(again, fetched):
+                v, e = moves[idx]
+                tau = edge_time[e]
+                for sj in range(iv_start[v], iv_start[v + 1]):
+                    lo_v, hi_v = iv_lo[sj], iv_hi[sj]
+                    if hi_v < leave + tau:
+                        continue
+                    if lo_v > hi_u + tau:
                         break
-                    ulo, uhi = p.unsafe_departures([e], [forwards[idx]], [leave], [full_hi[idx]])[0]
-                    known = full_hi[idx]
-                if t > last:
-                    continue
-                arrive = max(t + tau, lo_v)  # no rounding below the interval's start
-                if arrive > horizon:
-                    pruned = True
-                    continue
-                if sj in closed:
-                    continue
-                if arrive < g.get(sj, INF):
-                    g[sj] = arrive
-                    parent[sj] = (si, t)
-                    generated += 1
-                    heapq.heappush(heap, (arrive + h[v], arrive, sj, v))
+                    first, last = max(leave, lo_v - tau), min(hi_u, hi_v - tau)
+                    found.append((idx, sj, _free_from(first, last, ulo, uhi), last))
+        for idx, sj, t, last in found:
+            if t > last:
+                continue
+            v, e = moves[idx]
+            arrive = max(t + edge_time[e], iv_lo[sj])  # no rounding below the interval's start
+            if arrive > horizon:
+                pruned = True
+                continue
+            if sj in closed:
+                continue
+            if arrive < g.get(sj, INF):
+                g[sj] = arrive
+                parent[sj] = (si, t)
+                generated += 1
+                heapq.heappush(heap, (arrive + h[v], arrive, sj, v))
     return SearchResult(False, None, reason="no collision-free path on the roadmap before the horizon",
                         expansions=expansions, generated=generated, pruned=pruned)
+
+
+def _free_from(first: float, last: float, ulo, uhi) -> float:
+    """Earliest departure >= first outside the forbidden intervals (> last when none by last)."""
+    t = first
+    # each jump lands on an end point, which is allowed
+    while t <= last:
+        nt = earliest_departure(t, ulo, uhi)
+        if nt == t:
+            break
+        t = nt
+    return t
 
 
 def _steps(parent, si, g, indices, iv_start):

@@ -64,7 +64,7 @@ def random_problem(seed: int, n: int = 7, horizon: float = 30.0):
     heur = np.minimum(heur, dijkstra_static(n, edges, times, goal))
     release = float(rng.choice([0.0, 0.0, rng.uniform(0, 5)]))
     return SearchProblem(indptr, dst[order], eid[order], times, edges[:, 0], ptr, ilo, ihi,
-                         lambda es, fs, a=0.0, bs=None: [unsafe[(e, f)] for e, f in zip(es, fs)], heur, 0, goal,
+                         lambda es, fs, a=0.0, bs=None, ahead=None: [unsafe[(e, f)] for e, f in zip(es, fs)], heur, 0, goal,
                          release=release, horizon=horizon), (edges, times, ivs, unsafe)
 
 
