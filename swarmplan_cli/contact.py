@@ -22,7 +22,7 @@ from functools import lru_cache
 import numpy as np
 import shapely
 
-__all__ = ["convex_parts", "chains", "halfplanes", "clip", "clip_segments"]
+__all__ = ["convex_parts", "chains", "gentle", "halfplanes", "clip", "clip_segments"]
 
 TWO_PI = 2.0 * np.pi
 TOUCH = 1e-9  # m: touching counts as contact; this absorbs rounding in the sums
@@ -119,10 +119,38 @@ def chains(placed: np.ndarray):
     return start, e, ang
 
 
-def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b):
+GENTLE = np.radians(45.0) + 1e-9  # corners that turn no more than this are left uncut
+
+
+def gentle(parts: np.ndarray) -> bool:
+    """Whether every corner of every convex part turns by at most 45 degrees.
+
+    A Minkowski sum with such a polygon has no sharper corner (its normals
+    include the polygon's), so the corner cuts can be left out: the region
+    then exceeds the true one by at most ``d (1 / cos(22.5 deg) - 1) = 0.082 d``.
+    """
+    parts = np.ascontiguousarray(parts, dtype=float)
+    return _gentle(parts.tobytes(), parts.shape)
+
+
+@lru_cache(maxsize=256)
+def _gentle(key: bytes, shape: tuple) -> bool:
+    parts = np.frombuffer(key, dtype=float).reshape(shape)
+    for part in parts:
+        e = np.roll(part, -1, axis=0) - part
+        e = e[np.hypot(e[:, 0], e[:, 1]) > 0]
+        angles = np.arctan2(e[:, 1], e[:, 0])
+        turns = np.mod(np.roll(angles, -1) - angles, TWO_PI)
+        if np.any(turns > GENTLE):
+            return False
+    return True
+
+
+def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool = True):
     """Faces and corner cuts of the Minkowski sums ``A + B`` of convex polygons, one pair per row.
 
-    ``A`` and ``B`` are given by their :func:`chains`.
+    ``A`` and ``B`` are given by their :func:`chains`. Without ``corners``
+    only the faces are returned (see :func:`gentle`).
 
     Returns
     -------
@@ -139,6 +167,9 @@ def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b):
     real = length > 0.0
     inv = np.divide(1.0, length, out=np.zeros_like(length), where=real)
     fx, fy = e[..., 1] * inv, -e[..., 0] * inv
+    vx, vy = v[..., 0], v[..., 1]
+    if not corners:
+        return fx, fy, fx * vx + fy * vy
     # the face before each vertex, skipping zero-length ones (cyclically)
     idx = np.where(real, np.arange(real.shape[1]), -1)
     upto = np.maximum.accumulate(idx, axis=1)
@@ -149,7 +180,6 @@ def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b):
     bl = np.hypot(bx, by)
     inv = np.divide(1.0, bl, out=np.zeros_like(bl), where=bl > 1e-12)
     bx, by = bx * inv, by * inv
-    vx, vy = v[..., 0], v[..., 1]
     nx, ny = np.concatenate([fx, bx], axis=1), np.concatenate([fy, by], axis=1)
     return nx, ny, np.concatenate([fx * vx + fy * vy, bx * vx + by * vy], axis=1)
 

@@ -27,7 +27,7 @@ import numpy as np
 import shapely
 
 from .collision import angle_delta
-from .contact import chains, clip, convex_parts, halfplanes
+from .contact import chains, clip, convex_parts, gentle, halfplanes
 from .geometry import circumradius, place
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "EdgeSafety"]
@@ -52,8 +52,9 @@ MAX_CACHED_HEADINGS = 16
 class _PlaneCache:
     """C-obstacle half-planes of piece parts against one robot part at one heading, filled on first use."""
 
-    def __init__(self, n_elems: int, robot):
+    def __init__(self, n_elems: int, robot, corners: bool):
         self.robot = robot  # chains of the reflected robot parts
+        self.corners = corners
         self.slot = np.full(n_elems, -1, dtype=np.int64)
         self.planes = None  # (nx, ny, support), rows by slot
         self.used = 0
@@ -199,7 +200,11 @@ class ObstacleSet:
             return none, none, np.zeros(0), np.zeros(0)
         parts = convex_parts(verts)
         nr = len(parts)
-        heads, which = np.unique(heading[q], return_inverse=True)
+        hq = heading[q]
+        if hq.min() == hq.max():
+            heads, which = hq[:1], np.zeros(len(q), dtype=np.int64)
+        else:
+            heads, which = np.unique(hq, return_inverse=True)
         # one row per (query, piece, piece part, robot part)
         per = n_parts[p] * nr
         row = np.repeat(np.arange(len(q)), per)
@@ -212,7 +217,8 @@ class ObstacleSet:
         else:
             rob = np.stack([place(part, np.column_stack([np.zeros((len(heads), 2)), heads])) for part in parts], axis=1)
             r_start, r_edges, r_ang = chains(-rob.reshape(len(heads) * nr, -1, 2))
-            planes = halfplanes(p_start[elem], p_edges[elem], p_ang[elem], r_start[rpart], r_edges[rpart], r_ang[rpart])
+            planes = halfplanes(p_start[elem], p_edges[elem], p_ang[elem], r_start[rpart], r_edges[rpart], r_ang[rpart],
+                                corners=not gentle(parts))
         still = not np.any(a != b)
         s_lo, s_hi = clip(*planes, a[qq], None if still else b[qq] - a[qq], grow[qq] + pad[p[row]])
         hit = s_lo <= s_hi
@@ -228,13 +234,13 @@ class ObstacleSet:
                 self._planes.pop(next(iter(self._planes)))
             parts = convex_parts(verts)
             rob = chains(-np.stack([place(part, np.array([0.0, 0.0, heading]))[0] for part in parts]))
-            cache = self._planes[key] = _PlaneCache(len(p_start) * len(parts), rob)
+            cache = self._planes[key] = _PlaneCache(len(p_start) * len(parts), rob, not gentle(parts))
         nr = len(cache.robot[0])
         r_start, r_edges, r_ang = cache.robot
 
         def compute(ids):
             el, rp = ids // nr, ids % nr
-            return halfplanes(p_start[el], p_edges[el], p_ang[el], r_start[rp], r_edges[rp], r_ang[rp])
+            return halfplanes(p_start[el], p_edges[el], p_ang[el], r_start[rp], r_edges[rp], r_ang[rp], corners=cache.corners)
 
         return cache.lookup(elem * nr + rpart, compute)
 
@@ -266,10 +272,10 @@ class ObstacleSet:
 
 def _segment_gap(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Distance from each point ``c[i]`` to the segment ``a[i] -> b[i]``."""
-    d = b - a
-    w = c - a
-    s = np.clip(np.sum(w * d, axis=1) / np.maximum(np.sum(d * d, axis=1), 1e-300), 0.0, 1.0)
-    return np.hypot(*(w - s[:, None] * d).T)
+    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    wx, wy = c[:, 0] - a[:, 0], c[:, 1] - a[:, 1]
+    s = np.clip((wx * dx + wy * dy) / np.maximum(dx * dx + dy * dy, 1e-300), 0.0, 1.0)
+    return np.hypot(wx - s * dx, wy - s * dy)
 
 
 def merge_intervals(group: np.ndarray, lo: np.ndarray, hi: np.ndarray, n_groups: int):

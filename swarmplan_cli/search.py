@@ -153,20 +153,26 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             ask_hi += w_near
         return ask_e, ask_f, ask_lo, ask_hi
 
+    out_of: dict[int, list] = {}  # node -> [(neighbour, edge, travel time, forward)]
+
     def moves_of(u, gu, si):
         """Departure floor, moves within the horizon, and the windows asked for, out of state si."""
         leave = max(gu, depart_floor) if u == p.start else gu
         hi_u = iv_hi[si]
-        moves, cut = [], False
-        for k in range(indptr[u], indptr[u + 1]):
-            e = int(edge_of[k])
-            if leave + edge_time[e] > horizon:
+        adj = out_of.get(u)
+        if adj is None:
+            adj = out_of[u] = [(int(indices[k]), int(edge_of[k]), edge_time[int(edge_of[k])],
+                                edge_tail[int(edge_of[k])] == u) for k in range(indptr[u], indptr[u + 1])]
+        moves, full_hi, near_hi, forwards, cut = [], [], [], [], False
+        for v, e, tau, fwd in adj:
+            if leave + tau > horizon:
                 cut = True
-            else:
-                moves.append((int(indices[k]), e))
-        full_hi = [min(hi_u, horizon - edge_time[e]) for _, e in moves]
-        near_hi = [min(fh, leave + LOOK_AHEAD) for fh in full_hi]
-        forwards = [edge_tail[e] == u for _, e in moves]
+                continue
+            moves.append((v, e))
+            fh = min(hi_u, horizon - tau)
+            full_hi.append(fh)
+            near_hi.append(min(fh, leave + LOOK_AHEAD))
+            forwards.append(fwd)
         return leave, moves, full_hi, near_hi, forwards, cut
 
     while heap:
