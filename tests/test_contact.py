@@ -88,3 +88,28 @@ def test_non_convex_shapes_are_split_and_exact():
     ranges = clip_pair(square, ell, np.array([1.4, 3.0]), np.array([0.0, -2.5]), 0.0)
     assert not np.any((dist <= 0.0) & ~inside(ranges, s))
     assert not inside(ranges, s)[s < 0.6].any()
+
+
+def test_gentle_footprints_skip_corner_cuts_and_stay_conservative():
+    from swarmplan_cli.contact import gentle, halfplanes, clip
+
+    octagon, square = regular(8, 0.3), regular(4, 0.5, np.pi / 4)
+    assert gentle(convex_parts(octagon)) and gentle(convex_parts(regular(32, 0.35)))
+    assert not gentle(convex_parts(square)) and not gentle(convex_parts(regular(6, 0.25)))
+    rng = np.random.default_rng(7)
+    worst, d = 0.0, 0.2
+    for _ in range(80):
+        robot = place(octagon, np.array([0.0, 0.0, float(rng.uniform(-180, 180))]))[0]
+        obstacle = place(SHAPES[int(rng.integers(0, len(SHAPES)))], np.array([0.0, 0.0, float(rng.uniform(-180, 180))]))[0]
+        a, u = rng.uniform(-3, 3, 2), rng.uniform(-5, 5, 2)
+        sa, ea, aa = chains(obstacle[None])
+        sb, eb, ab = chains(-robot[None])
+        planes = halfplanes(sa, ea, aa, sb, eb, ab, corners=False)
+        assert planes[0].shape[1] == len(obstacle) + len(robot)
+        lo, hi = clip(*planes, a[None], u[None], np.array([d]))
+        s, dist = dense_range(robot, obstacle, a, u, d)
+        got = inside([(lo[0], hi[0])] if lo[0] <= hi[0] else [], s)
+        assert not np.any((dist <= d) & ~got)
+        if got.any():
+            worst = max(worst, float(dist[got].max()) - d)
+    assert worst <= d * (1 / np.cos(np.radians(22.5)) - 1) + 1e-3
