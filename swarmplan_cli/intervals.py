@@ -143,6 +143,7 @@ class ObstacleSet:
             c, r = cols[4], cols[5]
             boxes = shapely.box(c[:, 0] - r, c[:, 1] - r, c[:, 0] + r, c[:, 1] + r)
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
+            self._convex = bool(np.all(cols[6] == 1))
             self._built = (*cols, edges, angles, first, shapely.STRtree(boxes))
         return self._built
 
@@ -206,12 +207,17 @@ class ObstacleSet:
         else:
             heads, which = np.unique(hq, return_inverse=True)
         # one row per (query, piece, piece part, robot part)
-        per = n_parts[p] * nr
-        row = np.repeat(np.arange(len(q)), per)
-        local = np.arange(len(row)) - np.repeat(np.cumsum(per) - per, per)
-        elem = first[p][row] + local // nr
-        rpart = which[row] * nr + local % nr
-        qq = q[row]
+        if nr == 1 and self._convex:
+            row, elem, rpart = None, first[p], which
+            qq = q
+        else:
+            per = n_parts[p] * nr
+            row = np.repeat(np.arange(len(q)), per)
+            local = np.arange(len(row)) - np.repeat(np.cumsum(per) - per, per)
+            elem = first[p][row] + local // nr
+            rpart = which[row] * nr + local % nr
+            qq = q[row]
+            p = p[row]
         if cache and len(heads) == 1:
             planes = self._cached_halfplanes(verts, float(heads[0]), elem, rpart)
         else:
@@ -220,9 +226,9 @@ class ObstacleSet:
             planes = halfplanes(p_start[elem], p_edges[elem], p_ang[elem], r_start[rpart], r_edges[rpart], r_ang[rpart],
                                 corners=not gentle(parts))
         still = not np.any(a != b)
-        s_lo, s_hi = clip(*planes, a[qq], None if still else b[qq] - a[qq], grow[qq] + pad[p[row]])
+        s_lo, s_hi = clip(*planes, a[qq], None if still else b[qq] - a[qq], grow[qq] + pad[p])
         hit = s_lo <= s_hi
-        return qq[hit], p[row][hit], s_lo[hit], s_hi[hit]
+        return qq[hit], p[hit], s_lo[hit], s_hi[hit]
 
     def _cached_halfplanes(self, verts, heading: float, elem, rpart):
         """C-obstacle half-planes of piece parts against robot parts at one heading, kept for reuse."""
