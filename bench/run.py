@@ -32,7 +32,7 @@ from swarmplan_cli.motion import from_spec  # noqa: E402
 from swarmplan_cli.multi import plan_scenario  # noqa: E402
 from swarmplan_cli.roadmap import attach, build_roadmap, edge_times  # noqa: E402
 from swarmplan_cli.scenario import Scenario, parse_scenario  # noqa: E402
-from swarmplan_cli.search import SearchProblem, sipp  # noqa: E402
+from swarmplan_cli.search import SearchProblem, lower_bounds, sipp  # noqa: E402
 from swarmplan_cli.world import static_world  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -178,18 +178,19 @@ def bench_sipp():
     qg = attach(rm, world, verts, sc.planner, np.array([r.start, r.goal]))
     s, g = map(int, qg.query_nodes)
     durations = edge_times(qg.nodes, qg.edges, r.speed, r.turn_rate)
-    heuristic = np.hypot(qg.nodes[:, 0] - r.goal[0], qg.nodes[:, 1] - r.goal[1]) / r.speed
+    heuristic = lower_bounds(qg.indptr, qg.indices, durations[qg.edge_of], g)  # as the planner does
     ob = sc.dynamic_obstacles[0]
 
     def intervals_and_search():
         obstacles = ObstacleSet(sc.time.horizon, sc.time.step)
         obstacles.add(Body(ob.name, shape_vertices(ob.shape), from_spec(ob.motion, ob.scale)))
         t0 = time.perf_counter()
+        h = lower_bounds(qg.indptr, qg.indices, durations[qg.edge_of], g)
         ivs = node_intervals(obstacles, verts, qg.nodes, sc.planner.margin)
         es = EdgeSafety(obstacles, verts, qg.nodes, qg.edges, durations, sc.planner.margin, sc.time.step)
         t1 = time.perf_counter()
         res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo,
-                                 ivs.hi, es.unsafe_many, heuristic, s, g, horizon=sc.time.horizon))
+                                 ivs.hi, es.unsafe_many, h, s, g, horizon=sc.time.horizon))
         t2 = time.perf_counter()
         return t1 - t0, t2 - t1, res, ivs, es
 
@@ -197,7 +198,7 @@ def bench_sipp():
     iv_s = min(x[0] for x in runs)
     se_s = min(x[1] for x in runs)
     res = runs[0][2]
-    print(f"intervals {iv_s * 1000:.1f} ms + search {se_s * 1000:.1f} ms (incl. lazy edge checks) = "
+    print(f"heuristic + intervals {iv_s * 1000:.1f} ms + search {se_s * 1000:.1f} ms (incl. lazy edge checks) = "
           f"{(iv_s + se_s) * 1000:.1f} ms (target <= 20 ms); arrival {res.arrival:.3f} s, {res.expansions} expansions")
     _, _, _, ivs, es = runs[-1]
     t = time.perf_counter()

@@ -144,6 +144,7 @@ class ObstacleSet:
             boxes = shapely.box(c[:, 0] - r, c[:, 1] - r, c[:, 0] + r, c[:, 1] + r)
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
             self._convex = bool(np.all(cols[6] == 1))
+            self._chunks = _chunk_tree(cols[3], c, r)
             self._built = (*cols, edges, angles, first, shapely.STRtree(boxes))
         return self._built
 
@@ -263,17 +264,38 @@ class ObstacleSet:
         return {self.names[k] for k in np.unique(owner[p])}
 
     def near_segments(self, a: np.ndarray, b: np.ndarray, grow: float) -> np.ndarray:
-        """Which segments ``a[i] -> b[i]`` pass within ``grow`` of any piece's reach (broad phase)."""
-        built = self._arrays()
-        pc, reach, tree = built[4], built[5], built[-1]
+        """Which segments ``a[i] -> b[i]`` may pass within ``grow`` of some piece (a coarse broad phase).
+
+        Boxes around runs of consecutive pieces of a body are tested, so a few
+        segments are kept that no piece comes near; none that one does is dropped.
+        """
+        self._arrays()
         out = np.zeros(len(a), dtype=bool)
-        if len(pc) == 0 or len(a) == 0:
+        if self._chunks is None or len(a) == 0:
             return out
         lo, hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
-        q, p = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-        if len(q):
-            out[q[_segment_gap(a[q], b[q], pc[p]) <= grow + reach[p]]] = True
+        q = self._chunks.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))[0]
+        out[q] = True
         return out
+
+
+CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
+
+
+def _chunk_tree(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
+    """An index of boxes each holding the reach of up to CHUNK consecutive pieces of one body."""
+    if len(owner) == 0:
+        return None
+    body_start = np.flatnonzero(np.concatenate([[True], owner[1:] != owner[:-1]]))
+    starts_of = np.repeat(body_start, np.diff(np.concatenate([body_start, [len(owner)]])))
+    local = np.arange(len(owner)) - starts_of
+    new = np.concatenate([[True], (owner[1:] != owner[:-1]) | (local[1:] % CHUNK == 0)])
+    cut = np.flatnonzero(new)
+    x0 = np.minimum.reduceat(centre[:, 0] - reach, cut)
+    y0 = np.minimum.reduceat(centre[:, 1] - reach, cut)
+    x1 = np.maximum.reduceat(centre[:, 0] + reach, cut)
+    y1 = np.maximum.reduceat(centre[:, 1] + reach, cut)
+    return shapely.STRtree(shapely.box(x0, y0, x1, y1))
 
 
 def _segment_gap(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:

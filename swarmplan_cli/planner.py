@@ -26,7 +26,7 @@ from .intervals import INF, EdgeSafety, NodeIntervals, ObstacleSet, merge_interv
 from .lattice import attach_lattice
 from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
-from .search import SearchProblem, SearchResult, connected, sipp
+from .search import SearchProblem, SearchResult, lower_bounds, sipp
 
 __all__ = ["Leg", "RobotPlan", "plan_robot", "trajectory_rows"]
 
@@ -214,25 +214,14 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
                 out[k] = r
         return out
 
-    # consistent heuristic: time to this leg's stop, then straight lines and dwells to the end
-    def lower_time(a, b):
-        d = np.hypot(a[..., 0] - b[0], a[..., 1] - b[1]) / robot.speed
-        return np.maximum(d, np.abs(angle_delta(a[..., 2], b[2])) / robot.turn_rate)
-
-    rest = [0.0] * len(legs)
-    for k in range(len(legs) - 1, -1, -1):
-        tail = rest[k + 1] + float(lower_time(np.asarray(legs[k].goal, float), np.asarray(legs[k + 1].goal, float))) if k + 1 < len(legs) else 0.0
-        rest[k] = legs[k].dwell + tail
-    heuristic = np.concatenate(
-        [lower_time(layer.nodes, np.asarray(leg.goal, float)) + rest[k] for k, (layer, leg) in enumerate(zip(layers, legs))]
-        + [np.zeros(1)]
-    )
+    # consistent heuristic: the static shortest time to the end of the mission over the whole graph
+    heuristic = lower_bounds(indptr, indices, times_all[edge_of], park)
     edge_tail = edges_all[:, 0]
     s_node = layers[0].offset + layers[0].entry
 
-    cap = min(horizon, robot.release + 2.0 * float(heuristic[s_node]) + 10.0)
+    cap = min(horizon, robot.release + 2.0 * float(min(heuristic[s_node], horizon)) + 10.0)
     while True:
-        if not connected(indptr, indices, s_node, park):
+        if not np.isfinite(heuristic[s_node]):
             result = SearchResult(False, None, reason="start and goal are not connected on the roadmap "
                                   "(no path even without moving obstacles)")
             break

@@ -18,22 +18,34 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure", "connected"]
+__all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure", "lower_bounds"]
 
 INF = float("inf")
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
 PREFETCH = 63  # open-list entries (its first six heap levels) whose edges come along when some must be computed
 
 
-def connected(indptr: np.ndarray, indices: np.ndarray, start: int, goal: int) -> bool:
-    """Whether ``goal`` can be reached from ``start`` on the graph at all (ignoring time)."""
+def lower_bounds(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, goal: int) -> np.ndarray:
+    """Shortest travel time from every node to ``goal`` on the graph, ignoring time (inf where unreachable).
+
+    Waiting only adds time, so this bounds every timed arrival from below; as
+    true graph distances, the bounds are consistent. ``weights`` is the travel
+    time of each CSR entry.
+    """
     from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import breadth_first_order
+    from scipy.sparse.csgraph import dijkstra
 
     n = len(indptr) - 1
-    graph = csr_matrix((np.ones(len(indices)), indices, indptr), shape=(n, n))
-    order = breadth_first_order(graph, start, directed=False, return_predecessors=False)
-    return bool(np.any(order == goal))
+    src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    # the reversed graph (distances *to* the goal), parallel entries reduced to the fastest
+    key = np.asarray(indices, dtype=np.int64) * n + src
+    order = np.lexsort((weights, key))
+    key, w = key[order], np.asarray(weights, dtype=float)[order]
+    first = np.ones(len(key), dtype=bool)
+    first[1:] = key[1:] != key[:-1]
+    key, w = key[first], w[first]
+    graph = csr_matrix((w, (key // n, key % n)), shape=(n, n))
+    return dijkstra(graph, directed=True, indices=goal)
 
 
 def earliest_departure(t: float, lo: np.ndarray, hi: np.ndarray) -> float:
@@ -236,7 +248,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             if arrive > horizon:
                 pruned = True
                 continue
-            if sj in closed:
+            if sj in closed or h[v] == INF:
                 continue
             if arrive < g.get(sj, INF):
                 g[sj] = arrive
