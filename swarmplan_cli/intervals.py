@@ -9,11 +9,13 @@ holds at every instant of the span, not only at samples.
 
 * A node is unsafe during a piece's span when the robot's footprint there is
   within ``margin + pad`` of the piece.
-* An edge traversal is cut into sub-motions; sub-motion ``j`` occupies the
-  robot footprint at its mid pose grown by half its own sweep bound, during
-  ``[t + s_j, t + s_{j+1}]`` for departure time ``t``. Each conflicting
-  (sub-motion, piece) pair forbids the departures
-  ``[t0 - s_{j+1}, t1 - s_j]``; their union is the edge's unsafe set.
+* An edge traversal is cut into sub-motions only where it turns; sub-motion
+  ``j`` is the footprint at its mid heading, grown by half its turn's sweep,
+  translating over edge times ``[s_j, s_{j+1}]``. Clipping it against a piece
+  (:mod:`contact`) gives the edge times ``[s_in, s_out]`` at which it is too
+  close, so departures ``[t0 - s_out, t1 - s_in]`` meet the piece; their union
+  is the edge's unsafe set. A straight move is one sub-motion: exact in space,
+  and exact in time up to the piece's pad.
 
 Closed unsafe sets are used throughout; their end points are safe, because the
 neighbouring piece, which covers the same instant, was found clear.
