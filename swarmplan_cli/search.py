@@ -187,6 +187,16 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             forwards.append(fwd)
         return leave, moves, full_hi, near_hi, forwards, cut
 
+    def reachable(v, tau, leave, hi_u):
+        """Safe intervals of v that a departure in [leave, hi_u] can arrive in: (state, first, last departure)."""
+        for sj in range(iv_start[v], iv_start[v + 1]):
+            lo_v, hi_v = iv_lo[sj], iv_hi[sj]
+            if hi_v < leave + tau:
+                continue
+            if lo_v > hi_u + tau:
+                break
+            yield sj, max(leave, lo_v - tau), min(hi_u, hi_v - tau)
+
     while heap:
         f, gu, si, u = heapq.heappop(heap)
         if si in closed or gu > g.get(si, INF):
@@ -211,14 +221,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         found = []
         again = []  # moves whose earliest free departure lies beyond the window known exactly
         for idx, ((v, e), (ulo, uhi)) in enumerate(zip(moves, forbidden)):
-            tau = edge_time[e]
-            for sj in range(iv_start[v], iv_start[v + 1]):
-                lo_v, hi_v = iv_lo[sj], iv_hi[sj]
-                if hi_v < leave + tau:
-                    continue
-                if lo_v > hi_u + tau:
-                    break
-                first, last = max(leave, lo_v - tau), min(hi_u, hi_v - tau)
+            for sj, first, last in reachable(v, edge_time[e], leave, hi_u):
                 t = _free_from(first, last, ulo, uhi)
                 if near_hi[idx] < t <= last and near_hi[idx] < full_hi[idx]:
                     again.append(idx)
@@ -231,14 +234,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             found = [f for f in found if f[0] not in redo]
             for idx, (ulo, uhi) in zip(again, fetched):
                 v, e = moves[idx]
-                tau = edge_time[e]
-                for sj in range(iv_start[v], iv_start[v + 1]):
-                    lo_v, hi_v = iv_lo[sj], iv_hi[sj]
-                    if hi_v < leave + tau:
-                        continue
-                    if lo_v > hi_u + tau:
-                        break
-                    first, last = max(leave, lo_v - tau), min(hi_u, hi_v - tau)
+                for sj, first, last in reachable(v, edge_time[e], leave, hi_u):
                     found.append((idx, sj, _free_from(first, last, ulo, uhi), last))
         for idx, sj, t, last in found:
             if t > last:
