@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from swarmplan_cli.collision import StaticWorld, interpolate_motions, angle_delta  # noqa: E402
 from swarmplan_cli.geometry import place, polygons, shape_vertices  # noqa: E402
-from swarmplan_cli.intervals import INF, Body, EdgeSafety, ObstacleSet, node_intervals  # noqa: E402
+from swarmplan_cli.intervals import INF, Body, EdgeSafety, LazyNodeIntervals, ObstacleSet, node_intervals  # noqa: E402
 from swarmplan_cli.motion import from_spec  # noqa: E402
 from swarmplan_cli.multi import plan_scenario  # noqa: E402
 from swarmplan_cli.roadmap import attach, build_roadmap, edge_times  # noqa: E402
@@ -184,23 +184,25 @@ def bench_sipp():
     def intervals_and_search():
         obstacles = ObstacleSet(sc.time.horizon, sc.time.step)
         obstacles.add(Body(ob.name, shape_vertices(ob.shape), from_spec(ob.motion, ob.scale)))
+        # as the planner does it: node intervals and edge checks on demand, as the search reaches them
         t0 = time.perf_counter()
         h = lower_bounds(qg.indptr, qg.indices, durations[qg.edge_of], g)
-        ivs = node_intervals(obstacles, verts, qg.nodes, sc.planner.margin)
+        lazy = LazyNodeIntervals(obstacles, verts, qg.nodes, sc.planner.margin)
         es = EdgeSafety(obstacles, verts, qg.nodes, qg.edges, durations, sc.planner.margin, sc.time.step)
         t1 = time.perf_counter()
-        res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo,
-                                 ivs.hi, es.unsafe_many, h, s, g, horizon=sc.time.horizon))
+        res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], None, None, None,
+                                 es.unsafe_many, h, s, g, horizon=sc.time.horizon, intervals=lazy))
         t2 = time.perf_counter()
-        return t1 - t0, t2 - t1, res, ivs, es
+        return t1 - t0, t2 - t1, res, obstacles, es
 
     runs = [intervals_and_search() for _ in range(3)]
     iv_s = min(x[0] for x in runs)
     se_s = min(x[1] for x in runs)
     res = runs[0][2]
-    print(f"heuristic + intervals {iv_s * 1000:.1f} ms + search {se_s * 1000:.1f} ms (incl. lazy edge checks) = "
+    print(f"heuristic + set-up {iv_s * 1000:.1f} ms + search {se_s * 1000:.1f} ms (node intervals and edge checks on demand) = "
           f"{(iv_s + se_s) * 1000:.1f} ms (target <= 20 ms); arrival {res.arrival:.3f} s, {res.expansions} expansions")
-    _, _, _, ivs, es = runs[-1]
+    _, _, _, obstacles, es = runs[-1]
+    ivs = node_intervals(obstacles, verts, qg.nodes, sc.planner.margin)  # every node, for both baselines
     t = time.perf_counter()
     sipp_res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo,
                                   ivs.hi, es.unsafe_many, heuristic, s, g, horizon=sc.time.horizon))
@@ -208,7 +210,7 @@ def bench_sipp():
     t = time.perf_counter()
     st_arr, st_exp = spacetime_astar(qg, durations, ivs, es, heuristic, s, g, sc.time.step, sc.time.horizon)
     st_s = time.perf_counter() - t
-    print(f"{'search (edge checks cached)':<30} {'arrival s':>10} {'expansions':>11} {'seconds':>9}")
+    print(f"{'search (all intervals known, edge checks cached)':<30} {'arrival s':>10} {'expansions':>11} {'seconds':>9}")
     print(f"{'SIPP':<30} {sipp_res.arrival:10.3f} {sipp_res.expansions:11d} {sipp_s:9.4f}")
     print(f"{'space-time A*, dt = step':<30} {st_arr if st_arr is not None else float('nan'):10.3f} {st_exp:11d} {st_s:9.4f}")
     print(f"ratio SIPP / space-time A*: time {sipp_s / st_s:.3f}, expansions {sipp_res.expansions / st_exp:.4f}")

@@ -32,7 +32,8 @@ from .collision import angle_delta
 from .contact import chains, clip, convex_parts, gentle, halfplanes
 from .geometry import circumradius, place
 
-__all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "EdgeSafety"]
+__all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "LazyNodeIntervals",
+           "EdgeSafety"]
 
 INF = float("inf")
 
@@ -400,6 +401,22 @@ def node_intervals(obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray,
     owner, glo, ghi = owner[order], glo[order], ghi[order]
     ptr = np.concatenate([[0], np.cumsum(np.bincount(owner, minlength=n))])
     return NodeIntervals(ptr, glo, ghi)
+
+
+class LazyNodeIntervals:
+    """Safe intervals of a footprint at some of ``poses``, computed when asked for (a batch at a time).
+
+    Calling it with node indices returns ``(lo list, hi list)`` per node, as
+    :func:`node_intervals` would give them.
+    """
+
+    def __init__(self, obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray, margin: float):
+        self.obstacles, self.verts, self.poses, self.margin = obstacles, verts, np.asarray(poses, float), margin
+
+    def __call__(self, nodes) -> list:
+        ivs = node_intervals(self.obstacles, self.verts, self.poses[np.asarray(nodes, dtype=np.int64)], self.margin)
+        lo, hi, ptr = ivs.lo.tolist(), ivs.hi.tolist(), ivs.ptr.tolist()
+        return [(lo[ptr[k]:ptr[k + 1]], hi[ptr[k]:ptr[k + 1]]) for k in range(len(nodes))]
 
 
 class EdgeSafety:

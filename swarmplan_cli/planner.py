@@ -17,12 +17,13 @@ dwell.
 from __future__ import annotations
 
 import time
+from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .collision import StaticWorld, angle_delta
-from .intervals import INF, EdgeSafety, NodeIntervals, ObstacleSet, merge_intervals, node_intervals
+from .intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, merge_intervals, node_intervals
 from .lattice import attach_lattice
 from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
@@ -89,20 +90,22 @@ class _Layer:
     nodes: np.ndarray
     edges: np.ndarray
     durations: np.ndarray
-    ivs: NodeIntervals
+    ivs: LazyNodeIntervals | None
     safety: EdgeSafety | None
     entry: int  # local index of the pose the layer starts from
     exit: int  # local index of the stop it ends at
 
 
-def _unsafe_to_hold(ivs: NodeIntervals, node: int, dwell: float):
-    """Start times ``t`` for which holding ``node`` during ``[t, t + dwell]`` is not safe.
+def _unsafe_to_hold(safe_lists, dwell: float):
+    """Start times ``t`` for which holding a node during ``[t, t + dwell]`` is not safe.
+
+    ``safe_lists`` is the node's safe intervals as ``(lo list, hi list)``.
 
     Holding is safe when some safe interval ``[a, b]`` has ``a <= t`` and
     ``t + dwell <= b``; the forbidden starts are the complement, as the closed
     sorted intervals the search expects.
     """
-    safe = ivs.of(node)
+    safe = list(zip(*safe_lists))
     lo = [-INF] + [b - dwell for _, b in safe]
     hi = [a for a, _ in safe] + [INF]
     keep = [k for k in range(len(lo)) if hi[k] > lo[k]]
@@ -142,7 +145,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     park_pose = np.asarray(legs[-1].goal, dtype=float)[None, :]
     t_graph = time.perf_counter()
     for layer, leg in zip(layers, legs):
-        layer.ivs = node_intervals(obstacles, leg.verts, layer.nodes, margin)
+        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step)
     park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
     t_iv = time.perf_counter()
@@ -162,7 +165,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         time_parts.append(np.array([leg.dwell]))
     edges_all = np.concatenate(edge_parts + [np.array(dwell_edges, dtype=np.int64)])
     times_all = np.concatenate(time_parts)
-    dwell_forbid = [_unsafe_to_hold(layer.ivs, layer.exit, leg.dwell) for layer, leg in zip(layers, legs)]
+    dwell_forbid = [_unsafe_to_hold(layer.ivs([layer.exit])[0], leg.dwell) for layer, leg in zip(layers, legs)]
     edge_layer = np.concatenate([np.full(len(layer.edges), i) for i, layer in enumerate(layers)] + [np.full(len(legs), -1)])
     edge_local = np.concatenate([np.arange(len(layer.edges)) for layer in layers] + [np.arange(len(legs))])
 
@@ -174,14 +177,20 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     indptr = np.searchsorted(src[order], np.arange(n_total + 1))
     indices, edge_of = dst[order], eid[order]
 
-    iv_parts_ptr, iv_lo, iv_hi = [np.zeros(1, dtype=np.int64)], [], []
-    base = 0
-    for ivs in [layer.ivs for layer in layers] + [park_ivs]:
-        iv_parts_ptr.append(ivs.ptr[1:] + base)
-        iv_lo.append(ivs.lo)
-        iv_hi.append(ivs.hi)
-        base += len(ivs.lo)
-    iv_ptr = np.concatenate(iv_parts_ptr)
+    park_lists = (park_ivs.lo.tolist(), park_ivs.hi.tolist())
+    starts = [layer.offset for layer in layers] + [park]
+
+    def intervals(nodes):
+        """Safe intervals of graph nodes, each from its layer's footprint (computed on demand)."""
+        out = [None] * len(nodes)
+        groups: dict[int, list] = {}
+        for k, v in enumerate(nodes):
+            groups.setdefault(bisect_right(starts, v) - 1, []).append(k)
+        for li, ks in groups.items():
+            res = [park_lists] * len(ks) if li == len(layers) else layers[li].ivs([nodes[k] - layers[li].offset for k in ks])
+            for k, r in zip(ks, res):
+                out[k] = r
+        return out
 
     def by_layer(edges):
         groups: dict[int, list] = {}
@@ -226,8 +235,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
                                   "(no path even without moving obstacles)")
             break
         problem = SearchProblem(
-            indptr, indices, edge_of, times_all, edge_tail, iv_ptr, np.concatenate(iv_lo), np.concatenate(iv_hi),
-            unsafe_departures, heuristic, s_node, park, release=robot.release, horizon=cap,
+            indptr, indices, edge_of, times_all, edge_tail, None, None, None,
+            unsafe_departures, heuristic, s_node, park, release=robot.release, horizon=cap, intervals=intervals,
         )
         result = sipp(problem)
         if result.solved or not result.pruned or cap >= horizon:
@@ -275,11 +284,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         # it leaves the stop when it departs from the next layer's entry (or never, for the last)
         nxt = [d for (u, a, d) in steps if layer_of[u] == k + 1 and u == layers[k + 1].offset + layers[k + 1].entry] if k + 1 < len(layers) else []
         st["depart_time"] = float(nxt[0]) if nxt and nxt[0] is not None else None
-    for u, a, d in steps:
-        li = int(layer_of[u])
-        ivs = park_ivs if li == len(layers) else layers[li].ivs
-        local = 0 if li == len(layers) else u - layers[li].offset
-        path_nodes.append((poses[u].tolist(), a, d, ivs.of(local)))
+    for (u, a, d), (lo, hi) in zip(steps, intervals([u for u, _, _ in steps])):
+        path_nodes.append((poses[u].tolist(), a, d, list(zip(lo, hi))))
     arrival = stops[-1]["arrival_time"] if stops else float(result.arrival)
     waits = max(0.0, float(result.arrival) - moving - sum(leg.dwell for leg in legs))
     return RobotPlan(robot.name, True, arrival, rows, None, length, waits, stats, path_nodes, stops, switches)

@@ -22,6 +22,7 @@ __all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure", "lower
 
 INF = float("inf")
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
+ALL_AT_ONCE = 3000  # nodes: a graph up to this size has all its node intervals computed in one batch
 PREFETCH = 63  # open-list entries (its first six heap levels) whose edges come along when some must be computed
 
 
@@ -32,20 +33,28 @@ def lower_bounds(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, g
     true graph distances, the bounds are consistent. ``weights`` is the travel
     time of each CSR entry.
     """
+    return _graph_times(indptr, indices, weights, goal, to_node=True)
+
+
+def _graph_times(indptr, indices, weights, node: int, to_node: bool) -> np.ndarray:
+    """Static shortest times to (or from) ``node`` over the CSR graph."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import dijkstra
 
     n = len(indptr) - 1
     src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
-    # the reversed graph (distances *to* the goal), parallel entries reduced to the fastest
-    key = np.asarray(indices, dtype=np.int64) * n + src
+    dst = np.asarray(indices, dtype=np.int64)
+    if to_node:  # distances *to* the node: run on the reversed graph
+        src, dst = dst, src
+    # parallel entries reduced to the fastest
+    key = src * n + dst
     order = np.lexsort((weights, key))
     key, w = key[order], np.asarray(weights, dtype=float)[order]
     first = np.ones(len(key), dtype=bool)
     first[1:] = key[1:] != key[:-1]
     key, w = key[first], w[first]
     graph = csr_matrix((w, (key // n, key % n)), shape=(n, n))
-    return dijkstra(graph, directed=True, indices=goal)
+    return dijkstra(graph, directed=True, indices=node)
 
 
 def earliest_departure(t: float, lo: np.ndarray, hi: np.ndarray) -> float:
@@ -69,8 +78,8 @@ class SearchProblem:
         Travel time of each undirected edge.
     edge_tail : numpy.ndarray
         First node of each undirected edge (a traversal from it is "forward").
-    iv_ptr, iv_lo, iv_hi : numpy.ndarray
-        Safe intervals of each node, CSR.
+    iv_ptr, iv_lo, iv_hi : numpy.ndarray or None
+        Safe intervals of each node, CSR; or None with ``intervals`` given.
     unsafe_departures : callable
         ``(edges, forwards, t_los, t_his, ahead=None) -> [(lo, hi), ...]``:
         forbidden departure times of several traversals, each exact for
@@ -101,6 +110,9 @@ class SearchProblem:
     release: float = 0.0
     horizon: float = INF
     start_time: float = 0.0
+    intervals: Callable | None = None
+    """``nodes -> [(lo list, hi list), ...]``: safe intervals of some nodes, asked for lazily in
+    batches (instead of the CSR arrays) as the search reaches them."""
 
 
 @dataclass
@@ -119,14 +131,60 @@ class SearchResult:
 def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     """Time-optimal path from ``p.start`` to ``p.goal`` on the roadmap, or the reason there is none."""
     indptr, indices, edge_of = p.indptr, p.indices, p.edge_of
-    iv_ptr, iv_lo, iv_hi = p.iv_ptr, p.iv_lo.tolist(), p.iv_hi.tolist()
     edge_time, edge_tail, h = p.edge_time.tolist(), p.edge_tail.tolist(), p.heuristic.tolist()
-    iv_start = iv_ptr.tolist()
+    if p.intervals is None:
+        ptr, lo_all, hi_all = p.iv_ptr, p.iv_lo, p.iv_hi
+
+        def intervals_of(nodes):
+            return [(lo_all[ptr[v]:ptr[v + 1]].tolist(), hi_all[ptr[v]:ptr[v + 1]].tolist()) for v in nodes]
+    else:
+        intervals_of = p.intervals
+    # states are (node, safe interval), numbered as the nodes' intervals become known
+    iv_lo: list[float] = []
+    iv_hi: list[float] = []
+    node_of: list[int] = []
+    first_state: dict[int, int] = {}  # node -> its first state; its states are consecutive
+    n_states: dict[int, int] = {}
+
+    if p.intervals is not None:
+        # Nodes are fetched in order of the static bound on any path through them (time from the start
+        # plus the heuristic to the goal): the search expands states by f = g + h with g at least that
+        # time from the start, so each batch holds the nodes it will reach until f passes the bound.
+        # A small graph is fetched whole in the first batch.
+        if len(indptr) - 1 <= ALL_AT_ONCE:
+            tube = np.where(np.isfinite(p.heuristic), 0.0, INF)
+        else:
+            tube = _graph_times(indptr, indices, p.edge_time[edge_of], p.start, to_node=False) + p.heuristic
+        ranked = np.argsort(tube, kind="stable")
+        ranked = ranked[np.isfinite(tube[ranked])].tolist()
+        tube = tube.tolist()
+    fetch = {"bound": -INF, "next": 0}
+
+    def learn(nodes):
+        """Fetch the safe intervals of the nodes not known yet, in one batch."""
+        new = [v for v in dict.fromkeys(nodes) if v not in first_state]
+        if new and p.intervals is not None:
+            need = max(tube[v] for v in new)
+            bound = max(need, fetch["bound"] + max(1.0, 0.25 * abs(fetch["bound"])) if fetch["bound"] > -INF else need)
+            k = fetch["next"]
+            while k < len(ranked) and tube[ranked[k]] <= bound:
+                if ranked[k] not in first_state:
+                    new.append(ranked[k])
+                k += 1
+            fetch["bound"], fetch["next"] = bound, k
+            new = list(dict.fromkeys(new))
+        if new:
+            for v, (lo, hi) in zip(new, intervals_of(new)):
+                first_state[v] = len(iv_lo)
+                n_states[v] = len(lo)
+                iv_lo.extend(lo)
+                iv_hi.extend(hi)
+                node_of.extend([v] * len(lo))
 
     t0 = p.start_time
-    s_first = iv_start[p.start]
+    learn([p.start, p.goal])
     s_iv = None
-    for k in range(s_first, iv_start[p.start + 1]):
+    for k in range(first_state[p.start], first_state[p.start] + n_states[p.start]):
         if iv_lo[k] <= t0 <= iv_hi[k]:
             s_iv = k
             break
@@ -136,8 +194,8 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         return SearchResult(
             False, None, reason=f"the start is reached by a moving body at t={iv_hi[s_iv]:.2f}, before the release"
         )
-    goal_last = iv_start[p.goal + 1] - 1
-    if goal_last < iv_start[p.goal] or iv_hi[goal_last] != INF:
+    goal_last = first_state[p.goal] + n_states[p.goal] - 1
+    if n_states[p.goal] == 0 or iv_hi[goal_last] != INF:
         return SearchResult(False, None, reason="the goal is not free for good before the horizon")
 
     g = {s_iv: t0}
@@ -167,14 +225,18 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
 
     out_of: dict[int, list] = {}  # node -> [(neighbour, edge, travel time, forward)]
 
-    def moves_of(u, gu, si):
-        """Departure floor, moves within the horizon, and the windows asked for, out of state si."""
-        leave = max(gu, depart_floor) if u == p.start else gu
-        hi_u = iv_hi[si]
+    def adjacency(u):
         adj = out_of.get(u)
         if adj is None:
             adj = out_of[u] = [(int(indices[k]), int(edge_of[k]), edge_time[int(edge_of[k])],
                                 edge_tail[int(edge_of[k])] == u) for k in range(indptr[u], indptr[u + 1])]
+        return adj
+
+    def moves_of(u, gu, si):
+        """Departure floor, moves within the horizon, and the windows asked for, out of state si."""
+        leave = max(gu, depart_floor) if u == p.start else gu
+        hi_u = iv_hi[si]
+        adj = adjacency(u)
         moves, full_hi, near_hi, forwards, cut = [], [], [], [], False
         for v, e, tau, fwd in adj:
             if leave + tau > horizon:
@@ -189,7 +251,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
 
     def reachable(v, tau, leave, hi_u):
         """Safe intervals of v that a departure in [leave, hi_u] can arrive in: (state, first, last departure)."""
-        for sj in range(iv_start[v], iv_start[v + 1]):
+        for sj in range(first_state[v], first_state[v] + n_states[v]):
             lo_v, hi_v = iv_lo[sj], iv_hi[sj]
             if hi_v < leave + tau:
                 continue
@@ -204,7 +266,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         closed.add(si)
         expansions += 1
         if si == goal_last:
-            return SearchResult(True, gu, _steps(parent, si, g, indices, iv_start), None, expansions, generated)
+            return SearchResult(True, gu, _steps(parent, si, g, node_of), None, expansions, generated)
         if expansions > max_expansions:
             return SearchResult(False, None, reason=f"search stopped after {max_expansions} expansions",
                                 expansions=expansions, generated=generated)
@@ -213,6 +275,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         pruned = pruned or cut
         if not moves:
             continue
+        learn([v for v, _ in moves])
         # Ask for the forbidden departures a short way ahead first; look further only when the
         # earliest free departure lies beyond what is known exactly. When something must be
         # computed, the edges of the states next in line come along in the same batch.
@@ -267,14 +330,7 @@ def _free_from(first: float, last: float, ulo, uhi) -> float:
     return t
 
 
-def _steps(parent, si, g, indices, iv_start):
-    node_of = {}
-
-    def node(state):
-        if state not in node_of:
-            node_of[state] = bisect_right(iv_start, state) - 1
-        return node_of[state]
-
+def _steps(parent, si, g, node_of):
     chain = []
     cur = si
     while cur != -1:
@@ -286,5 +342,5 @@ def _steps(parent, si, g, indices, iv_start):
     for k, (state, _dep) in enumerate(chain):
         arrive = g[state]
         depart = chain[k + 1][1] if k + 1 < len(chain) else None
-        steps.append((node(state), arrive, depart))
+        steps.append((node_of[state], arrive, depart))
     return steps

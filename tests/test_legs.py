@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from swarmplan_cli.export import plan_document
-from swarmplan_cli.intervals import INF, NodeIntervals
+from swarmplan_cli.intervals import INF
 from swarmplan_cli.multi import plan_scenario
 from swarmplan_cli.planner import _unsafe_to_hold
 from swarmplan_cli.scenario import Scenario, load_scenario
@@ -121,8 +121,7 @@ def test_footprint_switch_timing_matters(tmp_path):
     ([(0.0, 4.0)], 0.0),
 ])
 def test_unsafe_to_hold_matches_brute_force(safe, dwell):
-    ivs = NodeIntervals(np.array([0, len(safe)]), np.array([a for a, _ in safe]), np.array([b for _, b in safe]))
-    lo, hi = _unsafe_to_hold(ivs, 0, dwell)
+    lo, hi = _unsafe_to_hold(([a for a, _ in safe], [b for _, b in safe]), dwell)
     edges = [x for a, b in safe for x in (a, b - dwell) if np.isfinite(x)]
     for t in np.linspace(-1, 12, 2601):
         if any(abs(t - e) < 1e-6 for e in edges):

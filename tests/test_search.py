@@ -220,3 +220,32 @@ def test_unsolvable_ends_with_reason():
     problem.horizon = 0.01
     result = sipp(problem)
     assert not result.solved and "horizon" in result.reason
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_lazy_intervals_in_batches_give_the_same_plan(seed):
+    """Node intervals asked for lazily, batch by batch along the static bound, change nothing."""
+    import dataclasses
+
+    import swarmplan_cli.search as search
+
+    problem, data = random_problem(seed, n=12)
+    eager = sipp(problem)
+    asked = []
+
+    def intervals(nodes):
+        asked.append(list(nodes))
+        return [(problem.iv_lo[problem.iv_ptr[v]:problem.iv_ptr[v + 1]].tolist(),
+                 problem.iv_hi[problem.iv_ptr[v]:problem.iv_ptr[v + 1]].tolist()) for v in nodes]
+
+    lazy_problem = dataclasses.replace(problem, iv_ptr=None, iv_lo=None, iv_hi=None, intervals=intervals)
+    old = search.ALL_AT_ONCE
+    search.ALL_AT_ONCE = 0  # force batches even on a small graph
+    try:
+        lazy = sipp(lazy_problem)
+    finally:
+        search.ALL_AT_ONCE = old
+    assert (lazy.solved, lazy.arrival, lazy.steps) == (eager.solved, eager.arrival, eager.steps)
+    flat = [v for batch in asked for v in batch]
+    assert len(flat) == len(set(flat))  # no node is asked for twice
