@@ -147,7 +147,7 @@ class ObstacleSet:
             boxes = shapely.box(c[:, 0] - r, c[:, 1] - r, c[:, 0] + r, c[:, 1] + r)
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
             self._convex = bool(np.all(cols[6] == 1))
-            self._chunks = _chunk_tree(cols[3], c, r)
+            self._chunks = _chunk_boxes(cols[3], c, r)
             self._built = (*cols, edges, angles, first, shapely.STRtree(boxes))
         return self._built
 
@@ -277,16 +277,22 @@ class ObstacleSet:
         if self._chunks is None or len(a) == 0:
             return out
         lo, hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
-        q = self._chunks.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))[0]
-        out[q] = True
+        c_lo, c_hi = self._chunks
+        # plain box overlap against every chunk, a block of segments at a time
+        block = max(1, 4_000_000 // len(c_lo))
+        for k in range(0, len(a), block):
+            l, h = lo[k:k + block], hi[k:k + block]
+            meet = (l[:, 0:1] <= c_hi[:, 0]) & (h[:, 0:1] >= c_lo[:, 0])
+            meet &= (l[:, 1:2] <= c_hi[:, 1]) & (h[:, 1:2] >= c_lo[:, 1])
+            out[k:k + block] = meet.any(axis=1)
         return out
 
 
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
 
 
-def _chunk_tree(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
-    """An index of boxes each holding the reach of up to CHUNK consecutive pieces of one body."""
+def _chunk_boxes(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
+    """Boxes ``(lo, hi)``, each holding the reach of up to CHUNK consecutive pieces of one body."""
     if len(owner) == 0:
         return None
     body_start = np.flatnonzero(np.concatenate([[True], owner[1:] != owner[:-1]]))
@@ -298,7 +304,7 @@ def _chunk_tree(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
     y0 = np.minimum.reduceat(centre[:, 1] - reach, cut)
     x1 = np.maximum.reduceat(centre[:, 0] + reach, cut)
     y1 = np.maximum.reduceat(centre[:, 1] + reach, cut)
-    return shapely.STRtree(shapely.box(x0, y0, x1, y1))
+    return np.column_stack([x0, y0]), np.column_stack([x1, y1])
 
 
 def _segment_gap(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
