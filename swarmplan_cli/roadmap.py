@@ -1,9 +1,10 @@
 """PRM roadmap over (x, y) or (x, y, theta), built against the static world, and its cache.
 
-Sampling: ``UNIFORM_SHARE`` of the nodes are drawn uniformly over the floor;
-the rest by Gaussian sampling near obstacles (a pair of poses at a
-footprint-sized distance, keeping the valid one when its partner is invalid),
-so narrow passages get nodes. Connection: each node is joined to its nearest
+Sampling: ``GAUSS_SHARE`` of the nodes by Gaussian sampling near obstacles (a
+pair of poses at a footprint-sized distance, keeping the valid one when its
+partner is invalid), ``BRIDGE_SHARE`` by the bridge test (the free midpoint of
+two blocked poses, so doors and narrow gaps get nodes), the rest uniformly over
+the floor; a share the floor does not yield is topped up with uniform nodes. Connection: each node is joined to its nearest
 neighbours, in a metric that weights rotation by the footprint's
 circumradius, until it has ``min_edges`` valid edges or its candidates run
 out. Query poses (start, goal, stops) are attached with more neighbours and
@@ -28,8 +29,10 @@ from .geometry import circumradius
 
 __all__ = ["Roadmap", "QueryGraph", "build_roadmap", "roadmap_key", "RoadmapCache", "CACHE_FORMAT"]
 
-CACHE_FORMAT = "swarmplan-roadmap/1"
-UNIFORM_SHARE = 0.7
+CACHE_FORMAT = "swarmplan-roadmap/2"  # 2: bridge-test samples
+GAUSS_SHARE = 0.2
+BRIDGE_SHARE = 0.1
+BRIDGE_ROUNDS = 12
 QUERY_NEIGHBOURS = 4  # query poses try this many times min_edges candidates
 _MAX_ROUNDS = 6
 
@@ -89,40 +92,67 @@ def _tree(poses, radius, rotation) -> cKDTree:
 def _sample(world: StaticWorld, verts, rng, count: int, rotation: bool, heading: float) -> np.ndarray:
     """Draw ``count`` valid poses (fewer if the free space is too small to find them)."""
     radius = circumradius(verts)
-    want_gauss = int(round(count * (1.0 - UNIFORM_SHARE))) if len(world.dilated) else 0
-    want_uniform = count - want_gauss
+    obstacles = len(world.dilated) > 0
+    want = {
+        "gauss": int(round(count * GAUSS_SHARE)) if obstacles else 0,
+        "bridge": int(round(count * BRIDGE_SHARE)) if obstacles else 0,
+    }
+    want["uniform"] = count - want["gauss"] - want["bridge"]
 
     def uniform(n):
         th = rng.uniform(-180.0, 180.0, n) if rotation else np.full(n, heading)
         return np.column_stack([rng.uniform(0, world.width, n), rng.uniform(0, world.height, n), th])
 
-    found_u, found_g = [], []
-    have_u = have_g = 0
-    for _ in range(200):
-        if have_u >= want_uniform and have_g >= want_gauss:
+    def partner(p1, scale):
+        p2 = p1.copy()
+        p2[:, :2] += rng.normal(0.0, scale, (len(p1), 2))
+        if rotation:
+            p2[:, 2] = np.mod(p2[:, 2] + rng.normal(0.0, 30.0, len(p1)) + 180.0, 360.0) - 180.0
+        return p2
+
+    found = {k: [] for k in want}
+    have = dict.fromkeys(want, 0)
+    for rnd in range(200):
+        # the bridge test finds little on an open floor: it gets a few rounds, the rest is topped up
+        if all(have[k] >= want[k] for k in want if k != "bridge") and (have["bridge"] >= want["bridge"] or rnd >= BRIDGE_ROUNDS):
             break
         batch = max(2 * count, 256)
-        if have_u < want_uniform:
+        if have["uniform"] < want["uniform"]:
             p = uniform(batch)
             p = p[world.poses_valid(verts, p)]
-            found_u.append(p)
-            have_u += len(p)
-        if have_g < want_gauss:
+            found["uniform"].append(p)
+            have["uniform"] += len(p)
+        if have["gauss"] < want["gauss"]:
             p1 = uniform(batch)
-            p2 = p1.copy()
-            p2[:, :2] += rng.normal(0.0, radius, (batch, 2))
-            if rotation:
-                p2[:, 2] = np.mod(p2[:, 2] + rng.normal(0.0, 30.0, batch) + 180.0, 360.0) - 180.0
+            p2 = partner(p1, radius)
             v1, v2 = world.poses_valid(verts, p1), world.poses_valid(verts, p2)
             p = np.concatenate([p1[v1 & ~v2], p2[v2 & ~v1]])
-            found_g.append(p)
-            have_g += len(p)
-    u = np.concatenate(found_u)[:want_uniform] if found_u else np.zeros((0, 3))
-    g = np.concatenate(found_g)[:want_gauss] if found_g else np.zeros((0, 3))
-    if len(g) < want_gauss:  # top up the share with uniform nodes
-        extra = np.concatenate(found_u)[want_uniform:want_uniform + want_gauss - len(g)] if found_u else np.zeros((0, 3))
-        g = np.concatenate([g, extra])
-    return np.concatenate([u, g])
+            found["gauss"].append(p)
+            have["gauss"] += len(p)
+        if have["bridge"] < want["bridge"] and rnd < BRIDGE_ROUNDS:
+            # bridge test (Hsu et al., 2003): two blocked poses whose midpoint is free lie across a
+            # narrow passage; the midpoint is kept
+            p1 = uniform(batch)
+            p1 = p1[~world.poses_valid(verts, p1)]
+            p2 = partner(p1, 2.0 * radius)
+            blocked = ~world.poses_valid(verts, p2)
+            mid = p1[blocked].copy()
+            mid[:, :2] = 0.5 * (p1[blocked, :2] + p2[blocked, :2])
+            if rotation:
+                mid[:, 2] = p1[blocked, 2] + 0.5 * angle_delta(p1[blocked, 2], p2[blocked, 2])
+            p = mid[world.poses_valid(verts, mid)]
+            found["bridge"].append(p)
+            have["bridge"] += len(p)
+    taken = {k: np.concatenate(found[k])[:want[k]] if found[k] else np.zeros((0, 3)) for k in want}
+    short = want["gauss"] + want["bridge"] - len(taken["gauss"]) - len(taken["bridge"])
+    if short > 0:  # top the shares up with uniform nodes
+        spare = np.concatenate(found["uniform"])[want["uniform"]:] if found["uniform"] else np.zeros((0, 3))
+        extra = spare[:short]
+        if len(extra) < short:
+            more = uniform(max(4 * short, 256))
+            extra = np.concatenate([extra, more[world.poses_valid(verts, more)]])[:short]
+        taken["uniform"] = np.concatenate([taken["uniform"], extra])
+    return np.concatenate([taken["uniform"], taken["gauss"], taken["bridge"]])
 
 
 def _connect(world, verts, nodes, tree_nodes, radius, rotation, query_idx, k_min, planner, max_edge, k_start):

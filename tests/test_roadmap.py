@@ -179,3 +179,29 @@ class TestCache:
             warnings.simplefilter("error")
             _, cached, _ = get_roadmap(spec, world, sc.planner, cache)
         assert cached
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_bridge_test_finds_a_door(seed, monkeypatch):
+    """A door 0.2 m wider than the robot in a wall across the floor: the bridge test puts nodes in it."""
+    import swarmplan_cli.roadmap as roadmap
+    from swarmplan_cli.search import lower_bounds
+    from swarmplan_cli.roadmap import edge_times
+
+    walls = [
+        {"name": "south", "shape": {"rectangle": {"width": 0.4, "height": 4.6}}, "pose": [5.0, 2.3, 0]},
+        {"name": "north", "shape": {"rectangle": {"width": 0.4, "height": 4.6}}, "pose": [5.0, 7.7, 0]},
+    ]  # the door: y in [4.6, 5.4], 0.8 m; the robot is 0.6 m across, plus 2 x 0.05 m dilation
+    sc = scenario(static_obstacles=walls, planner={"samples": 300, "min_edges": 6, "dilation": 0.05, "seed": seed})
+    spec, rm = build(sc)
+    in_door = (np.abs(rm.nodes[:, 0] - 5.0) < 0.2)
+    assert in_door.any()
+    world = static_world(sc)
+    qg = attach(rm, world, spec.verts, sc.planner, np.array([[1.0, 1.0, 0.0], [9.0, 9.0, 0.0]]))
+    s, g = map(int, qg.query_nodes)
+    times = edge_times(qg.nodes, qg.edges, 1.0, 90.0)
+    assert np.isfinite(lower_bounds(qg.indptr, qg.indices, times[qg.edge_of], g)[s])  # through the door
+    # without it, uniform and Gaussian samples rarely land in the 0.1 m band the robot's centre has
+    monkeypatch.setattr(roadmap, "BRIDGE_SHARE", 0.0)
+    _, plain = build(sc)
+    assert in_door.sum() > (np.abs(plain.nodes[:, 0] - 5.0) < 0.2).sum()
