@@ -5,8 +5,9 @@ measured in the same run.
    (per-pose shapely.affinity + intersects against a prepared union, in a Python loop).
 2. sipp: intervals + search on a paper-size case, and SIPP against a space-time A* on the same roadmap.
 3. fleet: N octagon robots crossing a 20 m x 20 m hall with racks and two circling carts.
+4. spread: N robots spread over a yard, each in its own cell: the per-robot cost should stay flat.
 
-Usage: python bench/run.py [--only roadmap,sipp,fleet] [--fleet-sizes 10,25,50,100]
+Usage: python bench/run.py [--only roadmap,sipp,fleet,spread] [--fleet-sizes 10,25,50,100]
 """
 
 from __future__ import annotations
@@ -254,6 +255,47 @@ robots:
     return parse_scenario(text, f"hall-{n}.yaml")
 
 
+def yard(n: int) -> Scenario:
+    """N octagon robots spread over a yard, one 4 m x 4 m cell each (10 across), each crossing its own cell.
+
+    No carts: a cart circling through the yard would cross some goals, which then cannot be parked on.
+    """
+    cols = 10
+    rows = max(10, int(math.ceil(n / cols)))  # the same 40 m x 40 m yard for every N up to 100
+    width, height = 4.0 * cols, 4.0 * rows
+    robots = []
+    for i in range(n):
+        r, c = divmod(i, cols)
+        x0, y0 = 4.0 * c, 4.0 * r
+        robots.append(f"  - {{name: r{i:03d}, shape: {{regular: {{sides: 8, radius: 0.2}}}}, start: [{x0 + 0.8}, {y0 + 0.8}, 0], "
+                      f"goal: [{x0 + 3.2}, {y0 + 3.2}, 0]}}")
+    text = f"""
+version: 1
+name: yard-{n}
+floor: {{width: {width}, height: {height}}}
+time: {{horizon: 60.0, step: 0.1}}
+planner: {{samples: {int(30 * width * height / 16)}, min_edges: 6, dilation: 0.05, seed: 1}}
+robots:
+{chr(10).join(robots)}
+"""
+    return parse_scenario(text, f"yard-{n}.yaml")
+
+
+def bench_spread(sizes):
+    print("\n== fleet, spread out: octagon robots each crossing its own 4 m x 4 m cell of a 40 m x 40 m yard, 3000 samples")
+    print(f"{'N':>4} {'total s':>8} {'s/robot':>8} {'solved':>7} {'first 10% s/robot':>18} {'last 10% s/robot':>17}")
+    for n in sizes:
+        sc = yard(n)
+        t = time.perf_counter()
+        fleet = plan_scenario(sc, None)
+        total = time.perf_counter() - t
+        per = [r.stats.get("attach_s", 0) + r.stats.get("intervals_s", 0) + r.stats.get("search_s", 0) for r in fleet.robots]
+        k = max(1, n // 10)
+        print(f"{n:4d} {total:8.2f} {total / n:8.3f} {sum(r.solved for r in fleet.robots):4d}/{n:<3d}"
+              f" {sum(per[:k]) / k:18.3f} {sum(per[-k:]) / k:17.3f}", flush=True)
+    print("planning robot k looks only at what comes near it: s/robot should not grow with N")
+
+
 def bench_fleet(sizes):
     print("\n== fleet: octagon robots crossing a 20 m x 20 m hall, racks, two circling carts, 2000 samples")
     print(f"{'N':>4} {'total s':>8} {'s/robot':>8} {'solved':>7} {'attempts':>8} {'makespan':>9} {'flowtime':>9}"
@@ -278,7 +320,7 @@ def bench_fleet(sizes):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--only", default="roadmap,sipp,fleet")
+    ap.add_argument("--only", default="roadmap,sipp,fleet,spread")
     ap.add_argument("--fleet-sizes", default="10,25,50,100")
     args = ap.parse_args()
     only = set(args.only.split(","))
@@ -288,6 +330,8 @@ def main():
         bench_sipp()
     if "fleet" in only:
         bench_fleet([int(x) for x in args.fleet_sizes.split(",")])
+    if "spread" in only:
+        bench_spread([int(x) for x in args.fleet_sizes.split(",")])
 
 
 if __name__ == "__main__":

@@ -454,8 +454,8 @@ class EdgeSafety:
         self.radius = circumradius(verts)
         self._cache: dict[tuple[int, bool], tuple] = {}
         self.computed = 0
-        a, b = nodes[edges[:, 0], :2], nodes[edges[:, 1], :2]
-        self.near = obstacles.near_segments(a, b, self.radius + self.margin)
+        # whether a moving body may come near each edge: learnt for the edges asked for (-1 unknown)
+        self.near = np.full(len(edges), -1, dtype=np.int8)
         self.fixed = len(nodes) > 0 and np.ptp(nodes[:, 2]) == 0.0  # one heading: obstacles in C-space are reused
         self._empty = (np.zeros(0), np.zeros(0))
 
@@ -469,9 +469,15 @@ class EdgeSafety:
         return self.unsafe_many([edge], [forward], [t_lo], [t_hi])[0]
 
     def _missing(self, edges, forwards, t_los, t_his, out=None):
+        near = self.near
+        unknown = [e for e in edges if near[e] < 0]
+        if unknown:
+            ij = self.edges[np.array(unknown)]
+            near[unknown] = self.obstacles.near_segments(
+                self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2], self.radius + self.margin)
         todo = []
         for k, (e, fwd, t_lo, t_hi) in enumerate(zip(edges, forwards, t_los, t_his)):
-            if not self.near[e]:
+            if not near[e]:
                 continue
             hit = self._cache.get((e, fwd))
             if hit is not None and hit[0] <= t_lo and t_hi <= hit[1]:
