@@ -70,7 +70,8 @@ def edge_times(nodes, edges, speed: float, turn_rate: float) -> np.ndarray:
 
 def roadmap_key(payload: dict) -> str:
     """Hash of everything a roadmap depends on (a JSON-able mapping)."""
-    blob = json.dumps({"format": CACHE_FORMAT, **payload}, sort_keys=True, separators=(",", ":"))
+    sampling = {"gauss": GAUSS_SHARE, "bridge": BRIDGE_SHARE, "bridge_rounds": BRIDGE_ROUNDS}
+    blob = json.dumps({"format": CACHE_FORMAT, "sampling": sampling, **payload}, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
