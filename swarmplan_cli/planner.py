@@ -180,8 +180,11 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     park_lists = (park_ivs.lo.tolist(), park_ivs.hi.tolist())
     starts = [layer.offset for layer in layers] + [park]
 
+    lazy_s = [0.0]  # time spent on node intervals during the search, reported as intervals
+
     def intervals(nodes):
         """Safe intervals of graph nodes, each from its layer's footprint (computed on demand)."""
+        t = time.perf_counter()
         out = [None] * len(nodes)
         groups: dict[int, list] = {}
         for k, v in enumerate(nodes):
@@ -190,6 +193,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
             res = [park_lists] * len(ks) if li == len(layers) else layers[li].ivs([nodes[k] - layers[li].offset for k in ks])
             for k, r in zip(ks, res):
                 out[k] = r
+        lazy_s[0] += time.perf_counter() - t
         return out
 
     def by_layer(edges):
@@ -245,8 +249,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     t_end = time.perf_counter()
     stats = {
         "attach_s": t_graph - t_start,
-        "intervals_s": t_iv - t_graph,
-        "search_s": t_end - t_iv,  # includes lazily computed edge checks
+        "intervals_s": t_iv - t_graph + lazy_s[0],  # node intervals, computed as the search reaches nodes
+        "search_s": t_end - t_iv - lazy_s[0],  # includes lazily computed edge checks
         "expansions": result.expansions,
         "edges_checked": sum(layer.safety.computed for layer in layers),
         "start_degree": degrees[0][0],
