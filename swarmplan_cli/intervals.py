@@ -55,12 +55,18 @@ MAX_CACHED_HEADINGS = 16
 class _PlaneCache:
     """C-obstacle half-planes of piece parts against one robot part at one heading, filled on first use."""
 
-    def __init__(self, n_elems: int, robot, corners: bool):
+    def __init__(self, n_elems: int, robot, corners: bool, width: int):
         self.robot = robot  # chains of the reflected robot parts
         self.corners = corners
+        self.width = width  # chain width of the pieces it was made for
         self.slot = np.full(n_elems, -1, dtype=np.int64)
         self.planes = None  # (nx, ny, support), rows by slot
         self.used = 0
+
+    def grow(self, n_elems: int) -> None:
+        """Make room for pieces appended to the set (their ids follow the old ones)."""
+        if n_elems > len(self.slot):
+            self.slot = np.concatenate([self.slot, np.full(n_elems - len(self.slot), -1, dtype=np.int64)])
 
     def lookup(self, elem: np.ndarray, compute):
         need = np.unique(elem[self.slot[elem] < 0])
@@ -121,8 +127,7 @@ class ObstacleSet:
         owner = np.full(n, len(self.names))
         self._parts.append((t0, t1, pad, owner, pose[:, :2], reach, np.full(n, k), start, edges, angles))
         self.names.append(body.name)
-        self._built = None
-        self._planes = {}
+        self._built = None  # the half-plane caches stay: pieces are only appended
 
     def copy(self) -> "ObstacleSet":
         """A new set with the same bodies (pieces are shared, not recomputed)."""
@@ -239,13 +244,16 @@ class ObstacleSet:
         p_start, p_edges, p_ang = self._arrays()[7:10]
         key = (np.ascontiguousarray(verts, dtype=float).tobytes(), heading)
         cache = self._planes.get(key)
+        if cache is not None and cache.width != p_edges.shape[1]:
+            cache = None  # a body with more vertices widened every chain: start again
         if cache is None:
-            if len(self._planes) >= MAX_CACHED_HEADINGS:
+            if len(self._planes) >= MAX_CACHED_HEADINGS and key not in self._planes:
                 self._planes.pop(next(iter(self._planes)))
             parts = convex_parts(verts)
             rob = chains(-np.stack([place(part, np.array([0.0, 0.0, heading]))[0] for part in parts]))
-            cache = self._planes[key] = _PlaneCache(len(p_start) * len(parts), rob, not gentle(parts))
+            cache = self._planes[key] = _PlaneCache(len(p_start) * len(parts), rob, not gentle(parts), p_edges.shape[1])
         nr = len(cache.robot[0])
+        cache.grow(len(p_start) * nr)  # bodies added since: their parts are not known yet
         r_start, r_edges, r_ang = cache.robot
 
         def compute(ids):
