@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from .geometry import shape_vertices
+from .geometry import circumradius, shape_vertices
 from .intervals import Body, ObstacleSet
 from .motion import Motion, PathMotion, from_spec, stationary
 from .planner import Leg, RobotPlan, plan_robot
@@ -82,6 +82,15 @@ def footprint_schedule(robot, plan: RobotPlan) -> list:
         if sh != merged[-1][1]:
             merged.append((t, sh))
     return merged
+
+
+def parking_disc(robot) -> tuple[float, float, float]:
+    """``(x, y, radius)``: a disc around where the robot parks for good (its last goal, last footprint)."""
+    goal, shape = robot.goal, robot.shape
+    for leg in robot.legs or []:
+        goal = leg.goal
+        shape = leg.shape if leg.shape is not None else shape
+    return float(goal[0]), float(goal[1]), circumradius(shape_vertices(shape))
 
 
 def mission(robot, roadmap_of) -> list[Leg]:
@@ -189,7 +198,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             if plan is None:
                 robot = robots[i]
                 say(f"planning {robot.name} ({pos + 1}/{len(order)}, attempt {attempts})")
-                plan = plan_robot(robot, mission(robot, roadmap_for(robot)), world, obstacles, scenario)
+                later = [parking_disc(robots[j]) for j in order[pos + 1:]]
+                plan = plan_robot(robot, mission(robot, roadmap_for(robot)), world, obstacles, scenario, later)
                 plan.footprints = footprint_schedule(robot, plan) if plan.solved else [(0.0, robot.shape)]
                 memo[prefix] = plan
             plans.append(plan)

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .collision import StaticWorld, angle_delta
+from .geometry import circumradius
 from .intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, merge_intervals, node_intervals
 from .lattice import attach_lattice
 from .maps import lattice_frame
@@ -114,10 +115,14 @@ def _unsafe_to_hold(safe_lists, dwell: float):
     return mlo, mhi
 
 
-def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario) -> RobotPlan:
+def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario,
+               later_goals=()) -> RobotPlan:
     """Plan one robot's mission against the static world and every body in ``obstacles``.
 
-    Never raises for an unsolvable query: the result says why.
+    ``later_goals`` are ``(x, y, radius)`` discs around where robots planned
+    after this one will park: among equally fast paths, one that touches
+    fewest of them is taken. Never raises for an unsolvable query: the
+    result says why.
     """
     t_start = time.perf_counter()
     planner = scenario.planner
@@ -227,6 +232,16 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
                 out[k] = r
         return out
 
+    crossings = None
+    if len(later_goals):
+        goals = np.asarray(later_goals, dtype=float)
+        xy = np.concatenate([layer.nodes[:, :2] for layer in layers] + [park_pose[:, :2]])
+        reach = np.concatenate([np.full(len(layer.nodes), circumradius(leg.verts)) for layer, leg in zip(layers, legs)]
+                               + [np.array([circumradius(park_verts)])])
+        crossings = np.zeros(len(xy), dtype=np.int64)
+        for gx, gy, gr in goals:  # a handful of goals against every node
+            crossings += np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) < reach + gr + margin
+
     # consistent heuristic: the static shortest time to the end of the mission over the whole graph
     heuristic = lower_bounds(indptr, indices, times_all[edge_of], park)
     edge_tail = edges_all[:, 0]
@@ -241,6 +256,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         problem = SearchProblem(
             indptr, indices, edge_of, times_all, edge_tail, None, None, None,
             unsafe_departures, heuristic, s_node, park, release=robot.release, horizon=cap, intervals=intervals,
+            crossings=crossings,
         )
         result = sipp(problem)
         if result.solved or not result.pruned or cap >= horizon:

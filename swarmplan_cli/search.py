@@ -23,7 +23,9 @@ __all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure", "lower
 INF = float("inf")
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
 ALL_AT_ONCE = 3000  # nodes: a graph up to this size has all its node intervals computed in one batch
-PREFETCH = 63  # open-list entries (its first six heap levels) whose edges come along when some must be computed
+PREFETCH = 63
+TIE = 1e-9  # s: arrivals this close count as equal; the one crossing fewer later robots' goals wins
+TIE_DIGITS = 9  # open-list entries (its first six heap levels) whose edges come along when some must be computed
 
 
 def lower_bounds(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, goal: int) -> np.ndarray:
@@ -110,6 +112,9 @@ class SearchProblem:
     release: float = 0.0
     horizon: float = INF
     start_time: float = 0.0
+    crossings: np.ndarray | None = None
+    """Per node, how many goals of robots planned later it touches; among paths of equal time the
+    search takes one that touches fewest (their optimality is unchanged)."""
     intervals: Callable | None = None
     """``nodes -> [(lo list, hi list), ...]``: safe intervals of some nodes, asked for lazily in
     batches (instead of the CSR arrays) as the search reaches them."""
@@ -202,7 +207,11 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     parent: dict[int, tuple[int, float]] = {s_iv: (-1, t0)}
     closed = set()
     depart_floor = max(p.release, t0)
-    heap = [(t0 + h[p.start], t0, s_iv, p.start)]
+    # heap entries: (f, crossings, g, state, node); f is rounded so that paths of equal time (up to
+    # rounding) are told apart by how many nodes they pass that robots planned later need
+    cross = p.crossings.tolist() if p.crossings is not None else None
+    pen = {s_iv: 0}
+    heap = [(round(t0 + h[p.start], TIE_DIGITS), 0, t0, s_iv, p.start)]
     expansions = generated = 0
     horizon = p.horizon
     pruned = False
@@ -212,8 +221,8 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     def ahead():
         """Requests for the states near the top of the open list not asked for yet."""
         ask_e, ask_f, ask_lo, ask_hi = [], [], [], []
-        for _, gw, sw, w in heap[:PREFETCH]:
-            if sw in closed or gw > g.get(sw, INF) or sw == goal_last or (sw, gw) in asked:
+        for _, _, gw, sw, w in heap[:PREFETCH]:
+            if sw in closed or gw != g[sw] or sw == goal_last or (sw, gw) in asked:
                 continue
             asked.add((sw, gw))
             w_leave, w_moves, _, w_near, w_fwd, _ = moves_of(w, gw, sw)
@@ -260,9 +269,9 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             yield sj, max(leave, lo_v - tau), min(hi_u, hi_v - tau)
 
     while heap:
-        f, gu, si, u = heapq.heappop(heap)
-        if si in closed or gu > g.get(si, INF):
-            continue
+        f, c, gu, si, u = heapq.heappop(heap)
+        if si in closed or gu != g[si] or c != pen[si]:
+            continue  # superseded by a better entry
         closed.add(si)
         expansions += 1
         if si == goal_last:
@@ -309,11 +318,14 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                 continue
             if sj in closed or h[v] == INF:
                 continue
-            if arrive < g.get(sj, INF):
+            old = g.get(sj, INF)
+            c = pen[si] + (cross[v] if cross is not None else 0)
+            if arrive < old - TIE or (arrive <= old + TIE and c < pen[sj]):
                 g[sj] = arrive
+                pen[sj] = c
                 parent[sj] = (si, t)
                 generated += 1
-                heapq.heappush(heap, (arrive + h[v], arrive, sj, v))
+                heapq.heappush(heap, (round(arrive + h[v], TIE_DIGITS), c, arrive, sj, v))
     return SearchResult(False, None, reason="no collision-free path on the roadmap before the horizon",
                         expansions=expansions, generated=generated, pruned=pruned)
 

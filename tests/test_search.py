@@ -249,3 +249,25 @@ def test_lazy_intervals_in_batches_give_the_same_plan(seed):
     assert (lazy.solved, lazy.arrival, lazy.steps) == (eager.solved, eager.arrival, eager.steps)
     flat = [v for batch in asked for v in batch]
     assert len(flat) == len(set(flat))  # no node is asked for twice
+
+
+@pytest.mark.parametrize("blocked", [1, 2])
+def test_equal_time_paths_avoid_later_robots_goals(blocked):
+    """A diamond with two equally fast ways: the one not touching a later robot's goal is taken, no slower."""
+    edges = np.array([[0, 1], [0, 2], [1, 3], [2, 3]])
+    times = np.array([1.0, 1.0, 1.0, 1.0])
+    src = np.concatenate([edges[:, 0], edges[:, 1]])
+    dst = np.concatenate([edges[:, 1], edges[:, 0]])
+    eid = np.concatenate([np.arange(4)] * 2)
+    order = np.lexsort((dst, src))
+    indptr = np.searchsorted(src[order], np.arange(5))
+    ptr, lo, hi = np.arange(5), np.zeros(4), np.full(4, INF)
+    heur = np.array([2.0, 1.0, 1.0, 0.0])
+    crossings = np.zeros(4, dtype=int)
+    crossings[blocked] = 1
+    problem = SearchProblem(indptr, dst[order], eid[order], times, edges[:, 0], ptr, lo, hi,
+                            lambda es, fs, a=0.0, bs=None, ahead=None: [(np.zeros(0), np.zeros(0))] * len(es),
+                            heur, 0, 3, crossings=crossings)
+    result = sipp(problem)
+    assert result.arrival == pytest.approx(2.0)
+    assert [s[0] for s in result.steps] == [0, 3 - blocked, 3]
