@@ -100,7 +100,8 @@ def chains(placed: np.ndarray):
     Returns
     -------
     start : numpy.ndarray
-        ``(K, 2)`` the vertex the chain starts from (the tail of its edge of least angle).
+        ``(K, 2)`` the vertex the sorted chain starts from: ``start + cumsum`` of the
+        edges walks the polygon.
     edges : numpy.ndarray
         ``(K, V, 2)`` edge vectors in order of direction angle.
     angles : numpy.ndarray
@@ -109,13 +110,14 @@ def chains(placed: np.ndarray):
     e = np.roll(placed, -1, axis=1) - placed
     real = (e[..., 0] != 0.0) | (e[..., 1] != 0.0)
     ang = np.where(real, np.mod(np.arctan2(e[..., 1], e[..., 0]), TWO_PI), 0.0)
-    # the chain starts where the edge of least angle leaves: taking it from the sorted angles
-    # themselves keeps the order consistent however rounding settles near-horizontal edges
-    k = np.argmin(np.where(real, ang, np.inf), axis=1)
-    start = placed[np.arange(len(placed)), k]
     order = np.argsort(ang, axis=1)
     ang = np.take_along_axis(ang, order, axis=1)
     e = np.take_along_axis(e, order[..., None], axis=1)
+    # Where the sorted chain starts: placed so that it has the polygon's lowest x and lowest y.
+    # Those do not depend on how ties between (nearly) parallel edges were ordered, where the
+    # tail of the least-angle edge would.
+    offsets = np.cumsum(e, axis=1) - e
+    start = placed.min(axis=1) - offsets.min(axis=1)
     return start, e, ang
 
 

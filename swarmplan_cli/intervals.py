@@ -421,16 +421,22 @@ class LazyNodeIntervals:
     """Safe intervals of a footprint at some of ``poses``, computed when asked for (a batch at a time).
 
     Calling it with node indices returns ``(lo list, hi list)`` per node, as
-    :func:`node_intervals` would give them.
+    :func:`node_intervals` would give them; a node is computed once.
     """
 
     def __init__(self, obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray, margin: float):
         self.obstacles, self.verts, self.poses, self.margin = obstacles, verts, np.asarray(poses, float), margin
+        self._known: dict[int, tuple] = {}  # node -> (lo list, hi list), kept for later searches
 
     def __call__(self, nodes) -> list:
-        ivs = node_intervals(self.obstacles, self.verts, self.poses[np.asarray(nodes, dtype=np.int64)], self.margin)
-        lo, hi, ptr = ivs.lo.tolist(), ivs.hi.tolist(), ivs.ptr.tolist()
-        return [(lo[ptr[k]:ptr[k + 1]], hi[ptr[k]:ptr[k + 1]]) for k in range(len(nodes))]
+        known = self._known
+        new = [v for v in dict.fromkeys(int(v) for v in nodes) if v not in known]
+        if new:
+            ivs = node_intervals(self.obstacles, self.verts, self.poses[np.asarray(new, dtype=np.int64)], self.margin)
+            lo, hi, ptr = ivs.lo.tolist(), ivs.hi.tolist(), ivs.ptr.tolist()
+            for k, v in enumerate(new):
+                known[v] = (lo[ptr[k]:ptr[k + 1]], hi[ptr[k]:ptr[k + 1]])
+        return [known[int(v)] for v in nodes]
 
 
 class EdgeSafety:

@@ -113,3 +113,26 @@ def test_gentle_footprints_skip_corner_cuts_and_stay_conservative():
         if got.any():
             worst = max(worst, float(dist[got].max()) - d)
     assert worst <= d * (1 / np.cos(np.radians(22.5)) - 1) + 1e-3
+
+
+@pytest.mark.parametrize("first", range(5))
+def test_collinear_vertices_in_any_position_and_heading(first):
+    """A square listed with a vertex in the middle of an edge (and that vertex first or anywhere):
+    equal-direction edges may sort either way, the sum must still land in the right place."""
+    box = np.array([[0, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]], dtype=float)
+    box = np.roll(box, -first, axis=0)
+    dented = box.copy()
+    dented[np.argmin(np.abs(box[:, 0]) + np.abs(box[:, 1] + 1))] += [0.0, 1e-13]  # nearly reflex
+    rng = np.random.default_rng(first)
+    small = regular(4, 0.07, np.pi / 4)
+    for shape in (box, dented):
+        for heading in [0.0, 90.0, 180.0, *rng.uniform(-180, 180, 40)]:
+            obstacle = place(shape, np.array([5.0, 5.0, heading]))[0]
+            for a in ([4.1, 5.0], [5.0, 5.0], [5.9, 5.0], [5.0, 4.1]):
+                a = np.asarray(a)
+                inside_now = shapely.Polygon(obstacle).buffer(-0.08).contains(shapely.Point(a))
+                got = clip_pair(small, obstacle, a, np.zeros(2), 0.0)
+                assert got or not inside_now, (heading, a)
+            s, dist = dense_range(small, obstacle, np.array([2.0, 5.0]), np.array([6.0, 0.3]), 0.05)
+            ranges = clip_pair(small, obstacle, np.array([2.0, 5.0]), np.array([6.0, 0.3]), 0.05)
+            assert not np.any((dist <= 0.05) & ~inside(ranges, s)), heading
