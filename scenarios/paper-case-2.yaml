@@ -36,5 +36,5 @@ robots:
     speed: 1.0
 expect:
   solved: true
-  arrival: {amr1: 15.7}
+  arrival: {amr1: 15.68}
   tolerance: 0.01

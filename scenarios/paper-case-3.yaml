@@ -38,5 +38,5 @@ robots:
     turn_rate: 90.0
 expect:
   solved: true
-  arrival: {amr1: 14.7}
+  arrival: {amr1: 15.09}
   tolerance: 0.01

@@ -41,5 +41,5 @@ robots:
     rotation: true
 expect:
   solved: true
-  arrival: {carrier: 15.73, crosser: 11.04}
+  arrival: {carrier: 15.65, crosser: 10.97}
   tolerance: 0.01

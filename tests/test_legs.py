@@ -44,7 +44,10 @@ def test_pickup_and_deliver(tmp_path):
     at_door = np.abs(x - 5.0) < 0.2
     assert at_door.any()
     off = np.abs((th[at_door] + 90.0) % 180.0 - 90.0)
-    assert off.max() < 25.0  # never sideways: at 90 degrees it is 1.6 m wide
+    # it picks the part up at heading 90 (sideways to the door, 1.6 m wide there) and turns to pass:
+    # within 0.2 m of the wall's centre line no pose beyond 37 degrees fits the 0.9 m dilated door
+    assert off.max() <= 37.5
+    assert abs(th[0] % 180.0 - 90.0) < 1.0
 
 
 def test_loaded_robot_takes_the_long_way(tmp_path):
