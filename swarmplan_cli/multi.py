@@ -205,8 +205,17 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             plans.append(plan)
             if not plan.solved and failed_pos is None:
                 failed_pos = pos
+                # another order will be tried: planning the rest of this one would be thrown away
+                nxt = _next_order(order, pos, robots) if attempts <= scenario.planner.reorder_attempts else None
+                if nxt is not None and tuple(nxt) not in tried:
+                    break
             for body in robot_bodies(robots[i], plan):
                 obstacles.add(body)
+        else:
+            nxt = None
+        if nxt is not None and tuple(nxt) not in tried:
+            order = nxt  # this attempt stopped at its first failure; it is not a candidate result
+            continue
         score = sum(p.solved for p in plans)
         if best is None or score > best[0]:
             best = (score, plans, list(order), attempts)
