@@ -36,5 +36,5 @@ robots:
     speed: 1.0
 expect:
   solved: true
-  arrival: {amr1: 13.75}
+  arrival: {amr1: 13.6}
   tolerance: 0.01

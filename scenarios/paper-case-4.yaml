@@ -46,5 +46,5 @@ robots:
     speed: 1.0
 expect:
   solved: true
-  arrival: {amr1: 12.68, amr2: 15.41}
+  arrival: {amr1: 12.83, amr2: 13.89}
   tolerance: 0.01

@@ -41,5 +41,5 @@ robots:
     rotation: true
 expect:
   solved: true
-  arrival: {carrier: 15.65, crosser: 10.97}
+  arrival: {carrier: 15.74, crosser: 11.08}
   tolerance: 0.01

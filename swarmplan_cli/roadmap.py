@@ -29,9 +29,9 @@ from .geometry import circumradius
 
 __all__ = ["Roadmap", "QueryGraph", "build_roadmap", "roadmap_key", "RoadmapCache", "CACHE_FORMAT"]
 
-CACHE_FORMAT = "swarmplan-roadmap/3"  # 2: bridge-test samples; 3: they start from blocked draws
-GAUSS_SHARE = 0.2
-BRIDGE_SHARE = 0.1
+CACHE_FORMAT = "swarmplan-roadmap/3"  # 2: bridge-test samples; 3: 15 % of them
+GAUSS_SHARE = 0.15
+BRIDGE_SHARE = 0.15
 BRIDGE_ROUNDS = 12
 QUERY_NEIGHBOURS = 4  # query poses try this many times min_edges candidates
 _MAX_ROUNDS = 6
@@ -118,13 +118,11 @@ def _sample(world: StaticWorld, verts, rng, count: int, rotation: bool, heading:
         if all(have[k] >= want[k] for k in want if k != "bridge") and (have["bridge"] >= want["bridge"] or rnd >= BRIDGE_ROUNDS):
             break
         batch = max(2 * count, 256)
-        blocked_draws = []  # blocked poses drawn this round: the bridge test starts from them
         if have["uniform"] < want["uniform"]:
             p = uniform(batch)
-            ok = world.poses_valid(verts, p)
-            found["uniform"].append(p[ok])
-            have["uniform"] += int(ok.sum())
-            blocked_draws.append(p[~ok])
+            p = p[world.poses_valid(verts, p)]
+            found["uniform"].append(p)
+            have["uniform"] += len(p)
         if have["gauss"] < want["gauss"]:
             p1 = uniform(batch)
             p2 = partner(p1, radius)
@@ -132,14 +130,11 @@ def _sample(world: StaticWorld, verts, rng, count: int, rotation: bool, heading:
             p = np.concatenate([p1[v1 & ~v2], p2[v2 & ~v1]])
             found["gauss"].append(p)
             have["gauss"] += len(p)
-            blocked_draws.append(p1[~v1])
         if have["bridge"] < want["bridge"] and rnd < BRIDGE_ROUNDS:
             # bridge test (Hsu et al., 2003): two blocked poses whose midpoint is free lie across a
             # narrow passage; the midpoint is kept
-            p1 = np.concatenate(blocked_draws) if blocked_draws else np.zeros((0, 3))
-            if len(p1) == 0:
-                p1 = uniform(batch)
-                p1 = p1[~world.poses_valid(verts, p1)]
+            p1 = uniform(batch)
+            p1 = p1[~world.poses_valid(verts, p1)]
             p2 = partner(p1, 2.0 * radius)
             blocked = ~world.poses_valid(verts, p2)
             mid = p1[blocked].copy()
