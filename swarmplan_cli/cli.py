@@ -24,6 +24,11 @@ _state = {"debug": False}
 
 
 def _fail(message: str, code: int = 2) -> None:
+    if _state["debug"] and sys.exc_info()[0] is not None:
+        # the traceback, then the same one-line message and exit code as without --debug
+        import traceback
+
+        traceback.print_exc()
     typer.echo(f"error: {message}", err=True)
     raise typer.Exit(code)
 
@@ -32,8 +37,6 @@ def _load(path: Path):
     try:
         return load_scenario(path)
     except ScenarioError as exc:
-        if _state["debug"]:
-            raise
         _fail(str(exc))
 
 
@@ -222,8 +225,6 @@ def _load_plan(path: Path, sc):
         plan = load_plan(path)
         check_plan_format(plan, sc)
     except PlanFormatError as exc:
-        if _state["debug"]:
-            raise
         msg = str(exc)
         _fail(msg if msg.startswith(str(path)) else f"{path}: {msg}")
     return plan
@@ -251,10 +252,10 @@ def validate(
 
     made_for = (doc.get("scenario") or {}).get("sha256") if isinstance(doc.get("scenario"), dict) else None
     if made_for and made_for != hashlib.sha256(scenario.read_bytes()).hexdigest():
-        typer.echo(f"note: {plan} was made for another version of {scenario} (sha256 differs)")
+        typer.echo(f"info: {plan} was made for another version of {scenario} (sha256 differs)")
     for r in doc.get("robots", []):
         if isinstance(r, dict) and r.get("solved") is False:
-            typer.echo(f"note: {r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
+            typer.echo(f"info: {r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
     typer.echo(format_report(report))
     raise typer.Exit(0 if report.ok else 1)
 

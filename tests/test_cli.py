@@ -178,3 +178,23 @@ def test_stale_pictures_are_removed_and_at_is_checked(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["plan.json"]
     res = runner.invoke(app, ["render", str(SCENARIOS / "paper-case-1.yaml"), str(out / "plan.json"), "--at", "99"])
     assert res.exit_code == 2 and "--at" in res.output
+
+
+def test_debug_shows_the_traceback_and_keeps_exit_code_2(tmp_path):
+    data = dict(BASE)
+    data["static_obstacle"] = []  # a typo: not a key of the format
+    path = write(tmp_path, data)
+    plain = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "o")])
+    debug = runner.invoke(app, ["--debug", "run", str(path), "--out", str(tmp_path / "o")])
+    assert plain.exit_code == debug.exit_code == 2
+    assert "Traceback" in debug.output and "Traceback" not in plain.output
+    assert "static_obstacle" in plain.output and not (tmp_path / "o").exists()
+
+
+def test_validate_lists_unplanned_robots_as_info_not_as_uncounted_notes(tmp_path):
+    sc = SCENARIOS / "paper-case-3-no-rotation.yaml"
+    res, plan = run_plan(tmp_path, sc)
+    assert res.exit_code == 1 and plan is not None
+    v = invoke("validate", sc, tmp_path / "out" / "plan.json")
+    assert "info: amr1 is not planned" in v.output
+    assert not any(line.startswith("note:") for line in v.output.splitlines()) and "0 notes" in v.output
