@@ -217,8 +217,7 @@ class ObstacleSet:
             heads, which = np.unique(hq, return_inverse=True)
         # one row per (query, piece, piece part, robot part)
         if nr == 1 and self._convex:
-            row, elem, rpart = None, first[p], which
-            qq = q
+            elem, rpart, qq = first[p], which, q
         else:
             per = n_parts[p] * nr
             row = np.repeat(np.arange(len(q)), per)
@@ -230,8 +229,7 @@ class ObstacleSet:
         if cache and len(heads) == 1:
             planes = self._cached_halfplanes(verts, float(heads[0]), elem, rpart)
         else:
-            rob = np.stack([place(part, np.column_stack([np.zeros((len(heads), 2)), heads])) for part in parts], axis=1)
-            r_start, r_edges, r_ang = chains(-rob.reshape(len(heads) * nr, -1, 2))
+            r_start, r_edges, r_ang = _robot_chains(parts, heads)
             planes = halfplanes(p_start[elem], p_edges[elem], p_ang[elem], r_start[rpart], r_edges[rpart], r_ang[rpart],
                                 corners=not gentle(parts))
         still = not np.any(a != b)
@@ -250,7 +248,7 @@ class ObstacleSet:
             if len(self._planes) >= MAX_CACHED_HEADINGS and key not in self._planes:
                 self._planes.pop(next(iter(self._planes)))
             parts = convex_parts(verts)
-            rob = chains(-np.stack([place(part, np.array([0.0, 0.0, heading]))[0] for part in parts]))
+            rob = _robot_chains(parts, np.array([heading]))
             cache = self._planes[key] = _PlaneCache(len(p_start) * len(parts), rob, not gentle(parts), p_edges.shape[1])
         nr = len(cache.robot[0])
         cache.grow(len(p_start) * nr)  # bodies added since: their parts are not known yet
@@ -313,6 +311,13 @@ def _chunk_boxes(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
     x1 = np.maximum.reduceat(centre[:, 0] + reach, cut)
     y1 = np.maximum.reduceat(centre[:, 1] + reach, cut)
     return np.column_stack([x0, y0]), np.column_stack([x1, y1])
+
+
+def _robot_chains(parts: np.ndarray, heads: np.ndarray):
+    """Chains of the reflected robot parts at each heading; row ``h * len(parts) + i`` is part i at heads[h]."""
+    poses = np.column_stack([np.zeros((len(heads), 2)), heads])
+    rob = np.stack([place(part, poses) for part in parts], axis=1)
+    return chains(-rob.reshape(len(heads) * len(parts), -1, 2))
 
 
 def _segment_gap(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:

@@ -17,7 +17,6 @@ dwell.
 from __future__ import annotations
 
 import time
-from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -183,7 +182,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     indices, edge_of = dst[order], eid[order]
 
     park_lists = (park_ivs.lo.tolist(), park_ivs.hi.tolist())
-    starts = [layer.offset for layer in layers] + [park]
+    layer_of = (np.searchsorted([layer.offset for layer in layers] + [park], np.arange(n_total), side="right") - 1).tolist()
 
     lazy_s = [0.0]  # time spent on node intervals during the search, reported as intervals
 
@@ -193,7 +192,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         out = [None] * len(nodes)
         groups: dict[int, list] = {}
         for k, v in enumerate(nodes):
-            groups.setdefault(bisect_right(starts, v) - 1, []).append(k)
+            groups.setdefault(layer_of[v], []).append(k)
         for li, ks in groups.items():
             res = [park_lists] * len(ks) if li == len(layers) else layers[li].ivs([nodes[k] - layers[li].offset for k in ks])
             for k, r in zip(ks, res):
@@ -291,10 +290,9 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     rows = trajectory_rows(poses, steps)
     arr = np.asarray(rows)
     length = float(np.sum(np.hypot(np.diff(arr[:, 1]), np.diff(arr[:, 2])))) if len(arr) > 1 else 0.0
-    layer_of = np.searchsorted([layer.offset for layer in layers] + [park], np.arange(n_total), side="right") - 1
     stops, switches, moving, path_nodes = [], [], 0.0, []
     for (u, a_u, d_u), (v, a_v, _) in zip(steps[:-1], steps[1:]):
-        lu, lv = int(layer_of[u]), int(layer_of[v])
+        lu, lv = layer_of[u], layer_of[v]
         if lu != lv:  # a dwell move from stop lu
             stops.append({"goal": [float(x) for x in legs[lu].goal], "arrival_time": float(d_u), "depart_time": None})
             switches.append((float(a_v), lu))

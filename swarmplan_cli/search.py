@@ -23,9 +23,9 @@ __all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure", "lower
 INF = float("inf")
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
 ALL_AT_ONCE = 3000  # nodes: a graph up to this size has all its node intervals computed in one batch
-PREFETCH = 63
+PREFETCH = 63  # open-list entries (its first six heap levels) whose edges come along when some must be computed
 TIE = 1e-9  # s: arrivals this close count as equal; the one crossing fewer later robots' goals wins
-TIE_DIGITS = 9  # open-list entries (its first six heap levels) whose edges come along when some must be computed
+TIE_DIGITS = 9  # f is rounded to this many decimals in the open list, so such ties meet
 
 
 def lower_bounds(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, goal: int) -> np.ndarray:
@@ -163,20 +163,19 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         ranked = np.argsort(tube, kind="stable")
         ranked = ranked[np.isfinite(tube[ranked])].tolist()
         tube = tube.tolist()
-    fetch = {"bound": -INF, "next": 0}
+    bound, next_ranked = -INF, 0  # nodes fetched so far: the ranked ones with tube <= bound
 
     def learn(nodes):
         """Fetch the safe intervals of the nodes not known yet, in one batch."""
+        nonlocal bound, next_ranked
         new = [v for v in dict.fromkeys(nodes) if v not in first_state]
         if new and p.intervals is not None:
-            need = max(tube[v] for v in new)
-            bound = max(need, fetch["bound"] + max(1.0, 0.25 * abs(fetch["bound"])) if fetch["bound"] > -INF else need)
-            k = fetch["next"]
-            while k < len(ranked) and tube[ranked[k]] <= bound:
-                if ranked[k] not in first_state:
-                    new.append(ranked[k])
-                k += 1
-            fetch["bound"], fetch["next"] = bound, k
+            grown = bound + max(1.0, 0.25 * abs(bound)) if bound > -INF else -INF
+            bound = max(max(tube[v] for v in new), grown)
+            while next_ranked < len(ranked) and tube[ranked[next_ranked]] <= bound:
+                if ranked[next_ranked] not in first_state:
+                    new.append(ranked[next_ranked])
+                next_ranked += 1
             new = list(dict.fromkeys(new))
         if new:
             for v, (lo, hi) in zip(new, intervals_of(new)):
