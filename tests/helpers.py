@@ -37,3 +37,32 @@ def write(tmp_path, data: dict, name: str = "s.yaml"):
     path = tmp_path / name
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
+
+
+def plan_entry(name, rows, *, solved=True, **extra) -> dict:
+    """One robot of a hand-made plan.json: trajectory ``rows`` of ``[t, x, y, theta]``."""
+    out = {
+        "name": name,
+        "solved": solved,
+        "arrival_time": rows[-1][0] if solved else None,
+        "path_length": 0.0,
+        "wait_time": 0.0,
+        "trajectory": [list(map(float, r)) for r in rows],
+        "reason": None if solved else "no collision-free path on the roadmap before the horizon",
+    }
+    out.update(extra)
+    return out
+
+
+def plan_of(*entries) -> dict:
+    """A hand-made plan.json document holding ``entries`` (see :func:`plan_entry`)."""
+    solved = all(e["solved"] for e in entries)
+    arrivals = [e["arrival_time"] for e in entries]
+    return {
+        "format": "swarmplan-plan/1",
+        "scenario": {"name": "validate-test", "file": "x.yaml", "sha256": "0"},
+        "solved": solved,
+        "makespan": max(arrivals) if solved else None,
+        "sum_of_arrival_times": sum(arrivals) if solved else None,
+        "robots": list(entries),
+    }

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from helpers import plan_entry, plan_of
 from swarmplan_cli import render as R
 from swarmplan_cli.render import animation_frame_count, render_run, robot_colors, snapshot_figure, snapshot_times
 from swarmplan_cli.scenario import Scenario
@@ -40,31 +41,8 @@ def scenario(robots=None, **over) -> Scenario:
     return Scenario.model_validate(data)
 
 
-def entry(name, rows, *, solved=True, **extra) -> dict:
-    out = {
-        "name": name,
-        "solved": solved,
-        "arrival_time": rows[-1][0] if solved else None,
-        "trajectory": [list(map(float, r)) for r in rows],
-        "reason": None if solved else "no collision-free path on the roadmap before the horizon",
-    }
-    out.update(extra)
-    return out
-
-
-def plan_of(*robots) -> dict:
-    solved = all(r["solved"] for r in robots)
-    arrivals = [r["arrival_time"] for r in robots]
-    return {
-        "format": "swarmplan-plan/1",
-        "solved": solved,
-        "makespan": max(arrivals) if solved else None,
-        "robots": list(robots),
-    }
-
-
 #: amr1 drives from (2, 2) to (8, 2) in 6 s: at t = 3 it is at (5, 2).
-ONE = plan_of(entry("amr1", [[0, 2, 2, 0], [6, 8, 2, 0]]))
+ONE = plan_of(plan_entry("amr1", [[0, 2, 2, 0], [6, 8, 2, 0]]))
 
 
 def fill_rgb(color) -> np.ndarray:
@@ -163,7 +141,7 @@ def test_default_frame_count(tmp_path):
     assert animation_frame_count(1000.0) == R.MAX_FRAMES
     assert animation_frame_count(1000.0, frames=12) == 12
     sc = scenario()
-    short = plan_of(entry("amr1", [[0, 2, 2, 0], [1.5, 3.5, 2, 0]]))
+    short = plan_of(plan_entry("amr1", [[0, 2, 2, 0], [1.5, 3.5, 2, 0]]))
     render_run(sc, short, tmp_path, pictures=False, dpi=25)
     with Image.open(tmp_path / "animation.gif") as im:
         assert im.n_frames == 16
@@ -221,7 +199,7 @@ def _grow(mask, k):
 
 def test_unsolved_robot_is_drawn_at_its_start():
     sc = scenario()
-    plan = plan_of(entry("amr1", [[0, 2, 2, 0]], solved=False))
+    plan = plan_of(plan_entry("amr1", [[0, 2, 2, 0]], solved=False))
     fig, ax = snapshot_figure(sc, plan, 4.0, dpi=50)
     img = pixels(fig)
     hit = matches(img, fill_rgb(robot_colors(1)[0][0])) & axes_mask(fig, ax, img)
@@ -262,9 +240,9 @@ def three_robots():
     ]
     sc = scenario(robots)
     plan = plan_of(
-        entry("amr1", [[0, 1, 1, 0], [2, 1, 1, 0], [10, 9, 1, 0]]),
-        entry("amr2", [[0, 1, 3, 0]], solved=False),
-        entry("carrier", [[0, 1, 5, 0], [2, 3, 5, 0], [3, 3, 5, 0], [6, 3, 2, 0]],
+        plan_entry("amr1", [[0, 1, 1, 0], [2, 1, 1, 0], [10, 9, 1, 0]]),
+        plan_entry("amr2", [[0, 1, 3, 0]], solved=False),
+        plan_entry("carrier", [[0, 1, 5, 0], [2, 3, 5, 0], [3, 3, 5, 0], [6, 3, 2, 0]],
               footprints=[{"from": 0.0, "shape": OCTAGON},
                           {"from": 3.0, "shape": {"rectangle": {"width": 1.2, "height": 0.6}}}]),
     )
@@ -296,7 +274,7 @@ def test_several_robots(tmp_path):
 def test_collision_instant_marked_in_red(tmp_path):
     sc, plan = three_robots()
     # amr1 drives straight into the press at (5, 5)
-    plan["robots"][0] = entry("amr1", [[0, 1, 1, 0], [4, 5, 5, 0], [5, 9, 1, 0]])
+    plan["robots"][0] = plan_entry("amr1", [[0, 1, 1, 0], [4, 5, 5, 0], [5, 9, 1, 0]])
     at = 4.0
     times = snapshot_times(sc, plan, at=at)
     assert (at, "collision") in times
@@ -332,7 +310,7 @@ def test_many_robots_render(tmp_path):
         for i in range(24)
     ]
     sc = scenario(robots, static_obstacles=[], dynamic_obstacles=[])
-    plan = plan_of(*[entry(r["name"], [[0, *r["start"]], [9, *r["goal"]]]) for r in robots])
+    plan = plan_of(*[plan_entry(r["name"], [[0, *r["start"]], [9, *r["goal"]]]) for r in robots])
     files = render_run(sc, plan, tmp_path, frames=3, dpi=30)
     for p in files:
         with Image.open(p) as im:

@@ -8,6 +8,7 @@ import math
 
 import pytest
 
+from helpers import plan_entry, plan_of
 from swarmplan_cli import validate as V
 from swarmplan_cli.scenario import Scenario
 from swarmplan_cli.validate import (
@@ -48,33 +49,6 @@ def robot(name, *, start=(1.0, 1.0, 0.0), **over) -> dict:
     return out
 
 
-def entry(name, rows, *, solved=True, **extra) -> dict:
-    out = {
-        "name": name,
-        "solved": solved,
-        "arrival_time": rows[-1][0] if solved else None,
-        "path_length": 0.0,
-        "wait_time": 0.0,
-        "trajectory": [list(map(float, r)) for r in rows],
-        "reason": None if solved else "no collision-free path on the roadmap before the horizon",
-    }
-    out.update(extra)
-    return out
-
-
-def make_plan(*entries) -> dict:
-    solved = all(e["solved"] for e in entries)
-    arrivals = [e["arrival_time"] for e in entries]
-    return {
-        "format": "swarmplan-plan/1",
-        "scenario": {"name": "validate-test", "file": "x.yaml", "sha256": "0"},
-        "solved": solved,
-        "makespan": max(arrivals) if solved else None,
-        "sum_of_arrival_times": sum(arrivals) if solved else None,
-        "robots": list(entries),
-    }
-
-
 STRAIGHT = [[0, 1, 1, 0], [8, 9, 1, 0]]
 
 
@@ -90,7 +64,7 @@ def of_kind(report, kind):
 
 
 def test_clean_plan_passes():
-    rep = validate_plan(scenario(), make_plan(entry("amr1", STRAIGHT)))
+    rep = validate_plan(scenario(), plan_of(plan_entry("amr1", STRAIGHT)))
     assert rep.ok, format_report(rep)
     assert rep.violations == [] and rep.notes == []
     assert rep.checked_times >= 1001  # every 0.01 s on [0, 10]
@@ -107,14 +81,14 @@ def test_clean_plan_with_wait_and_two_robots():
     # amr2 first drives up out of the way; amr1 waits 1 s, then passes under its start
     rows1 = [[0, 1, 1, 0], [1, 1, 1, 0], [9, 9, 1, 0]]
     rows2 = [[0, 5, 3, 0], [2, 5, 5, 0]]
-    rep = validate_plan(sc, make_plan(entry("amr2", rows2), entry("amr1", rows1)))
+    rep = validate_plan(sc, plan_of(plan_entry("amr2", rows2), plan_entry("amr1", rows1)))
     assert rep.ok, format_report(rep)
 
 
 def test_touching_floor_boundary_is_allowed():
     rect = {"rectangle": {"width": 0.6, "height": 0.4}}
     sc = scenario(robots=[robot("amr1", start=(1.0, 0.2, 0.0), goal=[9.0, 0.2, 0], shape=rect)])
-    rep = validate_plan(sc, make_plan(entry("amr1", [[0, 1, 0.2, 0], [8, 9, 0.2, 0]])))
+    rep = validate_plan(sc, plan_of(plan_entry("amr1", [[0, 1, 0.2, 0], [8, 9, 0.2, 0]])))
     assert rep.ok, format_report(rep)
 
 
@@ -123,7 +97,7 @@ def test_touching_floor_boundary_is_allowed():
 
 def test_driving_through_static_obstacle():
     sc = scenario(robots=[robot("amr1", start=(1.0, 8.0, 0.0), goal=[9.0, 8.0, 0])])
-    rep = validate_plan(sc, make_plan(entry("amr1", [[0, 1, 8, 0], [8, 9, 8, 0]])))
+    rep = validate_plan(sc, plan_of(plan_entry("amr1", [[0, 1, 8, 0], [8, 9, 8, 0]])))
     hits = of_kind(rep, "static")
     assert hits and all(v.robot == "amr1" and v.other == "press" for v in hits)
     # the press spans x in [4, 6]; the octagon (radius 0.3) first touches it at x = 3.7
@@ -139,7 +113,7 @@ def test_dilation_margin_is_a_note_with_deepest_intrusion():
     # the press's bottom edge is at y = 7.5, the octagon reaches 0.3 above its centre
     y = 7.5 - 0.3 - 0.02
     sc = scenario(robots=[robot("amr1", start=(1.0, y, 0.0), goal=[9.0, y, 0])])
-    rep = validate_plan(sc, make_plan(entry("amr1", [[0, 1, y, 0], [8, 9, y, 0]])))
+    rep = validate_plan(sc, plan_of(plan_entry("amr1", [[0, 1, y, 0], [8, 9, y, 0]])))
     assert rep.ok, format_report(rep)
     (note,) = rep.notes
     assert note.kind == "dilation" and note.other == "press"
@@ -149,7 +123,7 @@ def test_dilation_margin_is_a_note_with_deepest_intrusion():
 
 def test_leaving_the_floor():
     rows = [[0, 1, 1, 0], [4.2, 5, 0.1, 0], [8.4, 9, 1, 0]]
-    rep = validate_plan(scenario(), make_plan(entry("amr1", rows)))
+    rep = validate_plan(scenario(), plan_of(plan_entry("amr1", rows)))
     (v,) = of_kind(rep, "floor")
     assert v.robot == "amr1" and v.other is None
     assert "leaves the floor by up to 0.2 m" in v.detail
@@ -173,7 +147,7 @@ def _crossing_scenario():
 def test_fast_thin_obstacle_between_coarse_samples_is_caught():
     sc = _crossing_scenario()
     rows = [[0, 5, 5, 0], [4, 5, 5, 0], [5, 6, 5, 0]]  # waits at (5, 5), no row near t = 1
-    plan = make_plan(entry("amr1", rows))
+    plan = plan_of(plan_entry("amr1", rows))
     coarse = validate_plan(sc, plan, dt=0.05)
     assert coarse.ok, "construction check: at 0.05 s samples the bar is never over the robot"
     fine = validate_plan(sc, plan)
@@ -195,9 +169,9 @@ def test_dynamic_obstacle_scale_multiplies_body_before_rotation():
     }
     sc = scenario(dynamic_obstacles=[plate], robots=[robot("amr1", start=(4.0, 3.0, 0.0), goal=[4.0, 5.0, 0])])
     leaves_early = [[0, 4, 3, 0], [3, 4, 3, 0], [5, 4, 5, 0]]
-    assert validate_plan(sc, make_plan(entry("amr1", leaves_early))).ok
+    assert validate_plan(sc, plan_of(plan_entry("amr1", leaves_early))).ok
     stays = [[0, 4, 3, 0], [6, 4, 3, 0], [8, 4, 5, 0]]
-    (v,) = validate_plan(sc, make_plan(entry("amr1", stays))).violations
+    (v,) = validate_plan(sc, plan_of(plan_entry("amr1", stays))).violations
     assert (v.kind, v.other) == ("dynamic", "plate")
     assert v.time == pytest.approx(6.0 / 1.4, abs=0.011)
 
@@ -210,7 +184,7 @@ def test_collision_with_parked_robot():
         robots=[robot("amr1", goal=[9.0, 1.0, 0]), robot("amr2", start=(5.0, 3.0, 0.0), goal=[5.0, 1.0, 0])]
     )
     # amr2 (planned first) parks on amr1's lane at t = 2; amr1 drives through it at t ~ 4
-    plan = make_plan(entry("amr2", [[0, 5, 3, 0], [2, 5, 1, 0]]), entry("amr1", STRAIGHT))
+    plan = plan_of(plan_entry("amr2", [[0, 5, 3, 0], [2, 5, 1, 0]]), plan_entry("amr1", STRAIGHT))
     rep = validate_plan(sc, plan)
     (v,) = rep.violations
     assert (v.kind, v.robot, v.other) == ("robot", "amr1", "amr2")
@@ -221,13 +195,13 @@ def test_collision_with_unsolved_robot_at_its_start():
     sc = scenario(
         robots=[robot("amr1", goal=[9.0, 1.0, 0]), robot("amr2", start=(5.0, 1.5, 0.0), goal=[5.0, 9.0, 0])]
     )
-    plan = make_plan(entry("amr1", STRAIGHT), entry("amr2", [[0, 5, 1.5, 0]], solved=False))
+    plan = plan_of(plan_entry("amr1", STRAIGHT), plan_entry("amr2", [[0, 5, 1.5, 0]], solved=False))
     rep = validate_plan(sc, plan)
     (v,) = rep.violations
     # amr1 is blamed although planned first: the unsolved amr2 could only sit at its start
     assert (v.kind, v.robot, v.other) == ("robot", "amr1", "amr2")
     # even if the unsolved robot's trajectory claims it left, it is checked at its start
-    moved = make_plan(entry("amr1", STRAIGHT), entry("amr2", [[0, 5, 1.5, 0], [1, 5, 2.5, 0]], solved=False))
+    moved = plan_of(plan_entry("amr1", STRAIGHT), plan_entry("amr2", [[0, 5, 1.5, 0], [1, 5, 2.5, 0]], solved=False))
     rep = validate_plan(sc, moved)
     assert kinds(rep) == {"robot", "start"}
 
@@ -237,7 +211,7 @@ def test_robot_margin_is_a_note():
         planner={"dilation": 0.05, "margin": 0.2},
         robots=[robot("amr1", goal=[9.0, 1.0, 0]), robot("amr2", start=(5.0, 1.7, 0.0), goal=[5.0, 9.0, 0])],
     )
-    plan = make_plan(entry("amr1", STRAIGHT), entry("amr2", [[0, 5, 1.7, 0]], solved=False))
+    plan = plan_of(plan_entry("amr1", STRAIGHT), plan_entry("amr2", [[0, 5, 1.7, 0]], solved=False))
     rep = validate_plan(sc, plan)
     assert rep.ok, format_report(rep)
     (n,) = rep.notes
@@ -250,22 +224,22 @@ def test_robot_margin_is_a_note():
 
 
 def test_speed_breach():
-    rep = validate_plan(scenario(), make_plan(entry("amr1", [[0, 1, 1, 0], [4, 9, 1, 0]])))
+    rep = validate_plan(scenario(), plan_of(plan_entry("amr1", [[0, 1, 1, 0], [4, 9, 1, 0]])))
     (v,) = rep.violations
     assert v.kind == "speed" and v.time == 0.0
     assert "up to 2 m/s" in v.detail
 
 
 def test_speed_at_the_limit_is_fine_and_jumps_are_not():
-    assert validate_plan(scenario(), make_plan(entry("amr1", STRAIGHT))).ok
+    assert validate_plan(scenario(), plan_of(plan_entry("amr1", STRAIGHT))).ok
     rows = [[0, 1, 1, 0], [4, 5, 1, 0], [4, 5.5, 1, 0], [7.5, 9, 1, 0]]
-    (v,) = validate_plan(scenario(), make_plan(entry("amr1", rows))).violations
+    (v,) = validate_plan(scenario(), plan_of(plan_entry("amr1", rows))).violations
     assert v.kind == "speed" and "zero time" in v.detail and v.time == 4.0
 
 
 def test_rotation_when_rotation_is_false():
     rows = [[0, 1, 1, 0], [4, 5, 1, 0], [5, 5, 1, 45], [6, 5, 1, 0], [10, 9, 1, 0]]
-    rep = validate_plan(scenario(), make_plan(entry("amr1", rows)))
+    rep = validate_plan(scenario(), plan_of(plan_entry("amr1", rows)))
     assert kinds(rep) == {"speed"}
     (v,) = rep.violations  # the two turning rows collapse into one stretch
     assert "rotation false" in v.detail and v.time == 4.0
@@ -274,50 +248,50 @@ def test_rotation_when_rotation_is_false():
 def test_turn_rate_when_rotation_is_true():
     sc = scenario(robots=[robot("amr1", goal=[9.0, 1.0, 0], rotation=True, turn_rate=90.0)])
     ok = [[0, 1, 1, 0], [4, 5, 1, 0], [5, 5, 1, 90], [6, 5, 1, 0], [10, 9, 1, 0]]
-    assert validate_plan(sc, make_plan(entry("amr1", ok))).ok
+    assert validate_plan(sc, plan_of(plan_entry("amr1", ok))).ok
     fast = [[0, 1, 1, 0], [4, 5, 1, 0], [4.5, 5, 1, 90], [5.5, 5, 1, 0], [9.5, 9, 1, 0]]
-    (v,) = validate_plan(sc, make_plan(entry("amr1", fast))).violations
+    (v,) = validate_plan(sc, plan_of(plan_entry("amr1", fast))).violations
     assert v.kind == "speed" and "turn rate" in v.detail and "180" in v.detail
 
 
 def test_start_goal_horizon_release():
     late = [[0.5, 1, 1, 0], [8.5, 9, 1, 0]]
-    assert kinds(validate_plan(scenario(), make_plan(entry("amr1", late)))) == {"start"}
+    assert kinds(validate_plan(scenario(), plan_of(plan_entry("amr1", late)))) == {"start"}
     off = [[0, 1.2, 1, 0], [8, 9, 1, 0]]
-    assert kinds(validate_plan(scenario(), make_plan(entry("amr1", off)))) == {"start"}
+    assert kinds(validate_plan(scenario(), plan_of(plan_entry("amr1", off)))) == {"start"}
     short = [[0, 1, 1, 0], [7, 8, 1, 0]]
-    (v,) = validate_plan(scenario(), make_plan(entry("amr1", short))).violations
+    (v,) = validate_plan(scenario(), plan_of(plan_entry("amr1", short))).violations
     assert v.kind == "goal" and "(8.000, 1.000" in v.detail
-    wrong_arrival = make_plan(entry("amr1", STRAIGHT, arrival_time=7.5))
+    wrong_arrival = plan_of(plan_entry("amr1", STRAIGHT, arrival_time=7.5))
     wrong_arrival["makespan"] = wrong_arrival["sum_of_arrival_times"] = 7.5
     (v,) = validate_plan(scenario(), wrong_arrival).violations
     assert v.kind == "goal" and "arrival_time" in v.detail
     slow = [[0, 1, 1, 0], [3, 1, 1, 0], [11, 9, 1, 0]]
-    (v,) = validate_plan(scenario(), make_plan(entry("amr1", slow))).violations
+    (v,) = validate_plan(scenario(), plan_of(plan_entry("amr1", slow))).violations
     assert v.kind == "horizon" and v.time == 11.0
 
     sc = scenario(robots=[robot("amr1", goal=[9.0, 1.0, 0], release=2.0)])
-    (v,) = validate_plan(sc, make_plan(entry("amr1", STRAIGHT))).violations
+    (v,) = validate_plan(sc, plan_of(plan_entry("amr1", STRAIGHT))).violations
     assert v.kind == "release" and v.time == 0.0
     waited = [[0, 1, 1, 0], [2, 1, 1, 0], [10, 9, 1, 0]]
-    assert validate_plan(sc, make_plan(entry("amr1", waited))).ok
+    assert validate_plan(sc, plan_of(plan_entry("amr1", waited))).ok
     early = [[0, 1, 1, 0], [1.5, 1, 1, 0], [9.5, 9, 1, 0]]
-    (v,) = validate_plan(sc, make_plan(entry("amr1", early))).violations
+    (v,) = validate_plan(sc, plan_of(plan_entry("amr1", early))).violations
     assert v.kind == "release" and v.time == 1.5
 
 
 def test_goal_heading_modulo_360():
     sc = scenario(robots=[robot("amr1", goal=[9.0, 1.0, 90], rotation=True)])
     rows = [[0, 1, 1, 0], [8, 9, 1, 450]]  # 450 deg in 8 s is within 90 deg/s
-    assert validate_plan(sc, make_plan(entry("amr1", rows))).ok
+    assert validate_plan(sc, plan_of(plan_entry("amr1", rows))).ok
 
 
 def test_summary_block_is_checked():
-    plan = make_plan(entry("amr1", STRAIGHT))
+    plan = plan_of(plan_entry("amr1", STRAIGHT))
     plan["makespan"] = 9.0
     (v,) = validate_plan(scenario(), plan).violations
     assert v.kind == "summary" and "makespan" in v.detail
-    plan = make_plan(entry("amr1", [[0, 1, 1, 0]], solved=False))
+    plan = plan_of(plan_entry("amr1", [[0, 1, 1, 0]], solved=False))
     plan["solved"] = True
     assert kinds(validate_plan(scenario(), plan)) == {"summary"}
 
@@ -331,7 +305,7 @@ def test_many_intervals_are_collapsed():
             rows.append([t, x, y, 0])
     rows.append([t + 9 - x, 9, 1, 0])
     sc = scenario(time={"horizon": 20.0, "step": 0.05})
-    rep = validate_plan(sc, make_plan(entry("amr1", rows)))
+    rep = validate_plan(sc, plan_of(plan_entry("amr1", rows)))
     floor = of_kind(rep, "floor")
     assert len(floor) == V.MAX_RUNS
     assert kinds(rep) == {"floor"}
@@ -368,33 +342,33 @@ def _carrier_entry(switch=4.0, shapes=(OCTAGON, RECT), rows=CARRIER_ROWS, stops=
             {"goal": [4.0, 1.0, 0], "arrival_time": 3.0, "depart_time": 4.0},
             {"goal": [8.0, 1.0, 0], "arrival_time": 8.0, "depart_time": 8.0},
         ]
-    return entry("carrier", rows, **extra)
+    return plan_entry("carrier", rows, **extra)
 
 
 def test_legs_clean_plan_passes():
     sc = _carrier_scenario()
-    assert validate_plan(sc, make_plan(_carrier_entry())).ok
-    assert validate_plan(sc, make_plan(_carrier_entry(stops=False))).ok
+    assert validate_plan(sc, plan_of(_carrier_entry())).ok
+    assert validate_plan(sc, plan_of(_carrier_entry(stops=False))).ok
 
 
 def test_footprint_switch_before_dwell_ends():
-    rep = validate_plan(_carrier_scenario(), make_plan(_carrier_entry(switch=3.0)))
+    rep = validate_plan(_carrier_scenario(), plan_of(_carrier_entry(switch=3.0)))
     (v,) = rep.violations
     assert v.kind == "footprint" and v.time == 3.0 and "to 3.990" in v.detail
 
 
 def test_footprint_smaller_than_scenario():
-    rep = validate_plan(_carrier_scenario(), make_plan(_carrier_entry(shapes=(OCTAGON, OCTAGON))))
+    rep = validate_plan(_carrier_scenario(), plan_of(_carrier_entry(shapes=(OCTAGON, OCTAGON))))
     (v,) = rep.violations
     assert v.kind == "footprint" and v.time == pytest.approx(4.0, abs=0.011)
 
 
 def test_dwell_not_honoured_and_stop_missed():
     rows = [[0, 1, 1, 0], [3, 4, 1, 0], [3.5, 4, 1, 0], [7.5, 8, 1, 0]]
-    rep = validate_plan(_carrier_scenario(), make_plan(_carrier_entry(rows=rows, switch=3.5, stops=False)))
+    rep = validate_plan(_carrier_scenario(), plan_of(_carrier_entry(rows=rows, switch=3.5, stops=False)))
     assert "stop" in kinds(rep)
     rows = [[0, 1, 1, 0], [3, 4, 1.5, 0], [4, 4, 1.5, 0], [8.1, 8, 1, 0]]
-    rep = validate_plan(_carrier_scenario(), make_plan(_carrier_entry(rows=rows, stops=False)))
+    rep = validate_plan(_carrier_scenario(), plan_of(_carrier_entry(rows=rows, stops=False)))
     (v,) = of_kind(rep, "stop")
     assert "never reaches stop 0" in v.detail
 
@@ -403,7 +377,7 @@ def test_declared_footprint_is_used_for_collisions():
     tall = {"rectangle": {"width": 1.6, "height": 1.2}}  # y in [0.4, 1.6] on the lane
     blocker = robot("amr2", start=(6.0, 1.8, 0.0), goal=[6.0, 9.0, 0])  # octagon bottom at y = 1.5
     sc = _carrier_scenario(leg_shape=tall, extra_robots=[blocker])
-    plan = make_plan(_carrier_entry(shapes=(OCTAGON, tall)), entry("amr2", [[0, 6, 1.8, 0]], solved=False))
+    plan = plan_of(_carrier_entry(shapes=(OCTAGON, tall)), plan_entry("amr2", [[0, 6, 1.8, 0]], solved=False))
     rep = validate_plan(sc, plan)
     (v,) = rep.violations
     assert v.kind == "robot" and {v.robot, v.other} == {"carrier", "amr2"}
@@ -421,7 +395,7 @@ def _bad(plan, match, sc=None):
 
 
 def test_malformed_plans():
-    good = make_plan(entry("amr1", STRAIGHT))
+    good = plan_of(plan_entry("amr1", STRAIGHT))
     check_plan_format(good, scenario())
 
     p = copy.deepcopy(good)
@@ -473,7 +447,7 @@ def test_malformed_plans():
 
 
 def test_load_plan(tmp_path, monkeypatch):
-    good = make_plan(entry("amr1", STRAIGHT))
+    good = plan_of(plan_entry("amr1", STRAIGHT))
     f = tmp_path / "plan.json"
     f.write_text(json.dumps(good), encoding="utf-8")
     assert load_plan(f) == good
@@ -503,7 +477,7 @@ def test_load_plan(tmp_path, monkeypatch):
 
 def test_bad_dt():
     with pytest.raises(ValueError):
-        validate_plan(scenario(), make_plan(entry("amr1", STRAIGHT)), dt=0)
+        validate_plan(scenario(), plan_of(plan_entry("amr1", STRAIGHT)), dt=0)
 
 
 # --------------------------------------------------------------------------- report and speed
@@ -531,7 +505,7 @@ def test_hundred_robots_four_thousand_samples():
         robots.append(
             robot(f"r{k}", start=(x0, y, 0.0), goal=[x0 + 8.0, y, 0], shape={"regular": {"sides": 8, "radius": 0.25}})
         )
-        entries.append(entry(f"r{k}", [[0, x0, y, 0], [40, x0 + 8.0, y, 0]]))
+        entries.append(plan_entry(f"r{k}", [[0, x0, y, 0], [40, x0 + 8.0, y, 0]]))
     sc = scenario(
         floor={"width": 20.0, "height": 20.0},
         time={"horizon": 40.0, "step": 0.05},
@@ -546,7 +520,7 @@ def test_hundred_robots_four_thousand_samples():
         ],
         robots=robots,
     )
-    rep = validate_plan(sc, make_plan(*entries))  # its speed is measured by `make bench`, not asserted here
+    rep = validate_plan(sc, plan_of(*entries))  # its speed is measured by `make bench`, not asserted here
     assert rep.checked_times == 4001
     assert rep.ok, format_report(rep)[:2000]
 
@@ -555,15 +529,15 @@ def test_legs_robot_without_footprints_is_checked_with_the_scenarios():
     tall = {"rectangle": {"width": 1.6, "height": 1.2}}
     blocker = robot("amr2", start=(6.0, 1.8, 0.0), goal=[6.0, 9.0, 0])
     sc = _carrier_scenario(leg_shape=tall, extra_robots=[blocker])
-    carrier = entry("carrier", CARRIER_ROWS)  # no footprints, no stops
-    rep = validate_plan(sc, make_plan(carrier, entry("amr2", [[0, 6, 1.8, 0]], solved=False)))
+    carrier = plan_entry("carrier", CARRIER_ROWS)  # no footprints, no stops
+    rep = validate_plan(sc, plan_of(carrier, plan_entry("amr2", [[0, 6, 1.8, 0]], solved=False)))
     assert kinds(rep) == {"footprint", "robot"}
     (v,) = of_kind(rep, "robot")
     assert v.robot == "carrier" and 4.0 < v.time < 6.0
 
 
 def test_unsolved_robot_with_legs_and_other_scenario_name():
-    plan = make_plan(entry("carrier", [[0, 1, 1, 0]], solved=False))
+    plan = plan_of(plan_entry("carrier", [[0, 1, 1, 0]], solved=False))
     plan["scenario"]["name"] = "something-else"
     rep = validate_plan(_carrier_scenario(), plan)
     assert rep.ok, format_report(rep)
@@ -575,5 +549,5 @@ def test_plan_rows_beyond_the_horizon_are_sampled():
     # arrives late (a horizon violation) and on the way, after the horizon, drives through the press
     sc = scenario(robots=[robot("amr1", start=(1.0, 8.0, 0.0), goal=[9.0, 8.0, 0])])
     rows = [[0, 1, 8, 0], [10, 1, 8, 0], [18, 9, 8, 0]]
-    rep = validate_plan(sc, make_plan(entry("amr1", rows)))
+    rep = validate_plan(sc, plan_of(plan_entry("amr1", rows)))
     assert kinds(rep) == {"horizon", "static"}
