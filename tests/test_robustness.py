@@ -11,7 +11,18 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios" / "paper-case-3.yaml"
-SLOW = ROOT / "scenarios" / "pickup-and-deliver.yaml"  # two roadmaps, two robots, pictures: several seconds
+SLOW = ROOT / "scenarios" / "pickup-and-deliver.yaml"  # two roadmaps, two robots, pictures
+
+
+def slow_copy(tmp_path) -> Path:
+    """The pickup scenario with ten times the samples: its roadmaps alone take seconds however fast the search."""
+    import yaml
+
+    data = yaml.safe_load(SLOW.read_text())
+    data["planner"]["samples"] = 10 * data["planner"]["samples"]
+    path = tmp_path / "slow.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
 
 
 def swarmplan(*args, **kw):
@@ -25,7 +36,7 @@ def test_interrupt_keeps_previous_files(tmp_path, sig, code):
     out.mkdir()
     (out / "plan.json").write_text('{"previous": true}')
     (out / "snapshots.png").write_bytes(b"previous")
-    proc = swarmplan("run", SLOW, "--out", out, "--cache-dir", tmp_path / "cache", "--quiet")
+    proc = swarmplan("run", slow_copy(tmp_path), "--out", out, "--cache-dir", tmp_path / "cache", "--quiet")
     time.sleep(1.5)  # mid-way: imports done, roadmap or search or pictures under way
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
