@@ -201,11 +201,16 @@ def clip(nx, ny, support, a, u, d):
     if u is None:
         inside = np.min(num, axis=1) >= 0.0
         return np.where(inside, 0.0, 1.0), np.where(inside, 1.0, -1.0)
-    den = nx * u[:, 0:1] + ny * u[:, 1:2]
+    den = nx * u[:, 0:1]
+    den += ny * u[:, 1:2]
+    den += 0.0  # -0.0 becomes +0.0: a face parallel to the motion must divide as if by +0
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = num / den
-    s_lo = np.maximum(np.max(np.where(den < 0.0, ratio, -np.inf), axis=1), 0.0)
-    s_hi = np.minimum(np.min(np.where(den > 0.0, ratio, np.where((den == 0.0) & (num < 0.0), -np.inf, np.inf)), axis=1), 1.0)
+    # entering faces (den < 0) bound s from below, leaving ones from above; a face parallel to the motion
+    # gives +inf (no bound) when the point is inside it and -inf (nothing inside) when it is not
+    enter = den < 0.0
+    s_lo = np.maximum(np.max(ratio, axis=1, where=enter, initial=-np.inf), 0.0)
+    s_hi = np.minimum(np.min(ratio, axis=1, where=~enter, initial=np.inf), 1.0)
     return s_lo, s_hi
 
 

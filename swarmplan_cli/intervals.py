@@ -32,8 +32,8 @@ from .collision import angle_delta
 from .contact import chains, clip, convex_parts, gentle, halfplanes
 from .geometry import circumradius, place
 
-__all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "LazyNodeIntervals",
-           "EdgeSafety"]
+__all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "safe_complement",
+           "LazyNodeIntervals", "Imprints", "EdgeSafety"]
 
 INF = float("inf")
 
@@ -87,6 +87,7 @@ class _PlaneCache:
 
 
 class ObstacleSet:
+    WT = True
     """Space-time pieces of moving bodies, with a spatial index over them.
 
     Each piece is kept as the convex parts of its polygon (edge chains, see
@@ -113,19 +114,22 @@ class ObstacleSet:
     def add(self, body: Body) -> None:
         """Add one body (its pieces are computed now)."""
         radius = circumradius(body.verts)
-        t0, t1, pose, scale, pad = body.motion.pieces(self.horizon, self.step, radius)
+        t0, t1, pose, scale, pad, base = body.motion.pieces(self.horizon, self.step, radius)
         lo, hi = max(body.t_from, 0.0), min(body.t_to, self.horizon)
         keep = (t1 >= lo) & (t0 <= hi)
         t0, t1 = np.maximum(t0[keep], lo), np.minimum(t1[keep], hi)
         t1 = np.where(t1 >= self.horizon, INF, t1)
         pose, scale, pad = pose[keep], scale[keep], pad[keep]
+        # the first piece kept of each kind stands for its repetitions (same pose, scale and pad)
+        _, first_of, kind = np.unique(base[keep], return_index=True, return_inverse=True)
+        base = first_of[kind.ravel()]
         parts = convex_parts(body.verts)
         n, k, v = len(t0), len(parts), parts.shape[1]
         placed = np.stack([place(part, pose, scale) for part in parts], axis=1).reshape(n * k, v, 2)
         start, edges, angles = chains(placed)
         reach = radius * np.max(scale, axis=1) + pad
         owner = np.full(n, len(self.names))
-        self._parts.append((t0, t1, pad, owner, pose[:, :2], reach, np.full(n, k), start, edges, angles))
+        self._parts.append((t0, t1, pad, owner, pose[:, :2], reach, np.full(n, k), start, edges, angles, base))
         self.names.append(body.name)
         self._built = None  # the half-plane caches stay: pieces are only appended
 
@@ -144,15 +148,28 @@ class ObstacleSet:
                 # pad every chain to one width with zero-length edges in front (angle 0 keeps them sorted)
                 edges = np.concatenate([np.pad(p[8], ((0, 0), (width - p[8].shape[1], 0), (0, 0))) for p in self._parts])
                 angles = np.concatenate([np.pad(p[9], ((0, 0), (width - p[9].shape[1], 0))) for p in self._parts])
+                offsets = np.cumsum([0] + [len(p[0]) for p in self._parts[:-1]])
+                base = np.concatenate([p[10] + off for p, off in zip(self._parts, offsets)])
             else:
                 cols = [np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, dtype=int), np.zeros((0, 2)),
                         np.zeros(0), np.zeros(0, dtype=int), np.zeros((0, 2))]
                 edges, angles = np.zeros((0, 1, 2)), np.zeros((0, 1))
+                base = np.zeros(0, dtype=np.int64)
             c, r = cols[4], cols[5]
-            boxes = shapely.box(c[:, 0] - r, c[:, 1] - r, c[:, 0] + r, c[:, 1] + r)
+            # the tree holds one piece of each kind; a repeating body's later laps are found through it
+            kinds = np.flatnonzero(base == np.arange(len(base)))
+            self._laps = None
+            if len(kinds) < len(base):
+                order = np.argsort(base, kind="stable")  # by kind, in time order within one
+                counts = np.bincount(base, minlength=len(base))[kinds]
+                self._laps = (np.concatenate([[0], np.cumsum(counts)[:-1]]), counts, order)
+            boxes = shapely.box(c[kinds, 0] - r[kinds], c[kinds, 1] - r[kinds], c[kinds, 0] + r[kinds], c[kinds, 1] + r[kinds])
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
             self._convex = bool(np.all(cols[6] == 1))
-            self._chunks = _chunk_boxes(cols[3], c, r)
+            self._chunks = _chunk_boxes(cols[3][kinds], c[kinds], r[kinds])
+            self._kinds = kinds
+            # a time window mostly picks one lap of each kind: such queries are served by a tree of every piece
+            self._all_tree = None if self._laps is None else shapely.STRtree(shapely.box(c[:, 0] - r, c[:, 1] - r, c[:, 0] + r, c[:, 1] + r))
             self._built = (*cols, edges, angles, first, shapely.STRtree(boxes))
         return self._built
 
@@ -191,7 +208,7 @@ class ObstacleSet:
         q, p, s_lo, s_hi : numpy.ndarray
             Query, piece, and the parameter range, one row per contact.
         """
-        t0, t1, pad, _owner, pc, reach, n_parts, p_start, p_edges, p_ang, first, tree = self._arrays()
+        t0, t1, _pad, _owner, pc, reach, *_, tree = self._arrays()
         a, b = np.atleast_2d(np.asarray(a, float)), np.atleast_2d(np.asarray(b, float))
         grow = np.broadcast_to(np.asarray(grow, dtype=float), (len(a),))
         none = np.zeros(0, dtype=int)
@@ -199,15 +216,61 @@ class ObstacleSet:
             return none, none, np.zeros(0), np.zeros(0)
         r = circumradius(verts) + grow
         lo, hi = np.minimum(a, b) - r[:, None], np.maximum(a, b) + r[:, None]
-        q, p = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-        if len(q) and t_lo is not None:
-            keep = (t1[p] >= t_lo[q]) & (t0[p] <= t_hi[q])
-            q, p = q[keep], p[keep]
-        if len(q):
-            keep = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
-            q, p = q[keep], p[keep]
+        windowed = t_lo is not None
+        if windowed and self._all_tree is not None and ObstacleSet.WT:
+            tree = self._all_tree
+        q, j = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+        if self._laps is None or (windowed and ObstacleSet.WT):
+            p = j
+            if len(q) and t_lo is not None:
+                keep = (t1[p] >= t_lo[q]) & (t0[p] <= t_hi[q])
+                q, p = q[keep], p[keep]
+            if len(q):
+                keep = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
+                q, p = q[keep], p[keep]
+            row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache)
+            return q[row], p[row], s_lo, s_hi
+        # Repeating bodies: each kind of piece is tested once and its contacts are handed to its laps
+        # (those in the time window, when one is given).
+        p = self._kinds[j]
+        keep = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
+        q, j, p = q[keep], j[keep], p[keep]
+        if t_lo is not None:
+            src, piece = self._repeats(j)
+            keep = (t1[piece] >= t_lo[q[src]]) & (t0[piece] <= t_hi[q[src]])
+            src, piece = src[keep], piece[keep]
+            new = np.ones(len(src), dtype=bool)
+            new[1:] = src[1:] != src[:-1]
+            live = src[new]
+            x_row = np.cumsum(new) - 1  # src is sorted: its index among the live rows
+            q, p = q[live], p[live]
+            row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache)
+        else:
+            row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache)
+            touched = np.unique(row)
+            src, piece = self._repeats(j[touched])
+            x_row = touched[src]
+        # every lap of a row gets every contact of the row (contacts are sorted by row)
+        per_row = np.bincount(row, minlength=len(q))
+        first = np.cumsum(per_row) - per_row
+        n_x = per_row[x_row]
+        out = np.repeat(np.arange(len(x_row)), n_x)
+        ci = first[x_row[out]] + np.arange(len(out)) - np.repeat(np.cumsum(n_x) - n_x, n_x)
+        return q[row[ci]], piece[out], s_lo[ci], s_hi[ci]
+
+    def _repeats(self, kind):
+        """Every piece of each of the kinds ``kind`` (tree indices): ``(index into kind, piece)``, in order."""
+        lap_start, lap_count, lap_order = self._laps
+        counts = lap_count[kind]
+        src = np.repeat(np.arange(len(kind)), counts)
+        local = np.arange(len(src)) - np.repeat(np.cumsum(counts) - counts, counts)
+        return src, lap_order[lap_start[kind][src] + local]
+
+    def _contacts(self, verts, a, b, heading, grow, q, p, cache):
+        """Exact test of the candidate rows (query q, piece p): ``(row, s_lo, s_hi)`` of each contact, by row."""
         if len(q) == 0:
-            return none, none, np.zeros(0), np.zeros(0)
+            return np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
+        pad, n_parts, p_start, p_edges, p_ang, first = (self._arrays()[k] for k in (2, 6, 7, 8, 9, 10))
         parts = convex_parts(verts)
         nr = len(parts)
         hq = heading[q]
@@ -217,15 +280,14 @@ class ObstacleSet:
             heads, which = np.unique(hq, return_inverse=True)
         # one row per (query, piece, piece part, robot part)
         if nr == 1 and self._convex:
-            elem, rpart, qq = first[p], which, q
+            elem, rpart, row = first[p], which, np.arange(len(q))
         else:
             per = n_parts[p] * nr
             row = np.repeat(np.arange(len(q)), per)
             local = np.arange(len(row)) - np.repeat(np.cumsum(per) - per, per)
             elem = first[p][row] + local // nr
             rpart = which[row] * nr + local % nr
-            qq = q[row]
-            p = p[row]
+        qq = q[row]
         if cache and len(heads) == 1:
             planes = self._cached_halfplanes(verts, float(heads[0]), elem, rpart)
         else:
@@ -233,9 +295,9 @@ class ObstacleSet:
             planes = halfplanes(p_start[elem], p_edges[elem], p_ang[elem], r_start[rpart], r_edges[rpart], r_ang[rpart],
                                 corners=not gentle(parts))
         still = not np.any(a != b)
-        s_lo, s_hi = clip(*planes, a[qq], None if still else b[qq] - a[qq], grow[qq] + pad[p])
+        s_lo, s_hi = clip(*planes, a[qq], None if still else b[qq] - a[qq], grow[qq] + pad[p[row]])
         hit = s_lo <= s_hi
-        return qq[hit], p[hit], s_lo[hit], s_hi[hit]
+        return row[hit], s_lo[hit], s_hi[hit]
 
     def _cached_halfplanes(self, verts, heading: float, elem, rpart):
         """C-obstacle half-planes of piece parts against robot parts at one heading, kept for reuse."""
@@ -389,7 +451,11 @@ def node_intervals(obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray,
     same = len(poses) > 0 and np.ptp(poses[:, 2]) == 0.0
     q, p, _, _ = obstacles.sweeps(verts, poses[:, :2], poses[:, :2], poses[:, 2], margin, cache=same)
     t0, t1 = obstacles.spans(p)
-    uptr, ulo, uhi = merge_intervals(q, t0, t1, n)
+    return safe_complement(*merge_intervals(q, t0, t1, n), n)
+
+
+def safe_complement(uptr: np.ndarray, ulo: np.ndarray, uhi: np.ndarray, n: int) -> NodeIntervals:
+    """Safe intervals of ``n`` nodes from their merged unsafe intervals (CSR, as :func:`merge_intervals` gives them)."""
     counts = np.diff(uptr)
     # complement: gaps before, between and after the unsafe runs
     gap_lo_parts, gap_hi_parts, owner_parts = [], [], []
@@ -426,22 +492,136 @@ class LazyNodeIntervals:
     """Safe intervals of a footprint at some of ``poses``, computed when asked for (a batch at a time).
 
     Calling it with node indices returns ``(lo list, hi list)`` per node, as
-    :func:`node_intervals` would give them; a node is computed once.
+    :func:`node_intervals` would give them; a node is computed once. With
+    ``imprints`` (of the same footprint, on a roadmap whose nodes are the
+    first poses), those nodes are read from it instead.
     """
 
-    def __init__(self, obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray, margin: float):
+    def __init__(self, obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray, margin: float,
+                 imprints: "Imprints | None" = None):
         self.obstacles, self.verts, self.poses, self.margin = obstacles, verts, np.asarray(poses, float), margin
+        self.imprints = imprints
         self._known: dict[int, tuple] = {}  # node -> (lo list, hi list), kept for later searches
 
     def __call__(self, nodes) -> list:
         known = self._known
         new = [v for v in dict.fromkeys(int(v) for v in nodes) if v not in known]
+        if new and self.imprints is not None:
+            n_map = len(self.imprints.nodes)
+            mapped = [v for v in new if v < n_map]
+            for v, lists in zip(mapped, self.imprints.node_safe(mapped)):
+                known[v] = lists
+            new = [v for v in new if v >= n_map]
         if new:
             ivs = node_intervals(self.obstacles, self.verts, self.poses[np.asarray(new, dtype=np.int64)], self.margin)
             lo, hi, ptr = ivs.lo.tolist(), ivs.hi.tolist(), ivs.ptr.tolist()
             for k, v in enumerate(new):
                 known[v] = (lo[ptr[k]:ptr[k + 1]], hi[ptr[k]:ptr[k + 1]])
         return [known[int(v)] for v in nodes]
+
+
+class Imprints:
+    """What moving bodies make unsafe on one roadmap, per edge traversal and node, kept as bodies are added.
+
+    For a fleet, where each planned robot becomes a body for all later ones:
+    every body is projected once, over its whole time span, onto all the
+    roadmap's edges and nodes it comes near (in one vectorized pass), instead
+    of each later search asking for the edges it reaches. The sets are the
+    same ones :class:`EdgeSafety` and :func:`node_intervals` compute against
+    all the bodies together: exact for every departure time.
+
+    Parameters
+    ----------
+    horizon, step : float
+        As for :class:`ObstacleSet`.
+    verts : numpy.ndarray
+        Robot footprint.
+    nodes, edges, durations : numpy.ndarray
+        The roadmap's node poses, undirected edges and travel times (of one speed and turn rate).
+    margin : float
+        Clearance kept.
+    """
+
+    def __init__(self, horizon: float, step: float, verts, nodes, edges, durations, margin: float):
+        self.horizon, self.step, self.margin = float(horizon), float(step), float(margin)
+        self.verts, self.nodes, self.edges, self.durations = verts, nodes, edges, durations
+        self.radius = circumradius(verts)
+        self._edge: dict[tuple[int, bool], tuple] = {}  # (edge, forward) -> merged unsafe departures (lo, hi)
+        self._node: dict[int, tuple] = {}  # node -> merged unsafe times (lo, hi)
+        self._empty = (np.zeros(0), np.zeros(0))
+        self.computed = 0  # edge traversals projected so far
+
+    def copy(self) -> "Imprints":
+        """Another store with the same contents (for a new planning order)."""
+        other = Imprints(self.horizon, self.step, self.verts, self.nodes, self.edges, self.durations, self.margin)
+        other._edge, other._node = dict(self._edge), dict(self._node)
+        return other
+
+    def add(self, bodies) -> None:
+        """Project bodies onto every edge and node they come near."""
+        bodies = [b for b in bodies]
+        if not bodies or len(self.edges) == 0:
+            return
+        mine = ObstacleSet(self.horizon, self.step)
+        for body in bodies:
+            mine.add(body)
+        if len(mine) == 0:
+            return
+        grow = self.radius + self.margin
+        ij = self.edges
+        near = np.flatnonzero(mine.near_segments(self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2], grow))
+        if len(near):
+            both = np.concatenate([near, near])
+            fwd = np.concatenate([np.ones(len(near), dtype=bool), np.zeros(len(near), dtype=bool)])
+            es = EdgeSafety(mine, self.verts, self.nodes, self.edges, self.durations, self.margin, self.step)
+            res = es._compute(both, fwd, np.full(len(both), -INF), np.full(len(both), INF))
+            self.computed += len(both)
+            _merge_into(self._edge, list(zip(both.tolist(), fwd.tolist())), res)
+        xy = self.nodes[:, :2]
+        near = np.flatnonzero(mine.near_segments(xy, xy, grow))
+        if len(near):
+            q, p, _, _ = mine.sweeps(self.verts, xy[near], xy[near], self.nodes[near, 2], self.margin)
+            t0, t1 = mine.spans(p)
+            ptr, lo, hi = merge_intervals(q, t0, t1, len(near))
+            _merge_into(self._node, near.tolist(), [(lo[ptr[k]:ptr[k + 1]], hi[ptr[k]:ptr[k + 1]]) for k in range(len(near))])
+
+    def edge(self, edge: int, forward: bool):
+        """Forbidden departure times ``(lo, hi)`` of one traversal of a roadmap edge."""
+        return self._edge.get((edge, forward), self._empty)
+
+    def node_safe(self, nodes) -> list:
+        """Safe intervals ``(lo list, hi list)`` of roadmap nodes."""
+        ptr, lo, hi = [0], [], []
+        for v in nodes:
+            ulo, uhi = self._node.get(v, self._empty)
+            lo.append(ulo)
+            hi.append(uhi)
+            ptr.append(ptr[-1] + len(ulo))
+        ivs = safe_complement(np.asarray(ptr), np.concatenate(lo) if lo else np.zeros(0),
+                              np.concatenate(hi) if hi else np.zeros(0), len(nodes))
+        glo, ghi, gptr = ivs.lo.tolist(), ivs.hi.tolist(), ivs.ptr.tolist()
+        return [(glo[gptr[k]:gptr[k + 1]], ghi[gptr[k]:gptr[k + 1]]) for k in range(len(nodes))]
+
+
+def _merge_into(store: dict, keys: list, results: list) -> None:
+    """Union new closed intervals ``results[k] = (lo, hi)`` into ``store[keys[k]]``, all in one merge."""
+    group, los, his, touched = [], [], [], []
+    for key, (lo, hi) in zip(keys, results):
+        if len(lo) == 0:
+            continue
+        old = store.get(key)
+        if old is None:
+            store[key] = (lo, hi)
+            continue
+        g = len(touched)
+        touched.append(key)
+        los += [old[0], lo]
+        his += [old[1], hi]
+        group.append(np.full(len(old[0]) + len(lo), g))
+    if touched:
+        ptr, mlo, mhi = merge_intervals(np.concatenate(group), np.concatenate(los), np.concatenate(his), len(touched))
+        for g, key in enumerate(touched):
+            store[key] = (mlo[ptr[g]:ptr[g + 1]], mhi[ptr[g]:ptr[g + 1]])
 
 
 class EdgeSafety:
@@ -460,10 +640,20 @@ class EdgeSafety:
         Travel time of each edge.
     margin, step : float
         Clearance kept, and the longest sub-motion in time.
+    imprints : Imprints, optional
+        Unsafe departures of roadmap edges, computed ahead for every body in
+        ``obstacles``; edges mapped to one by ``imprint_ids`` (``imprint_flip``
+        when the roadmap lists it the other way) are read from it.
     """
 
-    def __init__(self, obstacles: ObstacleSet, verts, nodes, edges, durations, margin: float, step: float):
+    def __init__(self, obstacles: ObstacleSet, verts, nodes, edges, durations, margin: float, step: float,
+                 imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None):
         self.obstacles = obstacles
+        self.imprints = imprints
+        # the imprinted roadmap edge of each edge (-1 for one the roadmap does not have), and whether it
+        # runs the other way there
+        self.imprint_ids = None if imprints is None else np.asarray(imprint_ids).tolist()
+        self.imprint_flip = None if imprints is None else np.asarray(imprint_flip, dtype=bool).tolist()
         self.verts = verts
         self.nodes = nodes
         self.edges = edges
@@ -488,14 +678,24 @@ class EdgeSafety:
         return self.unsafe_many([edge], [forward], [t_lo], [t_hi])[0]
 
     def _missing(self, edges, forwards, t_los, t_his, out=None):
+        """The requests that must be computed, as ``(k, edge, forward, lo, hi)``; the others are answered in ``out``."""
+        idx = range(len(edges))
+        if self.imprint_ids is not None:
+            ids, flip, idx = self.imprint_ids, self.imprint_flip, []
+            for k, (e, fwd) in enumerate(zip(edges, forwards)):
+                if ids[e] < 0:
+                    idx.append(k)
+                elif out is not None:
+                    out[k] = self.imprints.edge(ids[e], fwd != flip[e])
         near = self.near
-        unknown = [e for e in edges if near[e] < 0]
+        unknown = [edges[k] for k in idx if near[edges[k]] < 0]
         if unknown:
             ij = self.edges[np.array(unknown)]
             near[unknown] = self.obstacles.near_segments(
                 self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2], self.radius + self.margin)
         todo = []
-        for k, (e, fwd, t_lo, t_hi) in enumerate(zip(edges, forwards, t_los, t_his)):
+        for k in idx:
+            e, fwd, t_lo, t_hi = edges[k], forwards[k], t_los[k], t_his[k]
             if not near[e]:
                 continue
             hit = self._cache.get((e, fwd))

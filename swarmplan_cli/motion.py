@@ -66,6 +66,7 @@ class ScaleProfile:
             times, values = [0.0], [[1.0, 1.0]]
         self._p = _Profile(times, values)
         self.max_scale = float(np.max(self._p.values))
+        self.constant = bool(np.all(self._p.values == self._p.values[0]))
 
     def __call__(self, t) -> np.ndarray:
         return self._p.value(t)
@@ -98,6 +99,10 @@ class PathMotion:
 
     def knots(self, t0, t1):
         return self._xy.knots(t0, t1)
+
+    def repeats(self):
+        """``(t_start, period)`` of a looping path, else None."""
+        return (float(self._xy.times[0]), self._xy.period) if self._xy.repeat and self._xy.period > 0 else None
 
 
 class CircleMotionQ:
@@ -132,6 +137,10 @@ class CircleMotionQ:
 
     def knots(self, t0, t1):
         return np.zeros(0)
+
+    def repeats(self):
+        """``(0, period)``: a circle repeats itself every turn."""
+        return (0.0, self.period) if self.period > 0 else None
 
 
 @dataclass(frozen=True)
@@ -174,31 +183,59 @@ class Motion:
         grow = self.scale.cumulative(tb) - self.scale.cumulative(ta)
         return travel + body_radius * (self.scale.max_scale * turn + grow)
 
+    def period(self):
+        """``(t_start, period)`` when the body repeats itself every ``period`` s from ``t_start`` on, else None."""
+        # a changing scale is held after its last keyframe: the body does not repeat
+        return self.path.repeats() if self.scale.constant else None
+
+    def _cut(self, ta: float, tb: float, step: float, body_radius: float):
+        """Piece ends on ``[ta, tb]``: at most ``step`` long, broken at knots, still runs merged."""
+        n = max(int(np.ceil((tb - ta) / step - 1e-9)), 1)
+        grid = np.union1d(np.linspace(ta, tb, n + 1), self.knots(ta, tb))
+        t0, t1 = grid[:-1], grid[1:]
+        still = self.max_displacement(t0, t1, body_radius) <= 1e-12
+        keep = np.ones(len(grid), dtype=bool)
+        keep[1:-1] = ~(still[:-1] & still[1:])
+        grid = grid[keep]
+        return grid[:-1], grid[1:]
+
     def pieces(self, horizon: float, step: float, body_radius: float):
         """Cut ``[0, horizon]`` into pieces with a conservative sweep bound each.
 
         Pieces last at most ``step`` and break at every knot; consecutive pieces
         in which nothing moves are merged into one. For each piece the body at
         the midpoint pose, grown by ``pad``, contains the body at every instant
-        of the piece.
+        of the piece. A body that repeats itself (see :meth:`period`) is cut
+        into laps of identical pieces, so that their geometry can be shared.
 
         Returns
         -------
         t0, t1, mid_pose, mid_scale, pad : numpy.ndarray
+        base : numpy.ndarray
+            Index of the piece whose pose, scale and pad this one repeats
+            (its own index for the first of each kind).
         """
-        n = max(int(np.ceil(horizon / step - 1e-9)), 1)
-        grid = np.union1d(np.linspace(0.0, horizon, n + 1), self.knots(0.0, horizon))
-        t0, t1 = grid[:-1], grid[1:]
-        still = self.max_displacement(t0, t1, body_radius) <= 1e-12
-        keep = np.ones(len(grid), dtype=bool)
-        keep[1:-1] = ~(still[:-1] & still[1:])
-        grid = grid[keep]
-        t0, t1 = grid[:-1], grid[1:]
-        tm = 0.5 * (t0 + t1)
-        pad = np.maximum(
-            self.max_displacement(t0, tm, body_radius), self.max_displacement(tm, t1, body_radius)
-        )
-        return t0, t1, self.pose(tm), self.scales(tm), pad
+        rep = self.period()
+        if rep is None or rep[0] + rep[1] >= horizon:
+            t0, t1 = self._cut(0.0, horizon, step, body_radius)
+            k0, k1, base = t0, t1, np.arange(len(t0))
+        else:
+            ts, per = rep
+            h0, h1 = self._cut(0.0, ts, step, body_radius) if ts > 0 else (np.zeros(0), np.zeros(0))
+            l0, l1 = self._cut(ts, ts + per, step, body_radius)
+            laps = int(np.ceil((horizon - ts) / per - 1e-9))
+            shift = np.repeat(np.arange(laps) * per, len(l0))
+            c0, c1 = np.tile(l0, laps) + shift, np.tile(l1, laps) + shift
+            keep = c0 < horizon - 1e-12
+            t0 = np.concatenate([h0, c0[keep]])
+            t1 = np.concatenate([h1, np.minimum(c1[keep], horizon)])
+            base = np.concatenate([np.arange(len(h0)), len(h0) + np.tile(np.arange(len(l0)), laps)[keep]])
+            k0, k1 = np.concatenate([h0, l0]), np.concatenate([h1, l1])
+        # pose, scale and pad of each kind of piece, from the whole piece (before any cut at the horizon)
+        tm = 0.5 * (k0 + k1)
+        pad = np.maximum(self.max_displacement(k0, tm, body_radius), self.max_displacement(tm, k1, body_radius))
+        pose, scale = self.pose(tm), self.scales(tm)
+        return t0, t1, pose[base], scale[base], pad[base], base
 
 
 def stationary(pose) -> Motion:

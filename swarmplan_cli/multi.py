@@ -17,10 +17,10 @@ from typing import Callable
 import numpy as np
 
 from .geometry import circumradius, shape_vertices
-from .intervals import Body, ObstacleSet
+from .intervals import Body, Imprints, ObstacleSet
 from .motion import Motion, PathMotion, from_spec, stationary
-from .planner import Leg, RobotPlan, plan_robot
-from .roadmap import RoadmapCache
+from .planner import Leg, RobotPlan, imprint_key, plan_robot
+from .roadmap import RoadmapCache, edge_times
 from .world import get_roadmap, roadmap_specs, static_world
 
 __all__ = ["FleetPlan", "plan_scenario", "robot_bodies", "footprint_schedule", "initial_order", "path_intervals_of_plan"]
@@ -129,6 +129,36 @@ def _note_blocked_starts(scenario, plans, order) -> None:
                            "before it) passes over: the plan is not collision-free there")
 
 
+IMPRINT_FROM = 4  # robots sharing roadmap, footprint and speed: from this many on, bodies are imprinted
+
+
+def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list) -> dict:
+    """:class:`Imprints` for each roadmap, footprint and speed that enough robots share, holding ``bodies``.
+
+    Projecting each planned robot once onto the whole roadmap pays when many
+    robots come after it; a few robots ask only for what their searches reach.
+    """
+    users: dict[tuple, set] = {}
+    legs_by_key = {}
+    for robot in scenario.robots:
+        for leg in legs_of(robot):
+            key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
+            users.setdefault(key, set()).add(robot.name)
+            legs_by_key[key] = (leg, robot)
+    out = {}
+    for key, names in users.items():
+        if len(names) < IMPRINT_FROM:
+            continue
+        leg, robot = legs_by_key[key]
+        rm = leg.roadmap
+        edges = np.sort(rm.edges, axis=1) if len(rm.edges) else rm.edges
+        imp = Imprints(obstacles.horizon, obstacles.step, leg.verts, rm.nodes, edges,
+                       edge_times(rm.nodes, edges, robot.speed, robot.turn_rate), scenario.planner.margin)
+        imp.add(bodies)
+        out[key] = imp
+    return out
+
+
 def initial_order(scenario) -> list[int]:
     """Robot indices by ascending priority, ties in file order."""
     return sorted(range(len(scenario.robots)), key=lambda i: (scenario.robots[i].priority, i))
@@ -180,8 +210,17 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         return of
 
     base = ObstacleSet(scenario.time.horizon, scenario.time.step)
-    for ob in scenario.dynamic_obstacles:
-        base.add(Body(ob.name, shape_vertices(ob.shape), from_spec(ob.motion, ob.scale)))
+    base_bodies = [Body(ob.name, shape_vertices(ob.shape), from_spec(ob.motion, ob.scale)) for ob in scenario.dynamic_obstacles]
+    for body in base_bodies:
+        base.add(body)
+    legs_of = {}
+
+    def mission_of(robot):
+        if robot.name not in legs_of:
+            legs_of[robot.name] = mission(robot, roadmap_for(robot))
+        return legs_of[robot.name]
+
+    base_imprints = _imprint_classes(scenario, mission_of, base, base_bodies)
 
     robots = scenario.robots
     order = initial_order(scenario)
@@ -192,6 +231,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         attempts += 1
         plans, failed_pos = [], None
         obstacles = base.copy()
+        imprints = {key: imp.copy() for key, imp in base_imprints.items()}
         for pos, i in enumerate(order):
             prefix = tuple(order[: pos + 1])
             plan = memo.get(prefix)
@@ -199,7 +239,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 robot = robots[i]
                 say(f"planning {robot.name} ({pos + 1}/{len(order)}, attempt {attempts})")
                 later = [parking_disc(robots[j]) for j in order[pos + 1:]]
-                plan = plan_robot(robot, mission(robot, roadmap_for(robot)), world, obstacles, scenario, later)
+                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints)
                 plan.footprints = footprint_schedule(robot, plan) if plan.solved else [(0.0, robot.shape)]
                 memo[prefix] = plan
             plans.append(plan)
@@ -209,8 +249,12 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 nxt = _next_order(order, pos, robots) if attempts <= scenario.planner.reorder_attempts else None
                 if nxt is not None and tuple(nxt) not in tried:
                     break
-            for body in robot_bodies(robots[i], plan):
+            bodies = robot_bodies(robots[i], plan)
+            for body in bodies:
                 obstacles.add(body)
+            if pos + 1 < len(order):
+                for imp in imprints.values():
+                    imp.add(bodies)
         else:
             nxt = None
         if nxt is not None and tuple(nxt) not in tried:

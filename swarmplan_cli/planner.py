@@ -29,7 +29,7 @@ from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
 from .search import SearchProblem, SearchResult, lower_bounds, sipp
 
-__all__ = ["Leg", "RobotPlan", "plan_robot", "trajectory_rows"]
+__all__ = ["Leg", "RobotPlan", "plan_robot", "trajectory_rows", "imprint_key", "roadmap_edge_ids"]
 
 
 @dataclass(frozen=True)
@@ -96,6 +96,29 @@ class _Layer:
     exit: int  # local index of the stop it ends at
 
 
+def imprint_key(roadmap: Roadmap, verts: np.ndarray, speed: float, turn_rate: float) -> tuple:
+    """What robots must share to share :class:`intervals.Imprints`: roadmap, footprint and travel times."""
+    return id(roadmap), np.ascontiguousarray(verts, dtype=float).tobytes(), float(speed), float(turn_rate)
+
+
+def roadmap_edge_ids(edges: np.ndarray, roadmap_edges: np.ndarray, n_nodes: int):
+    """Index of each edge of a query graph among the roadmap's edges (-1: not one of them), and whether it is reversed there.
+
+    The query graph's first nodes are the roadmap's nodes.
+    """
+    lo, hi = np.minimum(roadmap_edges[:, 0], roadmap_edges[:, 1]), np.maximum(roadmap_edges[:, 0], roadmap_edges[:, 1])
+    keys = lo.astype(np.int64) * n_nodes + hi
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    q_lo, q_hi = np.minimum(edges[:, 0], edges[:, 1]), np.maximum(edges[:, 0], edges[:, 1])
+    q = q_lo.astype(np.int64) * n_nodes + q_hi
+    pos = np.minimum(np.searchsorted(sorted_keys, q), max(len(keys) - 1, 0))
+    found = (sorted_keys[pos] == q) if len(keys) else np.zeros(len(q), dtype=bool)
+    ids = np.where(found, order[pos] if len(keys) else -1, -1)
+    flip = found & (edges[:, 0] != roadmap_edges[np.maximum(ids, 0), 0])
+    return ids, flip
+
+
 def _unsafe_to_hold(safe_lists, dwell: float):
     """Start times ``t`` for which holding a node during ``[t, t + dwell]`` is not safe.
 
@@ -115,13 +138,15 @@ def _unsafe_to_hold(safe_lists, dwell: float):
 
 
 def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario,
-               later_goals=()) -> RobotPlan:
+               later_goals=(), imprints: dict | None = None) -> RobotPlan:
     """Plan one robot's mission against the static world and every body in ``obstacles``.
 
     ``later_goals`` are ``(x, y, radius)`` discs around where robots planned
     after this one will park: among equally fast paths, one that touches
-    fewest of them is taken. Never raises for an unsolvable query: the
-    result says why.
+    fewest of them is taken. ``imprints`` maps :func:`imprint_key` to
+    :class:`intervals.Imprints` holding every body of ``obstacles``; roadmap
+    edges and nodes of a leg with one are read from it. Never raises for an
+    unsolvable query: the result says why.
     """
     t_start = time.perf_counter()
     planner = scenario.planner
@@ -149,8 +174,11 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     park_pose = np.asarray(legs[-1].goal, dtype=float)[None, :]
     t_graph = time.perf_counter()
     for layer, leg in zip(layers, legs):
-        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin)
-        layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step)
+        imp = (imprints or {}).get(imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate))
+        ids, flip = roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)) if imp is not None else (None, None)
+        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp)
+        layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
+                                  imp, ids, flip)
     park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
     t_iv = time.perf_counter()
 

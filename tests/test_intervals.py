@@ -109,3 +109,42 @@ def test_safe_departures_are_safe_along_the_whole_edge(seed):
                 robot = polygons(place(rect, poses))
                 ob = polygons(place(ob_verts, motion.pose(times), motion.scales(times)))
                 assert not np.any(shapely.intersects(robot, ob)), "a departure declared safe collides"
+
+
+def test_repeating_bodies_share_one_lap_of_pieces(monkeypatch):
+    """A circling cart and a looping shuttle are cut into laps of identical pieces; the safe sets are the same as without sharing."""
+    from swarmplan_cli.motion import Motion as M
+
+    cart = Motion(CircleMotionQ([5.0, 5.0], 1.5, 6.0, phase=30.0))
+    loop = Motion(PathMotion([1.0, 3.0, 5.0], [[2.0, 2.0, 0.0], [8.0, 2.0, 90.0], [2.0, 2.0, 0.0]], repeat=True))
+    for motion, period in ((cart, 6.0), (loop, 4.0)):
+        t0, t1, pose, _, pad, base = motion.pieces(20.0, 0.1, 0.6)
+        assert np.all(t1 > t0) and np.all(base <= np.arange(len(base)))
+        copies = base != np.arange(len(base))
+        assert copies.sum() > len(base) / 2
+        # a copy starts a whole number of periods after the piece it repeats
+        laps = (t0[copies] - t0[base[copies]]) / period
+        assert np.allclose(laps, np.round(laps)) and np.all(np.round(laps) >= 1)
+        assert np.allclose(pad[copies], pad[base[copies]])
+
+    rng = np.random.default_rng(4)
+    poses = np.column_stack([rng.uniform(0, 10, (300, 2)), np.zeros(300)])
+    nodes = np.column_stack([rng.uniform(1, 9, (40, 2)), np.zeros(40)])
+    edges = np.column_stack([np.arange(0, 40, 2), np.arange(1, 40, 2)])
+    dur = np.hypot(*(nodes[edges[:, 1], :2] - nodes[edges[:, 0], :2]).T)
+
+    def project():
+        obs = ObstacleSet(horizon=20.0, step=0.1)
+        obs.add(Body("cart", BAR, cart))
+        obs.add(Body("loop", BAR, loop))
+        ivs = node_intervals(obs, OCTAGON, poses, 0.05)
+        es = EdgeSafety(obs, OCTAGON, nodes, edges, dur, margin=0.05, step=0.1)
+        return ivs, [es.unsafe(e, fwd, 2.0, lo) for e in range(len(edges)) for fwd in (True, False) for lo in (4.0, 19.0)]
+
+    shared = project()
+    monkeypatch.setattr(M, "period", lambda self: None)
+    alone = project()
+    assert shared[0].ptr.tolist() == alone[0].ptr.tolist()
+    assert np.allclose(shared[0].lo, alone[0].lo, atol=1e-9) and np.allclose(shared[0].hi, alone[0].hi, atol=1e-9)
+    for (alo, ahi), (blo, bhi) in zip(shared[1], alone[1]):
+        assert len(alo) == len(blo) and np.allclose(alo, blo, atol=1e-9) and np.allclose(ahi, bhi, atol=1e-9)

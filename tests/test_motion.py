@@ -45,7 +45,7 @@ def test_pieces_contain_every_instant(motion):
     import shapely
 
     verts = np.array([[-0.7, -0.2], [0.7, -0.2], [0.7, 0.2], [-0.7, 0.2]])
-    t0, t1, pose, scale, pad = motion.pieces(4.0, 0.1, circumradius(verts))
+    t0, t1, pose, scale, pad, _ = motion.pieces(4.0, 0.1, circumradius(verts))
     assert np.all(t1 > t0) and np.all(np.diff(t0) > 0)
     mids = shapely.polygons(place(verts, pose, scale))
     rng = np.random.default_rng(0)
@@ -58,5 +58,5 @@ def test_pieces_contain_every_instant(motion):
 
 
 def test_stationary_is_one_piece():
-    t0, t1, _, _, pad = stationary([1, 2, 0]).pieces(40.0, 0.05, 1.0)
+    t0, t1, _, _, pad, _ = stationary([1, 2, 0]).pieces(40.0, 0.05, 1.0)
     assert t0.tolist() == [0.0] and t1.tolist() == [40.0] and pad.tolist() == [0.0]

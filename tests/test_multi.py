@@ -124,3 +124,49 @@ def test_random_fleets_are_valid(seed):
         if r["solved"]:
             assert r["arrival_time"] <= 30.0
             assert r["trajectory"][-1][1:3] == pytest.approx(next(x["goal"][:2] for x in data["robots"] if x["name"] == r["name"]))
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5, 6])
+def test_imprinted_bodies_give_the_same_plans(seed, monkeypatch):
+    """Projecting each planned robot onto the whole roadmap ahead (a fleet) or asking per search gives one plan."""
+    from swarmplan_cli import multi
+
+    rng = np.random.default_rng(seed)
+    rotation = bool(rng.random() < 0.5)
+    shape = {"rectangle": {"width": 0.6, "height": 0.3}} if rotation else {"regular": {"sides": 6, "radius": 0.25}}
+    loop = [[0.0, 1.5, 1.5, 0.0], [4.0, 6.5, 1.5, 0.0], [8.0, 6.5, 6.5, 90.0], [12.0, 1.5, 1.5, 0.0]]
+    data = {
+        "version": 1, "name": "r", "floor": {"width": 8.0, "height": 8.0},
+        "time": {"horizon": 30.0, "step": 0.1},
+        "planner": {"samples": 160, "min_edges": 6, "seed": int(seed % 1000)},
+        "dynamic_obstacles": [
+            {"name": "cart", "shape": {"rectangle": {"width": 0.8, "height": 0.3}},
+             "motion": {"circle": {"center": [4, 4], "radius": float(rng.uniform(1, 2.5)), "period": float(rng.uniform(5, 15))}}},
+            {"name": "shuttle", "shape": {"rectangle": {"width": 0.5, "height": 0.3}},
+             "motion": {"waypoints": [{"t": t, "pose": [x, y, th]} for t, x, y, th in loop], "repeat": True}},
+        ],
+        "robots": [],
+    }
+    corners = [(0.6, 0.6), (7.4, 7.4), (0.6, 7.4), (7.4, 0.6), (4.0, 0.6), (0.6, 4.0)]
+    for i in range(5):
+        s, g = corners[i], corners[(i + 2) % len(corners)]
+        data["robots"].append({"name": f"r{i}", "shape": shape, "rotation": rotation, "start": [*s, 0],
+                               "goal": [*g, 90.0 if rotation else 0.0]})
+    monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
+    asked, _ = plan(data)
+    monkeypatch.setattr(multi, "IMPRINT_FROM", 1)
+    imprinted, _ = plan(data)
+    assert [r.name for r in asked.robots] == [r.name for r in imprinted.robots]
+    for a, b in zip(asked.robots, imprinted.robots):
+        assert a.solved == b.solved
+        assert np.allclose(np.asarray(a.trajectory), np.asarray(b.trajectory), atol=1e-9) if a.solved else True
+
+
+def test_query_edges_are_matched_to_roadmap_edges_either_way():
+    from swarmplan_cli.planner import roadmap_edge_ids
+
+    roadmap = np.array([[0, 1], [2, 1], [3, 0]])
+    query = np.array([[0, 1], [1, 2], [0, 3], [1, 4], [2, 3]])
+    ids, flip = roadmap_edge_ids(query, roadmap, 5)
+    assert ids.tolist() == [0, 1, 2, -1, -1]
+    assert flip.tolist() == [False, True, True, False, False]
