@@ -298,8 +298,8 @@ def bench_spread(sizes):
 
 def bench_fleet(sizes):
     print("\n== fleet: octagon robots crossing a 20 m x 20 m hall, racks, two circling carts, 2000 samples")
-    print(f"{'N':>4} {'total s':>8} {'s/robot':>8} {'solved':>7} {'attempts':>8} {'makespan':>9} {'flowtime':>9}"
-          f" {'exp/robot':>9} {'ms/exp':>7} {'exp last 10%':>12}")
+    print(f"{'N':>4} {'total s':>8} {'s/robot':>8} {'solved':>7} {'attempts':>8} {'searches':>8} {'s/search':>8}"
+          f" {'makespan':>9} {'flowtime':>9} {'exp/robot':>9} {'ms/exp':>7} {'exp last 10%':>12}")
     for n in sizes:
         sc = hall(n)
         t = time.perf_counter()
@@ -311,11 +311,13 @@ def bench_fleet(sizes):
         exps = [r.stats.get("expansions", 0) for r in fleet.robots]
         search_s = sum(r.stats.get("search_s", 0.0) for r in fleet.robots)
         tail = exps[-max(1, n // 10):]
-        print(f"{n:4d} {total:8.2f} {total / n:8.3f} {solved:4d}/{n:<3d} {fleet.attempts:8d} {ms:9.2f} {sum(arr):9.1f}"
+        print(f"{n:4d} {total:8.2f} {total / n:8.3f} {solved:4d}/{n:<3d} {fleet.attempts:8d} {fleet.searches:8d}"
+              f" {total / max(fleet.searches, 1):8.3f} {ms:9.2f} {sum(arr):9.1f}"
               f" {sum(exps) / n:9.0f} {1e3 * search_s / max(sum(exps), 1):7.2f} {sum(tail) / len(tail):12.0f}", flush=True)
     print("targets: 50 robots <= 30 s, 100 <= 90 s, all solved, s/robot nearly flat")
-    print("exp/robot: SIPP expansions per robot (later robots wait and detour around earlier ones in this hall);"
-          " ms/exp: search time per expansion, edge checks included")
+    print("searches: robots planned over all attempts (a re-ordering plans again from the robot it moves);"
+          " exp/robot: SIPP expansions per robot of the plan kept (later robots wait and detour around earlier ones"
+          " in this hall); ms/exp: search time per expansion, edge checks included")
 
 
 def main():

@@ -69,7 +69,9 @@ class _PlaneCache:
             self.slot = np.concatenate([self.slot, np.full(n_elems - len(self.slot), -1, dtype=np.int64)])
 
     def lookup(self, elem: np.ndarray, compute):
-        need = np.unique(elem[self.slot[elem] < 0])
+        idx = self.slot[elem]
+        missing = idx < 0
+        need = np.unique(elem[missing]) if missing.any() else ()
         if len(need):
             planes = compute(need)
             if self.planes is None or self.used + len(need) > len(self.planes[0]):
@@ -82,7 +84,7 @@ class _PlaneCache:
                 store[self.used:self.used + len(need)] = new
             self.slot[need] = np.arange(self.used, self.used + len(need))
             self.used += len(need)
-        idx = self.slot[elem]
+            idx = self.slot[elem]
         return tuple(store[idx] for store in self.planes)
 
 
@@ -752,20 +754,26 @@ class EdgeSafety:
         ij = np.where(forwards[:, None], ij, ij[:, ::-1])
         a, b = self.nodes[ij[:, 0]], self.nodes[ij[:, 1]]
         tau = self.durations[edges]
-        turn = angle_delta(a[:, 2], b[:, 2])
-        # Translation is clipped exactly; a turn is cut into sub-motions, each at its mid heading and grown
-        # by the farthest a point moves turning half of it.
-        rot_sweep = self.radius * np.radians(np.abs(turn))
-        parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
-        owner = np.repeat(np.arange(len(edges)), parts)
-        local = np.arange(len(owner)) - np.repeat(np.cumsum(parts) - parts, parts)
-        frac0, frac1 = local / parts[owner], (local + 1) / parts[owner]
-        pa, pb = a[owner, :2], b[owner, :2]
-        seg_a = pa + frac0[:, None] * (pb - pa)
-        seg_b = pa + frac1[:, None] * (pb - pa)
-        heading = a[owner, 2] + 0.5 * (frac0 + frac1) * turn[owner]
-        grow = self.margin + 0.5 * (rot_sweep / parts)[owner]
-        s_start, s_end = tau[owner] * frac0, tau[owner] * frac1
+        if self.fixed:  # one heading: every traversal is one translating sub-motion
+            owner = np.arange(len(edges))
+            seg_a, seg_b, heading = a[:, :2], b[:, :2], a[:, 2]
+            grow = np.full(len(edges), self.margin)
+            s_start, s_end = np.zeros(len(edges)), tau
+        else:
+            turn = angle_delta(a[:, 2], b[:, 2])
+            # Translation is clipped exactly; a turn is cut into sub-motions, each at its mid heading and grown
+            # by the farthest a point moves turning half of it.
+            rot_sweep = self.radius * np.radians(np.abs(turn))
+            parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
+            owner = np.repeat(np.arange(len(edges)), parts)
+            local = np.arange(len(owner)) - np.repeat(np.cumsum(parts) - parts, parts)
+            frac0, frac1 = local / parts[owner], (local + 1) / parts[owner]
+            pa, pb = a[owner, :2], b[owner, :2]
+            seg_a = pa + frac0[:, None] * (pb - pa)
+            seg_b = pa + frac1[:, None] * (pb - pa)
+            heading = a[owner, 2] + 0.5 * (frac0 + frac1) * turn[owner]
+            grow = self.margin + 0.5 * (rot_sweep / parts)[owner]
+            s_start, s_end = tau[owner] * frac0, tau[owner] * frac1
         q, p, f_lo, f_hi = self.obstacles.sweeps(
             self.verts, seg_a, seg_b, heading, grow, t_lo[owner] + s_start, t_hi[owner] + s_end, cache=self.fixed
         )

@@ -36,6 +36,7 @@ class FleetPlan:
     attempts: int = 1
     order: list[str] = field(default_factory=list)
     roadmap_data: list[dict] = field(default_factory=list)  # arrays, for pictures
+    searches: int = 0  # robots planned over all attempts (a prefix shared by two orders counts once)
 
     def path_intervals(self) -> dict:
         """Safe intervals of the nodes along each solved robot's path (for the interval chart)."""
@@ -129,7 +130,11 @@ def _note_blocked_starts(scenario, plans, order) -> None:
                            "before it) passes over: the plan is not collision-free there")
 
 
-IMPRINT_FROM = 4  # robots sharing roadmap, footprint and speed: from this many on, bodies are imprinted
+# Projecting a body onto a whole roadmap costs about what a few later searches spend asking for the
+# edges they reach (measured with `make bench` on the hall; even on the peers' maps from about 10
+# robots): bodies are imprinted while at least this many robots are still to be planned, on roadmaps
+# that many robots share.
+IMPRINT_FROM = 4
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list) -> dict:
@@ -226,6 +231,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     order = initial_order(scenario)
     tried, best, attempts = set(), None, 0
     memo: dict[tuple, RobotPlan] = {}
+    searches = 0
     while order is not None and tuple(order) not in tried:
         tried.add(tuple(order))
         attempts += 1
@@ -239,7 +245,9 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 robot = robots[i]
                 say(f"planning {robot.name} ({pos + 1}/{len(order)}, attempt {attempts})")
                 later = [parking_disc(robots[j]) for j in order[pos + 1:]]
-                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints)
+                use = imprints if len(order) - pos >= IMPRINT_FROM else None
+                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, use)
+                searches += 1
                 plan.footprints = footprint_schedule(robot, plan) if plan.solved else [(0.0, robot.shape)]
                 memo[prefix] = plan
             plans.append(plan)
@@ -252,7 +260,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             bodies = robot_bodies(robots[i], plan)
             for body in bodies:
                 obstacles.add(body)
-            if pos + 1 < len(order):
+            if len(order) - (pos + 1) >= IMPRINT_FROM:  # the next robot reads imprints
                 for imp in imprints.values():
                     imp.add(bodies)
         else:
@@ -279,7 +287,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     names = [robots[i].name for i in order]
     rank = {n: k for k, n in enumerate(names)}
     roadmaps.sort(key=lambda r: rank[r["robot"]])
-    return FleetPlan(plans, roadmaps, timing, attempts, names, roadmap_data)
+    return FleetPlan(plans, roadmaps, timing, attempts, names, roadmap_data, searches)
 
 
 def path_intervals_of_plan(scenario, plan: dict) -> dict:

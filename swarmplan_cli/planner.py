@@ -228,13 +228,25 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         lazy_s[0] += time.perf_counter() - t
         return out
 
+    edge_layer_of, edge_local_of = edge_layer.tolist(), edge_local.tolist()
+    one_leg = len(layers) == 1  # then the layer's edges keep their ids and the one dwell move follows them
+
     def by_layer(edges):
         groups: dict[int, list] = {}
         for k, e in enumerate(edges):
-            groups.setdefault(int(edge_layer[e]), []).append(k)
+            groups.setdefault(edge_layer_of[e], []).append(k)
         return groups
 
     def unsafe_departures(edges, forwards, t_los, t_his, ahead=None):
+        if one_leg and n_layer_edges not in edges:
+            def ahead_one():
+                e, f, lo, hi = ahead()
+                if n_layer_edges in e:
+                    keep = [k for k, x in enumerate(e) if x != n_layer_edges]
+                    e, f, lo, hi = [e[k] for k in keep], [f[k] for k in keep], [lo[k] for k in keep], [hi[k] for k in keep]
+                return e, f, lo, hi
+
+            return layers[0].safety.unsafe_many(edges, forwards, t_los, t_his, None if ahead is None else ahead_one)
         out = [None] * len(edges)
         extra = []
 
@@ -244,15 +256,15 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
                 extra.append(ahead())
             e, f, lo, hi = extra[0]
             ks = by_layer(e).get(li, [])
-            return [int(edge_local[e[k]]) for k in ks], [f[k] for k in ks], [lo[k] for k in ks], [hi[k] for k in ks]
+            return [edge_local_of[e[k]] for k in ks], [f[k] for k in ks], [lo[k] for k in ks], [hi[k] for k in ks]
 
         for li, ks in by_layer(edges).items():
             if li < 0:
                 for k in ks:
-                    out[k] = dwell_forbid[int(edge_local[edges[k]])]
+                    out[k] = dwell_forbid[edge_local_of[edges[k]]]
                 continue
             res = layers[li].safety.unsafe_many(
-                [int(edge_local[edges[k]]) for k in ks], [forwards[k] for k in ks], [t_los[k] for k in ks],
+                [edge_local_of[edges[k]] for k in ks], [forwards[k] for k in ks], [t_los[k] for k in ks],
                 [t_his[k] for k in ks], None if ahead is None else (lambda li=li: ahead_in(li)),
             )
             for k, r in zip(ks, res):
