@@ -148,11 +148,13 @@ def _gentle(key: bytes, shape: tuple) -> bool:
     return True
 
 
-def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool = True):
+def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool = True, compact: bool = False):
     """Faces and corner cuts of the Minkowski sums ``A + B`` of convex polygons, one pair per row.
 
     ``A`` and ``B`` are given by their :func:`chains`. Without ``corners``
-    only the faces are returned (see :func:`gentle`).
+    only the faces are returned (see :func:`gentle`). With ``compact``,
+    zero and repeated half-planes are dropped (see :func:`_compact`), so
+    rows may come back narrower.
 
     Returns
     -------
@@ -171,7 +173,8 @@ def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool =
     fx, fy = e[..., 1] * inv, -e[..., 0] * inv
     vx, vy = v[..., 0], v[..., 1]
     if not corners:
-        return fx, fy, fx * vx + fy * vy
+        planes = fx, fy, fx * vx + fy * vy
+        return _compact(*planes, np.max(np.hypot(vx, vy), axis=1)) if compact else planes
     # the face before each vertex, skipping zero-length ones (cyclically)
     idx = np.where(real, np.arange(real.shape[1]), -1)
     upto = np.maximum.accumulate(idx, axis=1)
@@ -183,7 +186,55 @@ def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool =
     inv = np.divide(1.0, bl, out=np.zeros_like(bl), where=bl > 1e-12)
     bx, by = bx * inv, by * inv
     nx, ny = np.concatenate([fx, bx], axis=1), np.concatenate([fy, by], axis=1)
-    return nx, ny, np.concatenate([fx * vx + fy * vy, bx * vx + by * vy], axis=1)
+    planes = nx, ny, np.concatenate([fx * vx + fy * vy, bx * vx + by * vy], axis=1)
+    return _compact(*planes, np.max(np.hypot(vx, vy), axis=1)) if compact else planes
+
+
+PARALLEL = 1e-12  # unit normals closer than this (L1) count as one direction
+
+
+def _compact(nx: np.ndarray, ny: np.ndarray, support: np.ndarray, reach: np.ndarray):
+    """The same regions with zero and repeated half-planes dropped, each row padded with zero ones.
+
+    A robot and a body in the same orientation (octagons among octagons,
+    discs among discs) have parallel edges, so about half of their sum's
+    faces repeat a neighbour's direction. Half-planes whose normals differ by
+    ``PARALLEL`` or less become one, with the first normal and the largest
+    support, raised by what the normals' difference can move a point within
+    ``reach`` (the rows' farthest vertex from the origin): the region only
+    grows, by at most ``PARALLEL * reach`` per merge.
+    """
+    k, f = nx.shape
+    if f < 2:
+        return nx, ny, support
+    zero = (nx == 0.0) & (ny == 0.0)
+    order = np.argsort(zero, axis=1, kind="stable")  # real half-planes first, in their angle order
+    nx, ny, support, zero = (np.take_along_axis(x, order, axis=1) for x in (nx, ny, support, zero))
+    same = np.zeros((k, f), dtype=bool)
+    same[:, 1:] = (np.abs(nx[:, 1:] - nx[:, :-1]) + np.abs(ny[:, 1:] - ny[:, :-1]) <= PARALLEL) & ~zero[:, 1:]
+    cols = np.arange(f)
+    head = np.maximum.accumulate(np.where(same, 0, cols), axis=1)  # first column of each run
+    # angles wrap at +-pi: the last run may continue the first one
+    rows = np.arange(k)
+    last = np.maximum((~zero).sum(axis=1) - 1, 0)
+    wrap = (last > 0) & (np.abs(nx[rows, last] - nx[:, 0]) + np.abs(ny[rows, last] - ny[:, 0]) <= PARALLEL)
+    if wrap.any():
+        tail = wrap[:, None] & (head == head[rows, last][:, None]) & ~zero
+        same |= tail
+        head = np.where(tail, 0, head)
+    if not same.any():
+        return nx, ny, support
+    hx, hy = np.take_along_axis(nx, head, axis=1), np.take_along_axis(ny, head, axis=1)
+    raised = support + (np.abs(nx - hx) + np.abs(ny - hy)) * reach[:, None]
+    best = np.full((k, f), -np.inf)
+    np.maximum.at(best, (np.repeat(np.arange(k), f), head.ravel()), raised.ravel())
+    keep = ~same & ~zero
+    width = max(int(keep.sum(axis=1).max()), 1)
+    slot = np.argsort(~keep, axis=1, kind="stable")[:, :width]
+    kept = np.take_along_axis(keep, slot, axis=1)
+    return (np.where(kept, np.take_along_axis(nx, slot, axis=1), 0.0),
+            np.where(kept, np.take_along_axis(ny, slot, axis=1), 0.0),
+            np.where(kept, np.take_along_axis(best, slot, axis=1), 0.0))
 
 
 def clip(nx, ny, support, a, u, d):

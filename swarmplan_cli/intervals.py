@@ -74,14 +74,17 @@ class _PlaneCache:
         need = np.unique(elem[missing]) if missing.any() else ()
         if len(need):
             planes = compute(need)
-            if self.planes is None or self.used + len(need) > len(self.planes[0]):
+            width = max(planes[0].shape[1], self.planes[0].shape[1] if self.planes is not None else 0)
+            if self.planes is None or self.used + len(need) > len(self.planes[0]) or width > self.planes[0].shape[1]:
                 cap = max(2 * (self.used + len(need)), 256)
-                grown = [np.empty((cap, planes[0].shape[1])) for _ in planes]
+                # unused columns are zero half-planes, which bound nothing
+                grown = [np.zeros((cap, width)) for _ in planes]
                 for old, new in zip(self.planes or (), grown):
-                    new[:self.used] = old[:self.used]
+                    new[:self.used, :old.shape[1]] = old[:self.used]
                 self.planes = grown
             for store, new in zip(self.planes, planes):
-                store[self.used:self.used + len(need)] = new
+                store[self.used:self.used + len(need), :new.shape[1]] = new
+                store[self.used:self.used + len(need), new.shape[1]:] = 0.0
             self.slot[need] = np.arange(self.used, self.used + len(need))
             self.used += len(need)
             idx = self.slot[elem]
@@ -89,7 +92,6 @@ class _PlaneCache:
 
 
 class ObstacleSet:
-    WT = True
     """Space-time pieces of moving bodies, with a spatial index over them.
 
     Each piece is kept as the convex parts of its polygon (edge chains, see
@@ -170,8 +172,6 @@ class ObstacleSet:
             self._convex = bool(np.all(cols[6] == 1))
             self._chunks = _chunk_boxes(cols[3][kinds], c[kinds], r[kinds])
             self._kinds = kinds
-            # a time window mostly picks one lap of each kind: such queries are served by a tree of every piece
-            self._all_tree = None if self._laps is None else shapely.STRtree(shapely.box(c[:, 0] - r, c[:, 1] - r, c[:, 0] + r, c[:, 1] + r))
             self._built = (*cols, edges, angles, first, shapely.STRtree(boxes))
         return self._built
 
@@ -218,11 +218,8 @@ class ObstacleSet:
             return none, none, np.zeros(0), np.zeros(0)
         r = circumradius(verts) + grow
         lo, hi = np.minimum(a, b) - r[:, None], np.maximum(a, b) + r[:, None]
-        windowed = t_lo is not None
-        if windowed and self._all_tree is not None and ObstacleSet.WT:
-            tree = self._all_tree
         q, j = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-        if self._laps is None or (windowed and ObstacleSet.WT):
+        if self._laps is None:
             p = j
             if len(q) and t_lo is not None:
                 keep = (t1[p] >= t_lo[q]) & (t0[p] <= t_hi[q])
@@ -320,7 +317,8 @@ class ObstacleSet:
 
         def compute(ids):
             el, rp = ids // nr, ids % nr
-            return halfplanes(p_start[el], p_edges[el], p_ang[el], r_start[rp], r_edges[rp], r_ang[rp], corners=cache.corners)
+            return halfplanes(p_start[el], p_edges[el], p_ang[el], r_start[rp], r_edges[rp], r_ang[rp],
+                              corners=cache.corners, compact=True)
 
         return cache.lookup(elem * nr + rpart, compute)
 

@@ -136,3 +136,32 @@ def test_collinear_vertices_in_any_position_and_heading(first):
             s, dist = dense_range(small, obstacle, np.array([2.0, 5.0]), np.array([6.0, 0.3]), 0.05)
             ranges = clip_pair(small, obstacle, np.array([2.0, 5.0]), np.array([6.0, 0.3]), 0.05)
             assert not np.any((dist <= 0.05) & ~inside(ranges, s)), heading
+
+
+@pytest.mark.parametrize("shape", SHAPES, ids=["square", "hexagon", "octagon", "32-gon", "rectangle"])
+def test_compacted_half_planes_hold_the_same_region(shape):
+    """Dropping zero and repeated faces (a robot among bodies of its own orientation) keeps every point inside and adds none beyond rounding."""
+    from swarmplan_cli.contact import halfplanes
+
+    rng = np.random.default_rng(7)
+    poses = np.column_stack([rng.uniform(-50, 50, (20, 2)), np.zeros(20)])
+    # one row per pose: the body there against the reflected robot at heading 0, plus one turned body
+    bodies = place(shape, poses)
+    bodies[-1] = place(shape, np.array([[3.0, -2.0, 17.0]]))[0]
+    a, b = chains(bodies), chains(np.repeat(-shape[None], len(poses), axis=0))
+    for corners in (False, True):
+        full = halfplanes(*a, *b, corners=corners)
+        small = halfplanes(*a, *b, corners=corners, compact=True)
+        if not corners:  # the rows in the robot's orientation keep one face per edge direction
+            real = (small[0] != 0) | (small[1] != 0)
+            assert np.all(real[:-1].sum(axis=1) == len(shape)) and real[-1].sum() == 2 * len(shape)
+        pts = poses[:, None, :2] + rng.uniform(-1.2, 1.2, (len(poses), 400, 2))
+
+        def margin(planes):
+            nx, ny, s = planes
+            value = nx[:, None, :] * pts[..., 0:1] + ny[:, None, :] * pts[..., 1:2] - s[:, None, :]
+            return np.max(np.where(((nx == 0) & (ny == 0))[:, None, :], -np.inf, value), axis=2)  # zero planes bound nothing
+
+        m_full, m_small = margin(full), margin(small)
+        assert np.all(m_small <= m_full + 1e-12)  # no point leaves
+        assert np.all(m_small >= m_full - 1e-9)  # and the region grows by rounding at most
