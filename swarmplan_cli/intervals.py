@@ -232,8 +232,6 @@ class ObstacleSet:
         # Repeating bodies: each kind of piece is tested once and its contacts are handed to its laps
         # (those in the time window, when one is given).
         p = self._kinds[j]
-        keep = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
-        q, j, p = q[keep], j[keep], p[keep]
         if t_lo is not None:
             src, piece = self._repeats(j)
             keep = (t1[piece] >= t_lo[q[src]]) & (t0[piece] <= t_hi[q[src]])
@@ -241,10 +239,18 @@ class ObstacleSet:
             new = np.ones(len(src), dtype=bool)
             new[1:] = src[1:] != src[:-1]
             live = src[new]
-            x_row = np.cumsum(new) - 1  # src is sorted: its index among the live rows
             q, p = q[live], p[live]
+            near = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
+            # src is sorted: its index among the live rows, then among the near ones
+            x_row = np.cumsum(new) - 1
+            x_keep = near[x_row]
+            x_row = (np.cumsum(near) - 1)[x_row[x_keep]]
+            piece = piece[x_keep]
+            q, p = q[near], p[near]
             row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache)
         else:
+            keep = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
+            q, j, p = q[keep], j[keep], p[keep]
             row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache)
             touched = np.unique(row)
             src, piece = self._repeats(j[touched])
