@@ -170,3 +170,21 @@ def test_query_edges_are_matched_to_roadmap_edges_either_way():
     ids, flip = roadmap_edge_ids(query, roadmap, 5)
     assert ids.tolist() == [0, 1, 2, -1, -1]
     assert flip.tolist() == [False, True, True, False, False]
+
+
+@pytest.mark.parametrize("name", ["paper-case-4", "pickup-and-deliver", "loaded-detour", "paper-case-1"])
+def test_shipped_scenarios_plan_the_same_with_imprints(name, monkeypatch):
+    """Legs with footprint changes, a growing obstacle, a circling cart: imprints change nothing."""
+    from pathlib import Path
+
+    from swarmplan_cli import multi
+    from swarmplan_cli.scenario import load_scenario
+
+    sc = load_scenario(Path(__file__).parent.parent / "scenarios" / f"{name}.yaml")
+    monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
+    asked = plan_scenario(sc, None)
+    monkeypatch.setattr(multi, "IMPRINT_FROM", 1)
+    imprinted = plan_scenario(sc, None)
+    for a, b in zip(asked.robots, imprinted.robots):
+        assert (a.name, a.solved) == (b.name, b.solved)
+        assert np.allclose(np.asarray(a.trajectory), np.asarray(b.trajectory), atol=1e-9)
