@@ -504,9 +504,10 @@ class LazyNodeIntervals:
     """
 
     def __init__(self, obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray, margin: float,
-                 imprints: "Imprints | None" = None):
+                 imprints: "Imprints | None" = None, recent: ObstacleSet | None = None):
         self.obstacles, self.verts, self.poses, self.margin = obstacles, verts, np.asarray(poses, float), margin
         self.imprints = imprints
+        self.recent = recent if recent is not None and len(recent) else None  # bodies not imprinted
         self._known: dict[int, tuple] = {}  # node -> (lo list, hi list), kept for later searches
 
     def __call__(self, nodes) -> list:
@@ -515,7 +516,12 @@ class LazyNodeIntervals:
         if new and self.imprints is not None:
             n_map = len(self.imprints.nodes)
             mapped = [v for v in new if v < n_map]
-            for v, lists in zip(mapped, self.imprints.node_safe(mapped)):
+            extra = None
+            if mapped and self.recent is not None:
+                xy = self.poses[np.asarray(mapped, dtype=np.int64)]
+                q, p, _, _ = self.recent.sweeps(self.verts, xy[:, :2], xy[:, :2], xy[:, 2], self.margin)
+                extra = (q, *self.recent.spans(p))
+            for v, lists in zip(mapped, self.imprints.node_safe(mapped, extra)):
                 known[v] = lists
             new = [v for v in new if v >= n_map]
         if new:
@@ -595,18 +601,45 @@ class Imprints:
         """Forbidden departure times ``(lo, hi)`` of one traversal of a roadmap edge."""
         return self._edge.get((edge, forward), self._empty)
 
-    def node_safe(self, nodes) -> list:
-        """Safe intervals ``(lo list, hi list)`` of roadmap nodes."""
-        ptr, lo, hi = [0], [], []
-        for v in nodes:
+    def node_safe(self, nodes, extra=None) -> list:
+        """Safe intervals ``(lo list, hi list)`` of roadmap nodes.
+
+        ``extra`` is ``(index into nodes, t0, t1)`` of more unsafe times (of bodies not imprinted).
+        """
+        group, lo, hi = [], [], []
+        for k, v in enumerate(nodes):
             ulo, uhi = self._node.get(v, self._empty)
-            lo.append(ulo)
-            hi.append(uhi)
-            ptr.append(ptr[-1] + len(ulo))
-        ivs = safe_complement(np.asarray(ptr), np.concatenate(lo) if lo else np.zeros(0),
-                              np.concatenate(hi) if hi else np.zeros(0), len(nodes))
+            if len(ulo):
+                group.append(np.full(len(ulo), k))
+                lo.append(ulo)
+                hi.append(uhi)
+        if extra is not None:
+            group.append(extra[0])
+            lo.append(extra[1])
+            hi.append(extra[2])
+        none = np.zeros(0)
+        ivs = safe_complement(*merge_intervals(np.concatenate(group) if group else np.zeros(0, dtype=np.int64),
+                                               np.concatenate(lo) if lo else none, np.concatenate(hi) if hi else none,
+                                               len(nodes)), len(nodes))
         glo, ghi, gptr = ivs.lo.tolist(), ivs.hi.tolist(), ivs.ptr.tolist()
         return [(glo[gptr[k]:gptr[k + 1]], ghi[gptr[k]:gptr[k + 1]]) for k in range(len(nodes))]
+
+
+def _union(a, b):
+    """Union of two sorted lists of disjoint closed intervals ``(lo, hi)``."""
+    if len(b[0]) == 0:
+        return a
+    if len(a[0]) == 0:
+        return b
+    pairs = sorted(zip(list(a[0]) + list(b[0]), list(a[1]) + list(b[1])))
+    lo, hi = [pairs[0][0]], [pairs[0][1]]
+    for x, y in pairs[1:]:
+        if x <= hi[-1]:
+            hi[-1] = max(hi[-1], y)
+        else:
+            lo.append(x)
+            hi.append(y)
+    return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
 
 def _merge_into(store: dict, keys: list, results: list) -> None:
@@ -647,15 +680,27 @@ class EdgeSafety:
     margin, step : float
         Clearance kept, and the longest sub-motion in time.
     imprints : Imprints, optional
-        Unsafe departures of roadmap edges, computed ahead for every body in
-        ``obstacles``; edges mapped to one by ``imprint_ids`` (``imprint_flip``
-        when the roadmap lists it the other way) are read from it.
+        Unsafe departures of roadmap edges, computed ahead for the bodies in
+        ``obstacles`` but those in ``recent``; edges mapped to one by
+        ``imprint_ids`` (``imprint_flip`` when the roadmap lists it the other
+        way) are read from it, joined with what ``recent`` adds.
+    recent : ObstacleSet, optional
+        The bodies of ``obstacles`` that ``imprints`` does not hold.
+    whole : bool
+        Compute each traversal for all departure times at once (cheaper when
+        few bodies or edges are involved); implied by ``imprints``.
     """
 
     def __init__(self, obstacles: ObstacleSet, verts, nodes, edges, durations, margin: float, step: float,
-                 imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None):
+                 imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None,
+                 recent: ObstacleSet | None = None, whole: bool = False):
         self.obstacles = obstacles
         self.imprints = imprints
+        # imprinted edges still meet the bodies not imprinted: asked of them like any edge, for all times at once
+        self._recent = (EdgeSafety(recent, verts, nodes, edges, durations, margin, step, whole=True)
+                        if imprints is not None and recent is not None and len(recent) else None)
+        # for all departure times at once: the few edges a fleet robot's own poses add, the few recent bodies
+        self.whole = whole or imprints is not None
         # the imprinted roadmap edge of each edge (-1 for one the roadmap does not have), and whether it
         # runs the other way there
         self.imprint_ids = None if imprints is None else np.asarray(imprint_ids).tolist()
@@ -700,10 +745,13 @@ class EdgeSafety:
             near[unknown] = self.obstacles.near_segments(
                 self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2], self.radius + self.margin)
         todo = []
+        whole = self.whole
         for k in idx:
             e, fwd, t_lo, t_hi = edges[k], forwards[k], t_los[k], t_his[k]
             if not near[e]:
                 continue
+            if whole:
+                t_lo, t_hi = -INF, INF
             hit = self._cache.get((e, fwd))
             if hit is not None and hit[0] <= t_lo and t_hi <= hit[1]:
                 if out is not None:
@@ -728,10 +776,18 @@ class EdgeSafety:
         list of (numpy.ndarray, numpy.ndarray)
             ``(lo, hi)`` per requested traversal.
         """
+        shared = ahead
+        if self._recent is not None and ahead is not None:
+            asked = []
+
+            def shared():  # asked for once, for the imprinted edges and the others alike
+                if not asked:
+                    asked.append(ahead())
+                return asked[0]
         out = [self._empty] * len(edges)
         todo = self._missing(edges, forwards, t_los, t_his, out)
-        if todo and ahead is not None:
-            todo += [(-1, *rest) for _, *rest in self._missing(*ahead())]
+        if todo and shared is not None:
+            todo += [(-1, *rest) for _, *rest in self._missing(*shared())]
         if todo:
             # a traversal asked twice in one batch is computed once, over both windows
             merged: dict = {}
@@ -749,6 +805,20 @@ class EdgeSafety:
                 for k in ks:
                     if k >= 0:
                         out[k] = res
+        if self._recent is not None:
+            ids = self.imprint_ids
+            mine = [k for k, e in enumerate(edges) if ids[e] >= 0]
+            if mine:
+                def ahead_mine():
+                    e, f, lo, hi = shared()
+                    keep = [k for k, x in enumerate(e) if ids[x] >= 0]
+                    return [e[k] for k in keep], [f[k] for k in keep], [lo[k] for k in keep], [hi[k] for k in keep]
+
+                more = self._recent.unsafe_many([edges[k] for k in mine], [forwards[k] for k in mine],
+                                                [t_los[k] for k in mine], [t_his[k] for k in mine],
+                                                None if shared is None else ahead_mine)
+                for k, extra in zip(mine, more):
+                    out[k] = _union(out[k], extra)
         return out
 
     def _compute(self, edges, forwards, t_lo, t_hi):

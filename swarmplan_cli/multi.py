@@ -131,9 +131,9 @@ def _note_blocked_starts(scenario, plans, order) -> None:
 
 
 # Projecting a body onto a whole roadmap costs about what a few later searches spend asking for the
-# edges they reach (measured with `make bench` on the hall; even on the peers' maps from about 10
-# robots): bodies are imprinted while at least this many robots are still to be planned, on roadmaps
-# that many robots share.
+# edges they reach (measured with `make bench` on the hall and `make bench-peers`): a body is imprinted
+# when at least this many robots come after it, on roadmaps that many robots share; the last few
+# robots' bodies are asked for by the searches that follow them.
 IMPRINT_FROM = 4
 
 
@@ -238,6 +238,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         plans, failed_pos = [], None
         obstacles = base.copy()
         imprints = {key: imp.copy() for key, imp in base_imprints.items()}
+        recent = ObstacleSet(scenario.time.horizon, scenario.time.step)  # bodies not imprinted
         for pos, i in enumerate(order):
             prefix = tuple(order[: pos + 1])
             plan = memo.get(prefix)
@@ -245,8 +246,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 robot = robots[i]
                 say(f"planning {robot.name} ({pos + 1}/{len(order)}, attempt {attempts})")
                 later = [parking_disc(robots[j]) for j in order[pos + 1:]]
-                use = imprints if len(order) - pos >= IMPRINT_FROM else None
-                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, use)
+                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints, recent)
                 searches += 1
                 plan.footprints = footprint_schedule(robot, plan) if plan.solved else [(0.0, robot.shape)]
                 memo[prefix] = plan
@@ -260,9 +260,12 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             bodies = robot_bodies(robots[i], plan)
             for body in bodies:
                 obstacles.add(body)
-            if len(order) - (pos + 1) >= IMPRINT_FROM:  # the next robot reads imprints
+            if len(order) - (pos + 1) >= IMPRINT_FROM:  # enough robots follow to pay for imprinting it
                 for imp in imprints.values():
                     imp.add(bodies)
+            elif imprints:
+                for body in bodies:
+                    recent.add(body)
         else:
             nxt = None
         if nxt is not None and tuple(nxt) not in tried:

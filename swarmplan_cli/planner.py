@@ -138,15 +138,16 @@ def _unsafe_to_hold(safe_lists, dwell: float):
 
 
 def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario,
-               later_goals=(), imprints: dict | None = None) -> RobotPlan:
+               later_goals=(), imprints: dict | None = None, recent: ObstacleSet | None = None) -> RobotPlan:
     """Plan one robot's mission against the static world and every body in ``obstacles``.
 
     ``later_goals`` are ``(x, y, radius)`` discs around where robots planned
     after this one will park: among equally fast paths, one that touches
     fewest of them is taken. ``imprints`` maps :func:`imprint_key` to
-    :class:`intervals.Imprints` holding every body of ``obstacles``; roadmap
-    edges and nodes of a leg with one are read from it. Never raises for an
-    unsolvable query: the result says why.
+    :class:`intervals.Imprints` holding the bodies of ``obstacles`` but those
+    in ``recent``; roadmap edges and nodes of a leg with one are read from it
+    (and joined with what ``recent`` adds). Never raises for an unsolvable
+    query: the result says why.
     """
     t_start = time.perf_counter()
     planner = scenario.planner
@@ -176,9 +177,9 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     for layer, leg in zip(layers, legs):
         imp = (imprints or {}).get(imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate))
         ids, flip = roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)) if imp is not None else (None, None)
-        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp)
+        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, recent)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
-                                  imp, ids, flip)
+                                  imp, ids, flip, recent)
     park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
     t_iv = time.perf_counter()
 

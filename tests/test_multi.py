@@ -126,9 +126,10 @@ def test_random_fleets_are_valid(seed):
             assert r["trajectory"][-1][1:3] == pytest.approx(next(x["goal"][:2] for x in data["robots"] if x["name"] == r["name"]))
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5, 6])
-def test_imprinted_bodies_give_the_same_plans(seed, monkeypatch):
-    """Projecting each planned robot onto the whole roadmap ahead (a fleet) or asking per search gives one plan."""
+@pytest.mark.parametrize("seed,imprint_from", [(1, 1), (2, 1), (3, 1), (4, 3), (5, 3), (6, 3)])
+def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
+    """Projecting each planned robot onto the whole roadmap ahead (a fleet) or asking per search gives one plan;
+    also when the last robots' bodies are not imprinted but asked for."""
     from swarmplan_cli import multi
 
     rng = np.random.default_rng(seed)
@@ -154,7 +155,7 @@ def test_imprinted_bodies_give_the_same_plans(seed, monkeypatch):
                                "goal": [*g, 90.0 if rotation else 0.0]})
     monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
     asked, _ = plan(data)
-    monkeypatch.setattr(multi, "IMPRINT_FROM", 1)
+    monkeypatch.setattr(multi, "IMPRINT_FROM", imprint_from)
     imprinted, _ = plan(data)
     assert [r.name for r in asked.robots] == [r.name for r in imprinted.robots]
     for a, b in zip(asked.robots, imprinted.robots):
@@ -172,8 +173,9 @@ def test_query_edges_are_matched_to_roadmap_edges_either_way():
     assert flip.tolist() == [False, True, True, False, False]
 
 
-@pytest.mark.parametrize("name", ["paper-case-4", "pickup-and-deliver", "loaded-detour", "paper-case-1"])
-def test_shipped_scenarios_plan_the_same_with_imprints(name, monkeypatch):
+@pytest.mark.parametrize("name,imprint_from", [("paper-case-4", 1), ("pickup-and-deliver", 1), ("pickup-and-deliver", 2),
+                                               ("loaded-detour", 1), ("paper-case-1", 1)])
+def test_shipped_scenarios_plan_the_same_with_imprints(name, imprint_from, monkeypatch):
     """Legs with footprint changes, a growing obstacle, a circling cart: imprints change nothing."""
     from pathlib import Path
 
@@ -183,7 +185,7 @@ def test_shipped_scenarios_plan_the_same_with_imprints(name, monkeypatch):
     sc = load_scenario(Path(__file__).parent.parent / "scenarios" / f"{name}.yaml")
     monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
     asked = plan_scenario(sc, None)
-    monkeypatch.setattr(multi, "IMPRINT_FROM", 1)
+    monkeypatch.setattr(multi, "IMPRINT_FROM", imprint_from)
     imprinted = plan_scenario(sc, None)
     for a, b in zip(asked.robots, imprinted.robots):
         assert (a.name, a.solved) == (b.name, b.solved)
