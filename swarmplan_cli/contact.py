@@ -258,10 +258,11 @@ def clip(nx, ny, support, a, u, d):
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = num / den
     # entering faces (den < 0) bound s from below, leaving ones from above; a face parallel to the motion
-    # gives +inf (no bound) when the point is inside it and -inf (nothing inside) when it is not
+    # gives +inf (no bound) when the point is inside it, -inf (nothing inside) when it is not, and NaN
+    # (0/0) when it is on it, which fmin passes over: on the face counts as inside
     enter = den < 0.0
     s_lo = np.maximum(np.max(ratio, axis=1, where=enter, initial=-np.inf), 0.0)
-    s_hi = np.minimum(np.min(ratio, axis=1, where=~enter, initial=np.inf), 1.0)
+    s_hi = np.minimum(np.fmin.reduce(ratio, axis=1, where=~enter, initial=np.inf), 1.0)
     return s_lo, s_hi
 
 

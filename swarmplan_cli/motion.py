@@ -223,10 +223,12 @@ class Motion:
             ts, per = rep
             h0, h1 = self._cut(0.0, ts, step, body_radius) if ts > 0 else (np.zeros(0), np.zeros(0))
             l0, l1 = self._cut(ts, ts + per, step, body_radius)
-            laps = int(np.ceil((horizon - ts) / per - 1e-9))
-            shift = np.repeat(np.arange(laps) * per, len(l0))
-            c0, c1 = np.tile(l0, laps) + shift, np.tile(l1, laps) + shift
-            keep = c0 < horizon - 1e-12
+            # one lap more than the horizon needs, so the last piece reaches it; each piece ends where the
+            # next one starts, computed the same way, so that no instant falls between two laps
+            laps = int(np.ceil((horizon - ts) / per)) + 1
+            starts = (ts + np.repeat(np.arange(laps + 1) * per, len(l0)) + np.tile(l0 - ts, laps + 1))
+            c0, c1 = starts[:-len(l0)], starts[1:len(starts) - len(l0) + 1]
+            keep = c0 < horizon
             t0 = np.concatenate([h0, c0[keep]])
             t1 = np.concatenate([h1, np.minimum(c1[keep], horizon)])
             base = np.concatenate([np.arange(len(h0)), len(h0) + np.tile(np.arange(len(l0)), laps)[keep]])

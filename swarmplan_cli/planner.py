@@ -106,15 +106,17 @@ def roadmap_edge_ids(edges: np.ndarray, roadmap_edges: np.ndarray, n_nodes: int)
 
     The query graph's first nodes are the roadmap's nodes.
     """
+    if len(roadmap_edges) == 0:
+        return np.full(len(edges), -1, dtype=np.int64), np.zeros(len(edges), dtype=bool)
     lo, hi = np.minimum(roadmap_edges[:, 0], roadmap_edges[:, 1]), np.maximum(roadmap_edges[:, 0], roadmap_edges[:, 1])
     keys = lo.astype(np.int64) * n_nodes + hi
     order = np.argsort(keys, kind="stable")
     sorted_keys = keys[order]
     q_lo, q_hi = np.minimum(edges[:, 0], edges[:, 1]), np.maximum(edges[:, 0], edges[:, 1])
     q = q_lo.astype(np.int64) * n_nodes + q_hi
-    pos = np.minimum(np.searchsorted(sorted_keys, q), max(len(keys) - 1, 0))
-    found = (sorted_keys[pos] == q) if len(keys) else np.zeros(len(q), dtype=bool)
-    ids = np.where(found, order[pos] if len(keys) else -1, -1)
+    pos = np.minimum(np.searchsorted(sorted_keys, q), len(keys) - 1)
+    found = sorted_keys[pos] == q
+    ids = np.where(found, order[pos], -1)
     flip = found & (edges[:, 0] != roadmap_edges[np.maximum(ids, 0), 0])
     return ids, flip
 

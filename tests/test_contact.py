@@ -165,3 +165,13 @@ def test_compacted_half_planes_hold_the_same_region(shape):
         m_full, m_small = margin(full), margin(small)
         assert np.all(m_small <= m_full + 1e-12)  # no point leaves
         assert np.all(m_small >= m_full - 1e-9)  # and the region grows by rounding at most
+
+
+def test_a_point_moving_along_a_face_is_on_it():
+    """A face parallel to the motion with the point exactly on it (0/0) bounds nothing: the point is inside."""
+    from swarmplan_cli.contact import TOUCH, clip
+
+    nx, ny = np.array([[1.0, -1.0, 0.0, 0.0]]), np.array([[0.0, 0.0, 1.0, -1.0]])
+    support = np.array([[1.0, 0.0, 1.0, 0.0]])  # the unit square
+    s_lo, s_hi = clip(nx, ny, support, np.array([[0.5, 1.0]]), np.array([[0.2, 0.0]]), np.array([-TOUCH]))
+    assert (s_lo[0], s_hi[0]) == (0.0, 1.0)

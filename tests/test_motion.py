@@ -60,3 +60,14 @@ def test_pieces_contain_every_instant(motion):
 def test_stationary_is_one_piece():
     t0, t1, _, _, pad, _ = stationary([1, 2, 0]).pieces(40.0, 0.05, 1.0)
     assert t0.tolist() == [0.0] and t1.tolist() == [40.0] and pad.tolist() == [0.0]
+
+
+@pytest.mark.parametrize("period,horizon", [(3.3, 10.0), (0.7, 12.0), (2.3, 40.0), (6.1, 30.0), (12.7, 90.0), (12.0, 40.0)])
+def test_laps_leave_no_instant_uncovered(period, horizon):
+    """Pieces of a repeating body follow each other without a gap, and the last one reaches the horizon."""
+    for motion in (Motion(CircleMotionQ([5.0, 5.0], 2.0, period)),
+                   Motion(PathMotion([0.3, 0.3 + period / 2, 0.3 + period], [[2, 2, 0], [6, 2, 0], [2, 2, 0]], repeat=True)),
+                   Motion(PathMotion([2.16, 2.16 + period], [[5, 5, 0], [5, 5, 0]], repeat=True))):
+        t0, t1, *_, base = motion.pieces(horizon, 0.1, 0.5)
+        assert t0[0] == 0.0 and t1[-1] == horizon
+        assert np.array_equal(t1[:-1], t0[1:])

@@ -190,3 +190,13 @@ def test_shipped_scenarios_plan_the_same_with_imprints(name, imprint_from, monke
     for a, b in zip(asked.robots, imprinted.robots):
         assert (a.name, a.solved) == (b.name, b.solved)
         assert np.allclose(np.asarray(a.trajectory), np.asarray(b.trajectory), atol=1e-9)
+
+
+def test_a_fleet_on_a_roadmap_without_edges_is_planned():
+    """Imprints of a roadmap with no edges: the robots drive straight from start to goal."""
+    robots = [{"name": f"r{i}", "shape": {"regular": {"sides": 6, "radius": 0.25}}, "start": [1.0 + 2 * i, 1.0, 0],
+               "goal": [1.0 + 2 * i, 7.0, 0]} for i in range(5)]
+    data = {"version": 1, "name": "tiny", "floor": {"width": 10.0, "height": 8.0}, "time": {"horizon": 30.0, "step": 0.1},
+            "planner": {"samples": 1, "min_edges": 1, "seed": 1}, "robots": robots}
+    fleet, _ = plan(data)
+    assert all(r.solved and r.arrival == pytest.approx(6.0) for r in fleet.robots)
