@@ -134,7 +134,7 @@ def _note_blocked_starts(scenario, plans, order) -> None:
 # edges they reach (measured with `make bench` on the hall and `make bench-peers`): a body is imprinted
 # when at least this many robots come after it, on roadmaps that many robots share; the last few
 # robots' bodies are asked for by the searches that follow them.
-IMPRINT_FROM = 4
+IMPRINT_FROM = 8
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list) -> dict:
