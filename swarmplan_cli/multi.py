@@ -137,31 +137,41 @@ def _note_blocked_starts(scenario, plans, order) -> None:
 IMPRINT_FROM = 8
 
 
-def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list) -> dict:
+def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
     """:class:`Imprints` for each roadmap, footprint and speed that enough robots share, holding ``bodies``.
 
     Projecting each planned robot once onto the whole roadmap pays when many
     robots come after it; a few robots ask only for what their searches reach.
+    Roadmaps with rotation are left out: a turning edge is checked as many
+    sub-motions, and projecting a body onto all of them costs more than the
+    searches ask for.
+
+    Returns
+    -------
+    imprints : dict
+        :func:`planner.imprint_key` -> :class:`Imprints`.
+    users : dict
+        The same keys -> indices of the robots that use each.
     """
     users: dict[tuple, set] = {}
     legs_by_key = {}
-    for robot in scenario.robots:
+    for i, robot in enumerate(scenario.robots):
         for leg in legs_of(robot):
             key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
-            users.setdefault(key, set()).add(robot.name)
+            users.setdefault(key, set()).add(i)
             legs_by_key[key] = (leg, robot)
     out = {}
-    for key, names in users.items():
-        if len(names) < IMPRINT_FROM:
-            continue
+    for key, who in users.items():
         leg, robot = legs_by_key[key]
         rm = leg.roadmap
+        if len(who) < IMPRINT_FROM or rm.rotation:
+            continue
         edges = np.sort(rm.edges, axis=1) if len(rm.edges) else rm.edges
         imp = Imprints(obstacles.horizon, obstacles.step, leg.verts, rm.nodes, edges,
                        edge_times(rm.nodes, edges, robot.speed, robot.turn_rate), scenario.planner.margin)
         imp.add(bodies)
         out[key] = imp
-    return out
+    return out, {key: users[key] for key in out}
 
 
 def initial_order(scenario) -> list[int]:
@@ -225,7 +235,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             legs_of[robot.name] = mission(robot, roadmap_for(robot))
         return legs_of[robot.name]
 
-    base_imprints = _imprint_classes(scenario, mission_of, base, base_bodies)
+    base_imprints, imprint_users = _imprint_classes(scenario, mission_of, base, base_bodies)
 
     robots = scenario.robots
     order = initial_order(scenario)
@@ -238,7 +248,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         plans, failed_pos = [], None
         obstacles = base.copy()
         imprints = {key: imp.copy() for key, imp in base_imprints.items()}
-        recent = ObstacleSet(scenario.time.horizon, scenario.time.step)  # bodies not imprinted
+        # per class, the bodies not imprinted (too few of its robots come after them)
+        recent = {key: ObstacleSet(scenario.time.horizon, scenario.time.step) for key in imprints}
         for pos, i in enumerate(order):
             prefix = tuple(order[: pos + 1])
             plan = memo.get(prefix)
@@ -260,12 +271,13 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             bodies = robot_bodies(robots[i], plan)
             for body in bodies:
                 obstacles.add(body)
-            if len(order) - (pos + 1) >= IMPRINT_FROM:  # enough robots follow to pay for imprinting it
-                for imp in imprints.values():
+            after = set(order[pos + 1:])
+            for key, imp in imprints.items():
+                if len(imprint_users[key] & after) >= IMPRINT_FROM:  # enough of its robots follow to pay for it
                     imp.add(bodies)
-            elif imprints:
-                for body in bodies:
-                    recent.add(body)
+                else:
+                    for body in bodies:
+                        recent[key].add(body)
         else:
             nxt = None
         if nxt is not None and tuple(nxt) not in tried:

@@ -140,15 +140,15 @@ def _unsafe_to_hold(safe_lists, dwell: float):
 
 
 def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario,
-               later_goals=(), imprints: dict | None = None, recent: ObstacleSet | None = None) -> RobotPlan:
+               later_goals=(), imprints: dict | None = None, recent: dict | None = None) -> RobotPlan:
     """Plan one robot's mission against the static world and every body in ``obstacles``.
 
     ``later_goals`` are ``(x, y, radius)`` discs around where robots planned
     after this one will park: among equally fast paths, one that touches
     fewest of them is taken. ``imprints`` maps :func:`imprint_key` to
     :class:`intervals.Imprints` holding the bodies of ``obstacles`` but those
-    in ``recent``; roadmap edges and nodes of a leg with one are read from it
-    (and joined with what ``recent`` adds). Never raises for an unsolvable
+    in ``recent[key]`` (an :class:`intervals.ObstacleSet`); roadmap edges and
+    nodes of a leg with one are read from it (and joined with what those add). Never raises for an unsolvable
     query: the result says why.
     """
     t_start = time.perf_counter()
@@ -177,11 +177,12 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     park_pose = np.asarray(legs[-1].goal, dtype=float)[None, :]
     t_graph = time.perf_counter()
     for layer, leg in zip(layers, legs):
-        imp = (imprints or {}).get(imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate))
+        key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
+        imp, rest = (imprints or {}).get(key), (recent or {}).get(key)
         ids, flip = roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)) if imp is not None else (None, None)
-        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, recent)
+        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, rest)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
-                                  imp, ids, flip, recent)
+                                  imp, ids, flip, rest)
     park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
     t_iv = time.perf_counter()
 

@@ -130,11 +130,9 @@ def test_random_fleets_are_valid(seed):
 def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
     """Projecting each planned robot onto the whole roadmap ahead (a fleet) or asking per search gives one plan;
     also when the last robots' bodies are not imprinted but asked for."""
-    from swarmplan_cli import multi
+    from swarmplan_cli import intervals, multi
 
     rng = np.random.default_rng(seed)
-    rotation = bool(rng.random() < 0.5)
-    shape = {"rectangle": {"width": 0.6, "height": 0.3}} if rotation else {"regular": {"sides": 6, "radius": 0.25}}
     loop = [[0.0, 1.5, 1.5, 0.0], [4.0, 6.5, 1.5, 0.0], [8.0, 6.5, 6.5, 90.0], [12.0, 1.5, 1.5, 0.0]]
     data = {
         "version": 1, "name": "r", "floor": {"width": 8.0, "height": 8.0},
@@ -149,14 +147,18 @@ def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
         "robots": [],
     }
     corners = [(0.6, 0.6), (7.4, 7.4), (0.6, 7.4), (7.4, 0.6), (4.0, 0.6), (0.6, 4.0)]
+    shape = {"regular": {"sides": 6, "radius": 0.25}} if seed % 2 else {"rectangle": {"width": 0.6, "height": 0.3}}
     for i in range(5):
         s, g = corners[i], corners[(i + 2) % len(corners)]
-        data["robots"].append({"name": f"r{i}", "shape": shape, "rotation": rotation, "start": [*s, 0],
-                               "goal": [*g, 90.0 if rotation else 0.0]})
+        data["robots"].append({"name": f"r{i}", "shape": shape, "start": [*s, 0], "goal": [*g, 0.0]})
     monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
     asked, _ = plan(data)
     monkeypatch.setattr(multi, "IMPRINT_FROM", imprint_from)
+    reads = []
+    edge = intervals.Imprints.edge
+    monkeypatch.setattr(intervals.Imprints, "edge", lambda self, *a: reads.append(1) or edge(self, *a))
     imprinted, _ = plan(data)
+    assert reads  # the imprints were used
     assert [r.name for r in asked.robots] == [r.name for r in imprinted.robots]
     for a, b in zip(asked.robots, imprinted.robots):
         assert a.solved == b.solved
