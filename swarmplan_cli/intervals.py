@@ -32,8 +32,8 @@ from .collision import angle_delta
 from .contact import chains, clip, convex_parts, gentle, halfplanes
 from .geometry import circumradius, place
 
-__all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "safe_complement",
-           "LazyNodeIntervals", "Imprints", "EdgeSafety"]
+__all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "standing_contacts",
+           "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety"]
 
 INF = float("inf")
 
@@ -83,8 +83,7 @@ class _PlaneCache:
                     new[:self.used, :old.shape[1]] = old[:self.used]
                 self.planes = grown
             for store, new in zip(self.planes, planes):
-                store[self.used:self.used + len(need), :new.shape[1]] = new
-                store[self.used:self.used + len(need), new.shape[1]:] = 0.0
+                store[self.used:self.used + len(need), :new.shape[1]] = new  # rows not yet used are zeros
             self.slot[need] = np.arange(self.used, self.used + len(need))
             self.used += len(need)
             idx = self.slot[elem]
@@ -453,11 +452,15 @@ def node_intervals(obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray,
     pose unsafe at time 0 has no interval starting at 0.
     """
     n = len(poses)
+    return safe_complement(*merge_intervals(*standing_contacts(obstacles, verts, poses, margin), n), n)
+
+
+def standing_contacts(obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray, margin: float):
+    """``(pose index, t0, t1)`` of every piece that comes within ``margin`` of the footprint standing at a pose."""
     poses = np.asarray(poses, dtype=float)
     same = len(poses) > 0 and np.ptp(poses[:, 2]) == 0.0
     q, p, _, _ = obstacles.sweeps(verts, poses[:, :2], poses[:, :2], poses[:, 2], margin, cache=same)
-    t0, t1 = obstacles.spans(p)
-    return safe_complement(*merge_intervals(q, t0, t1, n), n)
+    return (q, *obstacles.spans(p))
 
 
 def safe_complement(uptr: np.ndarray, ulo: np.ndarray, uhi: np.ndarray, n: int) -> NodeIntervals:
@@ -518,9 +521,8 @@ class LazyNodeIntervals:
             mapped = [v for v in new if v < n_map]
             extra = None
             if mapped and self.recent is not None:
-                xy = self.poses[np.asarray(mapped, dtype=np.int64)]
-                q, p, _, _ = self.recent.sweeps(self.verts, xy[:, :2], xy[:, :2], xy[:, 2], self.margin)
-                extra = (q, *self.recent.spans(p))
+                extra = standing_contacts(self.recent, self.verts, self.poses[np.asarray(mapped, dtype=np.int64)],
+                                          self.margin)
             for v, lists in zip(mapped, self.imprints.node_safe(mapped, extra)):
                 known[v] = lists
             new = [v for v in new if v >= n_map]
@@ -561,7 +563,6 @@ class Imprints:
         self._edge: dict[tuple[int, bool], tuple] = {}  # (edge, forward) -> merged unsafe departures (lo, hi)
         self._node: dict[int, tuple] = {}  # node -> merged unsafe times (lo, hi)
         self._empty = (np.zeros(0), np.zeros(0))
-        self.computed = 0  # edge traversals projected so far
 
     def copy(self) -> "Imprints":
         """Another store with the same contents (for a new planning order)."""
@@ -571,7 +572,7 @@ class Imprints:
 
     def add(self, bodies) -> None:
         """Project bodies onto every edge and node they come near."""
-        bodies = [b for b in bodies]
+        bodies = list(bodies)
         if not bodies or len(self.edges) == 0:
             return
         mine = ObstacleSet(self.horizon, self.step)
@@ -587,14 +588,11 @@ class Imprints:
             fwd = np.concatenate([np.ones(len(near), dtype=bool), np.zeros(len(near), dtype=bool)])
             es = EdgeSafety(mine, self.verts, self.nodes, self.edges, self.durations, self.margin, self.step)
             res = es._compute(both, fwd, np.full(len(both), -INF), np.full(len(both), INF))
-            self.computed += len(both)
             _merge_into(self._edge, list(zip(both.tolist(), fwd.tolist())), res)
         xy = self.nodes[:, :2]
         near = np.flatnonzero(mine.near_segments(xy, xy, grow))
         if len(near):
-            q, p, _, _ = mine.sweeps(self.verts, xy[near], xy[near], self.nodes[near, 2], self.margin)
-            t0, t1 = mine.spans(p)
-            ptr, lo, hi = merge_intervals(q, t0, t1, len(near))
+            ptr, lo, hi = merge_intervals(*standing_contacts(mine, self.verts, self.nodes[near], self.margin), len(near))
             _merge_into(self._node, near.tolist(), [(lo[ptr[k]:ptr[k + 1]], hi[ptr[k]:ptr[k + 1]]) for k in range(len(near))])
 
     def edge(self, edge: int, forward: bool):
@@ -626,7 +624,11 @@ class Imprints:
 
 
 def _union(a, b):
-    """Union of two sorted lists of disjoint closed intervals ``(lo, hi)``."""
+    """Union of two sorted lists of disjoint closed intervals ``(lo, hi)``.
+
+    :func:`merge_intervals` in plain Python, for the two or three intervals of one traversal, which the
+    search asks for one at a time (numpy's call overhead would outweigh the work).
+    """
     if len(b[0]) == 0:
         return a
     if len(a[0]) == 0:
