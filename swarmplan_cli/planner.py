@@ -121,6 +121,11 @@ def roadmap_edge_ids(edges: np.ndarray, roadmap_edges: np.ndarray, n_nodes: int)
     return ids, flip
 
 
+def _pick(requests, ks):
+    """The requests ``ks`` of ``(edges, forwards, t_los, t_his)`` lists, as the search passes them."""
+    return tuple([column[k] for k in ks] for column in requests)
+
+
 def _unsafe_to_hold(safe_lists, dwell: float):
     """Start times ``t`` for which holding a node during ``[t, t + dwell]`` is not safe.
 
@@ -148,8 +153,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     fewest of them is taken. ``imprints`` maps :func:`imprint_key` to
     :class:`intervals.Imprints` holding the bodies of ``obstacles`` but those
     in ``recent[key]`` (an :class:`intervals.ObstacleSet`); roadmap edges and
-    nodes of a leg with one are read from it (and joined with what those add). Never raises for an unsolvable
-    query: the result says why.
+    nodes of a leg with one are read from it (and joined with what those add).
+    Never raises for an unsolvable query: the result says why.
     """
     t_start = time.perf_counter()
     planner = scenario.planner
@@ -244,11 +249,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     def unsafe_departures(edges, forwards, t_los, t_his, ahead=None):
         if one_leg and n_layer_edges not in edges:
             def ahead_one():
-                e, f, lo, hi = ahead()
-                if n_layer_edges in e:
-                    keep = [k for k, x in enumerate(e) if x != n_layer_edges]
-                    e, f, lo, hi = [e[k] for k in keep], [f[k] for k in keep], [lo[k] for k in keep], [hi[k] for k in keep]
-                return e, f, lo, hi
+                asked = ahead()
+                return _pick(asked, [k for k, x in enumerate(asked[0]) if x != n_layer_edges])
 
             return layers[0].safety.unsafe_many(edges, forwards, t_los, t_his, None if ahead is None else ahead_one)
         out = [None] * len(edges)
@@ -258,9 +260,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
             # the search's look-ahead, split by layer; asked for at most once per call
             if not extra:
                 extra.append(ahead())
-            e, f, lo, hi = extra[0]
-            ks = by_layer(e).get(li, [])
-            return [edge_local_of[e[k]] for k in ks], [f[k] for k in ks], [lo[k] for k in ks], [hi[k] for k in ks]
+            e, f, lo, hi = _pick(extra[0], by_layer(extra[0][0]).get(li, []))
+            return [edge_local_of[x] for x in e], f, lo, hi
 
         for li, ks in by_layer(edges).items():
             if li < 0:
