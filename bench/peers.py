@@ -46,7 +46,8 @@ from swarmplan_cli.world import get_roadmap, roadmap_specs, static_world  # noqa
 #: The peers' disc radius (m) and speed (m/s).
 RADIUS = 0.353553
 SPEED = 1.0
-VARIANTS = ("lattice", "prm")
+VARIANTS = ("lattice", "lattice-improve", "prm")
+IMPROVE = 10  # planner.improve_attempts of the lattice-improve variant
 PRM_DILATION = 0.025  # half of the default translation resolution (0.05 m)
 FOOTPRINTS = {
     # what the issue asks: a 32-point circle of the peers' radius, circumscribing it (slightly larger)
@@ -80,10 +81,13 @@ def read_peers(path: Path) -> dict:
     return out
 
 
-def scenario_data(map_name, map_path, width, height, free, agents, variant, footprint, reorder) -> dict:
+def scenario_data(map_name, map_path, width, height, free, agents, variant, footprint, reorder,
+                  improve=IMPROVE) -> dict:
     """The scenario of one instance, as the mapping a YAML file would hold."""
     planner = {"dilation": 0.0, "margin": 0.0, "reorder_attempts": reorder, "seed": 1}
-    if variant == "lattice":
+    if variant == "lattice-improve":
+        planner["improve_attempts"] = improve
+    if variant.startswith("lattice"):
         # start and goal are lattice nodes; joining them only within one diagonal step keeps
         # the searched graph the 8-connected lattice
         planner.update(roadmap={"lattice": {"connect": 8}}, min_edges=8, max_edge=math.sqrt(2.0) + 1e-6)
@@ -120,7 +124,7 @@ def _plan_with_limit(sc, cache, budget: float, profile: bool):
     try:
         if prof:
             prof.enable()
-        fleet = plan_scenario(sc, cache)
+        fleet = plan_scenario(sc, cache, improve_until=t0 + 0.8 * budget)
     except _Timeout:
         fleet = None
     finally:
@@ -165,7 +169,7 @@ def _mean(xs):
 
 def summarise(results, peers, variants, maps, ks) -> str:
     """The side-by-side table: one line per (map, k)."""
-    short = {"lattice": "lat", "prm": "prm"}
+    short = {"lattice": "lat", "lattice-improve": "lat+i", "prm": "prm"}
     solvers = ["ccbs", "aa", *[short[v] for v in variants]]
     groups = [("solved", solvers, 5), ("flowtime / ccbs (pairs)", solvers[1:], 13),
               ("mean wall s", solvers[1:], 8), ("wall / aa", solvers[2:], 7)]
@@ -231,10 +235,11 @@ def main(argv=None) -> int:
     ap.add_argument("--maps", default="", help="comma-separated map names or parts of them (default: all)")
     ap.add_argument("--tasks", default="", help="comma-separated task numbers (default: all)")
     ap.add_argument("--max-agents", type=int, default=None, help="largest k to run")
-    ap.add_argument("--variants", default=None, help="lattice, prm or both, comma-separated (default both; --quick: lattice)")
+    ap.add_argument("--variants", default=None, help="lattice, lattice-improve, prm, comma-separated (default all; --quick: lattice)")
     ap.add_argument("--footprint", choices=sorted(FOOTPRINTS), default="circumscribed", help="agent polygon (default circumscribed)")
     ap.add_argument("--quick", action="store_true", help="task 1 only, k <= 10, lattice only (unless --variants/--tasks/--max-agents say otherwise)")
     ap.add_argument("--budget", type=float, default=30.0, help="time limit per instance, s (default 30)")
+    ap.add_argument("--improve", type=int, default=IMPROVE, help=f"planner.improve_attempts of lattice-improve (default {IMPROVE})")
     ap.add_argument("--reorder", type=int, default=1000, help="planner.reorder_attempts (the time limit bounds it; default 1000)")
     ap.add_argument("--dt", type=float, default=0.01, help="validation sampling step, s (default 0.01)")
     ap.add_argument("--csv", type=Path, default=None, help="write one row per instance to this CSV file")
@@ -281,7 +286,8 @@ def main(argv=None) -> int:
                     for k in ks[m]:
                         if k > len(agents):
                             continue
-                        data = scenario_data(m, map_path, width, height, free, agents[:k], v, args.footprint, args.reorder)
+                        data = scenario_data(m, map_path, width, height, free, agents[:k], v, args.footprint, args.reorder,
+                                             args.improve)
                         path = tmp / f"{m}-{task}-{k}-{v}.yaml"
                         path.write_text(yaml.safe_dump(data, sort_keys=False))
                         if not built:  # the roadmap is the same for every instance of a map: build it once, untimed
@@ -301,7 +307,7 @@ def main(argv=None) -> int:
                         if args.verbose:
                             cc = peers.get((m, task, k, "ccbs")) or {}
                             aa = peers.get((m, task, k, "aa-sipp-m")) or {}
-                            print(f"  {m} task {task} k {k:>2} {v:<7}: solved {r['n_solved']}/{k}"
+                            print(f"  {m} task {task} k {k:>2} {v:<15}: solved {r['n_solved']}/{k}"
                                   f"{' (time limit)' if r['timeout'] else ''}, flowtime {_fmt(r['flowtime'])}"
                                   f" (ccbs {_fmt(cc.get('flowtime'))}, aa {_fmt(aa.get('flowtime'))}),"
                                   f" wall {r['wall_s']:.2f} s (aa {_fmt(aa.get('wall_s'))}), valid {r['valid']}",

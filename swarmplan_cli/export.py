@@ -43,7 +43,7 @@ def plan_document(scenario, scenario_path, fleet) -> dict:
         "makespan": max(arrivals) if solved else None,
         "sum_of_arrival_times": sum(arrivals) if solved else None,
         "robots": robots,
-        "order": {"planned": fleet.order, "attempts": fleet.attempts},
+        "order": {"planned": fleet.order, "attempts": fleet.attempts, "improve": dict(fleet.improve)},
         "roadmaps": fleet.roadmaps,
         "timing": {k: round(v, 4) for k, v in fleet.timing.items()},
         "settings": {

@@ -332,10 +332,19 @@ class ObstacleSet:
         t0, t1 = self._arrays()[:2]
         return t0[pieces], t1[pieces]
 
-    def owners(self, verts, poses, grow=0.0) -> set:
-        """Names of the bodies that come within ``grow`` of ``verts`` standing at any of ``poses``."""
+    def owners(self, verts, poses, grow=0.0, to=None, t_lo=None, t_hi=None) -> set:
+        """Names of the bodies that come within ``grow`` of ``verts`` standing at any of ``poses``.
+
+        With ``to``, the footprint moves from each pose to ``to[k]`` at the
+        heading of ``poses[k]``; with ``t_lo``/``t_hi``, only pieces present
+        in that time window count.
+        """
         poses = np.atleast_2d(np.asarray(poses, float))
-        _, p, _, _ = self.sweeps(verts, poses[:, :2], poses[:, :2], poses[:, 2], grow)
+        ends = poses if to is None else np.atleast_2d(np.asarray(to, float))
+        window = {}
+        if t_lo is not None:
+            window = {"t_lo": np.full(len(poses), float(t_lo)), "t_hi": np.full(len(poses), float(t_hi))}
+        _, p, _, _ = self.sweeps(verts, poses[:, :2], ends[:, :2], poses[:, 2], grow, **window)
         owner = self._arrays()[3]
         return {self.names[k] for k in np.unique(owner[p])}
 
@@ -584,16 +593,15 @@ class Imprints:
         ij = self.edges
         near = np.flatnonzero(mine.near_segments(self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2], grow))
         if len(near):
-            both = np.concatenate([near, near])
-            fwd = np.concatenate([np.ones(len(near), dtype=bool), np.zeros(len(near), dtype=bool)])
             es = EdgeSafety(mine, self.verts, self.nodes, self.edges, self.durations, self.margin, self.step)
-            res = es._compute(both, fwd, np.full(len(both), -INF), np.full(len(both), INF))
-            _merge_into(self._edge, list(zip(both.tolist(), fwd.tolist())), res)
+            forward, backward = es.both_ways(near)
+            ids = near.tolist()
+            _merge_into(self._edge, [(e, True) for e in ids] + [(e, False) for e in ids], forward + backward)
         xy = self.nodes[:, :2]
         near = np.flatnonzero(mine.near_segments(xy, xy, grow))
         if len(near):
             ptr, lo, hi = merge_intervals(*standing_contacts(mine, self.verts, self.nodes[near], self.margin), len(near))
-            _merge_into(self._node, near.tolist(), [(lo[ptr[k]:ptr[k + 1]], hi[ptr[k]:ptr[k + 1]]) for k in range(len(near))])
+            _merge_into(self._node, near.tolist(), _split(ptr, lo, hi))
 
     def edge(self, edge: int, forward: bool):
         """Forbidden departure times ``(lo, hi)`` of one traversal of a roadmap edge."""
@@ -644,9 +652,15 @@ def _union(a, b):
     return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
 
+def _split(ptr, lo, hi) -> list:
+    """Per group ``(lo, hi)`` array views of CSR intervals."""
+    p = ptr.tolist()
+    return [(lo[a:b], hi[a:b]) for a, b in zip(p[:-1], p[1:])]
+
+
 def _merge_into(store: dict, keys: list, results: list) -> None:
     """Union new closed intervals ``results[k] = (lo, hi)`` into ``store[keys[k]]``, all in one merge."""
-    group, los, his, touched = [], [], [], []
+    touched, los, his, sizes = [], [], [], []
     for key, (lo, hi) in zip(keys, results):
         if len(lo) == 0:
             continue
@@ -654,15 +668,15 @@ def _merge_into(store: dict, keys: list, results: list) -> None:
         if old is None:
             store[key] = (lo, hi)
             continue
-        g = len(touched)
         touched.append(key)
-        los += [old[0], lo]
-        his += [old[1], hi]
-        group.append(np.full(len(old[0]) + len(lo), g))
+        los += (old[0], lo)
+        his += (old[1], hi)
+        sizes.append(len(old[0]) + len(lo))
     if touched:
-        ptr, mlo, mhi = merge_intervals(np.concatenate(group), np.concatenate(los), np.concatenate(his), len(touched))
-        for g, key in enumerate(touched):
-            store[key] = (mlo[ptr[g]:ptr[g + 1]], mhi[ptr[g]:ptr[g + 1]])
+        group = np.repeat(np.arange(len(touched)), sizes)
+        ptr, mlo, mhi = merge_intervals(group, np.concatenate(los), np.concatenate(his), len(touched))
+        for key, res in zip(touched, _split(ptr, mlo, mhi)):
+            store[key] = res
 
 
 class EdgeSafety:
@@ -826,36 +840,69 @@ class EdgeSafety:
     def _compute(self, edges, forwards, t_lo, t_hi):
         """Unsafe departures of traversals ``edges[k]`` (direction ``forwards[k]``) in windows ``[t_lo, t_hi]``."""
         self.computed += len(edges)
+        tau = self.durations[edges]
+        if self.fixed:
+            q, t0, t1, f_lo, f_hi = self._translations(edges, t_lo, t_hi + tau)
+            back = ~forwards[q]
+            tq = tau[q]
+            s_in = np.where(back, 1.0 - f_hi, f_lo) * tq
+            s_out = np.where(back, 1.0 - f_lo, f_hi) * tq
+            ptr, mlo, mhi = merge_intervals(q, t0 - s_out, t1 - s_in, len(edges))
+            return _split(ptr, mlo, mhi)
         ij = self.edges[edges]
         ij = np.where(forwards[:, None], ij, ij[:, ::-1])
         a, b = self.nodes[ij[:, 0]], self.nodes[ij[:, 1]]
-        tau = self.durations[edges]
-        if self.fixed:  # one heading: every traversal is one translating sub-motion
-            owner = np.arange(len(edges))
-            seg_a, seg_b, heading = a[:, :2], b[:, :2], a[:, 2]
-            grow = np.full(len(edges), self.margin)
-            s_start, s_end = np.zeros(len(edges)), tau
-        else:
-            turn = angle_delta(a[:, 2], b[:, 2])
-            # Translation is clipped exactly; a turn is cut into sub-motions, each at its mid heading and grown
-            # by the farthest a point moves turning half of it.
-            rot_sweep = self.radius * np.radians(np.abs(turn))
-            parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
-            owner = np.repeat(np.arange(len(edges)), parts)
-            local = np.arange(len(owner)) - np.repeat(np.cumsum(parts) - parts, parts)
-            frac0, frac1 = local / parts[owner], (local + 1) / parts[owner]
-            pa, pb = a[owner, :2], b[owner, :2]
-            seg_a = pa + frac0[:, None] * (pb - pa)
-            seg_b = pa + frac1[:, None] * (pb - pa)
-            heading = a[owner, 2] + 0.5 * (frac0 + frac1) * turn[owner]
-            grow = self.margin + 0.5 * (rot_sweep / parts)[owner]
-            s_start, s_end = tau[owner] * frac0, tau[owner] * frac1
+        turn = angle_delta(a[:, 2], b[:, 2])
+        # Translation is clipped exactly; a turn is cut into sub-motions, each at its mid heading and grown
+        # by the farthest a point moves turning half of it.
+        rot_sweep = self.radius * np.radians(np.abs(turn))
+        parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
+        owner = np.repeat(np.arange(len(edges)), parts)
+        local = np.arange(len(owner)) - np.repeat(np.cumsum(parts) - parts, parts)
+        frac0, frac1 = local / parts[owner], (local + 1) / parts[owner]
+        pa, pb = a[owner, :2], b[owner, :2]
+        seg_a = pa + frac0[:, None] * (pb - pa)
+        seg_b = pa + frac1[:, None] * (pb - pa)
+        heading = a[owner, 2] + 0.5 * (frac0 + frac1) * turn[owner]
+        grow = self.margin + 0.5 * (rot_sweep / parts)[owner]
+        s_start, s_end = tau[owner] * frac0, tau[owner] * frac1
         q, p, f_lo, f_hi = self.obstacles.sweeps(
-            self.verts, seg_a, seg_b, heading, grow, t_lo[owner] + s_start, t_hi[owner] + s_end, cache=self.fixed
+            self.verts, seg_a, seg_b, heading, grow, t_lo[owner] + s_start, t_hi[owner] + s_end, cache=False
         )
         t0, t1 = self.obstacles.spans(p)
         # the robot is inside between edge times s_in and s_out, so departures in [t0 - s_out, t1 - s_in] meet the piece
         span = s_end[q] - s_start[q]
         s_in, s_out = s_start[q] + f_lo * span, s_start[q] + f_hi * span
         ptr, mlo, mhi = merge_intervals(owner[q], t0 - s_out, t1 - s_in, len(edges))
-        return [(mlo[ptr[k]:ptr[k + 1]], mhi[ptr[k]:ptr[k + 1]]) for k in range(len(edges))]
+        return _split(ptr, mlo, mhi)
+
+    def _translations(self, edges, t_lo=None, t_hi=None):
+        """Contacts of the footprint translating along edges as the roadmap lists them (one heading).
+
+        Returns ``(edge row, piece t0, piece t1, s_lo, s_hi)`` per contact; a
+        traversal the other way meets the same pieces over ``[1 - s_hi, 1 - s_lo]``.
+        Only pieces present in ``[t_lo[k], t_hi[k]]`` are looked at, when given.
+        """
+        ij = self.edges[edges]
+        a, b = self.nodes[ij[:, 0]], self.nodes[ij[:, 1]]
+        grow = np.full(len(edges), self.margin)
+        q, p, f_lo, f_hi = self.obstacles.sweeps(self.verts, a[:, :2], b[:, :2], a[:, 2], grow, t_lo, t_hi, cache=True)
+        t0, t1 = self.obstacles.spans(p)
+        return q, t0, t1, f_lo, f_hi
+
+    def both_ways(self, edges):
+        """Unsafe departures of both traversals of each edge, for all times: ``(forward list, backward list)``."""
+        n = len(edges)
+        if not self.fixed:
+            res = self._compute(np.concatenate([edges, edges]), np.repeat([True, False], n),
+                                np.full(2 * n, -INF), np.full(2 * n, INF))
+            return res[:n], res[n:]
+        self.computed += 2 * n
+        tau = self.durations[edges]
+        q, t0, t1, f_lo, f_hi = self._translations(edges, np.full(n, -INF), np.full(n, INF))
+        tq = tau[q]
+        group = np.concatenate([q, q + n])
+        lo = np.concatenate([t0 - f_hi * tq, t0 - (1.0 - f_lo) * tq])
+        hi = np.concatenate([t1 - f_lo * tq, t1 - (1.0 - f_hi) * tq])
+        res = _split(*merge_intervals(group, lo, hi, 2 * n))
+        return res[:n], res[n:]

@@ -2,11 +2,13 @@
 
 Robots are planned in ascending ``priority``, ties in file order. A robot that
 cannot be planned stays at its start for the whole horizon. When one fails,
-robots of equal priority may be re-ordered: the failed robot moves to the
-front of its priority group (as AA-SIPP-m's rescheduling does), within
-``planner.reorder_attempts`` further attempts; the attempt that plans most
-robots is kept.
-"""
+robots of equal priority may be re-ordered: the failed robot moves just before
+the last robot planned before it that passes over its start or a goal (to the
+front of its priority group when it fails again, as AA-SIPP-m's rescheduling
+does), within ``planner.reorder_attempts`` further attempts; the attempt that
+plans most robots is kept. With ``planner.improve_attempts``, orders that move
+a long-waiting robot before the one it waits for are tried once all are
+planned, and kept when they lower the sum of arrival times."""
 
 from __future__ import annotations
 
@@ -37,6 +39,7 @@ class FleetPlan:
     order: list[str] = field(default_factory=list)
     roadmap_data: list[dict] = field(default_factory=list)  # arrays, for pictures
     searches: int = 0  # robots planned over all attempts (a prefix shared by two orders counts once)
+    improve: dict = field(default_factory=lambda: {"tried": 0, "kept": 0})  # orders tried for a lower flowtime
 
     def path_intervals(self) -> dict:
         """Safe intervals of the nodes along each solved robot's path (for the interval chart)."""
@@ -179,17 +182,79 @@ def initial_order(scenario) -> list[int]:
     return sorted(range(len(scenario.robots)), key=lambda i: (scenario.robots[i].priority, i))
 
 
-def _next_order(order, failed_pos, robots):
-    """Move the failed robot to the front of its priority group; None when it is already there."""
+def _next_order(order, failed_pos, robots, blockers=frozenset(), moved=frozenset()):
+    """Move the failed robot earlier; None when it is already first of its priority group.
+
+    A robot failing for the first time goes just before the last of
+    ``blockers`` (names of robots planned before it that pass over its start
+    or a goal), so every robot before that one keeps its plan. A robot in
+    ``moved`` (failed before), or one without blockers, goes to the front of
+    its priority group, as AA-SIPP-m reschedules.
+    """
     r = order[failed_pos]
     prio = robots[r].priority
     first = next(k for k, i in enumerate(order) if robots[i].priority == prio)
-    if first == failed_pos:
+    at = [k for k in range(first, failed_pos) if robots[order[k]].name in blockers]
+    to = at[-1] if at and r not in moved else first
+    if to == failed_pos:
         return None
-    return order[:first] + [r] + order[first:failed_pos] + order[failed_pos + 1:]
+    return order[:to] + [r] + order[to:failed_pos] + order[failed_pos + 1:]
 
 
-def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str], None] | None = None) -> FleetPlan:
+def _longest_wait(trajectory):
+    """``(length, row where it ends, next row)`` of a trajectory's longest wait, or None without one."""
+    best = None
+    for k in range(len(trajectory) - 2):
+        r0, r1 = trajectory[k], trajectory[k + 1]
+        if r0[1:] == r1[1:] and r1[0] > r0[0] and (best is None or r1[0] - r0[0] > best[0]):
+            best = (r1[0] - r0[0], k + 1)
+    return None if best is None else (best[0], trajectory[best[1]], trajectory[best[1] + 1])
+
+
+def _waiting_order(order, plans, robots, obstacles: ObstacleSet, margin: float, step: float, skip, tried):
+    """An order that may lower the sum of arrival times, and the robot it moves; None when none is left.
+
+    A robot that waits (not in ``skip``) goes just before the last robot of
+    its priority, planned before it, that comes near the move ending its
+    longest wait as it starts: the one it waited for. Of these moves, the one
+    with most wait per robot to plan again is taken.
+    """
+    waits = []
+    for pos, (i, plan) in enumerate(zip(order, plans)):
+        found = _longest_wait(plan.trajectory) if plan.solved and i not in skip else None
+        if found is not None:
+            waits.append((found[0], pos, found[1], found[2]))
+    found = []
+    for length, pos, end, nxt in waits:
+        i = order[pos]
+        shape = next(sh for t, sh in reversed(plans[pos].footprints) if t <= end[0])
+        verts = shape_vertices(shape)
+        turn = np.radians(abs(nxt[3] - end[3]))
+        grow = margin + circumradius(verts) * min(turn, np.pi)  # a turn sweeps at most this far off the segment
+        names = obstacles.owners(verts, [end[1:]], grow, to=[nxt[1:]], t_lo=end[0] - step, t_hi=nxt[0])
+        prio = robots[i].priority
+        waited_for = [k for k in range(pos) if robots[order[k]].name in names and robots[order[k]].priority == prio]
+        if not waited_for:
+            continue
+        to = waited_for[-1]
+        new = order[:to] + [i] + order[to:pos] + order[pos + 1:]
+        if tuple(new) not in tried:
+            # most wait saved per robot planned again first
+            found.append((length / (len(order) - to), -pos, new, i))
+    if not found:
+        return None
+    _, _, new, i = max(found)
+    return new, i
+
+
+def _blockers(robot, obstacles: ObstacleSet, margin: float) -> set:
+    """Names of the bodies that come within ``margin`` of the robot at its start or at one of its goals."""
+    poses = [robot.start] + [leg.goal for leg in robot.legs or []] + ([robot.goal] if robot.goal is not None else [])
+    return obstacles.owners(shape_vertices(robot.shape), np.asarray(poses, float), margin)
+
+
+def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str], None] | None = None,
+                  improve_until: float | None = None) -> FleetPlan:
     """Plan every robot of a scenario.
 
     Parameters
@@ -199,6 +264,10 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         Where roadmaps are looked up and saved; None builds them in memory.
     progress : callable, optional
         Called with a short message before each slow step.
+    improve_until : float, optional
+        A ``time.perf_counter()`` reading after which no more orders are tried
+        for a lower sum of arrival times (one being planned then is dropped);
+        the result then depends on the machine's speed.
     """
     say = progress or (lambda _m: None)
     t0 = time.perf_counter()
@@ -238,14 +307,18 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     base_imprints, imprint_users = _imprint_classes(scenario, mission_of, base, base_bodies)
 
     robots = scenario.robots
-    order = initial_order(scenario)
-    tried, best, attempts = set(), None, 0
     memo: dict[tuple, RobotPlan] = {}
     searches = 0
-    while order is not None and tuple(order) not in tried:
-        tried.add(tuple(order))
-        attempts += 1
-        plans, failed_pos = [], None
+
+    def attempt(order, give_up, until=None):
+        """Plan the robots in ``order``; plans of a prefix planned before are reused.
+
+        ``give_up(pos, blockers)`` is asked at the first failure whether to stop
+        there (another order will be tried). Returns the plans, the first failed
+        position (or None), its blockers, and the set of every planned body.
+        """
+        nonlocal searches
+        plans, failed_pos, blockers = [], None, set()
         obstacles = base.copy()
         imprints = {key: imp.copy() for key, imp in base_imprints.items()}
         # per class, the bodies not imprinted (too few of its robots come after them)
@@ -253,6 +326,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         for pos, i in enumerate(order):
             prefix = tuple(order[: pos + 1])
             plan = memo.get(prefix)
+            if plan is None and until is not None and time.perf_counter() > until:
+                return plans, pos, set(), obstacles  # out of time: the caller drops this order
             if plan is None:
                 robot = robots[i]
                 say(f"planning {robot.name} ({pos + 1}/{len(order)}, attempt {attempts})")
@@ -264,10 +339,9 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             plans.append(plan)
             if not plan.solved and failed_pos is None:
                 failed_pos = pos
-                # another order will be tried: planning the rest of this one would be thrown away
-                nxt = _next_order(order, pos, robots) if attempts <= scenario.planner.reorder_attempts else None
-                if nxt is not None and tuple(nxt) not in tried:
-                    break
+                blockers = _blockers(robots[i], obstacles, scenario.planner.margin)
+                if give_up(pos, blockers):
+                    break  # planning the rest of this order would be thrown away
             bodies = robot_bodies(robots[i], plan)
             for body in bodies:
                 obstacles.add(body)
@@ -278,17 +352,58 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 else:
                     for body in bodies:
                         recent[key].add(body)
-        else:
-            nxt = None
-        if nxt is not None and tuple(nxt) not in tried:
-            order = nxt  # this attempt stopped at its first failure; it is not a candidate result
+        return plans, failed_pos, blockers, obstacles
+
+    order = initial_order(scenario)
+    tried, best, attempts, moved = set(), None, 0, set()
+    while order is not None and tuple(order) not in tried:
+        tried.add(tuple(order))
+        attempts += 1
+        budget_left = attempts <= scenario.planner.reorder_attempts
+
+        def give_up(pos, blockers):
+            if not budget_left:
+                return False
+            nxt = _next_order(order, pos, robots, blockers, moved)
+            return nxt is not None and tuple(nxt) not in tried
+
+        plans, failed_pos, blockers, obstacles = attempt(order, give_up)
+        if len(plans) < len(order):  # stopped at its first failure: not a candidate result
+            nxt = _next_order(order, failed_pos, robots, blockers, moved)
+            moved.add(order[failed_pos])
+            order = nxt
             continue
         score = sum(p.solved for p in plans)
         if best is None or score > best[0]:
-            best = (score, plans, list(order), attempts)
-        if failed_pos is None or attempts > scenario.planner.reorder_attempts:
+            best = (score, plans, list(order), obstacles)
+        if failed_pos is None or not budget_left:
             break
-        order = _next_order(order, failed_pos, robots)
+        moved.add(order[failed_pos])
+        order = _next_order(order, failed_pos, robots, blockers, moved)
+
+    # Better orders for the sum of arrival times: a robot that waits long for one planned before it
+    # is moved just before that one, and the new order is kept when the fleet arrives sooner.
+    improve = {"tried": 0, "kept": 0}
+    if best[0] == len(robots):
+        _, plans, order, obstacles = best
+        flow = sum(p.arrival for p in plans)
+        skip: set[int] = set()
+        while improve["tried"] < scenario.planner.improve_attempts and (
+                improve_until is None or time.perf_counter() < improve_until):
+            nxt = _waiting_order(order, plans, robots, obstacles, scenario.planner.margin, scenario.time.step, skip, tried)
+            if nxt is None:
+                break
+            new_order, who = nxt
+            skip.add(who)
+            tried.add(tuple(new_order))
+            improve["tried"] += 1
+            new_plans, failed_pos, _, new_obstacles = attempt(new_order, lambda _pos, _b: True, improve_until)
+            if failed_pos is None and sum(p.arrival for p in new_plans) < flow - 1e-9:
+                order, plans, obstacles = new_order, new_plans, new_obstacles
+                flow = sum(p.arrival for p in plans)
+                improve["kept"] += 1
+                skip = {who}
+        best = (best[0], plans, order, obstacles)
 
     _, plans, order, _ = best
     _note_blocked_starts(scenario, plans, order)
@@ -302,7 +417,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     names = [robots[i].name for i in order]
     rank = {n: k for k, n in enumerate(names)}
     roadmaps.sort(key=lambda r: rank[r["robot"]])
-    return FleetPlan(plans, roadmaps, timing, attempts, names, roadmap_data, searches)
+    return FleetPlan(plans, roadmaps, timing, attempts, names, roadmap_data, searches, improve)
 
 
 def path_intervals_of_plan(scenario, plan: dict) -> dict:

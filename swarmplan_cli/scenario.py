@@ -276,6 +276,10 @@ class Planner(_Model):
     reorder_attempts: _whole(ge=0) = Field(
         10, description="Orders tried among equal-priority robots when one fails."
     )
+    improve_attempts: _whole(ge=0) = Field(
+        0, description="Orders tried, once every robot is planned, that move a robot which waits long before the "
+        "equal-priority robot it waits for; one is kept when it lowers the sum of arrival times."
+    )
     roadmap: RoadmapChoice | None = Field(
         None, description="{lattice: {connect: 8}} for a lattice roadmap; absent or null: the sampled PRM."
     )

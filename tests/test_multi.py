@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from swarmplan_cli.export import plan_document
-from swarmplan_cli.multi import plan_scenario
+from swarmplan_cli.multi import _next_order, plan_scenario
 from swarmplan_cli.scenario import Scenario
 from swarmplan_cli.validate import validate_plan
 
@@ -100,7 +100,7 @@ def test_random_fleets_are_valid(seed):
     data = {
         "version": 1, "name": "r", "floor": {"width": 8.0, "height": 8.0},
         "time": {"horizon": 30.0, "step": 0.1},
-        "planner": {"samples": 150, "min_edges": 6, "seed": int(seed % 1000)},
+        "planner": {"samples": 150, "min_edges": 6, "seed": int(seed % 1000), "improve_attempts": int(rng.integers(0, 3))},
         "static_obstacles": obstacles,
         "dynamic_obstacles": [{"name": "cart", "shape": {"rectangle": {"width": 0.8, "height": 0.3}},
                                "motion": {"circle": {"center": [4, 4], "radius": float(rng.uniform(1, 3)), "period": float(rng.uniform(5, 15))}}}],
@@ -202,3 +202,62 @@ def test_a_fleet_on_a_roadmap_without_edges_is_planned():
             "planner": {"samples": 1, "min_edges": 1, "seed": 1}, "robots": robots}
     fleet, _ = plan(data)
     assert all(r.solved and r.arrival == pytest.approx(6.0) for r in fleet.robots)
+
+
+OPEN = {
+    "version": 1,
+    "name": "open",
+    "floor": {"width": 10.0, "height": 4.0},
+    "time": {"horizon": 40.0, "step": 0.05},
+    "planner": {"samples": 400, "min_edges": 8, "dilation": 0.05, "seed": 3},
+    "robots": [
+        {"name": "a", "shape": OCT, "start": [0.5, 2.0, 0], "goal": [9.5, 2.0, 0]},
+        {"name": "b", "shape": OCT, "start": [6.0, 3.5, 0], "goal": [6.0, 2.0, 0]},
+    ],
+}
+
+
+def test_improvement_moves_a_waiting_robot_before_the_one_it_waits_for(tmp_path):
+    # b's goal lies on a's way: planned after a, b waits until a has passed it
+    fleet, doc = plan(OPEN, tmp_path)
+    assert fleet.order == ["a", "b"] and fleet.improve == {"tried": 0, "kept": 0}
+    before = {r.name: r for r in fleet.robots}
+    assert before["b"].wait_time > 1.0
+    data = copy.deepcopy(OPEN)
+    data["planner"]["improve_attempts"] = 3
+    fleet, doc = plan(data, tmp_path)
+    assert fleet.order == ["b", "a"] and fleet.improve == {"tried": 1, "kept": 1}
+    assert doc["order"] == {"planned": ["b", "a"], "attempts": 1, "improve": {"tried": 1, "kept": 1}}
+    after = {r.name: r for r in fleet.robots}
+    assert after["b"].wait_time == 0.0
+    assert doc["sum_of_arrival_times"] < sum(r.arrival for r in before.values()) - 1.0
+
+
+def test_improvement_that_strands_a_robot_is_not_kept(tmp_path):
+    # b waits in the bay for a; planned first, b would park in the lane that a must pass
+    data = copy.deepcopy(CORRIDOR)
+    data["robots"] = [{"name": "a", "shape": OCT, "start": [0.5, 1.5, 0], "goal": [13.0, 1.5, 0]},
+                      {"name": "b", "shape": OCT, "start": [8.2, 2.35, 0], "goal": [4.0, 1.5, 0]}]
+    plain, _ = plan(data, tmp_path)
+    data["planner"]["improve_attempts"] = 3
+    fleet, doc = plan(data, tmp_path)
+    assert fleet.solved and fleet.order == ["a", "b"] and fleet.improve == {"tried": 1, "kept": 0}
+    assert [r.trajectory for r in fleet.robots] == [r.trajectory for r in plain.robots]
+
+
+class _Robot:
+    def __init__(self, name, priority=0):
+        self.name, self.priority = name, priority
+
+
+def test_failed_robot_moves_before_its_last_blocker_then_to_the_front():
+    robots = [_Robot(n) for n in "abcde"]
+    order = [0, 1, 2, 3, 4]
+    # e fails; b and c pass over its start: it goes just before c, so a and b keep their plans
+    assert _next_order(order, 4, robots, {"b", "c"}) == [0, 1, 4, 2, 3]
+    # failing again after a move, or with no blocker known, it goes to the front of its priority group
+    assert _next_order(order, 4, robots, {"b", "c"}, moved={4}) == [4, 0, 1, 2, 3]
+    assert _next_order(order, 4, robots, set()) == [4, 0, 1, 2, 3]
+    robots[0].priority = -1  # a higher priority is never overtaken
+    assert _next_order(order, 4, robots, {"a"}) == [0, 4, 1, 2, 3]
+    assert _next_order([0, 4, 1, 2, 3], 1, robots, {"a"}) is None
