@@ -171,7 +171,7 @@ def summarise(results, peers, variants, maps, ks) -> str:
     """The side-by-side table: one line per (map, k)."""
     short = {"lattice": "lat", "lattice-improve": "lat+i", "prm": "prm"}
     solvers = ["ccbs", "aa", *[short[v] for v in variants]]
-    groups = [("solved", solvers, 5), ("flowtime / ccbs (pairs)", solvers[1:], 13),
+    groups = [("solved", solvers, 6), ("flowtime / ccbs (pairs)", solvers[1:], 13),
               ("mean wall s", solvers[1:], 8), ("wall / aa", solvers[2:], 7)]
     top = f"{'':<24}{'':>3}{'':>3}"
     sub = f"{'map':<24}{'k':>3}{'n':>3}"
