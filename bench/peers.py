@@ -5,9 +5,11 @@ the repository root, or ``$SWARMPLAN_BENCH_DIR``) and every agent count k
 found in its ``peer-results.csv``, this builds a scenario (the MovingAI map as
 a ``grid`` static obstacle, the first k agents as 32-gon discs), plans it with
 ``plan_scenario`` under a time limit, checks every plan with ``validate_plan``,
-and prints a table beside the peers' numbers. Two roadmaps are run: the
-8-connected lattice over cell centres (the peers' graph) and our sampled PRM
-with as many nodes as the map has free cells.
+and prints a table beside the peers' numbers. Three variants are run: the
+8-connected lattice over cell centres (the peers' graph); the same with
+``planner.improve_attempts`` (``--improve``, default 10: orders tried for a
+lower sum of arrival times, stopped at 80 % of the time limit); and our sampled
+PRM with as many nodes as the map has free cells.
 
 Run ``.venv/bin/python bench/peers.py`` (``make bench-peers``); ``--quick``,
 ``--maps``, ``--tasks``, ``--max-agents`` and ``--variants`` run a part of it.
@@ -194,7 +196,7 @@ def summarise(results, peers, variants, maps, ks) -> str:
                 return bool(src.get(t) and src[t]["solved"])
 
             line = f"{m:<24}{k:>3}{len(tasks):>3} | "
-            line += "".join(f"{sum(ok(src, t) for t in tasks):>5}" for src in [cc, *everyone])
+            line += "".join(f"{sum(ok(src, t) for t in tasks):>6}" for src in [cc, *everyone])
             line += " | "
             for src in everyone:
                 pairs = [src[t]["flowtime"] / cc[t]["flowtime"] for t in tasks if ok(cc, t) and ok(src, t)]
@@ -223,6 +225,8 @@ Model differences, read before comparing:
   * wall s = mean wall time of solved instances. Ours: plan_scenario in this process with the roadmap cached
     (its one-off build time is listed below), excluding validation. Theirs: whole process (startup, XML I/O).
     wall/aa = our total wall / AA-SIPP-m's total wall over instances both solved.
+  * lat+i: the lattice with planner.improve_attempts = {improve} (orders tried for a lower sum of arrival times, none
+    started after 80 % of the time limit, so it depends on the machine's speed).
   * lattice: dilation 0 (its moves keep >= 0.14 m from blocked cells); PRM: dilation {prm_dil} m, which covers the
     gap between the poses checked along an any-angle edge. The PRM has as many nodes as the map has free cells.
   * every plan is checked with validate_plan (dense sampling every {dt:g} s, up to just past the last arrival).
@@ -268,7 +272,7 @@ def main(argv=None) -> int:
     tasks = {m: sorted({t for mm, t, _, _ in peers if mm == m and (want_tasks is None or t in want_tasks)}) for m in maps}
     fdesc = {"circumscribed": f"32-gon circumscribing r = {RADIUS}", "inscribed": "32-gon inscribed in r = 0.3535"}
     print(HEADER.format(footprint=args.footprint, fdesc=fdesc[args.footprint], step=0.1, budget=args.budget, dt=args.dt,
-                        prm_dil=PRM_DILATION))
+                        prm_dil=PRM_DILATION, improve=args.improve))
 
     results, builds, slowest = [], [], None
     with tempfile.TemporaryDirectory(prefix="swarmplan-peers-") as tmp:

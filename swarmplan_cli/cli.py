@@ -210,6 +210,13 @@ def _print_plan(doc: dict) -> None:
         typer.echo(f"{r['name']:<16} {'yes' if r['solved'] else 'no':<7} {arr:>9} {length:>8} {wait:>7}")
         if r["reason"]:
             typer.echo(f"  reason: {r['reason']}")
+    order = doc.get("order", {})
+    improve = order.get("improve", {})
+    if order.get("attempts", 1) > 1 or improve.get("tried"):
+        parts = [f"{order['attempts']} attempt{'s' if order['attempts'] > 1 else ''}"]
+        if improve.get("tried"):
+            parts.append(f"{improve['tried']} more tried for a lower sum of arrival times, {improve['kept']} kept")
+        typer.echo(f"planned in the order {', '.join(order['planned'])} ({'; '.join(parts)})")
     t = doc["timing"]
     ms = f"{doc['makespan']:.2f} s" if doc["makespan"] is not None else "-"
     typer.echo(

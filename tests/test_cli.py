@@ -198,3 +198,16 @@ def test_validate_lists_unplanned_robots_as_info_not_as_uncounted_notes(tmp_path
     v = invoke("validate", sc, tmp_path / "out" / "plan.json")
     assert "info: amr1 is not planned" in v.output
     assert not any(line.startswith("note:") for line in v.output.splitlines()) and "0 notes" in v.output
+
+
+def test_run_reports_the_order_found_for_a_lower_sum_of_arrival_times(tmp_path):
+    from test_multi import OPEN
+
+    data = json.loads(json.dumps(OPEN))
+    data["planner"]["improve_attempts"] = 3
+    path = write(tmp_path, data)
+    res, plan = run_plan(tmp_path, path)
+    assert res.exit_code == 0, res.output
+    assert "planned in the order b, a (1 attempt; 1 more tried for a lower sum of arrival times, 1 kept)" in res.output
+    assert plan["order"]["improve"] == {"tried": 1, "kept": 1}
+    assert_valid(path, plan)
