@@ -206,11 +206,12 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     parent: dict[int, tuple[int, float]] = {s_iv: (-1, t0)}
     closed = set()
     depart_floor = max(p.release, t0)
-    # heap entries: (f, crossings, g, state, node); f is rounded so that paths of equal time (up to
-    # rounding) are told apart by how many nodes they pass that robots planned later need
+    # heap entries: (f, crossings, -g, state, node); f is rounded so that paths of equal time (up to
+    # rounding) are told apart by how many nodes they pass that robots planned later need, then the
+    # deepest first (on a lattice, where many paths tie, that expands far fewer states)
     cross = p.crossings.tolist() if p.crossings is not None else None
     pen = {s_iv: 0}
-    heap = [(round(t0 + h[p.start], TIE_DIGITS), 0, t0, s_iv, p.start)]
+    heap = [(round(t0 + h[p.start], TIE_DIGITS), 0, -t0, s_iv, p.start)]
     expansions = generated = 0
     horizon = p.horizon
     pruned = False
@@ -220,7 +221,8 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     def ahead():
         """Requests for the states near the top of the open list not asked for yet."""
         ask_e, ask_f, ask_lo, ask_hi = [], [], [], []
-        for _, _, gw, sw, w in heap[:PREFETCH]:
+        for _, _, ngw, sw, w in heap[:PREFETCH]:
+            gw = -ngw
             if sw in closed or gw != g[sw] or sw == goal_last or (sw, gw) in asked:
                 continue
             asked.add((sw, gw))
@@ -269,6 +271,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
 
     while heap:
         f, c, gu, si, u = heapq.heappop(heap)
+        gu = -gu
         if si in closed or gu != g[si] or c != pen[si]:
             continue  # superseded by a better entry
         closed.add(si)
@@ -324,7 +327,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                 pen[sj] = c
                 parent[sj] = (si, t)
                 generated += 1
-                heapq.heappush(heap, (round(arrive + h[v], TIE_DIGITS), c, arrive, sj, v))
+                heapq.heappush(heap, (round(arrive + h[v], TIE_DIGITS), c, -arrive, sj, v))
     return SearchResult(False, None, reason="no collision-free path on the roadmap before the horizon",
                         expansions=expansions, generated=generated, pruned=pruned)
 
