@@ -8,7 +8,8 @@ a ``grid`` static obstacle, the first k agents as 32-gon discs), plans it with
 and prints a table beside the peers' numbers. Three variants are run: the
 8-connected lattice over cell centres (the peers' graph); the same with
 ``planner.improve_attempts`` (``--improve``, default 10: orders tried for a
-lower sum of arrival times, stopped at 80 % of the time limit); and our sampled
+lower sum of arrival times; past 80 % of the time limit none is planned further,
+and one cut there is dropped); and our sampled
 PRM with as many nodes as the map has free cells.
 
 Run ``.venv/bin/python bench/peers.py`` (``make bench-peers``); ``--quick``,
@@ -225,8 +226,8 @@ Model differences, read before comparing:
   * wall s = mean wall time of solved instances. Ours: plan_scenario in this process with the roadmap cached
     (its one-off build time is listed below), excluding validation. Theirs: whole process (startup, XML I/O).
     wall/aa = our total wall / AA-SIPP-m's total wall over instances both solved.
-  * lat+i: the lattice with planner.improve_attempts = {improve} (orders tried for a lower sum of arrival times, none
-    started after 80 % of the time limit, so it depends on the machine's speed).
+  * lat+i: the lattice with planner.improve_attempts = {improve} (orders tried for a lower sum of arrival times; past
+    80 % of the time limit none is planned further and one cut there is dropped, so it depends on the machine's speed).
   * lattice: dilation 0 (its moves keep >= 0.14 m from blocked cells); PRM: dilation {prm_dil} m, which covers the
     gap between the poses checked along an any-angle edge. The PRM has as many nodes as the map has free cells.
   * every plan is checked with validate_plan (dense sampling every {dt:g} s, up to just past the last arrival).

@@ -166,12 +166,14 @@ class ObstacleSet:
                 order = np.argsort(base, kind="stable")  # by kind, in time order within one
                 counts = np.bincount(base, minlength=len(base))[kinds]
                 self._laps = (np.concatenate([[0], np.cumsum(counts)[:-1]]), counts, order)
-            boxes = shapely.box(c[kinds, 0] - r[kinds], c[kinds, 1] - r[kinds], c[kinds, 0] + r[kinds], c[kinds, 1] + r[kinds])
+            self._boxes = np.stack([c[kinds, 0] - r[kinds], c[kinds, 1] - r[kinds],
+                                    c[kinds, 0] + r[kinds], c[kinds, 1] + r[kinds]])
+            self._tree = None  # over the chunks, built when a query is too big for a plain box test
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
             self._convex = bool(np.all(cols[6] == 1))
             self._chunks = _chunk_boxes(cols[3][kinds], c[kinds], r[kinds])
             self._kinds = kinds
-            self._built = (*cols, edges, angles, first, shapely.STRtree(boxes))
+            self._built = (*cols, edges, angles, first)
         return self._built
 
     def __len__(self) -> int:
@@ -209,7 +211,7 @@ class ObstacleSet:
         q, p, s_lo, s_hi : numpy.ndarray
             Query, piece, and the parameter range, one row per contact.
         """
-        t0, t1, _pad, _owner, pc, reach, *_, tree = self._arrays()
+        t0, t1, _pad, _owner, pc, reach = self._arrays()[:6]
         a, b = np.atleast_2d(np.asarray(a, float)), np.atleast_2d(np.asarray(b, float))
         grow = np.broadcast_to(np.asarray(grow, dtype=float), (len(a),))
         none = np.zeros(0, dtype=int)
@@ -217,7 +219,7 @@ class ObstacleSet:
             return none, none, np.zeros(0), np.zeros(0)
         r = circumradius(verts) + grow
         lo, hi = np.minimum(a, b) - r[:, None], np.maximum(a, b) + r[:, None]
-        q, j = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+        q, j = self._box_pairs(lo, hi)
         if self._laps is None:
             p = j
             if len(q) and t_lo is not None:
@@ -261,6 +263,27 @@ class ObstacleSet:
         out = np.repeat(np.arange(len(x_row)), n_x)
         ci = first[x_row[out]] + np.arange(len(out)) - np.repeat(np.cumsum(n_x) - n_x, n_x)
         return q[row[ci]], piece[out], s_lo[ci], s_hi[ci]
+
+    def _box_pairs(self, lo, hi):
+        """``(query, kind)`` of every query box ``[lo, hi]`` meeting the box of a kind of piece.
+
+        Few pairs are compared directly; otherwise a tree over the chunks
+        (CHUNK consecutive kinds of one body) finds the candidates first.
+        """
+        kb = self._boxes
+        if len(lo) * kb.shape[1] <= PLAIN_BOXES:
+            meet = (lo[:, 0:1] <= kb[2]) & (hi[:, 0:1] >= kb[0]) & (lo[:, 1:2] <= kb[3]) & (hi[:, 1:2] >= kb[1])
+            return np.nonzero(meet)
+        c_lo, c_hi, cut = self._chunks
+        if self._tree is None:
+            self._tree = shapely.STRtree(shapely.box(c_lo[:, 0], c_lo[:, 1], c_hi[:, 0], c_hi[:, 1]))
+        q, c = self._tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+        first = cut[c]
+        count = np.append(cut[1:], kb.shape[1])[c] - first
+        q = np.repeat(q, count)
+        j = np.repeat(first - (np.cumsum(count) - count), count) + np.arange(len(q))
+        meet = (lo[q, 0] <= kb[2, j]) & (hi[q, 0] >= kb[0, j]) & (lo[q, 1] <= kb[3, j]) & (hi[q, 1] >= kb[1, j])
+        return q[meet], j[meet]
 
     def _repeats(self, kind):
         """Every piece of each of the kinds ``kind`` (tree indices): ``(index into kind, piece)``, in order."""
@@ -359,7 +382,7 @@ class ObstacleSet:
         if self._chunks is None or len(a) == 0:
             return out
         lo, hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
-        c_lo, c_hi = self._chunks
+        c_lo, c_hi, _ = self._chunks
         # plain box overlap against every chunk, a block of segments at a time
         block = max(1, 4_000_000 // len(c_lo))
         for k in range(0, len(a), block):
@@ -370,11 +393,12 @@ class ObstacleSet:
         return out
 
 
+PLAIN_BOXES = 60_000  # query x kind pairs up to which boxes are compared directly, without the tree
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
 
 
 def _chunk_boxes(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
-    """Boxes ``(lo, hi)``, each holding the reach of up to CHUNK consecutive pieces of one body."""
+    """Boxes ``(lo, hi)``, each holding the reach of up to CHUNK consecutive pieces of one body, and the first piece of each."""
     if len(owner) == 0:
         return None
     body_start = np.flatnonzero(np.concatenate([[True], owner[1:] != owner[:-1]]))
@@ -386,7 +410,7 @@ def _chunk_boxes(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
     y0 = np.minimum.reduceat(centre[:, 1] - reach, cut)
     x1 = np.maximum.reduceat(centre[:, 0] + reach, cut)
     y1 = np.maximum.reduceat(centre[:, 1] + reach, cut)
-    return np.column_stack([x0, y0]), np.column_stack([x1, y1])
+    return np.column_stack([x0, y0]), np.column_stack([x1, y1]), cut
 
 
 def _robot_chains(parts: np.ndarray, heads: np.ndarray):
@@ -843,7 +867,7 @@ class EdgeSafety:
         tau = self.durations[edges]
         if self.fixed:
             q, t0, t1, f_lo, f_hi = self._translations(edges, t_lo, t_hi + tau)
-            back = ~forwards[q]
+            back = ~np.asarray(forwards, dtype=bool)[q]
             tq = tau[q]
             s_in = np.where(back, 1.0 - f_hi, f_lo) * tq
             s_out = np.where(back, 1.0 - f_lo, f_hi) * tq

@@ -201,14 +201,27 @@ def _next_order(order, failed_pos, robots, blockers=frozenset(), moved=frozenset
     return order[:to] + [r] + order[to:failed_pos] + order[failed_pos + 1:]
 
 
-def _longest_wait(trajectory):
-    """``(length, row where it ends, next row)`` of a trajectory's longest wait, or None without one."""
+def _longest_wait(plan: RobotPlan, release: float):
+    """``(length, row where it ends, next row)`` of a plan's longest wait, or None without one.
+
+    A wait is a run of rows at one pose followed by a move; the time before
+    ``release`` and the dwells at stops do not count, as no order shortens them.
+    """
+    rows = plan.trajectory
+    fixed = [(0.0, release)] + [(st["arrival_time"], end) for st, (end, _) in zip(plan.stops, plan.switches)]
     best = None
-    for k in range(len(trajectory) - 2):
-        r0, r1 = trajectory[k], trajectory[k + 1]
-        if r0[1:] == r1[1:] and r1[0] > r0[0] and (best is None or r1[0] - r0[0] > best[0]):
-            best = (r1[0] - r0[0], k + 1)
-    return None if best is None else (best[0], trajectory[best[1]], trajectory[best[1] + 1])
+    k = 0
+    while k < len(rows) - 1:
+        j = k
+        while j + 1 < len(rows) and rows[j + 1][1:] == rows[k][1:]:
+            j += 1
+        if j > k and j + 1 < len(rows):
+            t0, t1 = rows[k][0], rows[j][0]
+            length = t1 - t0 - sum(max(0.0, min(t1, b) - max(t0, a)) for a, b in fixed)
+            if length > 0.0 and (best is None or length > best[0]):
+                best = (length, rows[j], rows[j + 1])
+        k = max(j, k + 1)
+    return best
 
 
 def _waiting_order(order, plans, robots, obstacles: ObstacleSet, margin: float, step: float, skip, tried):
@@ -221,7 +234,7 @@ def _waiting_order(order, plans, robots, obstacles: ObstacleSet, margin: float, 
     """
     waits = []
     for pos, (i, plan) in enumerate(zip(order, plans)):
-        found = _longest_wait(plan.trajectory) if plan.solved and i not in skip else None
+        found = _longest_wait(plan, robots[i].release) if plan.solved and i not in skip else None
         if found is not None:
             waits.append((found[0], pos, found[1], found[2]))
     found = []
@@ -266,8 +279,9 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         Called with a short message before each slow step.
     improve_until : float, optional
         A ``time.perf_counter()`` reading after which no more orders are tried
-        for a lower sum of arrival times (one being planned then is dropped);
-        the result then depends on the machine's speed.
+        for a lower sum of arrival times, and an order tried then is dropped
+        at its next robot to plan (it still counts as tried); the result then
+        depends on the machine's speed.
     """
     say = progress or (lambda _m: None)
     t0 = time.perf_counter()
@@ -313,12 +327,14 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     def attempt(order, give_up, until=None):
         """Plan the robots in ``order``; plans of a prefix planned before are reused.
 
-        ``give_up(pos, blockers)`` is asked at the first failure whether to stop
-        there (another order will be tried). Returns the plans, the first failed
-        position (or None), its blockers, and the set of every planned body.
+        ``give_up(pos, blockers)`` is asked at the first failure whether another
+        order will be tried, so that planning stops there. Past ``until`` (a
+        ``time.perf_counter()`` reading) no robot is planned any more. Returns
+        the plans, the first failed position (or None), its blockers, the set
+        of every planned body, and whether ``give_up`` said yes.
         """
         nonlocal searches
-        plans, failed_pos, blockers = [], None, set()
+        plans, failed_pos, blockers, stopped = [], None, set(), False
         obstacles = base.copy()
         imprints = {key: imp.copy() for key, imp in base_imprints.items()}
         # per class, the bodies not imprinted (too few of its robots come after them)
@@ -327,7 +343,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             prefix = tuple(order[: pos + 1])
             plan = memo.get(prefix)
             if plan is None and until is not None and time.perf_counter() > until:
-                return plans, pos, set(), obstacles  # out of time: the caller drops this order
+                return plans, pos, set(), obstacles, True  # out of time: the caller drops this order
             if plan is None:
                 robot = robots[i]
                 say(f"planning {robot.name} ({pos + 1}/{len(order)}, attempt {attempts})")
@@ -340,7 +356,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             if not plan.solved and failed_pos is None:
                 failed_pos = pos
                 blockers = _blockers(robots[i], obstacles, scenario.planner.margin)
-                if give_up(pos, blockers):
+                stopped = give_up(pos, blockers)
+                if stopped:
                     break  # planning the rest of this order would be thrown away
             bodies = robot_bodies(robots[i], plan)
             for body in bodies:
@@ -352,7 +369,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 else:
                     for body in bodies:
                         recent[key].add(body)
-        return plans, failed_pos, blockers, obstacles
+        return plans, failed_pos, blockers, obstacles, stopped
 
     order = initial_order(scenario)
     tried, best, attempts, moved = set(), None, 0, set()
@@ -367,19 +384,18 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             nxt = _next_order(order, pos, robots, blockers, moved)
             return nxt is not None and tuple(nxt) not in tried
 
-        plans, failed_pos, blockers, obstacles = attempt(order, give_up)
-        if len(plans) < len(order):  # stopped at its first failure: not a candidate result
-            nxt = _next_order(order, failed_pos, robots, blockers, moved)
-            moved.add(order[failed_pos])
-            order = nxt
-            continue
-        score = sum(p.solved for p in plans)
-        if best is None or score > best[0]:
-            best = (score, plans, list(order), obstacles)
-        if failed_pos is None or not budget_left:
-            break
-        moved.add(order[failed_pos])
-        order = _next_order(order, failed_pos, robots, blockers, moved)
+        plans, failed_pos, blockers, obstacles, stopped = attempt(order, give_up)
+        if len(plans) == len(order):  # planned to the end: a candidate result
+            score = sum(p.solved for p in plans)
+            if best is None or score > best[0]:
+                best = (score, plans, list(order), obstacles)
+            if failed_pos is None or not budget_left:
+                break
+        # the failed robot moves before its last blocker; when that order was tried, or the robot
+        # failed before, to the front of its priority group
+        failed = order[failed_pos]
+        order = _next_order(order, failed_pos, robots, blockers, moved if stopped else moved | {failed})
+        moved.add(failed)
 
     # Better orders for the sum of arrival times: a robot that waits long for one planned before it
     # is moved just before that one, and the new order is kept when the fleet arrives sooner.
@@ -397,7 +413,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             skip.add(who)
             tried.add(tuple(new_order))
             improve["tried"] += 1
-            new_plans, failed_pos, _, new_obstacles = attempt(new_order, lambda _pos, _b: True, improve_until)
+            new_plans, failed_pos, _, new_obstacles, _ = attempt(new_order, lambda _pos, _b: True, improve_until)
             if failed_pos is None and sum(p.arrival for p in new_plans) < flow - 1e-9:
                 order, plans, obstacles = new_order, new_plans, new_obstacles
                 flow = sum(p.arrival for p in plans)

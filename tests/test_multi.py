@@ -261,3 +261,27 @@ def test_failed_robot_moves_before_its_last_blocker_then_to_the_front():
     robots[0].priority = -1  # a higher priority is never overtaken
     assert _next_order(order, 4, robots, {"a"}) == [0, 4, 1, 2, 3]
     assert _next_order([0, 4, 1, 2, 3], 1, robots, {"a"}) is None
+
+
+def test_last_robot_failing_moves_before_its_blocker_not_to_the_front(tmp_path):
+    # c is planned first and has nothing to do with the corridor; a fails behind b, the last robot
+    data = copy.deepcopy(CORRIDOR)
+    data["floor"]["width"] = 20.0
+    data["planner"]["samples"] = 800
+    data["robots"] = [{"name": "c", "shape": OCT, "start": [18.0, 0.5, 0], "goal": [18.0, 2.5, 0]}] + data["robots"]
+    fleet, _ = plan(data, tmp_path)
+    assert fleet.solved and fleet.order == ["c", "a", "b"]
+    assert fleet.attempts == 2 and fleet.searches == 5  # c's plan is kept
+
+
+def test_waits_that_no_order_shortens_are_not_counted():
+    from swarmplan_cli.multi import _longest_wait
+    from swarmplan_cli.planner import RobotPlan
+
+    rows = [[0.0, 0, 0, 0], [2.0, 0, 0, 0], [3.0, 1, 0, 0], [4.0, 1, 0, 0], [7.0, 1, 0, 0], [8.0, 2, 0, 0]]
+    p = RobotPlan("r", True, 8.0, rows, stops=[{"goal": [1, 0, 0], "arrival_time": 3.0, "depart_time": 7.0}],
+                  switches=[(5.0, 0)])
+    # 2 s before a release at 2 s, and a stop reached at 3 s whose dwell ends at 5 s: 2 s of waiting remain
+    assert _longest_wait(p, 2.0) == (2.0, [7.0, 1, 0, 0], [8.0, 2, 0, 0])
+    assert _longest_wait(p, 0.0) == (2.0, [2.0, 0, 0, 0], [3.0, 1, 0, 0])  # the first wait, found first
+    assert _longest_wait(RobotPlan("r", True, 1.0, [[0.0, 0, 0, 0], [1.0, 1, 0, 0]]), 0.0) is None
