@@ -133,11 +133,14 @@ def _note_blocked_starts(scenario, plans, order) -> None:
                            "before it) passes over: the plan is not collision-free there")
 
 
-# Projecting a body onto a whole roadmap costs about what a few later searches spend asking for the
-# edges they reach (measured with `make bench` on the hall and `make bench-peers`): a body is imprinted
-# when at least this many robots come after it, on roadmaps that many robots share; the last few
-# robots' bodies are asked for by the searches that follow them.
+# Projecting the moving obstacles onto a whole roadmap costs about what a few searches spend asking for
+# the edges they reach (measured with `make bench` on the hall and `make bench-peers`): roadmaps that at
+# least IMPRINT_FROM robots share (of one footprint and speed) get imprints; on them, a planned robot's
+# body is imprinted when at least IMPRINT_FOLLOWERS of those robots come after it, else the searches
+# that follow ask for it. Imprinting every body one robot still needs was 5-10 % faster than leaving the
+# last seven to the searches (hall N = 50 and 100, bench-peers lattice k = 10 and 30).
 IMPRINT_FROM = 8
+IMPRINT_FOLLOWERS = 1
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
@@ -364,7 +367,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 obstacles.add(body)
             after = set(order[pos + 1:])
             for key, imp in imprints.items():
-                if len(imprint_users[key] & after) >= IMPRINT_FROM:  # enough of its robots follow to pay for it
+                if len(imprint_users[key] & after) >= IMPRINT_FOLLOWERS:  # enough of its robots follow to pay for it
                     imp.add(bodies)
                 else:
                     for body in bodies:

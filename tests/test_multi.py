@@ -154,6 +154,7 @@ def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
     monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
     asked, _ = plan(data)
     monkeypatch.setattr(multi, "IMPRINT_FROM", imprint_from)
+    monkeypatch.setattr(multi, "IMPRINT_FOLLOWERS", imprint_from)  # the last robots' bodies are asked for
     reads = []
     edge = intervals.Imprints.edge
     monkeypatch.setattr(intervals.Imprints, "edge", lambda self, *a: reads.append(1) or edge(self, *a))
@@ -188,6 +189,7 @@ def test_shipped_scenarios_plan_the_same_with_imprints(name, imprint_from, monke
     monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
     asked = plan_scenario(sc, None)
     monkeypatch.setattr(multi, "IMPRINT_FROM", imprint_from)
+    monkeypatch.setattr(multi, "IMPRINT_FOLLOWERS", imprint_from)
     imprinted = plan_scenario(sc, None)
     for a, b in zip(asked.robots, imprinted.robots):
         assert (a.name, a.solved) == (b.name, b.solved)
