@@ -326,6 +326,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     robots = scenario.robots
     memo: dict[tuple, RobotPlan] = {}
     searches = 0
+    improve = {"tried": 0, "kept": 0}  # orders tried for a lower sum of arrival times, and kept
 
     def attempt(order, give_up, until=None):
         """Plan the robots in ``order``; plans of a prefix planned before are reused.
@@ -349,7 +350,9 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 return plans, pos, set(), obstacles, True  # out of time: the caller drops this order
             if plan is None:
                 robot = robots[i]
-                say(f"planning {robot.name} ({pos + 1}/{len(order)}, attempt {attempts})")
+                say(f"planning {robot.name} ({pos + 1}/{len(order)}, "
+                    + (f"attempt {attempts})" if not improve["tried"] else
+                       f"order {improve['tried']} tried for a lower sum of arrival times)"))
                 later = [parking_disc(robots[j]) for j in order[pos + 1:]]
                 plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints, recent)
                 searches += 1
@@ -402,7 +405,6 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
 
     # Better orders for the sum of arrival times: a robot that waits long for one planned before it
     # is moved just before that one, and the new order is kept when the fleet arrives sooner.
-    improve = {"tried": 0, "kept": 0}
     if best[0] == len(robots):
         _, plans, order, obstacles = best
         flow = sum(p.arrival for p in plans)
