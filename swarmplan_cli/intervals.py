@@ -194,7 +194,8 @@ class ObstacleSet:
         verts : numpy.ndarray
             Body-frame footprint.
         a, b : numpy.ndarray
-            ``(Q, 2)`` ends of each segment.
+            ``(Q, 2)`` ends of each segment; ``b`` the very array ``a`` for
+            footprints standing still (tested as such, which is quicker).
         heading : numpy.ndarray
             ``(Q,)`` headings (degrees).
         grow : float or numpy.ndarray
@@ -212,8 +213,12 @@ class ObstacleSet:
             Query, piece, and the parameter range, one row per contact.
         """
         t0, t1, _pad, _owner, pc, reach = self._arrays()[:6]
-        a, b = np.atleast_2d(np.asarray(a, float)), np.atleast_2d(np.asarray(b, float))
-        grow = np.broadcast_to(np.asarray(grow, dtype=float), (len(a),))
+        still = a is b  # one array for both ends: footprints standing still
+        a = np.atleast_2d(np.asarray(a, float))
+        b = a if still else np.atleast_2d(np.asarray(b, float))
+        grow = np.asarray(grow, dtype=float)
+        if grow.ndim == 0:
+            grow = np.full(len(a), float(grow))
         none = np.zeros(0, dtype=int)
         if len(t0) == 0 or len(a) == 0:
             return none, none, np.zeros(0), np.zeros(0)
@@ -228,7 +233,7 @@ class ObstacleSet:
             if len(q):
                 keep = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
                 q, p = q[keep], p[keep]
-            row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache)
+            row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
             return q[row], p[row], s_lo, s_hi
         # Repeating bodies: each kind of piece is tested once and its contacts are handed to its laps
         # (those in the time window, when one is given).
@@ -248,12 +253,12 @@ class ObstacleSet:
             x_row = (np.cumsum(near) - 1)[x_row[x_keep]]
             piece = piece[x_keep]
             q, p = q[near], p[near]
-            row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache)
+            row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
         else:
             keep = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
             q, j, p = q[keep], j[keep], p[keep]
-            row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache)
-            touched = np.unique(row)
+            row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
+            touched = row[np.concatenate([[True], row[1:] != row[:-1]])] if len(row) else row  # row is sorted
             src, piece = self._repeats(j[touched])
             x_row = touched[src]
         # every lap of a row gets every contact of the row (contacts are sorted by row)
@@ -293,7 +298,7 @@ class ObstacleSet:
         local = np.arange(len(src)) - np.repeat(np.cumsum(counts) - counts, counts)
         return src, lap_order[lap_start[kind][src] + local]
 
-    def _contacts(self, verts, a, b, heading, grow, q, p, cache):
+    def _contacts(self, verts, a, b, heading, grow, q, p, cache, still=False):
         """Exact test of the candidate rows (query q, piece p): ``(row, s_lo, s_hi)`` of each contact, by row."""
         if len(q) == 0:
             return np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
@@ -321,7 +326,6 @@ class ObstacleSet:
             r_start, r_edges, r_ang = _robot_chains(parts, heads)
             planes = halfplanes(p_start[elem], p_edges[elem], p_ang[elem], r_start[rpart], r_edges[rpart], r_ang[rpart],
                                 corners=not gentle(parts))
-        still = not np.any(a != b)
         s_lo, s_hi = clip(*planes, a[qq], None if still else b[qq] - a[qq], grow[qq] + pad[p[row]])
         hit = s_lo <= s_hi
         return row[hit], s_lo[hit], s_hi[hit]
@@ -367,7 +371,8 @@ class ObstacleSet:
         window = {}
         if t_lo is not None:
             window = {"t_lo": np.full(len(poses), float(t_lo)), "t_hi": np.full(len(poses), float(t_hi))}
-        _, p, _, _ = self.sweeps(verts, poses[:, :2], ends[:, :2], poses[:, 2], grow, **window)
+        xy = poses[:, :2]
+        _, p, _, _ = self.sweeps(verts, xy, xy if to is None else ends[:, :2], poses[:, 2], grow, **window)
         owner = self._arrays()[3]
         return {self.names[k] for k in np.unique(owner[p])}
 
@@ -492,7 +497,8 @@ def standing_contacts(obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarr
     """``(pose index, t0, t1)`` of every piece that comes within ``margin`` of the footprint standing at a pose."""
     poses = np.asarray(poses, dtype=float)
     same = len(poses) > 0 and np.ptp(poses[:, 2]) == 0.0
-    q, p, _, _ = obstacles.sweeps(verts, poses[:, :2], poses[:, :2], poses[:, 2], margin, cache=same)
+    xy = poses[:, :2]
+    q, p, _, _ = obstacles.sweeps(verts, xy, xy, poses[:, 2], margin, cache=same)
     return (q, *obstacles.spans(p))
 
 
