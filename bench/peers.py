@@ -8,9 +8,9 @@ a ``grid`` static obstacle, the first k agents as 32-gon discs), plans it with
 and prints a table beside the peers' numbers. Three variants are run: the
 8-connected lattice over cell centres (the peers' graph); the same with
 ``planner.improve_attempts`` (``--improve``, default 10: orders tried for a
-lower sum of arrival times; past 80 % of the time limit none is planned further,
-and one cut there is dropped); and our sampled
-PRM with as many nodes as the map has free cells.
+lower sum of arrival times; past 80 % of the time limit none is planned
+further, and one cut there is dropped); and our sampled PRM with as many nodes
+as the map has free cells and 12 neighbours per node.
 
 Run ``.venv/bin/python bench/peers.py`` (``make bench-peers``); ``--quick``,
 ``--maps``, ``--tasks``, ``--max-agents`` and ``--variants`` run a part of it.
@@ -52,6 +52,9 @@ SPEED = 1.0
 VARIANTS = ("lattice", "lattice-improve", "prm")
 IMPROVE = 10  # planner.improve_attempts of the lattice-improve variant
 PRM_DILATION = 0.025  # half of the default translation resolution (0.05 m)
+# neighbours per PRM node: with the default 6, this map's PRM is so sparse that paths run 30-60 % longer
+# than the lattice's (room task 1, k = 5: flowtime 351 against 219 with 12); 12 costs a longer build only
+PRM_MIN_EDGES = 12
 FOOTPRINTS = {
     # what the issue asks: a 32-point circle of the peers' radius, circumscribing it (slightly larger)
     "circumscribed": {"circle": {"radius": RADIUS, "points": 32}},
@@ -98,7 +101,7 @@ def scenario_data(map_name, map_path, width, height, free, agents, variant, foot
         # PRM edges run at any angle: a motion is checked at poses 0.05 m apart, and the
         # dilation must cover the gap between them (half a step); lattice moves never graze
         # a blocked cell, so the lattice needs none
-        planner.update(samples=free, dilation=PRM_DILATION)
+        planner.update(samples=free, dilation=PRM_DILATION, min_edges=PRM_MIN_EDGES)
     return {
         "version": 1,
         "name": f"{map_name}-k{len(agents)}-{variant}",
@@ -229,7 +232,8 @@ Model differences, read before comparing:
   * lat+i: the lattice with planner.improve_attempts = {improve} (orders tried for a lower sum of arrival times; past
     80 % of the time limit none is planned further and one cut there is dropped, so it depends on the machine's speed).
   * lattice: dilation 0 (its moves keep >= 0.14 m from blocked cells); PRM: dilation {prm_dil} m, which covers the
-    gap between the poses checked along an any-angle edge. The PRM has as many nodes as the map has free cells.
+    gap between the poses checked along an any-angle edge. The PRM has as many nodes as the map has free cells
+    and min_edges {prm_edges} (the default 6 leaves it so sparse that paths run 30-60 % longer).
   * every plan is checked with validate_plan (dense sampling every {dt:g} s, up to just past the last arrival).
 """
 
@@ -273,7 +277,8 @@ def main(argv=None) -> int:
     tasks = {m: sorted({t for mm, t, _, _ in peers if mm == m and (want_tasks is None or t in want_tasks)}) for m in maps}
     fdesc = {"circumscribed": f"32-gon circumscribing r = {RADIUS}", "inscribed": "32-gon inscribed in r = 0.3535"}
     print(HEADER.format(footprint=args.footprint, fdesc=fdesc[args.footprint], step=0.1, budget=args.budget, dt=args.dt,
-                        prm_dil=PRM_DILATION, improve=args.improve))
+                        prm_dil=PRM_DILATION, improve=args.improve,
+                        prm_edges=PRM_MIN_EDGES))
 
     results, builds, slowest = [], [], None
     with tempfile.TemporaryDirectory(prefix="swarmplan-peers-") as tmp:
