@@ -212,10 +212,15 @@ def _print_plan(doc: dict) -> None:
             typer.echo(f"  reason: {r['reason']}")
     order = doc.get("order", {})
     improve = order.get("improve", {})
-    if order.get("attempts", 1) > 1 or improve.get("tried"):
+    if len(order.get("planned", [])) > 1:
         parts = [f"{order['attempts']} attempt{'s' if order['attempts'] > 1 else ''}"]
-        if improve.get("tried"):
-            parts.append(f"{improve['tried']} more tried for a lower sum of arrival times, {improve['kept']} kept")
+        if doc["settings"].get("improve_attempts"):
+            if improve.get("tried"):
+                parts.append(f"{improve['tried']} more tried for a lower sum of arrival times, {improve['kept']} kept")
+            elif doc["solved"]:
+                parts.append("no robot waits for one of its priority planned before it: no other order tried")
+            else:
+                parts.append("no other order tried for a lower sum of arrival times")
         typer.echo(f"planned in the order {', '.join(order['planned'])} ({'; '.join(parts)})")
     t = doc["timing"]
     ms = f"{doc['makespan']:.2f} s" if doc["makespan"] is not None else "-"

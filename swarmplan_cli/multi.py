@@ -359,7 +359,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 plan.footprints = footprint_schedule(robot, plan) if plan.solved else [(0.0, robot.shape)]
                 memo[prefix] = plan
             plans.append(plan)
-            if not plan.solved and failed_pos is None:
+            if not plan.solved and failed_pos is None and not plan.stats.get("static"):
                 failed_pos = pos
                 blockers = _blockers(robots[i], obstacles, scenario.planner.margin)
                 stopped = give_up(pos, blockers)
@@ -405,9 +405,13 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
 
     # Better orders for the sum of arrival times: a robot that waits long for one planned before it
     # is moved just before that one, and the new order is kept when the fleet arrives sooner.
-    if best[0] == len(robots):
+    def flowtime(plans):
+        return sum(p.arrival for p in plans if p.solved)
+
+    # only when every robot that any order could plan is planned (the others fail in every order)
+    if all(p.solved or p.stats.get("static") for p in best[1]):
         _, plans, order, obstacles = best
-        flow = sum(p.arrival for p in plans)
+        flow = flowtime(plans)
         skip: set[int] = set()
         while improve["tried"] < scenario.planner.improve_attempts and (
                 improve_until is None or time.perf_counter() < improve_until):
@@ -419,16 +423,16 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             tried.add(tuple(new_order))
             improve["tried"] += 1
             new_plans, failed_pos, _, new_obstacles, _ = attempt(new_order, lambda _pos, _b: True, improve_until)
-            if failed_pos is None and sum(p.arrival for p in new_plans) < flow - 1e-9:
+            if failed_pos is None and flowtime(new_plans) < flow - 1e-9:
                 order, plans, obstacles = new_order, new_plans, new_obstacles
-                flow = sum(p.arrival for p in plans)
+                flow = flowtime(plans)
                 improve["kept"] += 1
                 skip = {who}
         best = (best[0], plans, order, obstacles)
 
     _, plans, order, _ = best
     _note_blocked_starts(scenario, plans, order)
-    stats = [p.stats for p in plans]
+    stats = [p.stats for p in memo.values()]  # every search made, in orders kept or not
     timing = {
         "roadmap_s": roadmap_s,
         "intervals_s": sum(s.get("intervals_s", 0.0) + s.get("attach_s", 0.0) for s in stats),

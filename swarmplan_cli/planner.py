@@ -315,6 +315,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         "edges_checked": sum(layer.safety.computed for layer in layers),
         "start_degree": degrees[0][0],
         "goal_degree": degrees[-1][1],
+        # not even the static world lets it through: no planning order can help
+        "static": not bool(np.isfinite(heuristic[s_node])),
     }
     if not result.solved:
         reason = result.reason

@@ -58,6 +58,7 @@ MAX_NODES = 250_000
 #: Size limits that keep a hostile file from exhausting memory.
 MAX_SAMPLES = 200_000
 MAX_MIN_EDGES = 1_000
+MAX_ATTEMPTS = 1_000_000  # orders tried: more would never end anyway
 MAX_TIME_STEPS = 2_000_000
 MAX_FLOOR_SIZE = 10_000.0
 MAX_ROBOTS = 1_000
@@ -107,7 +108,10 @@ def _kind(value: Any) -> str:
 
 
 def _number(value: Any) -> Any:
-    """Refuse text where a number is wanted (pydantic's lax mode would parse it)."""
+    """Refuse text and true/false where a number is wanted (pydantic's lax mode would take them)."""
+    if isinstance(value, bool):
+        raise PydanticCustomError("number_bool", "must be a number, not true or false (got {got})",
+                                  {"got": str(value).lower()})
     if isinstance(value, str):
         try:
             hint = "; remove the quotes" if math.isfinite(float(value)) else ""
@@ -273,10 +277,10 @@ class Planner(_Model):
     )
     resolution: Resolution = Field(Resolution(), description="Edge collision-check step.")
     seed: _whole(ge=0) = Field(1, description="Seed of the roadmap sampler.")
-    reorder_attempts: _whole(ge=0) = Field(
+    reorder_attempts: _whole(ge=0, le=MAX_ATTEMPTS) = Field(
         10, description="Orders tried among equal-priority robots when one fails."
     )
-    improve_attempts: _whole(ge=0) = Field(
+    improve_attempts: _whole(ge=0, le=MAX_ATTEMPTS) = Field(
         0, description="Orders tried, once every robot is planned, that move a robot which waits long before the "
         "equal-priority robot it waits for; one is kept when it lowers the sum of arrival times."
     )
@@ -838,7 +842,7 @@ def _wanted(error: dict) -> str:
     msg = error.get("msg", "is not valid")
     if kind in ("value_error", "assertion_error"):
         return re.sub(r"^(Value error|Assertion failed), ", "", msg)
-    if kind in ("number_text", "bool_text", "pose_shape", "point_shape", "version"):
+    if kind in ("number_text", "number_bool", "bool_text", "pose_shape", "point_shape", "version"):
         return msg
     msg = re.sub(r"^(Input|String|List|Tuple|Dictionary) should ", "must ", msg)
     return f"{msg} (got {_short(value)})"

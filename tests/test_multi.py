@@ -287,3 +287,24 @@ def test_waits_that_no_order_shortens_are_not_counted():
     assert _longest_wait(p, 2.0) == (2.0, [7.0, 1, 0, 0], [8.0, 2, 0, 0])
     assert _longest_wait(p, 0.0) == (2.0, [2.0, 0, 0, 0], [3.0, 1, 0, 0])  # the first wait, found first
     assert _longest_wait(RobotPlan("r", True, 1.0, [[0.0, 0, 0, 0], [1.0, 1, 0, 0]]), 0.0) is None
+
+
+def test_a_robot_no_order_can_help_is_not_reordered(tmp_path):
+    # c's goal is in a walled pocket: it fails whatever the order, so no other order is tried for it,
+    # and the others are still improved
+    data = copy.deepcopy(OPEN)
+    data["floor"]["height"] = 6.0
+    data["planner"]["improve_attempts"] = 3
+    data["static_obstacles"] = [
+        {"name": "pocket-s", "shape": {"rectangle": {"width": 1.6, "height": 0.2}}, "pose": [2.0, 4.1, 0]},
+        {"name": "pocket-n", "shape": {"rectangle": {"width": 1.6, "height": 0.2}}, "pose": [2.0, 5.5, 0]},
+        {"name": "pocket-w", "shape": {"rectangle": {"width": 0.2, "height": 1.6}}, "pose": [1.3, 4.8, 0]},
+        {"name": "pocket-e", "shape": {"rectangle": {"width": 0.2, "height": 1.6}}, "pose": [2.7, 4.8, 0]},
+    ]
+    data["robots"].append({"name": "c", "shape": OCT, "start": [9.0, 5.0, 0], "goal": [2.0, 4.8, 0]})
+    fleet, doc = plan(data, tmp_path)
+    c = next(r for r in fleet.robots if r.name == "c")
+    assert not c.solved and "not connected" in c.reason and c.stats["static"]
+    assert fleet.attempts == 1
+    assert fleet.order == ["b", "a", "c"] and fleet.improve == {"tried": 1, "kept": 1}
+    assert doc["settings"]["improve_attempts"] == 3 and doc["settings"]["reorder_attempts"] == 10

@@ -223,6 +223,8 @@ def test_merge_keys_work(tmp_path):
         ("version: 1", "version: 2", "version", "unsupported format version 2"),
         ("name: tiny", "name: Tiny", "name", "lowercase letters"),
         ("width: 10,", "width: '10',", "floor.width", "not text"),
+        ("width: 10,", "width: yes,", "floor.width", "must be a number, not true or false (got true)"),
+        ("goal: [9, 9]", "goal: [9, 9]\n    priority: false", "robots[0].priority", "not true or false (got false)"),
         ("width: 10,", "width: .nan,", "floor.width", "NaN and infinity are not allowed"),
         ("width: 10,", "width: -.inf,", "floor.width", "NaN and infinity are not allowed"),
         ("width: 10,", "width: [1],", "floor.width", "must be a number (got a list)"),
