@@ -175,8 +175,8 @@ def attach_lattice(
     nodes = roadmap.nodes
     n = len(nodes)
     qidx = np.full(len(poses), -1, dtype=np.int64)
+    tree, plain = _kept(roadmap)
     if n:
-        tree = cKDTree(nodes[:, :2])
         near = tree.query_ball_point(poses[:, :2], r=1e-9 * max(cell, 1.0))
         for k, cand in enumerate(near):
             same = [c for c in cand if abs((nodes[c, 2] - poses[k, 2] + 180.0) % 360.0 - 180.0) <= 1e-9]
@@ -191,7 +191,9 @@ def attach_lattice(
         else:
             qidx[k] = n + len(extra)
             extra.append(k)
-    all_nodes = np.concatenate([nodes, poses[extra]]) if extra else nodes.copy()
+    if not extra:  # every query pose is a lattice node: the lattice graph itself
+        return QueryGraph(plain.nodes, plain.edges, qidx, plain.indptr, plain.indices, plain.edge_of)
+    all_nodes = np.concatenate([nodes, poses[extra]])
     parts = [roadmap.edges]
     if extra and n:
         reach = (max(np.hypot(dx, dy) for dx, dy in OFFSETS[connect]) + np.sqrt(0.5)) * cell
@@ -201,11 +203,34 @@ def attach_lattice(
         if len(t):
             ok = _valid_motions(world, verts, all_nodes[q], all_nodes[t], planner)
             parts.append(np.column_stack([t[ok], q[ok]]))
-    edges = np.concatenate(parts).astype(np.int64)
+    return _query_graph(all_nodes, np.concatenate(parts), qidx)
+
+
+def _query_graph(nodes, edges, qidx) -> QueryGraph:
+    """CSR adjacency (both directions) of undirected ``edges``, duplicates dropped."""
+    edges = np.asarray(edges, dtype=np.int64)
     edges = np.unique(np.sort(edges, axis=1), axis=0) if len(edges) else np.zeros((0, 2), dtype=np.int64)
     src = np.concatenate([edges[:, 0], edges[:, 1]])
     dst = np.concatenate([edges[:, 1], edges[:, 0]])
     eid = np.concatenate([np.arange(len(edges)), np.arange(len(edges))])
     order = np.lexsort((dst, src))
-    indptr = np.searchsorted(src[order], np.arange(len(all_nodes) + 1))
-    return QueryGraph(all_nodes, edges, qidx, indptr, dst[order], eid[order])
+    indptr = np.searchsorted(src[order], np.arange(len(nodes) + 1))
+    return QueryGraph(nodes, edges, qidx, indptr, dst[order], eid[order])
+
+
+_KEPT: dict = {}  # roadmap key -> (KD-tree of its nodes, its own graph as CSR), for the last few lattices
+KEPT_LATTICES = 4
+
+
+def _kept(roadmap: Roadmap):
+    """The node tree and plain query graph of a lattice, built once and shared by every robot attached to it."""
+    hit = _KEPT.get(roadmap.key)
+    if hit is None or hit[2] is not roadmap.nodes:
+        if len(_KEPT) >= KEPT_LATTICES:
+            _KEPT.pop(next(iter(_KEPT)))
+        tree = cKDTree(roadmap.nodes[:, :2]) if len(roadmap.nodes) else None
+        plain = _query_graph(roadmap.nodes.copy(), roadmap.edges, np.zeros(0, dtype=np.int64))
+        for arr in (plain.nodes, plain.edges, plain.indptr, plain.indices, plain.edge_of):
+            arr.flags.writeable = False  # shared between robots
+        hit = _KEPT[roadmap.key] = (tree, plain, roadmap.nodes)
+    return hit[0], hit[1]

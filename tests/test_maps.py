@@ -418,6 +418,20 @@ def test_attach_lattice_reuses_nodes():
     assert deg[qg.query_nodes[0]] == 3 + 1  # a corner cell: its 3 lattice neighbours and the new node
 
 
+def test_robots_on_lattice_nodes_share_the_lattice_graph():
+    world = StaticWorld(4.0, 4.0, [], 0.0)
+    rm = build_lattice(world, SMALL, _Planner, rotation=False, heading=0.0, key="shared", cell=1.0, origin=(0, 0),
+                       connect=8)
+    a = attach_lattice(rm, world, SMALL, _Planner, [[0.5, 0.5, 0.0], [3.5, 3.5, 0.0]], cell=1.0, connect=8)
+    b = attach_lattice(rm, world, SMALL, _Planner, [[1.5, 0.5, 0.0], [2.5, 3.5, 0.0]], cell=1.0, connect=8)
+    assert a.indptr is b.indptr and a.edges is b.edges and not a.indices.flags.writeable
+    assert a.query_nodes.tolist() != b.query_nodes.tolist()
+    assert np.array_equal(a.edges, rm.edges) and np.array_equal(a.nodes, rm.nodes)
+    assert rm.nodes.flags.writeable  # the roadmap's own arrays are left alone
+    # every lattice edge appears in both directions
+    assert len(a.indices) == 2 * len(rm.edges)
+
+
 def test_cache_key_follows_roadmap_kind_and_map_content(tmp_path):
     robots = [{"name": "r", "shape": DISC, "start": [1.5, 1.5], "goal": [4.5, 3.5]}]
     prm = roadmap_specs(load_scenario(grid_scenario(tmp_path, robots)))[0]
