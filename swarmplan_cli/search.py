@@ -46,6 +46,11 @@ def _graph_times(indptr, indices, weights, node: int, to_node: bool) -> np.ndarr
     n = len(indptr) - 1
     src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
     dst = np.asarray(indices, dtype=np.int64)
+    same_row = src[1:] == src[:-1]
+    if not np.any(same_row & (dst[1:] <= dst[:-1])):
+        # each row's neighbours ascending and distinct (as attach builds them): the arrays are the matrix
+        graph = csr_matrix((np.asarray(weights, dtype=float), dst, np.asarray(indptr)), shape=(n, n))
+        return dijkstra(graph.T.tocsr() if to_node else graph, directed=True, indices=node)
     if to_node:  # distances *to* the node: run on the reversed graph
         src, dst = dst, src
     # parallel entries reduced to the fastest

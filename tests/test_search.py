@@ -271,3 +271,30 @@ def test_equal_time_paths_avoid_later_robots_goals(blocked):
     result = sipp(problem)
     assert result.arrival == pytest.approx(2.0)
     assert [s[0] for s in result.steps] == [0, 3 - blocked, 3]
+
+
+def test_graph_times_same_on_sorted_and_unsorted_csr():
+    """The CSR arrays used as the matrix directly (rows ascending, no parallel entries) or rebuilt."""
+    from swarmplan_cli.search import _graph_times
+
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        n, m = int(rng.integers(2, 25)), int(rng.integers(1, 60))
+        src, dst, w = rng.integers(0, n, m), rng.integers(0, n, m), rng.uniform(0.1, 3.0, m)
+        order = np.lexsort((dst, src))
+        src, dst, w = src[order], dst[order], w[order]
+        indptr = np.searchsorted(src, np.arange(n + 1))
+        first = np.ones(m, dtype=bool)
+        first[1:] = (src[1:] != src[:-1]) | (dst[1:] != dst[:-1])
+        # the same graph with each parallel pair's slower entry dropped, which the direct path needs
+        keep = first.copy()
+        for k in np.flatnonzero(~first):
+            j = k - 1
+            while not keep[j]:
+                j -= 1
+            if w[k] < w[j]:
+                keep[j], keep[k] = False, True
+        s2, d2, w2 = src[keep], dst[keep], w[keep]
+        indptr2 = np.searchsorted(s2, np.arange(n + 1))
+        for to_node in (True, False):
+            assert np.allclose(_graph_times(indptr, dst, w, 0, to_node), _graph_times(indptr2, d2, w2, 0, to_node))
