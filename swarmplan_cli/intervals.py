@@ -602,12 +602,32 @@ class Imprints:
         self._edge: dict[tuple[int, bool], tuple] = {}  # (edge, forward) -> merged unsafe departures (lo, hi)
         self._node: dict[int, tuple] = {}  # node -> merged unsafe times (lo, hi)
         self._empty = (np.zeros(0), np.zeros(0))
+        self._trees: dict[str, object] = {}  # boxes of the roadmap's edges and nodes, grown by the reach
 
     def copy(self) -> "Imprints":
         """Another store with the same contents (for a new planning order)."""
         other = Imprints(self.horizon, self.step, self.verts, self.nodes, self.edges, self.durations, self.margin)
-        other._edge, other._node = dict(self._edge), dict(self._node)
+        other._edge, other._node, other._trees = dict(self._edge), dict(self._node), self._trees
         return other
+
+    def _near(self, kind: str, mine: ObstacleSet) -> np.ndarray:
+        """Roadmap edges (``kind`` "edge") or nodes ("node") whose box, grown by the reach, meets a chunk of ``mine``.
+
+        The same candidates as :meth:`ObstacleSet.near_segments`, found through
+        a tree over the roadmap, which is built once, instead of every chunk
+        against every edge.
+        """
+        tree = self._trees.get(kind)
+        if tree is None:
+            a = self.nodes[self.edges[:, 0], :2] if kind == "edge" else self.nodes[:, :2]
+            b = self.nodes[self.edges[:, 1], :2] if kind == "edge" else a
+            grow = self.radius + self.margin
+            lo, hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
+            tree = self._trees[kind] = shapely.STRtree(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+        mine._arrays()
+        c_lo, c_hi, _ = mine._chunks
+        _, idx = tree.query(shapely.box(c_lo[:, 0], c_lo[:, 1], c_hi[:, 0], c_hi[:, 1]))
+        return np.unique(idx)
 
     def add(self, bodies) -> None:
         """Project bodies onto every edge and node they come near."""
@@ -619,16 +639,13 @@ class Imprints:
             mine.add(body)
         if len(mine) == 0:
             return
-        grow = self.radius + self.margin
-        ij = self.edges
-        near = np.flatnonzero(mine.near_segments(self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2], grow))
+        near = self._near("edge", mine)
         if len(near):
             es = EdgeSafety(mine, self.verts, self.nodes, self.edges, self.durations, self.margin, self.step)
             forward, backward = es.both_ways(near)
             ids = near.tolist()
             _merge_into(self._edge, [(e, True) for e in ids] + [(e, False) for e in ids], forward + backward)
-        xy = self.nodes[:, :2]
-        near = np.flatnonzero(mine.near_segments(xy, xy, grow))
+        near = self._near("node", mine)
         if len(near):
             ptr, lo, hi = merge_intervals(*standing_contacts(mine, self.verts, self.nodes[near], self.margin), len(near))
             _merge_into(self._node, near.tolist(), _split(ptr, lo, hi))
