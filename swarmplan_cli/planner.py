@@ -188,7 +188,12 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, rest)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
                                   imp, ids, flip, rest)
-    park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
+    last = layers[-1]
+    if np.array_equal(park_verts, legs[-1].verts) and np.array_equal(last.nodes[last.exit], park_pose[0]):
+        park_lists = last.ivs([last.exit])[0]  # it parks as it arrived: the goal node's own intervals
+    else:
+        park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
+        park_lists = (park_ivs.lo.tolist(), park_ivs.hi.tolist())
     t_iv = time.perf_counter()
 
     # ---- one graph: layers, dwell moves between them, the parking node last
@@ -218,7 +223,6 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     indptr = np.searchsorted(src[order], np.arange(n_total + 1))
     indices, edge_of = dst[order], eid[order]
 
-    park_lists = (park_ivs.lo.tolist(), park_ivs.hi.tolist())
     layer_of = (np.searchsorted([layer.offset for layer in layers] + [park], np.arange(n_total), side="right") - 1).tolist()
 
     lazy_s = [0.0]  # time spent on node intervals during the search, reported as intervals
