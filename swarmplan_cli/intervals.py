@@ -149,8 +149,10 @@ class ObstacleSet:
                 width = max(part[8].shape[1] for part in self._parts)
                 cols = [np.concatenate(c) for c in zip(*(part[:8] for part in self._parts))]
                 # pad every chain to one width with zero-length edges in front (angle 0 keeps them sorted)
-                edges = np.concatenate([np.pad(p[8], ((0, 0), (width - p[8].shape[1], 0), (0, 0))) for p in self._parts])
-                angles = np.concatenate([np.pad(p[9], ((0, 0), (width - p[9].shape[1], 0))) for p in self._parts])
+                edges = np.concatenate([p[8] if p[8].shape[1] == width else
+                                        np.pad(p[8], ((0, 0), (width - p[8].shape[1], 0), (0, 0))) for p in self._parts])
+                angles = np.concatenate([p[9] if p[9].shape[1] == width else
+                                         np.pad(p[9], ((0, 0), (width - p[9].shape[1], 0))) for p in self._parts])
                 offsets = np.cumsum([0] + [len(p[0]) for p in self._parts[:-1]])
                 base = np.concatenate([p[10] + off for p, off in zip(self._parts, offsets)])
             else:
