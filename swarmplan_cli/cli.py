@@ -217,10 +217,8 @@ def _print_plan(doc: dict) -> None:
         if doc["settings"].get("improve_attempts"):
             if improve.get("tried"):
                 parts.append(f"{improve['tried']} more tried for a lower sum of arrival times, {improve['kept']} kept")
-            elif doc["solved"]:
-                parts.append("no robot waits for one of its priority planned before it: no other order tried")
             else:
-                parts.append("no other order tried for a lower sum of arrival times")
+                parts.append("no other order to try for a lower sum of arrival times")
         typer.echo(f"planned in the order {', '.join(order['planned'])} ({'; '.join(parts)})")
     t = doc["timing"]
     ms = f"{doc['makespan']:.2f} s" if doc["makespan"] is not None else "-"

@@ -226,6 +226,7 @@ def _kept(roadmap: Roadmap):
     """The node tree and plain query graph of a lattice, built once and shared by every robot attached to it."""
     hit = _KEPT.get(roadmap.key)
     if hit is None or hit[2] is not roadmap.nodes:
+        _KEPT.pop(roadmap.key, None)
         if len(_KEPT) >= KEPT_LATTICES:
             _KEPT.pop(next(iter(_KEPT)))
         tree = cKDTree(roadmap.nodes[:, :2]) if len(roadmap.nodes) else None
