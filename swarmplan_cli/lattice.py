@@ -19,7 +19,7 @@ from scipy.spatial import cKDTree
 
 from .collision import StaticWorld
 from .geometry import circumradius
-from .roadmap import QueryGraph, Roadmap
+from .roadmap import QueryGraph, Roadmap, query_graph
 
 __all__ = ["OFFSETS", "lattice_cells", "build_lattice", "attach_lattice"]
 
@@ -203,19 +203,7 @@ def attach_lattice(
         if len(t):
             ok = _valid_motions(world, verts, all_nodes[q], all_nodes[t], planner)
             parts.append(np.column_stack([t[ok], q[ok]]))
-    return _query_graph(all_nodes, np.concatenate(parts), qidx)
-
-
-def _query_graph(nodes, edges, qidx) -> QueryGraph:
-    """CSR adjacency (both directions) of undirected ``edges``, duplicates dropped."""
-    edges = np.asarray(edges, dtype=np.int64)
-    edges = np.unique(np.sort(edges, axis=1), axis=0) if len(edges) else np.zeros((0, 2), dtype=np.int64)
-    src = np.concatenate([edges[:, 0], edges[:, 1]])
-    dst = np.concatenate([edges[:, 1], edges[:, 0]])
-    eid = np.concatenate([np.arange(len(edges)), np.arange(len(edges))])
-    order = np.lexsort((dst, src))
-    indptr = np.searchsorted(src[order], np.arange(len(nodes) + 1))
-    return QueryGraph(nodes, edges, qidx, indptr, dst[order], eid[order])
+    return query_graph(all_nodes, np.concatenate(parts), qidx)
 
 
 _KEPT: dict = {}  # roadmap key -> (KD-tree of its nodes, its own graph as CSR), for the last few lattices
@@ -230,7 +218,7 @@ def _kept(roadmap: Roadmap):
         if len(_KEPT) >= KEPT_LATTICES:
             _KEPT.pop(next(iter(_KEPT)))
         tree = cKDTree(roadmap.nodes[:, :2]) if len(roadmap.nodes) else None
-        plain = _query_graph(roadmap.nodes.copy(), roadmap.edges, np.zeros(0, dtype=np.int64))
+        plain = query_graph(roadmap.nodes.copy(), roadmap.edges, np.zeros(0, dtype=np.int64))
         for arr in (plain.nodes, plain.edges, plain.indptr, plain.indices, plain.edge_of):
             arr.flags.writeable = False  # shared between robots
         hit = _KEPT[roadmap.key] = (tree, plain, roadmap.nodes)

@@ -27,7 +27,7 @@ from .collision import StaticWorld, angle_delta
 from .files import atomic_write
 from .geometry import circumradius
 
-__all__ = ["Roadmap", "QueryGraph", "build_roadmap", "roadmap_key", "RoadmapCache", "CACHE_FORMAT"]
+__all__ = ["Roadmap", "QueryGraph", "build_roadmap", "roadmap_key", "query_graph", "RoadmapCache", "CACHE_FORMAT"]
 
 CACHE_FORMAT = "swarmplan-roadmap/3"  # 2: bridge-test samples; 3: 15 % of them
 GAUSS_SHARE = 0.15
@@ -264,19 +264,24 @@ def attach(roadmap: Roadmap, world: StaticWorld, verts, planner, poses) -> Query
         ok = np.zeros(len(ii), dtype=bool)
         ok[keep] = world.motions_valid(verts, a[keep], b[keep], planner.resolution.translation, planner.resolution.rotation)
         parts.append(np.column_stack([qidx[ii[ok]], qidx[jj[ok]]]))
-    edges = np.concatenate(parts).astype(np.int64)
-    edges = np.unique(np.sort(edges, axis=1), axis=0) if len(edges) else np.zeros((0, 2), dtype=np.int64)
     # identical query poses share one node
     for k in range(1, len(poses)):
         same = np.flatnonzero(np.all(np.isclose(poses[:k], poses[k]), axis=1))
         if len(same):
             qidx[k] = qidx[same[0]]
+    return query_graph(nodes, np.concatenate(parts), qidx)
+
+
+def query_graph(nodes: np.ndarray, edges: np.ndarray, query_nodes: np.ndarray) -> QueryGraph:
+    """A :class:`QueryGraph` over ``nodes``: undirected ``edges`` (duplicates dropped) as CSR both ways."""
+    edges = np.asarray(edges, dtype=np.int64)
+    edges = np.unique(np.sort(edges, axis=1), axis=0) if len(edges) else np.zeros((0, 2), dtype=np.int64)
     src = np.concatenate([edges[:, 0], edges[:, 1]])
     dst = np.concatenate([edges[:, 1], edges[:, 0]])
     eid = np.concatenate([np.arange(len(edges)), np.arange(len(edges))])
     order = np.lexsort((dst, src))
     indptr = np.searchsorted(src[order], np.arange(len(nodes) + 1))
-    return QueryGraph(nodes, edges, qidx, indptr, dst[order], eid[order])
+    return QueryGraph(nodes, edges, query_nodes, indptr, dst[order], eid[order])
 
 
 class RoadmapCache:
