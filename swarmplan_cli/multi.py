@@ -199,9 +199,12 @@ def _next_order(order, failed_pos, robots, blockers=frozenset(), moved=frozenset
     first = next(k for k, i in enumerate(order) if robots[i].priority == prio)
     at = [k for k in range(first, failed_pos) if robots[order[k]].name in blockers]
     to = at[-1] if at and r not in moved else first
-    if to == failed_pos:
-        return None
-    return order[:to] + [r] + order[to:failed_pos] + order[failed_pos + 1:]
+    return None if to == failed_pos else _moved(order, failed_pos, to)
+
+
+def _moved(order, pos, to):
+    """``order`` with the robot at ``pos`` moved to position ``to`` (earlier), the others keeping their order."""
+    return order[:to] + [order[pos]] + order[to:pos] + order[pos + 1:]
 
 
 def _longest_wait(plan: RobotPlan, release: float):
@@ -253,7 +256,7 @@ def _waiting_order(order, plans, robots, obstacles: ObstacleSet, margin: float, 
         if not waited_for:
             continue
         to = waited_for[-1]
-        new = order[:to] + [i] + order[to:pos] + order[pos + 1:]
+        new = _moved(order, pos, to)
         if tuple(new) not in tried:
             # most wait saved per robot planned again first
             found.append((length / (len(order) - to), -pos, new, i))
