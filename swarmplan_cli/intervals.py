@@ -266,9 +266,8 @@ class ObstacleSet:
         # every lap of a row gets every contact of the row (contacts are sorted by row)
         per_row = np.bincount(row, minlength=len(q))
         first = np.cumsum(per_row) - per_row
-        n_x = per_row[x_row]
-        out = np.repeat(np.arange(len(x_row)), n_x)
-        ci = first[x_row[out]] + np.arange(len(out)) - np.repeat(np.cumsum(n_x) - n_x, n_x)
+        out, local = _ragged(per_row[x_row])
+        ci = first[x_row[out]] + local
         return q[row[ci]], piece[out], s_lo[ci], s_hi[ci]
 
     def _box_pairs(self, lo, hi):
@@ -286,18 +285,15 @@ class ObstacleSet:
             self._tree = shapely.STRtree(shapely.box(c_lo[:, 0], c_lo[:, 1], c_hi[:, 0], c_hi[:, 1]))
         q, c = self._tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
         first = cut[c]
-        count = np.append(cut[1:], kb.shape[1])[c] - first
-        q = np.repeat(q, count)
-        j = np.repeat(first - (np.cumsum(count) - count), count) + np.arange(len(q))
+        src, local = _ragged(np.append(cut[1:], kb.shape[1])[c] - first)
+        q, j = q[src], first[src] + local
         meet = (lo[q, 0] <= kb[2, j]) & (hi[q, 0] >= kb[0, j]) & (lo[q, 1] <= kb[3, j]) & (hi[q, 1] >= kb[1, j])
         return q[meet], j[meet]
 
     def _repeats(self, kind):
         """Every piece of each of the kinds ``kind`` (tree indices): ``(index into kind, piece)``, in order."""
         lap_start, lap_count, lap_order = self._laps
-        counts = lap_count[kind]
-        src = np.repeat(np.arange(len(kind)), counts)
-        local = np.arange(len(src)) - np.repeat(np.cumsum(counts) - counts, counts)
+        src, local = _ragged(lap_count[kind])
         return src, lap_order[lap_start[kind][src] + local]
 
     def _contacts(self, verts, a, b, heading, grow, q, p, cache, still=False):
@@ -316,9 +312,7 @@ class ObstacleSet:
         if nr == 1 and self._convex:
             elem, rpart, row = first[p], which, np.arange(len(q))
         else:
-            per = n_parts[p] * nr
-            row = np.repeat(np.arange(len(q)), per)
-            local = np.arange(len(row)) - np.repeat(np.cumsum(per) - per, per)
+            row, local = _ragged(n_parts[p] * nr)
             elem = first[p][row] + local // nr
             rpart = which[row] * nr + local % nr
         qq = q[row]
@@ -402,6 +396,12 @@ class ObstacleSet:
 
 PLAIN_BOXES = 60_000  # query x kind pairs up to which boxes are compared directly, without the tree
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
+
+
+def _ragged(counts: np.ndarray):
+    """``(owner, local)`` over runs of ``counts[i]`` items: item k is number ``local[k]`` of run ``owner[k]``."""
+    owner = np.repeat(np.arange(len(counts)), counts)
+    return owner, np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
 
 
 def _chunk_boxes(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
@@ -906,8 +906,7 @@ class EdgeSafety:
         # by the farthest a point moves turning half of it.
         rot_sweep = self.radius * np.radians(np.abs(turn))
         parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
-        owner = np.repeat(np.arange(len(edges)), parts)
-        local = np.arange(len(owner)) - np.repeat(np.cumsum(parts) - parts, parts)
+        owner, local = _ragged(parts)
         frac0, frac1 = local / parts[owner], (local + 1) / parts[owner]
         pa, pb = a[owner, :2], b[owner, :2]
         seg_a = pa + frac0[:, None] * (pb - pa)
