@@ -569,9 +569,8 @@ class LazyNodeIntervals:
             new = [v for v in new if v >= n_map]
         if new:
             ivs = node_intervals(self.obstacles, self.verts, self.poses[np.asarray(new, dtype=np.int64)], self.margin)
-            lo, hi, ptr = ivs.lo.tolist(), ivs.hi.tolist(), ivs.ptr.tolist()
-            for k, v in enumerate(new):
-                known[v] = (lo[ptr[k]:ptr[k + 1]], hi[ptr[k]:ptr[k + 1]])
+            for v, lists in zip(new, _split(ivs.ptr, ivs.lo.tolist(), ivs.hi.tolist())):
+                known[v] = lists
         return [known[int(v)] for v in nodes]
 
 
@@ -676,8 +675,7 @@ class Imprints:
         ivs = safe_complement(*merge_intervals(np.concatenate(group) if group else np.zeros(0, dtype=np.int64),
                                                np.concatenate(lo) if lo else none, np.concatenate(hi) if hi else none,
                                                len(nodes)), len(nodes))
-        glo, ghi, gptr = ivs.lo.tolist(), ivs.hi.tolist(), ivs.ptr.tolist()
-        return [(glo[gptr[k]:gptr[k + 1]], ghi[gptr[k]:gptr[k + 1]]) for k in range(len(nodes))]
+        return _split(ivs.ptr, ivs.lo.tolist(), ivs.hi.tolist())
 
 
 def _union(a, b):
@@ -702,7 +700,7 @@ def _union(a, b):
 
 
 def _split(ptr, lo, hi) -> list:
-    """Per group ``(lo, hi)`` array views of CSR intervals."""
+    """Per group ``(lo, hi)`` slices of CSR intervals (views of arrays, or lists of lists)."""
     p = ptr.tolist()
     return [(lo[a:b], hi[a:b]) for a, b in zip(p[:-1], p[1:])]
 
