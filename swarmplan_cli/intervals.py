@@ -699,6 +699,20 @@ def _union(a, b):
     return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
 
+def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> list:
+    """Unsafe departures of ``n`` one-heading traversals from their contacts, one row each.
+
+    Row k meets a piece present over ``[t0, t1]`` between parameters
+    ``f_lo`` and ``f_hi`` of the edge as the roadmap lists it (travel time
+    ``tau``); a traversal the other way (``back``) is there over
+    ``[1 - f_hi, 1 - f_lo]``. The robot is inside between edge times s_in and
+    s_out, so departures in ``[t0 - s_out, t1 - s_in]`` meet the piece.
+    """
+    s_in = np.where(back, 1.0 - f_hi, f_lo) * tau
+    s_out = np.where(back, 1.0 - f_lo, f_hi) * tau
+    return _split(*merge_intervals(q, t0 - s_out, t1 - s_in, n))
+
+
 def _split(ptr, lo, hi) -> list:
     """Per group ``(lo, hi)`` slices of CSR intervals (views of arrays, or lists of lists)."""
     p = ptr.tolist()
@@ -890,12 +904,7 @@ class EdgeSafety:
         tau = self.durations[edges]
         if self.fixed:
             q, t0, t1, f_lo, f_hi = self._translations(edges, t_lo, t_hi + tau)
-            back = ~np.asarray(forwards, dtype=bool)[q]
-            tq = tau[q]
-            s_in = np.where(back, 1.0 - f_hi, f_lo) * tq
-            s_out = np.where(back, 1.0 - f_lo, f_hi) * tq
-            ptr, mlo, mhi = merge_intervals(q, t0 - s_out, t1 - s_in, len(edges))
-            return _split(ptr, mlo, mhi)
+            return _departures(q, t0, t1, f_lo, f_hi, tau[q], ~np.asarray(forwards, dtype=bool)[q], len(edges))
         ij = self.edges[edges]
         ij = np.where(forwards[:, None], ij, ij[:, ::-1])
         a, b = self.nodes[ij[:, 0]], self.nodes[ij[:, 1]]
@@ -946,9 +955,7 @@ class EdgeSafety:
         self.computed += 2 * n
         tau = self.durations[edges]
         q, t0, t1, f_lo, f_hi = self._translations(edges, np.full(n, -INF), np.full(n, INF))
-        tq = tau[q]
-        group = np.concatenate([q, q + n])
-        lo = np.concatenate([t0 - f_hi * tq, t0 - (1.0 - f_lo) * tq])
-        hi = np.concatenate([t1 - f_lo * tq, t1 - (1.0 - f_hi) * tq])
-        res = _split(*merge_intervals(group, lo, hi, 2 * n))
+        # every contact read forward (traversals 0..n-1), then backward (n..2n-1)
+        t0, t1, f_lo, f_hi, tq = (np.tile(x, 2) for x in (t0, t1, f_lo, f_hi, tau[q]))
+        res = _departures(np.concatenate([q, q + n]), t0, t1, f_lo, f_hi, tq, np.repeat([False, True], len(q)), 2 * n)
         return res[:n], res[n:]
