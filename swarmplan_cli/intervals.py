@@ -33,7 +33,7 @@ from .contact import chains, clip, convex_parts, gentle, halfplanes
 from .geometry import circumradius, place
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "standing_contacts",
-           "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety"]
+           "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety", "pick_requests"]
 
 INF = float("inf")
 
@@ -699,6 +699,11 @@ def _union(a, b):
     return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
 
+def pick_requests(requests, ks) -> tuple:
+    """The requests ``ks`` of ``(edges, forwards, t_los, t_his)`` lists, in the same form."""
+    return tuple([column[k] for k in ks] for column in requests)
+
+
 def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> list:
     """Unsafe departures of ``n`` one-heading traversals from their contacts, one row each.
 
@@ -887,9 +892,8 @@ class EdgeSafety:
             mine = [k for k, e in enumerate(edges) if ids[e] >= 0]
             if mine:
                 def ahead_mine():
-                    e, f, lo, hi = shared()
-                    keep = [k for k, x in enumerate(e) if ids[x] >= 0]
-                    return [e[k] for k in keep], [f[k] for k in keep], [lo[k] for k in keep], [hi[k] for k in keep]
+                    asked = shared()
+                    return pick_requests(asked, [k for k, x in enumerate(asked[0]) if ids[x] >= 0])
 
                 more = self._recent.unsafe_many([edges[k] for k in mine], [forwards[k] for k in mine],
                                                 [t_los[k] for k in mine], [t_his[k] for k in mine],

@@ -23,7 +23,7 @@ import numpy as np
 
 from .collision import StaticWorld, angle_delta
 from .geometry import circumradius
-from .intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, merge_intervals, node_intervals
+from .intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, merge_intervals, node_intervals, pick_requests
 from .lattice import attach_lattice
 from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
@@ -119,11 +119,6 @@ def roadmap_edge_ids(edges: np.ndarray, roadmap_edges: np.ndarray, n_nodes: int)
     ids = np.where(found, order[pos], -1)
     flip = found & (edges[:, 0] != roadmap_edges[np.maximum(ids, 0), 0])
     return ids, flip
-
-
-def _pick(requests, ks):
-    """The requests ``ks`` of ``(edges, forwards, t_los, t_his)`` lists, as the search passes them."""
-    return tuple([column[k] for k in ks] for column in requests)
 
 
 def _unsafe_to_hold(safe_lists, dwell: float):
@@ -254,7 +249,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         if one_leg and n_layer_edges not in edges:
             def ahead_one():
                 asked = ahead()
-                return _pick(asked, [k for k, x in enumerate(asked[0]) if x != n_layer_edges])
+                return pick_requests(asked, [k for k, x in enumerate(asked[0]) if x != n_layer_edges])
 
             return layers[0].safety.unsafe_many(edges, forwards, t_los, t_his, None if ahead is None else ahead_one)
         out = [None] * len(edges)
@@ -264,7 +259,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
             # the search's look-ahead, split by layer; asked for at most once per call
             if not extra:
                 extra.append(ahead())
-            e, f, lo, hi = _pick(extra[0], by_layer(extra[0][0]).get(li, []))
+            e, f, lo, hi = pick_requests(extra[0], by_layer(extra[0][0]).get(li, []))
             return [edge_local_of[x] for x in e], f, lo, hi
 
         for li, ks in by_layer(edges).items():
