@@ -810,8 +810,11 @@ class EdgeSafety:
         """
         return self.unsafe_many([edge], [forward], [t_lo], [t_hi])[0]
 
-    def _missing(self, edges, forwards, t_los, t_his, out=None):
-        """The requests that must be computed, as ``(k, edge, forward, lo, hi)``; the others are answered in ``out``."""
+    def _missing(self, edges, forwards, t_los, t_his, out=None, known=None):
+        """The requests that must be computed, as ``(k, edge, forward, lo, hi)``; the others are answered in ``out``.
+
+        ``known[k]`` is set to the window of departures each answer is exact over.
+        """
         idx = range(len(edges))
         if self.imprint_ids is not None:
             ids, flip, idx = self.imprint_ids, self.imprint_flip, []
@@ -819,7 +822,7 @@ class EdgeSafety:
                 if ids[e] < 0:
                     idx.append(k)
                 elif out is not None:
-                    out[k] = self.imprints.edge(ids[e], fwd != flip[e])
+                    out[k] = self.imprints.edge(ids[e], fwd != flip[e])  # for all times (known's default)
         near = self.near
         unknown = [edges[k] for k in idx if near[edges[k]] < 0]
         if unknown:
@@ -838,12 +841,13 @@ class EdgeSafety:
             if hit is not None and hit[0] <= t_lo and t_hi <= hit[1]:
                 if out is not None:
                     out[k] = hit[2]
+                    known[k] = hit[:2]
                 continue
             lo, hi = (min(t_lo, hit[0]), max(t_hi, hit[1])) if hit is not None else (t_lo, t_hi)
             todo.append((k, e, fwd, lo, hi))
         return todo
 
-    def unsafe_many(self, edges, forwards, t_los, t_his, ahead=None):
+    def unsafe_many(self, edges, forwards, t_los, t_his, ahead=None, windows: bool = False):
         """Forbidden departure times of several traversals, computed together.
 
         Traversal ``k`` is exact for departures in ``[t_los[k], t_his[k]]``.
@@ -856,7 +860,9 @@ class EdgeSafety:
         Returns
         -------
         list of (numpy.ndarray, numpy.ndarray)
-            ``(lo, hi)`` per requested traversal.
+            ``(lo, hi)`` per requested traversal; with ``windows``,
+            ``(lo, hi, known_lo, known_hi)``, where the answer is exact for
+            departures in ``[known_lo, known_hi]``, which holds the window asked for.
         """
         shared = ahead
         if self._recent is not None and ahead is not None:
@@ -867,7 +873,8 @@ class EdgeSafety:
                     asked.append(ahead())
                 return asked[0]
         out = [self._empty] * len(edges)
-        todo = self._missing(edges, forwards, t_los, t_his, out)
+        known = [(-INF, INF)] * len(edges)  # what no moving body comes near, and imprints, hold for all times
+        todo = self._missing(edges, forwards, t_los, t_his, out, known)
         if todo and shared is not None:
             todo += [(-1, *rest) for _, *rest in self._missing(*shared())]
         if todo:
@@ -887,6 +894,7 @@ class EdgeSafety:
                 for k in ks:
                     if k >= 0:
                         out[k] = res
+                        known[k] = (lo, hi)
         if self._recent is not None:
             ids = self.imprint_ids
             mine = [k for k, e in enumerate(edges) if ids[e] >= 0]
@@ -899,7 +907,9 @@ class EdgeSafety:
                                                 [t_los[k] for k in mine], [t_his[k] for k in mine],
                                                 None if shared is None else ahead_mine)
                 for k, extra in zip(mine, more):
-                    out[k] = _union(out[k], extra)
+                    out[k] = _union(out[k], extra)  # the recent bodies' part is for all times
+        if windows:
+            return [(lo, hi, *w) for (lo, hi), w in zip(out, known)]
         return out
 
     def _compute(self, edges, forwards, t_lo, t_hi):

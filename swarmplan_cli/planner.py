@@ -251,7 +251,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
                 asked = ahead()
                 return pick_requests(asked, [k for k, x in enumerate(asked[0]) if x != n_layer_edges])
 
-            return layers[0].safety.unsafe_many(edges, forwards, t_los, t_his, None if ahead is None else ahead_one)
+            return layers[0].safety.unsafe_many(edges, forwards, t_los, t_his, None if ahead is None else ahead_one,
+                                                windows=True)
         out = [None] * len(edges)
         extra = []
 
@@ -265,11 +266,11 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         for li, ks in by_layer(edges).items():
             if li < 0:
                 for k in ks:
-                    out[k] = dwell_forbid[edge_local_of[edges[k]]]
+                    out[k] = (*dwell_forbid[edge_local_of[edges[k]]], -INF, INF)  # from the stop's own intervals
                 continue
             res = layers[li].safety.unsafe_many(
                 [edge_local_of[edges[k]] for k in ks], [forwards[k] for k in ks], [t_los[k] for k in ks],
-                [t_his[k] for k in ks], None if ahead is None else (lambda li=li: ahead_in(li)),
+                [t_his[k] for k in ks], None if ahead is None else (lambda li=li: ahead_in(li)), windows=True,
             )
             for k, r in zip(ks, res):
                 out[k] = r

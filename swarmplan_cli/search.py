@@ -11,8 +11,8 @@ that stays safe for ever is time-optimal on the roadmap.
 
 from __future__ import annotations
 
-import heapq
 from bisect import bisect_right
+from itertools import chain
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -92,7 +92,9 @@ class SearchProblem:
         forbidden departure times of several traversals, each exact for
         departures within ``[t_los[k], t_his[k]]``. ``ahead``, when given, is
         a function returning more requests in the same form, likely to come
-        soon; the callee may compute them along with the ones it must.
+        soon; the callee may compute them along with the ones it must. An
+        answer may also be ``(lo, hi, known_lo, known_hi)``: exact over that
+        wider window, which spares the search asking again.
     heuristic : numpy.ndarray
         Lower bound on the time from each node to the goal (consistent).
     start, goal : int
@@ -139,227 +141,195 @@ class SearchResult:
 
 
 def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
-    """Time-optimal path from ``p.start`` to ``p.goal`` on the roadmap, or the reason there is none."""
-    indptr, indices, edge_of = p.indptr, p.indices, p.edge_of
-    edge_time, edge_tail, h = p.edge_time.tolist(), p.edge_tail.tolist(), p.heuristic.tolist()
+    """Time-optimal path from ``p.start`` to ``p.goal`` on the roadmap, or the reason there is none.
+
+    The expansions run compiled (:mod:`search_core`) over what is known of the
+    nodes' intervals and the edges' forbidden departures; whenever they need
+    more, it is asked of ``p`` here and the search goes on where it stopped.
+    """
+    from . import search_core as core
+
+    n = len(p.indptr) - 1
+    n_edges = len(p.edge_time)
+    indptr = np.ascontiguousarray(p.indptr, dtype=np.int64)
+    indices = np.ascontiguousarray(p.indices, dtype=np.int64)
+    edge_of = np.ascontiguousarray(p.edge_of, dtype=np.int64)
+    edge_time = np.ascontiguousarray(p.edge_time, dtype=float)
+    edge_tail = np.ascontiguousarray(p.edge_tail, dtype=np.int64)
+    heuristic = np.ascontiguousarray(p.heuristic, dtype=float)
+    cross = (np.zeros(1, dtype=np.int64) if p.crossings is None
+             else np.ascontiguousarray(p.crossings, dtype=np.int64))
+    degree = int(np.diff(indptr).max()) if n else 0
+
+    st = _States(n)
     if p.intervals is None:
-        ptr, lo_all, hi_all = p.iv_ptr, p.iv_lo, p.iv_hi
+        ptr, lo_all, hi_all = (np.asarray(x) for x in (p.iv_ptr, p.iv_lo, p.iv_hi))
+        st.add(np.arange(n), np.diff(ptr), np.asarray(lo_all, float), np.asarray(hi_all, float))
 
-        def intervals_of(nodes):
-            return [(lo_all[ptr[v]:ptr[v + 1]].tolist(), hi_all[ptr[v]:ptr[v + 1]].tolist()) for v in nodes]
+        def learn(nodes):
+            pass
     else:
-        intervals_of = p.intervals
-    # states are (node, safe interval), numbered as the nodes' intervals become known
-    iv_lo: list[float] = []
-    iv_hi: list[float] = []
-    node_of: list[int] = []
-    first_state: dict[int, int] = {}  # node -> its first state; its states are consecutive
-    n_states: dict[int, int] = {}
-
-    if p.intervals is not None:
         # Nodes are fetched in order of the static bound on any path through them (time from the start
         # plus the heuristic to the goal): the search expands states by f = g + h with g at least that
         # time from the start, so each batch holds the nodes it will reach until f passes the bound.
         # A small graph is fetched whole in the first batch.
-        if len(indptr) - 1 <= ALL_AT_ONCE:
-            tube = np.where(np.isfinite(p.heuristic), 0.0, INF)
+        if n <= ALL_AT_ONCE:
+            tube = np.where(np.isfinite(heuristic), 0.0, INF)
         else:
-            tube = _graph_times(indptr, indices, p.edge_time[edge_of], p.start, to_node=False) + p.heuristic
+            tube = _graph_times(indptr, indices, edge_time[edge_of], p.start, to_node=False) + heuristic
         ranked = np.argsort(tube, kind="stable")
         ranked = ranked[np.isfinite(tube[ranked])].tolist()
         tube = tube.tolist()
-    bound, next_ranked = -INF, 0  # nodes fetched so far: the ranked ones with tube <= bound
+        fetch = {"bound": -INF, "next": 0}
 
-    def learn(nodes):
-        """Fetch the safe intervals of the nodes not known yet, in one batch."""
-        nonlocal bound, next_ranked
-        new = [v for v in dict.fromkeys(nodes) if v not in first_state]
-        if new and p.intervals is not None:
+        def learn(nodes):
+            """Fetch the safe intervals of the nodes not known yet, in one batch."""
+            known = st.first
+            new = [v for v in dict.fromkeys(nodes) if known[v] < 0]
+            if not new:
+                return
+            bound = fetch["bound"]
             grown = bound + max(1.0, 0.25 * abs(bound)) if bound > -INF else -INF
-            bound = max(max(tube[v] for v in new), grown)
-            while next_ranked < len(ranked) and tube[ranked[next_ranked]] <= bound:
-                if ranked[next_ranked] not in first_state:
-                    new.append(ranked[next_ranked])
-                next_ranked += 1
+            bound = fetch["bound"] = max(max(tube[v] for v in new), grown)
+            k = fetch["next"]
+            while k < len(ranked) and tube[ranked[k]] <= bound:
+                if known[ranked[k]] < 0:
+                    new.append(ranked[k])
+                k += 1
+            fetch["next"] = k
             new = list(dict.fromkeys(new))
-        if new:
-            for v, (lo, hi) in zip(new, intervals_of(new)):
-                first_state[v] = len(iv_lo)
-                n_states[v] = len(lo)
-                iv_lo.extend(lo)
-                iv_hi.extend(hi)
-                node_of.extend([v] * len(lo))
+            res = p.intervals(new)
+            counts = np.array([len(lo) for lo, _ in res], dtype=np.int64)
+            st.add(np.array(new, dtype=np.int64), counts,
+                   np.fromiter(chain.from_iterable(lo for lo, _ in res), float, int(counts.sum())),
+                   np.fromiter(chain.from_iterable(hi for _, hi in res), float, int(counts.sum())))
 
     t0 = p.start_time
     learn([p.start, p.goal])
     s_iv = None
-    for k in range(first_state[p.start], first_state[p.start] + n_states[p.start]):
-        if iv_lo[k] <= t0 <= iv_hi[k]:
+    first = int(st.first[p.start])
+    for k in range(first, first + int(st.count[p.start])):
+        if st.iv_lo[k] <= t0 <= st.iv_hi[k]:
             s_iv = k
             break
     if s_iv is None:
         return SearchResult(False, None, reason=f"the start is not free of moving bodies at t={t0:g}")
-    if iv_hi[s_iv] < p.release:
+    if st.iv_hi[s_iv] < p.release:
         return SearchResult(
-            False, None, reason=f"the start is reached by a moving body at t={iv_hi[s_iv]:.2f}, before the release"
+            False, None, reason=f"the start is reached by a moving body at t={st.iv_hi[s_iv]:.2f}, before the release"
         )
-    goal_last = first_state[p.goal] + n_states[p.goal] - 1
-    if n_states[p.goal] == 0 or iv_hi[goal_last] != INF:
+    goal_last = int(st.first[p.goal] + st.count[p.goal] - 1)
+    if st.count[p.goal] == 0 or st.iv_hi[goal_last] != INF:
         return SearchResult(False, None, reason="the goal is not free for good before the horizon")
 
-    g = {s_iv: t0}
-    parent: dict[int, tuple[int, float]] = {s_iv: (-1, t0)}
-    closed = set()
-    depart_floor = max(p.release, t0)
-    # heap entries: (f, crossings, -g, state, node); f is rounded so that paths of equal time (up to
-    # rounding) are told apart by how many nodes they pass that robots planned later need, then the
-    # deepest first (on a lattice, where many paths tie, that expands far fewer states)
-    cross = p.crossings.tolist() if p.crossings is not None else None
-    pen = {s_iv: 0}
-    heap = [(round(t0 + h[p.start], TIE_DIGITS), 0, -t0, s_iv, p.start)]
-    expansions = generated = 0
-    horizon = p.horizon
-    pruned = False
+    # heap entries: (f, crossings, -g, state); f is rounded so that paths of equal time (up to rounding)
+    # are told apart by how many nodes they pass that robots planned later need, then the deepest first
+    # (on a lattice, where many paths tie, that expands far fewer states)
+    scale = 10.0 ** TIE_DIGITS
+    heap = [np.zeros(64), np.zeros(64, dtype=np.int64), np.zeros(64), np.zeros(64, dtype=np.int64)]
+    heap[0][0], heap[2][0], heap[3][0] = np.rint((t0 + heuristic[p.start]) * scale) / scale, -t0, s_iv
+    st.g[s_iv], st.pen[s_iv], st.par_dep[s_iv] = t0, 0, t0
+    # forbidden departures per traversal 2 * edge + forward, and the window each is exact over
+    w_lo, w_hi = np.full(2 * n_edges, INF), np.full(2 * n_edges, -INF)
+    e_start, e_len = np.zeros(2 * n_edges, dtype=np.int64), np.zeros(2 * n_edges, dtype=np.int64)
+    pool = [np.zeros(256), np.zeros(256)]
+    pool_n = 0
+    req_nodes = np.zeros(max(degree, 1), dtype=np.int64)
+    n_req = max(degree, 1) * (PREFETCH + 1)
+    req = [np.zeros(n_req, dtype=np.int64), np.zeros(n_req, dtype=np.int64), np.zeros(n_req), np.zeros(n_req)]
+    ints = np.zeros(core.N_INTS, dtype=np.int64)
+    ints[[core.I_PENDING, core.I_HEAP_N, core.I_GOAL_LAST, core.I_START, core.I_MAX_EXP, core.I_CROSS,
+          core.I_PREFETCH]] = [-1, 1, goal_last, p.start, max_expansions, p.crossings is not None, PREFETCH]
+    floats = np.zeros(core.N_FLOATS)
+    floats[[core.F_DEPART_FLOOR, core.F_HORIZON, core.F_LOOK_AHEAD, core.F_TIE, core.F_TIE_SCALE]] = [
+        max(p.release, t0), p.horizon, LOOK_AHEAD, TIE, scale]
 
-    asked = set()  # (state, arrival) whose edges were asked for ahead of time
-
-    def ahead():
-        """Requests for the states near the top of the open list not asked for yet."""
-        ask_e, ask_f, ask_lo, ask_hi = [], [], [], []
-        for _, _, ngw, sw, w in heap[:PREFETCH]:
-            gw = -ngw
-            if sw in closed or gw != g[sw] or sw == goal_last or (sw, gw) in asked:
-                continue
-            asked.add((sw, gw))
-            w_leave, w_moves, _, w_near, w_fwd, _ = moves_of(w, gw, sw)
-            ask_e += [e for _, e in w_moves]
-            ask_f += w_fwd
-            ask_lo += [w_leave] * len(w_moves)
-            ask_hi += w_near
-        return ask_e, ask_f, ask_lo, ask_hi
-
-    out_of: dict[int, list] = {}  # node -> [(neighbour, edge, travel time, forward)]
-
-    def adjacency(u):
-        adj = out_of.get(u)
-        if adj is None:
-            adj = out_of[u] = [(int(indices[k]), int(edge_of[k]), edge_time[int(edge_of[k])],
-                                edge_tail[int(edge_of[k])] == u) for k in range(indptr[u], indptr[u + 1])]
-        return adj
-
-    def moves_of(u, gu, si):
-        """Departure floor, moves within the horizon, and the windows asked for, out of state si."""
-        leave = max(gu, depart_floor) if u == p.start else gu
-        hi_u = iv_hi[si]
-        adj = adjacency(u)
-        moves, full_hi, near_hi, forwards, cut = [], [], [], [], False
-        for v, e, tau, fwd in adj:
-            if leave + tau > horizon:
-                cut = True
-                continue
-            moves.append((v, e))
-            fh = min(hi_u, horizon - tau)
-            full_hi.append(fh)
-            near_hi.append(min(fh, leave + LOOK_AHEAD))
-            forwards.append(fwd)
-        return leave, moves, full_hi, near_hi, forwards, cut
-
-    def reachable(v, tau, leave, hi_u):
-        """Safe intervals of v that a departure in [leave, hi_u] can arrive in: (state, first, last departure)."""
-        for sj in range(first_state[v], first_state[v] + n_states[v]):
-            lo_v, hi_v = iv_lo[sj], iv_hi[sj]
-            if hi_v < leave + tau:
-                continue
-            if lo_v > hi_u + tau:
-                break
-            yield sj, max(leave, lo_v - tau), min(hi_u, hi_v - tau)
-
-    while heap:
-        f, c, gu, si, u = heapq.heappop(heap)
-        gu = -gu
-        if si in closed or gu != g[si] or c != pen[si]:
-            continue  # superseded by a better entry
-        closed.add(si)
-        expansions += 1
-        if si == goal_last:
-            return SearchResult(True, gu, _steps(parent, si, g, node_of), None, expansions, generated)
-        if expansions > max_expansions:
-            return SearchResult(False, None, reason=f"search stopped after {max_expansions} expansions",
-                                expansions=expansions, generated=generated)
-        hi_u = iv_hi[si]
-        leave, moves, full_hi, near_hi, forwards, cut = moves_of(u, gu, si)
-        pruned = pruned or cut
-        if not moves:
-            continue
-        learn([v for v, _ in moves])
-        # Ask for the forbidden departures a short way ahead first; look further only when the
-        # earliest free departure lies beyond what is known exactly. When something must be
-        # computed, the edges of the states next in line come along in the same batch.
-        forbidden = p.unsafe_departures([e for _, e in moves], forwards, [leave] * len(moves), near_hi, ahead)
-        # successor intervals of each move, with the earliest free departure into each
-        found = []
-        again = []  # moves whose earliest free departure lies beyond the window known exactly
-        for idx, ((v, e), (ulo, uhi)) in enumerate(zip(moves, forbidden)):
-            for sj, first, last in reachable(v, edge_time[e], leave, hi_u):
-                t = _free_from(first, last, ulo, uhi)
-                if near_hi[idx] < t <= last and near_hi[idx] < full_hi[idx]:
-                    again.append(idx)
-                    break
-                found.append((idx, sj, t, last))
-        if again:
-            fetched = p.unsafe_departures([moves[i][1] for i in again], [forwards[i] for i in again],
-                                          [leave] * len(again), [full_hi[i] for i in again], ahead)
-            redo = set(again)
-            found = [f for f in found if f[0] not in redo]
-            for idx, (ulo, uhi) in zip(again, fetched):
-                v, e = moves[idx]
-                for sj, first, last in reachable(v, edge_time[e], leave, hi_u):
-                    found.append((idx, sj, _free_from(first, last, ulo, uhi), last))
-        for idx, sj, t, last in found:
-            if t > last:
-                continue
-            v, e = moves[idx]
-            arrive = max(t + edge_time[e], iv_lo[sj])  # no rounding below the interval's start
-            if arrive > horizon:
-                pruned = True
-                continue
-            if sj in closed or h[v] == INF:
-                continue
-            old = g.get(sj, INF)
-            c = pen[si] + (cross[v] if cross is not None else 0)
-            if arrive < old - TIE or (arrive <= old + TIE and c < pen[sj]):
-                g[sj] = arrive
-                pen[sj] = c
-                parent[sj] = (si, t)
-                generated += 1
-                heapq.heappush(heap, (round(arrive + h[v], TIE_DIGITS), c, -arrive, sj, v))
-    return SearchResult(False, None, reason="no collision-free path on the roadmap before the horizon",
-                        expansions=expansions, generated=generated, pruned=pruned)
-
-
-def _free_from(first: float, last: float, ulo, uhi) -> float:
-    """Earliest departure >= first outside the forbidden intervals (> last when none by last)."""
-    t = first
-    # each jump lands on an end point, which is allowed
-    while t <= last:
-        nt = earliest_departure(t, ulo, uhi)
-        if nt == t:
+    while True:
+        status = core.run(indptr, indices, edge_of, edge_time, edge_tail, heuristic, cross,
+                          st.first, st.count, st.iv_lo, st.iv_hi, st.node_of, st.g, st.pen, st.par, st.par_dep,
+                          st.closed, st.asked, *heap, w_lo, w_hi, e_start, e_len, *pool,
+                          req_nodes, *req, ints, floats)
+        if status == core.NEED_NODES:
+            learn(req_nodes[:ints[core.I_N_NODES]].tolist())
+        elif status == core.NEED_ROOM:
+            cap = max(2 * len(heap[0]), int(ints[core.I_ROOM]))
+            heap = [np.concatenate([a, np.zeros(cap - len(a), dtype=a.dtype)]) for a in heap]
+        elif status == core.NEED_EDGES:
+            # what this expansion needs, and what the states next in line will, answered together
+            n_all = int(ints[core.I_N_REQ])
+            keys = 2 * req[0][:n_all] + req[1][:n_all]
+            rows = np.unique(keys, return_index=True)[1]  # a traversal asked twice: its first window (this expansion's)
+            rows.sort()
+            keys, t_lo, t_hi = keys[rows], req[2][rows], req[3][rows]
+            got = p.unsafe_departures((keys // 2).tolist(), (keys % 2 == 1).tolist(), t_lo.tolist(), t_hi.tolist())
+            lens = np.fromiter((len(r[0]) for r in got), np.int64, len(got))
+            size = pool_n + int(lens.sum())
+            if size > len(pool[0]):
+                pool = [np.concatenate([a, np.zeros(max(size, 2 * len(a)) - len(a))]) for a in pool]
+            if size > pool_n:
+                pool[0][pool_n:size] = np.concatenate([r[0] for r in got])
+                pool[1][pool_n:size] = np.concatenate([r[1] for r in got])
+            e_start[keys], e_len[keys] = pool_n + np.cumsum(lens) - lens, lens
+            pool_n = size
+            # exact over the window asked for, or over a wider one the callee says it knows
+            if all(len(r) == 4 for r in got):
+                wider = np.array([r[2:] for r in got], dtype=float).reshape(-1, 2)
+                t_lo, t_hi = np.minimum(t_lo, wider[:, 0]), np.maximum(t_hi, wider[:, 1])
+            w_lo[keys], w_hi[keys] = t_lo, t_hi
+        else:
             break
-        t = nt
-    return t
+    expansions, generated = int(ints[core.I_EXPANSIONS]), int(ints[core.I_GENERATED])
+    if status == core.SOLVED:
+        return SearchResult(True, float(st.g[goal_last]), _steps(st, goal_last), None, expansions, generated)
+    if status == core.TOO_MANY:
+        return SearchResult(False, None, reason=f"search stopped after {max_expansions} expansions",
+                            expansions=expansions, generated=generated)
+    return SearchResult(False, None, reason="no collision-free path on the roadmap before the horizon",
+                        expansions=expansions, generated=generated, pruned=bool(ints[core.I_PRUNED]))
 
 
-def _steps(parent, si, g, node_of):
-    chain = []
-    cur = si
-    while cur != -1:
-        prev, dep = parent[cur]
-        chain.append((cur, dep))
-        cur = prev
-    chain.reverse()
+class _States:
+    """The search's states, ``(node, safe interval)``, numbered as the nodes' intervals become known."""
+
+    def __init__(self, n_nodes: int):
+        self.first = np.full(n_nodes, -1, dtype=np.int64)  # node -> its first state; its states are consecutive
+        self.count = np.zeros(n_nodes, dtype=np.int64)
+        self.size = 0
+        self._alloc(64)
+
+    def _alloc(self, cap: int) -> None:
+        old = dict(self.__dict__)
+        fresh = {"iv_lo": np.zeros(cap), "iv_hi": np.zeros(cap), "node_of": np.zeros(cap, dtype=np.int64),
+                 "g": np.full(cap, INF), "pen": np.full(cap, np.iinfo(np.int64).max, dtype=np.int64),
+                 "par": np.full(cap, -1, dtype=np.int64), "par_dep": np.zeros(cap),
+                 "closed": np.zeros(cap, dtype=np.bool_), "asked": np.full(cap, np.nan)}
+        for name, arr in fresh.items():
+            if name in old:
+                arr[:self.size] = old[name][:self.size]
+            setattr(self, name, arr)
+
+    def add(self, nodes, counts, lo, hi) -> None:
+        """The states of ``nodes``, ``counts[k]`` intervals each, bounds ``lo``/``hi`` in node order."""
+        total = int(counts.sum())
+        if self.size + total > len(self.g):
+            self._alloc(max(2 * len(self.g), self.size + total))
+        s = self.size
+        self.first[nodes] = s + np.cumsum(counts) - counts
+        self.count[nodes] = counts
+        self.iv_lo[s:s + total], self.iv_hi[s:s + total] = lo, hi
+        self.node_of[s:s + total] = np.repeat(nodes, counts)
+        self.size += total
+
+
+def _steps(st: _States, si: int):
+    """``(node, arrival, departure)`` along the parents from the start to state ``si``."""
+    path = []
+    while si != -1:
+        path.append(si)
+        si = int(st.par[si])
+    path.reverse()
     steps = []
-    for k, (state, _dep) in enumerate(chain):
-        arrive = g[state]
-        depart = chain[k + 1][1] if k + 1 < len(chain) else None
-        steps.append((node_of[state], arrive, depart))
+    for k, state in enumerate(path):
+        depart = float(st.par_dep[path[k + 1]]) if k + 1 < len(path) else None
+        steps.append((int(st.node_of[state]), float(st.g[state]), depart))
     return steps

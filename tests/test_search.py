@@ -298,3 +298,41 @@ def test_graph_times_same_on_sorted_and_unsorted_csr():
         indptr2 = np.searchsorted(s2, np.arange(n + 1))
         for to_node in (True, False):
             assert np.allclose(_graph_times(indptr, dst, w, 0, to_node), _graph_times(indptr2, d2, w2, 0, to_node))
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_windows_of_the_answers_change_nothing(seed):
+    """Answers exact only over the window asked for, or for all times and saying so: the same arrival.
+
+    The compiled loop keeps what it learns per traversal with the window it is exact over, asks
+    again when an expansion needs more, and grows its open list and stores as it goes (a graph of
+    60 nodes needs more than their first sizes).
+    """
+    import dataclasses
+
+    problem, (edges, times, ivs, unsafe) = random_problem(seed, n=60, horizon=60.0)
+    asked = []
+
+    def windowed(es, fs, t_los, t_his, ahead=None):
+        out = []
+        for e, f, a, b in zip(es, fs, t_los, t_his):
+            asked.append((e, f, a, b))
+            lo, hi = unsafe[(e, f)]
+            # what an exact-within-the-window answer may leave out: intervals wholly outside it
+            keep = (hi >= a) & (lo <= b)
+            out.append((lo[keep], hi[keep]))
+        return out
+
+    def whole(es, fs, t_los, t_his, ahead=None):
+        return [(*unsafe[(e, f)], -INF, INF) for e, f in zip(es, fs)]
+
+    base = sipp(problem)
+    narrow = sipp(dataclasses.replace(problem, unsafe_departures=windowed))
+    wide = sipp(dataclasses.replace(problem, unsafe_departures=whole))
+    assert narrow.solved == wide.solved == base.solved
+    if base.solved:
+        assert narrow.arrival == pytest.approx(base.arrival, abs=1e-9)
+        assert wide.arrival == pytest.approx(base.arrival, abs=1e-9)
+        check_path(problem, (edges, times, ivs, unsafe), narrow)
+    assert all(a <= b for _, _, a, b in asked)

@@ -1,0 +1,270 @@
+"""The SIPP expansion loop, compiled with numba.
+
+:func:`search.sipp` owns the problem: it learns node intervals and edge
+checks from the caller's functions and keeps them in flat arrays, and this
+loop runs over those arrays only. When an expansion needs something not in
+them yet, the loop stops *before changing anything* and says what it needs
+(:data:`NEED_NODES`, :data:`NEED_EDGES`, :data:`NEED_ROOM`); the driver
+fetches it and calls the loop again, which takes up the same expansion.
+
+Arrays the loop reads and writes, all indexed as :func:`search.sipp` lays
+them out:
+
+* per node: ``first_state`` (-1 while unknown), ``n_states``;
+* per state: ``iv_lo``, ``iv_hi``, ``node_of``, ``g``, ``pen``, ``par``,
+  ``par_dep``, ``closed``, ``asked`` (the arrival at which its edges were
+  last asked for ahead of time);
+* the open list, a binary heap of ``(f, crossings, -g, state)`` in
+  ``heap_f, heap_c, heap_ng, heap_s``;
+* per traversal key ``2 * edge + forward``: the window ``[w_lo, w_hi]`` of
+  departures its forbidden set ``pool_lo/pool_hi[e_start : e_start + e_len]``
+  is exact over (empty window while unknown);
+* requests out: ``req_nodes``, and ``req_e, req_f, req_lo, req_hi`` (the
+  traversals needed now first, then those of the states next in line);
+* ``ints``, ``floats``: counters and settings, see the ``I_`` and ``F_`` indices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+SOLVED, EXHAUSTED, TOO_MANY, NEED_NODES, NEED_EDGES, NEED_ROOM = range(6)
+
+# ints
+I_EXPANSIONS, I_GENERATED, I_PRUNED, I_PENDING, I_HEAP_N, I_GOAL_LAST, I_START, I_MAX_EXP = range(8)
+I_N_NODES, I_N_MAIN, I_N_REQ, I_FOUND, I_CROSS, I_PREFETCH, I_ROOM = range(8, 15)
+N_INTS = 15
+# floats
+F_DEPART_FLOOR, F_HORIZON, F_LOOK_AHEAD, F_TIE = range(4)
+F_TIE_SCALE = 4  # 10 ** TIE_DIGITS: f is rounded to that many decimals so that near-equal times meet
+N_FLOATS = 5
+
+
+@njit
+def _less(f1, c1, n1, s1, f2, c2, n2, s2):
+    if f1 != f2:
+        return f1 < f2
+    if c1 != c2:
+        return c1 < c2
+    if n1 != n2:
+        return n1 < n2
+    return s1 < s2
+
+
+@njit
+def _push(hf, hc, hn, hs, size, f, c, ng, s):
+    k = size
+    while k > 0:
+        up = (k - 1) // 2
+        if not _less(f, c, ng, s, hf[up], hc[up], hn[up], hs[up]):
+            break
+        hf[k], hc[k], hn[k], hs[k] = hf[up], hc[up], hn[up], hs[up]
+        k = up
+    hf[k], hc[k], hn[k], hs[k] = f, c, ng, s
+
+
+@njit
+def _pop_into(hf, hc, hn, hs, size):
+    """Remove the top of a heap of ``size`` entries (the caller read it first)."""
+    last = size - 1
+    f, c, ng, s = hf[last], hc[last], hn[last], hs[last]
+    k = 0
+    while True:
+        child = 2 * k + 1
+        if child >= last:
+            break
+        if child + 1 < last and _less(hf[child + 1], hc[child + 1], hn[child + 1], hs[child + 1],
+                                      hf[child], hc[child], hn[child], hs[child]):
+            child += 1
+        if not _less(hf[child], hc[child], hn[child], hs[child], f, c, ng, s):
+            break
+        hf[k], hc[k], hn[k], hs[k] = hf[child], hc[child], hn[child], hs[child]
+        k = child
+    if last > 0:
+        hf[k], hc[k], hn[k], hs[k] = f, c, ng, s
+
+
+@njit
+def _free_from(first, last, lo, hi):
+    """Earliest departure >= first outside the closed, sorted intervals ``[lo, hi]`` (> last when none by last)."""
+    t = first
+    while t <= last:
+        k = np.searchsorted(lo, t, side="right") - 1
+        if k >= 0 and t < hi[k]:
+            t = hi[k]  # each jump lands on an end point, which is allowed
+        else:
+            break
+    return t
+
+
+@njit
+def _leave(u, gu, start, depart_floor):
+    return max(gu, depart_floor) if u == start else gu
+
+
+@njit
+def _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon, look_ahead,
+         w_lo, w_hi, req_e, req_f, req_lo, req_hi, n):
+    """Append the near windows of u's moves not known yet; returns the new request count."""
+    for k in range(indptr[u], indptr[u + 1]):
+        e = edge_of[k]
+        tau = edge_time[e]
+        if leave + tau > horizon:
+            continue
+        fwd = 1 if edge_tail[e] == u else 0
+        near = min(min(hi_u, horizon - tau), leave + look_ahead)
+        key = 2 * e + fwd
+        if w_lo[key] <= leave and near <= w_hi[key]:
+            continue
+        req_e[n], req_f[n], req_lo[n], req_hi[n] = e, fwd, leave, near
+        n += 1
+    return n
+
+
+@njit(cache=True)
+def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
+        first_state, n_states, iv_lo, iv_hi, node_of, g, pen, par, par_dep, closed, asked,
+        heap_f, heap_c, heap_ng, heap_s,
+        w_lo, w_hi, e_start, e_len, pool_lo, pool_hi,
+        req_nodes, req_e, req_f, req_lo, req_hi, ints, floats):
+    """Expand states until the goal, an empty open list, the expansion limit, or a need; returns the status."""
+    start, goal_last, max_exp = ints[I_START], ints[I_GOAL_LAST], ints[I_MAX_EXP]
+    use_cross = ints[I_CROSS] != 0
+    prefetch = ints[I_PREFETCH]
+    depart_floor, horizon, look_ahead, tie, scale = (floats[F_DEPART_FLOOR], floats[F_HORIZON],
+                                                      floats[F_LOOK_AHEAD], floats[F_TIE], floats[F_TIE_SCALE])
+    heap_cap = len(heap_f)
+    while True:
+        si = ints[I_PENDING]
+        if si < 0:
+            size = ints[I_HEAP_N]
+            if size == 0:
+                return EXHAUSTED
+            c, ngu, si = heap_c[0], heap_ng[0], heap_s[0]
+            _pop_into(heap_f, heap_c, heap_ng, heap_s, size)
+            ints[I_HEAP_N] = size - 1
+            if closed[si] or -ngu != g[si] or c != pen[si]:
+                continue  # superseded by a better entry
+            closed[si] = True
+            ints[I_EXPANSIONS] += 1
+            if si == goal_last:
+                ints[I_FOUND] = si
+                return SOLVED
+            if ints[I_EXPANSIONS] > max_exp:
+                return TOO_MANY
+            ints[I_PENDING] = si
+        u = node_of[si]
+        gu = g[si]
+        leave = _leave(u, gu, start, depart_floor)
+        hi_u = iv_hi[si]
+
+        # 1. every neighbour's intervals known, and room for what this expansion can push
+        n_nodes = 0
+        room = 0
+        moves = 0
+        for k in range(indptr[u], indptr[u + 1]):
+            tau = edge_time[edge_of[k]]
+            if leave + tau > horizon:
+                ints[I_PRUNED] = 1
+                continue
+            moves += 1
+            v = indices[k]
+            if first_state[v] < 0:
+                req_nodes[n_nodes] = v
+                n_nodes += 1
+            else:
+                room += n_states[v]
+        if moves == 0:
+            ints[I_PENDING] = -1
+            continue
+        if n_nodes:
+            ints[I_N_NODES] = n_nodes
+            return NEED_NODES
+        if ints[I_HEAP_N] + room > heap_cap:
+            ints[I_ROOM] = ints[I_HEAP_N] + room
+            return NEED_ROOM
+
+        # 2. the forbidden departures of every move, exact a short way ahead
+        n_main = _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon, look_ahead,
+                      w_lo, w_hi, req_e, req_f, req_lo, req_hi, 0)
+        # 3. further ahead for the moves whose earliest free departure lies beyond what is known
+        if n_main == 0:
+            for k in range(indptr[u], indptr[u + 1]):
+                e = edge_of[k]
+                tau = edge_time[e]
+                if leave + tau > horizon:
+                    continue
+                v = indices[k]
+                fwd = 1 if edge_tail[e] == u else 0
+                key = 2 * e + fwd
+                full = min(hi_u, horizon - tau)
+                known = w_hi[key]
+                if known >= full:
+                    continue
+                lo_e = pool_lo[e_start[key]:e_start[key] + e_len[key]]
+                hi_e = pool_hi[e_start[key]:e_start[key] + e_len[key]]
+                for sj in range(first_state[v], first_state[v] + n_states[v]):
+                    if iv_hi[sj] < leave + tau:
+                        continue
+                    if iv_lo[sj] > hi_u + tau:
+                        break
+                    last = min(hi_u, iv_hi[sj] - tau)
+                    t = _free_from(max(leave, iv_lo[sj] - tau), last, lo_e, hi_e)
+                    if known < t <= last:
+                        req_e[n_main], req_f[n_main], req_lo[n_main], req_hi[n_main] = e, fwd, leave, full
+                        n_main += 1
+                        break
+        if n_main:
+            # the states next in line come along, once per arrival
+            n = n_main
+            for k in range(min(prefetch, ints[I_HEAP_N])):
+                sw = heap_s[k]
+                gw = -heap_ng[k]
+                if closed[sw] or gw != g[sw] or sw == goal_last or asked[sw] == gw:
+                    continue
+                asked[sw] = gw
+                w = node_of[sw]
+                n = _ask(w, _leave(w, gw, start, depart_floor), iv_hi[sw], indptr, indices, edge_of, edge_time,
+                         edge_tail, horizon, look_ahead, w_lo, w_hi, req_e, req_f, req_lo, req_hi, n)
+            ints[I_N_MAIN] = n_main
+            ints[I_N_REQ] = n
+            return NEED_EDGES
+
+        # 4. everything is known: successors
+        ints[I_PENDING] = -1
+        for k in range(indptr[u], indptr[u + 1]):
+            e = edge_of[k]
+            tau = edge_time[e]
+            if leave + tau > horizon:
+                continue
+            v = indices[k]
+            key = 2 * e + (1 if edge_tail[e] == u else 0)
+            lo_e = pool_lo[e_start[key]:e_start[key] + e_len[key]]
+            hi_e = pool_hi[e_start[key]:e_start[key] + e_len[key]]
+            for sj in range(first_state[v], first_state[v] + n_states[v]):
+                if iv_hi[sj] < leave + tau:
+                    continue
+                if iv_lo[sj] > hi_u + tau:
+                    break
+                last = min(hi_u, iv_hi[sj] - tau)
+                t = _free_from(max(leave, iv_lo[sj] - tau), last, lo_e, hi_e)
+                if t > last:
+                    continue
+                arrive = max(t + tau, iv_lo[sj])  # no rounding below the interval's start
+                if arrive > horizon:
+                    ints[I_PRUNED] = 1
+                    continue
+                if closed[sj] or h[v] == np.inf:
+                    continue
+                c = pen[si] + (cross[v] if use_cross else 0)
+                old = g[sj]
+                if arrive < old - tie or (arrive <= old + tie and c < pen[sj]):
+                    g[sj] = arrive
+                    pen[sj] = c
+                    par[sj] = si
+                    par_dep[sj] = t
+                    ints[I_GENERATED] += 1
+                    _push(heap_f, heap_c, heap_ng, heap_s, ints[I_HEAP_N],
+                          np.rint((arrive + h[v]) * scale) / scale, c, -arrive, sj)
+                    ints[I_HEAP_N] += 1
