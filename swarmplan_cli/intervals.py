@@ -600,15 +600,14 @@ class Imprints:
         self.horizon, self.step, self.margin = float(horizon), float(step), float(margin)
         self.verts, self.nodes, self.edges, self.durations = verts, nodes, edges, durations
         self.radius = circumradius(verts)
-        self._edge: dict[tuple[int, bool], tuple] = {}  # (edge, forward) -> merged unsafe departures (lo, hi)
-        self._node: dict[int, tuple] = {}  # node -> merged unsafe times (lo, hi)
-        self._empty = (np.zeros(0), np.zeros(0))
+        self.edge_store = IntervalStore(2 * len(edges))  # unsafe departures of traversal 2 * edge + forward
+        self._node = IntervalStore(len(nodes))  # unsafe times of each node
         self._trees: dict[str, object] = {}  # boxes of the roadmap's edges and nodes, grown by the reach
 
     def copy(self) -> "Imprints":
         """Another store with the same contents (for a new planning order)."""
         other = Imprints(self.horizon, self.step, self.verts, self.nodes, self.edges, self.durations, self.margin)
-        other._edge, other._node, other._trees = dict(self._edge), dict(self._node), self._trees
+        other.edge_store, other._node, other._trees = self.edge_store.copy(), self._node.copy(), self._trees
         return other
 
     def _near(self, kind: str, mine: ObstacleSet) -> np.ndarray:
@@ -643,38 +642,26 @@ class Imprints:
         near = self._near("edge", mine)
         if len(near):
             es = EdgeSafety(mine, self.verts, self.nodes, self.edges, self.durations, self.margin, self.step)
-            forward, backward = es.both_ways(near)
-            ids = near.tolist()
-            _merge_into(self._edge, [(e, True) for e in ids] + [(e, False) for e in ids], forward + backward)
+            ptr, lo, hi = es.both_ways(near)
+            self.edge_store.merge(np.concatenate([2 * near + 1, 2 * near]), _ragged(np.diff(ptr))[0], lo, hi)
         near = self._near("node", mine)
         if len(near):
-            ptr, lo, hi = merge_intervals(*standing_contacts(mine, self.verts, self.nodes[near], self.margin), len(near))
-            _merge_into(self._node, near.tolist(), _split(ptr, lo, hi))
+            q, t0, t1 = standing_contacts(mine, self.verts, self.nodes[near], self.margin)
+            self._node.merge(near, q, t0, t1)
 
     def edge(self, edge: int, forward: bool):
         """Forbidden departure times ``(lo, hi)`` of one traversal of a roadmap edge."""
-        return self._edge.get((edge, forward), self._empty)
+        return self.edge_store.get(2 * edge + int(forward))
 
     def node_safe(self, nodes, extra=None) -> list:
         """Safe intervals ``(lo list, hi list)`` of roadmap nodes.
 
         ``extra`` is ``(index into nodes, t0, t1)`` of more unsafe times (of bodies not imprinted).
         """
-        group, lo, hi = [], [], []
-        for k, v in enumerate(nodes):
-            ulo, uhi = self._node.get(v, self._empty)
-            if len(ulo):
-                group.append(np.full(len(ulo), k))
-                lo.append(ulo)
-                hi.append(uhi)
+        group, lo, hi = self._node.gather(np.asarray(nodes, dtype=np.int64))
         if extra is not None:
-            group.append(extra[0])
-            lo.append(extra[1])
-            hi.append(extra[2])
-        none = np.zeros(0)
-        ivs = safe_complement(*merge_intervals(np.concatenate(group) if group else np.zeros(0, dtype=np.int64),
-                                               np.concatenate(lo) if lo else none, np.concatenate(hi) if hi else none,
-                                               len(nodes)), len(nodes))
+            group, lo, hi = (np.concatenate([a, b]) for a, b in zip((group, lo, hi), extra))
+        ivs = safe_complement(*merge_intervals(group, lo, hi, len(nodes)), len(nodes))
         return _split(ivs.ptr, ivs.lo.tolist(), ivs.hi.tolist())
 
 
@@ -705,7 +692,7 @@ def pick_requests(requests, ks) -> tuple:
 
 
 def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> list:
-    """Unsafe departures of ``n`` one-heading traversals from their contacts, one row each.
+    """Unsafe departures of ``n`` one-heading traversals from their contacts, as CSR (see :func:`merge_intervals`).
 
     Row k meets a piece present over ``[t0, t1]`` between parameters
     ``f_lo`` and ``f_hi`` of the edge as the roadmap lists it (travel time
@@ -715,7 +702,7 @@ def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> list:
     """
     s_in = np.where(back, 1.0 - f_hi, f_lo) * tau
     s_out = np.where(back, 1.0 - f_lo, f_hi) * tau
-    return _split(*merge_intervals(q, t0 - s_out, t1 - s_in, n))
+    return merge_intervals(q, t0 - s_out, t1 - s_in, n)
 
 
 def _split(ptr, lo, hi) -> list:
@@ -724,25 +711,62 @@ def _split(ptr, lo, hi) -> list:
     return [(lo[a:b], hi[a:b]) for a, b in zip(p[:-1], p[1:])]
 
 
-def _merge_into(store: dict, keys: list, results: list) -> None:
-    """Union new closed intervals ``results[k] = (lo, hi)`` into ``store[keys[k]]``, all in one merge."""
-    touched, los, his, sizes = [], [], [], []
-    for key, (lo, hi) in zip(keys, results):
+class IntervalStore:
+    """Sorted, disjoint closed intervals per integer key, in flat arrays.
+
+    Key ``k`` holds ``lo[start[k]:start[k] + count[k]]`` to ``hi[...]``
+    (nothing while ``count[k]`` is 0). Merging writes a key's new run after
+    the used part of the arrays, so runs handed out before stay valid until
+    the arrays are compacted (when full).
+    """
+
+    def __init__(self, n_keys: int):
+        self.start = np.zeros(n_keys, dtype=np.int64)
+        self.count = np.zeros(n_keys, dtype=np.int64)
+        self.lo, self.hi = np.zeros(256), np.zeros(256)
+        self.used = 0
+
+    def copy(self) -> "IntervalStore":
+        other = IntervalStore(0)
+        other.start, other.count, other.lo, other.hi = (x.copy() for x in (self.start, self.count, self.lo, self.hi))
+        other.used = self.used
+        return other
+
+    def get(self, key: int):
+        """``(lo, hi)`` of one key (views)."""
+        a = self.start[key]
+        return self.lo[a:a + self.count[key]], self.hi[a:a + self.count[key]]
+
+    def gather(self, keys: np.ndarray):
+        """``(index into keys, lo, hi)`` of every interval of the keys, key by key."""
+        owner, local = _ragged(self.count[keys])
+        at = self.start[keys][owner] + local
+        return owner, self.lo[at], self.hi[at]
+
+    def merge(self, keys: np.ndarray, group: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        """Union intervals ``[lo[i], hi[i]]`` into key ``keys[group[i]]`` (``keys`` distinct)."""
         if len(lo) == 0:
-            continue
-        old = store.get(key)
-        if old is None:
-            store[key] = (lo, hi)
-            continue
-        touched.append(key)
-        los += (old[0], lo)
-        his += (old[1], hi)
-        sizes.append(len(old[0]) + len(lo))
-    if touched:
-        group = np.repeat(np.arange(len(touched)), sizes)
-        ptr, mlo, mhi = merge_intervals(group, np.concatenate(los), np.concatenate(his), len(touched))
-        for key, res in zip(touched, _split(ptr, mlo, mhi)):
-            store[key] = res
+            return
+        o_group, o_lo, o_hi = self.gather(keys)
+        ptr, m_lo, m_hi = merge_intervals(np.concatenate([group, o_group]), np.concatenate([lo, o_lo]),
+                                          np.concatenate([hi, o_hi]), len(keys))
+        if self.used + len(m_lo) > len(self.lo):
+            self._compact(len(m_lo))
+        self.lo[self.used:self.used + len(m_lo)] = m_lo
+        self.hi[self.used:self.used + len(m_lo)] = m_hi
+        self.start[keys] = self.used + ptr[:-1]
+        self.count[keys] = np.diff(ptr)
+        self.used += len(m_lo)
+
+    def _compact(self, more: int) -> None:
+        """Copy the live runs to fresh arrays with room for ``more`` intervals after them."""
+        live = np.flatnonzero(self.count)
+        owner, lo, hi = self.gather(live)
+        cap = max(2 * (len(lo) + more), 256)
+        self.lo, self.hi = np.zeros(cap), np.zeros(cap)
+        self.lo[:len(lo)], self.hi[:len(lo)] = lo, hi
+        self.start[live] = np.cumsum(self.count[live]) - self.count[live]
+        self.used = len(lo)
 
 
 class EdgeSafety:
@@ -912,13 +936,17 @@ class EdgeSafety:
             return [(lo, hi, *w) for (lo, hi), w in zip(out, known)]
         return out
 
-    def _compute(self, edges, forwards, t_lo, t_hi):
-        """Unsafe departures of traversals ``edges[k]`` (direction ``forwards[k]``) in windows ``[t_lo, t_hi]``."""
+    def _compute(self, edges, forwards, t_lo, t_hi, csr: bool = False):
+        """Unsafe departures of traversals ``edges[k]`` (direction ``forwards[k]``) in windows ``[t_lo, t_hi]``.
+
+        A list of ``(lo, hi)``, or with ``csr`` the ``(ptr, lo, hi)`` of :func:`merge_intervals`.
+        """
         self.computed += len(edges)
         tau = self.durations[edges]
         if self.fixed:
             q, t0, t1, f_lo, f_hi = self._translations(edges, t_lo, t_hi + tau)
-            return _departures(q, t0, t1, f_lo, f_hi, tau[q], ~np.asarray(forwards, dtype=bool)[q], len(edges))
+            out = _departures(q, t0, t1, f_lo, f_hi, tau[q], ~np.asarray(forwards, dtype=bool)[q], len(edges))
+            return out if csr else _split(*out)
         ij = self.edges[edges]
         ij = np.where(forwards[:, None], ij, ij[:, ::-1])
         a, b = self.nodes[ij[:, 0]], self.nodes[ij[:, 1]]
@@ -942,8 +970,8 @@ class EdgeSafety:
         # the robot is inside between edge times s_in and s_out, so departures in [t0 - s_out, t1 - s_in] meet the piece
         span = s_end[q] - s_start[q]
         s_in, s_out = s_start[q] + f_lo * span, s_start[q] + f_hi * span
-        ptr, mlo, mhi = merge_intervals(owner[q], t0 - s_out, t1 - s_in, len(edges))
-        return _split(ptr, mlo, mhi)
+        out = merge_intervals(owner[q], t0 - s_out, t1 - s_in, len(edges))
+        return out if csr else _split(*out)
 
     def _translations(self, edges, t_lo=None, t_hi=None):
         """Contacts of the footprint translating along edges as the roadmap lists them (one heading).
@@ -960,16 +988,18 @@ class EdgeSafety:
         return q, t0, t1, f_lo, f_hi
 
     def both_ways(self, edges):
-        """Unsafe departures of both traversals of each edge, for all times: ``(forward list, backward list)``."""
+        """Unsafe departures of both traversals of each edge, for all times.
+
+        CSR over ``2 * len(edges)`` traversals (see :func:`merge_intervals`):
+        each edge forward, then each edge backward.
+        """
         n = len(edges)
         if not self.fixed:
-            res = self._compute(np.concatenate([edges, edges]), np.repeat([True, False], n),
-                                np.full(2 * n, -INF), np.full(2 * n, INF))
-            return res[:n], res[n:]
+            return self._compute(np.concatenate([edges, edges]), np.repeat([True, False], n),
+                                 np.full(2 * n, -INF), np.full(2 * n, INF), csr=True)
         self.computed += 2 * n
         tau = self.durations[edges]
         q, t0, t1, f_lo, f_hi = self._translations(edges, np.full(n, -INF), np.full(n, INF))
         # every contact read forward (traversals 0..n-1), then backward (n..2n-1)
         t0, t1, f_lo, f_hi, tq = (np.tile(x, 2) for x in (t0, t1, f_lo, f_hi, tau[q]))
-        res = _departures(np.concatenate([q, q + n]), t0, t1, f_lo, f_hi, tq, np.repeat([False, True], len(q)), 2 * n)
-        return res[:n], res[n:]
+        return _departures(np.concatenate([q, q + n]), t0, t1, f_lo, f_hi, tq, np.repeat([False, True], len(q)), 2 * n)

@@ -176,6 +176,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     park_verts = legs[-1].next_verts
     park_pose = np.asarray(legs[-1].goal, dtype=float)[None, :]
     t_graph = time.perf_counter()
+    read_through = []  # per layer: (imprints, roadmap edge ids, flips) when its edges are all in the imprints
     for layer, leg in zip(layers, legs):
         key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
         imp, rest = (imprints or {}).get(key), (recent or {}).get(key)
@@ -183,6 +184,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, rest)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
                                   imp, ids, flip, rest)
+        read_through.append((imp, ids, flip) if imp is not None and (rest is None or len(rest) == 0) else None)
     last = layers[-1]
     if np.array_equal(park_verts, legs[-1].verts) and np.array_equal(last.nodes[last.exit], park_pose[0]):
         park_lists = last.ivs([last.exit])[0]  # it parks as it arrived: the goal node's own intervals
@@ -291,6 +293,18 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     edge_tail = edges_all[:, 0]
     s_node = layers[0].offset + layers[0].entry
 
+    # one leg on imprinted roadmap edges: the search reads them from the imprints itself
+    known_edges = None
+    if one_leg and read_through[0] is not None:
+        imp, ids, flip = read_through[0]
+        ids, flip = np.asarray(ids), np.asarray(flip, dtype=np.int64)
+        key_map = np.full(2 * len(times_all), -1, dtype=np.int64)
+        on = np.flatnonzero(ids >= 0)
+        key_map[2 * on + 1] = 2 * ids[on] + 1 - flip[on]  # forward here, forward there unless flipped
+        key_map[2 * on] = 2 * ids[on] + flip[on]
+        store = imp.edge_store
+        known_edges = (key_map, store.start, store.count, store.lo, store.hi)
+
     cap = min(horizon, robot.release + 2.0 * float(min(heuristic[s_node], horizon)) + 10.0)
     while True:
         if not np.isfinite(heuristic[s_node]):
@@ -300,7 +314,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         problem = SearchProblem(
             indptr, indices, edge_of, times_all, edge_tail, None, None, None,
             unsafe_departures, heuristic, s_node, park, release=robot.release, horizon=cap, intervals=intervals,
-            crossings=crossings,
+            crossings=crossings, known_edges=known_edges,
         )
         result = sipp(problem)
         if result.solved or not result.pruned or cap >= horizon:

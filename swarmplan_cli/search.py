@@ -125,6 +125,10 @@ class SearchProblem:
     intervals: Callable | None = None
     """``nodes -> [(lo list, hi list), ...]``: safe intervals of some nodes, asked for lazily in
     batches (instead of the CSR arrays) as the search reaches them."""
+    known_edges: tuple | None = None
+    """``(key_map, start, count, lo, hi)``: forbidden departures known for all times, not asked of
+    ``unsafe_departures``: traversal ``2 * edge + forward`` has run ``r = key_map[...]`` (-1: ask),
+    ``lo[start[r]:start[r] + count[r]]`` to ``hi[...]`` (see :class:`intervals.IntervalStore`)."""
 
 
 @dataclass
@@ -234,6 +238,11 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     e_start, e_len = np.zeros(2 * n_edges, dtype=np.int64), np.zeros(2 * n_edges, dtype=np.int64)
     pool = [np.zeros(256), np.zeros(256)]
     pool_n = 0
+    if p.known_edges is not None:
+        x_store = [np.ascontiguousarray(x, dtype=t) for x, t in zip(p.known_edges, (np.int64, np.int64, np.int64, float, float))]
+    else:
+        x_store = [np.full(2 * n_edges, -1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),
+                   np.zeros(0), np.zeros(0)]
     req_nodes = np.zeros(max(degree, 1), dtype=np.int64)
     n_req = max(degree, 1) * (PREFETCH + 1)
     req = [np.zeros(n_req, dtype=np.int64), np.zeros(n_req, dtype=np.int64), np.zeros(n_req), np.zeros(n_req)]
@@ -247,7 +256,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     while True:
         status = core.run(indptr, indices, edge_of, edge_time, edge_tail, heuristic, cross,
                           st.first, st.count, st.iv_lo, st.iv_hi, st.node_of, st.g, st.pen, st.par, st.par_dep,
-                          st.closed, st.asked, *heap, w_lo, w_hi, e_start, e_len, *pool,
+                          st.closed, st.asked, *heap, w_lo, w_hi, e_start, e_len, *pool, *x_store,
                           req_nodes, *req, ints, floats)
         if status == core.NEED_NODES:
             learn(req_nodes[:ints[core.I_N_NODES]].tolist())

@@ -18,7 +18,9 @@ them out:
   ``heap_f, heap_c, heap_ng, heap_s``;
 * per traversal key ``2 * edge + forward``: the window ``[w_lo, w_hi]`` of
   departures its forbidden set ``pool_lo/pool_hi[e_start : e_start + e_len]``
-  is exact over (empty window while unknown);
+  is exact over (empty window while unknown); or, where ``x_map[key] >= 0``,
+  the run ``x_map[key]`` of the caller's store ``x_start, x_count, x_lo,
+  x_hi``, exact for all times;
 * requests out: ``req_nodes``, and ``req_e, req_f, req_lo, req_hi`` (the
   traversals needed now first, then those of the states next in line);
 * ``ints``, ``floats``: counters and settings, see the ``I_`` and ``F_`` indices.
@@ -104,8 +106,19 @@ def _leave(u, gu, start, depart_floor):
 
 
 @njit
+def _known(key, w_lo, w_hi, e_start, e_len, pool_lo, pool_hi, x_map, x_start, x_count, x_lo, x_hi):
+    """``(from, to, lo, hi)``: the forbidden departures of a traversal and the window they are exact over."""
+    xk = x_map[key]
+    if xk >= 0:
+        a = x_start[xk]
+        return -np.inf, np.inf, x_lo[a:a + x_count[xk]], x_hi[a:a + x_count[xk]]
+    a = e_start[key]
+    return w_lo[key], w_hi[key], pool_lo[a:a + e_len[key]], pool_hi[a:a + e_len[key]]
+
+
+@njit
 def _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon, look_ahead,
-         w_lo, w_hi, req_e, req_f, req_lo, req_hi, n):
+         w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n):
     """Append the near windows of u's moves not known yet; returns the new request count."""
     for k in range(indptr[u], indptr[u + 1]):
         e = edge_of[k]
@@ -115,7 +128,7 @@ def _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon
         fwd = 1 if edge_tail[e] == u else 0
         near = min(min(hi_u, horizon - tau), leave + look_ahead)
         key = 2 * e + fwd
-        if w_lo[key] <= leave and near <= w_hi[key]:
+        if x_map[key] >= 0 or (w_lo[key] <= leave and near <= w_hi[key]):
             continue
         req_e[n], req_f[n], req_lo[n], req_hi[n] = e, fwd, leave, near
         n += 1
@@ -126,7 +139,7 @@ def _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon
 def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
         first_state, n_states, iv_lo, iv_hi, node_of, g, pen, par, par_dep, closed, asked,
         heap_f, heap_c, heap_ng, heap_s,
-        w_lo, w_hi, e_start, e_len, pool_lo, pool_hi,
+        w_lo, w_hi, e_start, e_len, pool_lo, pool_hi, x_map, x_start, x_count, x_lo, x_hi,
         req_nodes, req_e, req_f, req_lo, req_hi, ints, floats):
     """Expand states until the goal, an empty open list, the expansion limit, or a need; returns the status."""
     start, goal_last, max_exp = ints[I_START], ints[I_GOAL_LAST], ints[I_MAX_EXP]
@@ -187,7 +200,7 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
 
         # 2. the forbidden departures of every move, exact a short way ahead
         n_main = _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon, look_ahead,
-                      w_lo, w_hi, req_e, req_f, req_lo, req_hi, 0)
+                      w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, 0)
         # 3. further ahead for the moves whose earliest free departure lies beyond what is known
         if n_main == 0:
             for k in range(indptr[u], indptr[u + 1]):
@@ -199,11 +212,10 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
                 fwd = 1 if edge_tail[e] == u else 0
                 key = 2 * e + fwd
                 full = min(hi_u, horizon - tau)
-                known = w_hi[key]
+                _, known, lo_e, hi_e = _known(key, w_lo, w_hi, e_start, e_len, pool_lo, pool_hi,
+                                              x_map, x_start, x_count, x_lo, x_hi)
                 if known >= full:
                     continue
-                lo_e = pool_lo[e_start[key]:e_start[key] + e_len[key]]
-                hi_e = pool_hi[e_start[key]:e_start[key] + e_len[key]]
                 for sj in range(first_state[v], first_state[v] + n_states[v]):
                     if iv_hi[sj] < leave + tau:
                         continue
@@ -226,7 +238,7 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
                 asked[sw] = gw
                 w = node_of[sw]
                 n = _ask(w, _leave(w, gw, start, depart_floor), iv_hi[sw], indptr, indices, edge_of, edge_time,
-                         edge_tail, horizon, look_ahead, w_lo, w_hi, req_e, req_f, req_lo, req_hi, n)
+                         edge_tail, horizon, look_ahead, w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n)
             ints[I_N_MAIN] = n_main
             ints[I_N_REQ] = n
             return NEED_EDGES
@@ -240,8 +252,8 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
                 continue
             v = indices[k]
             key = 2 * e + (1 if edge_tail[e] == u else 0)
-            lo_e = pool_lo[e_start[key]:e_start[key] + e_len[key]]
-            hi_e = pool_hi[e_start[key]:e_start[key] + e_len[key]]
+            _, _, lo_e, hi_e = _known(key, w_lo, w_hi, e_start, e_len, pool_lo, pool_hi,
+                                      x_map, x_start, x_count, x_lo, x_hi)
             for sj in range(first_state[v], first_state[v] + n_states[v]):
                 if iv_hi[sj] < leave + tau:
                     continue

@@ -158,8 +158,12 @@ def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
     reads = []
     edge = intervals.Imprints.edge
     monkeypatch.setattr(intervals.Imprints, "edge", lambda self, *a: reads.append(1) or edge(self, *a))
+    from swarmplan_cli import planner
+    sipp = planner.sipp
+    # the search reads imprinted edges itself (known_edges), or asks for them
+    monkeypatch.setattr(planner, "sipp", lambda p, *a: reads.append(p.known_edges is not None) or sipp(p, *a))
     imprinted, _ = plan(data)
-    assert reads  # the imprints were used
+    assert any(reads)  # the imprints were used
     assert [r.name for r in asked.robots] == [r.name for r in imprinted.robots]
     for a, b in zip(asked.robots, imprinted.robots):
         assert a.solved == b.solved
