@@ -192,7 +192,7 @@ def bench_sipp():
         es = EdgeSafety(obstacles, verts, qg.nodes, qg.edges, durations, sc.planner.margin, sc.time.step)
         t1 = time.perf_counter()
         res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], None, None, None,
-                                 es.unsafe_many, h, s, g, horizon=sc.time.horizon, intervals=lazy))
+                                 es.unsafe_many, h, s, g, horizon=sc.time.horizon, intervals=lazy.csr))
         t2 = time.perf_counter()
         return t1 - t0, t2 - t1, res, obstacles, es
 

@@ -541,10 +541,10 @@ def safe_complement(uptr: np.ndarray, ulo: np.ndarray, uhi: np.ndarray, n: int) 
 class LazyNodeIntervals:
     """Safe intervals of a footprint at some of ``poses``, computed when asked for (a batch at a time).
 
-    Calling it with node indices returns ``(lo list, hi list)`` per node, as
-    :func:`node_intervals` would give them; a node is computed once. With
-    ``imprints`` (of the same footprint, on a roadmap whose nodes are the
-    first poses), those nodes are read from it instead.
+    :meth:`csr` gives them as flat arrays, calling it gives ``(lo list, hi
+    list)`` per node, as :func:`node_intervals` would; a node is computed
+    once. With ``imprints`` (of the same footprint, on a roadmap whose nodes
+    are the first poses), those nodes are read from it instead.
     """
 
     def __init__(self, obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray, margin: float,
@@ -552,26 +552,33 @@ class LazyNodeIntervals:
         self.obstacles, self.verts, self.poses, self.margin = obstacles, verts, np.asarray(poses, float), margin
         self.imprints = imprints
         self.recent = recent if recent is not None and len(recent) else None  # bodies not imprinted
-        self._known: dict[int, tuple] = {}  # node -> (lo list, hi list), kept for later searches
+        self._known = IntervalStore(len(self.poses))  # kept for later searches
+        self._have = np.zeros(len(self.poses), dtype=bool)
+
+    def csr(self, nodes) -> tuple:
+        """``(counts, lo, hi)``: the safe intervals of each of ``nodes``, node after node."""
+        nodes = np.asarray(nodes, dtype=np.int64)
+        new = np.unique(nodes[~self._have[nodes]])
+        if len(new) and self.imprints is not None:
+            mapped = new[new < len(self.imprints.nodes)]
+            if len(mapped):
+                extra = None
+                if self.recent is not None:
+                    extra = standing_contacts(self.recent, self.verts, self.poses[mapped], self.margin)
+                self._keep(mapped, self.imprints.node_safe(mapped, extra))
+            new = new[new >= len(self.imprints.nodes)]
+        if len(new):
+            self._keep(new, node_intervals(self.obstacles, self.verts, self.poses[new], self.margin))
+        _, lo, hi = self._known.gather(nodes)
+        return self._known.count[nodes], lo, hi
+
+    def _keep(self, nodes, ivs: "NodeIntervals") -> None:
+        self._known.put(nodes, ivs.ptr, ivs.lo, ivs.hi)
+        self._have[nodes] = True
 
     def __call__(self, nodes) -> list:
-        known = self._known
-        new = [v for v in dict.fromkeys(int(v) for v in nodes) if v not in known]
-        if new and self.imprints is not None:
-            n_map = len(self.imprints.nodes)
-            mapped = [v for v in new if v < n_map]
-            extra = None
-            if mapped and self.recent is not None:
-                extra = standing_contacts(self.recent, self.verts, self.poses[np.asarray(mapped, dtype=np.int64)],
-                                          self.margin)
-            for v, lists in zip(mapped, self.imprints.node_safe(mapped, extra)):
-                known[v] = lists
-            new = [v for v in new if v >= n_map]
-        if new:
-            ivs = node_intervals(self.obstacles, self.verts, self.poses[np.asarray(new, dtype=np.int64)], self.margin)
-            for v, lists in zip(new, _split(ivs.ptr, ivs.lo.tolist(), ivs.hi.tolist())):
-                known[v] = lists
-        return [known[int(v)] for v in nodes]
+        counts, lo, hi = self.csr(nodes)
+        return _split(np.concatenate([[0], np.cumsum(counts)]), lo.tolist(), hi.tolist())
 
 
 class Imprints:
@@ -653,16 +660,15 @@ class Imprints:
         """Forbidden departure times ``(lo, hi)`` of one traversal of a roadmap edge."""
         return self.edge_store.get(2 * edge + int(forward))
 
-    def node_safe(self, nodes, extra=None) -> list:
-        """Safe intervals ``(lo list, hi list)`` of roadmap nodes.
+    def node_safe(self, nodes, extra=None) -> NodeIntervals:
+        """Safe intervals of roadmap nodes, CSR.
 
         ``extra`` is ``(index into nodes, t0, t1)`` of more unsafe times (of bodies not imprinted).
         """
         group, lo, hi = self._node.gather(np.asarray(nodes, dtype=np.int64))
         if extra is not None:
             group, lo, hi = (np.concatenate([a, b]) for a, b in zip((group, lo, hi), extra))
-        ivs = safe_complement(*merge_intervals(group, lo, hi, len(nodes)), len(nodes))
-        return _split(ivs.ptr, ivs.lo.tolist(), ivs.hi.tolist())
+        return safe_complement(*merge_intervals(group, lo, hi, len(nodes)), len(nodes))
 
 
 def _union(a, b):
@@ -748,15 +754,18 @@ class IntervalStore:
         if len(lo) == 0:
             return
         o_group, o_lo, o_hi = self.gather(keys)
-        ptr, m_lo, m_hi = merge_intervals(np.concatenate([group, o_group]), np.concatenate([lo, o_lo]),
-                                          np.concatenate([hi, o_hi]), len(keys))
-        if self.used + len(m_lo) > len(self.lo):
-            self._compact(len(m_lo))
-        self.lo[self.used:self.used + len(m_lo)] = m_lo
-        self.hi[self.used:self.used + len(m_lo)] = m_hi
+        self.put(keys, *merge_intervals(np.concatenate([group, o_group]), np.concatenate([lo, o_lo]),
+                                        np.concatenate([hi, o_hi]), len(keys)))
+
+    def put(self, keys: np.ndarray, ptr: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        """Set the runs of ``keys`` (distinct) to CSR intervals (sorted and disjoint per key)."""
+        if self.used + len(lo) > len(self.lo):
+            self._compact(len(lo))
+        self.lo[self.used:self.used + len(lo)] = lo
+        self.hi[self.used:self.used + len(lo)] = hi
         self.start[keys] = self.used + ptr[:-1]
         self.count[keys] = np.diff(ptr)
-        self.used += len(m_lo)
+        self.used += len(lo)
 
     def _compact(self, more: int) -> None:
         """Copy the live runs to fresh arrays with room for ``more`` intervals after them."""

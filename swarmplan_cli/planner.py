@@ -23,7 +23,8 @@ import numpy as np
 
 from .collision import StaticWorld, angle_delta
 from .geometry import circumradius
-from .intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, merge_intervals, node_intervals, pick_requests
+from .intervals import (INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, _ragged, merge_intervals, node_intervals,
+                        pick_requests)
 from .lattice import attach_lattice
 from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
@@ -220,24 +221,37 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     indptr = np.searchsorted(src[order], np.arange(n_total + 1))
     indices, edge_of = dst[order], eid[order]
 
-    layer_of = (np.searchsorted([layer.offset for layer in layers] + [park], np.arange(n_total), side="right") - 1).tolist()
+    offsets = np.array([layer.offset for layer in layers] + [park])
+    park_csr = (np.array([len(park_lists[0])]), np.asarray(park_lists[0], float), np.asarray(park_lists[1], float))
 
     lazy_s = [0.0]  # time spent on node intervals during the search, reported as intervals
 
     def intervals(nodes):
-        """Safe intervals of graph nodes, each from its layer's footprint (computed on demand)."""
+        """Safe intervals ``(counts, lo, hi)`` of graph nodes, each from its layer's footprint (computed on demand)."""
         t = time.perf_counter()
-        out = [None] * len(nodes)
-        groups: dict[int, list] = {}
-        for k, v in enumerate(nodes):
-            groups.setdefault(layer_of[v], []).append(k)
-        for li, ks in groups.items():
-            res = [park_lists] * len(ks) if li == len(layers) else layers[li].ivs([nodes[k] - layers[li].offset for k in ks])
-            for k, r in zip(ks, res):
-                out[k] = r
+        nodes = np.asarray(nodes, dtype=np.int64)
+        which = np.searchsorted(offsets, nodes, side="right") - 1
+        parts, at = [], []
+        for li in np.unique(which).tolist():
+            ks = np.flatnonzero(which == li)
+            if li == len(layers):
+                parts.append(tuple(np.tile(x, len(ks)) for x in park_csr))
+            else:
+                parts.append(layers[li].ivs.csr(nodes[ks] - offsets[li]))
+            at.append(ks)
+        if len(parts) == 1:
+            out = parts[0]
+        else:  # back in the order asked, node after node
+            counts = np.concatenate([c for c, _, _ in parts])
+            order = np.argsort(np.concatenate(at), kind="stable")
+            owner, local = _ragged(counts[order])
+            pick = (np.cumsum(counts) - counts)[order][owner] + local
+            out = (counts[order], np.concatenate([lo for _, lo, _ in parts])[pick],
+                   np.concatenate([hi for _, _, hi in parts])[pick])
         lazy_s[0] += time.perf_counter() - t
         return out
 
+    layer_of = (np.searchsorted(offsets, np.arange(n_total), side="right") - 1).tolist()
     edge_layer_of, edge_local_of = edge_layer.tolist(), edge_local.tolist()
     one_leg = len(layers) == 1  # then the layer's edges keep their ids and the one dwell move follows them
 
@@ -363,8 +377,10 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         # it leaves the stop when it departs from the next layer's entry (or never, for the last)
         nxt = [d for (u, a, d) in steps if layer_of[u] == k + 1 and u == layers[k + 1].offset + layers[k + 1].entry] if k + 1 < len(layers) else []
         st["depart_time"] = float(nxt[0]) if nxt and nxt[0] is not None else None
-    for (u, a, d), (lo, hi) in zip(steps, intervals([u for u, _, _ in steps])):
-        path_nodes.append((poses[u].tolist(), a, d, list(zip(lo, hi))))
+    counts, lo, hi = intervals([u for u, _, _ in steps])
+    ends = np.cumsum(counts).tolist()
+    for (u, a, d), end, n in zip(steps, ends, counts.tolist()):
+        path_nodes.append((poses[u].tolist(), a, d, list(zip(lo[end - n:end].tolist(), hi[end - n:end].tolist()))))
     arrival = stops[-1]["arrival_time"] if stops else float(result.arrival)
     waits = max(0.0, float(result.arrival) - moving - sum(leg.dwell for leg in legs))
     return RobotPlan(robot.name, True, arrival, rows, None, length, waits, stats, path_nodes, stops, switches)

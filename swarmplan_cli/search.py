@@ -123,8 +123,9 @@ class SearchProblem:
     """Per node, how many goals of robots planned later it touches; among paths of equal time the
     search takes one that touches fewest (their optimality is unchanged)."""
     intervals: Callable | None = None
-    """``nodes -> [(lo list, hi list), ...]``: safe intervals of some nodes, asked for lazily in
-    batches (instead of the CSR arrays) as the search reaches them."""
+    """``nodes -> [(lo list, hi list), ...]``, or a tuple ``(counts, lo, hi)`` of arrays holding them
+    node after node: safe intervals of some nodes, asked for lazily in batches (instead of the CSR
+    arrays) as the search reaches them."""
     known_edges: tuple | None = None
     """``(key_map, start, count, lo, hi)``: forbidden departures known for all times, not asked of
     ``unsafe_departures``: traversal ``2 * edge + forward`` has run ``r = key_map[...]`` (-1: ask),
@@ -203,6 +204,9 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             fetch["next"] = k
             new = list(dict.fromkeys(new))
             res = p.intervals(new)
+            if isinstance(res, tuple):  # (counts, lo, hi) arrays
+                st.add(np.array(new, dtype=np.int64), *(np.asarray(x) for x in res))
+                return
             counts = np.array([len(lo) for lo, _ in res], dtype=np.int64)
             st.add(np.array(new, dtype=np.int64), counts,
                    np.fromiter(chain.from_iterable(lo for lo, _ in res), float, int(counts.sum())),
