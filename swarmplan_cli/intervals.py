@@ -113,6 +113,7 @@ class ObstacleSet:
         self.names: list[str] = []
         self._built = None
         self._planes: dict = {}
+        self._n_shapes = 0  # pieces of one shape (heading and scale) are translations of each other
 
     def add(self, body: Body) -> None:
         """Add one body (its pieces are computed now)."""
@@ -128,11 +129,19 @@ class ObstacleSet:
         base = first_of[kind.ravel()]
         parts = convex_parts(body.verts)
         n, k, v = len(t0), len(parts), parts.shape[1]
-        placed = np.stack([place(part, pose, scale) for part in parts], axis=1).reshape(n * k, v, 2)
-        start, edges, angles = chains(placed)
+        # chains of one piece per shape; the others are its translations (their chains start further on)
+        _, rep, shape = np.unique(np.column_stack([pose[:, 2], scale]), axis=0, return_index=True, return_inverse=True)
+        shape = shape.ravel()
+        placed = np.stack([place(part, pose[rep], scale[rep]) for part in parts], axis=1).reshape(len(rep) * k, v, 2)
+        r_start, r_edges, r_angles = chains(placed)
+        row = (shape[:, None] * k + np.arange(k)).ravel()
+        start = r_start[row] + np.repeat(pose[:, :2] - pose[rep[shape], :2], k, axis=0)
+        edges, angles = r_edges[row], r_angles[row]
         reach = radius * np.max(scale, axis=1) + pad
         owner = np.full(n, len(self.names))
-        self._parts.append((t0, t1, pad, owner, pose[:, :2], reach, np.full(n, k), start, edges, angles, base))
+        self._parts.append((t0, t1, pad, owner, pose[:, :2], reach, np.full(n, k), start, edges, angles, base,
+                            self._n_shapes + shape))
+        self._n_shapes += len(rep)
         self.names.append(body.name)
         self._built = None  # the half-plane caches stay: pieces are only appended
 
@@ -141,6 +150,7 @@ class ObstacleSet:
         other = ObstacleSet(self.horizon, self.step)
         other._parts = list(self._parts)
         other.names = list(self.names)
+        other._n_shapes = self._n_shapes
         return other
 
     def _arrays(self):
@@ -172,6 +182,10 @@ class ObstacleSet:
                                     c[kinds, 0] + r[kinds], c[kinds, 1] + r[kinds]])
             self._tree = None  # over the chunks, built when a query is too big for a plain box test
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
+            # each part of each piece: which shape's part it translates (the same key, the same half-planes but their offsets)
+            shape = np.concatenate([p[11] for p in self._parts]) if self._parts else np.zeros(0, dtype=np.int64)
+            piece, local = _ragged(cols[6])
+            self._elem_key = shape[piece] * (int(cols[6].max()) if len(piece) else 1) + local
             self._convex = bool(np.all(cols[6] == 1))
             self._chunks = _chunk_boxes(cols[3][kinds], c[kinds], r[kinds])
             self._kinds = kinds
@@ -345,8 +359,15 @@ class ObstacleSet:
 
         def compute(ids):
             el, rp = ids // nr, ids % nr
-            return halfplanes(p_start[el], p_edges[el], p_ang[el], r_start[rp], r_edges[rp], r_ang[rp],
-                              corners=cache.corners, compact=True)
+            # one per shape's part and robot part; the others are moved by the offset of their chain's start
+            _, first, inv = np.unique(self._elem_key[el] * nr + rp, return_index=True, return_inverse=True)
+            inv = inv.ravel()
+            e0, r0 = el[first], rp[first]
+            nx, ny, sup = halfplanes(p_start[e0], p_edges[e0], p_ang[e0], r_start[r0], r_edges[r0], r_ang[r0],
+                                     corners=cache.corners, compact=True)
+            d = p_start[el] - p_start[e0[inv]]
+            nx, ny = nx[inv], ny[inv]
+            return nx, ny, sup[inv] + nx * d[:, 0:1] + ny * d[:, 1:2]
 
         return cache.lookup(elem * nr + rpart, compute)
 
