@@ -21,6 +21,7 @@ from functools import lru_cache
 
 import numpy as np
 import shapely
+from numba import njit
 
 __all__ = ["convex_parts", "chains", "gentle", "halfplanes", "clip", "clip_segments"]
 
@@ -237,33 +238,60 @@ def _compact(nx: np.ndarray, ny: np.ndarray, support: np.ndarray, reach: np.ndar
             np.where(kept, np.take_along_axis(best, slot, axis=1), 0.0))
 
 
-def clip(nx, ny, support, a, u, d):
+def clip(nx, ny, support, a, u, d, rows=None):
     """Where points ``a + s u`` (``s`` in ``[0, 1]``) lie in the half-planes pushed out by ``d``, one row each.
 
     ``u`` may be None for points standing still (``s`` is then all of
-    ``[0, 1]`` or nothing).
+    ``[0, 1]`` or nothing). With ``rows``, query ``i`` uses half-plane row
+    ``rows[i]`` (a row shared by many queries is not copied for each).
 
     Returns
     -------
     s_lo, s_hi : numpy.ndarray
         The parameter range inside, per row; empty where ``s_lo > s_hi``.
     """
-    num = support + (np.asarray(d, dtype=float) + TOUCH)[:, None] - nx * a[:, 0:1] - ny * a[:, 1:2]
-    if u is None:
-        inside = np.min(num, axis=1) >= 0.0
-        return np.where(inside, 0.0, 1.0), np.where(inside, 1.0, -1.0)
-    den = nx * u[:, 0:1]
-    den += ny * u[:, 1:2]
-    den += 0.0  # -0.0 becomes +0.0: a face parallel to the motion must divide as if by +0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = num / den
-    # entering faces (den < 0) bound s from below, leaving ones from above; a face parallel to the motion
-    # gives +inf (no bound) when the point is inside it, -inf (nothing inside) when it is not, and NaN
-    # (0/0) when it is on it, which fmin passes over: on the face counts as inside
-    enter = den < 0.0
-    s_lo = np.maximum(np.max(ratio, axis=1, where=enter, initial=-np.inf), 0.0)
-    s_hi = np.minimum(np.fmin.reduce(ratio, axis=1, where=~enter, initial=np.inf), 1.0)
+    n = len(a)
+    if rows is None:
+        rows = np.arange(n)
+    still = u is None
+    u = np.zeros((n, 2)) if still else u
+    s_lo, s_hi = np.empty(n), np.empty(n)
+    _clip_rows(np.ascontiguousarray(nx, dtype=float), np.ascontiguousarray(ny, dtype=float),
+               np.ascontiguousarray(support, dtype=float), np.asarray(rows, dtype=np.int64),
+               np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(u, dtype=float),
+               np.asarray(d, dtype=float) + TOUCH, still, s_lo, s_hi)
     return s_lo, s_hi
+
+
+@njit(cache=True, error_model="numpy")
+def _clip_rows(nx, ny, support, rows, a, u, d, still, s_lo, s_hi):
+    """Cyrus-Beck clipping of each query against its half-plane row (faces of width zero bound nothing)."""
+    for i in range(len(rows)):
+        r = rows[i]
+        lo, hi = -np.inf, np.inf
+        for f in range(nx.shape[1]):
+            num = support[r, f] + d[i] - nx[r, f] * a[i, 0] - ny[r, f] * a[i, 1]
+            if still:
+                if num < 0.0:
+                    lo = np.inf
+                    break
+                continue
+            den = nx[r, f] * u[i, 0]
+            den += ny[r, f] * u[i, 1]
+            den += 0.0  # -0.0 becomes +0.0: a face parallel to the motion must divide as if by +0
+            ratio = num / den
+            # entering faces (den < 0) bound s from below, leaving ones from above; a face parallel to the
+            # motion gives +inf (no bound) when the point is inside it, -inf (nothing inside) when it is not,
+            # and NaN (0/0) when it is on it, which no comparison takes: on the face counts as inside
+            if den < 0.0:
+                if ratio > lo:
+                    lo = ratio
+            elif ratio < hi:
+                hi = ratio
+        if still:
+            s_lo[i], s_hi[i] = (0.0, 1.0) if lo == -np.inf else (1.0, -1.0)
+        else:
+            s_lo[i], s_hi[i] = max(lo, 0.0), min(hi, 1.0)
 
 
 def clip_segments(start_a, edges_a, ang_a, start_b, edges_b, ang_b, a, u, d):

@@ -87,7 +87,7 @@ class _PlaneCache:
             self.slot[need] = np.arange(self.used, self.used + len(need))
             self.used += len(need)
             idx = self.slot[elem]
-        return tuple(store[idx] for store in self.planes)
+        return self.planes, idx
 
 
 class ObstacleSet:
@@ -331,17 +331,21 @@ class ObstacleSet:
             rpart = which[row] * nr + local % nr
         qq = q[row]
         if cache and len(heads) == 1:
-            planes = self._cached_halfplanes(verts, float(heads[0]), elem, rpart)
+            planes, rows = self._cached_halfplanes(verts, float(heads[0]), elem, rpart)
         else:
             r_start, r_edges, r_ang = _robot_chains(parts, heads)
             planes = halfplanes(p_start[elem], p_edges[elem], p_ang[elem], r_start[rpart], r_edges[rpart], r_ang[rpart],
                                 corners=not gentle(parts))
-        s_lo, s_hi = clip(*planes, a[qq], None if still else b[qq] - a[qq], grow[qq] + pad[p[row]])
+            rows = None
+        s_lo, s_hi = clip(*planes, a[qq], None if still else b[qq] - a[qq], grow[qq] + pad[p[row]], rows)
         hit = s_lo <= s_hi
         return row[hit], s_lo[hit], s_hi[hit]
 
     def _cached_halfplanes(self, verts, heading: float, elem, rpart):
-        """C-obstacle half-planes of piece parts against robot parts at one heading, kept for reuse."""
+        """C-obstacle half-planes of piece parts against robot parts at one heading, kept for reuse.
+
+        Returns the cache's ``(nx, ny, support)`` arrays and the row of each element in them.
+        """
         p_start, p_edges, p_ang = self._arrays()[7:10]
         key = (np.ascontiguousarray(verts, dtype=float).tobytes(), heading)
         cache = self._planes.get(key)
