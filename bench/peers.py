@@ -280,6 +280,9 @@ def main(argv=None) -> int:
                         prm_dil=PRM_DILATION, improve=args.improve,
                         prm_edges=PRM_MIN_EDGES))
 
+    from run import load_compiled  # bench/run.py, beside this file
+
+    print(f"compiled loops loaded in {load_compiled():.2f} s (once per process, before any timing)\n")
     results, builds, slowest = [], [], None
     with tempfile.TemporaryDirectory(prefix="swarmplan-peers-") as tmp:
         tmp = Path(tmp)

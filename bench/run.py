@@ -192,7 +192,8 @@ def bench_sipp():
         es = EdgeSafety(obstacles, verts, qg.nodes, qg.edges, durations, sc.planner.margin, sc.time.step)
         t1 = time.perf_counter()
         res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], None, None, None,
-                                 es.unsafe_many, h, s, g, horizon=sc.time.horizon, intervals=lazy.csr))
+                                 es.unsafe_many, h, s, g, horizon=sc.time.horizon, intervals=lazy.csr,
+                                 known_edges=es.known_for_all_times(2 * len(qg.edges))))
         t2 = time.perf_counter()
         return t1 - t0, t2 - t1, res, obstacles, es
 
@@ -299,7 +300,8 @@ def bench_spread(sizes):
 def bench_fleet(sizes):
     print("\n== fleet: octagon robots crossing a 20 m x 20 m hall, racks, two circling carts, 2000 samples")
     print(f"{'N':>4} {'total s':>8} {'s/robot':>8} {'solved':>7} {'attempts':>8} {'searches':>8} {'s/search':>8}"
-          f" {'makespan':>9} {'flowtime':>9} {'exp/robot':>9} {'ms/exp':>7} {'exp last 10%':>12}")
+          f" {'makespan':>9} {'flowtime':>9} {'exp/robot':>9} {'ms/exp':>7} {'exp last 10%':>12}"
+          f" {'roadmap s':>9} {'plan s/robot':>12} {'first 10%':>9} {'last 10%':>8}")
     for n in sizes:
         sc = hall(n)
         t = time.perf_counter()
@@ -311,13 +313,40 @@ def bench_fleet(sizes):
         exps = [r.stats.get("expansions", 0) for r in fleet.robots]
         search_s = sum(r.stats.get("search_s", 0.0) for r in fleet.robots)
         tail = exps[-max(1, n // 10):]
+        per = [r.stats.get("attach_s", 0) + r.stats.get("intervals_s", 0) + r.stats.get("search_s", 0) for r in fleet.robots]
+        k = max(1, n // 10)
+        roadmap_s = fleet.timing.get("roadmap_s", 0.0)
         print(f"{n:4d} {total:8.2f} {total / n:8.3f} {solved:4d}/{n:<3d} {fleet.attempts:8d} {fleet.searches:8d}"
               f" {total / max(fleet.searches, 1):8.3f} {ms:9.2f} {sum(arr):9.1f}"
-              f" {sum(exps) / n:9.0f} {1e3 * search_s / max(sum(exps), 1):7.2f} {sum(tail) / len(tail):12.0f}", flush=True)
+              f" {sum(exps) / n:9.0f} {1e3 * search_s / max(sum(exps), 1):7.2f} {sum(tail) / len(tail):12.0f}"
+              f" {roadmap_s:9.2f} {(total - roadmap_s) / n:12.3f} {sum(per[:k]) / k:9.3f} {sum(per[-k:]) / k:8.3f}", flush=True)
     print("targets: 50 robots <= 30 s, 100 <= 90 s, all solved, s/robot nearly flat")
+    print("plan s/robot: (total - roadmap) / N; first/last 10%: attach + intervals + search s per robot of the first"
+          " and the last tenth of the planned order")
     print("searches: robots planned over all attempts (a re-ordering plans again from the robot it moves);"
           " exp/robot: SIPP expansions per robot of the plan kept (later robots wait and detour around earlier ones"
           " in this hall); ms/exp: search time per expansion, edge checks included")
+
+
+def load_compiled() -> float:
+    """Plan a tiny scenario once, so that the compiled loops are loaded before anything is timed; its seconds.
+
+    Every planning process pays this once (about 0.5 s; the first run on a machine also compiles, about 3 s).
+    """
+    t = time.perf_counter()
+    sc = parse_scenario("""
+version: 1
+name: warm-up
+floor: {width: 4.0, height: 4.0}
+time: {horizon: 20.0, step: 0.1}
+planner: {samples: 60, min_edges: 6, seed: 1}
+dynamic_obstacles:
+  - {name: cart, shape: {rectangle: {width: 0.4, height: 0.2}}, motion: {circle: {center: [2, 2], radius: 1.0, period: 8.0}}}
+robots:
+  - {name: r, shape: {regular: {sides: 8, radius: 0.15}}, start: [0.5, 0.5, 0], goal: [3.5, 3.5, 0]}
+""", "warm-up.yaml")
+    plan_scenario(sc, None)
+    return time.perf_counter() - t
 
 
 def main():
@@ -326,6 +355,7 @@ def main():
     ap.add_argument("--fleet-sizes", default="10,25,50,100")
     args = ap.parse_args()
     only = set(args.only.split(","))
+    print(f"compiled loops loaded in {load_compiled():.2f} s (once per process, before any timing)")
     if "roadmap" in only:
         bench_roadmap()
     if "sipp" in only:

@@ -33,7 +33,7 @@ from .contact import chains, clip, convex_parts, gentle, halfplanes
 from .geometry import circumradius, place
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "standing_contacts",
-           "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety", "pick_requests"]
+           "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety", "IntervalStore"]
 
 INF = float("inf")
 
@@ -397,6 +397,11 @@ class ObstacleSet:
         owner = self._arrays()[3]
         return {self.names[k] for k in np.unique(owner[p])}
 
+    def n_chunks(self) -> int:
+        """How many boxes :meth:`near_segments` tests each segment against."""
+        self._arrays()
+        return 0 if self._chunks is None else len(self._chunks[0])
+
     def near_segments(self, a: np.ndarray, b: np.ndarray, grow: float) -> np.ndarray:
         """Which segments ``a[i] -> b[i]`` may pass within ``grow`` of some piece (a coarse broad phase).
 
@@ -419,6 +424,7 @@ class ObstacleSet:
         return out
 
 
+BULK_NEAR = 2_000_000  # edge x chunk box tests up to which a search's edges are all checked for moving bodies at once
 PLAIN_BOXES = 60_000  # query x kind pairs up to which boxes are compared directly, without the tree
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
 
@@ -717,11 +723,6 @@ def _union(a, b):
     return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
 
-def pick_requests(requests, ks) -> tuple:
-    """The requests ``ks`` of ``(edges, forwards, t_los, t_his)`` lists, in the same form."""
-    return tuple([column[k] for k in ks] for column in requests)
-
-
 def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> list:
     """Unsafe departures of ``n`` one-heading traversals from their contacts, as CSR (see :func:`merge_intervals`).
 
@@ -905,12 +906,44 @@ class EdgeSafety:
             todo.append((k, e, fwd, lo, hi))
         return todo
 
-    def unsafe_many(self, edges, forwards, t_los, t_his, ahead=None, windows: bool = False):
+    def known_for_all_times(self, n_keys: int) -> tuple:
+        """What a search may read without asking, as ``SearchProblem.known_edges`` over ``n_keys`` traversal keys.
+
+        Traversal ``2 * edge + forward`` maps to the imprints' run of its
+        roadmap edge when it has one (and no recent bodies), and to an empty
+        run when no moving body comes near the edge (found for every edge at
+        once when that is cheap); every other key is -1 (ask).
+        """
+        m = len(self.edges)
+        key_map = np.full(n_keys, -1, dtype=np.int64)
+        if self.imprints is not None:
+            store = self.imprints.edge_store
+            start, count, lo, hi = store.start, store.count, store.lo, store.hi
+        else:
+            start, count, lo, hi = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
+        empty = len(start)  # one more run, of nothing
+        start, count = np.append(start, 0), np.append(count, 0)
+        ids = np.asarray(self.imprint_ids) if self.imprint_ids is not None else np.full(m, -1)
+        mine = self._recent is None and self.imprints is not None
+        if mine:
+            on = np.flatnonzero(ids >= 0)
+            flip = np.asarray(self.imprint_flip, dtype=np.int64)[on]
+            key_map[2 * on + 1] = 2 * ids[on] + 1 - flip  # forward here, forward there unless flipped
+            key_map[2 * on] = 2 * ids[on] + flip
+        ask = np.flatnonzero((ids < 0) | (not mine))
+        unknown = ask[self.near[ask] < 0]
+        if len(unknown) and len(unknown) * self.obstacles.n_chunks() <= BULK_NEAR:
+            ij = self.edges[unknown]
+            self.near[unknown] = self.obstacles.near_segments(
+                self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2], self.radius + self.margin)
+        clear = ask[self.near[ask] == 0]
+        key_map[2 * clear] = key_map[2 * clear + 1] = empty
+        return key_map, start, count, lo, hi
+
+    def unsafe_many(self, edges, forwards, t_los, t_his, windows: bool = False):
         """Forbidden departure times of several traversals, computed together.
 
         Traversal ``k`` is exact for departures in ``[t_los[k], t_his[k]]``.
-        When some must be computed, the requests ``ahead()`` returns (same
-        form, not answered) are computed and cached in the same pass.
         Results are cached per edge and direction and reused while a later
         window fits inside one already computed; the rest are computed in one
         vectorized pass over all their sub-motions.
@@ -922,19 +955,9 @@ class EdgeSafety:
             ``(lo, hi, known_lo, known_hi)``, where the answer is exact for
             departures in ``[known_lo, known_hi]``, which holds the window asked for.
         """
-        shared = ahead
-        if self._recent is not None and ahead is not None:
-            asked = []
-
-            def shared():  # asked for once, for the imprinted edges and the others alike
-                if not asked:
-                    asked.append(ahead())
-                return asked[0]
         out = [self._empty] * len(edges)
         known = [(-INF, INF)] * len(edges)  # what no moving body comes near, and imprints, hold for all times
         todo = self._missing(edges, forwards, t_los, t_his, out, known)
-        if todo and shared is not None:
-            todo += [(-1, *rest) for _, *rest in self._missing(*shared())]
         if todo:
             # a traversal asked twice in one batch is computed once, over both windows
             merged: dict = {}
@@ -950,20 +973,14 @@ class EdgeSafety:
                 lo, hi, ks = merged[key]
                 self._cache[(int(key[0]), bool(key[1]))] = (lo, hi, res)
                 for k in ks:
-                    if k >= 0:
-                        out[k] = res
-                        known[k] = (lo, hi)
+                    out[k] = res
+                    known[k] = (lo, hi)
         if self._recent is not None:
             ids = self.imprint_ids
             mine = [k for k, e in enumerate(edges) if ids[e] >= 0]
             if mine:
-                def ahead_mine():
-                    asked = shared()
-                    return pick_requests(asked, [k for k, x in enumerate(asked[0]) if ids[x] >= 0])
-
                 more = self._recent.unsafe_many([edges[k] for k in mine], [forwards[k] for k in mine],
-                                                [t_los[k] for k in mine], [t_his[k] for k in mine],
-                                                None if shared is None else ahead_mine)
+                                                [t_los[k] for k in mine], [t_his[k] for k in mine])
                 for k, extra in zip(mine, more):
                     out[k] = _union(out[k], extra)  # the recent bodies' part is for all times
         if windows:

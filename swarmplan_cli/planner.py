@@ -23,8 +23,7 @@ import numpy as np
 
 from .collision import StaticWorld, angle_delta
 from .geometry import circumradius
-from .intervals import (INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, _ragged, merge_intervals, node_intervals,
-                        pick_requests)
+from .intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, _ragged, merge_intervals, node_intervals
 from .lattice import attach_lattice
 from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
@@ -177,7 +176,6 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     park_verts = legs[-1].next_verts
     park_pose = np.asarray(legs[-1].goal, dtype=float)[None, :]
     t_graph = time.perf_counter()
-    read_through = []  # per layer: (imprints, roadmap edge ids, flips) when its edges are all in the imprints
     for layer, leg in zip(layers, legs):
         key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
         imp, rest = (imprints or {}).get(key), (recent or {}).get(key)
@@ -185,7 +183,6 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, rest)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
                                   imp, ids, flip, rest)
-        read_through.append((imp, ids, flip) if imp is not None and (rest is None or len(rest) == 0) else None)
     last = layers[-1]
     if np.array_equal(park_verts, legs[-1].verts) and np.array_equal(last.nodes[last.exit], park_pose[0]):
         park_lists = last.ivs([last.exit])[0]  # it parks as it arrived: the goal node's own intervals
@@ -261,24 +258,10 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
             groups.setdefault(edge_layer_of[e], []).append(k)
         return groups
 
-    def unsafe_departures(edges, forwards, t_los, t_his, ahead=None):
+    def unsafe_departures(edges, forwards, t_los, t_his):
         if one_leg and n_layer_edges not in edges:
-            def ahead_one():
-                asked = ahead()
-                return pick_requests(asked, [k for k, x in enumerate(asked[0]) if x != n_layer_edges])
-
-            return layers[0].safety.unsafe_many(edges, forwards, t_los, t_his, None if ahead is None else ahead_one,
-                                                windows=True)
+            return layers[0].safety.unsafe_many(edges, forwards, t_los, t_his, windows=True)
         out = [None] * len(edges)
-        extra = []
-
-        def ahead_in(li):
-            # the search's look-ahead, split by layer; asked for at most once per call
-            if not extra:
-                extra.append(ahead())
-            e, f, lo, hi = pick_requests(extra[0], by_layer(extra[0][0]).get(li, []))
-            return [edge_local_of[x] for x in e], f, lo, hi
-
         for li, ks in by_layer(edges).items():
             if li < 0:
                 for k in ks:
@@ -286,7 +269,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
                 continue
             res = layers[li].safety.unsafe_many(
                 [edge_local_of[edges[k]] for k in ks], [forwards[k] for k in ks], [t_los[k] for k in ks],
-                [t_his[k] for k in ks], None if ahead is None else (lambda li=li: ahead_in(li)), windows=True,
+                [t_his[k] for k in ks], windows=True,
             )
             for k, r in zip(ks, res):
                 out[k] = r
@@ -307,17 +290,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     edge_tail = edges_all[:, 0]
     s_node = layers[0].offset + layers[0].entry
 
-    # one leg on imprinted roadmap edges: the search reads them from the imprints itself
-    known_edges = None
-    if one_leg and read_through[0] is not None:
-        imp, ids, flip = read_through[0]
-        ids, flip = np.asarray(ids), np.asarray(flip, dtype=np.int64)
-        key_map = np.full(2 * len(times_all), -1, dtype=np.int64)
-        on = np.flatnonzero(ids >= 0)
-        key_map[2 * on + 1] = 2 * ids[on] + 1 - flip[on]  # forward here, forward there unless flipped
-        key_map[2 * on] = 2 * ids[on] + flip[on]
-        store = imp.edge_store
-        known_edges = (key_map, store.start, store.count, store.lo, store.hi)
+    # one leg: the search reads what is known for all times itself (imprinted edges, edges nothing comes near)
+    known_edges = layers[0].safety.known_for_all_times(2 * len(times_all)) if one_leg else None
 
     cap = min(horizon, robot.release + 2.0 * float(min(heuristic[s_node], horizon)) + 10.0)
     while True:

@@ -11,14 +11,13 @@ that stays safe for ever is time-optimal on the roadmap.
 
 from __future__ import annotations
 
-from bisect import bisect_right
 from itertools import chain
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
-__all__ = ["SearchProblem", "SearchResult", "sipp", "earliest_departure", "lower_bounds"]
+__all__ = ["SearchProblem", "SearchResult", "sipp", "lower_bounds"]
 
 INF = float("inf")
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
@@ -64,14 +63,6 @@ def _graph_times(indptr, indices, weights, node: int, to_node: bool) -> np.ndarr
     return dijkstra(graph, directed=True, indices=node)
 
 
-def earliest_departure(t: float, lo: np.ndarray, hi: np.ndarray) -> float:
-    """Earliest time >= t outside the closed, sorted, disjoint intervals ``[lo, hi]`` (end points are free)."""
-    k = bisect_right(lo, t) - 1 if len(lo) else -1
-    if k >= 0 and t < hi[k]:
-        return float(hi[k])
-    return t
-
-
 @dataclass
 class SearchProblem:
     """One query.
@@ -88,13 +79,13 @@ class SearchProblem:
     iv_ptr, iv_lo, iv_hi : numpy.ndarray or None
         Safe intervals of each node, CSR; or None with ``intervals`` given.
     unsafe_departures : callable
-        ``(edges, forwards, t_los, t_his, ahead=None) -> [(lo, hi), ...]``:
-        forbidden departure times of several traversals, each exact for
-        departures within ``[t_los[k], t_his[k]]``. ``ahead``, when given, is
-        a function returning more requests in the same form, likely to come
-        soon; the callee may compute them along with the ones it must. An
-        answer may also be ``(lo, hi, known_lo, known_hi)``: exact over that
-        wider window, which spares the search asking again.
+        ``(edges, forwards, t_los, t_his) -> [(lo, hi), ...]``: forbidden
+        departure times of several traversals, each exact for departures
+        within ``[t_los[k], t_his[k]]``. The search asks for the moves of the
+        state it expands together with those of the states next in its open
+        list, so one call computes a batch. An answer may also be
+        ``(lo, hi, known_lo, known_hi)``: exact over that wider window, which
+        spares the search asking again.
     heuristic : numpy.ndarray
         Lower bound on the time from each node to the goal (consistent).
     start, goal : int
@@ -284,11 +275,10 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                 pool[1][pool_n:size] = np.concatenate([r[1] for r in got])
             e_start[keys], e_len[keys] = pool_n + np.cumsum(lens) - lens, lens
             pool_n = size
-            # exact over the window asked for, or over a wider one the callee says it knows
-            if all(len(r) == 4 for r in got):
-                wider = np.array([r[2:] for r in got], dtype=float).reshape(-1, 2)
-                t_lo, t_hi = np.minimum(t_lo, wider[:, 0]), np.maximum(t_hi, wider[:, 1])
-            w_lo[keys], w_hi[keys] = t_lo, t_hi
+            # exact over the window asked for, or over a wider one the callee says it knows (when it holds the asked one)
+            wider = np.array([(r[2], r[3]) if len(r) == 4 else (np.nan, np.nan) for r in got], dtype=float).reshape(-1, 2)
+            holds = (wider[:, 0] <= t_lo) & (wider[:, 1] >= t_hi)
+            w_lo[keys], w_hi[keys] = np.where(holds, wider[:, 0], t_lo), np.where(holds, wider[:, 1], t_hi)
         else:
             break
     expansions, generated = int(ints[core.I_EXPANSIONS]), int(ints[core.I_GENERATED])

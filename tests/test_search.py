@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from swarmplan_cli.intervals import merge_intervals
-from swarmplan_cli.search import SearchProblem, earliest_departure, sipp
+from swarmplan_cli.search import SearchProblem, sipp
 
 INF = math.inf
 
@@ -64,7 +64,7 @@ def random_problem(seed: int, n: int = 7, horizon: float = 30.0):
     heur = np.minimum(heur, dijkstra_static(n, edges, times, goal))
     release = float(rng.choice([0.0, 0.0, rng.uniform(0, 5)]))
     return SearchProblem(indptr, dst[order], eid[order], times, edges[:, 0], ptr, ilo, ihi,
-                         lambda es, fs, a=0.0, bs=None, ahead=None: [unsafe[(e, f)] for e, f in zip(es, fs)], heur, 0, goal,
+                         lambda es, fs, a=0.0, bs=None: [unsafe[(e, f)] for e, f in zip(es, fs)], heur, 0, goal,
                          release=release, horizon=horizon), (edges, times, ivs, unsafe)
 
 
@@ -207,14 +207,6 @@ def test_sipp_equals_brute_force(seed):
         assert result.arrival <= grid + 1e-9  # never later than the time-expanded graph
 
 
-def test_earliest_departure():
-    lo, hi = np.array([1.0, 4.0]), np.array([2.0, 5.0])
-    assert earliest_departure(0.5, lo, hi) == 0.5
-    assert earliest_departure(1.0, lo, hi) == 2.0
-    assert earliest_departure(2.0, lo, hi) == 2.0
-    assert earliest_departure(4.5, lo, hi) == 5.0
-
-
 def test_unsolvable_ends_with_reason():
     problem, data = random_problem(5)
     problem.horizon = 0.01
@@ -266,7 +258,7 @@ def test_equal_time_paths_avoid_later_robots_goals(blocked):
     crossings = np.zeros(4, dtype=int)
     crossings[blocked] = 1
     problem = SearchProblem(indptr, dst[order], eid[order], times, edges[:, 0], ptr, lo, hi,
-                            lambda es, fs, a=0.0, bs=None, ahead=None: [(np.zeros(0), np.zeros(0))] * len(es),
+                            lambda es, fs, a=0.0, bs=None: [(np.zeros(0), np.zeros(0))] * len(es),
                             heur, 0, 3, crossings=crossings)
     result = sipp(problem)
     assert result.arrival == pytest.approx(2.0)
@@ -314,7 +306,7 @@ def test_windows_of_the_answers_change_nothing(seed):
     problem, (edges, times, ivs, unsafe) = random_problem(seed, n=60, horizon=60.0)
     asked = []
 
-    def windowed(es, fs, t_los, t_his, ahead=None):
+    def windowed(es, fs, t_los, t_his):
         out = []
         for e, f, a, b in zip(es, fs, t_los, t_his):
             asked.append((e, f, a, b))
@@ -324,15 +316,21 @@ def test_windows_of_the_answers_change_nothing(seed):
             out.append((lo[keep], hi[keep]))
         return out
 
-    def whole(es, fs, t_los, t_his, ahead=None):
+    def whole(es, fs, t_los, t_his):
         return [(*unsafe[(e, f)], -INF, INF) for e, f in zip(es, fs)]
+
+    def odd(es, fs, t_los, t_his):  # windows that do not hold the asked one count for the asked one only
+        return [(*unsafe[(e, f)], float("nan"), INF) if k % 2 else (*unsafe[(e, f)], a + 0.5, b)
+                for k, (e, f, a, b) in enumerate(zip(es, fs, t_los, t_his))]
 
     base = sipp(problem)
     narrow = sipp(dataclasses.replace(problem, unsafe_departures=windowed))
     wide = sipp(dataclasses.replace(problem, unsafe_departures=whole))
-    assert narrow.solved == wide.solved == base.solved
+    doubtful = sipp(dataclasses.replace(problem, unsafe_departures=odd))
+    assert narrow.solved == wide.solved == doubtful.solved == base.solved
     if base.solved:
         assert narrow.arrival == pytest.approx(base.arrival, abs=1e-9)
         assert wide.arrival == pytest.approx(base.arrival, abs=1e-9)
+        assert doubtful.arrival == pytest.approx(base.arrival, abs=1e-9)
         check_path(problem, (edges, times, ivs, unsafe), narrow)
     assert all(a <= b for _, _, a, b in asked)
