@@ -94,6 +94,27 @@ class _Layer:
     safety: EdgeSafety | None
     entry: int  # local index of the pose the layer starts from
     exit: int  # local index of the stop it ends at
+    csr: tuple = ()  # the query graph's (indptr, indices, edge_of)
+
+
+_SHARED: dict = {}  # (ids of shared read-only arrays, what) -> (the arrays, value)
+SHARED_KEPT = 32
+
+
+def _of_shared(arrays: tuple, what, compute):
+    """``compute()``, kept while ``arrays[0]`` is a query graph's that robots share (read-only: a lattice's own).
+
+    Other graphs (a PRM's query graph is new for every robot) get it computed each time.
+    """
+    if arrays[0].flags.writeable:  # the others are long-lived (a roadmap's): their identity is checked
+        return compute()
+    key = (tuple(id(a) for a in arrays), what)
+    hit = _SHARED.get(key)
+    if hit is None or any(x is not a for x, a in zip(hit[0], arrays)):
+        if len(_SHARED) >= SHARED_KEPT:
+            _SHARED.pop(next(iter(_SHARED)))
+        hit = _SHARED[key] = (arrays, compute())
+    return hit[1]
 
 
 def imprint_key(roadmap: Roadmap, verts: np.ndarray, speed: float, turn_rate: float) -> tuple:
@@ -168,8 +189,9 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         else:
             qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
         s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
-        durations = edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate)
-        layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g))
+        durations = _of_shared((qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
+                               lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
+        layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g, (qg.indptr, qg.indices, qg.edge_of)))
         degrees.append((int(qg.indptr[s + 1] - qg.indptr[s]), int(qg.indptr[g + 1] - qg.indptr[g])))
         offset += len(qg.nodes)
         here = goal
@@ -179,7 +201,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     for layer, leg in zip(layers, legs):
         key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
         imp, rest = (imprints or {}).get(key), (recent or {}).get(key)
-        ids, flip = roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)) if imp is not None else (None, None)
+        ids, flip = (_of_shared((layer.edges, imp.edges), "ids", lambda: roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)))
+                     if imp is not None else (None, None))
         layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, rest)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
                                   imp, ids, flip, rest)
@@ -210,13 +233,19 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     edge_layer = np.concatenate([np.full(len(layer.edges), i) for i, layer in enumerate(layers)] + [np.full(len(legs), -1)])
     edge_local = np.concatenate([np.arange(len(layer.edges)) for layer in layers] + [np.arange(len(legs))])
 
-    # CSR: layer edges both ways, dwell moves one way only
-    src = np.concatenate([edges_all[:n_layer_edges, 0], edges_all[:n_layer_edges, 1], edges_all[n_layer_edges:, 0]])
-    dst = np.concatenate([edges_all[:n_layer_edges, 1], edges_all[:n_layer_edges, 0], edges_all[n_layer_edges:, 1]])
-    eid = np.concatenate([np.arange(n_layer_edges), np.arange(n_layer_edges), n_layer_edges + np.arange(len(legs))])
-    order = np.lexsort((dst, src))
-    indptr = np.searchsorted(src[order], np.arange(n_total + 1))
-    indices, edge_of = dst[order], eid[order]
+    # CSR: layer edges both ways, dwell moves one way only, each row by neighbour
+    if len(layers) == 1:  # the query graph's own CSR with the dwell move added at the end of its row (park is last)
+        ip, ix, eo = layers[0].csr
+        ex = layers[0].exit
+        indptr = np.concatenate([ip[:ex + 1], ip[ex + 1:] + 1, [ip[-1] + 1]])
+        indices, edge_of = np.insert(ix, ip[ex + 1], park), np.insert(eo, ip[ex + 1], n_layer_edges)
+    else:
+        src = np.concatenate([edges_all[:n_layer_edges, 0], edges_all[:n_layer_edges, 1], edges_all[n_layer_edges:, 0]])
+        dst = np.concatenate([edges_all[:n_layer_edges, 1], edges_all[:n_layer_edges, 0], edges_all[n_layer_edges:, 1]])
+        eid = np.concatenate([np.arange(n_layer_edges), np.arange(n_layer_edges), n_layer_edges + np.arange(len(legs))])
+        order = np.lexsort((dst, src))
+        indptr = np.searchsorted(src[order], np.arange(n_total + 1))
+        indices, edge_of = dst[order], eid[order]
 
     offsets = np.array([layer.offset for layer in layers] + [park])
     park_csr = (np.array([len(park_lists[0])]), np.asarray(park_lists[0], float), np.asarray(park_lists[1], float))
@@ -286,7 +315,14 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
             crossings += np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) < reach + gr + margin
 
     # consistent heuristic: the static shortest time to the end of the mission over the whole graph
-    heuristic = lower_bounds(indptr, indices, times_all[edge_of], park)
+    if len(layers) == 1:
+        # reversed, the graph is the layer's (both ways alike) and the dwell move from the park node
+        ip, ix, eo = layers[0].csr
+        weights = _of_shared((eo,), ("weights", float(robot.speed), float(robot.turn_rate)), lambda: times_all[eo])
+        heuristic = lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layers[0].exit),
+                                 np.append(weights, times_all[-1]), park, reversed_graph=True)
+    else:
+        heuristic = lower_bounds(indptr, indices, times_all[edge_of], park)
     edge_tail = edges_all[:, 0]
     s_node = layers[0].offset + layers[0].entry
 

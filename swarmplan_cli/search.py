@@ -27,14 +27,16 @@ TIE = 1e-9  # s: arrivals this close count as equal; the one crossing fewer late
 TIE_DIGITS = 9  # f is rounded to this many decimals in the open list, so such ties meet
 
 
-def lower_bounds(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, goal: int) -> np.ndarray:
+def lower_bounds(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, goal: int,
+                 reversed_graph: bool = False) -> np.ndarray:
     """Shortest travel time from every node to ``goal`` on the graph, ignoring time (inf where unreachable).
 
     Waiting only adds time, so this bounds every timed arrival from below; as
     true graph distances, the bounds are consistent. ``weights`` is the travel
-    time of each CSR entry.
+    time of each CSR entry; with ``reversed_graph`` the CSR given is already
+    the graph with every entry turned round (no transpose is made).
     """
-    return _graph_times(indptr, indices, weights, goal, to_node=True)
+    return _graph_times(indptr, indices, weights, goal, to_node=not reversed_graph)
 
 
 def _graph_times(indptr, indices, weights, node: int, to_node: bool) -> np.ndarray:
