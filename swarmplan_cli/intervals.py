@@ -145,6 +145,15 @@ class ObstacleSet:
         self.names.append(body.name)
         self._built = None  # the half-plane caches stay: pieces are only appended
 
+    def last(self, n: int) -> "ObstacleSet":
+        """A new set of the ``n`` bodies added last (pieces are shared, not recomputed)."""
+        other = ObstacleSet(self.horizon, self.step)
+        if n > 0:
+            other._parts = self._parts[-n:]
+            other.names = self.names[-n:]
+            other._n_shapes = self._n_shapes
+        return other
+
     def copy(self) -> "ObstacleSet":
         """A new set with the same bodies (pieces are shared, not recomputed)."""
         other = ObstacleSet(self.horizon, self.step)
@@ -668,14 +677,14 @@ class Imprints:
         return np.unique(idx)
 
     def add(self, bodies) -> None:
-        """Project bodies onto every edge and node they come near."""
-        bodies = list(bodies)
-        if not bodies or len(self.edges) == 0:
-            return
-        mine = ObstacleSet(self.horizon, self.step)
-        for body in bodies:
-            mine.add(body)
-        if len(mine) == 0:
+        """Project bodies (a list, or an :class:`ObstacleSet` holding them) onto every edge and node they come near."""
+        if isinstance(bodies, ObstacleSet):
+            mine = bodies
+        else:
+            mine = ObstacleSet(self.horizon, self.step)
+            for body in bodies:
+                mine.add(body)
+        if len(self.edges) == 0 or len(mine) == 0:
             return
         near = self._near("edge", mine)
         if len(near):

@@ -330,6 +330,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     memo: dict[tuple, RobotPlan] = {}
     searches = 0
     improve = {"tried": 0, "kept": 0}  # orders tried for a lower sum of arrival times, and kept
+    discs = [parking_disc(r) for r in robots]  # where each robot parks, avoided by those planned before it
 
     def attempt(order, give_up, until=None):
         """Plan the robots in ``order``; plans of a prefix planned before are reused.
@@ -356,7 +357,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 say(f"planning {robot.name} ({pos + 1}/{len(order)}, "
                     + (f"attempt {attempts})" if not improve["tried"] else
                        f"order {improve['tried']} tried for a lower sum of arrival times)"))
-                later = [parking_disc(robots[j]) for j in order[pos + 1:]]
+                later = [discs[j] for j in order[pos + 1:]]
                 plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints, recent)
                 searches += 1
                 plan.footprints = footprint_schedule(robot, plan) if plan.solved else [(0.0, robot.shape)]
@@ -374,7 +375,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             after = set(order[pos + 1:])
             for key, imp in imprints.items():
                 if len(imprint_users[key] & after) >= IMPRINT_FOLLOWERS:  # enough of its robots follow to pay for it
-                    imp.add(bodies)
+                    imp.add(obstacles.last(len(bodies)))
                 else:
                     for body in bodies:
                         recent[key].add(body)
