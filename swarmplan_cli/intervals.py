@@ -433,7 +433,7 @@ class ObstacleSet:
         return out
 
 
-BULK_NEAR = 2_000_000  # edge x chunk box tests up to which a search's edges are all checked for moving bodies at once
+BULK_NEAR = 400000  # edge x chunk box tests up to which a search's edges are all checked for moving bodies at once
 PLAIN_BOXES = 60_000  # query x kind pairs up to which boxes are compared directly, without the tree
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
 
