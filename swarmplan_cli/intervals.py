@@ -588,10 +588,9 @@ class LazyNodeIntervals:
     """
 
     def __init__(self, obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray, margin: float,
-                 imprints: "Imprints | None" = None, recent: ObstacleSet | None = None):
+                 imprints: "Imprints | None" = None):
         self.obstacles, self.verts, self.poses, self.margin = obstacles, verts, np.asarray(poses, float), margin
         self.imprints = imprints
-        self.recent = recent if recent is not None and len(recent) else None  # bodies not imprinted
         self._known = IntervalStore(len(self.poses))  # kept for later searches
         self._have = np.zeros(len(self.poses), dtype=bool)
 
@@ -602,10 +601,7 @@ class LazyNodeIntervals:
         if len(new) and self.imprints is not None:
             mapped = new[new < len(self.imprints.nodes)]
             if len(mapped):
-                extra = None
-                if self.recent is not None:
-                    extra = standing_contacts(self.recent, self.verts, self.poses[mapped], self.margin)
-                self._keep(mapped, self.imprints.node_safe(mapped, extra))
+                self._keep(mapped, self.imprints.node_safe(mapped))
             new = new[new >= len(self.imprints.nodes)]
         if len(new):
             self._keep(new, node_intervals(self.obstacles, self.verts, self.poses[new], self.margin))
@@ -700,36 +696,10 @@ class Imprints:
         """Forbidden departure times ``(lo, hi)`` of one traversal of a roadmap edge."""
         return self.edge_store.get(2 * edge + int(forward))
 
-    def node_safe(self, nodes, extra=None) -> NodeIntervals:
-        """Safe intervals of roadmap nodes, CSR.
-
-        ``extra`` is ``(index into nodes, t0, t1)`` of more unsafe times (of bodies not imprinted).
-        """
+    def node_safe(self, nodes) -> NodeIntervals:
+        """Safe intervals of roadmap nodes, CSR."""
         group, lo, hi = self._node.gather(np.asarray(nodes, dtype=np.int64))
-        if extra is not None:
-            group, lo, hi = (np.concatenate([a, b]) for a, b in zip((group, lo, hi), extra))
         return safe_complement(*merge_intervals(group, lo, hi, len(nodes)), len(nodes))
-
-
-def _union(a, b):
-    """Union of two sorted lists of disjoint closed intervals ``(lo, hi)``.
-
-    :func:`merge_intervals` in plain Python, for the two or three intervals of one traversal, which the
-    search asks for one at a time (numpy's call overhead would outweigh the work).
-    """
-    if len(b[0]) == 0:
-        return a
-    if len(a[0]) == 0:
-        return b
-    pairs = sorted(zip(list(a[0]) + list(b[0]), list(a[1]) + list(b[1])))
-    lo, hi = [pairs[0][0]], [pairs[0][1]]
-    for x, y in pairs[1:]:
-        if x <= hi[-1]:
-            hi[-1] = max(hi[-1], y)
-        else:
-            lo.append(x)
-            hi.append(y)
-    return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
 
 def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> list:
@@ -830,26 +800,20 @@ class EdgeSafety:
     margin, step : float
         Clearance kept, and the longest sub-motion in time.
     imprints : Imprints, optional
-        Unsafe departures of roadmap edges, computed ahead for the bodies in
-        ``obstacles`` but those in ``recent``; edges mapped to one by
-        ``imprint_ids`` (``imprint_flip`` when the roadmap lists it the other
-        way) are read from it, joined with what ``recent`` adds.
-    recent : ObstacleSet, optional
-        The bodies of ``obstacles`` that ``imprints`` does not hold.
+        Unsafe departures of roadmap edges, computed ahead for every body in
+        ``obstacles``; edges mapped to one by ``imprint_ids``
+        (``imprint_flip`` when the roadmap lists it the other way) are read
+        from it.
     whole : bool
         Compute each traversal for all departure times at once (cheaper when
         few bodies or edges are involved); implied by ``imprints``.
     """
 
     def __init__(self, obstacles: ObstacleSet, verts, nodes, edges, durations, margin: float, step: float,
-                 imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None,
-                 recent: ObstacleSet | None = None, whole: bool = False):
+                 imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None, whole: bool = False):
         self.obstacles = obstacles
         self.imprints = imprints
-        # imprinted edges still meet the bodies not imprinted: asked of them like any edge, for all times at once
-        self._recent = (EdgeSafety(recent, verts, nodes, edges, durations, margin, step, whole=True)
-                        if imprints is not None and recent is not None and len(recent) else None)
-        # for all departure times at once: the few edges a fleet robot's own poses add, the few recent bodies
+        # for all departure times at once: the few edges a fleet robot's own poses add
         self.whole = whole or imprints is not None
         # the imprinted roadmap edge of each edge (-1 for one the roadmap does not have), and whether it
         # runs the other way there
@@ -919,7 +883,7 @@ class EdgeSafety:
         """What a search may read without asking, as ``SearchProblem.known_edges`` over ``n_keys`` traversal keys.
 
         Traversal ``2 * edge + forward`` maps to the imprints' run of its
-        roadmap edge when it has one (and no recent bodies), and to an empty
+        roadmap edge when it has one, and to an empty
         run when no moving body comes near the edge (found for every edge at
         once when that is cheap); every other key is -1 (ask).
         """
@@ -933,7 +897,7 @@ class EdgeSafety:
         empty = len(start)  # one more run, of nothing
         start, count = np.append(start, 0), np.append(count, 0)
         ids = np.asarray(self.imprint_ids) if self.imprint_ids is not None else np.full(m, -1)
-        mine = self._recent is None and self.imprints is not None
+        mine = self.imprints is not None
         if mine:
             on = np.flatnonzero(ids >= 0)
             flip = np.asarray(self.imprint_flip, dtype=np.int64)[on]
@@ -984,14 +948,6 @@ class EdgeSafety:
                 for k in ks:
                     out[k] = res
                     known[k] = (lo, hi)
-        if self._recent is not None:
-            ids = self.imprint_ids
-            mine = [k for k, e in enumerate(edges) if ids[e] >= 0]
-            if mine:
-                more = self._recent.unsafe_many([edges[k] for k in mine], [forwards[k] for k in mine],
-                                                [t_los[k] for k in mine], [t_his[k] for k in mine])
-                for k, extra in zip(mine, more):
-                    out[k] = _union(out[k], extra)  # the recent bodies' part is for all times
         if windows:
             return [(lo, hi, *w) for (lo, hi), w in zip(out, known)]
         return out

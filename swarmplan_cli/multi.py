@@ -136,11 +136,9 @@ def _note_blocked_starts(scenario, plans, order) -> None:
 # Projecting the moving obstacles onto a whole roadmap costs about what a few searches spend asking for
 # the edges they reach (measured with `make bench` on the hall and `make bench-peers`): roadmaps that at
 # least IMPRINT_FROM robots share (of one footprint and speed) get imprints; on them, a planned robot's
-# body is imprinted when at least IMPRINT_FOLLOWERS of those robots come after it, else the searches
-# that follow ask for it. Imprinting every body one robot still needs was 5-10 % faster than leaving the
-# last seven to the searches (hall N = 50 and 100, bench-peers lattice k = 10 and 30).
+# body is imprinted when one of those robots comes after it (which was 5-10 % faster than leaving the
+# last seven to the searches: hall N = 50 and 100, bench-peers lattice k = 10 and 30).
 IMPRINT_FROM = 8
-IMPRINT_FOLLOWERS = 1
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
@@ -345,8 +343,6 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         plans, failed_pos, blockers, stopped = [], None, set(), False
         obstacles = base.copy()
         imprints = {key: imp.copy() for key, imp in base_imprints.items()}
-        # per class, the bodies not imprinted (too few of its robots come after them)
-        recent = {key: ObstacleSet(scenario.time.horizon, scenario.time.step) for key in imprints}
         for pos, i in enumerate(order):
             prefix = tuple(order[: pos + 1])
             plan = memo.get(prefix)
@@ -358,7 +354,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                     + (f"attempt {attempts})" if not improve["tried"] else
                        f"order {improve['tried']} tried for a lower sum of arrival times)"))
                 later = [discs[j] for j in order[pos + 1:]]
-                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints, recent)
+                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints)
                 searches += 1
                 plan.footprints = footprint_schedule(robot, plan) if plan.solved else [(0.0, robot.shape)]
                 memo[prefix] = plan
@@ -374,11 +370,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 obstacles.add(body)
             after = set(order[pos + 1:])
             for key, imp in imprints.items():
-                if len(imprint_users[key] & after) >= IMPRINT_FOLLOWERS:  # enough of its robots follow to pay for it
+                if imprint_users[key] & after:  # no robot of the class reads it otherwise
                     imp.add(obstacles.last(len(bodies)))
-                else:
-                    for body in bodies:
-                        recent[key].add(body)
         return plans, failed_pos, blockers, obstacles, stopped
 
     order = initial_order(scenario)

@@ -161,15 +161,14 @@ def _unsafe_to_hold(safe_lists, dwell: float):
 
 
 def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario,
-               later_goals=(), imprints: dict | None = None, recent: dict | None = None) -> RobotPlan:
+               later_goals=(), imprints: dict | None = None) -> RobotPlan:
     """Plan one robot's mission against the static world and every body in ``obstacles``.
 
     ``later_goals`` are ``(x, y, radius)`` discs around where robots planned
     after this one will park: among equally fast paths, one that touches
     fewest of them is taken. ``imprints`` maps :func:`imprint_key` to
-    :class:`intervals.Imprints` holding the bodies of ``obstacles`` but those
-    in ``recent[key]`` (an :class:`intervals.ObstacleSet`); roadmap edges and
-    nodes of a leg with one are read from it (and joined with what those add).
+    :class:`intervals.Imprints` holding every body of ``obstacles``; roadmap
+    edges and nodes of a leg with one are read from it.
     Never raises for an unsolvable query: the result says why.
     """
     t_start = time.perf_counter()
@@ -200,12 +199,12 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     t_graph = time.perf_counter()
     for layer, leg in zip(layers, legs):
         key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
-        imp, rest = (imprints or {}).get(key), (recent or {}).get(key)
+        imp = (imprints or {}).get(key)
         ids, flip = (_of_shared((layer.edges, imp.edges), "ids", lambda: roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)))
                      if imp is not None else (None, None))
-        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, rest)
+        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
-                                  imp, ids, flip, rest)
+                                  imp, ids, flip)
     last = layers[-1]
     if np.array_equal(park_verts, legs[-1].verts) and np.array_equal(last.nodes[last.exit], park_pose[0]):
         park_lists = last.ivs([last.exit])[0]  # it parks as it arrived: the goal node's own intervals

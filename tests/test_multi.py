@@ -128,8 +128,7 @@ def test_random_fleets_are_valid(seed):
 
 @pytest.mark.parametrize("seed,imprint_from", [(1, 1), (2, 1), (3, 1), (4, 3), (5, 3), (6, 3)])
 def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
-    """Projecting each planned robot onto the whole roadmap ahead (a fleet) or asking per search gives one plan;
-    also when the last robots' bodies are not imprinted but asked for."""
+    """Projecting each planned robot onto the whole roadmap ahead (a fleet) or asking per search gives one plan."""
     from swarmplan_cli import intervals, multi
 
     rng = np.random.default_rng(seed)
@@ -154,7 +153,6 @@ def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
     monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
     asked, _ = plan(data)
     monkeypatch.setattr(multi, "IMPRINT_FROM", imprint_from)
-    monkeypatch.setattr(multi, "IMPRINT_FOLLOWERS", imprint_from)  # the last robots' bodies are asked for
     reads = []
     edge = intervals.Imprints.edge
     monkeypatch.setattr(intervals.Imprints, "edge", lambda self, *a: reads.append(1) or edge(self, *a))
@@ -193,7 +191,6 @@ def test_shipped_scenarios_plan_the_same_with_imprints(name, imprint_from, monke
     monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
     asked = plan_scenario(sc, None)
     monkeypatch.setattr(multi, "IMPRINT_FROM", imprint_from)
-    monkeypatch.setattr(multi, "IMPRINT_FOLLOWERS", imprint_from)
     imprinted = plan_scenario(sc, None)
     for a, b in zip(asked.robots, imprinted.robots):
         assert (a.name, a.solved) == (b.name, b.solved)
