@@ -101,6 +101,22 @@ def _free_from(first, last, lo, hi):
 
 
 @njit
+def _into(sj, leave, tau, hi_u, iv_lo, iv_hi, lo_e, hi_e):
+    """A move of time ``tau`` out of ``[leave, hi_u]`` into safe interval ``sj``: ``(status, first free departure, last)``.
+
+    Status -1: the interval ends before any arrival (skip it); 1: it, and every
+    later one, starts after the last arrival (stop); 0: the departure is the
+    earliest outside the forbidden ``[lo_e, hi_e]`` (after ``last`` when there is none).
+    """
+    if iv_hi[sj] < leave + tau:
+        return -1, 0.0, 0.0
+    if iv_lo[sj] > hi_u + tau:
+        return 1, 0.0, 0.0
+    last = min(hi_u, iv_hi[sj] - tau)
+    return 0, _free_from(max(leave, iv_lo[sj] - tau), last, lo_e, hi_e), last
+
+
+@njit
 def _leave(u, gu, start, depart_floor):
     return max(gu, depart_floor) if u == start else gu
 
@@ -217,12 +233,11 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
                 if known >= full:
                     continue
                 for sj in range(first_state[v], first_state[v] + n_states[v]):
-                    if iv_hi[sj] < leave + tau:
+                    status, t, last = _into(sj, leave, tau, hi_u, iv_lo, iv_hi, lo_e, hi_e)
+                    if status < 0:
                         continue
-                    if iv_lo[sj] > hi_u + tau:
+                    if status > 0:
                         break
-                    last = min(hi_u, iv_hi[sj] - tau)
-                    t = _free_from(max(leave, iv_lo[sj] - tau), last, lo_e, hi_e)
                     if known < t <= last:
                         req_e[n_main], req_f[n_main], req_lo[n_main], req_hi[n_main] = e, fwd, leave, full
                         n_main += 1
@@ -255,14 +270,11 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
             _, _, lo_e, hi_e = _known(key, w_lo, w_hi, e_start, e_len, pool_lo, pool_hi,
                                       x_map, x_start, x_count, x_lo, x_hi)
             for sj in range(first_state[v], first_state[v] + n_states[v]):
-                if iv_hi[sj] < leave + tau:
+                status, t, last = _into(sj, leave, tau, hi_u, iv_lo, iv_hi, lo_e, hi_e)
+                if status < 0 or (status == 0 and t > last):
                     continue
-                if iv_lo[sj] > hi_u + tau:
+                if status > 0:
                     break
-                last = min(hi_u, iv_hi[sj] - tau)
-                t = _free_from(max(leave, iv_lo[sj] - tau), last, lo_e, hi_e)
-                if t > last:
-                    continue
                 arrive = max(t + tau, iv_lo[sj])  # no rounding below the interval's start
                 if arrive > horizon:
                     ints[I_PRUNED] = 1
