@@ -190,6 +190,7 @@ class ObstacleSet:
             self._boxes = np.stack([c[kinds, 0] - r[kinds], c[kinds, 1] - r[kinds],
                                     c[kinds, 0] + r[kinds], c[kinds, 1] + r[kinds]])
             self._tree = None  # over the chunks, built when a query is too big for a plain box test
+            self._by_x = None  # the kinds in order of their boxes' left edge, when a query first needs them
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
             # each part of each piece: which shape's part it translates (the same key, the same half-planes but their offsets)
             shape = np.concatenate([p[11] for p in self._parts]) if self._parts else np.zeros(0, dtype=np.int64)
@@ -303,6 +304,19 @@ class ObstacleSet:
         if len(lo) * kb.shape[1] <= PLAIN_BOXES:
             meet = (lo[:, 0:1] <= kb[2]) & (hi[:, 0:1] >= kb[0]) & (lo[:, 1:2] <= kb[3]) & (hi[:, 1:2] >= kb[1])
             return np.nonzero(meet)
+        # kinds sorted by their left edge: those a query box can meet start within the widest kind's width
+        # of it, a run of the sorted kinds; taken when the runs are short
+        if self._by_x is None:
+            order = np.argsort(kb[0], kind="stable")
+            self._by_x = (order, kb[0][order], float(np.max(kb[2] - kb[0])))
+        order, x0, width = self._by_x
+        first = np.searchsorted(x0, lo[:, 0] - width, side="left")
+        counts = np.searchsorted(x0, hi[:, 0], side="right") - first
+        if counts.sum() <= RUN_PAIRS * len(lo):
+            q, local = _ragged(counts)
+            j = order[first[q] + local]
+            meet = (lo[q, 0] <= kb[2, j]) & (hi[q, 0] >= kb[0, j]) & (lo[q, 1] <= kb[3, j]) & (hi[q, 1] >= kb[1, j])
+            return q[meet], j[meet]
         c_lo, c_hi, cut = self._chunks
         if self._tree is None:
             self._tree = shapely.STRtree(shapely.box(c_lo[:, 0], c_lo[:, 1], c_hi[:, 0], c_hi[:, 1]))
@@ -434,7 +448,8 @@ class ObstacleSet:
 
 
 BULK_NEAR = 400000  # edge x chunk box tests up to which a search's edges are all checked for moving bodies at once
-PLAIN_BOXES = 60_000  # query x kind pairs up to which boxes are compared directly, without the tree
+PLAIN_BOXES = 60_000
+RUN_PAIRS = 64  # candidate kinds per query up to which runs of kinds sorted by x are used instead of the tree  # query x kind pairs up to which boxes are compared directly, without the tree
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
 
 
