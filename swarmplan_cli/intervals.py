@@ -661,6 +661,7 @@ class Imprints:
         self.edge_store = IntervalStore(2 * len(edges))  # unsafe departures of traversal 2 * edge + forward
         self._node = IntervalStore(len(nodes))  # unsafe times of each node
         self._trees: dict[str, object] = {}  # boxes of the roadmap's edges and nodes, grown by the reach
+        self._key_maps = None
 
     def copy(self) -> "Imprints":
         """Another store with the same contents (for a new planning order)."""
@@ -706,6 +707,22 @@ class Imprints:
         if len(near):
             q, t0, t1 = standing_contacts(mine, self.verts, self.nodes[near], self.margin)
             self._node.merge(near, q, t0, t1)
+
+    def key_map(self, ids: np.ndarray, flip: np.ndarray, n_keys: int) -> np.ndarray:
+        """Traversal key ``2 * edge + forward`` of a query graph -> its roadmap edge's key here (-1: none); a fresh copy.
+
+        ``ids``/``flip`` as :func:`planner.roadmap_edge_ids` gives them; the
+        map is kept for the last ``ids`` array seen (robots of a lattice share one).
+        """
+        hit = self._key_maps
+        if hit is None or hit[0] is not ids or hit[1] is not flip or len(hit[2]) != n_keys:
+            key_map = np.full(n_keys, -1, dtype=np.int64)
+            on = np.flatnonzero(ids >= 0)
+            f = flip[on].astype(np.int64)
+            key_map[2 * on + 1] = 2 * ids[on] + 1 - f  # forward here, forward there unless flipped
+            key_map[2 * on] = 2 * ids[on] + f
+            hit = self._key_maps = (ids, flip, key_map)
+        return hit[2].copy()
 
     def edge(self, edge: int, forward: bool):
         """Forbidden departure times ``(lo, hi)`` of one traversal of a roadmap edge."""
@@ -832,8 +849,10 @@ class EdgeSafety:
         self.whole = whole or imprints is not None
         # the imprinted roadmap edge of each edge (-1 for one the roadmap does not have), and whether it
         # runs the other way there
-        self.imprint_ids = None if imprints is None else np.asarray(imprint_ids).tolist()
-        self.imprint_flip = None if imprints is None else np.asarray(imprint_flip, dtype=bool).tolist()
+        self.imprint_id_array = None if imprints is None else np.asarray(imprint_ids)
+        self.imprint_flip_array = None if imprints is None else np.asarray(imprint_flip, dtype=bool)
+        self.imprint_ids = None if imprints is None else self.imprint_id_array.tolist()
+        self.imprint_flip = None if imprints is None else self.imprint_flip_array.tolist()
         self.verts = verts
         self.nodes = nodes
         self.edges = edges
@@ -898,34 +917,27 @@ class EdgeSafety:
         """What a search may read without asking, as ``SearchProblem.known_edges`` over ``n_keys`` traversal keys.
 
         Traversal ``2 * edge + forward`` maps to the imprints' run of its
-        roadmap edge when it has one, and to an empty
-        run when no moving body comes near the edge (found for every edge at
-        once when that is cheap); every other key is -1 (ask).
+        roadmap edge when it has one, to -2 when no moving body comes near the
+        edge (found for every edge at once when that is cheap), and to -1 (ask)
+        otherwise.
         """
         m = len(self.edges)
-        key_map = np.full(n_keys, -1, dtype=np.int64)
         if self.imprints is not None:
+            key_map = self.imprints.key_map(self.imprint_id_array, self.imprint_flip_array, n_keys)
             store = self.imprints.edge_store
             start, count, lo, hi = store.start, store.count, store.lo, store.hi
+            ask = np.flatnonzero(self.imprint_id_array < 0)
         else:
+            key_map = np.full(n_keys, -1, dtype=np.int64)
             start, count, lo, hi = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
-        empty = len(start)  # one more run, of nothing
-        start, count = np.append(start, 0), np.append(count, 0)
-        ids = np.asarray(self.imprint_ids) if self.imprint_ids is not None else np.full(m, -1)
-        mine = self.imprints is not None
-        if mine:
-            on = np.flatnonzero(ids >= 0)
-            flip = np.asarray(self.imprint_flip, dtype=np.int64)[on]
-            key_map[2 * on + 1] = 2 * ids[on] + 1 - flip  # forward here, forward there unless flipped
-            key_map[2 * on] = 2 * ids[on] + flip
-        ask = np.flatnonzero((ids < 0) | (not mine))
+            ask = np.arange(m)
         unknown = ask[self.near[ask] < 0]
         if len(unknown) and len(unknown) * self.obstacles.n_chunks() <= BULK_NEAR:
             ij = self.edges[unknown]
             self.near[unknown] = self.obstacles.near_segments(
                 self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2], self.radius + self.margin)
         clear = ask[self.near[ask] == 0]
-        key_map[2 * clear] = key_map[2 * clear + 1] = empty
+        key_map[2 * clear] = key_map[2 * clear + 1] = -2
         return key_map, start, count, lo, hi
 
     def unsafe_many(self, edges, forwards, t_los, t_his, windows: bool = False):

@@ -20,6 +20,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .collision import StaticWorld, angle_delta
 from .geometry import circumradius
@@ -309,9 +310,20 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         xy = np.concatenate([layer.nodes[:, :2] for layer in layers] + [park_pose[:, :2]])
         reach = np.concatenate([np.full(len(layer.nodes), circumradius(leg.verts)) for layer, leg in zip(layers, legs)]
                                + [np.array([circumradius(park_verts)])])
-        crossings = np.zeros(len(xy), dtype=np.int64)
-        for gx, gy, gr in goals:  # a handful of goals against every node
-            crossings += np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) < reach + gr + margin
+        if len(layers) == 1:  # one footprint: the nodes near each goal, from a tree over the layer's nodes
+            tree = _of_shared((layers[0].nodes,), "tree", lambda: cKDTree(layers[0].nodes[:, :2]))
+            rim = goals[:, 2] + reach[0] + margin
+            near = tree.query_ball_point(goals[:, :2], rim * (1 + 1e-9) + 1e-12)  # a little wide: the test below decides
+            of = np.repeat(np.arange(len(goals)), [len(k) for k in near])
+            hits = np.concatenate([np.asarray(k, dtype=np.int64) for k in near] + [np.zeros(0, dtype=np.int64)])
+            keep = np.hypot(xy[hits, 0] - goals[of, 0], xy[hits, 1] - goals[of, 1]) < reach[hits] + goals[of, 2] + margin
+            crossings = np.bincount(hits[keep], minlength=len(xy)).astype(np.int64)
+            crossings[-1] = np.count_nonzero(np.hypot(xy[-1, 0] - goals[:, 0], xy[-1, 1] - goals[:, 1])
+                                             < reach[-1] + goals[:, 2] + margin)  # the parking node
+        else:
+            crossings = np.zeros(len(xy), dtype=np.int64)
+            for gx, gy, gr in goals:  # a handful of goals against every node
+                crossings += np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) < reach + gr + margin
 
     # consistent heuristic: the static shortest time to the end of the mission over the whole graph
     if len(layers) == 1:

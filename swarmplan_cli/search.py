@@ -121,8 +121,9 @@ class SearchProblem:
     arrays) as the search reaches them."""
     known_edges: tuple | None = None
     """``(key_map, start, count, lo, hi)``: forbidden departures known for all times, not asked of
-    ``unsafe_departures``: traversal ``2 * edge + forward`` has run ``r = key_map[...]`` (-1: ask),
-    ``lo[start[r]:start[r] + count[r]]`` to ``hi[...]`` (see :class:`intervals.IntervalStore`)."""
+    ``unsafe_departures``: traversal ``2 * edge + forward`` has run ``r = key_map[...]``,
+    ``lo[start[r]:start[r] + count[r]]`` to ``hi[...]`` (see :class:`intervals.IntervalStore`);
+    -1: ask, -2: nothing forbidden, ever."""
 
 
 @dataclass

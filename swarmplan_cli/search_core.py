@@ -20,7 +20,7 @@ them out:
   departures its forbidden set ``pool_lo/pool_hi[e_start : e_start + e_len]``
   is exact over (empty window while unknown); or, where ``x_map[key] >= 0``,
   the run ``x_map[key]`` of the caller's store ``x_start, x_count, x_lo,
-  x_hi``, exact for all times;
+  x_hi``, exact for all times (:data:`CLEAR`: nothing, for all times);
 * requests out: ``req_nodes``, and ``req_e, req_f, req_lo, req_hi`` (the
   traversals needed now first, then those of the states next in line);
 * ``ints``, ``floats``: counters and settings, see the ``I_`` and ``F_`` indices.
@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit
 
 SOLVED, EXHAUSTED, TOO_MANY, NEED_NODES, NEED_EDGES, NEED_ROOM = range(6)
+ASK, CLEAR = -1, -2  # x_map: not known (ask), and no moving body comes near (nothing forbidden, ever)
 
 # ints
 I_EXPANSIONS, I_GENERATED, I_PRUNED, I_PENDING, I_HEAP_N, I_GOAL_LAST, I_START, I_MAX_EXP = range(8)
@@ -128,6 +129,8 @@ def _known(key, w_lo, w_hi, e_start, e_len, pool_lo, pool_hi, x_map, x_start, x_
     if xk >= 0:
         a = x_start[xk]
         return -np.inf, np.inf, x_lo[a:a + x_count[xk]], x_hi[a:a + x_count[xk]]
+    if xk == CLEAR:
+        return -np.inf, np.inf, x_lo[:0], x_hi[:0]
     a = e_start[key]
     return w_lo[key], w_hi[key], pool_lo[a:a + e_len[key]], pool_hi[a:a + e_len[key]]
 
@@ -144,7 +147,7 @@ def _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon
         fwd = 1 if edge_tail[e] == u else 0
         near = min(min(hi_u, horizon - tau), leave + look_ahead)
         key = 2 * e + fwd
-        if x_map[key] >= 0 or (w_lo[key] <= leave and near <= w_hi[key]):
+        if x_map[key] != ASK or (w_lo[key] <= leave and near <= w_hi[key]):
             continue
         req_e[n], req_f[n], req_lo[n], req_hi[n] = e, fwd, leave, near
         n += 1
