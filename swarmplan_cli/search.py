@@ -45,13 +45,15 @@ def _graph_times(indptr, indices, weights, node: int, to_node: bool) -> np.ndarr
     from scipy.sparse.csgraph import dijkstra
 
     n = len(indptr) - 1
-    src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    indptr = np.asarray(indptr)
     dst = np.asarray(indices, dtype=np.int64)
-    same_row = src[1:] == src[:-1]
-    if not np.any(same_row & (dst[1:] <= dst[:-1])):
+    out_of_order = dst[1:] <= dst[:-1]
+    out_of_order[indptr[1:-1][(indptr[1:-1] > 0) & (indptr[1:-1] < len(dst))] - 1] = False  # a new row may start lower
+    if not np.any(out_of_order):
         # each row's neighbours ascending and distinct (as attach builds them): the arrays are the matrix
-        graph = csr_matrix((np.asarray(weights, dtype=float), dst, np.asarray(indptr)), shape=(n, n))
+        graph = csr_matrix((np.asarray(weights, dtype=float), dst, indptr), shape=(n, n))
         return dijkstra(graph.T.tocsr() if to_node else graph, directed=True, indices=node)
+    src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
     if to_node:  # distances *to* the node: run on the reversed graph
         src, dst = dst, src
     # parallel entries reduced to the fastest
@@ -177,8 +179,8 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         else:
             tube = _graph_times(indptr, indices, edge_time[edge_of], p.start, to_node=False) + heuristic
         ranked = np.argsort(tube, kind="stable")
-        ranked = ranked[np.isfinite(tube[ranked])].tolist()
-        tube = tube.tolist()
+        ranked = ranked[np.isfinite(tube[ranked])]
+        ranked_tube = tube[ranked]
         fetch = {"bound": -INF, "next": 0}
 
         def learn(nodes):
@@ -189,13 +191,12 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                 return
             bound = fetch["bound"]
             grown = bound + max(1.0, 0.25 * abs(bound)) if bound > -INF else -INF
-            bound = fetch["bound"] = max(max(tube[v] for v in new), grown)
+            bound = fetch["bound"] = max(float(tube[new].max()), grown)
             k = fetch["next"]
-            while k < len(ranked) and tube[ranked[k]] <= bound:
-                if known[ranked[k]] < 0:
-                    new.append(ranked[k])
-                k += 1
-            fetch["next"] = k
+            upto = int(np.searchsorted(ranked_tube, bound, side="right"))
+            more = ranked[k:upto]
+            new += more[known[more] < 0].tolist()
+            fetch["next"] = max(k, upto)
             new = list(dict.fromkeys(new))
             res = p.intervals(new)
             if isinstance(res, tuple):  # (counts, lo, hi) arrays
