@@ -63,11 +63,13 @@ class RobotPlan:
     footprints: list = field(default_factory=list)  # [(from, scenario shape)], filled in by the fleet planner
 
 
-def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0) -> list:
+def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arrival: float | None = None) -> list:
     """Rows ``[t, x, y, theta]`` for a visit list ``(pose index, arrival, departure)``.
 
     One row per vertex visited plus one at the end of each wait; the heading is
-    unwrapped so consecutive rows turn the short way.
+    unwrapped so consecutive rows turn the short way. Holding the last pose
+    after ``arrival`` needs no row; the last row is at ``arrival`` (by default
+    the last visit's).
     """
     rows = []
     theta = None
@@ -79,9 +81,13 @@ def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0) -> 
             rows.append([float(t_in), x, y, theta])
         if depart is not None and depart > t_in + 1e-12:
             rows.append([float(depart), x, y, theta])
-    # the robot stays at its last pose anyway: a final hold (the last dwell) needs no row
-    while len(rows) > 1 and rows[-1][1:] == rows[-2][1:]:
+    # the robot stays at its last pose anyway: a final hold (the last dwell) needs no row, but a wait
+    # before the arrival (a release, a wait for the dwell to begin) ends in one
+    until = rows[-1][0] if arrival is None else float(arrival)
+    while len(rows) > 1 and rows[-1][1:] == rows[-2][1:] and rows[-2][0] >= until - 1e-12:
         rows.pop()
+    if rows[-1][0] > until + 1e-12 and rows[-1][1:] == rows[-2][1:]:
+        rows[-1][0] = until
     return rows
 
 
@@ -383,9 +389,6 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     poses = np.concatenate([layer.nodes for layer in layers] + [park_pose])
     steps = result.steps
     # the parking node repeats the last stop: its arrival is the end of the last dwell
-    rows = trajectory_rows(poses, steps)
-    arr = np.asarray(rows)
-    length = float(np.sum(np.hypot(np.diff(arr[:, 1]), np.diff(arr[:, 2])))) if len(arr) > 1 else 0.0
     stops, switches, moving, path_nodes = [], [], 0.0, []
     for (u, a_u, d_u), (v, a_v, _) in zip(steps[:-1], steps[1:]):
         lu, lv = layer_of[u], layer_of[v]
@@ -403,5 +406,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     for (u, a, d), end, n in zip(steps, ends, counts.tolist()):
         path_nodes.append((poses[u].tolist(), a, d, list(zip(lo[end - n:end].tolist(), hi[end - n:end].tolist()))))
     arrival = stops[-1]["arrival_time"] if stops else float(result.arrival)
+    rows = trajectory_rows(poses, steps, arrival=arrival)
+    arr = np.asarray(rows)
+    length = float(np.sum(np.hypot(np.diff(arr[:, 1]), np.diff(arr[:, 2])))) if len(arr) > 1 else 0.0
     waits = max(0.0, float(result.arrival) - moving - sum(leg.dwell for leg in legs))
     return RobotPlan(robot.name, True, arrival, rows, None, length, waits, stats, path_nodes, stops, switches)

@@ -132,3 +132,23 @@ def test_unsafe_to_hold_matches_brute_force(safe, dwell):
         can = any(a <= t and t + dwell <= b for a, b in safe)
         forbidden = any(l <= t < h for l, h in zip(lo, hi))
         assert can != forbidden, t
+
+
+def test_a_wait_before_the_arrival_ends_in_a_row(tmp_path):
+    """The last row is at arrival_time when the robot waits at its goal first: for its release (goal = start),
+    or for the dwell at its last stop to begin (a case a fuzzer found)."""
+    data = copy.deepcopy(STATION)
+    data["robots"] = [{"name": "r", "shape": {"regular": {"sides": 8, "radius": 0.2}}, "start": [1.0, 1.0, 0],
+                       "goal": [1.0, 1.0, 0], "release": 3.0}]
+    data["dynamic_obstacles"] = []
+    cases = [Scenario.model_validate(data), load_scenario(ROOT / "tests" / "data" / "last-stop-wait.yaml")]
+    for sc in cases:
+        path = tmp_path / "s.yaml"
+        path.write_text("x")
+        fleet, doc = planned(sc, path)
+        assert fleet.solved
+        report = validate_plan(sc, doc)
+        assert report.ok, report.violations[:3]
+        for r in doc["robots"]:
+            assert r["trajectory"][-1][0] == pytest.approx(r["arrival_time"])
+    assert doc["robots"][0]["arrival_time"] > doc["robots"][0]["trajectory"][-2][0]  # it waited there
