@@ -13,6 +13,7 @@ planned, and kept when they lower the sum of arrival times."""
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -290,6 +291,13 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     say = progress or (lambda _m: None)
     t0 = time.perf_counter()
     world = static_world(scenario)
+    p = scenario.planner
+    if p.roadmap is None and scenario.static_obstacles and p.dilation < 0.5 * p.resolution.translation:
+        # between two poses checked along an edge the footprint moves up to half a step
+        warnings.warn(f"planner.dilation {p.dilation:g} m is less than half of planner.resolution.translation"
+                      f" ({p.resolution.translation:g} m): a roadmap edge may graze a static obstacle between the"
+                      f" poses checked along it, which swarmplan validate reports as contact; a dilation of at"
+                      f" least {0.5 * p.resolution.translation:g} m covers it", UserWarning, stacklevel=2)
     roadmaps, by_key, roadmap_s, roadmap_data = [], {}, 0.0, []
     specs = roadmap_specs(scenario)
     for spec in specs:

@@ -1,5 +1,6 @@
 """The command line through Typer's CliRunner: exit codes, messages, files written."""
 
+import copy
 import json
 from pathlib import Path
 
@@ -211,3 +212,14 @@ def test_run_reports_the_order_found_for_a_lower_sum_of_arrival_times(tmp_path):
     assert "planned in the order b, a (1 attempt; 1 more tried for a lower sum of arrival times, 1 kept)" in res.output
     assert plan["order"]["improve"] == {"tried": 1, "kept": 1}
     assert_valid(path, plan)
+
+
+def test_run_warns_when_dilation_cannot_cover_the_edge_check_gaps(tmp_path):
+    """A PRM with static obstacles and dilation under half the check step: planned, with a warning on stderr."""
+    data = copy.deepcopy(BASE)
+    data["planner"] = {**data["planner"], "dilation": 0.0}
+    res, plan = run_plan(tmp_path, write(tmp_path, data))
+    assert res.exit_code == 0 and plan is not None
+    assert "warning: planner.dilation 0 m is less than half of planner.resolution.translation" in res.stderr
+    res, _ = run_plan(tmp_path, write(tmp_path, copy.deepcopy(BASE), "ok.yaml"))
+    assert "planner.dilation" not in res.stderr
