@@ -319,7 +319,7 @@ def test_grid_scenario_plans_on_prm_and_lattice(tmp_path):
         {"name": "a", "shape": DISC, "start": [1.5, 1.5], "goal": [4.5, 3.5]},
         {"name": "b", "shape": DISC, "start": [5.5, 1.5], "goal": [1.5, 3.5]},
     ]
-    for planner in ({"samples": 300, "min_edges": 10}, {"roadmap": {"lattice": {"connect": 8}}, "max_edge": 1.5, "min_edges": 8}):
+    for planner in ({"samples": 300, "min_edges": 10, "dilation": 0.025}, {"roadmap": {"lattice": {"connect": 8}}, "max_edge": 1.5, "min_edges": 8}):
         path = grid_scenario(tmp_path, robots, planner=planner)
         sc = load_scenario(path)
         fleet = plan_and_validate(sc, path)
