@@ -191,6 +191,7 @@ class ObstacleSet:
                                     c[kinds, 0] + r[kinds], c[kinds, 1] + r[kinds]])
             self._tree = None  # over the chunks, built when a query is too big for a plain box test
             self._by_x = None  # the kinds in order of their boxes' left edge, when a query first needs them
+            self._chunks_by_x = None  # the same for the chunks
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
             # each part of each piece: which shape's part it translates (the same key, the same half-planes but their offsets)
             shape = np.concatenate([p[11] for p in self._parts]) if self._parts else np.zeros(0, dtype=np.int64)
@@ -437,6 +438,19 @@ class ObstacleSet:
             return out
         lo, hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
         c_lo, c_hi, _ = self._chunks
+        # chunks sorted by left edge: those a segment's box can meet start within the widest chunk's width of it
+        if self._chunks_by_x is None:
+            order = np.argsort(c_lo[:, 0], kind="stable")
+            self._chunks_by_x = (order, c_lo[order, 0], float(np.max(c_hi[:, 0] - c_lo[:, 0])))
+        order, x0, width = self._chunks_by_x
+        first = np.searchsorted(x0, lo[:, 0] - width, side="left")
+        counts = np.searchsorted(x0, hi[:, 0], side="right") - first
+        if counts.sum() <= RUN_PAIRS * len(a):
+            q, local = _ragged(counts)
+            c = order[first[q] + local]
+            meet = (lo[q, 0] <= c_hi[c, 0]) & (hi[q, 0] >= c_lo[c, 0]) & (lo[q, 1] <= c_hi[c, 1]) & (hi[q, 1] >= c_lo[c, 1])
+            out[q[meet]] = True
+            return out
         # plain box overlap against every chunk, a block of segments at a time
         block = max(1, 4_000_000 // len(c_lo))
         for k in range(0, len(a), block):
@@ -447,7 +461,7 @@ class ObstacleSet:
         return out
 
 
-BULK_NEAR = 400000  # edge x chunk box tests up to which a search's edges are all checked for moving bodies at once
+BULK_NEAR = 4_000_000  # edge x chunk pairs up to which a search's edges are all checked for moving bodies at once
 PLAIN_BOXES = 60_000
 RUN_PAIRS = 64  # candidate kinds per query up to which runs of kinds sorted by x are used instead of the tree  # query x kind pairs up to which boxes are compared directly, without the tree
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
