@@ -33,7 +33,7 @@ from .contact import chains, clip, convex_parts, gentle, halfplanes
 from .geometry import circumradius, place
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "standing_contacts",
-           "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety", "IntervalStore"]
+           "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety", "IntervalStore", "ragged"]
 
 INF = float("inf")
 
@@ -149,7 +149,8 @@ class ObstacleSet:
         """A new set of the ``n`` bodies added last (pieces are shared, not recomputed)."""
         other = ObstacleSet(self.horizon, self.step)
         if n > 0:
-            other._parts = self._parts[-n:]
+            drop = len(self.names) - n  # owners count from the first body kept
+            other._parts = [(*part[:3], part[3] - drop, *part[4:]) for part in self._parts[-n:]]
             other.names = self.names[-n:]
             other._n_shapes = self._n_shapes
         return other
@@ -195,7 +196,7 @@ class ObstacleSet:
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
             # each part of each piece: which shape's part it translates (the same key, the same half-planes but their offsets)
             shape = np.concatenate([p[11] for p in self._parts]) if self._parts else np.zeros(0, dtype=np.int64)
-            piece, local = _ragged(cols[6])
+            piece, local = ragged(cols[6])
             self._elem_key = shape[piece] * (int(cols[6].max()) if len(piece) else 1) + local
             self._convex = bool(np.all(cols[6] == 1))
             self._chunks = _chunk_boxes(cols[3][kinds], c[kinds], r[kinds])
@@ -291,7 +292,7 @@ class ObstacleSet:
         # every lap of a row gets every contact of the row (contacts are sorted by row)
         per_row = np.bincount(row, minlength=len(q))
         first = np.cumsum(per_row) - per_row
-        out, local = _ragged(per_row[x_row])
+        out, local = ragged(per_row[x_row])
         ci = first[x_row[out]] + local
         return q[row[ci]], piece[out], s_lo[ci], s_hi[ci]
 
@@ -311,10 +312,10 @@ class ObstacleSet:
             order = np.argsort(kb[0], kind="stable")
             self._by_x = (order, kb[0][order], float(np.max(kb[2] - kb[0])))
         order, x0, width = self._by_x
-        first = np.searchsorted(x0, lo[:, 0] - width, side="left")
+        first = np.searchsorted(x0, lo[:, 0] - _wider(width, lo[:, 0]), side="left")
         counts = np.searchsorted(x0, hi[:, 0], side="right") - first
         if counts.sum() <= RUN_PAIRS * len(lo):
-            q, local = _ragged(counts)
+            q, local = ragged(counts)
             j = order[first[q] + local]
             meet = (lo[q, 0] <= kb[2, j]) & (hi[q, 0] >= kb[0, j]) & (lo[q, 1] <= kb[3, j]) & (hi[q, 1] >= kb[1, j])
             return q[meet], j[meet]
@@ -323,7 +324,7 @@ class ObstacleSet:
             self._tree = shapely.STRtree(shapely.box(c_lo[:, 0], c_lo[:, 1], c_hi[:, 0], c_hi[:, 1]))
         q, c = self._tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
         first = cut[c]
-        src, local = _ragged(np.append(cut[1:], kb.shape[1])[c] - first)
+        src, local = ragged(np.append(cut[1:], kb.shape[1])[c] - first)
         q, j = q[src], first[src] + local
         meet = (lo[q, 0] <= kb[2, j]) & (hi[q, 0] >= kb[0, j]) & (lo[q, 1] <= kb[3, j]) & (hi[q, 1] >= kb[1, j])
         return q[meet], j[meet]
@@ -331,7 +332,7 @@ class ObstacleSet:
     def _repeats(self, kind):
         """Every piece of each of the kinds ``kind`` (tree indices): ``(index into kind, piece)``, in order."""
         lap_start, lap_count, lap_order = self._laps
-        src, local = _ragged(lap_count[kind])
+        src, local = ragged(lap_count[kind])
         return src, lap_order[lap_start[kind][src] + local]
 
     def _contacts(self, verts, a, b, heading, grow, q, p, cache, still=False):
@@ -350,7 +351,7 @@ class ObstacleSet:
         if nr == 1 and self._convex:
             elem, rpart, row = first[p], which, np.arange(len(q))
         else:
-            row, local = _ragged(n_parts[p] * nr)
+            row, local = ragged(n_parts[p] * nr)
             elem = first[p][row] + local // nr
             rpart = which[row] * nr + local % nr
         qq = q[row]
@@ -422,7 +423,7 @@ class ObstacleSet:
         return {self.names[k] for k in np.unique(owner[p])}
 
     def n_chunks(self) -> int:
-        """How many boxes :meth:`near_segments` tests each segment against."""
+        """How many boxes :meth:`near_segments` holds (each segment is tested against those near it in x)."""
         self._arrays()
         return 0 if self._chunks is None else len(self._chunks[0])
 
@@ -443,10 +444,10 @@ class ObstacleSet:
             order = np.argsort(c_lo[:, 0], kind="stable")
             self._chunks_by_x = (order, c_lo[order, 0], float(np.max(c_hi[:, 0] - c_lo[:, 0])))
         order, x0, width = self._chunks_by_x
-        first = np.searchsorted(x0, lo[:, 0] - width, side="left")
+        first = np.searchsorted(x0, lo[:, 0] - _wider(width, lo[:, 0]), side="left")
         counts = np.searchsorted(x0, hi[:, 0], side="right") - first
         if counts.sum() <= RUN_PAIRS * len(a):
-            q, local = _ragged(counts)
+            q, local = ragged(counts)
             c = order[first[q] + local]
             meet = (lo[q, 0] <= c_hi[c, 0]) & (hi[q, 0] >= c_lo[c, 0]) & (lo[q, 1] <= c_hi[c, 1]) & (hi[q, 1] >= c_lo[c, 1])
             out[q[meet]] = True
@@ -462,12 +463,17 @@ class ObstacleSet:
 
 
 BULK_NEAR = 4_000_000  # edge x chunk pairs up to which a search's edges are all checked for moving bodies at once
-PLAIN_BOXES = 60_000
-RUN_PAIRS = 64  # candidate kinds per query up to which runs of kinds sorted by x are used instead of the tree  # query x kind pairs up to which boxes are compared directly, without the tree
+PLAIN_BOXES = 60_000  # query x kind pairs up to which boxes are compared directly, without the tree
+RUN_PAIRS = 64  # candidates per query up to which runs of boxes sorted by left edge are used instead of a tree
+
+
+def _wider(width: float, x: np.ndarray) -> np.ndarray:
+    """``width`` with room for rounding: no box that touches ``x`` exactly falls outside a run ``[x - that, ...]``."""
+    return width + 1e-12 * (np.abs(x) + width + 1.0)
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
 
 
-def _ragged(counts: np.ndarray):
+def ragged(counts: np.ndarray):
     """``(owner, local)`` over runs of ``counts[i]`` items: item k is number ``local[k]`` of run ``owner[k]``."""
     owner = np.repeat(np.arange(len(counts)), counts)
     return owner, np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
@@ -716,7 +722,7 @@ class Imprints:
         if len(near):
             es = EdgeSafety(mine, self.verts, self.nodes, self.edges, self.durations, self.margin, self.step)
             ptr, lo, hi = es.both_ways(near)
-            self.edge_store.merge(np.concatenate([2 * near + 1, 2 * near]), _ragged(np.diff(ptr))[0], lo, hi)
+            self.edge_store.merge(np.concatenate([2 * near + 1, 2 * near]), ragged(np.diff(ptr))[0], lo, hi)
         near = self._near("node", mine)
         if len(near):
             q, t0, t1 = standing_contacts(mine, self.verts, self.nodes[near], self.margin)
@@ -784,6 +790,7 @@ class IntervalStore:
         self.used = 0
 
     def copy(self) -> "IntervalStore":
+        """An independent store with the same runs."""
         other = IntervalStore(0)
         other.start, other.count, other.lo, other.hi = (x.copy() for x in (self.start, self.count, self.lo, self.hi))
         other.used = self.used
@@ -796,7 +803,7 @@ class IntervalStore:
 
     def gather(self, keys: np.ndarray):
         """``(index into keys, lo, hi)`` of every interval of the keys, key by key."""
-        owner, local = _ragged(self.count[keys])
+        owner, local = ragged(self.count[keys])
         at = self.start[keys][owner] + local
         return owner, self.lo[at], self.hi[at]
 
@@ -850,17 +857,14 @@ class EdgeSafety:
         ``obstacles``; edges mapped to one by ``imprint_ids``
         (``imprint_flip`` when the roadmap lists it the other way) are read
         from it.
-    whole : bool
-        Compute each traversal for all departure times at once (cheaper when
-        few bodies or edges are involved); implied by ``imprints``.
     """
 
     def __init__(self, obstacles: ObstacleSet, verts, nodes, edges, durations, margin: float, step: float,
-                 imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None, whole: bool = False):
+                 imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None):
         self.obstacles = obstacles
         self.imprints = imprints
-        # for all departure times at once: the few edges a fleet robot's own poses add
-        self.whole = whole or imprints is not None
+        # with imprints, the few edges a fleet robot's own poses add are computed for all departure times at once
+        self.whole = imprints is not None
         # the imprinted roadmap edge of each edge (-1 for one the roadmap does not have), and whether it
         # runs the other way there
         self.imprint_id_array = None if imprints is None else np.asarray(imprint_ids)
@@ -1012,7 +1016,7 @@ class EdgeSafety:
         # by the farthest a point moves turning half of it.
         rot_sweep = self.radius * np.radians(np.abs(turn))
         parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
-        owner, local = _ragged(parts)
+        owner, local = ragged(parts)
         frac0, frac1 = local / parts[owner], (local + 1) / parts[owner]
         pa, pb = a[owner, :2], b[owner, :2]
         seg_a = pa + frac0[:, None] * (pb - pa)

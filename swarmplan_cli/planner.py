@@ -24,7 +24,7 @@ from scipy.spatial import cKDTree
 
 from .collision import StaticWorld, angle_delta
 from .geometry import circumradius
-from .intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, _ragged, merge_intervals, node_intervals
+from .intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, ragged, merge_intervals, node_intervals
 from .lattice import attach_lattice
 from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
@@ -276,7 +276,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         else:  # back in the order asked, node after node
             counts = np.concatenate([c for c, _, _ in parts])
             order = np.argsort(np.concatenate(at), kind="stable")
-            owner, local = _ragged(counts[order])
+            owner, local = ragged(counts[order])
             pick = (np.cumsum(counts) - counts)[order][owner] + local
             out = (counts[order], np.concatenate([lo for _, lo, _ in parts])[pick],
                    np.concatenate([hi for _, _, hi in parts])[pick])

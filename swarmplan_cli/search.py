@@ -11,7 +11,6 @@ that stays safe for ever is time-optimal on the roadmap.
 
 from __future__ import annotations
 
-from itertools import chain
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -118,8 +117,8 @@ class SearchProblem:
     """Per node, how many goals of robots planned later it touches; among paths of equal time the
     search takes one that touches fewest (their optimality is unchanged)."""
     intervals: Callable | None = None
-    """``nodes -> [(lo list, hi list), ...]``, or a tuple ``(counts, lo, hi)`` of arrays holding them
-    node after node: safe intervals of some nodes, asked for lazily in batches (instead of the CSR
+    """``nodes -> (counts, lo, hi)``: safe intervals of some nodes, ``counts[k]`` of them for
+    ``nodes[k]``, node after node in ``lo``/``hi``; asked for lazily in batches (instead of the CSR
     arrays) as the search reaches them."""
     known_edges: tuple | None = None
     """``(key_map, start, count, lo, hi)``: forbidden departures known for all times, not asked of
@@ -198,14 +197,9 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             new += more[known[more] < 0].tolist()
             fetch["next"] = max(k, upto)
             new = list(dict.fromkeys(new))
-            res = p.intervals(new)
-            if isinstance(res, tuple):  # (counts, lo, hi) arrays
-                st.add(np.array(new, dtype=np.int64), *(np.asarray(x) for x in res))
-                return
-            counts = np.array([len(lo) for lo, _ in res], dtype=np.int64)
-            st.add(np.array(new, dtype=np.int64), counts,
-                   np.fromiter(chain.from_iterable(lo for lo, _ in res), float, int(counts.sum())),
-                   np.fromiter(chain.from_iterable(hi for _, hi in res), float, int(counts.sum())))
+            counts, lo, hi = p.intervals(new)
+            st.add(np.array(new, dtype=np.int64), np.asarray(counts, dtype=np.int64), np.asarray(lo, float),
+                   np.asarray(hi, float))
 
     t0 = p.start_time
     learn([p.start, p.goal])

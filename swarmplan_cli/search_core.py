@@ -36,8 +36,8 @@ ASK, CLEAR = -1, -2  # x_map: not known (ask), and no moving body comes near (no
 
 # ints
 I_EXPANSIONS, I_GENERATED, I_PRUNED, I_PENDING, I_HEAP_N, I_GOAL_LAST, I_START, I_MAX_EXP = range(8)
-I_N_NODES, I_N_MAIN, I_N_REQ, I_FOUND, I_CROSS, I_PREFETCH, I_ROOM = range(8, 15)
-N_INTS = 15
+I_N_NODES, I_N_REQ, I_FOUND, I_CROSS, I_PREFETCH, I_ROOM = range(8, 14)
+N_INTS = 14
 # floats
 F_DEPART_FLOOR, F_HORIZON, F_LOOK_AHEAD, F_TIE = range(4)
 F_TIE_SCALE = 4  # 10 ** TIE_DIGITS: f is rounded to that many decimals so that near-equal times meet
@@ -123,16 +123,16 @@ def _leave(u, gu, start, depart_floor):
 
 
 @njit
-def _known(key, w_lo, w_hi, e_start, e_len, pool_lo, pool_hi, x_map, x_start, x_count, x_lo, x_hi):
-    """``(from, to, lo, hi)``: the forbidden departures of a traversal and the window they are exact over."""
+def _known(key, w_hi, e_start, e_len, pool_lo, pool_hi, x_map, x_start, x_count, x_lo, x_hi):
+    """``(to, lo, hi)``: the forbidden departures of a traversal, exact from the departure asked for up to ``to``."""
     xk = x_map[key]
     if xk >= 0:
         a = x_start[xk]
-        return -np.inf, np.inf, x_lo[a:a + x_count[xk]], x_hi[a:a + x_count[xk]]
+        return np.inf, x_lo[a:a + x_count[xk]], x_hi[a:a + x_count[xk]]
     if xk == CLEAR:
-        return -np.inf, np.inf, x_lo[:0], x_hi[:0]
+        return np.inf, x_lo[:0], x_hi[:0]
     a = e_start[key]
-    return w_lo[key], w_hi[key], pool_lo[a:a + e_len[key]], pool_hi[a:a + e_len[key]]
+    return w_hi[key], pool_lo[a:a + e_len[key]], pool_hi[a:a + e_len[key]]
 
 
 @njit
@@ -231,7 +231,7 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
                 fwd = 1 if edge_tail[e] == u else 0
                 key = 2 * e + fwd
                 full = min(hi_u, horizon - tau)
-                _, known, lo_e, hi_e = _known(key, w_lo, w_hi, e_start, e_len, pool_lo, pool_hi,
+                known, lo_e, hi_e = _known(key, w_hi, e_start, e_len, pool_lo, pool_hi,
                                               x_map, x_start, x_count, x_lo, x_hi)
                 if known >= full:
                     continue
@@ -257,7 +257,6 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
                 w = node_of[sw]
                 n = _ask(w, _leave(w, gw, start, depart_floor), iv_hi[sw], indptr, indices, edge_of, edge_time,
                          edge_tail, horizon, look_ahead, w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n)
-            ints[I_N_MAIN] = n_main
             ints[I_N_REQ] = n
             return NEED_EDGES
 
@@ -270,7 +269,7 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
                 continue
             v = indices[k]
             key = 2 * e + (1 if edge_tail[e] == u else 0)
-            _, _, lo_e, hi_e = _known(key, w_lo, w_hi, e_start, e_len, pool_lo, pool_hi,
+            _, lo_e, hi_e = _known(key, w_hi, e_start, e_len, pool_lo, pool_hi,
                                       x_map, x_start, x_count, x_lo, x_hi)
             for sj in range(first_state[v], first_state[v] + n_states[v]):
                 status, t, last = _into(sj, leave, tau, hi_u, iv_lo, iv_hi, lo_e, hi_e)

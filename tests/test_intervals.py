@@ -148,3 +148,46 @@ def test_repeating_bodies_share_one_lap_of_pieces(monkeypatch):
     assert np.allclose(shared[0].lo, alone[0].lo, atol=1e-9) and np.allclose(shared[0].hi, alone[0].hi, atol=1e-9)
     for (alo, ahi), (blo, bhi) in zip(shared[1], alone[1]):
         assert len(alo) == len(blo) and np.allclose(alo, blo, atol=1e-9) and np.allclose(ahi, bhi, atol=1e-9)
+
+
+def test_box_runs_keep_boxes_that_touch_exactly():
+    """The runs of boxes sorted by left edge miss no box that touches a query box only at its edge."""
+    from swarmplan_cli.intervals import Body, ObstacleSet
+    from swarmplan_cli.motion import stationary
+
+    rng = np.random.default_rng(3)
+    for trial in range(40):
+        obs = ObstacleSet(10.0, 0.5)
+        for k in range(int(rng.integers(1, 6))):
+            w, h = rng.uniform(0.1, 1.5, 2)
+            obs.add(Body(f"b{k}", _rect(w, h), stationary([*rng.uniform(-3, 3, 2), 0.0])))
+        obs._arrays()
+        kb = obs._boxes
+        # queries whose left edge is exactly some box's right edge (and so on), with the plain test as reference
+        j = rng.integers(0, kb.shape[1], 200)
+        lo = np.column_stack([kb[2, j], rng.uniform(-4, 4, 200)])
+        hi = lo + rng.uniform(0, 0.5, (200, 2))
+        lo[::2, 1], hi[::2, 1] = kb[1, j[::2]] - 0.1, kb[3, j[::2]] + 0.1
+        plain = set(zip(*np.nonzero((lo[:, 0:1] <= kb[2]) & (hi[:, 0:1] >= kb[0]) & (lo[:, 1:2] <= kb[3]) & (hi[:, 1:2] >= kb[1]))))
+        q, k = obs._box_pairs(np.repeat(lo, 400, axis=0), np.repeat(hi, 400, axis=0))  # big: not the plain path
+        assert {(a // 400, b) for a, b in zip(q.tolist(), k.tolist())} == {(int(a), int(b)) for a, b in plain}
+        # a segment along a box's right edge is near it
+        seg = obs.near_segments(lo, np.column_stack([lo[:, 0], hi[:, 1]]), 0.0)
+        assert seg[::2].all()
+
+
+def test_the_last_bodies_of_a_set_keep_their_names():
+    from swarmplan_cli.intervals import Body, ObstacleSet
+    from swarmplan_cli.motion import stationary
+
+    obs = ObstacleSet(10.0, 0.5)
+    for k, x in enumerate([0.0, 3.0, 6.0]):
+        obs.add(Body(f"b{k}", _rect(1.0, 1.0), stationary([x, 0.0, 0.0])))
+    tail = obs.last(2)
+    verts = _rect(0.2, 0.2)
+    assert tail.owners(verts, [[3.0, 0.0, 0.0], [6.0, 0.0, 0.0]]) == {"b1", "b2"}
+    assert tail.owners(verts, [[0.0, 0.0, 0.0]]) == set()
+
+
+def _rect(w, h):
+    return np.array([[-w / 2, -h / 2], [w / 2, -h / 2], [w / 2, h / 2], [-w / 2, h / 2]])

@@ -228,8 +228,9 @@ def test_lazy_intervals_in_batches_give_the_same_plan(seed):
 
     def intervals(nodes):
         asked.append(list(nodes))
-        return [(problem.iv_lo[problem.iv_ptr[v]:problem.iv_ptr[v + 1]].tolist(),
-                 problem.iv_hi[problem.iv_ptr[v]:problem.iv_ptr[v + 1]].tolist()) for v in nodes]
+        runs = [slice(problem.iv_ptr[v], problem.iv_ptr[v + 1]) for v in nodes]
+        return (np.array([r.stop - r.start for r in runs], dtype=np.int64),
+                np.concatenate([problem.iv_lo[r] for r in runs]), np.concatenate([problem.iv_hi[r] for r in runs]))
 
     lazy_problem = dataclasses.replace(problem, iv_ptr=None, iv_lo=None, iv_hi=None, intervals=intervals)
     old = search.ALL_AT_ONCE
