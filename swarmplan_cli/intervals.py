@@ -306,19 +306,11 @@ class ObstacleSet:
         if len(lo) * kb.shape[1] <= PLAIN_BOXES:
             meet = (lo[:, 0:1] <= kb[2]) & (hi[:, 0:1] >= kb[0]) & (lo[:, 1:2] <= kb[3]) & (hi[:, 1:2] >= kb[1])
             return np.nonzero(meet)
-        # kinds sorted by their left edge: those a query box can meet start within the widest kind's width
-        # of it, a run of the sorted kinds; taken when the runs are short
         if self._by_x is None:
-            order = np.argsort(kb[0], kind="stable")
-            self._by_x = (order, kb[0][order], float(np.max(kb[2] - kb[0])))
-        order, x0, width = self._by_x
-        first = np.searchsorted(x0, lo[:, 0] - _wider(width, lo[:, 0]), side="left")
-        counts = np.searchsorted(x0, hi[:, 0], side="right") - first
-        if counts.sum() <= RUN_PAIRS * len(lo):
-            q, local = ragged(counts)
-            j = order[first[q] + local]
-            meet = (lo[q, 0] <= kb[2, j]) & (hi[q, 0] >= kb[0, j]) & (lo[q, 1] <= kb[3, j]) & (hi[q, 1] >= kb[1, j])
-            return q[meet], j[meet]
+            self._by_x = _ByLeftEdge(kb[:2].T, kb[2:].T)
+        found = self._by_x.pairs(lo, hi)
+        if found is not None:
+            return found
         c_lo, c_hi, cut = self._chunks
         if self._tree is None:
             self._tree = shapely.STRtree(shapely.box(c_lo[:, 0], c_lo[:, 1], c_hi[:, 0], c_hi[:, 1]))
@@ -439,18 +431,11 @@ class ObstacleSet:
             return out
         lo, hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
         c_lo, c_hi, _ = self._chunks
-        # chunks sorted by left edge: those a segment's box can meet start within the widest chunk's width of it
         if self._chunks_by_x is None:
-            order = np.argsort(c_lo[:, 0], kind="stable")
-            self._chunks_by_x = (order, c_lo[order, 0], float(np.max(c_hi[:, 0] - c_lo[:, 0])))
-        order, x0, width = self._chunks_by_x
-        first = np.searchsorted(x0, lo[:, 0] - _wider(width, lo[:, 0]), side="left")
-        counts = np.searchsorted(x0, hi[:, 0], side="right") - first
-        if counts.sum() <= RUN_PAIRS * len(a):
-            q, local = ragged(counts)
-            c = order[first[q] + local]
-            meet = (lo[q, 0] <= c_hi[c, 0]) & (hi[q, 0] >= c_lo[c, 0]) & (lo[q, 1] <= c_hi[c, 1]) & (hi[q, 1] >= c_lo[c, 1])
-            out[q[meet]] = True
+            self._chunks_by_x = _ByLeftEdge(c_lo, c_hi)
+        found = self._chunks_by_x.pairs(lo, hi)
+        if found is not None:
+            out[found[0]] = True
             return out
         # plain box overlap against every chunk, a block of segments at a time
         block = max(1, 4_000_000 // len(c_lo))
@@ -467,9 +452,27 @@ PLAIN_BOXES = 60_000  # query x kind pairs up to which boxes are compared direct
 RUN_PAIRS = 64  # candidates per query up to which runs of boxes sorted by left edge are used instead of a tree
 
 
-def _wider(width: float, x: np.ndarray) -> np.ndarray:
-    """``width`` with room for rounding: no box that touches ``x`` exactly falls outside a run ``[x - that, ...]``."""
-    return width + 1e-12 * (np.abs(x) + width + 1.0)
+class _ByLeftEdge:
+    """Boxes ``[lo, hi]`` sorted by left edge: those a query box can meet start within the widest one's width of it."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray):
+        self.lo, self.hi = lo, hi
+        self.order = np.argsort(lo[:, 0], kind="stable")
+        self.x0 = lo[self.order, 0]
+        self.width = float(np.max(hi[:, 0] - lo[:, 0])) if len(lo) else 0.0
+
+    def pairs(self, lo: np.ndarray, hi: np.ndarray):
+        """``(query, box)`` of every query box meeting a box, or None when the runs hold over RUN_PAIRS per query."""
+        reach = self.width + 1e-12 * (np.abs(lo[:, 0]) + self.width + 1.0)  # room for rounding: touching boxes count
+        first = np.searchsorted(self.x0, lo[:, 0] - reach, side="left")
+        counts = np.searchsorted(self.x0, hi[:, 0], side="right") - first
+        if counts.sum() > RUN_PAIRS * len(lo):
+            return None
+        q, local = ragged(counts)
+        j = self.order[first[q] + local]
+        b_lo, b_hi = self.lo[j], self.hi[j]
+        meet = (lo[q, 0] <= b_hi[:, 0]) & (hi[q, 0] >= b_lo[:, 0]) & (lo[q, 1] <= b_hi[:, 1]) & (hi[q, 1] >= b_lo[:, 1])
+        return q[meet], j[meet]
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
 
 
