@@ -757,7 +757,7 @@ class Imprints:
         return safe_complement(*merge_intervals(group, lo, hi, len(nodes)), len(nodes))
 
 
-def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> list:
+def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> tuple:
     """Unsafe departures of ``n`` one-heading traversals from their contacts, as CSR (see :func:`merge_intervals`).
 
     Row k meets a piece present over ``[t0, t1]`` between parameters
@@ -913,9 +913,7 @@ class EdgeSafety:
         near = self.near
         unknown = [edges[k] for k in idx if near[edges[k]] < 0]
         if unknown:
-            ij = self.edges[np.array(unknown)]
-            near[unknown] = self.obstacles.near_segments(
-                self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2], self.radius + self.margin)
+            self._learn_near(np.array(unknown))
         todo = []
         whole = self.whole
         for k in idx:
@@ -933,6 +931,12 @@ class EdgeSafety:
             lo, hi = (min(t_lo, hit[0]), max(t_hi, hit[1])) if hit is not None else (t_lo, t_hi)
             todo.append((k, e, fwd, lo, hi))
         return todo
+
+    def _learn_near(self, edges: np.ndarray) -> None:
+        """Whether a moving body may come near each of ``edges`` (into ``self.near``)."""
+        ij = self.edges[edges]
+        self.near[edges] = self.obstacles.near_segments(self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2],
+                                                        self.radius + self.margin)
 
     def known_for_all_times(self, n_keys: int) -> tuple:
         """What a search may read without asking, as ``SearchProblem.known_edges`` over ``n_keys`` traversal keys.
@@ -954,9 +958,7 @@ class EdgeSafety:
             ask = np.arange(m)
         unknown = ask[self.near[ask] < 0]
         if len(unknown) and len(unknown) * self.obstacles.n_chunks() <= BULK_NEAR:
-            ij = self.edges[unknown]
-            self.near[unknown] = self.obstacles.near_segments(
-                self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2], self.radius + self.margin)
+            self._learn_near(unknown)
         clear = ask[self.near[ask] == 0]
         key_map[2 * clear] = key_map[2 * clear + 1] = -2
         return key_map, start, count, lo, hi
