@@ -234,7 +234,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     if p.known_edges is not None:
         x_store = [np.ascontiguousarray(x, dtype=t) for x, t in zip(p.known_edges, (np.int64, np.int64, np.int64, float, float))]
     else:
-        x_store = [np.full(2 * n_edges, -1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),
+        x_store = [np.full(2 * n_edges, core.ASK, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),
                    np.zeros(0), np.zeros(0)]
     req_nodes = np.zeros(max(degree, 1), dtype=np.int64)
     n_req = max(degree, 1) * (PREFETCH + 1)

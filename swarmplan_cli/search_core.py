@@ -36,8 +36,8 @@ ASK, CLEAR = -1, -2  # x_map: not known (ask), and no moving body comes near (no
 
 # ints
 I_EXPANSIONS, I_GENERATED, I_PRUNED, I_PENDING, I_HEAP_N, I_GOAL_LAST, I_START, I_MAX_EXP = range(8)
-I_N_NODES, I_N_REQ, I_FOUND, I_CROSS, I_PREFETCH, I_ROOM = range(8, 14)
-N_INTS = 14
+I_N_NODES, I_N_REQ, I_CROSS, I_PREFETCH, I_ROOM = range(8, 13)
+N_INTS = 13
 # floats
 F_DEPART_FLOOR, F_HORIZON, F_LOOK_AHEAD, F_TIE = range(4)
 F_TIE_SCALE = 4  # 10 ** TIE_DIGITS: f is rounded to that many decimals so that near-equal times meet
@@ -118,6 +118,14 @@ def _into(sj, leave, tau, hi_u, iv_lo, iv_hi, lo_e, hi_e):
 
 
 @njit
+def _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon):
+    """CSR entry ``k`` of node ``u``: ``(within the horizon, edge, travel time, neighbour, forward)``."""
+    e = edge_of[k]
+    tau = edge_time[e]
+    return leave + tau <= horizon, e, tau, indices[k], 1 if edge_tail[e] == u else 0
+
+
+@njit
 def _leave(u, gu, start, depart_floor):
     return max(gu, depart_floor) if u == start else gu
 
@@ -140,11 +148,9 @@ def _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon
          w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n):
     """Append the near windows of u's moves not known yet; returns the new request count."""
     for k in range(indptr[u], indptr[u + 1]):
-        e = edge_of[k]
-        tau = edge_time[e]
-        if leave + tau > horizon:
+        ok, e, tau, _, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon)
+        if not ok:
             continue
-        fwd = 1 if edge_tail[e] == u else 0
         near = min(min(hi_u, horizon - tau), leave + look_ahead)
         key = 2 * e + fwd
         if x_map[key] != ASK or (w_lo[key] <= leave and near <= w_hi[key]):
@@ -181,7 +187,6 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
             closed[si] = True
             ints[I_EXPANSIONS] += 1
             if si == goal_last:
-                ints[I_FOUND] = si
                 return SOLVED
             if ints[I_EXPANSIONS] > max_exp:
                 return TOO_MANY
@@ -196,12 +201,11 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
         room = 0
         moves = 0
         for k in range(indptr[u], indptr[u + 1]):
-            tau = edge_time[edge_of[k]]
-            if leave + tau > horizon:
+            ok, _, _, v, _ = _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon)
+            if not ok:
                 ints[I_PRUNED] = 1
                 continue
             moves += 1
-            v = indices[k]
             if first_state[v] < 0:
                 req_nodes[n_nodes] = v
                 n_nodes += 1
@@ -223,16 +227,12 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
         # 3. further ahead for the moves whose earliest free departure lies beyond what is known
         if n_main == 0:
             for k in range(indptr[u], indptr[u + 1]):
-                e = edge_of[k]
-                tau = edge_time[e]
-                if leave + tau > horizon:
+                ok, e, tau, v, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon)
+                if not ok:
                     continue
-                v = indices[k]
-                fwd = 1 if edge_tail[e] == u else 0
-                key = 2 * e + fwd
                 full = min(hi_u, horizon - tau)
-                known, lo_e, hi_e = _known(key, w_hi, e_start, e_len, pool_lo, pool_hi,
-                                              x_map, x_start, x_count, x_lo, x_hi)
+                known, lo_e, hi_e = _known(2 * e + fwd, w_hi, e_start, e_len, pool_lo, pool_hi,
+                                           x_map, x_start, x_count, x_lo, x_hi)
                 if known >= full:
                     continue
                 for sj in range(first_state[v], first_state[v] + n_states[v]):
@@ -263,14 +263,11 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
         # 4. everything is known: successors
         ints[I_PENDING] = -1
         for k in range(indptr[u], indptr[u + 1]):
-            e = edge_of[k]
-            tau = edge_time[e]
-            if leave + tau > horizon:
+            ok, e, tau, v, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon)
+            if not ok:
                 continue
-            v = indices[k]
-            key = 2 * e + (1 if edge_tail[e] == u else 0)
-            _, lo_e, hi_e = _known(key, w_hi, e_start, e_len, pool_lo, pool_hi,
-                                      x_map, x_start, x_count, x_lo, x_hi)
+            _, lo_e, hi_e = _known(2 * e + fwd, w_hi, e_start, e_len, pool_lo, pool_hi,
+                                   x_map, x_start, x_count, x_lo, x_hi)
             for sj in range(first_state[v], first_state[v] + n_states[v]):
                 status, t, last = _into(sj, leave, tau, hi_u, iv_lo, iv_hi, lo_e, hi_e)
                 if status < 0 or (status == 0 and t > last):
