@@ -214,10 +214,10 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
                                   imp, ids, flip)
     last = layers[-1]
     if np.array_equal(park_verts, legs[-1].verts) and np.array_equal(last.nodes[last.exit], park_pose[0]):
-        park_lists = last.ivs([last.exit])[0]  # it parks as it arrived: the goal node's own intervals
+        park_csr = last.ivs.csr([last.exit])  # it parks as it arrived: the goal node's own intervals
     else:
         park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
-        park_lists = (park_ivs.lo.tolist(), park_ivs.hi.tolist())
+        park_csr = (np.diff(park_ivs.ptr), park_ivs.lo, park_ivs.hi)
     t_iv = time.perf_counter()
 
     # ---- one graph: layers, dwell moves between them, the parking node last
@@ -254,7 +254,6 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         indices, edge_of = dst[order], eid[order]
 
     offsets = np.array([layer.offset for layer in layers] + [park])
-    park_csr = (np.array([len(park_lists[0])]), np.asarray(park_lists[0], float), np.asarray(park_lists[1], float))
 
     lazy_s = [0.0]  # time spent on node intervals during the search, reported as intervals
 
@@ -313,23 +312,20 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     crossings = None
     if len(later_goals):
         goals = np.asarray(later_goals, dtype=float)
-        xy = np.concatenate([layer.nodes[:, :2] for layer in layers] + [park_pose[:, :2]])
-        reach = np.concatenate([np.full(len(layer.nodes), circumradius(leg.verts)) for layer, leg in zip(layers, legs)]
-                               + [np.array([circumradius(park_verts)])])
-        if len(layers) == 1:  # one footprint: the nodes near each goal, from a tree over the layer's nodes
-            tree = _of_shared((layers[0].nodes,), "tree", lambda: cKDTree(layers[0].nodes[:, :2]))
-            rim = goals[:, 2] + reach[0] + margin
-            near = tree.query_ball_point(goals[:, :2], rim * (1 + 1e-9) + 1e-12)  # a little wide: the test below decides
+        crossings = np.zeros(n_total, dtype=np.int64)
+        # per layer, the nodes near each goal from a tree over its nodes (kept for a shared lattice graph),
+        # a little wide; the strict test decides
+        for layer, leg in zip(layers, legs):
+            nodes = layer.nodes
+            reach = circumradius(leg.verts)
+            tree = _of_shared((nodes,), "tree", lambda: cKDTree(nodes[:, :2]))
+            near = tree.query_ball_point(goals[:, :2], (goals[:, 2] + reach + margin) * (1 + 1e-9) + 1e-12)
             of = np.repeat(np.arange(len(goals)), [len(k) for k in near])
             hits = np.concatenate([np.asarray(k, dtype=np.int64) for k in near] + [np.zeros(0, dtype=np.int64)])
-            keep = np.hypot(xy[hits, 0] - goals[of, 0], xy[hits, 1] - goals[of, 1]) < reach[hits] + goals[of, 2] + margin
-            crossings = np.bincount(hits[keep], minlength=len(xy)).astype(np.int64)
-            crossings[-1] = np.count_nonzero(np.hypot(xy[-1, 0] - goals[:, 0], xy[-1, 1] - goals[:, 1])
-                                             < reach[-1] + goals[:, 2] + margin)  # the parking node
-        else:
-            crossings = np.zeros(len(xy), dtype=np.int64)
-            for gx, gy, gr in goals:  # a handful of goals against every node
-                crossings += np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) < reach + gr + margin
+            keep = np.hypot(nodes[hits, 0] - goals[of, 0], nodes[hits, 1] - goals[of, 1]) < reach + goals[of, 2] + margin
+            crossings[layer.offset:layer.offset + len(nodes)] = np.bincount(hits[keep], minlength=len(nodes))
+        crossings[park] = np.count_nonzero(np.hypot(park_pose[0, 0] - goals[:, 0], park_pose[0, 1] - goals[:, 1])
+                                           < circumradius(park_verts) + goals[:, 2] + margin)
 
     # consistent heuristic: the static shortest time to the end of the mission over the whole graph
     if len(layers) == 1:
