@@ -55,11 +55,7 @@ class StaticWorld:
         obstacles = np.asarray(list(obstacles), dtype=object)
         self.dilated = shapely.buffer(obstacles, dilation, quad_segs=8) if dilation > 0 else obstacles
         self.tree = shapely.STRtree(self.dilated)
-        if len(self.dilated):
-            self._union = shapely.union_all(self.dilated)
-            shapely.prepare(self._union)
-        else:
-            self._union = None
+        self._union = None  # built when clearance is first asked for (a map's many boxes take a while)
 
     def poses_valid(self, verts: np.ndarray, poses: np.ndarray) -> np.ndarray:
         """Which of the ``(P, 3)`` poses place the footprint ``verts`` validly."""
@@ -79,8 +75,11 @@ class StaticWorld:
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """Distance of ``(P, 2)`` points to the nearest dilated obstacle (inf when there is none)."""
-        if self._union is None:
+        if len(self.dilated) == 0:
             return np.full(len(points), np.inf)
+        if self._union is None:
+            self._union = shapely.union_all(self.dilated)
+            shapely.prepare(self._union)
         return shapely.distance(shapely.points(points), self._union)
 
     def motions_valid(
@@ -109,7 +108,7 @@ class StaticWorld:
                 (p[:, 0] >= radius) & (p[:, 0] <= self.width - radius)
                 & (p[:, 1] >= radius) & (p[:, 1] <= self.height - radius)
             )
-        if self._union is not None:
+        if len(self.dilated):
             segs = shapely.linestrings(np.stack([a[:, :2], b[:, :2]], axis=1))
             near = self.tree.query(segs, predicate="dwithin", distance=radius)[0]
             far = np.ones(len(a), dtype=bool)

@@ -452,6 +452,56 @@ PLAIN_BOXES = 60_000  # query x kind pairs up to which boxes are compared direct
 RUN_PAIRS = 64  # candidates per query up to which runs of boxes sorted by left edge are used instead of a tree
 
 
+class SegmentBoxes:
+    """Fixed segments grown by ``grow``, binned on a grid: which of them the chunks of a set of bodies come near.
+
+    It finds the same segments as :meth:`ObstacleSet.near_segments` with that
+    ``grow``, but is built once for segments asked about again and again (a
+    roadmap's edges) and queried with the few chunk boxes instead of every
+    segment against the chunks. Each box is binned by its lower corner in
+    cells as wide as the widest box, so the boxes a query can meet have their
+    corner at most one cell below or left of it.
+    """
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, grow: float):
+        self.lo, self.hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
+        self.n = len(a)
+        if self.n == 0:
+            return
+        self.cell = max(float(np.max(self.hi - self.lo)), 1e-9)
+        self.origin = self.lo.min(axis=0)
+        ij = self._cells(self.lo)
+        self.rows = int(ij[:, 1].max()) + 1
+        key = ij[:, 0] * self.rows + ij[:, 1]
+        self.order = np.argsort(key, kind="stable")
+        self.keys = key[self.order]
+
+    def _cells(self, xy: np.ndarray) -> np.ndarray:
+        return np.floor((xy - self.origin) / self.cell).astype(np.int64)
+
+    def near(self, obstacles: "ObstacleSet") -> np.ndarray:
+        """Sorted indices of the segments whose grown box meets a chunk box of ``obstacles``."""
+        obstacles._arrays()
+        if obstacles._chunks is None or self.n == 0:
+            return np.zeros(0, dtype=np.int64)
+        c_lo, c_hi, _ = obstacles._chunks
+        # rounding room: a box exactly touching a chunk is kept
+        pad = 1e-12 * (np.abs(c_lo) + np.abs(c_hi) + self.cell + 1.0)
+        first = np.maximum(self._cells(c_lo - self.cell - pad), 0)
+        last = np.minimum(self._cells(c_hi + pad), [int(self.keys[-1] // self.rows), self.rows - 1])
+        cols = np.maximum(last[:, 0] - first[:, 0] + 1, 0) * (last[:, 1] >= first[:, 1])
+        chunk, local = ragged(cols)
+        column = first[chunk, 0] + local
+        start = np.searchsorted(self.keys, column * self.rows + first[chunk, 1], side="left")
+        stop = np.searchsorted(self.keys, column * self.rows + last[chunk, 1], side="right")
+        run, at = ragged(stop - start)
+        cand = self.order[start[run] + at]
+        ch = chunk[run]
+        meet = ((self.lo[cand, 0] <= c_hi[ch, 0]) & (self.hi[cand, 0] >= c_lo[ch, 0])
+                & (self.lo[cand, 1] <= c_hi[ch, 1]) & (self.hi[cand, 1] >= c_lo[ch, 1]))
+        return np.unique(cand[meet])
+
+
 class _ByLeftEdge:
     """Boxes ``[lo, hi]`` sorted by left edge: those a query box can meet start within the widest one's width of it."""
 
@@ -683,7 +733,7 @@ class Imprints:
         self.radius = circumradius(verts)
         self.edge_store = IntervalStore(2 * len(edges))  # unsafe departures of traversal 2 * edge + forward
         self._node = IntervalStore(len(nodes))  # unsafe times of each node
-        self._trees: dict[str, object] = {}  # boxes of the roadmap's edges and nodes, grown by the reach
+        self._trees: dict[str, SegmentBoxes] = {}  # the roadmap's edges and nodes, grown by the reach
         self._key_maps = None
 
     def copy(self) -> "Imprints":
@@ -693,23 +743,13 @@ class Imprints:
         return other
 
     def _near(self, kind: str, mine: ObstacleSet) -> np.ndarray:
-        """Roadmap edges (``kind`` "edge") or nodes ("node") whose box, grown by the reach, meets a chunk of ``mine``.
-
-        The same candidates as :meth:`ObstacleSet.near_segments`, found through
-        a tree over the roadmap, which is built once, instead of every chunk
-        against every edge.
-        """
-        tree = self._trees.get(kind)
-        if tree is None:
+        """Roadmap edges (``kind`` "edge") or nodes ("node") that a chunk of ``mine`` comes near (see :class:`SegmentBoxes`)."""
+        boxes = self._trees.get(kind)
+        if boxes is None:
             a = self.nodes[self.edges[:, 0], :2] if kind == "edge" else self.nodes[:, :2]
             b = self.nodes[self.edges[:, 1], :2] if kind == "edge" else a
-            grow = self.radius + self.margin
-            lo, hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
-            tree = self._trees[kind] = shapely.STRtree(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-        mine._arrays()
-        c_lo, c_hi, _ = mine._chunks
-        _, idx = tree.query(shapely.box(c_lo[:, 0], c_lo[:, 1], c_hi[:, 0], c_hi[:, 1]))
-        return np.unique(idx)
+            boxes = self._trees[kind] = SegmentBoxes(a, b, self.radius + self.margin)
+        return boxes.near(mine)
 
     def add(self, bodies) -> None:
         """Project bodies (a list, or an :class:`ObstacleSet` holding them) onto every edge and node they come near."""
@@ -860,11 +900,17 @@ class EdgeSafety:
         ``obstacles``; edges mapped to one by ``imprint_ids``
         (``imprint_flip`` when the roadmap lists it the other way) are read
         from it.
+    edge_boxes : SegmentBoxes, optional
+        The edges grown by the footprint's circumradius plus ``margin``, for
+        a graph many robots share: which edges a moving body comes near is
+        then found for all of them at once through it.
     """
 
     def __init__(self, obstacles: ObstacleSet, verts, nodes, edges, durations, margin: float, step: float,
-                 imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None):
+                 imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None,
+                 edge_boxes: SegmentBoxes | None = None):
         self.obstacles = obstacles
+        self.edge_boxes = edge_boxes
         self.imprints = imprints
         # with imprints, the few edges a fleet robot's own poses add are computed for all departure times at once
         self.whole = imprints is not None
@@ -933,7 +979,11 @@ class EdgeSafety:
         return todo
 
     def _learn_near(self, edges: np.ndarray) -> None:
-        """Whether a moving body may come near each of ``edges`` (into ``self.near``)."""
+        """Whether a moving body may come near each of ``edges`` (into ``self.near``); with ``edge_boxes``, of every edge."""
+        if self.edge_boxes is not None:
+            self.near[:] = 0
+            self.near[self.edge_boxes.near(self.obstacles)] = 1
+            return
         ij = self.edges[edges]
         self.near[edges] = self.obstacles.near_segments(self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2],
                                                         self.radius + self.margin)
@@ -957,7 +1007,7 @@ class EdgeSafety:
             start, count, lo, hi = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
             ask = np.arange(m)
         unknown = ask[self.near[ask] < 0]
-        if len(unknown) and len(unknown) * self.obstacles.n_chunks() <= BULK_NEAR:
+        if len(unknown) and (self.edge_boxes is not None or len(unknown) * self.obstacles.n_chunks() <= BULK_NEAR):
             self._learn_near(unknown)
         clear = ask[self.near[ask] == 0]
         key_map[2 * clear] = key_map[2 * clear + 1] = -2

@@ -211,15 +211,22 @@ KEPT_LATTICES = 4
 
 
 def _kept(roadmap: Roadmap):
-    """The node tree and plain query graph of a lattice, built once and shared by every robot attached to it."""
+    """The node tree and plain query graph of a lattice, built once and shared by every robot attached to it.
+
+    They are kept by the lattice's content, so a roadmap loaded again from
+    the cache (another scenario on the same floor) finds them too, and with
+    them everything robots keep per shared graph (see ``planner._of_shared``).
+    """
     hit = _KEPT.get(roadmap.key)
-    if hit is None or hit[2] is not roadmap.nodes:
+    if hit is not None and not all(x is y or np.array_equal(x, y) for x, y in zip(hit[2:], (roadmap.nodes, roadmap.edges))):
+        hit = None
+    if hit is None:
         _KEPT.pop(roadmap.key, None)
         if len(_KEPT) >= KEPT_LATTICES:
             _KEPT.pop(next(iter(_KEPT)))
         tree = cKDTree(roadmap.nodes[:, :2]) if len(roadmap.nodes) else None
-        plain = query_graph(roadmap.nodes.copy(), roadmap.edges, np.zeros(0, dtype=np.int64))
+        plain = query_graph(roadmap.nodes.copy(), roadmap.edges.copy(), np.zeros(0, dtype=np.int64))
         for arr in (plain.nodes, plain.edges, plain.indptr, plain.indices, plain.edge_of):
             arr.flags.writeable = False  # shared between robots
-        hit = _KEPT[roadmap.key] = (tree, plain, roadmap.nodes)
+        hit = _KEPT[roadmap.key] = (tree, plain, plain.nodes, plain.edges)
     return hit[0], hit[1]

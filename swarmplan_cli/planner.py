@@ -24,7 +24,8 @@ from scipy.spatial import cKDTree
 
 from .collision import StaticWorld, angle_delta
 from .geometry import circumradius
-from .intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, ragged, merge_intervals, node_intervals
+from .intervals import (INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals,
+                        ragged)
 from .lattice import attach_lattice
 from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
@@ -210,8 +211,13 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         ids, flip = (_of_shared((layer.edges, imp.edges), "ids", lambda: roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)))
                      if imp is not None else (None, None))
         layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp)
+        grow = circumradius(leg.verts) + margin
+        # a graph robots share gets its edges' boxes once (a PRM's query graph is new for each robot)
+        boxes = None if layer.edges.flags.writeable else _of_shared(
+            (layer.edges, layer.nodes), ("edge boxes", grow),
+            lambda: SegmentBoxes(layer.nodes[layer.edges[:, 0], :2], layer.nodes[layer.edges[:, 1], :2], grow))
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
-                                  imp, ids, flip)
+                                  imp, ids, flip, boxes)
     last = layers[-1]
     if np.array_equal(park_verts, legs[-1].verts) and np.array_equal(last.nodes[last.exit], park_pose[0]):
         park_csr = last.ivs.csr([last.exit])  # it parks as it arrived: the goal node's own intervals

@@ -176,6 +176,28 @@ def test_box_runs_keep_boxes_that_touch_exactly():
         assert seg[::2].all()
 
 
+def test_segment_boxes_find_the_segments_near_segments_finds():
+    """The binned segment boxes give exactly the segments near_segments does, exact touches and long segments included."""
+    from swarmplan_cli.intervals import Body, ObstacleSet, SegmentBoxes
+    from swarmplan_cli.motion import stationary
+
+    rng = np.random.default_rng(11)
+    for trial in range(60):
+        obs = ObstacleSet(10.0, 0.5)
+        for k in range(int(rng.integers(1, 8))):
+            w, h = rng.uniform(0.1, 1.5, 2)
+            obs.add(Body(f"b{k}", _rect(w, h), stationary([*np.round(rng.uniform(-4, 4, 2), 1), 0.0])))
+        n = int(rng.integers(1, 300))
+        a = np.round(rng.uniform(-6, 6, (n, 2)), 1)
+        b = a + np.round(rng.uniform(-1.5, 1.5, (n, 2)), 1) * (rng.random((n, 1)) < 0.8)
+        b[:3] = a[:3] + [8.0, -5.0]  # a few long ones widen the bins
+        grow = float(rng.choice([0.0, 0.35, 0.5]))
+        want = np.flatnonzero(obs.near_segments(a, b, grow))
+        assert np.array_equal(SegmentBoxes(a, b, grow).near(obs), want)
+    empty = ObstacleSet(10.0, 0.5)
+    assert len(SegmentBoxes(a, b, 0.1).near(empty)) == 0
+
+
 def test_the_last_bodies_of_a_set_keep_their_names():
     from swarmplan_cli.intervals import Body, ObstacleSet
     from swarmplan_cli.motion import stationary

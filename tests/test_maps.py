@@ -24,6 +24,7 @@ from swarmplan_cli.maps import (
     read_occupancy,
 )
 from swarmplan_cli.multi import plan_scenario
+from swarmplan_cli.roadmap import Roadmap
 from swarmplan_cli.scenario import ScenarioError, load_scenario, scenario_json_schema
 from swarmplan_cli.validate import validate_plan
 from swarmplan_cli.world import roadmap_specs, static_world
@@ -430,6 +431,13 @@ def test_robots_on_lattice_nodes_share_the_lattice_graph():
     assert rm.nodes.flags.writeable  # the roadmap's own arrays are left alone
     # every lattice edge appears in both directions
     assert len(a.indices) == 2 * len(rm.edges)
+    # the same lattice loaded again (new arrays, same content) finds the same shared graph; another lattice does not
+    again = Roadmap(rm.nodes.copy(), rm.edges.copy(), rm.key, rm.rotation, rm.radius)
+    c = attach_lattice(again, world, SMALL, _Planner, [[0.5, 0.5, 0.0], [3.5, 3.5, 0.0]], cell=1.0, connect=8)
+    assert c.edges is a.edges and c.indptr is a.indptr
+    fewer = Roadmap(rm.nodes.copy(), rm.edges[:-1].copy(), rm.key, rm.rotation, rm.radius)
+    d = attach_lattice(fewer, world, SMALL, _Planner, [[0.5, 0.5, 0.0], [3.5, 3.5, 0.0]], cell=1.0, connect=8)
+    assert d.edges is not a.edges and len(d.edges) == len(rm.edges) - 1
 
 
 def test_cache_key_follows_roadmap_kind_and_map_content(tmp_path):
