@@ -672,13 +672,18 @@ class LazyNodeIntervals:
     :meth:`csr` gives them as flat arrays, calling it gives ``(lo list, hi
     list)`` per node, as :func:`node_intervals` would; a node is computed
     once. With ``imprints`` (of the same footprint, on a roadmap whose nodes
-    are the first poses), those nodes are read from it instead.
+    are the first poses), those nodes are read from it instead. With
+    ``node_boxes`` (a :class:`SegmentBoxes` of the first poses, each a point
+    grown by the footprint's circumradius plus ``margin``), poses no moving
+    body comes near get ``[0, inf)`` without a contact test.
     """
 
     def __init__(self, obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarray, margin: float,
-                 imprints: "Imprints | None" = None):
+                 imprints: "Imprints | None" = None, node_boxes: "SegmentBoxes | None" = None):
         self.obstacles, self.verts, self.poses, self.margin = obstacles, verts, np.asarray(poses, float), margin
         self.imprints = imprints
+        self.node_boxes = node_boxes
+        self._near = None  # with node_boxes: which of its poses a moving body comes near
         self._known = IntervalStore(len(self.poses))  # kept for later searches
         self._have = np.zeros(len(self.poses), dtype=bool)
 
@@ -691,6 +696,15 @@ class LazyNodeIntervals:
             if len(mapped):
                 self._keep(mapped, self.imprints.node_safe(mapped))
             new = new[new >= len(self.imprints.nodes)]
+        if len(new) and self.node_boxes is not None:
+            if self._near is None:
+                self._near = np.zeros(self.node_boxes.n, dtype=bool)
+                self._near[self.node_boxes.near(self.obstacles)] = True
+            clear = new[new < self.node_boxes.n]
+            clear = clear[~self._near[clear]]
+            if len(clear):
+                self._keep(clear, NodeIntervals(np.arange(len(clear) + 1), np.zeros(len(clear)), np.full(len(clear), INF)))
+                new = new[self._have[new] == 0]
         if len(new):
             self._keep(new, node_intervals(self.obstacles, self.verts, self.poses[new], self.margin))
         _, lo, hi = self._known.gather(nodes)
@@ -904,16 +918,23 @@ class EdgeSafety:
         The edges grown by the footprint's circumradius plus ``margin``, for
         a graph many robots share: which edges a moving body comes near is
         then found for all of them at once through it.
+    whole : bool, optional
+        Compute every traversal asked for over all departure times, not only
+        the window asked for (default: with ``imprints``). It pays when the
+        moving bodies pass each edge only a few times, as robots planned
+        before do; bodies that circle until the horizon are better asked for
+        by window.
     """
 
     def __init__(self, obstacles: ObstacleSet, verts, nodes, edges, durations, margin: float, step: float,
                  imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None,
-                 edge_boxes: SegmentBoxes | None = None):
+                 edge_boxes: SegmentBoxes | None = None, whole: bool | None = None):
         self.obstacles = obstacles
         self.edge_boxes = edge_boxes
         self.imprints = imprints
-        # with imprints, the few edges a fleet robot's own poses add are computed for all departure times at once
-        self.whole = imprints is not None
+        # every traversal asked for is computed for all departure times at once: with imprints (the few edges a
+        # fleet robot's own poses add), or when told (the moving bodies pass each edge a few times only)
+        self.whole = imprints is not None if whole is None else bool(whole)
         # the imprinted roadmap edge of each edge (-1 for one the roadmap does not have), and whether it
         # runs the other way there
         self.imprint_id_array = None if imprints is None else np.asarray(imprint_ids)

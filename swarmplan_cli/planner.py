@@ -210,14 +210,18 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         imp = (imprints or {}).get(key)
         ids, flip = (_of_shared((layer.edges, imp.edges), "ids", lambda: roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)))
                      if imp is not None else (None, None))
-        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp)
         grow = circumradius(leg.verts) + margin
-        # a graph robots share gets its edges' boxes once (a PRM's query graph is new for each robot)
-        boxes = None if layer.edges.flags.writeable else _of_shared(
+        # a graph robots share gets its nodes' and edges' boxes once (a PRM's query graph is new for each robot)
+        shared = not layer.edges.flags.writeable
+        node_boxes = _of_shared((layer.nodes,), ("node boxes", grow),
+                                lambda: SegmentBoxes(layer.nodes[:, :2], layer.nodes[:, :2], grow)) if shared else None
+        edge_boxes = _of_shared(
             (layer.edges, layer.nodes), ("edge boxes", grow),
-            lambda: SegmentBoxes(layer.nodes[layer.edges[:, 0], :2], layer.nodes[layer.edges[:, 1], :2], grow))
+            lambda: SegmentBoxes(layer.nodes[layer.edges[:, 0], :2], layer.nodes[layer.edges[:, 1], :2], grow),
+        ) if shared else None
+        layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, node_boxes)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
-                                  imp, ids, flip, boxes)
+                                  imp, ids, flip, edge_boxes, whole=imp is not None or not scenario.dynamic_obstacles)
     last = layers[-1]
     if np.array_equal(park_verts, legs[-1].verts) and np.array_equal(last.nodes[last.exit], park_pose[0]):
         park_csr = last.ivs.csr([last.exit])  # it parks as it arrived: the goal node's own intervals
