@@ -346,6 +346,18 @@ robots:
   - {name: r, shape: {regular: {sides: 8, radius: 0.15}}, start: [0.5, 0.5, 0], goal: [3.5, 3.5, 0]}
 """, "warm-up.yaml")
     plan_scenario(sc, None)
+    # two robots and nothing else moving: the second one's checks take the path without repeating bodies
+    sc = parse_scenario("""
+version: 1
+name: warm-up-2
+floor: {width: 4.0, height: 4.0}
+time: {horizon: 20.0, step: 0.1}
+planner: {samples: 60, min_edges: 6, seed: 1}
+robots:
+  - {name: a, shape: {regular: {sides: 8, radius: 0.15}}, start: [0.5, 0.5, 0], goal: [3.5, 3.5, 0]}
+  - {name: b, shape: {regular: {sides: 8, radius: 0.15}}, start: [3.5, 0.5, 0], goal: [0.5, 3.5, 0]}
+""", "warm-up-2.yaml")
+    plan_scenario(sc, None)
     return time.perf_counter() - t
 
 

@@ -23,10 +23,12 @@ neighbouring piece, which covers the same instant, was found clear.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from numba import njit
 
 from .collision import angle_delta
 from .contact import chains, clip, convex_parts, gentle, halfplanes
@@ -252,17 +254,21 @@ class ObstacleSet:
             return none, none, np.zeros(0), np.zeros(0)
         r = circumradius(verts) + grow
         lo, hi = np.minimum(a, b) - r[:, None], np.maximum(a, b) + r[:, None]
-        q, j = self._box_pairs(lo, hi)
         if self._laps is None:
-            p = j
-            if len(q) and t_lo is not None:
-                keep = (t1[p] >= t_lo[q]) & (t0[p] <= t_hi[q])
-                q, p = q[keep], p[keep]
-            if len(q):
-                keep = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
-                q, p = q[keep], p[keep]
+            # pieces near each segment, in its time window, found in one compiled pass over the runs of
+            # boxes sorted by left edge
+            if self._by_x is None:
+                kb = self._boxes
+                self._by_x = _ByLeftEdge(kb[:2].T, kb[2:].T)
+            bx = self._by_x
+            win = t_lo is not None
+            c = np.ascontiguousarray
+            q, p = _near_pieces(c(lo), c(hi), c(a), c(b), c(r), c(t_lo, dtype=float) if win else np.zeros(0),
+                                c(t_hi, dtype=float) if win else np.zeros(0), win, bx.x0, bx.order, bx.width, bx.lo, bx.hi,
+                                t0, t1, pc, reach)
             row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
             return q[row], p[row], s_lo, s_hi
+        q, j = self._box_pairs(lo, hi)
         # Repeating bodies: each kind of piece is tested once and its contacts are handed to its laps
         # (those in the time window, when one is given).
         p = self._kinds[j]
@@ -448,7 +454,7 @@ class ObstacleSet:
 
 
 BULK_NEAR = 4_000_000  # edge x chunk pairs up to which a search's edges are all checked for moving bodies at once
-PLAIN_BOXES = 60_000  # query x kind pairs up to which boxes are compared directly, without the tree
+PLAIN_BOXES = 4_000  # query x kind pairs up to which boxes are compared directly, without the tree
 RUN_PAIRS = 64  # candidates per query up to which runs of boxes sorted by left edge are used instead of a tree
 
 
@@ -506,7 +512,7 @@ class _ByLeftEdge:
     """Boxes ``[lo, hi]`` sorted by left edge: those a query box can meet start within the widest one's width of it."""
 
     def __init__(self, lo: np.ndarray, hi: np.ndarray):
-        self.lo, self.hi = lo, hi
+        self.lo, self.hi = np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)
         self.order = np.argsort(lo[:, 0], kind="stable")
         self.x0 = lo[self.order, 0]
         self.width = float(np.max(hi[:, 0] - lo[:, 0])) if len(lo) else 0.0
@@ -548,6 +554,45 @@ def _chunk_boxes(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
     return np.column_stack([x0, y0]), np.column_stack([x1, y1]), cut
 
 
+@njit(cache=True)
+def _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, x0, order, width, b_lo, b_hi, t0, t1, centre, reach):
+    """``(query, piece)`` of every piece whose box meets query box ``[lo, hi]`` (in its time window, when
+    ``window``) and whose reach comes within ``r[q]`` of segment ``a[q] -> b[q]``; queries in order.
+
+    The boxes are sorted by left edge (``x0``, ``order``); a query box can meet only those starting within
+    the widest box's ``width`` left of it (widened for rounding, so exactly touching boxes are kept).
+    """
+    cap = 64 + 8 * len(lo)
+    out_q = np.empty(cap, dtype=np.int64)
+    out_p = np.empty(cap, dtype=np.int64)
+    n = 0
+    for q in range(len(lo)):
+        reach_x = width + 1e-12 * (abs(lo[q, 0]) + width + 1.0)
+        k = np.searchsorted(x0, lo[q, 0] - reach_x)
+        dx, dy = b[q, 0] - a[q, 0], b[q, 1] - a[q, 1]
+        dd = max(dx * dx + dy * dy, 1e-300)
+        while k < len(x0) and x0[k] <= hi[q, 0]:
+            j = order[k]
+            k += 1
+            if not (lo[q, 0] <= b_hi[j, 0] and hi[q, 0] >= b_lo[j, 0] and lo[q, 1] <= b_hi[j, 1]
+                    and hi[q, 1] >= b_lo[j, 1]):
+                continue
+            if window and not (t1[j] >= t_lo[q] and t0[j] <= t_hi[q]):
+                continue
+            wx, wy = centre[j, 0] - a[q, 0], centre[j, 1] - a[q, 1]
+            s = min(max((wx * dx + wy * dy) / dd, 0.0), 1.0)
+            if math.hypot(wx - s * dx, wy - s * dy) > r[q] + reach[j]:
+                continue
+            if n == cap:
+                cap *= 2
+                out_q = np.concatenate((out_q, np.empty(cap - n, dtype=np.int64)))
+                out_p = np.concatenate((out_p, np.empty(cap - n, dtype=np.int64)))
+            out_q[n] = q
+            out_p[n] = j
+            n += 1
+    return out_q[:n], out_p[:n]
+
+
 def _robot_chains(parts: np.ndarray, heads: np.ndarray):
     """Chains of the reflected robot parts at each heading; row ``h * len(parts) + i`` is part i at heads[h]."""
     poses = np.column_stack([np.zeros((len(heads), 2)), heads])
@@ -580,24 +625,57 @@ def merge_intervals(group: np.ndarray, lo: np.ndarray, hi: np.ndarray, n_groups:
     """
     if len(lo) == 0:
         return np.zeros(n_groups + 1, dtype=np.int64), np.zeros(0), np.zeros(0)
-    order = np.lexsort((lo, group))
-    g, lo, hi = group[order], lo[order], hi[order]
-    # one running maximum over all groups, each group offset above the previous one;
-    # offsets only steer the merge decision, the merged bounds are taken exactly
-    both = np.concatenate([lo, hi])
-    finite = np.abs(both[np.isfinite(both)])
-    top = (float(finite.max()) if len(finite) else 0.0) + 1.0
-    span = 8.0 * top
-    off = g * span
-    run = np.maximum.accumulate(np.clip(hi, -2.0 * top, 2.0 * top) + off)
-    new = np.ones(len(lo), dtype=bool)
-    new[1:] = (g[1:] != g[:-1]) | (np.clip(lo[1:], -2.0 * top, 2.0 * top) + off[1:] > run[:-1])
-    starts = np.flatnonzero(new)
-    m_lo = lo[starts]
-    m_hi = np.maximum.reduceat(hi, starts)
-    counts = np.bincount(g[starts], minlength=n_groups)
-    ptr = np.concatenate([[0], np.cumsum(counts)])
-    return ptr, m_lo, m_hi
+    return _merge_runs(np.ascontiguousarray(group, dtype=np.int64), np.ascontiguousarray(lo, dtype=float),
+                       np.ascontiguousarray(hi, dtype=float), int(n_groups))
+
+
+@njit(cache=True)
+def _merge_runs(group, lo, hi, n_groups):
+    """:func:`merge_intervals` compiled: intervals bucketed by group, each group's sorted by ``lo`` and swept once.
+
+    An interval starts a new run when its ``lo`` lies above the run's highest
+    ``hi`` so far by more than rounding (closed intervals: touching ones
+    merge, and so do ones a few ulps apart, which leaves no safe instant of
+    no width between them); a NaN bound merges into its run and makes its
+    ``hi`` NaN.
+    """
+    ptr = np.zeros(n_groups + 1, dtype=np.int64)
+    for g in group:
+        ptr[g + 1] += 1
+    for g in range(n_groups):
+        ptr[g + 1] += ptr[g]
+    fill = ptr[:-1].copy()
+    bucket = np.empty(len(group), dtype=np.int64)
+    for i in range(len(group)):
+        bucket[fill[group[i]]] = i
+        fill[group[i]] += 1
+    m_lo, m_hi = np.empty(len(lo)), np.empty(len(lo))
+    counts = np.zeros(n_groups, dtype=np.int64)
+    n = 0
+    for g in range(n_groups):
+        a, b = ptr[g], ptr[g + 1]
+        if a == b:
+            continue
+        idx = bucket[a:b]
+        if b - a > 1:
+            idx = idx[np.argsort(lo[idx], kind="mergesort")]
+        cur_lo, cur_hi = lo[idx[0]], hi[idx[0]]
+        for k in range(1, b - a):
+            i = idx[k]
+            if lo[i] > cur_hi + 1e-12 * (1.0 + abs(cur_hi)):
+                m_lo[n], m_hi[n] = cur_lo, cur_hi
+                n += 1
+                counts[g] += 1
+                cur_lo, cur_hi = lo[i], hi[i]
+            elif np.isnan(hi[i]) or hi[i] > cur_hi:
+                cur_hi = hi[i]
+        m_lo[n], m_hi[n] = cur_lo, cur_hi
+        n += 1
+        counts[g] += 1
+    out = np.zeros(n_groups + 1, dtype=np.int64)
+    for g in range(n_groups):
+        out[g + 1] = out[g] + counts[g]
+    return out, m_lo[:n], m_hi[:n]
 
 
 @dataclass(frozen=True)
