@@ -453,6 +453,7 @@ class ObstacleSet:
         return out
 
 
+NEAR_EDGES = 2.0  # m: computing an edge's departures, those of the edges this near it come along (see unsafe_many)
 BULK_NEAR = 4_000_000  # edge x chunk pairs up to which a search's edges are all checked for moving bodies at once
 PLAIN_BOXES = 4_000  # query x kind pairs up to which boxes are compared directly, without the tree
 RUN_PAIRS = 64  # candidates per query up to which runs of boxes sorted by left edge are used instead of a tree
@@ -488,9 +489,14 @@ class SegmentBoxes:
     def near(self, obstacles: "ObstacleSet") -> np.ndarray:
         """Sorted indices of the segments whose grown box meets a chunk box of ``obstacles``."""
         obstacles._arrays()
-        if obstacles._chunks is None or self.n == 0:
+        if obstacles._chunks is None:
             return np.zeros(0, dtype=np.int64)
-        c_lo, c_hi, _ = obstacles._chunks
+        return self.meeting(*obstacles._chunks[:2])
+
+    def meeting(self, c_lo: np.ndarray, c_hi: np.ndarray) -> np.ndarray:
+        """Sorted indices of the segments whose grown box meets one of the boxes ``[c_lo[k], c_hi[k]]``."""
+        if self.n == 0 or len(c_lo) == 0:
+            return np.zeros(0, dtype=np.int64)
         # rounding room: a box exactly touching a chunk is kept
         pad = 1e-12 * (np.abs(c_lo) + np.abs(c_hi) + self.cell + 1.0)
         first = np.maximum(self._cells(c_lo - self.cell - pad), 0)
@@ -1130,6 +1136,24 @@ class EdgeSafety:
         out = [self._empty] * len(edges)
         known = [(-INF, INF)] * len(edges)  # what no moving body comes near, and imprints, hold for all times
         todo = self._missing(edges, forwards, t_los, t_his, out, known)
+        if todo and self.whole and self.fixed and self.edge_boxes is not None:
+            # Both ways of every edge asked for, and of the edges near them that bodies come near: the
+            # search reaches those next, and one pass over many edges costs little more than over a few.
+            asked = np.unique(np.array([e for _, e, _, _, _ in todo], dtype=np.int64))
+            ij = self.edges[asked]
+            a, b = self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2]
+            around = self.edge_boxes.meeting(np.minimum(a, b) - NEAR_EDGES, np.maximum(a, b) + NEAR_EDGES)
+            around = around[self.near[around] == 1]
+            fresh = np.array([(e, True) not in self._cache for e in around.tolist()], dtype=bool)
+            batch = np.union1d(asked, around[fresh])
+            ptr, lo, hi = self.both_ways(batch)
+            n = len(batch)
+            for k, e in enumerate(batch.tolist()):
+                self._cache[(e, True)] = (-INF, INF, (lo[ptr[k]:ptr[k + 1]], hi[ptr[k]:ptr[k + 1]]))
+                self._cache[(e, False)] = (-INF, INF, (lo[ptr[n + k]:ptr[n + k + 1]], hi[ptr[n + k]:ptr[n + k + 1]]))
+            for k, e, fwd, _, _ in todo:
+                out[k] = self._cache[(e, bool(fwd))][2]
+            todo = []
         if todo:
             # a traversal asked twice in one batch is computed once, over both windows
             merged: dict = {}

@@ -40,30 +40,18 @@ def lower_bounds(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, g
 
 def _graph_times(indptr, indices, weights, node: int, to_node: bool) -> np.ndarray:
     """Static shortest times to (or from) ``node`` over the CSR graph."""
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import dijkstra
+    from .search_core import dijkstra
 
-    n = len(indptr) - 1
-    indptr = np.asarray(indptr)
-    dst = np.asarray(indices, dtype=np.int64)
-    out_of_order = dst[1:] <= dst[:-1]
-    out_of_order[indptr[1:-1][(indptr[1:-1] > 0) & (indptr[1:-1] < len(dst))] - 1] = False  # a new row may start lower
-    if not np.any(out_of_order):
-        # each row's neighbours ascending and distinct (as attach builds them): the arrays are the matrix
-        graph = csr_matrix((np.asarray(weights, dtype=float), dst, indptr), shape=(n, n))
-        return dijkstra(graph.T.tocsr() if to_node else graph, directed=True, indices=node)
-    src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    indptr = np.ascontiguousarray(indptr, dtype=np.int64)
+    dst = np.ascontiguousarray(indices, dtype=np.int64)
+    weights = np.ascontiguousarray(weights, dtype=float)
     if to_node:  # distances *to* the node: run on the reversed graph
-        src, dst = dst, src
-    # parallel entries reduced to the fastest
-    key = src * n + dst
-    order = np.lexsort((weights, key))
-    key, w = key[order], np.asarray(weights, dtype=float)[order]
-    first = np.ones(len(key), dtype=bool)
-    first[1:] = key[1:] != key[:-1]
-    key, w = key[first], w[first]
-    graph = csr_matrix((w, (key // n, key % n)), shape=(n, n))
-    return dijkstra(graph, directed=True, indices=node)
+        n = len(indptr) - 1
+        src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+        order = np.argsort(dst, kind="stable")
+        indptr = np.searchsorted(dst[order], np.arange(n + 1)).astype(np.int64)
+        dst, weights = src[order], weights[order]
+    return dijkstra(indptr, dst, weights, int(node))
 
 
 @dataclass

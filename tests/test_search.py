@@ -335,3 +335,29 @@ def test_windows_of_the_answers_change_nothing(seed):
         assert doubtful.arrival == pytest.approx(base.arrival, abs=1e-9)
         check_path(problem, (edges, times, ivs, unsafe), narrow)
     assert all(a <= b for _, _, a, b in asked)
+
+
+def test_graph_times_match_scipy_dijkstra_both_ways():
+    """The compiled Dijkstra gives scipy's distances, from and to a node, parallel entries and zero weights included."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    from swarmplan_cli.search import _graph_times
+
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        n, m = int(rng.integers(1, 40)), int(rng.integers(0, 120))
+        src, dst = rng.integers(0, n, m), rng.integers(0, n, m)
+        w = np.round(rng.uniform(0, 3, m), int(rng.integers(0, 3)))
+        order = np.lexsort((dst, src))
+        src, dst, w = src[order], dst[order], w[order]
+        indptr = np.searchsorted(src, np.arange(n + 1))
+        node, to_node = int(rng.integers(0, n)), bool(rng.random() < 0.5)
+        key = src * n + dst
+        first = np.lexsort((w, key))
+        key, ww = key[first], w[first]
+        keep = np.ones(len(key), dtype=bool)
+        keep[1:] = key[1:] != key[:-1]
+        graph = csr_matrix((ww[keep], (key[keep] // n, key[keep] % n)), shape=(n, n))
+        want = dijkstra(graph.T.tocsr() if to_node else graph, directed=True, indices=node)
+        assert np.array_equal(_graph_times(indptr, dst, w, node, to_node), want)
