@@ -55,13 +55,20 @@ MAX_CACHED_HEADINGS = 16
 
 
 class _PlaneCache:
-    """C-obstacle half-planes of piece parts against one robot part at one heading, filled on first use."""
+    """C-obstacle half-planes of piece parts against one robot part at one heading, filled on first use.
+
+    Parts that are translations of one another share a row: element ``i``
+    reads row ``slot[i]`` for a query point moved by ``-shift[i]`` (a
+    half-plane moved by ``d`` holds ``x`` exactly when the unmoved one holds
+    ``x - d``).
+    """
 
     def __init__(self, n_elems: int, robot, corners: bool, width: int):
         self.robot = robot  # chains of the reflected robot parts
         self.corners = corners
         self.width = width  # chain width of the pieces it was made for
         self.slot = np.full(n_elems, -1, dtype=np.int64)
+        self.shift = np.zeros((n_elems, 2))
         self.planes = None  # (nx, ny, support), rows by slot
         self.used = 0
 
@@ -69,27 +76,31 @@ class _PlaneCache:
         """Make room for pieces appended to the set (their ids follow the old ones)."""
         if n_elems > len(self.slot):
             self.slot = np.concatenate([self.slot, np.full(n_elems - len(self.slot), -1, dtype=np.int64)])
+            self.shift = np.concatenate([self.shift, np.zeros((n_elems - len(self.shift), 2))])
 
     def lookup(self, elem: np.ndarray, compute):
+        """``(planes, rows, shift)`` of elements ``elem``; ``compute(ids)`` gives ``(planes, row, shift)`` of new ones."""
         idx = self.slot[elem]
         missing = idx < 0
         need = np.unique(elem[missing]) if missing.any() else ()
         if len(need):
-            planes = compute(need)
+            planes, row, shift = compute(need)
             width = max(planes[0].shape[1], self.planes[0].shape[1] if self.planes is not None else 0)
-            if self.planes is None or self.used + len(need) > len(self.planes[0]) or width > self.planes[0].shape[1]:
-                cap = max(2 * (self.used + len(need)), 256)
+            n_new = len(planes[0])
+            if self.planes is None or self.used + n_new > len(self.planes[0]) or width > self.planes[0].shape[1]:
+                cap = max(2 * (self.used + n_new), 64)
                 # unused columns are zero half-planes, which bound nothing
                 grown = [np.zeros((cap, width)) for _ in planes]
                 for old, new in zip(self.planes or (), grown):
                     new[:self.used, :old.shape[1]] = old[:self.used]
                 self.planes = grown
             for store, new in zip(self.planes, planes):
-                store[self.used:self.used + len(need), :new.shape[1]] = new  # rows not yet used are zeros
-            self.slot[need] = np.arange(self.used, self.used + len(need))
-            self.used += len(need)
+                store[self.used:self.used + n_new, :new.shape[1]] = new  # rows not yet used are zeros
+            self.slot[need] = self.used + row
+            self.shift[need] = shift
+            self.used += n_new
             idx = self.slot[elem]
-        return self.planes, idx
+        return self.planes, idx, self.shift[elem]
 
 
 class ObstacleSet:
@@ -195,6 +206,7 @@ class ObstacleSet:
             self._tree = None  # over the chunks, built when a query is too big for a plain box test
             self._by_x = None  # the kinds in order of their boxes' left edge, when a query first needs them
             self._chunks_by_x = None  # the same for the chunks
+            self._by_cell = None  # the kinds binned on a grid, when a query first needs them
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
             # each part of each piece: which shape's part it translates (the same key, the same half-planes but their offsets)
             shape = np.concatenate([p[11] for p in self._parts]) if self._parts else np.zeros(0, dtype=np.int64)
@@ -257,15 +269,15 @@ class ObstacleSet:
         if self._laps is None:
             # pieces near each segment, in its time window, found in one compiled pass over the runs of
             # boxes sorted by left edge
-            if self._by_x is None:
+            if self._by_cell is None:
                 kb = self._boxes
-                self._by_x = _ByLeftEdge(kb[:2].T, kb[2:].T)
-            bx = self._by_x
+                self._by_cell = _ByCell(kb[:2].T, kb[2:].T)
+            g = self._by_cell
             win = t_lo is not None
             c = np.ascontiguousarray
             q, p = _near_pieces(c(lo), c(hi), c(a), c(b), c(r), c(t_lo, dtype=float) if win else np.zeros(0),
-                                c(t_hi, dtype=float) if win else np.zeros(0), win, bx.x0, bx.order, bx.width, bx.lo, bx.hi,
-                                t0, t1, pc, reach)
+                                c(t_hi, dtype=float) if win else np.zeros(0), win, g.origin, g.cell, g.shape,
+                                g.ptr, g.order, g.lo, g.hi, t0, t1, pc, reach)
             row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
             return q[row], p[row], s_lo, s_hi
         q, j = self._box_pairs(lo, hi)
@@ -353,21 +365,25 @@ class ObstacleSet:
             elem = first[p][row] + local // nr
             rpart = which[row] * nr + local % nr
         qq = q[row]
+        at = a[qq]
         if cache and len(heads) == 1:
-            planes, rows = self._cached_halfplanes(verts, float(heads[0]), elem, rpart)
+            planes, rows, shift = self._cached_halfplanes(verts, float(heads[0]), elem, rpart)
+            at = at - shift
         else:
             r_start, r_edges, r_ang = _robot_chains(parts, heads)
             planes = halfplanes(p_start[elem], p_edges[elem], p_ang[elem], r_start[rpart], r_edges[rpart], r_ang[rpart],
                                 corners=not gentle(parts))
             rows = None
-        s_lo, s_hi = clip(*planes, a[qq], None if still else b[qq] - a[qq], grow[qq] + pad[p[row]], rows)
+        s_lo, s_hi = clip(*planes, at, None if still else b[qq] - a[qq], grow[qq] + pad[p[row]], rows)
         hit = s_lo <= s_hi
         return row[hit], s_lo[hit], s_hi[hit]
 
     def _cached_halfplanes(self, verts, heading: float, elem, rpart):
         """C-obstacle half-planes of piece parts against robot parts at one heading, kept for reuse.
 
-        Returns the cache's ``(nx, ny, support)`` arrays and the row of each element in them.
+        Returns the cache's ``(nx, ny, support)`` arrays, the row of each
+        element in them and the shift of each element from its row (see
+        :class:`_PlaneCache`).
         """
         p_start, p_edges, p_ang = self._arrays()[7:10]
         key = (np.ascontiguousarray(verts, dtype=float).tobytes(), heading)
@@ -386,15 +402,13 @@ class ObstacleSet:
 
         def compute(ids):
             el, rp = ids // nr, ids % nr
-            # one per shape's part and robot part; the others are moved by the offset of their chain's start
+            # one row per shape's part and robot part; the others are moved by the offset of their chain's start
             _, first, inv = np.unique(self._elem_key[el] * nr + rp, return_index=True, return_inverse=True)
             inv = inv.ravel()
             e0, r0 = el[first], rp[first]
-            nx, ny, sup = halfplanes(p_start[e0], p_edges[e0], p_ang[e0], r_start[r0], r_edges[r0], r_ang[r0],
-                                     corners=cache.corners, compact=True)
-            d = p_start[el] - p_start[e0[inv]]
-            nx, ny = nx[inv], ny[inv]
-            return nx, ny, sup[inv] + nx * d[:, 0:1] + ny * d[:, 1:2]
+            planes = halfplanes(p_start[e0], p_edges[e0], p_ang[e0], r_start[r0], r_edges[r0], r_ang[r0],
+                                corners=cache.corners, compact=True)
+            return planes, inv, p_start[el] - p_start[e0[inv]]
 
         return cache.lookup(elem * nr + rpart, compute)
 
@@ -560,42 +574,72 @@ def _chunk_boxes(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
     return np.column_stack([x0, y0]), np.column_stack([x1, y1]), cut
 
 
+class _ByCell:
+    """Boxes ``[lo, hi]`` binned on a grid by lower corner, cells as large as the largest box (capped in number).
+
+    The boxes a query box can meet have their corner in the cells it covers
+    or in the row and column of cells just below and left of it.
+    """
+
+    MAX_CELLS = 1 << 20
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray):
+        self.lo, self.hi = np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)
+        n = len(self.lo)
+        self.origin = self.lo.min(axis=0) if n else np.zeros(2)
+        extent = (self.lo.max(axis=0) - self.origin) if n else np.zeros(2)
+        size = float(np.max(self.hi - self.lo)) if n else 1.0
+        self.cell = max(size, float(np.sqrt(max(extent[0], 1e-9) * max(extent[1], 1e-9) / self.MAX_CELLS)), 1e-9)
+        ij = np.floor((self.lo - self.origin) / self.cell).astype(np.int64)
+        self.shape = (ij.max(axis=0) + 1) if n else np.ones(2, dtype=np.int64)
+        key = ij[:, 0] * self.shape[1] + ij[:, 1]
+        self.order = np.argsort(key, kind="stable").astype(np.int64)
+        self.ptr = np.searchsorted(key[self.order], np.arange(int(self.shape[0] * self.shape[1]) + 1)).astype(np.int64)
+        self.shape = np.ascontiguousarray(self.shape, dtype=np.int64)
+
+
 @njit(cache=True)
-def _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, x0, order, width, b_lo, b_hi, t0, t1, centre, reach):
+def _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, b_lo, b_hi, t0, t1, centre, reach):
     """``(query, piece)`` of every piece whose box meets query box ``[lo, hi]`` (in its time window, when
     ``window``) and whose reach comes within ``r[q]`` of segment ``a[q] -> b[q]``; queries in order.
 
-    The boxes are sorted by left edge (``x0``, ``order``); a query box can meet only those starting within
-    the widest box's ``width`` left of it (widened for rounding, so exactly touching boxes are kept).
+    The piece boxes are binned on a grid (:class:`_ByCell`); the cells looked at are widened for rounding,
+    so exactly touching boxes are kept.
     """
     cap = 64 + 8 * len(lo)
     out_q = np.empty(cap, dtype=np.int64)
     out_p = np.empty(cap, dtype=np.int64)
     n = 0
     for q in range(len(lo)):
-        reach_x = width + 1e-12 * (abs(lo[q, 0]) + width + 1.0)
-        k = np.searchsorted(x0, lo[q, 0] - reach_x)
+        pad_x = 1e-12 * (abs(lo[q, 0]) + abs(hi[q, 0]) + cell + 1.0)
+        pad_y = 1e-12 * (abs(lo[q, 1]) + abs(hi[q, 1]) + cell + 1.0)
+        x0 = max(int(math.floor((lo[q, 0] - cell - pad_x - origin[0]) / cell)), 0)
+        x1 = min(int(math.floor((hi[q, 0] + pad_x - origin[0]) / cell)), shape[0] - 1)
+        y0 = max(int(math.floor((lo[q, 1] - cell - pad_y - origin[1]) / cell)), 0)
+        y1 = min(int(math.floor((hi[q, 1] + pad_y - origin[1]) / cell)), shape[1] - 1)
         dx, dy = b[q, 0] - a[q, 0], b[q, 1] - a[q, 1]
         dd = max(dx * dx + dy * dy, 1e-300)
-        while k < len(x0) and x0[k] <= hi[q, 0]:
-            j = order[k]
-            k += 1
-            if not (lo[q, 0] <= b_hi[j, 0] and hi[q, 0] >= b_lo[j, 0] and lo[q, 1] <= b_hi[j, 1]
-                    and hi[q, 1] >= b_lo[j, 1]):
-                continue
-            if window and not (t1[j] >= t_lo[q] and t0[j] <= t_hi[q]):
-                continue
-            wx, wy = centre[j, 0] - a[q, 0], centre[j, 1] - a[q, 1]
-            s = min(max((wx * dx + wy * dy) / dd, 0.0), 1.0)
-            if math.hypot(wx - s * dx, wy - s * dy) > r[q] + reach[j]:
-                continue
-            if n == cap:
-                cap *= 2
-                out_q = np.concatenate((out_q, np.empty(cap - n, dtype=np.int64)))
-                out_p = np.concatenate((out_p, np.empty(cap - n, dtype=np.int64)))
-            out_q[n] = q
-            out_p[n] = j
-            n += 1
+        for ix in range(x0, x1 + 1):
+            if y1 < y0:
+                break
+            for k in range(ptr[ix * shape[1] + y0], ptr[ix * shape[1] + y1 + 1]):
+                j = order[k]
+                if not (lo[q, 0] <= b_hi[j, 0] and hi[q, 0] >= b_lo[j, 0] and lo[q, 1] <= b_hi[j, 1]
+                        and hi[q, 1] >= b_lo[j, 1]):
+                    continue
+                if window and not (t1[j] >= t_lo[q] and t0[j] <= t_hi[q]):
+                    continue
+                wx, wy = centre[j, 0] - a[q, 0], centre[j, 1] - a[q, 1]
+                s = min(max((wx * dx + wy * dy) / dd, 0.0), 1.0)
+                if math.hypot(wx - s * dx, wy - s * dy) > r[q] + reach[j]:
+                    continue
+                if n == cap:
+                    cap *= 2
+                    out_q = np.concatenate((out_q, np.empty(cap - n, dtype=np.int64)))
+                    out_p = np.concatenate((out_p, np.empty(cap - n, dtype=np.int64)))
+                out_q[n] = q
+                out_p[n] = j
+                n += 1
     return out_q[:n], out_p[:n]
 
 

@@ -198,6 +198,40 @@ def test_segment_boxes_find_the_segments_near_segments_finds():
     assert len(SegmentBoxes(a, b, 0.1).near(empty)) == 0
 
 
+def test_grid_broad_phase_finds_every_near_piece():
+    """The compiled grid pass finds exactly the (query, piece) pairs of a plain box, time and reach test, touching boxes included."""
+    from swarmplan_cli.intervals import Body, ObstacleSet, _ByCell, _near_pieces, _segment_gap
+    from swarmplan_cli.motion import stationary
+
+    rng = np.random.default_rng(8)
+    for trial in range(40):
+        obs = ObstacleSet(10.0, 0.5)
+        for k in range(int(rng.integers(1, 9))):
+            w, h = np.round(rng.uniform(0.1, 2.0, 2), 1)
+            obs.add(Body(f"b{k}", _rect(w, h), stationary([*np.round(rng.uniform(-5, 5, 2), 1), 0.0])))
+        t0, t1, _pad, _owner, pc, reach = obs._arrays()[:6]
+        kb = obs._boxes
+        n = 300
+        a = np.round(rng.uniform(-7, 7, (n, 2)), 1)
+        b = a + np.round(rng.uniform(-2, 2, (n, 2)), 1) * (rng.random((n, 1)) < 0.7)
+        j = rng.integers(0, kb.shape[1], n)
+        a[::3, 0] = b[::3, 0] = kb[2, j[::3]] + 0.3  # boxes that exactly touch a piece's box (grow 0.3 below)
+        r = np.full(n, 0.3)
+        lo, hi = np.minimum(a, b) - r[:, None], np.maximum(a, b) + r[:, None]
+        t_lo, t_hi = rng.uniform(-1, 5, n), rng.uniform(5, 12, n)
+        g = _ByCell(kb[:2].T, kb[2:].T)
+        for win in (False, True):
+            q, p = _near_pieces(lo, hi, a, b, r, t_lo, t_hi, win, g.origin, g.cell, g.shape, g.ptr, g.order, g.lo, g.hi,
+                                t0, t1, pc, reach)
+            meet = (lo[:, 0:1] <= kb[2]) & (hi[:, 0:1] >= kb[0]) & (lo[:, 1:2] <= kb[3]) & (hi[:, 1:2] >= kb[1])
+            if win:
+                meet &= (t1[None, :] >= t_lo[:, None]) & (t0[None, :] <= t_hi[:, None])
+            wq, wp = np.nonzero(meet)
+            keep = _segment_gap(a[wq], b[wq], pc[wp]) <= r[wq] + reach[wp]
+            assert set(zip(q.tolist(), p.tolist())) == set(zip(wq[keep].tolist(), wp[keep].tolist()))
+            assert len(q) == keep.sum()
+
+
 def test_the_last_bodies_of_a_set_keep_their_names():
     from swarmplan_cli.intervals import Body, ObstacleSet
     from swarmplan_cli.motion import stationary
