@@ -267,31 +267,35 @@ def clip(nx, ny, support, a, u, d, rows=None):
 def _clip_rows(nx, ny, support, rows, a, u, d, still, s_lo, s_hi):
     """Cyrus-Beck clipping of each query against its half-plane row (faces of width zero bound nothing)."""
     for i in range(len(rows)):
-        r = rows[i]
-        lo, hi = -np.inf, np.inf
-        for f in range(nx.shape[1]):
-            num = support[r, f] + d[i] - nx[r, f] * a[i, 0] - ny[r, f] * a[i, 1]
-            if still:
-                if num < 0.0:
-                    lo = np.inf
-                    break
-                continue
-            den = nx[r, f] * u[i, 0]
-            den += ny[r, f] * u[i, 1]
-            den += 0.0  # -0.0 becomes +0.0: a face parallel to the motion must divide as if by +0
-            ratio = num / den
-            # entering faces (den < 0) bound s from below, leaving ones from above; a face parallel to the
-            # motion gives +inf (no bound) when the point is inside it, -inf (nothing inside) when it is not,
-            # and NaN (0/0) when it is on it, which no comparison takes: on the face counts as inside
-            if den < 0.0:
-                if ratio > lo:
-                    lo = ratio
-            elif ratio < hi:
-                hi = ratio
+        s_lo[i], s_hi[i] = clip_one(nx, ny, support, rows[i], a[i, 0], a[i, 1], u[i, 0], u[i, 1], d[i], still)
+
+
+@njit(cache=True, error_model="numpy")
+def clip_one(nx, ny, support, r, ax, ay, ux, uy, d, still):
+    """``(s_lo, s_hi)`` of point ``(ax, ay) + s (ux, uy)`` in half-plane row ``r`` pushed out by ``d`` (see :func:`clip`)."""
+    lo, hi = -np.inf, np.inf
+    for f in range(nx.shape[1]):
+        num = support[r, f] + d - nx[r, f] * ax - ny[r, f] * ay
         if still:
-            s_lo[i], s_hi[i] = (0.0, 1.0) if lo == -np.inf else (1.0, -1.0)
-        else:
-            s_lo[i], s_hi[i] = max(lo, 0.0), min(hi, 1.0)
+            if num < 0.0:
+                lo = np.inf
+                break
+            continue
+        den = nx[r, f] * ux
+        den += ny[r, f] * uy
+        den += 0.0  # -0.0 becomes +0.0: a face parallel to the motion must divide as if by +0
+        ratio = num / den
+        # entering faces (den < 0) bound s from below, leaving ones from above; a face parallel to the
+        # motion gives +inf (no bound) when the point is inside it, -inf (nothing inside) when it is not,
+        # and NaN (0/0) when it is on it, which no comparison takes: on the face counts as inside
+        if den < 0.0:
+            if ratio > lo:
+                lo = ratio
+        elif ratio < hi:
+            hi = ratio
+    if still:
+        return (0.0, 1.0) if lo == -np.inf else (1.0, -1.0)
+    return max(lo, 0.0), min(hi, 1.0)
 
 
 def clip_segments(start_a, edges_a, ang_a, start_b, edges_b, ang_b, a, u, d):

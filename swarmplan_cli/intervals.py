@@ -31,7 +31,7 @@ import shapely
 from numba import njit
 
 from .collision import angle_delta
-from .contact import chains, clip, convex_parts, gentle, halfplanes
+from .contact import TOUCH, chains, clip, clip_one, convex_parts, gentle, halfplanes
 from .geometry import circumradius, place
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "standing_contacts",
@@ -77,6 +77,14 @@ class _PlaneCache:
         if n_elems > len(self.slot):
             self.slot = np.concatenate([self.slot, np.full(n_elems - len(self.slot), -1, dtype=np.int64)])
             self.shift = np.concatenate([self.shift, np.zeros((n_elems - len(self.shift), 2))])
+
+    def complete(self, compute) -> None:
+        """Rows for every element not known yet (see :meth:`lookup`)."""
+        missing = np.flatnonzero(self.slot < 0)
+        if len(missing):
+            self.lookup(missing, compute)
+        elif self.planes is None:
+            self.planes = tuple(np.zeros((1, 1)) for _ in range(3))
 
     def lookup(self, elem: np.ndarray, compute):
         """``(planes, rows, shift)`` of elements ``elem``; ``compute(ids)`` gives ``(planes, row, shift)`` of new ones."""
@@ -275,9 +283,19 @@ class ObstacleSet:
             g = self._by_cell
             win = t_lo is not None
             c = np.ascontiguousarray
-            q, p = _near_pieces(c(lo), c(hi), c(a), c(b), c(r), c(t_lo, dtype=float) if win else np.zeros(0),
-                                c(t_hi, dtype=float) if win else np.zeros(0), win, g.origin, g.cell, g.shape,
-                                g.ptr, g.order, g.lo, g.hi, t0, t1, pc, reach)
+            args = (c(lo), c(hi), c(a), c(b), c(r), c(t_lo, dtype=float) if win else np.zeros(0),
+                    c(t_hi, dtype=float) if win else np.zeros(0), win, g.origin, g.cell, g.shape,
+                    g.ptr, g.order, g.lo, g.hi, t0, t1, pc, reach)
+            if cache and self._convex and np.ptp(heading) == 0.0 and len(convex_parts(verts)) == 1:
+                # one convex footprint at one heading against convex pieces: candidates and their exact
+                # clip in one compiled pass, over half-planes made ahead for every piece
+                plane_cache = self._plane_cache(verts, float(heading[0]))
+                plane_cache.complete(self._plane_rows(plane_cache))
+                nx, ny, sup = plane_cache.planes
+                first, pad = self._arrays()[10], self._arrays()[2]
+                return _near_contacts(*args, first, pad, plane_cache.slot, plane_cache.shift, nx, ny, sup,
+                                      c(grow, dtype=float), still)
+            q, p = _near_pieces(*args)
             row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
             return q[row], p[row], s_lo, s_hi
         q, j = self._box_pairs(lo, hi)
@@ -378,14 +396,9 @@ class ObstacleSet:
         hit = s_lo <= s_hi
         return row[hit], s_lo[hit], s_hi[hit]
 
-    def _cached_halfplanes(self, verts, heading: float, elem, rpart):
-        """C-obstacle half-planes of piece parts against robot parts at one heading, kept for reuse.
-
-        Returns the cache's ``(nx, ny, support)`` arrays, the row of each
-        element in them and the shift of each element from its row (see
-        :class:`_PlaneCache`).
-        """
-        p_start, p_edges, p_ang = self._arrays()[7:10]
+    def _plane_cache(self, verts, heading: float) -> _PlaneCache:
+        """The half-plane cache of footprint ``verts`` at ``heading``, made room in for every piece part."""
+        p_start, p_edges = self._arrays()[7:9]
         key = (np.ascontiguousarray(verts, dtype=float).tobytes(), heading)
         cache = self._planes.get(key)
         if cache is not None and cache.width != p_edges.shape[1]:
@@ -396,13 +409,20 @@ class ObstacleSet:
             parts = convex_parts(verts)
             rob = _robot_chains(parts, np.array([heading]))
             cache = self._planes[key] = _PlaneCache(len(p_start) * len(parts), rob, not gentle(parts), p_edges.shape[1])
+        cache.grow(len(p_start) * len(cache.robot[0]))  # bodies added since: their parts are not known yet
+        return cache
+
+    def _plane_rows(self, cache: _PlaneCache):
+        """``ids -> (planes, row, shift)`` for :meth:`_PlaneCache.lookup`: one row per shape's part and robot part.
+
+        The parts of other pieces of the shape are moved by the offset of their chain's start.
+        """
+        p_start, p_edges, p_ang = self._arrays()[7:10]
         nr = len(cache.robot[0])
-        cache.grow(len(p_start) * nr)  # bodies added since: their parts are not known yet
         r_start, r_edges, r_ang = cache.robot
 
         def compute(ids):
             el, rp = ids // nr, ids % nr
-            # one row per shape's part and robot part; the others are moved by the offset of their chain's start
             _, first, inv = np.unique(self._elem_key[el] * nr + rp, return_index=True, return_inverse=True)
             inv = inv.ravel()
             e0, r0 = el[first], rp[first]
@@ -410,7 +430,17 @@ class ObstacleSet:
                                 corners=cache.corners, compact=True)
             return planes, inv, p_start[el] - p_start[e0[inv]]
 
-        return cache.lookup(elem * nr + rpart, compute)
+        return compute
+
+    def _cached_halfplanes(self, verts, heading: float, elem, rpart):
+        """C-obstacle half-planes of piece parts against robot parts at one heading, kept for reuse.
+
+        Returns the cache's ``(nx, ny, support)`` arrays, the row of each
+        element in them and the shift of each element from its row (see
+        :class:`_PlaneCache`).
+        """
+        cache = self._plane_cache(verts, heading)
+        return cache.lookup(elem * len(cache.robot[0]) + rpart, self._plane_rows(cache))
 
     def spans(self, pieces):
         """Time spans ``(t0, t1)`` of pieces."""
@@ -641,6 +671,29 @@ def _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, 
                 out_p[n] = j
                 n += 1
     return out_q[:n], out_p[:n]
+
+
+@njit(cache=True)
+def _near_contacts(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, b_lo, b_hi, t0, t1, centre,
+                   reach, first, pad, slot, shift, nx, ny, sup, grow, still):
+    """:func:`_near_pieces` and the exact clip of each pair in one pass (one convex footprint at one heading,
+    convex pieces): ``(query, piece, s_lo, s_hi)`` of every contact, as :meth:`ObstacleSet.sweeps` gives them.
+
+    Piece ``j`` reads half-plane row ``slot[first[j]]`` for the query point moved by ``-shift[first[j]]``.
+    """
+    q_near, p_near = _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, b_lo, b_hi,
+                                  t0, t1, centre, reach)
+    n = len(q_near)
+    s_lo, s_hi = np.empty(n), np.empty(n)
+    keep = np.zeros(n, dtype=np.bool_)
+    for k in range(n):
+        q, j = q_near[k], p_near[k]
+        e = first[j]
+        lo_k, hi_k = clip_one(nx, ny, sup, slot[e], a[q, 0] - shift[e, 0], a[q, 1] - shift[e, 1],
+                              b[q, 0] - a[q, 0], b[q, 1] - a[q, 1], grow[q] + pad[j] + TOUCH, still)
+        s_lo[k], s_hi[k] = lo_k, hi_k
+        keep[k] = lo_k <= hi_k
+    return q_near[keep], p_near[keep], s_lo[keep], s_hi[keep]
 
 
 def _robot_chains(parts: np.ndarray, heads: np.ndarray):
