@@ -1120,8 +1120,7 @@ class EdgeSafety:
         # runs the other way there
         self.imprint_id_array = None if imprints is None else np.asarray(imprint_ids)
         self.imprint_flip_array = None if imprints is None else np.asarray(imprint_flip, dtype=bool)
-        self.imprint_ids = None if imprints is None else self.imprint_id_array.tolist()
-        self.imprint_flip = None if imprints is None else self.imprint_flip_array.tolist()
+        self._imprint_lists = None  # the same as lists, for the per-request loop, made when first needed
         self.verts = verts
         self.nodes = nodes
         self.edges = edges
@@ -1151,8 +1150,10 @@ class EdgeSafety:
         ``known[k]`` is set to the window of departures each answer is exact over.
         """
         idx = range(len(edges))
-        if self.imprint_ids is not None:
-            ids, flip, idx = self.imprint_ids, self.imprint_flip, []
+        if self.imprints is not None:
+            if self._imprint_lists is None:
+                self._imprint_lists = (self.imprint_id_array.tolist(), self.imprint_flip_array.tolist())
+            (ids, flip), idx = self._imprint_lists, []
             for k, (e, fwd) in enumerate(zip(edges, forwards)):
                 if ids[e] < 0:
                     idx.append(k)

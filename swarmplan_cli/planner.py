@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .collision import StaticWorld, angle_delta
+from .collision import StaticWorld
 from .geometry import circumradius
 from .intervals import (INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals,
                         ragged)
@@ -74,9 +74,12 @@ def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arr
     """
     rows = []
     theta = None
-    for k, (node, arrive, depart) in enumerate(steps):
-        x, y, th = (float(v) for v in poses[node])
-        theta = th if theta is None else theta + float(angle_delta(theta, th))
+    for k, ((node, arrive, depart), (x, y, th)) in enumerate(zip(steps, poses[[s[0] for s in steps]].tolist())):
+        if theta is None:
+            theta = th
+        else:  # unwrapped: the short way round (collision.angle_delta on floats, without numpy's overhead)
+            turn = (th - theta + 180.0) % 360.0 - 180.0
+            theta += 180.0 if turn == -180.0 else turn
         t_in = start_time if k == 0 else arrive
         if not rows or rows[-1] != [float(t_in), x, y, theta]:
             rows.append([float(t_in), x, y, theta])
@@ -122,6 +125,17 @@ def _of_shared(arrays: tuple, what, compute):
         if len(_SHARED) >= SHARED_KEPT:
             _SHARED.pop(next(iter(_SHARED)))
         hit = _SHARED[key] = (arrays, compute())
+    return hit[1]
+
+
+_OF_SCENARIO: dict = {}  # what -> (scenario, value), for the last scenario planned
+
+
+def _of_scenario(scenario, what, compute):
+    """``compute()``, kept while the same scenario object is planned (its fleet asks for it once per robot)."""
+    hit = _OF_SCENARIO.get(what)
+    if hit is None or hit[0] is not scenario:
+        hit = _OF_SCENARIO[what] = (scenario, compute())
     return hit[1]
 
 
@@ -192,7 +206,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         goal = np.asarray(leg.goal, dtype=float)
         if planner.roadmap is not None:  # a lattice: query poses join it the way grid planners do
             qg = attach_lattice(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]),
-                                cell=lattice_frame(scenario)[0], connect=planner.roadmap.lattice.connect)
+                                cell=_of_scenario(scenario, "cell", lambda: lattice_frame(scenario)[0]),
+                                connect=planner.roadmap.lattice.connect)
         else:
             qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
         s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
@@ -293,10 +308,16 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         return out
 
     layer_of = (np.searchsorted(offsets, np.arange(n_total), side="right") - 1).tolist()
-    edge_layer_of, edge_local_of = edge_layer.tolist(), edge_local.tolist()
+    lists: dict = {}  # the two arrays as lists, for the per-request loops (made when first needed)
+
+    def edge_lists():
+        if not lists:
+            lists["layer"], lists["local"] = edge_layer.tolist(), edge_local.tolist()
+        return lists["layer"], lists["local"]
     one_leg = len(layers) == 1  # then the layer's edges keep their ids and the one dwell move follows them
 
     def by_layer(edges):
+        edge_layer_of = edge_lists()[0]
         groups: dict[int, list] = {}
         for k, e in enumerate(edges):
             groups.setdefault(edge_layer_of[e], []).append(k)
@@ -306,6 +327,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         if one_leg and n_layer_edges not in edges:
             return layers[0].safety.unsafe_many(edges, forwards, t_los, t_his, windows=True)
         out = [None] * len(edges)
+        edge_local_of = edge_lists()[1]
         for li, ks in by_layer(edges).items():
             if li < 0:
                 for k in ks:

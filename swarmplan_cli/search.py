@@ -211,7 +211,8 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     # are told apart by how many nodes they pass that robots planned later need, then the deepest first
     # (on a lattice, where many paths tie, that expands far fewer states)
     scale = 10.0 ** TIE_DIGITS
-    heap = [np.zeros(64), np.zeros(64, dtype=np.int64), np.zeros(64), np.zeros(64, dtype=np.int64)]
+    cap = 1024  # grown when the loop asks for room
+    heap = [np.zeros(cap), np.zeros(cap, dtype=np.int64), np.zeros(cap), np.zeros(cap, dtype=np.int64)]
     heap[0][0], heap[2][0], heap[3][0] = np.rint((t0 + heuristic[p.start]) * scale) / scale, -t0, s_iv
     st.g[s_iv], st.pen[s_iv], st.par_dep[s_iv] = t0, 0, t0
     # forbidden departures per traversal 2 * edge + forward, and the window each is exact over
