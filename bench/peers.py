@@ -212,7 +212,7 @@ def summarise(results, peers, variants, maps, ks) -> str:
             line += " | "
             for src in ours:
                 both = [(src[t]["wall_s"], aa[t]["wall_s"]) for t in tasks if ok(src, t) and ok(aa, t)]
-                line += f"{sum(a for a, _ in both) / sum(b for _, b in both):>6.0f}x" if both else f"{'-':>7}"
+                line += f"{sum(a for a, _ in both) / sum(b for _, b in both):>6.1f}x" if both else f"{'-':>7}"
             lines.append(line)
     return "\n".join(lines)
 

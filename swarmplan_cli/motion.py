@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+INF = float("inf")
+
 __all__ = ["Motion", "PathMotion", "CircleMotionQ", "ScaleProfile", "from_spec", "stationary"]
 
 
@@ -100,6 +102,10 @@ class PathMotion:
     def knots(self, t0, t1):
         return self._xy.knots(t0, t1)
 
+    def settles(self) -> float:
+        """The time after which the path no longer changes (inf for a looping one)."""
+        return INF if self._xy.repeat else float(self._xy.times[-1])
+
     def repeats(self):
         """``(t_start, period)`` of a looping path, else None."""
         return (float(self._xy.times[0]), self._xy.period) if self._xy.repeat and self._xy.period > 0 else None
@@ -137,6 +143,10 @@ class CircleMotionQ:
 
     def knots(self, t0, t1):
         return np.zeros(0)
+
+    def settles(self) -> float:
+        """A circle never stops."""
+        return INF
 
     def repeats(self):
         """``(0, period)``: a circle repeats itself every turn."""
@@ -191,7 +201,15 @@ class Motion:
     def _cut(self, ta: float, tb: float, step: float, body_radius: float):
         """Piece ends on ``[ta, tb]``: at most ``step`` long, broken at knots, still runs merged."""
         n = max(int(np.ceil((tb - ta) / step - 1e-9)), 1)
-        grid = np.union1d(np.linspace(ta, tb, n + 1), self.knots(ta, tb))
+        # once the body has settled, every piece would be still and merged: the grid stops there (the
+        # points before are the ones np.linspace(ta, tb, n + 1) gives)
+        settle = max(self.path.settles(), float(self.scale._p.times[-1]))
+        if ta < settle < tb:
+            dt = (tb - ta) / n
+            m = min(int(np.floor((settle - ta) / dt)) + 1, n)
+            grid = np.union1d(np.concatenate([np.arange(m) * dt + ta, [settle, tb]]), self.knots(ta, tb))
+        else:
+            grid = np.union1d(np.linspace(ta, tb, n + 1), self.knots(ta, tb))
         t0, t1 = grid[:-1], grid[1:]
         still = self.max_displacement(t0, t1, body_radius) <= 1e-12
         keep = np.ones(len(grid), dtype=bool)

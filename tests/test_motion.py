@@ -71,3 +71,16 @@ def test_laps_leave_no_instant_uncovered(period, horizon):
         t0, t1, *_, base = motion.pieces(horizon, 0.1, 0.5)
         assert t0[0] == 0.0 and t1[-1] == horizon
         assert np.array_equal(t1[:-1], t0[1:])
+
+
+def test_pieces_after_a_body_settles_are_one_still_piece():
+    """A path that ends before the horizon is cut up to its end only; the pieces are those of the full grid, merged."""
+    from swarmplan_cli.motion import Motion, PathMotion
+
+    m = Motion(PathMotion([0.0, 2.0, 3.05], [[0, 0, 0], [2, 0, 0], [2, 1, 90]]))
+    t0, t1, pose, _scale, pad, _base = m.pieces(500.0, 0.1, 0.3)
+    assert t1[-1] == 500.0 and t0[-1] == 3.05 and pad[-1] == 0.0  # one still piece from the last waypoint on
+    assert np.all(t1[:-1] - t0[:-1] <= 0.1 + 1e-12) and np.all(t0[1:] == t1[:-1])
+    grid = np.linspace(0.0, 500.0, 5001)
+    assert set(t0[:-1].tolist()) <= set(grid.tolist()) | {2.0}  # cut where the whole grid cuts
+    assert np.allclose(pose[-1], [2, 1, 90])
