@@ -69,7 +69,7 @@ def _static_entry(o) -> dict:
     return {"name": o.name, "map": hashlib.sha256(boxes.tobytes()).hexdigest()}
 
 
-def _payload(scenario, verts, rotation, heading, lattice=None) -> dict:
+def _payload(scenario, verts, rotation, heading, lattice, static) -> dict:
     p = scenario.planner
     if lattice is None:
         roadmap = {"kind": "prm", "samples": p.samples, "min_edges": p.min_edges, "seed": p.seed}
@@ -78,7 +78,7 @@ def _payload(scenario, verts, rotation, heading, lattice=None) -> dict:
         roadmap = {"kind": "lattice", "cell": cell, "origin": list(origin), "connect": connect}
     return {
         "floor": [scenario.floor.width, scenario.floor.height],
-        "static": [_static_entry(o) for o in scenario.static_obstacles],
+        "static": static,
         "footprint": np.round(verts, 12).tolist(),
         "rotation": rotation,
         "heading": None if rotation else heading,
@@ -105,11 +105,16 @@ def roadmap_specs(scenario) -> list[RoadmapSpec]:
     if scenario.planner.roadmap is not None:
         cell, origin = lattice_frame(scenario)
         lattice = (cell, origin, int(scenario.planner.roadmap.lattice.connect))
+    static = [_static_entry(o) for o in scenario.static_obstacles]  # the same for every robot
+    keys: dict = {}
     for robot in scenario.robots:
         for shape in footprints_of(robot):
             verts = shape_vertices(shape)
             heading = float(robot.start[2])
-            key = roadmap_key(_payload(scenario, verts, robot.rotation, heading, lattice))
+            ask = (verts.tobytes(), robot.rotation, None if robot.rotation else heading)
+            if ask not in keys:  # robots alike share one key (their payloads are equal)
+                keys[ask] = roadmap_key(_payload(scenario, verts, robot.rotation, heading, lattice, static))
+            key = keys[ask]
             entry = found.setdefault(key, [verts, robot.rotation, heading, []])
             if robot.name not in entry[3]:
                 entry[3].append(robot.name)
