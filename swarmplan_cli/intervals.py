@@ -71,6 +71,7 @@ class _PlaneCache:
         self.shift = np.zeros((n_elems, 2))
         self.planes = None  # (nx, ny, support), rows by slot
         self.used = 0
+        self.complete_to = 0  # every element before this one has a row
 
     def grow(self, n_elems: int) -> None:
         """Make room for pieces appended to the set (their ids follow the old ones)."""
@@ -80,11 +81,12 @@ class _PlaneCache:
 
     def complete(self, compute) -> None:
         """Rows for every element not known yet (see :meth:`lookup`)."""
-        missing = np.flatnonzero(self.slot < 0)
+        missing = self.complete_to + np.flatnonzero(self.slot[self.complete_to:] < 0)
         if len(missing):
             self.lookup(missing, compute)
         elif self.planes is None:
             self.planes = tuple(np.zeros((1, 1)) for _ in range(3))
+        self.complete_to = len(self.slot)  # elements are only appended: those before are known from now on
 
     def lookup(self, elem: np.ndarray, compute):
         """``(planes, rows, shift)`` of elements ``elem``; ``compute(ids)`` gives ``(planes, row, shift)`` of new ones."""
@@ -555,7 +557,9 @@ class SegmentBoxes:
         ch = chunk[run]
         meet = ((self.lo[cand, 0] <= c_hi[ch, 0]) & (self.hi[cand, 0] >= c_lo[ch, 0])
                 & (self.lo[cand, 1] <= c_hi[ch, 1]) & (self.hi[cand, 1] >= c_lo[ch, 1]))
-        return np.unique(cand[meet])
+        hit = np.zeros(self.n, dtype=bool)
+        hit[cand[meet]] = True
+        return np.flatnonzero(hit)
 
 
 class _ByLeftEdge:
