@@ -140,6 +140,7 @@ def _note_blocked_starts(scenario, plans, order) -> None:
 # body is imprinted when one of those robots comes after it (which was 5-10 % faster than leaving the
 # last seven to the searches: hall N = 50 and 100, bench-peers lattice k = 10 and 30).
 IMPRINT_FROM = 8
+KEEP_STATES = True  # with improve_attempts, attempts start from the state kept after a shared prefix
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
@@ -337,6 +338,11 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     searches = 0
     improve = {"tried": 0, "kept": 0}  # orders tried for a lower sum of arrival times, and kept
     discs = [parking_disc(r) for r in robots]  # where each robot parks, avoided by those planned before it
+    # With orders tried for a lower sum of arrival times, each re-plans the robots from some position of the
+    # order kept: the obstacles and imprints after each robot of it are kept, so that an attempt starts there
+    # instead of adding (and imprinting) every body before it again.
+    keep_states = KEEP_STATES and scenario.planner.improve_attempts > 0
+    states: dict[tuple, tuple] = {}  # prefix of an order -> (obstacles, imprints, imprints holding all of them)
 
     def attempt(order, give_up, until=None):
         """Plan the robots in ``order``; plans of a prefix planned before are reused.
@@ -351,7 +357,16 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         plans, failed_pos, blockers, stopped = [], None, set(), False
         obstacles = base.copy()
         imprints = {key: imp.copy() for key, imp in base_imprints.items()}
-        for pos, i in enumerate(order):
+        fresh = set(imprints)  # the imprints that hold every body added so far
+        first = _resume(order, imprints)
+        if first:
+            snap_obstacles, snap_imprints, snap_fresh = states[tuple(order[:first])]
+            obstacles = snap_obstacles.copy()
+            imprints = {key: imp.copy() for key, imp in snap_imprints.items()}
+            fresh = set(snap_fresh)
+            plans = [memo[tuple(order[:p + 1])] for p in range(first)]
+        for pos in range(first, len(order)):
+            i = order[pos]
             prefix = tuple(order[: pos + 1])
             plan = memo.get(prefix)
             if plan is None and until is not None and time.perf_counter() > until:
@@ -380,7 +395,40 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             for key, imp in imprints.items():
                 if imprint_users[key] & after:  # no robot of the class reads it otherwise
                     imp.add(obstacles.last(len(bodies)))
+                else:
+                    fresh.discard(key)
+            if keep_states and pos + 1 < len(order):
+                states[prefix] = (obstacles.copy(), {key: imp.copy() for key, imp in imprints.items()}, set(fresh))
         return plans, failed_pos, blockers, obstacles, stopped
+
+    def _resume(order, imprints) -> int:
+        """How many robots of ``order`` a kept state after them lets an attempt skip (0: none).
+
+        The state after a prefix serves when every robot of it was planned
+        (a failure there must be looked at with the bodies before it) and it
+        holds every imprint a robot after it reads.
+        """
+        if not keep_states:
+            return 0
+        limit = len(order) - 1
+        for p in range(len(order) - 1):
+            plan = memo.get(tuple(order[:p + 1]))
+            if plan is None or (not plan.solved and not plan.stats.get("static")):
+                limit = p
+                break
+        for n in range(limit, 0, -1):
+            snap = states.get(tuple(order[:n]))
+            if snap is not None:
+                rest = set(order[n:])
+                if all(key in snap[2] for key in imprints if imprint_users[key] & rest):
+                    return n
+        return 0
+
+    def keep_states_of(order) -> None:
+        """Only the states after prefixes of ``order`` are kept: the next orders tried branch from it."""
+        mine = {tuple(order[:n]) for n in range(1, len(order))}
+        for key in [k for k in states if k not in mine]:
+            del states[key]
 
     order = initial_order(scenario)
     tried, best, attempts, moved = set(), None, 0, set()
@@ -407,6 +455,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         failed = order[failed_pos]
         order = _next_order(order, failed_pos, robots, blockers, moved if stopped else moved | {failed})
         moved.add(failed)
+        if order is not None:
+            keep_states_of(order)
 
     # Better orders for the sum of arrival times: a robot that waits long for one planned before it
     # is moved just before that one, and the new order is kept when the fleet arrives sooner.
@@ -416,6 +466,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     # only when every robot that any order could plan is planned (the others fail in every order)
     if all(p.solved or p.stats.get("static") for p in best[1]):
         _, plans, order, obstacles = best
+        keep_states_of(order)
         flow = flowtime(plans)
         skip: set[int] = set()
         while improve["tried"] < scenario.planner.improve_attempts and (
@@ -433,7 +484,9 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 flow = flowtime(plans)
                 improve["kept"] += 1
                 skip = {who}
+            keep_states_of(order)
         best = (best[0], plans, order, obstacles)
+    states.clear()
 
     _, plans, order, _ = best
     _note_blocked_starts(scenario, plans, order)

@@ -307,7 +307,6 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         lazy_s[0] += time.perf_counter() - t
         return out
 
-    layer_of = (np.searchsorted(offsets, np.arange(n_total), side="right") - 1).tolist()
     lists: dict = {}  # the two arrays as lists, for the per-request loops (made when first needed)
 
     def edge_lists():
@@ -416,6 +415,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
 
     poses = np.concatenate([layer.nodes for layer in layers] + [park_pose])
     steps = result.steps
+    on_path = [u for u, _, _ in steps]
+    layer_of = dict(zip(on_path, (np.searchsorted(offsets, on_path, side="right") - 1).tolist()))
     # the parking node repeats the last stop: its arrival is the end of the last dwell
     stops, switches, moving, path_nodes = [], [], 0.0, []
     for (u, a_u, d_u), (v, a_v, _) in zip(steps[:-1], steps[1:]):
@@ -429,7 +430,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         # it leaves the stop when it departs from the next layer's entry (or never, for the last)
         nxt = [d for (u, a, d) in steps if layer_of[u] == k + 1 and u == layers[k + 1].offset + layers[k + 1].entry] if k + 1 < len(layers) else []
         st["depart_time"] = float(nxt[0]) if nxt and nxt[0] is not None else None
-    counts, lo, hi = intervals([u for u, _, _ in steps])
+    counts, lo, hi = intervals(on_path)
     ends = np.cumsum(counts).tolist()
     for (u, a, d), end, n in zip(steps, ends, counts.tolist()):
         path_nodes.append((poses[u].tolist(), a, d, list(zip(lo[end - n:end].tolist(), hi[end - n:end].tolist()))))

@@ -309,3 +309,27 @@ def test_a_robot_no_order_can_help_is_not_reordered(tmp_path):
     assert fleet.attempts == 1
     assert fleet.order == ["b", "a", "c"] and fleet.improve == {"tried": 1, "kept": 1}
     assert doc["settings"]["improve_attempts"] == 3 and doc["settings"]["reorder_attempts"] == 10
+
+
+def test_attempts_started_from_kept_states_plan_as_from_scratch(tmp_path, monkeypatch):
+    """Orders tried for a lower sum of arrival times start from the obstacles and imprints kept after their
+    shared prefix; the plans are those of adding every body again."""
+    import swarmplan_cli.multi as multi
+
+    rng = np.random.default_rng(4)
+    cells = rng.permutation(100)[:24]
+    robots = [{"name": f"r{k}", "shape": {"circle": {"radius": 0.35, "points": 16}},
+               "start": [float(cells[k] % 10) + 0.5, float(cells[k] // 10) + 0.5, 0.0],
+               "goal": [float(cells[12 + k] % 10) + 0.5, float(cells[12 + k] // 10) + 0.5, 0.0]} for k in range(12)]
+    data = {"version": 1, "name": "crossing", "floor": {"width": 10.0, "height": 10.0},
+            "time": {"horizon": 80.0, "step": 0.1},
+            "planner": {"roadmap": {"lattice": {"connect": 8}}, "dilation": 0.0, "min_edges": 8,
+                        "max_edge": 1.4143, "improve_attempts": 6},
+            "robots": robots}
+    results = []
+    for keep in (True, False):
+        monkeypatch.setattr(multi, "KEEP_STATES", keep)
+        fleet, doc = plan(data, tmp_path)
+        results.append((fleet.order, fleet.improve, [r.trajectory for r in fleet.robots]))
+    assert results[0] == results[1]
+    assert results[0][1]["kept"] >= 1  # some order was kept, so later attempts started from kept states
