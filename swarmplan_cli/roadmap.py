@@ -284,11 +284,22 @@ def query_graph(nodes: np.ndarray, edges: np.ndarray, query_nodes: np.ndarray) -
     return QueryGraph(nodes, edges, query_nodes, indptr, dst[order], eid[order])
 
 
+HELD_ROADMAPS = 8  # roadmaps a cache keeps in memory
+
+
 class RoadmapCache:
     """Roadmaps stored one file per key in a folder; corrupt files are rebuilt with a warning."""
 
     def __init__(self, folder):
         self.folder = Path(folder)
+        # roadmaps this cache loaded or saved, by key, with the file's (inode, size, mtime, ctime) then: a
+        # file unchanged since is not read and checked again (many scenarios on one floor, one process)
+        self._held: dict[str, tuple] = {}
+
+    @staticmethod
+    def _stamp(path: Path):
+        st = path.stat()
+        return st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns
 
     def path(self, key: str) -> Path:
         return self.folder / f"{key}.npz"
@@ -305,6 +316,13 @@ class RoadmapCache:
         path = self.path(key)
         if not path.exists():
             return None
+        held = self._held.get(key)
+        if held is not None:
+            try:
+                if held[0] == self._stamp(path):
+                    return held[1]
+            except OSError:
+                pass
         try:
             with np.load(path, allow_pickle=False) as data:
                 meta = json.loads(str(data["meta"]))
@@ -326,7 +344,19 @@ class RoadmapCache:
         if problem:
             warnings.warn(f"roadmap cache {path}: {problem}; rebuilding", RuntimeWarning, stacklevel=2)
             return None
-        return Roadmap(nodes, edges, key, bool(meta["rotation"]), float(meta["radius"]))
+        nodes.flags.writeable = edges.flags.writeable = False  # held and handed out again
+        roadmap = Roadmap(nodes, edges, key, bool(meta["rotation"]), float(meta["radius"]))
+        self._hold(path, roadmap)
+        return roadmap
+
+    def _hold(self, path: Path, roadmap: Roadmap) -> None:
+        try:
+            stamp = self._stamp(path)
+        except OSError:
+            return
+        if len(self._held) >= HELD_ROADMAPS and roadmap.key not in self._held:
+            self._held.pop(next(iter(self._held)))
+        self._held[roadmap.key] = (stamp, roadmap)
 
     def save(self, roadmap: Roadmap) -> Path:
         """Write atomically (temporary file in the same folder, then rename)."""
@@ -345,4 +375,5 @@ class RoadmapCache:
                 np.savez(fh, nodes=roadmap.nodes, edges=roadmap.edges, meta=np.array(json.dumps(meta)))
 
         atomic_write(path, write)
+        self._hold(path, roadmap)
         return path

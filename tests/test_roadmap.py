@@ -114,6 +114,24 @@ class TestCache:
         assert list(tmp_path.glob("*.npz")) == [cache.path(spec.key)]
         assert not list(tmp_path.glob("*.tmp"))
 
+    def test_an_unchanged_file_is_not_read_again(self, tmp_path):
+        sc = scenario()
+        spec = roadmap_specs(sc)[0]
+        world = static_world(sc)
+        get_roadmap(spec, world, sc.planner, RoadmapCache(tmp_path))  # built and saved by another cache
+        cache = RoadmapCache(tmp_path)
+        first = cache.load(spec.key)
+        assert cache.load(spec.key) is first and not first.nodes.flags.writeable  # held, handed out read-only
+        path = cache.path(spec.key)
+        data = path.read_bytes()
+        path.unlink()
+        path.write_bytes(data)  # the same content in a new file: read (and checked) again
+        again = cache.load(spec.key)
+        assert again is not first and np.array_equal(again.nodes, first.nodes)
+        path.write_bytes(b"not a roadmap")
+        with pytest.warns(RuntimeWarning):
+            assert cache.load(spec.key) is None
+
     @pytest.mark.parametrize("change", [
         {"planner": {"samples": 301}},
         {"planner": {"seed": 2}},
