@@ -152,15 +152,10 @@ def test_repeating_bodies_share_one_lap_of_pieces(monkeypatch):
 
 def test_box_runs_keep_boxes_that_touch_exactly():
     """The runs of boxes sorted by left edge miss no box that touches a query box only at its edge."""
-    from swarmplan_cli.intervals import Body, ObstacleSet
-    from swarmplan_cli.motion import stationary
 
     rng = np.random.default_rng(3)
     for trial in range(40):
-        obs = ObstacleSet(10.0, 0.5)
-        for k in range(int(rng.integers(1, 6))):
-            w, h = rng.uniform(0.1, 1.5, 2)
-            obs.add(Body(f"b{k}", _rect(w, h), stationary([*rng.uniform(-3, 3, 2), 0.0])))
+        obs = _standing_boxes(rng, 6, 3.0)
         obs._arrays()
         kb = obs._boxes
         # queries whose left edge is exactly some box's right edge (and so on), with the plain test as reference
@@ -178,15 +173,11 @@ def test_box_runs_keep_boxes_that_touch_exactly():
 
 def test_segment_boxes_find_the_segments_near_segments_finds():
     """The binned segment boxes give exactly the segments near_segments does, exact touches and long segments included."""
-    from swarmplan_cli.intervals import Body, ObstacleSet, SegmentBoxes
-    from swarmplan_cli.motion import stationary
+    from swarmplan_cli.intervals import ObstacleSet, SegmentBoxes
 
     rng = np.random.default_rng(11)
     for trial in range(60):
-        obs = ObstacleSet(10.0, 0.5)
-        for k in range(int(rng.integers(1, 8))):
-            w, h = rng.uniform(0.1, 1.5, 2)
-            obs.add(Body(f"b{k}", _rect(w, h), stationary([*np.round(rng.uniform(-4, 4, 2), 1), 0.0])))
+        obs = _standing_boxes(rng, 8, 4.0, digits=1)
         n = int(rng.integers(1, 300))
         a = np.round(rng.uniform(-6, 6, (n, 2)), 1)
         b = a + np.round(rng.uniform(-1.5, 1.5, (n, 2)), 1) * (rng.random((n, 1)) < 0.8)
@@ -200,15 +191,11 @@ def test_segment_boxes_find_the_segments_near_segments_finds():
 
 def test_grid_broad_phase_finds_every_near_piece():
     """The compiled grid pass finds exactly the (query, piece) pairs of a plain box, time and reach test, touching boxes included."""
-    from swarmplan_cli.intervals import Body, ObstacleSet, _ByCell, _near_pieces, _segment_gap
-    from swarmplan_cli.motion import stationary
+    from swarmplan_cli.intervals import _ByCell, _near_pieces, _segment_gap
 
     rng = np.random.default_rng(8)
     for trial in range(40):
-        obs = ObstacleSet(10.0, 0.5)
-        for k in range(int(rng.integers(1, 9))):
-            w, h = np.round(rng.uniform(0.1, 2.0, 2), 1)
-            obs.add(Body(f"b{k}", _rect(w, h), stationary([*np.round(rng.uniform(-5, 5, 2), 1), 0.0])))
+        obs = _standing_boxes(rng, 9, 5.0, digits=1, largest=2.0)
         t0, t1, _pad, _owner, pc, reach = obs._arrays()[:6]
         kb = obs._boxes
         n = 300
@@ -243,6 +230,22 @@ def test_the_last_bodies_of_a_set_keep_their_names():
     verts = _rect(0.2, 0.2)
     assert tail.owners(verts, [[3.0, 0.0, 0.0], [6.0, 0.0, 0.0]]) == {"b1", "b2"}
     assert tail.owners(verts, [[0.0, 0.0, 0.0]]) == set()
+
+
+def _standing_boxes(rng, most: int, spread: float, digits=None, largest=1.5):
+    """A set of 1 to ``most - 1`` rectangles standing still within ``spread`` of the origin (rounded to ``digits``)."""
+    from swarmplan_cli.intervals import Body, ObstacleSet
+    from swarmplan_cli.motion import stationary
+
+    obs = ObstacleSet(10.0, 0.5)
+    for k in range(int(rng.integers(1, most))):
+        w, h = rng.uniform(0.1, largest, 2)
+        xy = rng.uniform(-spread, spread, 2)
+        if digits is not None:
+            w, h = np.round([w, h], digits)
+            xy = np.round(xy, digits)
+        obs.add(Body(f"b{k}", _rect(w, h), stationary([*xy, 0.0])))
+    return obs
 
 
 def _rect(w, h):
