@@ -409,7 +409,11 @@ class ObstacleSet:
             if len(self._planes) >= MAX_CACHED_HEADINGS and key not in self._planes:
                 self._planes.pop(next(iter(self._planes)))
             parts = convex_parts(verts)
-            rob = _robot_chains(parts, np.array([heading]))
+            rob = _ROBOT_CHAINS.get(key)
+            if rob is None:  # the same for every set (a fleet's imprints make a new set per robot)
+                if len(_ROBOT_CHAINS) >= 4 * MAX_CACHED_HEADINGS:
+                    _ROBOT_CHAINS.pop(next(iter(_ROBOT_CHAINS)))
+                rob = _ROBOT_CHAINS[key] = _robot_chains(parts, np.array([heading]))
             cache = self._planes[key] = _PlaneCache(len(p_start) * len(parts), rob, not gentle(parts), p_edges.shape[1])
         cache.grow(len(p_start) * len(cache.robot[0]))  # bodies added since: their parts are not known yet
         return cache
@@ -698,6 +702,9 @@ def _near_contacts(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr
         s_lo[k], s_hi[k] = lo_k, hi_k
         keep[k] = lo_k <= hi_k
     return q_near[keep], p_near[keep], s_lo[keep], s_hi[keep]
+
+
+_ROBOT_CHAINS: dict = {}  # (footprint bytes, heading) -> chains of its reflected parts there
 
 
 def _robot_chains(parts: np.ndarray, heads: np.ndarray):

@@ -431,9 +431,9 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         nxt = [d for (u, a, d) in steps if layer_of[u] == k + 1 and u == layers[k + 1].offset + layers[k + 1].entry] if k + 1 < len(layers) else []
         st["depart_time"] = float(nxt[0]) if nxt and nxt[0] is not None else None
     counts, lo, hi = intervals(on_path)
-    ends = np.cumsum(counts).tolist()
-    for (u, a, d), end, n in zip(steps, ends, counts.tolist()):
-        path_nodes.append((poses[u].tolist(), a, d, list(zip(lo[end - n:end].tolist(), hi[end - n:end].tolist()))))
+    ends, lo, hi = np.cumsum(counts).tolist(), lo.tolist(), hi.tolist()
+    for (u, a, d), pose, end, n in zip(steps, poses[on_path].tolist(), ends, counts.tolist()):
+        path_nodes.append((pose, a, d, list(zip(lo[end - n:end], hi[end - n:end]))))
     arrival = stops[-1]["arrival_time"] if stops else float(result.arrival)
     rows = trajectory_rows(poses, steps, arrival=arrival)
     arr = np.asarray(rows)
