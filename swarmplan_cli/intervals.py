@@ -999,8 +999,11 @@ class Imprints:
 
     def node_safe(self, nodes) -> NodeIntervals:
         """Safe intervals of roadmap nodes, CSR."""
-        group, lo, hi = self._node.gather(np.asarray(nodes, dtype=np.int64))
-        return safe_complement(*merge_intervals(group, lo, hi, len(nodes)), len(nodes))
+        nodes = np.asarray(nodes, dtype=np.int64)
+        _, lo, hi = self._node.gather(nodes)
+        # the store's runs are sorted and disjoint already: they are the merged unsafe intervals
+        ptr = np.concatenate([[0], np.cumsum(self._node.count[nodes])])
+        return safe_complement(ptr, lo, hi, len(nodes))
 
 
 def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> tuple:
