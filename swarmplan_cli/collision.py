@@ -13,13 +13,19 @@ import shapely
 
 from .geometry import place, polygons
 
-__all__ = ["StaticWorld", "angle_delta", "interpolate_motions"]
+__all__ = ["StaticWorld", "angle_delta", "turn_between", "interpolate_motions"]
 
 
 def angle_delta(a_deg, b_deg) -> np.ndarray:
     """Signed shortest turn from heading a to heading b, in (-180, 180] degrees."""
     d = np.mod(np.asarray(b_deg, dtype=float) - np.asarray(a_deg, dtype=float) + 180.0, 360.0) - 180.0
     return np.where(d == -180.0, 180.0, d)
+
+
+def turn_between(a_deg: float, b_deg: float) -> float:
+    """:func:`angle_delta` of two floats, without numpy's per-call cost (the same arithmetic)."""
+    d = (b_deg - a_deg + 180.0) % 360.0 - 180.0
+    return 180.0 if d == -180.0 else d
 
 
 def interpolate_motions(a: np.ndarray, b: np.ndarray, counts: np.ndarray) -> np.ndarray:

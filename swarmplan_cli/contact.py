@@ -23,7 +23,7 @@ import numpy as np
 import shapely
 from numba import njit
 
-__all__ = ["convex_parts", "chains", "gentle", "halfplanes", "clip", "clip_segments"]
+__all__ = ["convex_parts", "chains", "gentle", "halfplanes", "clip", "clip_one", "clip_segments"]
 
 TWO_PI = 2.0 * np.pi
 TOUCH = 1e-9  # m: touching counts as contact; this absorbs rounding in the sums

@@ -277,8 +277,8 @@ class ObstacleSet:
         r = circumradius(verts) + grow
         lo, hi = np.minimum(a, b) - r[:, None], np.maximum(a, b) + r[:, None]
         if self._laps is None:
-            # pieces near each segment, in its time window, found in one compiled pass over the runs of
-            # boxes sorted by left edge
+            # pieces near each segment, in its time window, found in one compiled pass over a grid of the
+            # pieces' boxes
             if self._by_cell is None:
                 kb = self._boxes
                 self._by_cell = _ByCell(kb[:2].T, kb[2:].T)
@@ -287,7 +287,7 @@ class ObstacleSet:
             c = np.ascontiguousarray
             args = (c(lo), c(hi), c(a), c(b), c(r), c(t_lo, dtype=float) if win else np.zeros(0),
                     c(t_hi, dtype=float) if win else np.zeros(0), win, g.origin, g.cell, g.shape,
-                    g.ptr, g.order, g.lo, g.hi, t0, t1, pc, reach)
+                    g.ptr, g.order, g.big, g.lo, g.hi, t0, t1, pc, reach)
             if cache and self._convex and np.ptp(heading) == 0.0 and len(convex_parts(verts)) == 1:
                 # one convex footprint at one heading against convex pieces: candidates and their exact
                 # clip in one compiled pass, over half-planes made ahead for every piece
@@ -525,8 +525,9 @@ class SegmentBoxes:
         self.n = len(a)
         if self.n == 0:
             return
-        self.cell = max(float(np.max(self.hi - self.lo)), 1e-9)
         self.origin = self.lo.min(axis=0)
+        # as wide as the widest box, and at most 1024 cells a side
+        self.cell = max(float(np.max(self.hi - self.lo)), float(np.max(self.lo.max(axis=0) - self.origin)) / 1024.0, 1e-9)
         ij = self._cells(self.lo)
         self.rows = int(ij[:, 1].max()) + 1
         key = ij[:, 0] * self.rows + ij[:, 1]
@@ -534,7 +535,8 @@ class SegmentBoxes:
         self.keys = key[self.order]
 
     def _cells(self, xy: np.ndarray) -> np.ndarray:
-        return np.floor((xy - self.origin) / self.cell).astype(np.int64)
+        # clamped before the conversion: a far (or infinite) coordinate must not wrap round
+        return np.clip(np.floor((xy - self.origin) / self.cell), -1.0, 1e6).astype(np.int64)
 
     def near(self, obstacles: "ObstacleSet") -> np.ndarray:
         """Sorted indices of the segments whose grown box meets a chunk box of ``obstacles``."""
@@ -613,55 +615,72 @@ def _chunk_boxes(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
 
 
 class _ByCell:
-    """Boxes ``[lo, hi]`` binned on a grid by lower corner, cells as large as the largest box (capped in number).
+    """Boxes ``[lo, hi]`` binned on a grid by lower corner; the few larger than a cell are kept apart.
 
-    The boxes a query box can meet have their corner in the cells it covers
-    or in the row and column of cells just below and left of it.
+    Cells are as large as all but the largest 1 % of the boxes (and the grid
+    at most 1024 cells a side), so the boxes a query box can meet have their
+    corner in the cells it covers or in the row and column just below and
+    left of it, or are among the large ones, which every query looks at.
     """
-
-    MAX_CELLS = 1 << 20
 
     def __init__(self, lo: np.ndarray, hi: np.ndarray):
         self.lo, self.hi = np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)
         n = len(self.lo)
         self.origin = self.lo.min(axis=0) if n else np.zeros(2)
         extent = (self.lo.max(axis=0) - self.origin) if n else np.zeros(2)
-        size = float(np.max(self.hi - self.lo)) if n else 1.0
-        self.cell = max(size, float(np.sqrt(max(extent[0], 1e-9) * max(extent[1], 1e-9) / self.MAX_CELLS)), 1e-9)
-        ij = np.floor((self.lo - self.origin) / self.cell).astype(np.int64)
-        self.shape = (ij.max(axis=0) + 1) if n else np.ones(2, dtype=np.int64)
+        size = np.max(self.hi - self.lo, axis=1) if n else np.zeros(0)
+        typical = float(np.partition(size, int(0.99 * (n - 1)))[int(0.99 * (n - 1))]) if n else 1.0
+        self.cell = max(typical, float(extent.max()) / 1024.0 if n else 0.0, 1e-9)
+        big = size > self.cell
+        self.big = np.flatnonzero(big).astype(np.int64)
+        small = np.flatnonzero(~big)
+        ij = np.floor((self.lo[small] - self.origin) / self.cell).astype(np.int64)
+        self.shape = np.ascontiguousarray((ij.max(axis=0) + 1) if len(small) else np.ones(2), dtype=np.int64)
         key = ij[:, 0] * self.shape[1] + ij[:, 1]
-        self.order = np.argsort(key, kind="stable").astype(np.int64)
-        self.ptr = np.searchsorted(key[self.order], np.arange(int(self.shape[0] * self.shape[1]) + 1)).astype(np.int64)
-        self.shape = np.ascontiguousarray(self.shape, dtype=np.int64)
+        order = np.argsort(key, kind="stable")
+        self.order = small[order].astype(np.int64)
+        self.ptr = np.searchsorted(key[order], np.arange(int(self.shape[0] * self.shape[1]) + 1)).astype(np.int64)
 
 
 @njit(cache=True)
-def _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, b_lo, b_hi, t0, t1, centre, reach):
+def _cell_range(lo, hi, origin, cell, n):
+    """Cells ``first..last`` (clamped to ``0..n - 1``) holding box corners that may meet ``[lo, hi]`` on one axis."""
+    pad = 1e-12 * (abs(lo) + abs(hi) + cell + 1.0)  # rounding room: exactly touching boxes are kept
+    f = math.floor((lo - cell - pad - origin) / cell)
+    g = math.floor((hi + pad - origin) / cell)
+    if not (f == f and g == g):  # NaN: every cell
+        return 0, n - 1
+    first = 0 if f < 0.0 else (n if f > n else int(f))
+    last = -1 if g < 0.0 else (n - 1 if g > n - 1 else int(g))
+    return first, last
+
+
+@njit(cache=True)
+def _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, big, b_lo, b_hi, t0, t1, centre,
+                 reach):
     """``(query, piece)`` of every piece whose box meets query box ``[lo, hi]`` (in its time window, when
     ``window``) and whose reach comes within ``r[q]`` of segment ``a[q] -> b[q]``; queries in order.
 
-    The piece boxes are binned on a grid (:class:`_ByCell`); the cells looked at are widened for rounding,
-    so exactly touching boxes are kept.
+    The piece boxes are binned on a grid, the large ones apart (:class:`_ByCell`).
     """
     cap = 64 + 8 * len(lo)
     out_q = np.empty(cap, dtype=np.int64)
     out_p = np.empty(cap, dtype=np.int64)
     n = 0
     for q in range(len(lo)):
-        pad_x = 1e-12 * (abs(lo[q, 0]) + abs(hi[q, 0]) + cell + 1.0)
-        pad_y = 1e-12 * (abs(lo[q, 1]) + abs(hi[q, 1]) + cell + 1.0)
-        x0 = max(int(math.floor((lo[q, 0] - cell - pad_x - origin[0]) / cell)), 0)
-        x1 = min(int(math.floor((hi[q, 0] + pad_x - origin[0]) / cell)), shape[0] - 1)
-        y0 = max(int(math.floor((lo[q, 1] - cell - pad_y - origin[1]) / cell)), 0)
-        y1 = min(int(math.floor((hi[q, 1] + pad_y - origin[1]) / cell)), shape[1] - 1)
+        x0, x1 = _cell_range(lo[q, 0], hi[q, 0], origin[0], cell, shape[0])
+        y0, y1 = _cell_range(lo[q, 1], hi[q, 1], origin[1], cell, shape[1])
         dx, dy = b[q, 0] - a[q, 0], b[q, 1] - a[q, 1]
         dd = max(dx * dx + dy * dy, 1e-300)
-        for ix in range(x0, x1 + 1):
-            if y1 < y0:
-                break
-            for k in range(ptr[ix * shape[1] + y0], ptr[ix * shape[1] + y1 + 1]):
-                j = order[k]
+        n_cells = max(x1 - x0 + 1, 0) if y1 >= y0 else 0
+        for c in range(n_cells + 1):
+            if c < n_cells:
+                row = (x0 + c) * shape[1]
+                k0, k1 = ptr[row + y0], ptr[row + y1 + 1]
+            else:
+                k0, k1 = 0, len(big)  # the large boxes, last
+            for k in range(k0, k1):
+                j = order[k] if c < n_cells else big[k]
                 if not (lo[q, 0] <= b_hi[j, 0] and hi[q, 0] >= b_lo[j, 0] and lo[q, 1] <= b_hi[j, 1]
                         and hi[q, 1] >= b_lo[j, 1]):
                     continue
@@ -682,15 +701,15 @@ def _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, 
 
 
 @njit(cache=True)
-def _near_contacts(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, b_lo, b_hi, t0, t1, centre,
-                   reach, first, pad, slot, shift, nx, ny, sup, grow, still):
+def _near_contacts(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, big, b_lo, b_hi, t0, t1,
+                   centre, reach, first, pad, slot, shift, nx, ny, sup, grow, still):
     """:func:`_near_pieces` and the exact clip of each pair in one pass (one convex footprint at one heading,
     convex pieces): ``(query, piece, s_lo, s_hi)`` of every contact, as :meth:`ObstacleSet.sweeps` gives them.
 
     Piece ``j`` reads half-plane row ``slot[first[j]]`` for the query point moved by ``-shift[first[j]]``.
     """
-    q_near, p_near = _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, b_lo, b_hi,
-                                  t0, t1, centre, reach)
+    q_near, p_near = _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, big, b_lo,
+                                  b_hi, t0, t1, centre, reach)
     n = len(q_near)
     s_lo, s_hi = np.empty(n), np.empty(n)
     keep = np.zeros(n, dtype=np.bool_)
@@ -739,6 +758,9 @@ def merge_intervals(group: np.ndarray, lo: np.ndarray, hi: np.ndarray, n_groups:
     """
     if len(lo) == 0:
         return np.zeros(n_groups + 1, dtype=np.int64), np.zeros(0), np.zeros(0)
+    group = np.asarray(group)
+    if group.min() < 0 or group.max() >= n_groups:
+        raise ValueError(f"merge_intervals: groups must lie in [0, {n_groups})")
     return _merge_runs(np.ascontiguousarray(group, dtype=np.int64), np.ascontiguousarray(lo, dtype=float),
                        np.ascontiguousarray(hi, dtype=float), int(n_groups))
 
@@ -750,8 +772,8 @@ def _merge_runs(group, lo, hi, n_groups):
     An interval starts a new run when its ``lo`` lies above the run's highest
     ``hi`` so far by more than rounding (closed intervals: touching ones
     merge, and so do ones a few ulps apart, which leaves no safe instant of
-    no width between them); a NaN bound merges into its run and makes its
-    ``hi`` NaN.
+    no width between them). NaN bounds only ever merge: a NaN ``lo`` sorts
+    last and joins the group's last run, a NaN ``hi`` makes its run's end NaN.
     """
     ptr = np.zeros(n_groups + 1, dtype=np.int64)
     for g in group:
@@ -776,7 +798,8 @@ def _merge_runs(group, lo, hi, n_groups):
         cur_lo, cur_hi = lo[idx[0]], hi[idx[0]]
         for k in range(1, b - a):
             i = idx[k]
-            if lo[i] > cur_hi + 1e-12 * (1.0 + abs(cur_hi)):
+            gap = lo[i] - cur_hi
+            if gap > 0.0 and (gap > 1e-12 * (1.0 + abs(cur_hi)) or not np.isfinite(cur_hi)):
                 m_lo[n], m_hi[n] = cur_lo, cur_hi
                 n += 1
                 counts[g] += 1
@@ -939,22 +962,27 @@ class Imprints:
         self.radius = circumradius(verts)
         self.edge_store = IntervalStore(2 * len(edges))  # unsafe departures of traversal 2 * edge + forward
         self._node = IntervalStore(len(nodes))  # unsafe times of each node
-        self._trees: dict[str, SegmentBoxes] = {}  # the roadmap's edges and nodes, grown by the reach
+        self._boxes: dict[str, SegmentBoxes] = {}  # the roadmap's edges and nodes, grown by the reach
         self._key_maps = None
+
+    @property
+    def nbytes(self) -> int:
+        """Memory its stores take."""
+        return self.edge_store.nbytes + self._node.nbytes
 
     def copy(self) -> "Imprints":
         """Another store with the same contents (for a new planning order)."""
         other = Imprints(self.horizon, self.step, self.verts, self.nodes, self.edges, self.durations, self.margin)
-        other.edge_store, other._node, other._trees = self.edge_store.copy(), self._node.copy(), self._trees
+        other.edge_store, other._node, other._boxes = self.edge_store.copy(), self._node.copy(), self._boxes
         return other
 
     def _near(self, kind: str, mine: ObstacleSet) -> np.ndarray:
         """Roadmap edges (``kind`` "edge") or nodes ("node") that a chunk of ``mine`` comes near (see :class:`SegmentBoxes`)."""
-        boxes = self._trees.get(kind)
+        boxes = self._boxes.get(kind)
         if boxes is None:
             a = self.nodes[self.edges[:, 0], :2] if kind == "edge" else self.nodes[:, :2]
             b = self.nodes[self.edges[:, 1], :2] if kind == "edge" else a
-            boxes = self._trees[kind] = SegmentBoxes(a, b, self.radius + self.margin)
+            boxes = self._boxes[kind] = SegmentBoxes(a, b, self.radius + self.margin)
         return boxes.near(mine)
 
     def add(self, bodies) -> None:
@@ -1044,9 +1072,14 @@ class IntervalStore:
     def copy(self) -> "IntervalStore":
         """An independent store with the same runs."""
         other = IntervalStore(0)
-        other.start, other.count, other.lo, other.hi = (x.copy() for x in (self.start, self.count, self.lo, self.hi))
+        other.start, other.count = self.start.copy(), self.count.copy()
+        other.lo, other.hi = self.lo[:self.used].copy(), self.hi[:self.used].copy()  # the next put makes room
         other.used = self.used
         return other
+
+    @property
+    def nbytes(self) -> int:
+        return self.start.nbytes + self.count.nbytes + self.lo.nbytes + self.hi.nbytes
 
     def get(self, key: int):
         """``(lo, hi)`` of one key (views)."""

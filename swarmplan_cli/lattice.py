@@ -206,7 +206,7 @@ def attach_lattice(
     return query_graph(all_nodes, np.concatenate(parts), qidx)
 
 
-_KEPT: dict = {}  # roadmap key -> (KD-tree of its nodes, its own graph as CSR), for the last few lattices
+_KEPT: dict = {}  # roadmap key -> (KD-tree, plain graph, copies of nodes and edges, the arrays seen), last few lattices
 KEPT_LATTICES = 4
 
 
@@ -218,7 +218,9 @@ def _kept(roadmap: Roadmap):
     them everything robots keep per shared graph (see ``planner._of_shared``).
     """
     hit = _KEPT.get(roadmap.key)
-    if hit is not None and not all(x is y or np.array_equal(x, y) for x, y in zip(hit[2:], (roadmap.nodes, roadmap.edges))):
+    if hit is not None and not all(
+            (y is seen and not y.flags.writeable) or np.array_equal(x, y)  # the same read-only array, or equal
+            for x, seen, y in zip(hit[2:4], hit[4:6], (roadmap.nodes, roadmap.edges))):
         hit = None
     if hit is None:
         _KEPT.pop(roadmap.key, None)
@@ -228,5 +230,5 @@ def _kept(roadmap: Roadmap):
         plain = query_graph(roadmap.nodes.copy(), roadmap.edges.copy(), np.zeros(0, dtype=np.int64))
         for arr in (plain.nodes, plain.edges, plain.indptr, plain.indices, plain.edge_of):
             arr.flags.writeable = False  # shared between robots
-        hit = _KEPT[roadmap.key] = (tree, plain, plain.nodes, plain.edges)
+        hit = _KEPT[roadmap.key] = (tree, plain, plain.nodes, plain.edges, roadmap.nodes, roadmap.edges)
     return hit[0], hit[1]

@@ -79,6 +79,10 @@ class ScaleProfile:
     def knots(self, t0, t1):
         return self._p.knots(t0, t1)
 
+    def settles(self) -> float:
+        """The time of the last keyframe, after which the scale is held."""
+        return float(self._p.times[-1])
+
 
 class PathMotion:
     """Waypoints ``(t, x, y, theta_deg)``, linear between them, held outside, optional repeat."""
@@ -203,7 +207,7 @@ class Motion:
         n = max(int(np.ceil((tb - ta) / step - 1e-9)), 1)
         # once the body has settled, every piece would be still and merged: the grid stops there (the
         # points before are the ones np.linspace(ta, tb, n + 1) gives)
-        settle = max(self.path.settles(), float(self.scale._p.times[-1]))
+        settle = max(self.path.settles(), self.scale.settles())
         if ta < settle < tb:
             dt = (tb - ta) / n
             m = min(int(np.floor((settle - ta) / dt)) + 1, n)

@@ -12,6 +12,7 @@ planned, and kept when they lower the sum of arrival times."""
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -141,6 +142,7 @@ def _note_blocked_starts(scenario, plans, order) -> None:
 # last seven to the searches: hall N = 50 and 100, bench-peers lattice k = 10 and 30).
 IMPRINT_FROM = 8
 KEEP_STATES = True  # with improve_attempts, attempts start from the state kept after a shared prefix
+STATE_BUDGET = 256 * 2**20  # bytes the kept states of one order may take (they are kept more sparsely beyond)
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
@@ -343,6 +345,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     # instead of adding (and imprinting) every body before it again.
     keep_states = KEEP_STATES and scenario.planner.improve_attempts > 0
     states: dict[tuple, tuple] = {}  # prefix of an order -> (obstacles, imprints, imprints holding all of them)
+    stride: dict = {}  # robots between two kept states, set at the first (from the size of the imprints then)
 
     def attempt(order, give_up, until=None):
         """Plan the robots in ``order``; plans of a prefix planned before are reused.
@@ -397,9 +400,16 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                     imp.add(obstacles.last(len(bodies)))
                 else:
                     fresh.discard(key)
-            if keep_states and pos + 1 < len(order):
+            if keep_states and pos + 1 < len(order) and (pos + 1) % _state_stride(imprints, len(order)) == 0:
                 states[prefix] = (obstacles.copy(), {key: imp.copy() for key, imp in imprints.items()}, set(fresh))
         return plans, failed_pos, blockers, obstacles, stopped
+
+    def _state_stride(imprints, n: int) -> int:
+        """Keep a state after every this many robots, so that an order's states fit in STATE_BUDGET bytes."""
+        if "stride" not in stride:
+            size = sum(imp.nbytes for imp in imprints.values()) + 4096
+            stride["stride"] = max(1, math.ceil(n * size / STATE_BUDGET))
+        return stride["stride"]
 
     def _resume(order, imprints) -> int:
         """How many robots of ``order`` a kept state after them lets an attempt skip (0: none).

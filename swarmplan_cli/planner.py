@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .collision import StaticWorld
+from .collision import StaticWorld, turn_between
 from .geometry import circumradius
 from .intervals import (INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals,
                         ragged)
@@ -75,11 +75,7 @@ def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arr
     rows = []
     theta = None
     for k, ((node, arrive, depart), (x, y, th)) in enumerate(zip(steps, poses[[s[0] for s in steps]].tolist())):
-        if theta is None:
-            theta = th
-        else:  # unwrapped: the short way round (collision.angle_delta on floats, without numpy's overhead)
-            turn = (th - theta + 180.0) % 360.0 - 180.0
-            theta += 180.0 if turn == -180.0 else turn
+        theta = th if theta is None else theta + turn_between(theta, th)  # unwrapped: the short way round
         t_in = start_time if k == 0 else arrive
         if not rows or rows[-1] != [float(t_in), x, y, theta]:
             rows.append([float(t_in), x, y, theta])

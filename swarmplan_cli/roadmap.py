@@ -284,7 +284,7 @@ def query_graph(nodes: np.ndarray, edges: np.ndarray, query_nodes: np.ndarray) -
     return QueryGraph(nodes, edges, query_nodes, indptr, dst[order], eid[order])
 
 
-HELD_ROADMAPS = 8  # roadmaps a cache keeps in memory
+HELD_ROADMAPS = 8  # roadmaps a cache keeps in memory after loading them
 
 
 class RoadmapCache:
@@ -292,7 +292,7 @@ class RoadmapCache:
 
     def __init__(self, folder):
         self.folder = Path(folder)
-        # roadmaps this cache loaded or saved, by key, with the file's (inode, size, mtime, ctime) then: a
+        # roadmaps this cache loaded (read-only), by key, with the file's (inode, size, mtime, ctime) then: a
         # file unchanged since is not read and checked again (many scenarios on one floor, one process)
         self._held: dict[str, tuple] = {}
 
@@ -375,5 +375,4 @@ class RoadmapCache:
                 np.savez(fh, nodes=roadmap.nodes, edges=roadmap.edges, meta=np.array(json.dumps(meta)))
 
         atomic_write(path, write)
-        self._hold(path, roadmap)
         return path

@@ -111,8 +111,9 @@ def roadmap_specs(scenario) -> list[RoadmapSpec]:
         for shape in footprints_of(robot):
             verts = shape_vertices(shape)
             heading = float(robot.start[2])
-            ask = (verts.tobytes(), robot.rotation, None if robot.rotation else heading)
-            if ask not in keys:  # robots alike share one key (their payloads are equal)
+            # robots alike share one key: same footprint, rotation and heading (as text: -0.0 is not 0.0 there)
+            ask = (verts.tobytes(), robot.rotation, None if robot.rotation else repr(heading))
+            if ask not in keys:
                 keys[ask] = roadmap_key(_payload(scenario, verts, robot.rotation, heading, lattice, static))
             key = keys[ask]
             entry = found.setdefault(key, [verts, robot.rotation, heading, []])

@@ -191,11 +191,14 @@ def test_segment_boxes_find_the_segments_near_segments_finds():
 
 def test_grid_broad_phase_finds_every_near_piece():
     """The compiled grid pass finds exactly the (query, piece) pairs of a plain box, time and reach test, touching boxes included."""
-    from swarmplan_cli.intervals import _ByCell, _near_pieces, _segment_gap
+    from swarmplan_cli.intervals import Body, _ByCell, _near_pieces, _segment_gap
+    from swarmplan_cli.motion import stationary
 
     rng = np.random.default_rng(8)
     for trial in range(40):
         obs = _standing_boxes(rng, 9, 5.0, digits=1, largest=2.0)
+        if trial % 4 == 0:  # a long bar among them: larger than a cell, looked at by every query
+            obs.add(Body("bar", _rect(30.0, 0.2), stationary([0.0, float(rng.uniform(-3, 3)), 0.0])))
         t0, t1, _pad, _owner, pc, reach = obs._arrays()[:6]
         kb = obs._boxes
         n = 300
@@ -208,7 +211,7 @@ def test_grid_broad_phase_finds_every_near_piece():
         t_lo, t_hi = rng.uniform(-1, 5, n), rng.uniform(5, 12, n)
         g = _ByCell(kb[:2].T, kb[2:].T)
         for win in (False, True):
-            q, p = _near_pieces(lo, hi, a, b, r, t_lo, t_hi, win, g.origin, g.cell, g.shape, g.ptr, g.order, g.lo, g.hi,
+            q, p = _near_pieces(lo, hi, a, b, r, t_lo, t_hi, win, g.origin, g.cell, g.shape, g.ptr, g.order, g.big, g.lo, g.hi,
                                 t0, t1, pc, reach)
             meet = (lo[:, 0:1] <= kb[2]) & (hi[:, 0:1] >= kb[0]) & (lo[:, 1:2] <= kb[3]) & (hi[:, 1:2] >= kb[1])
             if win:
@@ -250,3 +253,78 @@ def _standing_boxes(rng, most: int, spread: float, digits=None, largest=1.5):
 
 def _rect(w, h):
     return np.array([[-w / 2, -h / 2], [w / 2, -h / 2], [w / 2, h / 2], [-w / 2, h / 2]])
+
+
+def _lattice_with_robots(rng, n_robots: int):
+    """A 6 x 6 lattice (8-connected) and an obstacle set of robots driving straight between random cells."""
+    from swarmplan_cli.motion import Motion, PathMotion
+
+    xy = np.array([(x + 0.5, y + 0.5) for x in range(6) for y in range(6)], dtype=float)
+    nodes = np.column_stack([xy, np.zeros(len(xy))])
+    d = xy[:, None, :] - xy[None, :, :]
+    i, j = np.nonzero(np.triu(np.hypot(d[..., 0], d[..., 1]) < 1.5, 1))
+    edges = np.column_stack([i, j]).astype(np.int64)
+    dur = np.hypot(*(xy[edges[:, 1]] - xy[edges[:, 0]]).T)
+    obs = ObstacleSet(horizon=40.0, step=0.1)
+    for k in range(n_robots):
+        a, b = xy[rng.integers(0, len(xy), 2)]
+        t0 = float(rng.uniform(0, 4))
+        t1 = t0 + max(float(np.hypot(*(b - a))), 0.5)
+        obs.add(Body(f"r{k}", OCTAGON, Motion(PathMotion([t0, t1], [[*a, 0.0], [*b, 0.0]]))))
+    return nodes, edges, dur, obs
+
+
+def test_shared_graph_batches_give_the_plain_answers():
+    """Edge checks in whole-time spatial batches through edge boxes, and node intervals through node boxes,
+    are those of the plain windowed and per-node computations."""
+    from swarmplan_cli.geometry import circumradius
+    from swarmplan_cli.intervals import LazyNodeIntervals, SegmentBoxes
+
+    rng = np.random.default_rng(21)
+    for trial in range(12):
+        nodes, edges, dur, obs = _lattice_with_robots(rng, int(rng.integers(1, 5)))
+        grow = circumradius(OCTAGON) + 0.05
+        a, b = nodes[edges[:, 0], :2], nodes[edges[:, 1], :2]
+        fast = EdgeSafety(obs, OCTAGON, nodes, edges, dur, 0.05, 0.1, edge_boxes=SegmentBoxes(a, b, grow), whole=True)
+        plain = EdgeSafety(obs, OCTAGON, nodes, edges, dur, 0.05, 0.1)
+        ask = rng.permutation(len(edges))[:20]
+        fwd = rng.random(len(ask)) < 0.5
+        t_lo = rng.uniform(0, 10, len(ask))
+        got = fast.unsafe_many(ask.tolist(), fwd.tolist(), t_lo.tolist(), (t_lo + 3).tolist(), windows=True)
+        for k, (e, f) in enumerate(zip(ask.tolist(), fwd.tolist())):
+            w_lo, w_hi = got[k][2], got[k][3]
+            assert w_lo <= t_lo[k] and t_lo[k] + 3 <= w_hi
+            want = plain.unsafe(e, f, -INF, INF)  # every departure
+            assert len(got[k][0]) == len(want[0])
+            assert np.allclose(got[k][0], want[0], atol=1e-9) and np.allclose(got[k][1], want[1], atol=1e-9)
+        # the edges the batch took along are right too, for all times
+        for (e, f), (_lo, _hi, res) in list(fast._cache.items()):
+            want = plain.unsafe(e, f, -INF, INF)
+            assert np.allclose(res[0], want[0], atol=1e-9) and np.allclose(res[1], want[1], atol=1e-9)
+        boxed = LazyNodeIntervals(obs, OCTAGON, nodes, 0.05, node_boxes=SegmentBoxes(nodes[:, :2], nodes[:, :2], grow))
+        every = node_intervals(obs, OCTAGON, nodes, 0.05)
+        pick = rng.permutation(len(nodes))[:18]
+        counts, lo, hi = boxed.csr(pick)
+        assert counts.tolist() == np.diff(every.ptr)[pick].tolist()
+        want = np.concatenate([every.lo[every.ptr[v]:every.ptr[v + 1]] for v in pick])
+        assert np.array_equal(lo, want)
+
+
+def test_fused_contacts_match_the_general_path():
+    """The compiled candidates-and-clip pass gives the contacts of the general broad phase and clip."""
+    rng = np.random.default_rng(22)
+    for trial in range(12):
+        nodes, edges, dur, obs = _lattice_with_robots(rng, int(rng.integers(1, 6)))
+        a, b = nodes[edges[:, 0], :2], nodes[edges[:, 1], :2]
+        heading = np.zeros(len(a))
+        grow = np.full(len(a), 0.05)
+        t_lo, t_hi = np.full(len(a), -INF), np.full(len(a), INF)
+        for still in (False, True):
+            bb = a if still else b
+            fused = obs.sweeps(OCTAGON, a, bb, heading, grow, t_lo, t_hi, cache=True)
+            general = obs.sweeps(OCTAGON, a, bb, heading, grow, t_lo, t_hi, cache=False)
+            key = lambda r: sorted(zip(r[0].tolist(), r[1].tolist()))  # noqa: E731
+            assert key(fused) == key(general)
+            of = {(q, p): (lo, hi) for q, p, lo, hi in zip(*(x.tolist() for x in general))}
+            for q, p, lo, hi in zip(*(x.tolist() for x in fused)):
+                assert abs(of[(q, p)][0] - lo) <= 1e-12 and abs(of[(q, p)][1] - hi) <= 1e-12

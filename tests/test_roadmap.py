@@ -114,6 +114,17 @@ class TestCache:
         assert list(tmp_path.glob("*.npz")) == [cache.path(spec.key)]
         assert not list(tmp_path.glob("*.tmp"))
 
+    def test_a_saved_roadmap_is_not_handed_out_again(self, tmp_path):
+        sc = scenario()
+        spec = roadmap_specs(sc)[0]
+        cache = RoadmapCache(tmp_path)
+        built, cached, _ = get_roadmap(spec, static_world(sc), sc.planner, cache)
+        assert not cached and built.nodes.flags.writeable
+        x = float(built.nodes[0, 0])
+        built.nodes[0, 0] += 100.0  # what its builder does with it afterwards is not the cache's
+        loaded = cache.load(spec.key)
+        assert loaded is not built and float(loaded.nodes[0, 0]) == x
+
     def test_an_unchanged_file_is_not_read_again(self, tmp_path):
         sc = scenario()
         spec = roadmap_specs(sc)[0]
