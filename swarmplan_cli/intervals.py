@@ -288,9 +288,11 @@ class ObstacleSet:
             args = (c(lo), c(hi), c(a), c(b), c(r), c(t_lo, dtype=float) if win else np.zeros(0),
                     c(t_hi, dtype=float) if win else np.zeros(0), win, g.origin, g.cell, g.shape,
                     g.ptr, g.order, g.big, g.lo, g.hi, t0, t1, pc, reach)
-            if cache and self._convex and np.ptp(heading) == 0.0 and len(convex_parts(verts)) == 1:
-                # one convex footprint at one heading against convex pieces: candidates and their exact
-                # clip in one compiled pass, over half-planes made ahead for every piece
+            if (cache and self._convex and np.ptp(heading) == 0.0 and len(convex_parts(verts)) == 1
+                    and self._n_shapes <= FUSED_SHAPES):
+                # one convex footprint at one heading against convex pieces of few shapes (robots that do not
+                # turn): candidates and their exact clip in one compiled pass, over half-planes made ahead for
+                # every piece (one row per shape)
                 plane_cache = self._plane_cache(verts, float(heading[0]))
                 plane_cache.complete(self._plane_rows(plane_cache))
                 nx, ny, sup = plane_cache.planes
@@ -503,6 +505,7 @@ class ObstacleSet:
         return out
 
 
+FUSED_SHAPES = 4096  # shapes (heading and scale) of a set's pieces up to which half-planes are made for all ahead
 NEAR_EDGES = 2.0  # m: computing an edge's departures, those of the edges this near it come along (see unsafe_many)
 BULK_NEAR = 4_000_000  # edge x chunk pairs up to which a search's edges are all checked for moving bodies at once
 PLAIN_BOXES = 4_000  # query x kind pairs up to which boxes are compared directly, without the tree
