@@ -295,7 +295,9 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     t0 = time.perf_counter()
     world = static_world(scenario)
     p = scenario.planner
-    if p.roadmap is None and scenario.static_obstacles and p.dilation < 0.5 * p.resolution.translation:
+    # a lattice over map cells keeps its moves clear of blocked cells; any other roadmap over shapes may graze one
+    shapes = any(o.shape is not None for o in scenario.static_obstacles)
+    if (shapes or p.roadmap is None and scenario.static_obstacles) and p.dilation < 0.5 * p.resolution.translation:
         # between two poses checked along an edge the footprint moves up to half a step
         warnings.warn(f"planner.dilation {p.dilation:g} m is less than half of planner.resolution.translation"
                       f" ({p.resolution.translation:g} m): a roadmap edge may graze a static obstacle between the"

@@ -64,6 +64,9 @@ class RobotPlan:
     footprints: list = field(default_factory=list)  # [(from, scenario shape)], filled in by the fleet planner
 
 
+POSE_TIE = 1e-9  # m and degrees: consecutive visits this close are one pose held
+
+
 def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arrival: float | None = None) -> list:
     """Rows ``[t, x, y, theta]`` for a visit list ``(pose index, arrival, departure)``.
 
@@ -76,6 +79,8 @@ def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arr
     theta = None
     for k, ((node, arrive, depart), (x, y, th)) in enumerate(zip(steps, poses[[s[0] for s in steps]].tolist())):
         theta = th if theta is None else theta + turn_between(theta, th)  # unwrapped: the short way round
+        if rows and all(abs(u - v) <= POSE_TIE for u, v in zip(rows[-1][1:], (x, y, theta))):
+            x, y, theta = rows[-1][1:]  # the same pose up to rounding (a stop's copy in the next layer): held exactly
         t_in = start_time if k == 0 else arrive
         if not rows or rows[-1] != [float(t_in), x, y, theta]:
             rows.append([float(t_in), x, y, theta])

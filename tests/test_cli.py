@@ -223,3 +223,16 @@ def test_run_warns_when_dilation_cannot_cover_the_edge_check_gaps(tmp_path):
     assert "warning: planner.dilation 0 m is less than half of planner.resolution.translation" in res.stderr
     res, _ = run_plan(tmp_path, write(tmp_path, copy.deepcopy(BASE), "ok.yaml"))
     assert "planner.dilation" not in res.stderr
+    # a lattice over shape obstacles is checked the same way, and warned about; over map cells it is not
+    lattice = {**data["planner"], "roadmap": {"lattice": {"connect": 8}}}
+    res, _ = run_plan(tmp_path, write(tmp_path, {**data, "planner": lattice}, "lattice.yaml"))
+    assert "warning: planner.dilation 0 m" in res.stderr
+
+
+def test_no_dilation_warning_for_a_lattice_over_map_cells(tmp_path):
+    from test_maps import DISC, grid_scenario
+
+    path = grid_scenario(tmp_path, [{"name": "r", "shape": DISC, "start": [1.5, 1.5], "goal": [4.5, 3.5]}],
+                         planner={"roadmap": {"lattice": {"connect": 8}}})
+    res, plan = run_plan(tmp_path, path)
+    assert res.exit_code == 0 and plan is not None and "planner.dilation" not in res.stderr

@@ -152,3 +152,14 @@ def test_a_wait_before_the_arrival_ends_in_a_row(tmp_path):
         for r in doc["robots"]:
             assert r["trajectory"][-1][0] == pytest.approx(r["arrival_time"])
     assert doc["robots"][0]["arrival_time"] > doc["robots"][0]["trajectory"][-2][0]  # it waited there
+
+
+def test_a_stop_reached_at_a_heading_off_by_rounding_is_held_without_a_row():
+    """A leg's stop copy has the goal heading exactly while the path arrives a few ulps off (a case a fuzzer
+    found): the visits are one pose held, so no row follows arrival_time."""
+    sc = load_scenario(ROOT / "tests" / "data" / "goal-heading-rounding.yaml")
+    fleet, doc = planned(sc, ROOT / "tests" / "data" / "goal-heading-rounding.yaml")
+    assert fleet.solved
+    assert validate_plan(sc, doc).ok
+    rows = doc["robots"][0]["trajectory"]
+    assert rows[-1][0] == pytest.approx(doc["robots"][0]["arrival_time"])
