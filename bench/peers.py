@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import csv
+import gc
 import io
 import json
 import math
@@ -144,6 +145,7 @@ def _plan_with_limit(sc, cache, budget: float, profile: bool):
 def run_instance(path: Path, cache, budget: float, dt: float, profile: bool) -> dict:
     """Plan and validate one scenario file."""
     sc = load_scenario(path)
+    gc.collect()  # the garbage of earlier instances is not collected on this one's time
     fleet, wall, prof = _plan_with_limit(sc, cache, budget, profile)
     out = {"wall_s": wall, "timeout": fleet is None, "prof": prof, "robots": len(sc.robots)}
     if fleet is None:
@@ -227,7 +229,7 @@ Model differences, read before comparing:
   * flow/ccbs = mean of per-instance flowtime ratios where both CCBS and that solver solved (pairs in brackets);
     flowtime = sum of arrival times. The PRM is not grid-restricted, so it may legally beat CCBS.
   * wall s = mean wall time of solved instances. Ours: plan_scenario in this process with the roadmap cached
-    (its one-off build time is listed below), excluding validation. Theirs: whole process (startup, XML I/O).
+    (its one-off build time is listed below), excluding validation, after a gc.collect(). Theirs: whole process (startup, XML I/O).
     wall/aa = our total wall / AA-SIPP-m's total wall over instances both solved.
   * lat+i: the lattice with planner.improve_attempts = {improve} (orders tried for a lower sum of arrival times; past
     80 % of the time limit none is planned further and one cut there is dropped, so it depends on the machine's speed).
