@@ -192,7 +192,7 @@ def attach_lattice(
             qidx[k] = n + len(extra)
             extra.append(k)
     if not extra:  # every query pose is a lattice node: the lattice graph itself
-        return QueryGraph(plain.nodes, plain.edges, qidx, plain.indptr, plain.indices, plain.edge_of)
+        return QueryGraph(plain.nodes, plain.edges, qidx, plain.indptr, plain.indices, plain.edge_of, shared=True)
     all_nodes = np.concatenate([nodes, poses[extra]])
     parts = [roadmap.edges]
     if extra and n:

@@ -107,18 +107,21 @@ class _Layer:
     entry: int  # local index of the pose the layer starts from
     exit: int  # local index of the stop it ends at
     csr: tuple = ()  # the query graph's (indptr, indices, edge_of)
+    shared: bool = False  # the query graph is one robots share (QueryGraph.shared)
 
 
 _SHARED: dict = {}  # (ids of shared read-only arrays, what) -> (the arrays, value)
 SHARED_KEPT = 32
 
 
-def _of_shared(arrays: tuple, what, compute):
-    """``compute()``, kept while ``arrays[0]`` is a query graph's that robots share (read-only: a lattice's own).
+def _of_shared(shared: bool, arrays: tuple, what, compute):
+    """``compute()``, kept for ``arrays`` of a query graph robots share (``QueryGraph.shared``: a lattice's own).
 
-    Other graphs (a PRM's query graph is new for every robot) get it computed each time.
+    Other graphs (a PRM's query graph is new for every robot) get it computed
+    each time. The arrays' identity is checked, so a graph built again is not
+    mistaken for the one kept.
     """
-    if arrays[0].flags.writeable:  # the others are long-lived (a roadmap's): their identity is checked
+    if not shared:
         return compute()
     key = (tuple(id(a) for a in arrays), what)
     hit = _SHARED.get(key)
@@ -212,9 +215,10 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         else:
             qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
         s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
-        durations = _of_shared((qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
+        durations = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
                                lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
-        layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g, (qg.indptr, qg.indices, qg.edge_of)))
+        layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g, (qg.indptr, qg.indices, qg.edge_of),
+                             qg.shared))
         degrees.append((int(qg.indptr[s + 1] - qg.indptr[s]), int(qg.indptr[g + 1] - qg.indptr[g])))
         offset += len(qg.nodes)
         here = goal
@@ -224,15 +228,16 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     for layer, leg in zip(layers, legs):
         key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
         imp = (imprints or {}).get(key)
-        ids, flip = (_of_shared((layer.edges, imp.edges), "ids", lambda: roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)))
+        ids, flip = (_of_shared(layer.shared, (layer.edges, imp.edges), "ids",
+                                lambda: roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)))
                      if imp is not None else (None, None))
         grow = circumradius(leg.verts) + margin
         # a graph robots share gets its nodes' and edges' boxes once (a PRM's query graph is new for each robot)
-        shared = not layer.edges.flags.writeable
-        node_boxes = _of_shared((layer.nodes,), ("node boxes", grow),
+        shared = layer.shared
+        node_boxes = _of_shared(shared, (layer.nodes,), ("node boxes", grow),
                                 lambda: SegmentBoxes(layer.nodes[:, :2], layer.nodes[:, :2], grow)) if shared else None
         edge_boxes = _of_shared(
-            (layer.edges, layer.nodes), ("edge boxes", grow),
+            shared, (layer.edges, layer.nodes), ("edge boxes", grow),
             lambda: SegmentBoxes(layer.nodes[layer.edges[:, 0], :2], layer.nodes[layer.edges[:, 1], :2], grow),
         ) if shared else None
         layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, node_boxes)
@@ -350,7 +355,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         for layer, leg in zip(layers, legs):
             nodes = layer.nodes
             reach = circumradius(leg.verts)
-            tree = _of_shared((nodes,), "tree", lambda: cKDTree(nodes[:, :2]))
+            tree = _of_shared(layer.shared, (nodes,), "tree", lambda: cKDTree(nodes[:, :2]))
             near = tree.query_ball_point(goals[:, :2], (goals[:, 2] + reach + margin) * (1 + 1e-9) + 1e-12)
             of = np.repeat(np.arange(len(goals)), [len(k) for k in near])
             hits = np.concatenate([np.asarray(k, dtype=np.int64) for k in near] + [np.zeros(0, dtype=np.int64)])
@@ -363,7 +368,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     if len(layers) == 1:
         # reversed, the graph is the layer's (both ways alike) and the dwell move from the park node
         ip, ix, eo = layers[0].csr
-        weights = _of_shared((eo,), ("weights", float(robot.speed), float(robot.turn_rate)), lambda: times_all[eo])
+        weights = _of_shared(layers[0].shared, (eo,), ("weights", float(robot.speed), float(robot.turn_rate)),
+                             lambda: times_all[eo])
         heuristic = lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layers[0].exit),
                                  np.append(weights, times_all[-1]), park, reversed_graph=True)
     else:

@@ -235,6 +235,7 @@ class QueryGraph:
     indptr: np.ndarray
     indices: np.ndarray  # neighbour node
     edge_of: np.ndarray  # undirected edge id of each CSR entry
+    shared: bool = False  # the same (read-only) graph is handed to every robot: what is derived from it may be kept
 
 
 def attach(roadmap: Roadmap, world: StaticWorld, verts, planner, poses) -> QueryGraph:

@@ -413,6 +413,7 @@ def test_attach_lattice_reuses_nodes():
                         cell=1.0, connect=8)
     assert qg.query_nodes[0] < len(rm.nodes) and qg.query_nodes[1] < len(rm.nodes)
     assert qg.query_nodes[2] == len(rm.nodes) and len(qg.nodes) == len(rm.nodes) + 1
+    assert not qg.shared  # a graph of its own: nothing derived from it is kept
     deg = np.diff(qg.indptr)
     assert len(qg.edges) == len(rm.edges) + deg[qg.query_nodes[2]]  # only the off-lattice pose adds edges
     assert deg[qg.query_nodes[2]] >= 4  # at least the four cells around (1, 1)
@@ -426,6 +427,7 @@ def test_robots_on_lattice_nodes_share_the_lattice_graph():
     a = attach_lattice(rm, world, SMALL, _Planner, [[0.5, 0.5, 0.0], [3.5, 3.5, 0.0]], cell=1.0, connect=8)
     b = attach_lattice(rm, world, SMALL, _Planner, [[1.5, 0.5, 0.0], [2.5, 3.5, 0.0]], cell=1.0, connect=8)
     assert a.indptr is b.indptr and a.edges is b.edges and not a.indices.flags.writeable
+    assert a.shared and b.shared  # what robots derive from it (boxes, edge times) is kept for the next
     assert a.query_nodes.tolist() != b.query_nodes.tolist()
     assert np.array_equal(a.edges, rm.edges) and np.array_equal(a.nodes, rm.nodes)
     assert rm.nodes.flags.writeable  # the roadmap's own arrays are left alone

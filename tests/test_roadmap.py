@@ -133,6 +133,9 @@ class TestCache:
         cache = RoadmapCache(tmp_path)
         first = cache.load(spec.key)
         assert cache.load(spec.key) is first and not first.nodes.flags.writeable  # held, handed out read-only
+        robot = sc.robots[0]
+        qg = attach(first, world, shape_vertices(robot.shape), sc.planner, np.array([robot.start, robot.goal], float))
+        assert not qg.shared  # a PRM query graph is each robot's own, even on a read-only roadmap
         path = cache.path(spec.key)
         data = path.read_bytes()
         path.unlink()
