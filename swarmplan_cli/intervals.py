@@ -27,7 +27,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 from numba import njit
 
 from .collision import angle_delta
@@ -213,10 +212,9 @@ class ObstacleSet:
                 self._laps = (np.concatenate([[0], np.cumsum(counts)[:-1]]), counts, order)
             self._boxes = np.stack([c[kinds, 0] - r[kinds], c[kinds, 1] - r[kinds],
                                     c[kinds, 0] + r[kinds], c[kinds, 1] + r[kinds]])
-            self._tree = None  # over the chunks, built when a query is too big for a plain box test
-            self._by_x = None  # the kinds in order of their boxes' left edge, when a query first needs them
-            self._chunks_by_x = None  # the same for the chunks
+            self._chunks_by_x = None  # the chunks in order of their boxes' left edge, when a query first needs them
             self._by_cell = None  # the kinds binned on a grid, when a query first needs them
+            self._kind_reach = None  # centres and reach of the kinds, for repeating bodies
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
             # each part of each piece: which shape's part it translates (the same key, the same half-planes but their offsets)
             shape = np.concatenate([p[11] for p in self._parts]) if self._parts else np.zeros(0, dtype=np.int64)
@@ -276,15 +274,15 @@ class ObstacleSet:
             return none, none, np.zeros(0), np.zeros(0)
         r = circumradius(verts) + grow
         lo, hi = np.minimum(a, b) - r[:, None], np.maximum(a, b) + r[:, None]
+        # pieces near each segment (in its time window, without repeating bodies) in one compiled pass over a
+        # grid of the boxes of the kinds of piece
+        if self._by_cell is None:
+            kb = self._boxes
+            self._by_cell = _ByCell(kb[:2].T, kb[2:].T)
+        g = self._by_cell
+        c = np.ascontiguousarray
         if self._laps is None:
-            # pieces near each segment, in its time window, found in one compiled pass over a grid of the
-            # pieces' boxes
-            if self._by_cell is None:
-                kb = self._boxes
-                self._by_cell = _ByCell(kb[:2].T, kb[2:].T)
-            g = self._by_cell
             win = t_lo is not None
-            c = np.ascontiguousarray
             args = (c(lo), c(hi), c(a), c(b), c(r), c(t_lo, dtype=float) if win else np.zeros(0),
                     c(t_hi, dtype=float) if win else np.zeros(0), win, g.origin, g.cell, g.shape,
                     g.ptr, g.order, g.big, g.lo, g.hi, t0, t1, pc, reach)
@@ -302,29 +300,24 @@ class ObstacleSet:
             q, p = _near_pieces(*args)
             row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
             return q[row], p[row], s_lo, s_hi
-        q, j = self._box_pairs(lo, hi)
-        # Repeating bodies: each kind of piece is tested once and its contacts are handed to its laps
-        # (those in the time window, when one is given).
-        p = self._kinds[j]
+        # Repeating bodies: each kind of piece is tested once (its span is not its laps', so no time window
+        # here) and its contacts are handed to its laps (those in the time window, when one is given).
+        kinds = self._kinds
+        if self._kind_reach is None:
+            self._kind_reach = (c(pc[kinds]), c(reach[kinds]))
+        none_t = np.zeros(0)
+        q, j = _near_pieces(c(lo), c(hi), c(a), c(b), c(r), none_t, none_t, False, g.origin, g.cell, g.shape,
+                            g.ptr, g.order, g.big, g.lo, g.hi, none_t, none_t, *self._kind_reach)
+        p = kinds[j]
         if t_lo is not None:
             src, piece = self._repeats(j)
             keep = (t1[piece] >= t_lo[q[src]]) & (t0[piece] <= t_hi[q[src]])
             src, piece = src[keep], piece[keep]
-            new = np.ones(len(src), dtype=bool)
-            new[1:] = src[1:] != src[:-1]
-            live = src[new]
+            live = np.unique(src)  # the pairs with a lap in the window
+            x_row = np.searchsorted(live, src)  # src is sorted: its index among the live pairs
             q, p = q[live], p[live]
-            near = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
-            # src is sorted: its index among the live rows, then among the near ones
-            x_row = np.cumsum(new) - 1
-            x_keep = near[x_row]
-            x_row = (np.cumsum(near) - 1)[x_row[x_keep]]
-            piece = piece[x_keep]
-            q, p = q[near], p[near]
             row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
         else:
-            keep = _segment_gap(a[q], b[q], pc[p]) <= r[q] + reach[p]
-            q, j, p = q[keep], j[keep], p[keep]
             row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
             touched = row[np.concatenate([[True], row[1:] != row[:-1]])] if len(row) else row  # row is sorted
             src, piece = self._repeats(j[touched])
@@ -335,31 +328,6 @@ class ObstacleSet:
         out, local = ragged(per_row[x_row])
         ci = first[x_row[out]] + local
         return q[row[ci]], piece[out], s_lo[ci], s_hi[ci]
-
-    def _box_pairs(self, lo, hi):
-        """``(query, kind)`` of every query box ``[lo, hi]`` meeting the box of a kind of piece.
-
-        Few pairs are compared directly; otherwise a tree over the chunks
-        (CHUNK consecutive kinds of one body) finds the candidates first.
-        """
-        kb = self._boxes
-        if len(lo) * kb.shape[1] <= PLAIN_BOXES:
-            meet = (lo[:, 0:1] <= kb[2]) & (hi[:, 0:1] >= kb[0]) & (lo[:, 1:2] <= kb[3]) & (hi[:, 1:2] >= kb[1])
-            return np.nonzero(meet)
-        if self._by_x is None:
-            self._by_x = _ByLeftEdge(kb[:2].T, kb[2:].T)
-        found = self._by_x.pairs(lo, hi)
-        if found is not None:
-            return found
-        c_lo, c_hi, cut = self._chunks
-        if self._tree is None:
-            self._tree = shapely.STRtree(shapely.box(c_lo[:, 0], c_lo[:, 1], c_hi[:, 0], c_hi[:, 1]))
-        q, c = self._tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-        first = cut[c]
-        src, local = ragged(np.append(cut[1:], kb.shape[1])[c] - first)
-        q, j = q[src], first[src] + local
-        meet = (lo[q, 0] <= kb[2, j]) & (hi[q, 0] >= kb[0, j]) & (lo[q, 1] <= kb[3, j]) & (hi[q, 1] >= kb[1, j])
-        return q[meet], j[meet]
 
     def _repeats(self, kind):
         """Every piece of each of the kinds ``kind`` (tree indices): ``(index into kind, piece)``, in order."""
@@ -508,7 +476,6 @@ class ObstacleSet:
 FUSED_SHAPES = 4096  # shapes (heading and scale) of a set's pieces up to which half-planes are made for all ahead
 NEAR_EDGES = 2.0  # m: computing an edge's departures, those of the edges this near it come along (see unsafe_many)
 BULK_NEAR = 4_000_000  # edge x chunk pairs up to which a search's edges are all checked for moving bodies at once
-PLAIN_BOXES = 4_000  # query x kind pairs up to which boxes are compared directly, without the tree
 RUN_PAIRS = 64  # candidates per query up to which runs of boxes sorted by left edge are used instead of a tree
 
 

@@ -152,6 +152,7 @@ def test_repeating_bodies_share_one_lap_of_pieces(monkeypatch):
 
 def test_box_runs_keep_boxes_that_touch_exactly():
     """The runs of boxes sorted by left edge miss no box that touches a query box only at its edge."""
+    from swarmplan_cli.intervals import _ByLeftEdge
 
     rng = np.random.default_rng(3)
     for trial in range(40):
@@ -164,8 +165,8 @@ def test_box_runs_keep_boxes_that_touch_exactly():
         hi = lo + rng.uniform(0, 0.5, (200, 2))
         lo[::2, 1], hi[::2, 1] = kb[1, j[::2]] - 0.1, kb[3, j[::2]] + 0.1
         plain = set(zip(*np.nonzero((lo[:, 0:1] <= kb[2]) & (hi[:, 0:1] >= kb[0]) & (lo[:, 1:2] <= kb[3]) & (hi[:, 1:2] >= kb[1]))))
-        q, k = obs._box_pairs(np.repeat(lo, 400, axis=0), np.repeat(hi, 400, axis=0))  # big: not the plain path
-        assert {(a // 400, b) for a, b in zip(q.tolist(), k.tolist())} == {(int(a), int(b)) for a, b in plain}
+        q, k = _ByLeftEdge(kb[:2].T, kb[2:].T).pairs(lo, hi)
+        assert {(a, b) for a, b in zip(q.tolist(), k.tolist())} == {(int(a), int(b)) for a, b in plain}
         # a segment along a box's right edge is near it
         seg = obs.near_segments(lo, np.column_stack([lo[:, 0], hi[:, 1]]), 0.0)
         assert seg[::2].all()
