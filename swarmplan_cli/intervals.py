@@ -212,7 +212,7 @@ class ObstacleSet:
                 self._laps = (np.concatenate([[0], np.cumsum(counts)[:-1]]), counts, order)
             self._boxes = np.stack([c[kinds, 0] - r[kinds], c[kinds, 1] - r[kinds],
                                     c[kinds, 0] + r[kinds], c[kinds, 1] + r[kinds]])
-            self._chunks_by_x = None  # the chunks in order of their boxes' left edge, when a query first needs them
+            self._chunk_cells = None  # the chunks binned on a grid, when a query first needs them
             self._by_cell = None  # the kinds binned on a grid, when a query first needs them
             self._kind_reach = None  # centres and reach of the kinds, for repeating bodies
             first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
@@ -441,7 +441,7 @@ class ObstacleSet:
         return {self.names[k] for k in np.unique(owner[p])}
 
     def n_chunks(self) -> int:
-        """How many boxes :meth:`near_segments` holds (each segment is tested against those near it in x)."""
+        """How many boxes :meth:`near_segments` holds (each segment is tested against those binned near it)."""
         self._arrays()
         return 0 if self._chunks is None else len(self._chunks[0])
 
@@ -452,31 +452,17 @@ class ObstacleSet:
         segments are kept that no piece comes near; none that one does is dropped.
         """
         self._arrays()
-        out = np.zeros(len(a), dtype=bool)
         if self._chunks is None or len(a) == 0:
-            return out
+            return np.zeros(len(a), dtype=bool)
         lo, hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
-        c_lo, c_hi, _ = self._chunks
-        if self._chunks_by_x is None:
-            self._chunks_by_x = _ByLeftEdge(c_lo, c_hi)
-        found = self._chunks_by_x.pairs(lo, hi)
-        if found is not None:
-            out[found[0]] = True
-            return out
-        # plain box overlap against every chunk, a block of segments at a time
-        block = max(1, 4_000_000 // len(c_lo))
-        for k in range(0, len(a), block):
-            l, h = lo[k:k + block], hi[k:k + block]
-            meet = (l[:, 0:1] <= c_hi[:, 0]) & (h[:, 0:1] >= c_lo[:, 0])
-            meet &= (l[:, 1:2] <= c_hi[:, 1]) & (h[:, 1:2] >= c_lo[:, 1])
-            out[k:k + block] = meet.any(axis=1)
-        return out
+        if self._chunk_cells is None:
+            self._chunk_cells = _ByCell(*self._chunks[:2])
+        return self._chunk_cells.meeting(lo, hi, mark_binned=False)
 
 
 FUSED_SHAPES = 4096  # shapes (heading and scale) of a set's pieces up to which half-planes are made for all ahead
 NEAR_EDGES = 2.0  # m: computing an edge's departures, those of the edges this near it come along (see unsafe_many)
 BULK_NEAR = 4_000_000  # edge x chunk pairs up to which a search's edges are all checked for moving bodies at once
-RUN_PAIRS = 64  # candidates per query up to which runs of boxes sorted by left edge are used instead of a tree
 
 
 class SegmentBoxes:
@@ -485,28 +471,13 @@ class SegmentBoxes:
     It finds the same segments as :meth:`ObstacleSet.near_segments` with that
     ``grow``, but is built once for segments asked about again and again (a
     roadmap's edges) and queried with the few chunk boxes instead of every
-    segment against the chunks. Each box is binned by its lower corner in
-    cells as wide as the widest box, so the boxes a query can meet have their
-    corner at most one cell below or left of it.
+    segment against the chunks.
     """
 
     def __init__(self, a: np.ndarray, b: np.ndarray, grow: float):
         self.lo, self.hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
         self.n = len(a)
-        if self.n == 0:
-            return
-        self.origin = self.lo.min(axis=0)
-        # as wide as the widest box, and at most 1024 cells a side
-        self.cell = max(float(np.max(self.hi - self.lo)), float(np.max(self.lo.max(axis=0) - self.origin)) / 1024.0, 1e-9)
-        ij = self._cells(self.lo)
-        self.rows = int(ij[:, 1].max()) + 1
-        key = ij[:, 0] * self.rows + ij[:, 1]
-        self.order = np.argsort(key, kind="stable")
-        self.keys = key[self.order]
-
-    def _cells(self, xy: np.ndarray) -> np.ndarray:
-        # clamped before the conversion: a far (or infinite) coordinate must not wrap round
-        return np.clip(np.floor((xy - self.origin) / self.cell), -1.0, 1e6).astype(np.int64)
+        self._cells = _ByCell(self.lo, self.hi)
 
     def near(self, obstacles: "ObstacleSet") -> np.ndarray:
         """Sorted indices of the segments whose grown box meets a chunk box of ``obstacles``."""
@@ -519,46 +490,9 @@ class SegmentBoxes:
         """Sorted indices of the segments whose grown box meets one of the boxes ``[c_lo[k], c_hi[k]]``."""
         if self.n == 0 or len(c_lo) == 0:
             return np.zeros(0, dtype=np.int64)
-        # rounding room: a box exactly touching a chunk is kept
-        pad = 1e-12 * (np.abs(c_lo) + np.abs(c_hi) + self.cell + 1.0)
-        first = np.maximum(self._cells(c_lo - self.cell - pad), 0)
-        last = np.minimum(self._cells(c_hi + pad), [int(self.keys[-1] // self.rows), self.rows - 1])
-        cols = np.maximum(last[:, 0] - first[:, 0] + 1, 0) * (last[:, 1] >= first[:, 1])
-        chunk, local = ragged(cols)
-        column = first[chunk, 0] + local
-        start = np.searchsorted(self.keys, column * self.rows + first[chunk, 1], side="left")
-        stop = np.searchsorted(self.keys, column * self.rows + last[chunk, 1], side="right")
-        run, at = ragged(stop - start)
-        cand = self.order[start[run] + at]
-        ch = chunk[run]
-        meet = ((self.lo[cand, 0] <= c_hi[ch, 0]) & (self.hi[cand, 0] >= c_lo[ch, 0])
-                & (self.lo[cand, 1] <= c_hi[ch, 1]) & (self.hi[cand, 1] >= c_lo[ch, 1]))
-        hit = np.zeros(self.n, dtype=bool)
-        hit[cand[meet]] = True
-        return np.flatnonzero(hit)
+        return np.flatnonzero(self._cells.meeting(c_lo, c_hi, mark_binned=True))
 
 
-class _ByLeftEdge:
-    """Boxes ``[lo, hi]`` sorted by left edge: those a query box can meet start within the widest one's width of it."""
-
-    def __init__(self, lo: np.ndarray, hi: np.ndarray):
-        self.lo, self.hi = np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)
-        self.order = np.argsort(lo[:, 0], kind="stable")
-        self.x0 = lo[self.order, 0]
-        self.width = float(np.max(hi[:, 0] - lo[:, 0])) if len(lo) else 0.0
-
-    def pairs(self, lo: np.ndarray, hi: np.ndarray):
-        """``(query, box)`` of every query box meeting a box, or None when the runs hold over RUN_PAIRS per query."""
-        reach = self.width + 1e-12 * (np.abs(lo[:, 0]) + self.width + 1.0)  # room for rounding: touching boxes count
-        first = np.searchsorted(self.x0, lo[:, 0] - reach, side="left")
-        counts = np.searchsorted(self.x0, hi[:, 0], side="right") - first
-        if counts.sum() > RUN_PAIRS * len(lo):
-            return None
-        q, local = ragged(counts)
-        j = self.order[first[q] + local]
-        b_lo, b_hi = self.lo[j], self.hi[j]
-        meet = (lo[q, 0] <= b_hi[:, 0]) & (hi[q, 0] >= b_lo[:, 0]) & (lo[q, 1] <= b_hi[:, 1]) & (hi[q, 1] >= b_lo[:, 1])
-        return q[meet], j[meet]
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
 
 
@@ -612,6 +546,14 @@ class _ByCell:
         self.ptr = np.searchsorted(key[order], np.arange(int(self.shape[0] * self.shape[1]) + 1)).astype(np.int64)
 
 
+    def meeting(self, lo: np.ndarray, hi: np.ndarray, mark_binned: bool) -> np.ndarray:
+        """Which binned boxes meet one of the query boxes ``[lo[q], hi[q]]`` (``mark_binned``), or which
+        query boxes meet one of the binned boxes (otherwise); touching counts."""
+        c = np.ascontiguousarray
+        return _meeting(c(lo, dtype=float), c(hi, dtype=float), self.origin, self.cell, self.shape, self.ptr,
+                        self.order, self.big, self.lo, self.hi, mark_binned)
+
+
 @njit(cache=True)
 def _cell_range(lo, hi, origin, cell, n):
     """Cells ``first..last`` (clamped to ``0..n - 1``) holding box corners that may meet ``[lo, hi]`` on one axis."""
@@ -623,6 +565,35 @@ def _cell_range(lo, hi, origin, cell, n):
     first = 0 if f < 0.0 else (n if f > n else int(f))
     last = -1 if g < 0.0 else (n - 1 if g > n - 1 else int(g))
     return first, last
+
+
+@njit(cache=True)
+def _meeting(lo, hi, origin, cell, shape, ptr, order, big, b_lo, b_hi, mark_binned):
+    """:meth:`_ByCell.meeting`: binned boxes ``[b_lo, b_hi]`` meeting a query box (``mark_binned``), or query boxes
+    meeting a binned one."""
+    out = np.zeros(len(b_lo) if mark_binned else len(lo), dtype=np.bool_)
+    for q in range(len(lo)):
+        x0, x1 = _cell_range(lo[q, 0], hi[q, 0], origin[0], cell, shape[0])
+        y0, y1 = _cell_range(lo[q, 1], hi[q, 1], origin[1], cell, shape[1])
+        n_cells = max(x1 - x0 + 1, 0) if y1 >= y0 else 0
+        for c in range(n_cells + 1):
+            if c < n_cells:
+                row = (x0 + c) * shape[1]
+                k0, k1 = ptr[row + y0], ptr[row + y1 + 1]
+            else:
+                k0, k1 = 0, len(big)  # the large boxes, last
+            for k in range(k0, k1):
+                j = order[k] if c < n_cells else big[k]
+                if (lo[q, 0] <= b_hi[j, 0] and hi[q, 0] >= b_lo[j, 0] and lo[q, 1] <= b_hi[j, 1]
+                        and hi[q, 1] >= b_lo[j, 1]):
+                    if mark_binned:
+                        out[j] = True
+                    else:
+                        out[q] = True
+                        break
+            if not mark_binned and out[q]:
+                break
+    return out
 
 
 @njit(cache=True)

@@ -150,9 +150,13 @@ def test_repeating_bodies_share_one_lap_of_pieces(monkeypatch):
         assert len(alo) == len(blo) and np.allclose(alo, blo, atol=1e-9) and np.allclose(ahi, bhi, atol=1e-9)
 
 
-def test_box_runs_keep_boxes_that_touch_exactly():
-    """The runs of boxes sorted by left edge miss no box that touches a query box only at its edge."""
-    from swarmplan_cli.intervals import _ByLeftEdge
+def _plain_meet(lo, hi, b_lo, b_hi):
+    return (lo[:, 0:1] <= b_hi[:, 0]) & (hi[:, 0:1] >= b_lo[:, 0]) & (lo[:, 1:2] <= b_hi[:, 1]) & (hi[:, 1:2] >= b_lo[:, 1])
+
+
+def test_binned_boxes_keep_boxes_that_touch_exactly():
+    """The grid of boxes misses no box that touches a query box only at its edge, either way round."""
+    from swarmplan_cli.intervals import _ByCell
 
     rng = np.random.default_rng(3)
     for trial in range(40):
@@ -164,16 +168,22 @@ def test_box_runs_keep_boxes_that_touch_exactly():
         lo = np.column_stack([kb[2, j], rng.uniform(-4, 4, 200)])
         hi = lo + rng.uniform(0, 0.5, (200, 2))
         lo[::2, 1], hi[::2, 1] = kb[1, j[::2]] - 0.1, kb[3, j[::2]] + 0.1
-        plain = set(zip(*np.nonzero((lo[:, 0:1] <= kb[2]) & (hi[:, 0:1] >= kb[0]) & (lo[:, 1:2] <= kb[3]) & (hi[:, 1:2] >= kb[1]))))
-        q, k = _ByLeftEdge(kb[:2].T, kb[2:].T).pairs(lo, hi)
-        assert {(a, b) for a, b in zip(q.tolist(), k.tolist())} == {(int(a), int(b)) for a, b in plain}
+        if trial % 3 == 0:
+            hi[:5] += 6.0  # a few large query boxes
+        meet = _plain_meet(lo, hi, kb[:2].T, kb[2:].T)
+        grid = _ByCell(kb[:2].T, kb[2:].T)
+        assert np.array_equal(grid.meeting(lo, hi, mark_binned=False), meet.any(axis=1))
+        assert np.array_equal(grid.meeting(lo, hi, mark_binned=True), meet.any(axis=0))
+        flipped = _ByCell(lo, hi)  # the queries binned, a few of them larger than a cell
+        assert np.array_equal(flipped.meeting(kb[:2].T, kb[2:].T, mark_binned=True), meet.any(axis=1))
         # a segment along a box's right edge is near it
         seg = obs.near_segments(lo, np.column_stack([lo[:, 0], hi[:, 1]]), 0.0)
         assert seg[::2].all()
 
 
 def test_segment_boxes_find_the_segments_near_segments_finds():
-    """The binned segment boxes give exactly the segments near_segments does, exact touches and long segments included."""
+    """Binned segment boxes and near_segments both give the segments whose grown box meets a chunk box,
+    exact touches and long segments included."""
     from swarmplan_cli.intervals import ObstacleSet, SegmentBoxes
 
     rng = np.random.default_rng(11)
@@ -184,10 +194,14 @@ def test_segment_boxes_find_the_segments_near_segments_finds():
         b = a + np.round(rng.uniform(-1.5, 1.5, (n, 2)), 1) * (rng.random((n, 1)) < 0.8)
         b[:3] = a[:3] + [8.0, -5.0]  # a few long ones widen the bins
         grow = float(rng.choice([0.0, 0.35, 0.5]))
-        want = np.flatnonzero(obs.near_segments(a, b, grow))
+        obs._arrays()
+        c_lo, c_hi, _ = obs._chunks
+        want = np.flatnonzero(_plain_meet(np.minimum(a, b) - grow, np.maximum(a, b) + grow, c_lo, c_hi).any(axis=1))
+        assert np.array_equal(np.flatnonzero(obs.near_segments(a, b, grow)), want)
         assert np.array_equal(SegmentBoxes(a, b, grow).near(obs), want)
     empty = ObstacleSet(10.0, 0.5)
     assert len(SegmentBoxes(a, b, 0.1).near(empty)) == 0
+    assert not empty.near_segments(a, b, 0.1).any()
 
 
 def test_grid_broad_phase_finds_every_near_piece():
