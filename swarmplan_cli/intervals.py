@@ -567,32 +567,43 @@ def _cell_range(lo, hi, origin, cell, n):
     return first, last
 
 
+@njit(cache=True, inline="always")  # inlined: a call per query would pass (and count references to) every array
+def _box_candidates(x_lo, y_lo, x_hi, y_hi, origin, cell, shape, ptr, order, big, b_lo, b_hi, out, limit):
+    """Puts the binned boxes ``[b_lo, b_hi]`` (:class:`_ByCell`) meeting box ``[x_lo, x_hi] x [y_lo, y_hi]``
+    into ``out``, up to ``limit`` of them; how many."""
+    x0, x1 = _cell_range(x_lo, x_hi, origin[0], cell, shape[0])
+    y0, y1 = _cell_range(y_lo, y_hi, origin[1], cell, shape[1])
+    n_cells = max(x1 - x0 + 1, 0) if y1 >= y0 else 0
+    n = 0
+    for c in range(n_cells + 1):
+        if c < n_cells:
+            row = (x0 + c) * shape[1]
+            k0, k1 = ptr[row + y0], ptr[row + y1 + 1]
+        else:
+            k0, k1 = 0, len(big)  # the large boxes, last
+        for k in range(k0, k1):
+            j = order[k] if c < n_cells else big[k]
+            if x_lo <= b_hi[j, 0] and x_hi >= b_lo[j, 0] and y_lo <= b_hi[j, 1] and y_hi >= b_lo[j, 1]:
+                out[n] = j
+                n += 1
+                if n == limit:
+                    return n
+    return n
+
+
 @njit(cache=True)
 def _meeting(lo, hi, origin, cell, shape, ptr, order, big, b_lo, b_hi, mark_binned):
     """:meth:`_ByCell.meeting`: binned boxes ``[b_lo, b_hi]`` meeting a query box (``mark_binned``), or query boxes
     meeting a binned one."""
     out = np.zeros(len(b_lo) if mark_binned else len(lo), dtype=np.bool_)
+    cand = np.empty(len(b_lo), dtype=np.int64)
     for q in range(len(lo)):
-        x0, x1 = _cell_range(lo[q, 0], hi[q, 0], origin[0], cell, shape[0])
-        y0, y1 = _cell_range(lo[q, 1], hi[q, 1], origin[1], cell, shape[1])
-        n_cells = max(x1 - x0 + 1, 0) if y1 >= y0 else 0
-        for c in range(n_cells + 1):
-            if c < n_cells:
-                row = (x0 + c) * shape[1]
-                k0, k1 = ptr[row + y0], ptr[row + y1 + 1]
-            else:
-                k0, k1 = 0, len(big)  # the large boxes, last
-            for k in range(k0, k1):
-                j = order[k] if c < n_cells else big[k]
-                if (lo[q, 0] <= b_hi[j, 0] and hi[q, 0] >= b_lo[j, 0] and lo[q, 1] <= b_hi[j, 1]
-                        and hi[q, 1] >= b_lo[j, 1]):
-                    if mark_binned:
-                        out[j] = True
-                    else:
-                        out[q] = True
-                        break
-            if not mark_binned and out[q]:
-                break
+        n = _box_candidates(lo[q, 0], lo[q, 1], hi[q, 0], hi[q, 1], origin, cell, shape, ptr, order, big, b_lo, b_hi,
+                            cand, len(b_lo) if mark_binned else 1)
+        if not mark_binned:
+            out[q] = n > 0
+        for k in range(n if mark_binned else 0):
+            out[cand[k]] = True
     return out
 
 
@@ -607,37 +618,28 @@ def _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, 
     cap = 64 + 8 * len(lo)
     out_q = np.empty(cap, dtype=np.int64)
     out_p = np.empty(cap, dtype=np.int64)
+    cand = np.empty(len(b_lo), dtype=np.int64)
     n = 0
     for q in range(len(lo)):
-        x0, x1 = _cell_range(lo[q, 0], hi[q, 0], origin[0], cell, shape[0])
-        y0, y1 = _cell_range(lo[q, 1], hi[q, 1], origin[1], cell, shape[1])
         dx, dy = b[q, 0] - a[q, 0], b[q, 1] - a[q, 1]
         dd = max(dx * dx + dy * dy, 1e-300)
-        n_cells = max(x1 - x0 + 1, 0) if y1 >= y0 else 0
-        for c in range(n_cells + 1):
-            if c < n_cells:
-                row = (x0 + c) * shape[1]
-                k0, k1 = ptr[row + y0], ptr[row + y1 + 1]
-            else:
-                k0, k1 = 0, len(big)  # the large boxes, last
-            for k in range(k0, k1):
-                j = order[k] if c < n_cells else big[k]
-                if not (lo[q, 0] <= b_hi[j, 0] and hi[q, 0] >= b_lo[j, 0] and lo[q, 1] <= b_hi[j, 1]
-                        and hi[q, 1] >= b_lo[j, 1]):
-                    continue
-                if window and not (t1[j] >= t_lo[q] and t0[j] <= t_hi[q]):
-                    continue
-                wx, wy = centre[j, 0] - a[q, 0], centre[j, 1] - a[q, 1]
-                s = min(max((wx * dx + wy * dy) / dd, 0.0), 1.0)
-                if math.hypot(wx - s * dx, wy - s * dy) > r[q] + reach[j]:
-                    continue
-                if n == cap:
-                    cap *= 2
-                    out_q = np.concatenate((out_q, np.empty(cap - n, dtype=np.int64)))
-                    out_p = np.concatenate((out_p, np.empty(cap - n, dtype=np.int64)))
-                out_q[n] = q
-                out_p[n] = j
-                n += 1
+        n_cand = _box_candidates(lo[q, 0], lo[q, 1], hi[q, 0], hi[q, 1], origin, cell, shape, ptr, order, big, b_lo,
+                                 b_hi, cand, len(b_lo))
+        for i in range(n_cand):
+            j = cand[i]
+            if window and not (t1[j] >= t_lo[q] and t0[j] <= t_hi[q]):
+                continue
+            wx, wy = centre[j, 0] - a[q, 0], centre[j, 1] - a[q, 1]
+            s = min(max((wx * dx + wy * dy) / dd, 0.0), 1.0)
+            if math.hypot(wx - s * dx, wy - s * dy) > r[q] + reach[j]:
+                continue
+            if n == cap:
+                cap *= 2
+                out_q = np.concatenate((out_q, np.empty(cap - n, dtype=np.int64)))
+                out_p = np.concatenate((out_p, np.empty(cap - n, dtype=np.int64)))
+            out_q[n] = q
+            out_p[n] = j
+            n += 1
     return out_q[:n], out_p[:n]
 
 
