@@ -897,15 +897,20 @@ class Imprints:
         The roadmap's node poses, undirected edges and travel times (of one speed and turn rate).
     margin : float
         Clearance kept.
+    boxes : dict, optional
+        Where the :class:`SegmentBoxes` of the roadmap's edges and nodes are
+        kept as they are first needed; imprints of one roadmap, footprint and
+        margin may share one (they are the same).
     """
 
-    def __init__(self, horizon: float, step: float, verts, nodes, edges, durations, margin: float):
+    def __init__(self, horizon: float, step: float, verts, nodes, edges, durations, margin: float,
+                 boxes: dict | None = None):
         self.horizon, self.step, self.margin = float(horizon), float(step), float(margin)
         self.verts, self.nodes, self.edges, self.durations = verts, nodes, edges, durations
         self.radius = circumradius(verts)
         self.edge_store = IntervalStore(2 * len(edges))  # unsafe departures of traversal 2 * edge + forward
         self._node = IntervalStore(len(nodes))  # unsafe times of each node
-        self._boxes: dict[str, SegmentBoxes] = {}  # the roadmap's edges and nodes, grown by the reach
+        self._boxes: dict[str, SegmentBoxes] = {} if boxes is None else boxes  # edges and nodes, grown by the reach
         self._key_maps = None
 
     @property
@@ -915,8 +920,9 @@ class Imprints:
 
     def copy(self) -> "Imprints":
         """Another store with the same contents (for a new planning order)."""
-        other = Imprints(self.horizon, self.step, self.verts, self.nodes, self.edges, self.durations, self.margin)
-        other.edge_store, other._node, other._boxes = self.edge_store.copy(), self._node.copy(), self._boxes
+        other = Imprints(self.horizon, self.step, self.verts, self.nodes, self.edges, self.durations, self.margin,
+                         self._boxes)
+        other.edge_store, other._node = self.edge_store.copy(), self._node.copy()
         return other
 
     def _near(self, kind: str, mine: ObstacleSet) -> np.ndarray:

@@ -174,12 +174,42 @@ def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
         rm = leg.roadmap
         if len(who) < IMPRINT_FROM or rm.rotation:
             continue
-        edges = np.sort(rm.edges, axis=1) if len(rm.edges) else rm.edges
-        imp = Imprints(obstacles.horizon, obstacles.step, leg.verts, rm.nodes, edges,
-                       edge_times(rm.nodes, edges, robot.speed, robot.turn_rate), scenario.planner.margin)
+        edges, durations, boxes = _imprint_frame(rm, leg.verts, robot.speed, robot.turn_rate, scenario.planner.margin)
+        imp = Imprints(obstacles.horizon, obstacles.step, leg.verts, rm.nodes, edges, durations,
+                       scenario.planner.margin, boxes)
         imp.add(bodies)
         out[key] = imp
     return out, {key: users[key] for key in out}
+
+
+_FRAMES: dict = {}  # (roadmap key, footprint, speed, turn rate, margin) -> what imprints on it share
+KEPT_FRAMES = 4
+
+
+def _imprint_frame(rm, verts, speed: float, turn_rate: float, margin: float):
+    """``(edges, durations, boxes)`` of imprints on a roadmap: its edges with the lower node first, their travel
+    times, and the dict their :class:`intervals.SegmentBoxes` are kept in.
+
+    They are kept for the next scenario on the same roadmap (the same
+    content: a roadmap loaded again finds them), so that its edges are not
+    binned again for every plan.
+    """
+    key = (rm.key, np.asarray(verts, float).tobytes(), float(speed), float(turn_rate), float(margin))
+    hit = _FRAMES.get(key)
+    if hit is not None and not all(
+            (y is seen and not y.flags.writeable) or np.array_equal(x, y)  # the same read-only array, or equal
+            for x, seen, y in zip(hit[0], hit[1], (rm.nodes, rm.edges))):
+        hit = None
+    if hit is None:
+        _FRAMES.pop(key, None)
+        if len(_FRAMES) >= KEPT_FRAMES:
+            _FRAMES.pop(next(iter(_FRAMES)))
+        edges = np.sort(rm.edges, axis=1) if len(rm.edges) else rm.edges.copy()
+        durations = edge_times(rm.nodes, edges, speed, turn_rate)
+        for arr in (edges, durations):
+            arr.flags.writeable = False  # shared by the imprints of every scenario on this roadmap
+        hit = _FRAMES[key] = ((rm.nodes.copy(), rm.edges.copy()), (rm.nodes, rm.edges), (edges, durations, {}))
+    return hit[2]
 
 
 def initial_order(scenario) -> list[int]:

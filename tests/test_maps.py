@@ -442,6 +442,23 @@ def test_robots_on_lattice_nodes_share_the_lattice_graph():
     assert d.edges is not a.edges and len(d.edges) == len(rm.edges) - 1
 
 
+def test_imprints_on_one_roadmap_share_its_sorted_edges_times_and_boxes():
+    from swarmplan_cli.multi import _imprint_frame
+
+    world = StaticWorld(4.0, 4.0, [], 0.0)
+    rm = build_lattice(world, SMALL, _Planner, rotation=False, heading=0.0, key="frame", cell=1.0, origin=(0, 0),
+                       connect=8)
+    edges, times, boxes = _imprint_frame(rm, SMALL, 1.0, 1.0, 0.05)
+    assert np.all(edges[:, 0] < edges[:, 1]) and not edges.flags.writeable
+    assert np.allclose(times, np.hypot(*(rm.nodes[edges[:, 1], :2] - rm.nodes[edges[:, 0], :2]).T))
+    again = Roadmap(rm.nodes.copy(), rm.edges.copy(), rm.key, rm.rotation, rm.radius)  # loaded again: same content
+    assert _imprint_frame(again, SMALL, 1.0, 1.0, 0.05)[2] is boxes
+    assert _imprint_frame(rm, SMALL, 2.0, 1.0, 0.05)[2] is not boxes  # another speed
+    rm.nodes[0, 0] += 0.25  # its builder changed it: not the one kept
+    moved = _imprint_frame(rm, SMALL, 1.0, 1.0, 0.05)
+    assert moved[2] is not boxes and not np.allclose(moved[1], times)
+
+
 def test_cache_key_follows_roadmap_kind_and_map_content(tmp_path):
     robots = [{"name": "r", "shape": DISC, "start": [1.5, 1.5], "goal": [4.5, 3.5]}]
     prm = roadmap_specs(load_scenario(grid_scenario(tmp_path, robots)))[0]
