@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 from scipy.spatial import cKDTree
 
 from .collision import StaticWorld, angle_delta
@@ -275,14 +276,40 @@ def attach(roadmap: Roadmap, world: StaticWorld, verts, planner, poses) -> Query
 
 def query_graph(nodes: np.ndarray, edges: np.ndarray, query_nodes: np.ndarray) -> QueryGraph:
     """A :class:`QueryGraph` over ``nodes``: undirected ``edges`` (duplicates dropped) as CSR both ways."""
-    edges = np.asarray(edges, dtype=np.int64)
-    edges = np.unique(np.sort(edges, axis=1), axis=0) if len(edges) else np.zeros((0, 2), dtype=np.int64)
-    src = np.concatenate([edges[:, 0], edges[:, 1]])
-    dst = np.concatenate([edges[:, 1], edges[:, 0]])
-    eid = np.concatenate([np.arange(len(edges)), np.arange(len(edges))])
-    order = np.lexsort((dst, src))
-    indptr = np.searchsorted(src[order], np.arange(len(nodes) + 1))
-    return QueryGraph(nodes, edges, query_nodes, indptr, dst[order], eid[order])
+    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    n = max(len(nodes), 1)
+    # an edge (i <= j) as the number i * n + j: sorting those sorts the pairs (a roadmap's own edges come
+    # sorted, and a stable sort takes them as one run), far quicker than numpy's unique over rows
+    key = np.sort(np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1]), kind="stable")
+    key = key[np.concatenate([[True], key[1:] != key[:-1]])] if len(key) else key
+    edges = np.column_stack([key // n, key % n])
+    indptr, indices, edge_of = _csr(edges[:, 0], edges[:, 1], len(nodes))
+    return QueryGraph(nodes, edges, query_nodes, indptr, indices, edge_of)
+
+
+@njit(cache=True)
+def _csr(lo, hi, n):
+    """CSR of undirected edges ``lo[e] <= hi[e]``, sorted by ``(lo, hi)``, both ways: ``(indptr, neighbour,
+    edge)``, each row by neighbour (a counting sort: in row u, the edges from lower nodes come first)."""
+    m = len(lo)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    for e in range(m):
+        indptr[lo[e] + 1] += 1
+        indptr[hi[e] + 1] += 1
+    for u in range(n):
+        indptr[u + 1] += indptr[u]
+    fill = indptr[:-1].copy()
+    indices = np.empty(2 * m, dtype=np.int64)
+    edge_of = np.empty(2 * m, dtype=np.int64)
+    for e in range(m):  # row hi[e], neighbour lo[e]: in edge order, so by neighbour
+        r = hi[e]
+        indices[fill[r]], edge_of[fill[r]] = lo[e], e
+        fill[r] += 1
+    for e in range(m):  # row lo[e], neighbour hi[e], after those
+        r = lo[e]
+        indices[fill[r]], edge_of[fill[r]] = hi[e], e
+        fill[r] += 1
+    return indptr, indices, edge_of
 
 
 HELD_ROADMAPS = 8  # roadmaps a cache keeps in memory after loading them

@@ -237,3 +237,24 @@ def test_bridge_test_finds_a_door(seed, monkeypatch):
     monkeypatch.setattr(roadmap, "BRIDGE_SHARE", 0.0)
     _, plain = build(sc)
     assert in_door.sum() > (np.abs(plain.nodes[:, 0] - 5.0) < 0.2).sum()
+
+
+def test_query_graph_csr_matches_a_plain_build():
+    """Duplicates both ways dropped, pairs sorted, each CSR row by neighbour with its edge: as unique + lexsort give."""
+    from swarmplan_cli.roadmap import query_graph
+
+    rng = np.random.default_rng(5)
+    for trial in range(60):
+        n = int(rng.integers(1, 60))
+        e = rng.integers(0, n, (int(rng.integers(0, 4 * n)), 2))
+        if trial % 3 == 0 and len(e) > 2:
+            e[: len(e) // 2] = e[len(e) // 2: 2 * (len(e) // 2)][:, ::-1]  # the same edges the other way
+        g = query_graph(np.zeros((n, 3)), e, np.arange(1))
+        want = np.unique(np.sort(e, axis=1), axis=0) if len(e) else np.zeros((0, 2), dtype=int)
+        assert g.edges.tolist() == want.tolist()
+        src = np.concatenate([want[:, 0], want[:, 1]])
+        dst = np.concatenate([want[:, 1], want[:, 0]])
+        order = np.lexsort((dst, src))
+        assert g.indptr.tolist() == np.searchsorted(src[order], np.arange(n + 1)).tolist()
+        assert g.indices.tolist() == dst[order].tolist()
+        assert np.array_equal(np.sort(g.edges[g.edge_of], axis=1), np.sort(np.column_stack([src, dst])[order], axis=1))
