@@ -52,7 +52,10 @@ RADIUS = 0.353553
 SPEED = 1.0
 VARIANTS = ("lattice", "lattice-improve", "prm")
 IMPROVE = 10  # planner.improve_attempts of the lattice-improve variant
-PRM_DILATION = 0.025  # half of the default translation resolution (0.05 m)
+PRM_DILATION = 0.025  # half of the default translation resolution (0.05 m): it covers the gap between checked poses
+# the default: the agents keep >= 0.146 m from blocked cells at cell centres and on the moves between them, so
+# it changes no node or edge of the lattice (with none, swarmplan warns that a move could graze a cell)
+LATTICE_DILATION = 0.05
 # neighbours per PRM node: with the default 6, this map's PRM is so sparse that paths run 30-60 % longer
 # than the lattice's (room task 1, k = 5: flowtime 351 against 219 with 12); 12 costs a longer build only
 PRM_MIN_EDGES = 12
@@ -91,7 +94,7 @@ def read_peers(path: Path) -> dict:
 def scenario_data(map_name, map_path, width, height, free, agents, variant, footprint, reorder,
                   improve=IMPROVE) -> dict:
     """The scenario of one instance, as the mapping a YAML file would hold."""
-    planner = {"dilation": 0.0, "margin": 0.0, "reorder_attempts": reorder, "seed": 1}
+    planner = {"dilation": LATTICE_DILATION, "margin": 0.0, "reorder_attempts": reorder, "seed": 1}
     if variant == "lattice-improve":
         planner["improve_attempts"] = improve
     if variant.startswith("lattice"):
@@ -99,9 +102,7 @@ def scenario_data(map_name, map_path, width, height, free, agents, variant, foot
         # the searched graph the 8-connected lattice
         planner.update(roadmap={"lattice": {"connect": 8}}, min_edges=8, max_edge=math.sqrt(2.0) + 1e-6)
     else:
-        # PRM edges run at any angle: a motion is checked at poses 0.05 m apart, and the
-        # dilation must cover the gap between them (half a step); lattice moves never graze
-        # a blocked cell, so the lattice needs none
+        # PRM edges run at any angle and pass blocked cells at any distance: the dilation keeps them off
         planner.update(samples=free, dilation=PRM_DILATION, min_edges=PRM_MIN_EDGES)
     return {
         "version": 1,
@@ -233,9 +234,10 @@ Model differences, read before comparing:
     wall/aa = our total wall / AA-SIPP-m's total wall over instances both solved.
   * lat+i: the lattice with planner.improve_attempts = {improve} (orders tried for a lower sum of arrival times; past
     80 % of the time limit none is planned further and one cut there is dropped, so it depends on the machine's speed).
-  * lattice: dilation 0 (its moves keep >= 0.14 m from blocked cells); PRM: dilation {prm_dil} m, which covers the
-    gap between the poses checked along an any-angle edge. The PRM has as many nodes as the map has free cells
-    and min_edges {prm_edges} (the default 6 leaves it so sparse that paths run 30-60 % longer).
+  * lattice: dilation {lat_dil} m (the default; its moves keep >= 0.14 m from blocked cells, so it drops none);
+    PRM: dilation {prm_dil} m, which covers the gap between the poses checked along an any-angle edge. The PRM
+    has as many nodes as the map has free cells and min_edges {prm_edges} (the default 6 leaves it so sparse that
+    paths run 30-60 % longer).
   * every plan is checked with validate_plan (dense sampling every {dt:g} s, up to just past the last arrival).
 """
 
@@ -279,7 +281,7 @@ def main(argv=None) -> int:
     tasks = {m: sorted({t for mm, t, _, _ in peers if mm == m and (want_tasks is None or t in want_tasks)}) for m in maps}
     fdesc = {"circumscribed": f"32-gon circumscribing r = {RADIUS}", "inscribed": "32-gon inscribed in r = 0.3535"}
     print(HEADER.format(footprint=args.footprint, fdesc=fdesc[args.footprint], step=0.1, budget=args.budget, dt=args.dt,
-                        prm_dil=PRM_DILATION, improve=args.improve,
+                        prm_dil=PRM_DILATION, lat_dil=LATTICE_DILATION, improve=args.improve,
                         prm_edges=PRM_MIN_EDGES))
 
     from run import load_compiled  # bench/run.py, beside this file

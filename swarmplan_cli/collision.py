@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from .geometry import place, polygons
+from .geometry import circumradius, inradius, place, polygons
 
 __all__ = ["StaticWorld", "angle_delta", "turn_between", "interpolate_motions"]
 
@@ -41,6 +41,10 @@ def interpolate_motions(a: np.ndarray, b: np.ndarray, counts: np.ndarray) -> np.
     return a[owner] + frac[:, None] * delta[owner]
 
 
+COARSE = 8  # a motion's poses are checked every this many first (see StaticWorld.motions_valid)
+BUFFER_SEGMENTS = 8  # segments per quarter circle of the dilated obstacles' rounded corners
+
+
 class StaticWorld:
     """Floor and dilated static obstacles, with vectorized pose and motion checks.
 
@@ -59,21 +63,39 @@ class StaticWorld:
         self.height = float(height)
         self.dilation = float(dilation)
         obstacles = np.asarray(list(obstacles), dtype=object)
-        self.dilated = shapely.buffer(obstacles, dilation, quad_segs=8) if dilation > 0 else obstacles
+        self.dilated = shapely.buffer(obstacles, dilation, quad_segs=BUFFER_SEGMENTS) if dilation > 0 else obstacles
         self.tree = shapely.STRtree(self.dilated)
         self._union = None  # built when clearance is first asked for (a map's many boxes take a while)
 
-    def poses_valid(self, verts: np.ndarray, poses: np.ndarray) -> np.ndarray:
-        """Which of the ``(P, 3)`` poses place the footprint ``verts`` validly."""
+    def poses_valid(self, verts: np.ndarray, poses: np.ndarray, floor_pad=0.0) -> np.ndarray:
+        """Which of the ``(P, 3)`` poses place the footprint ``verts`` validly.
+
+        ``floor_pad`` (per pose, or one for all) is room kept from the floor's
+        edges besides, for poses of a turn (see :meth:`motions_valid`).
+        """
         poses = np.atleast_2d(poses)
         placed = place(verts, poses)
+        pad = np.asarray(floor_pad, dtype=float)
         ok = (
-            (placed[..., 0].min(axis=1) >= 0.0)
-            & (placed[..., 0].max(axis=1) <= self.width)
-            & (placed[..., 1].min(axis=1) >= 0.0)
-            & (placed[..., 1].max(axis=1) <= self.height)
+            (placed[..., 0].min(axis=1) >= pad)
+            & (placed[..., 0].max(axis=1) <= self.width - pad)
+            & (placed[..., 1].min(axis=1) >= pad)
+            & (placed[..., 1].max(axis=1) <= self.height - pad)
         )
         idx = np.flatnonzero(ok)
+        if len(idx) and len(self.dilated):
+            # only a footprint whose centre is within its circumradius of an obstacle can meet it: the others
+            # are not made polygons (a little wider, for rounding in the rotated vertices)
+            reach = circumradius(verts) * (1.0 + 1e-9) + 1e-12
+            centres = shapely.points(poses[idx, :2])
+            near = np.unique(self.tree.query(centres, predicate="dwithin", distance=reach)[0])
+            # and one whose centre is nearer than its inner disc's radius meets it (a little narrower)
+            inner = inradius(verts) * (1.0 - 1e-9) - 1e-12
+            inside = np.zeros(0, dtype=np.int64)
+            if inner > 0.0 and len(near):
+                inside = np.unique(self.tree.query(centres[near], predicate="dwithin", distance=inner)[0])
+                ok[idx[near[inside]]] = False
+            idx = idx[np.delete(near, inside)]
         if len(idx) and len(self.dilated):
             hit = self.tree.query(polygons(placed[idx]), predicate="intersects")[0]
             ok[idx[np.unique(hit)]] = False
@@ -98,6 +120,17 @@ class StaticWorld:
     ) -> np.ndarray:
         """Which straight motions ``a[i] -> b[i]`` are valid at every checked pose.
 
+        Poses are checked at most ``res_translation`` and ``res_rotation_deg``
+        apart, and closer when the dilation needs it to cover the gap between
+        two checked poses: between them a point of the footprint (at most the
+        circumradius R from its origin) is within ``d / 2 + R * a / 2`` of
+        where it is at one of them, for a step of ``d`` metres and ``a``
+        radians, so the steps are cut until that is within the dilation (less
+        the buffer's chords at corners). A turn also bows a point out past the
+        chord between two checked poses by up to ``R * (1 - cos(a / 2))``: that
+        much room is kept from the floor's edges on turns. With no dilation,
+        nothing covers the gap (the planner warns).
+
         Broad phase: a motion whose centre segment stays farther than the
         footprint's circumradius from every dilated obstacle, and whose ends
         keep that radius from the floor's walls, is valid without pose checks.
@@ -116,6 +149,9 @@ class StaticWorld:
             )
         if len(self.dilated):
             segs = shapely.linestrings(np.stack([a[:, :2], b[:, :2]], axis=1))
+            # a turn in place is a point: GEOS finds nothing within any distance of a zero-length line
+            still = np.all(a[:, :2] == b[:, :2], axis=1)
+            segs[still] = shapely.points(a[still, :2])
             near = self.tree.query(segs, predicate="dwithin", distance=radius)[0]
             far = np.ones(len(a), dtype=bool)
             far[np.unique(near)] = False
@@ -126,9 +162,22 @@ class StaticWorld:
             return ok
         length = np.hypot(b[todo, 0] - a[todo, 0], b[todo, 1] - a[todo, 1])
         turn = np.abs(angle_delta(a[todo, 2], b[todo, 2]))
-        counts = np.maximum(np.ceil(length / res_translation), np.ceil(turn / res_rotation_deg)).astype(int) + 1
+        steps = np.maximum(np.ceil(length / res_translation), np.ceil(turn / res_rotation_deg))
+        if self.dilation > 0.0:
+            cover = self.dilation * np.cos(np.pi / (4 * BUFFER_SEGMENTS)) * (1.0 - 1e-9)
+            steps = np.maximum(steps, np.ceil((length + radius * np.radians(turn)) / (2.0 * cover)))
+        counts = steps.astype(int) + 1
         poses = interpolate_motions(a[todo], b[todo], counts)
-        valid = self.poses_valid(verts, poses)
-        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-        ok[todo] = np.logical_and.reduceat(valid, starts)
+        step_turn = np.radians(turn) / np.maximum(counts - 1, 1)
+        bow = np.repeat(radius * (1.0 - np.cos(0.5 * step_turn)), counts)  # 0 for a motion that does not turn
+        # every COARSE-th pose and the ends first: most motions that fail, fail there, and their other
+        # poses need no check
+        owner = np.repeat(np.arange(len(todo)), counts)
+        local = np.arange(len(poses)) - np.repeat(np.cumsum(counts) - counts, counts)
+        first = (local % COARSE == 0) | (local == counts[owner] - 1)
+        bad = np.zeros(len(todo), dtype=bool)
+        bad[owner[first][~self.poses_valid(verts, poses[first], bow[first])]] = True
+        rest = np.flatnonzero(~first & ~bad[owner])
+        bad[owner[rest][~self.poses_valid(verts, poses[rest], bow[rest])]] = True
+        ok[todo] = ~bad
         return ok

@@ -4,7 +4,8 @@ A lattice is the graph grid planners search; building it as a
 :class:`~swarmplan_cli.roadmap.Roadmap` lets swarmplan plan on exactly that
 graph. A node is kept where the footprint fits (:meth:`StaticWorld.poses_valid`);
 an edge is kept where the straight motion is valid at every checked pose
-(:meth:`StaticWorld.motions_valid`), like any roadmap edge. So with a disc
+(:meth:`StaticWorld.motions_valid`, which checks closely enough for the
+dilation to cover the gaps), like any roadmap edge. So with a disc
 robot a diagonal move past a blocked corner is refused, as in grid planners
 that require both side cells free.
 

@@ -325,14 +325,13 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     t0 = time.perf_counter()
     world = static_world(scenario)
     p = scenario.planner
-    # a lattice over map cells keeps its moves clear of blocked cells; any other roadmap over shapes may graze one
-    shapes = any(o.shape is not None for o in scenario.static_obstacles)
-    if (shapes or p.roadmap is None and scenario.static_obstacles) and p.dilation < 0.5 * p.resolution.translation:
-        # between two poses checked along an edge the footprint moves up to half a step
-        warnings.warn(f"planner.dilation {p.dilation:g} m is less than half of planner.resolution.translation"
-                      f" ({p.resolution.translation:g} m): a roadmap edge may graze a static obstacle between the"
-                      f" poses checked along it, which swarmplan validate reports as contact; a dilation of at"
-                      f" least {0.5 * p.resolution.translation:g} m covers it", UserWarning, stacklevel=2)
+    if scenario.static_obstacles and p.dilation <= 0.0:
+        # with a dilation, moves are checked at poses close enough for it to cover the gap between them
+        # (StaticWorld.motions_valid); without one nothing does
+        warnings.warn("planner.dilation is 0: nothing covers the gap between the poses checked along a move, so a"
+                      " move may graze a static obstacle between them, which swarmplan validate reports as contact;"
+                      " with any dilation > 0 moves are checked at poses close enough for it to cover the gap",
+                      UserWarning, stacklevel=2)
     roadmaps, by_key, roadmap_s, roadmap_data = [], {}, 0.0, []
     specs = roadmap_specs(scenario)
     for spec in specs:

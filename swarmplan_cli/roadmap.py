@@ -30,7 +30,7 @@ from .geometry import circumradius
 
 __all__ = ["Roadmap", "QueryGraph", "build_roadmap", "roadmap_key", "query_graph", "RoadmapCache", "CACHE_FORMAT"]
 
-CACHE_FORMAT = "swarmplan-roadmap/3"  # 2: bridge-test samples; 3: 15 % of them
+CACHE_FORMAT = "swarmplan-roadmap/4"  # 2: bridge-test samples; 3: 15 % of them; 4: checks cover the gap on turns
 GAUSS_SHARE = 0.15
 BRIDGE_SHARE = 0.15
 BRIDGE_ROUNDS = 12

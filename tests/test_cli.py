@@ -214,25 +214,30 @@ def test_run_reports_the_order_found_for_a_lower_sum_of_arrival_times(tmp_path):
     assert_valid(path, plan)
 
 
-def test_run_warns_when_dilation_cannot_cover_the_edge_check_gaps(tmp_path):
-    """A PRM with static obstacles and dilation under half the check step: planned, with a warning on stderr."""
+def test_run_warns_when_no_dilation_covers_the_edge_check_gaps(tmp_path):
+    """Static obstacles and dilation 0, on any roadmap: planned, with a warning on stderr; a small dilation is
+    covered by checking moves more finely, without a warning."""
+    from test_maps import DISC, grid_scenario
+
     data = copy.deepcopy(BASE)
     data["planner"] = {**data["planner"], "dilation": 0.0}
     res, plan = run_plan(tmp_path, write(tmp_path, data))
     assert res.exit_code == 0 and plan is not None
-    assert "warning: planner.dilation 0 m is less than half of planner.resolution.translation" in res.stderr
+    assert "warning: planner.dilation is 0: nothing covers the gap between the poses checked" in res.stderr
     res, _ = run_plan(tmp_path, write(tmp_path, copy.deepcopy(BASE), "ok.yaml"))
     assert "planner.dilation" not in res.stderr
-    # a lattice over shape obstacles is checked the same way, and warned about; over map cells it is not
+    small = {**data, "planner": {**data["planner"], "dilation": 0.004}}  # under half the 0.05 m step
+    path = write(tmp_path, small, "small.yaml")
+    res, plan = run_plan(tmp_path, path)
+    assert res.exit_code == 0 and "planner.dilation" not in res.stderr
+    assert_valid(path, plan)
     lattice = {**data["planner"], "roadmap": {"lattice": {"connect": 8}}}
     res, _ = run_plan(tmp_path, write(tmp_path, {**data, "planner": lattice}, "lattice.yaml"))
-    assert "warning: planner.dilation 0 m" in res.stderr
-
-
-def test_no_dilation_warning_for_a_lattice_over_map_cells(tmp_path):
-    from test_maps import DISC, grid_scenario
-
-    path = grid_scenario(tmp_path, [{"name": "r", "shape": DISC, "start": [1.5, 1.5], "goal": [4.5, 3.5]}],
-                         planner={"roadmap": {"lattice": {"connect": 8}}})
-    res, plan = run_plan(tmp_path, path)
-    assert res.exit_code == 0 and plan is not None and "planner.dilation" not in res.stderr
+    assert "warning: planner.dilation is 0" in res.stderr
+    # a lattice over map cells too: a knight move or an odd footprint can graze a blocked cell
+    cells = tmp_path / "cells"
+    cells.mkdir()
+    path = grid_scenario(cells, [{"name": "r", "shape": DISC, "start": [1.5, 1.5], "goal": [4.5, 3.5]}],
+                         planner={"roadmap": {"lattice": {"connect": 8}}, "dilation": 0.0})
+    res, plan = run_plan(cells, path)
+    assert res.exit_code == 0 and plan is not None and "warning: planner.dilation is 0" in res.stderr

@@ -211,7 +211,7 @@ def grid_scenario(tmp_path, robots, *, planner=None, obstacle=None, floor=(7.0, 
     data = {
         "version": 1, "name": "grid", "floor": {"width": floor[0], "height": floor[1]},
         "time": {"horizon": 60.0, "step": 0.1},
-        "planner": {"dilation": 0.0, **(planner or {})},
+        "planner": {"dilation": 0.05, **(planner or {})},
         "static_obstacles": [obstacle or {"name": "walls", "grid": {"file": "maps/tiny.map"}}],
         "robots": robots,
     }

@@ -258,3 +258,52 @@ def test_query_graph_csr_matches_a_plain_build():
         assert g.indptr.tolist() == np.searchsorted(src[order], np.arange(n + 1)).tolist()
         assert g.indices.tolist() == dst[order].tolist()
         assert np.array_equal(np.sort(g.edges[g.edge_of], axis=1), np.sort(np.column_stack([src, dst])[order], axis=1))
+
+
+def _dense_valid(world0, verts, a, b, n=1500) -> bool:
+    """The motion checked at n poses against the undilated world (a far finer check than the planner's)."""
+    from swarmplan_cli.collision import interpolate_motions
+
+    return bool(world0.poses_valid(verts, interpolate_motions(a[None], b[None], np.array([n]))).all())
+
+
+def test_a_long_footprint_turning_keeps_clear_between_checked_headings():
+    """A 4 m bar turning in place past a post's corner, and a needle turning next to a wall: the turn is refused
+    (or the motions kept are clear at every instant), with the default dilation and steps."""
+    from swarmplan_cli.collision import StaticWorld
+
+    bar = np.array([[-2.0, -0.01], [2.0, -0.01], [2.0, 0.01], [-2.0, 0.01]])
+    post = affinity.rotate(shapely.box(-0.15, -0.15, 0.15, 0.15), 2.5, origin=(0, 0))
+    post = affinity.translate(post, 5.453959, 5.586718)  # its corner between two 5-degree headings of the bar
+    world, world0 = StaticWorld(8.0, 8.0, [post], 0.05), StaticWorld(8.0, 8.0, [post], 0.0)
+    a, b = np.array([4.0, 4.0, 0.0]), np.array([4.0, 4.0, 90.0])
+    assert not _dense_valid(world0, bar, a, b)
+    assert not world.motions_valid(bar, a[None], b[None], 0.05, 5.0)[0]
+    needle = np.array([[-1.5, 0.0], [0.0, -0.05], [1.5, 0.0], [0.0, 0.05]])
+    a, b = np.array([6.501328, 3.0, -42.5]), np.array([6.501328, 3.0, 42.5])  # its tip bows out past x = 8
+    free = StaticWorld(8.0, 6.0, [], 0.05)
+    assert not _dense_valid(free, needle, a, b)
+    assert not free.motions_valid(needle, a[None], b[None], 0.05, 5.0)[0]
+
+
+def test_motions_kept_are_clear_at_every_instant():
+    """Random long and odd footprints moving and turning among random posts: every motion the planner's check
+    keeps is clear of the undilated obstacles and inside the floor at 1500 poses along it."""
+    from swarmplan_cli.collision import StaticWorld
+
+    rng = np.random.default_rng(12)
+    kept = 0
+    for trial in range(30):
+        posts = [affinity.rotate(shapely.box(x - w, y - w, x + w, y + w), float(rng.uniform(0, 90)))
+                 for x, y, w in zip(rng.uniform(1, 9, 6), rng.uniform(1, 9, 6), rng.uniform(0.05, 0.4, 6))]
+        dilation = float(rng.choice([0.01, 0.05, 0.1]))
+        world, world0 = StaticWorld(10.0, 10.0, posts, dilation), StaticWorld(10.0, 10.0, posts, 0.0)
+        length = float(rng.uniform(0.5, 3.0))
+        verts = np.array([[-length / 2, -0.03], [length / 2, -0.05], [length / 3, 0.08], [-length / 2, 0.03]])
+        a = np.column_stack([rng.uniform(0, 10, (40, 2)), rng.uniform(-180, 180, 40)])
+        b = a + np.column_stack([rng.uniform(-1, 1, (40, 2)) * (rng.random((40, 1)) < 0.6), rng.uniform(-120, 120, 40)])
+        ok = world.motions_valid(verts, a, b, 0.05, 5.0)
+        for k in np.flatnonzero(ok):
+            assert _dense_valid(world0, verts, a[k], b[k]), (trial, k)
+        kept += int(ok.sum())
+    assert kept > 100  # the check is not vacuous
