@@ -99,9 +99,22 @@ def _progress(quiet: bool):
     return lambda msg: typer.echo(f"… {msg}", err=True)
 
 
+def _folder(path: Path, what: str) -> None:
+    """Make sure ``path`` is a folder that can be written to (created when missing), or fail with exit 2."""
+    if path.exists() and not path.is_dir():
+        _fail(f"{path}: {what} must be a folder, not a file")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        _fail(f"{path}: cannot create the {what} folder: {exc.strerror or exc}")
+    if not os.access(path, os.W_OK | os.X_OK):
+        _fail(f"{path}: cannot write to the {what} folder (permission denied)")
+
+
 def _cache(cache_dir: Path):
     from .roadmap import RoadmapCache
 
+    _folder(cache_dir, "--cache-dir")
     return RoadmapCache(cache_dir)
 
 
@@ -146,7 +159,7 @@ def run(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>/)."),
     cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
-    seed: Optional[int] = typer.Option(None, "--seed", help="Override planner.seed."),
+    seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Override planner.seed."),
     pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw pictures beside plan.json (--no-pictures: none at all, GIF included)."),
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
     frames: Optional[int] = typer.Option(None, "--frames", min=2, help="Number of GIF frames (default 10 per simulated second, at most 300)."),
@@ -166,8 +179,7 @@ def run(
     if seed is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"seed": seed})})
     out_dir = out if out is not None else Path("outputs") / sc.name
-    if out_dir.exists() and not out_dir.is_dir():
-        _fail(f"{out_dir}: --out must be a folder, not a file")
+    _folder(out_dir, "--out")  # before planning, which may take long
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         fleet = plan_scenario(sc, _cache(cache_dir), progress=_progress(quiet))
@@ -312,6 +324,7 @@ def render(
     if at is not None and not (0.0 <= at <= sc.time.horizon):
         _fail(f"--at {at:g}: must be a time within the scenario's [0, {sc.time.horizon:g}] s")
     out_dir = out if out is not None else plan.parent
+    _folder(out_dir, "--out")
     written = render_run(sc, doc, out_dir, roadmaps=_cached_roadmaps(doc), path_intervals=path_intervals_of_plan(sc, doc),
                          gif=gif, frames=frames, dpi=dpi, at=at)
     for p in written:
@@ -333,5 +346,12 @@ def check(
     """
     from .regress import check_folder
 
+    _folder(cache_dir, "--cache-dir")
+    if out is not None:
+        _folder(out, "--out")
+    if junit is not None:
+        if junit.is_dir():
+            _fail(f"{junit}: --junit must be a file, not a folder")
+        _folder(junit.parent, "--junit")
     raise typer.Exit(check_folder(folder, jobs=jobs, update=update, junit=junit, cache_dir=cache_dir,
                                   out_dir=out, echo=typer.echo))

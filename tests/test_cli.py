@@ -241,3 +241,25 @@ def test_run_warns_when_no_dilation_covers_the_edge_check_gaps(tmp_path):
                          planner={"roadmap": {"lattice": {"connect": 8}}, "dilation": 0.0})
     res, plan = run_plan(cells, path)
     assert res.exit_code == 0 and plan is not None and "warning: planner.dilation is 0" in res.stderr
+
+
+def test_unusable_output_and_cache_folders_are_input_errors(tmp_path):
+    """A file given as a folder, a folder under a file, and a negative --seed: exit 2 with a message, before
+    any planning, and nothing written."""
+    path = write(tmp_path, copy.deepcopy(BASE))
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for args, says in [
+        (["--cache-dir", str(afile)], "--cache-dir must be a folder, not a file"),
+        (["--cache-dir", str(afile / "x")], "cannot create the --cache-dir folder"),
+        (["--out", str(afile)], "--out must be a folder, not a file"),
+        (["--out", str(afile / "x")], "cannot create the --out folder"),
+    ]:
+        res = runner.invoke(app, ["run", str(path), "--no-pictures", *args])
+        assert res.exit_code == 2 and says in res.stderr and "Traceback" not in res.output, (args, res.output)
+    res = runner.invoke(app, ["run", str(path), "--seed", "-5", "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2 and not (tmp_path / "o" / "plan.json").exists()
+    res = runner.invoke(app, ["build-roadmap", str(path), "--cache-dir", str(afile)])
+    assert res.exit_code == 2 and "--cache-dir must be a folder" in res.stderr
+    res = runner.invoke(app, ["check", str(tmp_path), "--junit", str(afile / "r.xml")])
+    assert res.exit_code == 2 and "--junit" in res.stderr
