@@ -201,6 +201,9 @@ def test_jobs_must_be_positive(tmp_path):
 def test_files_found_recursively_in_sorted_order(tmp_path):
     for rel in ["z.yaml", "b/y.yaml", "a.yaml", "b/a/x.yaml", ".hidden.yaml", ".git/h.yaml", "b/n.txt"]:
         scenario_file(tmp_path, rel, name=re.sub(r"[^a-z]", "", rel))
+    # a ROS map_server map beside the scenarios that use it is not a scenario
+    (tmp_path / "b" / "lab.yaml").write_text("image: lab.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\n"
+                                            "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
     files, problems = find_scenarios(tmp_path)
     assert [f.relative_to(tmp_path).as_posix() for f in files] == ["a.yaml", "b/a/x.yaml", "b/y.yaml", "z.yaml"]
     assert problems == []
