@@ -597,7 +597,7 @@ def _update_file(result: ScenarioResult, echo: Callable[[str], None]) -> str:
         return e is not None and {"solved": e.solved, "arrival": dict(e.arrival), "tolerance": e.tolerance} == wanted
 
     try:
-        ok = round_trips(parse_scenario(new_text, str(path)))
+        ok = round_trips(parse_scenario(new_text, str(path), base_dir=Path(path).parent))
     except ScenarioError as exc:
         echo(f"update {shown}: the rewritten file would not load ({exc}); not updated")
         return "error"

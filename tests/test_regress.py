@@ -6,6 +6,7 @@ import re
 import xml.etree.ElementTree as ET
 
 import pytest
+import yaml
 
 from swarmplan_cli import regress
 from swarmplan_cli.regress import check_folder, check_scenario, find_scenarios, rewrite_expect
@@ -428,3 +429,26 @@ def test_ctrl_c_stops_workers_and_leaves_no_partial_file(tmp_path):
     assert proc.returncode == 130
     assert "Traceback" not in err
     assert list(cache.iterdir()) == []
+
+
+def test_update_reads_a_map_beside_the_folder_from_anywhere(tmp_path, monkeypatch):
+    """A scenario whose grid map is ``../maps/tiny.map`` is rewritten by --update from another working folder."""
+    import shutil
+
+    from test_maps import DISC, TINY as TINY_MAP
+
+    (tmp_path / "maps").mkdir()
+    shutil.copy(TINY_MAP, tmp_path / "maps" / "tiny.map")
+    (tmp_path / "scen").mkdir()
+    path = tmp_path / "scen" / "s.yaml"
+    path.write_text(yaml.safe_dump({
+        "version": 1, "name": "up", "floor": {"width": 7.0, "height": 5.0}, "time": {"horizon": 60.0, "step": 0.1},
+        "static_obstacles": [{"name": "walls", "grid": {"file": "../maps/tiny.map"}}],
+        "robots": [{"name": "r", "shape": DISC, "start": [1.5, 1.5], "goal": [4.5, 3.5]}],
+    }, sort_keys=False))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    code, lines = run(tmp_path / "scen", update=True)
+    assert code == 0, lines
+    assert "expect:" in path.read_text() and not any("would not load" in line for line in lines)
