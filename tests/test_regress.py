@@ -446,8 +446,8 @@ def test_update_reads_a_map_beside_the_folder_from_anywhere(tmp_path, monkeypatc
         "static_obstacles": [{"name": "walls", "grid": {"file": "../maps/tiny.map"}}],
         "robots": [{"name": "r", "shape": DISC, "start": [1.5, 1.5], "goal": [4.5, 3.5]}],
     }, sort_keys=False))
-    elsewhere = tmp_path / "elsewhere"
-    elsewhere.mkdir()
+    elsewhere = tmp_path / "else" / "where"  # no ../maps/ from here
+    elsewhere.mkdir(parents=True)
     monkeypatch.chdir(elsewhere)
     code, lines = run(tmp_path / "scen", update=True)
     assert code == 0, lines
