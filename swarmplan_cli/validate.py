@@ -16,6 +16,14 @@ numpy: centres farther apart than the sum of the circumradii surely miss,
 centres closer than the sum of the inner radii (largest discs about the body
 origins inside the polygons) surely touch; samples at which a robot stands
 still share one polygon and are tested once.
+
+Between two checked instants, bodies could still meet for less than ``dt``.
+Each pair (and each robot with the floor and the static obstacles) is cleared
+for an interval when its distances at both ends add up to more than the most
+its points can move in it (from the trajectory rows, and the obstacles'
+motions); the intervals that are not cleared so are walked by conservative
+advancement (steps no longer than the distance over that speed bound), so a
+contact between the instants is found and reported too.
 """
 
 from __future__ import annotations
@@ -852,6 +860,7 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
     # object; ``rep`` maps every flat index (robot * T + sample) to the first sample of its
     # run, so exact tests of parked robots are done once per run and not once per sample.
     pos = np.empty((R, T, 2))
+    movers: list[_Mover] = []  # each robot's footprints at any instant, for the check between the instants
     rad = np.empty((R, T))  # circumradius about the body origin (sure-miss filter)
     inr = np.empty((R, T))  # inner radius about the body origin (sure-hit filter)
     flat = np.empty(R * T, dtype=object)
@@ -895,6 +904,7 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
             inr[r, which == k] = _inner_radius(verts)
         flat[r * T : (r + 1) * T] = polys[run_id]
         excess = excess_u[run_id]
+        movers.append(_robot_mover(rp, shapes, froms, times, rad[r], flat[r * T : (r + 1) * T], -excess, W, H))
         bad = np.flatnonzero(excess > FLOOR_TOL)
         out.valued_hit("floor", rp.spec.name, None, bad, excess[bad], "leaves the floor by up to {:.4g} m")
 
@@ -931,6 +941,7 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
                 out.close("dilation", names[r], s_names[s], fi[p] % T, d[p], dilation)
 
     # ---- moving obstacles, placed with their motion and scale at every instant
+    ob_movers = []
     for ob in scenario.dynamic_obstacles:
         motion = from_spec(ob.motion, ob.scale)
         opose = motion.pose(times)
@@ -939,6 +950,7 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
         opolys = shapely.polygons(_place(verts, opose, oscale))
         orad = np.max(np.hypot(verts[None, :, 0] * oscale[:, 0:1], verts[None, :, 1] * oscale[:, 1:2]), axis=1)
         oinr = _inner_radius(verts) * np.min(oscale, axis=1)
+        ob_movers.append(_obstacle_mover(ob.name, verts, motion, times, opose, orad, opolys))
         for r in range(R):
             centre = np.hypot(pos[r, :, 0] - opose[:, 0], pos[r, :, 1] - opose[:, 1])
             cand = np.flatnonzero(centre <= rad[r] + orad + margin + 1e-9)
@@ -991,8 +1003,204 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
                 close = seg[~inter[seg] & (dist[seg] < margin - 1e-12)]
                 out.close("margin", names[culprit], names[victim], cand_t[close], dist[close], margin)
 
+    if scenario.static_obstacles:
+        _check_between(times, movers, ob_movers, plans, statics, s_names, W, H, out)
+    else:
+        _check_between(times, movers, ob_movers, plans, None, [], W, H, out)
     out.finish()
     return ValidationReport(out.violations, out.notes, T)
+
+
+CONTACT_TOL = 1e-9  # m: bodies this close between the checked instants count as touching
+ADVANCE_STEPS = 200  # conservative-advancement steps per interval before the rest of it is sampled finely
+FINE_SAMPLES = 256  # instants over the rest of an interval not cleared by advancing
+
+
+@dataclass
+class _Mover:
+    """A body for the check between the checked instants: where it is at them, and where at any other."""
+
+    name: str
+    pos: np.ndarray  # (T, 2) body origin at the checked instants
+    rad: np.ndarray  # (T - 1,) circumradius over each interval between two of them
+    disp: np.ndarray  # (T - 1,) how far any point of the body moves at most within each interval
+    samples: np.ndarray  # (T,) its polygons at the checked instants
+    polys: object  # (times) -> shapely polygons there
+    room: object = None  # (times) -> room from the floor's walls (robots), and
+    room_at: np.ndarray | None = None  # (T,) that at the checked instants
+
+
+def _robot_mover(rp, shapes, froms, times, rad, samples, room_at, width, height) -> _Mover:
+    """A robot along its trajectory rows (at its start when it was not planned), with its footprints in force."""
+    rows = rp.rows if rp.solved else np.asarray([[0.0, *rp.spec.start]], dtype=float)
+    verts = [shape_vertices(sh) for sh in shapes]
+
+    def placed(ts, make):
+        ts = np.asarray(ts, dtype=float)
+        poses = _interp_rows(rows, ts)
+        which = np.searchsorted(froms, ts, side="right") if len(froms) else np.zeros(len(ts), dtype=int)
+        out = np.empty(len(ts), dtype=object if make is None else float)
+        for k in np.unique(which):
+            sel = which == k
+            at = _place(verts[k], poses[sel])
+            out[sel] = shapely.polygons(at) if make is None else make(at)
+        return out
+
+    def room(ts):
+        # the vertices are the footprint's extremes
+        return placed(ts, lambda at: np.minimum(np.minimum(at[..., 0], width - at[..., 0]),
+                                                np.minimum(at[..., 1], height - at[..., 1])).min(axis=1))
+
+    # along a row segment the origin moves its travel and a point at radius R its travel plus R times the turn
+    travel = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(rows[:, 1]), np.diff(rows[:, 2])))])
+    turn = np.concatenate([[0.0], np.cumsum(np.radians(np.abs(np.diff(rows[:, 3]))))])
+    r_int = np.maximum(rad[:-1], rad[1:])
+    disp = np.diff(np.interp(times, rows[:, 0], travel)) + r_int * np.diff(np.interp(times, rows[:, 0], turn))
+    return _Mover(rp.spec.name, _interp_rows(rows, times)[:, :2], r_int, np.maximum(disp, 0.0), samples,
+                  lambda ts: placed(ts, None), room, room_at)
+
+
+def _obstacle_mover(name, verts, motion, times, opose, orad, samples) -> _Mover:
+    """A moving obstacle with its motion and scale."""
+    def polys(ts):
+        ts = np.asarray(ts, dtype=float)
+        return shapely.polygons(_place(verts, motion.pose(ts), motion.scales(ts)))
+
+    radius = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
+    disp = motion.max_displacement(times[:-1], times[1:], radius)
+    return _Mover(name, opose[:, :2], np.maximum(orad[:-1], orad[1:]), np.maximum(np.asarray(disp, float), 0.0),
+                  samples, polys)
+
+
+def _advance(t0, t1, speed, distance):
+    """Conservative advancement over intervals ``[t0[k], t1[k]]``: from ``t0`` on, step by the distance between
+    the bodies over ``speed[k]`` (a bound on how fast it can shrink), so no contact is stepped over.
+
+    ``distance(k, t)`` gives the distances of intervals ``k`` at times ``t``. Returns ``(k, t, d)`` of the
+    intervals where the bodies come within CONTACT_TOL (first time), and of those neither cleared nor found
+    to touch after ADVANCE_STEPS steps and FINE_SAMPLES instants over the rest (``d`` their closest distance).
+    """
+    t = np.asarray(t0, dtype=float).copy()
+    closest = np.full(len(t), np.inf)
+    active = np.arange(len(t))
+    hits = []
+    for _ in range(ADVANCE_STEPS):
+        if not len(active):
+            break
+        d = distance(active, t[active])
+        closest[active] = np.minimum(closest[active], d)
+        hit = d <= CONTACT_TOL
+        hits.extend(zip(active[hit].tolist(), t[active[hit]].tolist(), d[hit].tolist()))
+        # a floor on the step (1e-7 m of approach) keeps near misses from crawling
+        t[active] += np.maximum(d, 1e-7) / np.maximum(speed[active], 1e-300)
+        active = active[~hit & (t[active] < t1[active])]
+    # left crawling (a bound far above the bodies' real approach, or a near miss): the rest of each interval
+    # at FINE_SAMPLES instants
+    unresolved = []
+    if len(active):
+        frac = np.linspace(0.0, 1.0, FINE_SAMPLES)
+        ks = np.repeat(active, FINE_SAMPLES)
+        ts = (t[active, None] + frac[None, :] * np.maximum(t1[active] - t[active], 0.0)[:, None]).ravel()
+        d = distance(ks, ts).reshape(len(active), FINE_SAMPLES)
+        first = np.argmax(d <= CONTACT_TOL, axis=1)
+        hit = d[np.arange(len(active)), first] <= CONTACT_TOL
+        hits.extend((int(k), float(ts.reshape(d.shape)[i, first[i]]), float(d[i, first[i]]))
+                    for i, k in enumerate(active.tolist()) if hit[i])
+        unresolved = [(int(k), float(t[k]), float(min(closest[k], d[i].min())))
+                      for i, k in enumerate(active.tolist()) if not hit[i]]
+    return hits, unresolved
+
+
+def _check_between(times, robots, obstacles, plans, statics, static_names, width, height, out) -> None:
+    """Contacts that fall between two checked instants, found by conservative advancement.
+
+    Between two instants ``dt`` apart, bodies at distances ``d0`` and ``d1`` that move any of their points at
+    most ``D`` (together) cannot meet when ``d0 + d1 > D``; the intervals where that does not hold are walked
+    with steps no longer than the distance allows. Contacts found are violations of the same kinds as at the
+    instants; an interval left unresolved (bodies within 1e-7 m for long) is a note.
+    """
+    if len(times) < 2:
+        return
+    t0, t1 = times[:-1], times[1:]
+    span = np.maximum(t1 - t0, 1e-300)
+    found: dict = {}  # (kind, robot, other) -> [first time, distance, intervals]
+    unsure: dict = {}
+
+    def check(kind, robot, other, ks, speed, distance, d0, d1, budget):
+        """Intervals ``ks`` (with end distances d0, d1 and the bodies' joint displacement ``budget``)."""
+        risky = (d0 > CONTACT_TOL) & (d1 > CONTACT_TOL) & (d0 + d1 <= budget)  # touching ends are reported already
+        ks = ks[risky]
+        if not len(ks):
+            return
+        hits, left = _advance(t0[ks], t1[ks], speed[risky], lambda i, t: distance(ks[i], t))
+        if hits:
+            entry = found.setdefault((kind, robot, other), [np.inf, 0.0, 0])
+            entry[0] = min(entry[0], min(h[1] for h in hits))
+            entry[2] += len(hits)
+        if left:
+            entry = unsure.setdefault((kind, robot, other), [np.inf, np.inf, 0])
+            entry[0] = min(entry[0], min(x[1] for x in left))
+            entry[1] = min(entry[1], min(x[2] for x in left))
+            entry[2] += len(left)
+
+    tree = shapely.STRtree(statics) if statics is not None and len(statics) else None
+    for r, a in enumerate(robots):
+        # the floor: the footprint's room from the walls, less the tolerance the instants allow, so that
+        # only leaving the floor by more is a contact
+        def wall(ks, t, a=a):
+            return a.room(t) + FLOOR_TOL + CONTACT_TOL
+        room = a.room_at + FLOOR_TOL + CONTACT_TOL
+        ks = np.arange(len(t0))
+        check("floor", a.name, None, ks, a.disp / span, wall, room[:-1], room[1:], a.disp)
+        # static obstacles near the footprint at an instant
+        if tree is not None:
+            # only where it moves: standing still, it cannot come to touch what it did not touch at an instant
+            moving = np.flatnonzero(a.disp > 0.0)
+            here = a.samples
+            near = np.union1d(moving, moving + 1)
+            qi, si = tree.query(here[near], predicate="dwithin", distance=float(np.max(a.disp, initial=0.0)) + 1e-9)
+            qi = near[qi]
+            for s in np.unique(si).tolist():
+                at = np.unique(qi[si == s])
+                ks = np.intersect1d(np.concatenate([at, at - 1]), moving)
+                ends = np.union1d(ks, ks + 1)
+                d = np.full(len(times), np.inf)
+                d[ends] = shapely.distance(here[ends], statics[s])
+
+                def to_static(k, t, a=a, s=s):
+                    return shapely.distance(a.polys(t), statics[s])
+                check("static", a.name, static_names[s], ks, a.disp[ks] / span[ks], to_static, d[ks], d[ks + 1],
+                      a.disp[ks])
+        # moving obstacles, then the robots planned after this one
+        others = [(ob, "dynamic") for ob in obstacles] + [(b, "robot") for b in robots[r + 1:]]
+        for b, kind in others:
+            centre = np.hypot(a.pos[:, 0] - b.pos[:, 0], a.pos[:, 1] - b.pos[:, 1])
+            gap = np.minimum(centre[:-1], centre[1:]) - a.rad - b.rad  # lower bounds of the distance
+            budget = a.disp + b.disp
+            ks = np.flatnonzero(2.0 * gap <= budget)
+            if not len(ks):
+                continue
+            ends = np.union1d(ks, ks + 1)
+            d = np.full(len(times), np.inf)
+            d[ends] = shapely.distance(a.samples[ends], b.samples[ends])
+
+            def apart(k, t, a=a, b=b):
+                return shapely.distance(a.polys(t), b.polys(t))
+            robot, other = a.name, b.name
+            if kind == "robot":
+                j = robots.index(b)
+                if not (plans[j].solved or not plans[r].solved):
+                    robot, other = b.name, a.name  # blame as at the instants: the later-planned, solved one
+            check(kind, robot, other, ks, budget[ks] / span[ks], apart, d[ks], d[ks + 1], budget[ks])
+    for (kind, robot, other), (t, _, n) in found.items():
+        what = {"floor": "leaves the floor", "static": "touches", "dynamic": "touches", "robot": "touches"}[kind]
+        out.violations.append(Violation(float(t), robot, other, kind,
+                                        f"{what} between the checked instants, first at t={t:.6f}"
+                                        f" ({n} interval{'s' if n != 1 else ''}; found by conservative advancement)"))
+    for (kind, robot, other), (t, d, n) in unsure.items():
+        out.notes.append(Note(float(t), robot, other, kind,
+                              f"stays within {d:.2g} m between the checked instants near t={t:.6f} and could not"
+                              f" be cleared ({n} interval{'s' if n != 1 else ''})"))
 
 
 def _groups(flat_idx: np.ndarray, other_idx: np.ndarray, T: int):

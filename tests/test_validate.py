@@ -149,7 +149,10 @@ def test_fast_thin_obstacle_between_coarse_samples_is_caught():
     rows = [[0, 5, 5, 0], [4, 5, 5, 0], [5, 6, 5, 0]]  # waits at (5, 5), no row near t = 1
     plan = plan_of(plan_entry("amr1", rows))
     coarse = validate_plan(sc, plan, dt=0.05)
-    assert coarse.ok, "construction check: at 0.05 s samples the bar is never over the robot"
+    # at 0.05 s samples the bar is never over the robot: the check between the instants finds it
+    (v,) = coarse.violations
+    assert (v.kind, v.robot, v.other) == ("dynamic", "amr1", "bar") and 1.0 < v.time < 1.05
+    assert "between the checked instants" in v.detail
     fine = validate_plan(sc, plan)
     (v,) = fine.violations
     assert (v.kind, v.robot, v.other) == ("dynamic", "amr1", "bar")
@@ -551,3 +554,50 @@ def test_plan_rows_beyond_the_horizon_are_sampled():
     rows = [[0, 1, 8, 0], [10, 1, 8, 0], [18, 9, 8, 0]]
     rep = validate_plan(sc, plan_of(plan_entry("amr1", rows)))
     assert kinds(rep) == {"horizon", "static"}
+
+
+def test_contacts_between_the_sampled_instants_are_found():
+    """Bodies that meet for a few milliseconds between two sampled instants (fuzzing found the validator
+    blind to them): two thin robots crossing, a bullet crossing a parked robot, a turn past a wall, a robot
+    sweeping a post's corner; clear passes at the same places are not flagged."""
+    thin = {"rectangle": {"width": 0.02, "height": 1.0}}
+    dot = {"rectangle": {"width": 0.02, "height": 0.02}}
+    sc = scenario(static_obstacles=[], robots=[
+        robot("a", shape=thin, start=(2.0, 2.0, 0.0), goal=[2.0, 2.1, 0], speed=10.0),
+        robot("b", shape=dot, start=(1.0, 2.0, 0.0), goal=[3.0, 2.0, 0], speed=10.0)])
+    # b crosses a's line x = 2 at t = 0.105, between the 0.01 s instants, in 2 ms
+    plan = plan_of(plan_entry("a", [[0, 2, 2, 0], [0.01, 2, 2.1, 0]]),
+                   plan_entry("b", [[0, 1, 2, 0], [0.005, 1, 2, 0], [0.205, 3, 2, 0]]))
+    (v,) = validate_plan(sc, plan).violations
+    assert (v.kind, {v.robot, v.other}) == ("robot", {"a", "b"}) and 0.103 <= v.time <= 0.107
+    sc = scenario(static_obstacles=[], robots=[
+        robot("a", shape=thin, start=(2.0, 2.0, 0.0), goal=[2.0, 2.1, 0], speed=10.0),
+        robot("b", shape=dot, start=(1.0, 2.7, 0.0), goal=[3.0, 2.7, 0], speed=10.0)])
+    clear = plan_of(plan_entry("a", [[0, 2, 2, 0], [0.01, 2, 2.1, 0]]),
+                    plan_entry("b", [[0, 1, 2.7, 0], [0.005, 1, 2.7, 0], [0.205, 3, 2.7, 0]]))
+    assert validate_plan(sc, clear).ok  # 0.1 m over its top end
+
+    bullet = {"name": "bullet", "shape": {"rectangle": {"width": 0.1, "height": 0.1}},
+              "motion": {"waypoints": [{"t": 5.002, "pose": [0.0, 2.0, 0]}, {"t": 5.008, "pose": [10.0, 2.0, 0]}]}}
+    sc = scenario(static_obstacles=[], dynamic_obstacles=[bullet], robots=[robot("a", goal=[3.0, 2.0, 0])])
+    arrive = [[0, 1, 1, 0], [math.sqrt(5.0), 3, 2, 0]]
+    (v,) = validate_plan(sc, plan_of(plan_entry("a", arrive))).violations
+    assert (v.kind, v.robot, v.other) == ("dynamic", "a", "bullet") and 5.003 < v.time < 5.0045
+    away = [[0, 1, 1, 0], [2.0, 3, 1, 0]]  # parked a metre below the bullet's line
+    sc = scenario(static_obstacles=[], dynamic_obstacles=[bullet], robots=[robot("a", goal=[3.0, 1.0, 0])])
+    assert validate_plan(sc, plan_of(plan_entry("a", away))).ok
+
+    # a 4 m bar turning in place by 90 degrees in 0.01 s sweeps a post's corner between the two instants
+    bar = {"rectangle": {"width": 4.0, "height": 0.02}}
+    post = {"name": "post", "shape": {"rectangle": {"width": 0.3, "height": 0.3}}, "pose": [5.45, 5.59, 2.5]}
+    sc = scenario(static_obstacles=[post], planner={"dilation": 0.0, "margin": 0.0},
+                  robots=[robot("bar", shape=bar, start=(4.0, 4.0, 0.0), goal=[4.0, 4.0, 90], rotation=True,
+                                turn_rate=10000.0)])
+    (v,) = validate_plan(sc, plan_of(plan_entry("bar", [[0, 4, 4, 0], [0.01, 4, 4, 90]]))).violations
+    assert (v.kind, v.robot, v.other) == ("static", "bar", "post") and 0.0 < v.time < 0.01
+    # and a needle turning past the wall at x = 10 (its tip bows out between the instants)
+    needle = {"polygon": [[-1.5, 0], [0, -0.05], [1.5, 0], [0, 0.05]]}
+    sc = scenario(static_obstacles=[], robots=[robot("n", shape=needle, start=(8.52, 3.0, -45.0), goal=[8.52, 3.0, 45],
+                                                      rotation=True, turn_rate=10000.0)])
+    (v,) = validate_plan(sc, plan_of(plan_entry("n", [[0, 8.52, 3, -45], [0.01, 8.52, 3, 45]]))).violations
+    assert (v.kind, v.robot) == ("floor", "n") and 0.0 < v.time < 0.01
