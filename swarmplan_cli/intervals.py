@@ -209,7 +209,8 @@ class ObstacleSet:
             if len(kinds) < len(base):
                 order = np.argsort(base, kind="stable")  # by kind, in time order within one
                 counts = np.bincount(base, minlength=len(base))[kinds]
-                self._laps = (np.concatenate([[0], np.cumsum(counts)[:-1]]), counts, order)
+                start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+                self._laps = (start, counts, order, _lap_periods(cols[0], start, counts, order))
             self._boxes = np.stack([c[kinds, 0] - r[kinds], c[kinds, 1] - r[kinds],
                                     c[kinds, 0] + r[kinds], c[kinds, 1] + r[kinds]])
             self._chunk_cells = None  # the chunks binned on a grid, when a query first needs them
@@ -310,7 +311,7 @@ class ObstacleSet:
                             g.ptr, g.order, g.big, g.lo, g.hi, none_t, none_t, *self._kind_reach)
         p = kinds[j]
         if t_lo is not None:
-            src, piece = self._repeats(j)
+            src, piece = self._repeats(j, t_lo[q], t_hi[q])
             keep = (t1[piece] >= t_lo[q[src]]) & (t0[piece] <= t_hi[q[src]])
             src, piece = src[keep], piece[keep]
             live = np.unique(src)  # the pairs with a lap in the window
@@ -329,11 +330,29 @@ class ObstacleSet:
         ci = first[x_row[out]] + local
         return q[row[ci]], piece[out], s_lo[ci], s_hi[ci]
 
-    def _repeats(self, kind):
-        """Every piece of each of the kinds ``kind`` (tree indices): ``(index into kind, piece)``, in order."""
-        lap_start, lap_count, lap_order = self._laps
-        src, local = ragged(lap_count[kind])
-        return src, lap_order[lap_start[kind][src] + local]
+    def _repeats(self, kind, t_lo=None, t_hi=None):
+        """Every piece of each of the kinds ``kind`` (tree indices): ``(index into kind, piece)``, in order.
+
+        With a window ``[t_lo[k], t_hi[k]]`` per kind, only the laps that may meet it (a lap more on each
+        side, for rounding), when the kind's laps are a period apart; the caller tests the spans exactly.
+        """
+        lap_start, lap_count, lap_order, period = self._laps
+        first = np.zeros(len(kind), dtype=np.int64)
+        count = lap_count[kind]
+        if t_lo is not None:
+            t0, t1 = self._arrays()[:2]
+            p = period[kind]
+            even = np.isfinite(p)
+            k0 = lap_order[lap_start[kind]]  # the kind's own piece, lap 0
+            with np.errstate(invalid="ignore", divide="ignore"):
+                lo = np.floor((np.asarray(t_lo, float) - t1[k0]) / p) - 1
+                hi = np.ceil((np.asarray(t_hi, float) - t0[k0]) / p) + 1
+            lo = np.where(even, np.clip(np.nan_to_num(lo, nan=0.0, neginf=0.0, posinf=1e18), 0, 1e18), 0)
+            hi = np.where(even, np.clip(np.nan_to_num(hi, nan=-1.0, neginf=-1.0, posinf=1e18), -1, 1e18), count - 1)
+            first = np.minimum(lo, count).astype(np.int64)
+            count = np.maximum(np.minimum(hi, count - 1).astype(np.int64) - first + 1, 0)
+        src, local = ragged(count)
+        return src, lap_order[lap_start[kind][src] + first[src] + local]
 
     def _contacts(self, verts, a, b, heading, grow, q, p, cache, still=False):
         """Exact test of the candidate rows (query q, piece p): ``(row, s_lo, s_hi)`` of each contact, by row."""
@@ -494,6 +513,23 @@ class SegmentBoxes:
 
 
 CHUNK = 16  # consecutive pieces of a body boxed together for the coarse broad phase
+
+
+def _lap_periods(t0: np.ndarray, start: np.ndarray, count: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """Per kind of piece, the time between its consecutive laps when they are all that far apart (inf else)."""
+    n = len(start)
+    period = np.full(n, np.inf)
+    many = count >= 2
+    period[many] = t0[order[start[many] + 1]] - t0[order[start[many]]]
+    owner, local = ragged(count)
+    lap_t0 = t0[order[start[owner] + local]]
+    want = t0[order[start[owner]]] + local * np.where(many, period, 0.0)[owner]
+    tol = 1e-9 * (1.0 + np.abs(lap_t0))
+    off = np.zeros(n, dtype=bool)
+    bad = many[owner] & ~(np.abs(lap_t0 - want) <= tol * (1 + local))
+    off[owner[bad]] = True
+    period[off | ~(period > 0)] = np.inf
+    return period
 
 
 def ragged(counts: np.ndarray):
