@@ -411,7 +411,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                     + (f"attempt {attempts})" if not improve["tried"] else
                        f"order {improve['tried']} tried for a lower sum of arrival times)"))
                 later = [discs[j] for j in order[pos + 1:]]
-                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints)
+                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints, progress)
                 searches += 1
                 plan.footprints = footprint_schedule(robot, plan) if plan.solved else [(0.0, robot.shape)]
                 memo[prefix] = plan

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -186,8 +187,8 @@ def _unsafe_to_hold(safe_lists, dwell: float):
     return mlo, mhi
 
 
-def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario,
-               later_goals=(), imprints: dict | None = None) -> RobotPlan:
+def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario, later_goals=(),
+               imprints: dict | None = None, progress: Callable[[str], None] | None = None) -> RobotPlan:
     """Plan one robot's mission against the static world and every body in ``obstacles``.
 
     ``later_goals`` are ``(x, y, radius)`` discs around where robots planned
@@ -195,6 +196,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     fewest of them is taken. ``imprints`` maps :func:`imprint_key` to
     :class:`intervals.Imprints` holding every body of ``obstacles``; roadmap
     edges and nodes of a leg with one are read from it.
+    ``progress``, when given, hears how a long search is getting on.
     Never raises for an unsolvable query: the result says why.
     """
     t_start = time.perf_counter()
@@ -390,6 +392,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
             indptr, indices, edge_of, times_all, edge_tail, None, None, None,
             unsafe_departures, heuristic, s_node, park, release=robot.release, horizon=cap, intervals=intervals,
             crossings=crossings, known_edges=known_edges,
+            tick=None if progress is None else
+            (lambda n: progress(f"planning {robot.name}: {n} states expanded in {time.perf_counter() - t_start:.0f} s")),
         )
         result = sipp(problem)
         if result.solved or not result.pruned or cap >= horizon:

@@ -11,6 +11,7 @@ that stays safe for ever is time-optimal on the roadmap.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -22,6 +23,7 @@ INF = float("inf")
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
 ALL_AT_ONCE = 3000  # nodes: a graph up to this size has all its node intervals computed in one batch
 PREFETCH = 63  # open-list entries (its first six heap levels) whose edges come along when some must be computed
+TICK_S = 2.0  # s between two progress calls of a long search
 TIE = 1e-9  # s: arrivals this close count as equal; the one crossing fewer later robots' goals wins
 TIE_DIGITS = 9  # f is rounded to this many decimals in the open list, so such ties meet
 
@@ -113,6 +115,8 @@ class SearchProblem:
     ``unsafe_departures``: traversal ``2 * edge + forward`` has run ``r = key_map[...]``,
     ``lo[start[r]:start[r] + count[r]]`` to ``hi[...]`` (see :class:`intervals.IntervalStore`);
     -1: ask, -2: nothing forbidden, ever."""
+    tick: Callable | None = None
+    """Called with the states expanded so far, every TICK_S seconds of a long search (progress)."""
 
 
 @dataclass
@@ -235,7 +239,11 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     floats[[core.F_DEPART_FLOOR, core.F_HORIZON, core.F_LOOK_AHEAD, core.F_TIE, core.F_TIE_SCALE]] = [
         max(p.release, t0), p.horizon, LOOK_AHEAD, TIE, scale]
 
+    last_tick = time.perf_counter()
     while True:
+        if p.tick is not None and time.perf_counter() - last_tick >= TICK_S:
+            p.tick(int(ints[core.I_EXPANSIONS]))
+            last_tick = time.perf_counter()
         status = core.run(indptr, indices, edge_of, edge_time, edge_tail, heuristic, cross,
                           st.first, st.count, st.iv_lo, st.iv_hi, st.node_of, st.g, st.pen, st.par, st.par_dep,
                           st.closed, st.asked, *heap, w_lo, w_hi, e_start, e_len, *pool, *x_store,

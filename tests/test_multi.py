@@ -333,3 +333,16 @@ def test_attempts_started_from_kept_states_plan_as_from_scratch(tmp_path, monkey
         results.append((fleet.order, fleet.improve, [r.trajectory for r in fleet.robots]))
     assert results[0] == results[1]
     assert results[0][1]["kept"] >= 1  # some order was kept, so later attempts started from kept states
+
+
+def test_a_long_search_reports_progress(monkeypatch):
+    """Every TICK_S seconds a search tells the progress callback how many states it expanded."""
+    from helpers import scenario as base_scenario
+    from swarmplan_cli import search
+
+    monkeypatch.setattr(search, "TICK_S", 0.0)
+    heard = []
+    fleet = plan_scenario(base_scenario(), None, progress=heard.append)
+    assert fleet.solved
+    ticks = [m for m in heard if "states expanded in" in m]
+    assert ticks and all(m.startswith("planning ") for m in ticks)
