@@ -1172,8 +1172,8 @@ def _check_between(times, robots, obstacles, plans, statics, static_names, width
                 check("static", a.name, static_names[s], ks, a.disp[ks] / span[ks], to_static, d[ks], d[ks + 1],
                       a.disp[ks])
         # moving obstacles, then the robots planned after this one
-        others = [(ob, "dynamic") for ob in obstacles] + [(b, "robot") for b in robots[r + 1:]]
-        for b, kind in others:
+        others = [(ob, "dynamic", None) for ob in obstacles] + [(b, "robot", j) for j, b in enumerate(robots) if j > r]
+        for b, kind, j in others:
             centre = np.hypot(a.pos[:, 0] - b.pos[:, 0], a.pos[:, 1] - b.pos[:, 1])
             gap = np.minimum(centre[:-1], centre[1:]) - a.rad - b.rad  # lower bounds of the distance
             budget = a.disp + b.disp
@@ -1187,10 +1187,8 @@ def _check_between(times, robots, obstacles, plans, statics, static_names, width
             def apart(k, t, a=a, b=b):
                 return shapely.distance(a.polys(t), b.polys(t))
             robot, other = a.name, b.name
-            if kind == "robot":
-                j = robots.index(b)
-                if not (plans[j].solved or not plans[r].solved):
-                    robot, other = b.name, a.name  # blame as at the instants: the later-planned, solved one
+            if kind == "robot" and (plans[j].solved or not plans[r].solved):
+                robot, other = b.name, a.name  # blamed as at the instants: the later-planned one, unless unsolved
             check(kind, robot, other, ks, budget[ks] / span[ks], apart, d[ks], d[ks + 1], budget[ks])
     for (kind, robot, other), (t, _, n) in found.items():
         what = {"floor": "leaves the floor", "static": "touches", "dynamic": "touches", "robot": "touches"}[kind]

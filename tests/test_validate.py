@@ -569,7 +569,7 @@ def test_contacts_between_the_sampled_instants_are_found():
     plan = plan_of(plan_entry("a", [[0, 2, 2, 0], [0.01, 2, 2.1, 0]]),
                    plan_entry("b", [[0, 1, 2, 0], [0.005, 1, 2, 0], [0.205, 3, 2, 0]]))
     (v,) = validate_plan(sc, plan).violations
-    assert (v.kind, {v.robot, v.other}) == ("robot", {"a", "b"}) and 0.103 <= v.time <= 0.107
+    assert (v.kind, v.robot, v.other) == ("robot", "b", "a") and 0.103 <= v.time <= 0.107  # b, listed later
     sc = scenario(static_obstacles=[], robots=[
         robot("a", shape=thin, start=(2.0, 2.0, 0.0), goal=[2.0, 2.1, 0], speed=10.0),
         robot("b", shape=dot, start=(1.0, 2.7, 0.0), goal=[3.0, 2.7, 0], speed=10.0)])
