@@ -332,6 +332,12 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                       " move may graze a static obstacle between them, which swarmplan validate reports as contact;"
                       " with any dilation > 0 moves are checked at poses close enough for it to cover the gap",
                       UserWarning, stacklevel=2)
+    elif scenario.static_obstacles and p.dilation < 0.25 * p.resolution.translation:
+        warnings.warn(f"planner.dilation {p.dilation:g} m is under a quarter of planner.resolution.translation"
+                      f" ({p.resolution.translation:g} m): for it to cover the gap between checked poses, moves are"
+                      f" checked every {2 * p.dilation:g} m, {p.resolution.translation / (2 * p.dilation):.0f} times as"
+                      f" many poses (a dilation of {0.5 * p.resolution.translation:g} m keeps the usual step)",
+                      UserWarning, stacklevel=2)
     roadmaps, by_key, roadmap_s, roadmap_data = [], {}, 0.0, []
     specs = roadmap_specs(scenario)
     for spec in specs:

@@ -226,11 +226,14 @@ def test_run_warns_when_no_dilation_covers_the_edge_check_gaps(tmp_path):
     assert "warning: planner.dilation is 0: nothing covers the gap between the poses checked" in res.stderr
     res, _ = run_plan(tmp_path, write(tmp_path, copy.deepcopy(BASE), "ok.yaml"))
     assert "planner.dilation" not in res.stderr
-    small = {**data, "planner": {**data["planner"], "dilation": 0.004}}  # under half the 0.05 m step
+    small = {**data, "planner": {**data["planner"], "dilation": 0.02}}  # under half the 0.05 m step
     path = write(tmp_path, small, "small.yaml")
     res, plan = run_plan(tmp_path, path)
     assert res.exit_code == 0 and "planner.dilation" not in res.stderr
     assert_valid(path, plan)
+    tiny = {**data, "planner": {**data["planner"], "dilation": 0.005}}  # checked 5 times as finely: said so
+    res, plan = run_plan(tmp_path, write(tmp_path, tiny, "tiny.yaml"))
+    assert res.exit_code == 0 and "checked every 0.01 m, 5 times as many poses" in res.stderr
     lattice = {**data["planner"], "roadmap": {"lattice": {"connect": 8}}}
     res, _ = run_plan(tmp_path, write(tmp_path, {**data, "planner": lattice}, "lattice.yaml"))
     assert "warning: planner.dilation is 0" in res.stderr
