@@ -17,6 +17,7 @@ Non-convex polygons are split into convex parts once per shape.
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -164,6 +165,10 @@ def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool =
         outward normals, zero for zero-length edges); pushed out by ``d``
         these half-planes contain every point within ``d`` of it.
     """
+    if not compact:
+        c = np.ascontiguousarray
+        return _halfplanes(c(start_a, dtype=float), c(edges_a, dtype=float), c(ang_a, dtype=float),
+                           c(start_b, dtype=float), c(edges_b, dtype=float), c(ang_b, dtype=float), bool(corners))
     ang = np.concatenate([ang_a, ang_b], axis=1)
     order = np.argsort(ang, axis=1)
     e = np.take_along_axis(np.concatenate([edges_a, edges_b], axis=1), order[..., None], axis=1)
@@ -189,6 +194,65 @@ def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool =
     nx, ny = np.concatenate([fx, bx], axis=1), np.concatenate([fy, by], axis=1)
     planes = nx, ny, np.concatenate([fx * vx + fy * vy, bx * vx + by * vy], axis=1)
     return _compact(*planes, np.max(np.hypot(vx, vy), axis=1)) if compact else planes
+
+
+@njit(cache=True)
+def _halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners):
+    """:func:`halfplanes` without ``compact``, compiled: the two sorted chains merged row by row (a first on
+    equal angles, as a stable sort of both), faces and corner cuts as there."""
+    K, na = ang_a.shape
+    nb = ang_b.shape[1]
+    n = na + nb
+    F = 2 * n if corners else n
+    nx, ny, sup = np.empty((K, F)), np.empty((K, F)), np.empty((K, F))
+    ex, ey, fx, fy, vx, vy = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    real = np.empty(n, dtype=np.bool_)
+    for k in range(K):
+        i = j = 0
+        for m in range(n):  # merge of the two sorted chains, a first on ties (a stable sort of a + b)
+            if j >= nb or (i < na and ang_a[k, i] <= ang_b[k, j]):
+                ex[m], ey[m] = edges_a[k, i, 0], edges_a[k, i, 1]
+                i += 1
+            else:
+                ex[m], ey[m] = edges_b[k, j, 0], edges_b[k, j, 1]
+                j += 1
+        sx = start_a[k, 0] + start_b[k, 0]
+        sy = start_a[k, 1] + start_b[k, 1]
+        cx = cy = 0.0
+        for m in range(n):
+            cx += ex[m]
+            cy += ey[m]
+            vx[m] = (sx + cx) - ex[m]
+            vy[m] = (sy + cy) - ey[m]
+            length = math.hypot(ex[m], ey[m])
+            real[m] = length > 0.0
+            inv = 1.0 / length if real[m] else 0.0
+            fx[m] = ey[m] * inv
+            fy[m] = -ex[m] * inv
+            nx[k, m], ny[k, m], sup[k, m] = fx[m], fy[m], fx[m] * vx[m] + fy[m] * vy[m]
+        if not corners:
+            continue
+        last = -1
+        for m in range(n):
+            if real[m]:
+                last = m
+        upto = -1
+        for m in range(n):
+            # the face before vertex m: the last real one before it, cyclically
+            prev = upto if m > 0 else last
+            if prev < 0:
+                prev = last
+            if prev < 0:
+                prev = 0
+            bx = fx[m] + fx[prev]
+            by = fy[m] + fy[prev]
+            bl = math.hypot(bx, by)
+            inv = 1.0 / bl if bl > 1e-12 else 0.0
+            bx, by = bx * inv, by * inv
+            nx[k, n + m], ny[k, n + m], sup[k, n + m] = bx, by, bx * vx[m] + by * vy[m]
+            if real[m]:
+                upto = m
+    return nx, ny, sup
 
 
 PARALLEL = 1e-12  # unit normals closer than this (L1) count as one direction

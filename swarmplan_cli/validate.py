@@ -957,7 +957,9 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
             if not len(cand):
                 continue
             fps = flat[r * T + cand]
-            inter = centre[cand] < (inr[r, cand] + oinr[cand]) * (1 - 1e-9)
+            # sure to touch when the inner discs overlap (each a disc inside its body: an origin outside the
+            # polygon has none)
+            inter = (centre[cand] < (inr[r, cand] + oinr[cand]) * (1 - 1e-9)) & (inr[r, cand] > 0) & (oinr[cand] > 0)
             inter[~inter] = shapely.intersects(fps[~inter], opolys[cand][~inter])
             out.collision("dynamic", names[r], ob.name, cand[inter], flat, r * T + cand[inter], opolys, cand[inter])
             if margin > 0:
@@ -980,7 +982,8 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
         # where the inner discs already overlap
         key = rep[fa] * (R * T) + rep[fb]
         ukey, first, inv = np.unique(key, return_index=True, return_inverse=True)
-        sure = d[first] < (inr[i, cand_t[first]] + inr[cand_j[first], cand_t[first]]) * (1 - 1e-9)
+        ra, rb = inr[i, cand_t[first]], inr[cand_j[first], cand_t[first]]
+        sure = (d[first] < (ra + rb) * (1 - 1e-9)) & (ra > 0) & (rb > 0)
         u_inter = sure.copy()
         test = first[~sure]
         u_inter[~sure] = shapely.intersects(flat[fa[test]], flat[fb[test]])
@@ -1025,6 +1028,7 @@ class _Mover:
     rad: np.ndarray  # (T - 1,) circumradius over each interval between two of them
     disp: np.ndarray  # (T - 1,) how far any point of the body moves at most within each interval
     samples: np.ndarray  # (T,) its polygons at the checked instants
+    switch: np.ndarray  # (T - 1,) whether its footprint changes at the end of the interval (not at the instant)
     polys: object  # (times) -> shapely polygons there
     room: object = None  # (times) -> room from the floor's walls (robots), and
     room_at: np.ndarray | None = None  # (T,) that at the checked instants
@@ -1056,8 +1060,9 @@ def _robot_mover(rp, shapes, froms, times, rad, samples, room_at, width, height)
     turn = np.concatenate([[0.0], np.cumsum(np.radians(np.abs(np.diff(rows[:, 3]))))])
     r_int = np.maximum(rad[:-1], rad[1:])
     disp = np.diff(np.interp(times, rows[:, 0], travel)) + r_int * np.diff(np.interp(times, rows[:, 0], turn))
+    which = np.searchsorted(froms, times, side="right") if len(froms) else np.zeros(len(times), dtype=int)
     return _Mover(rp.spec.name, _interp_rows(rows, times)[:, :2], r_int, np.maximum(disp, 0.0), samples,
-                  lambda ts: placed(ts, None), room, room_at)
+                  which[1:] != which[:-1], lambda ts: placed(ts, None), room, room_at)
 
 
 def _obstacle_mover(name, verts, motion, times, opose, orad, samples) -> _Mover:
@@ -1069,7 +1074,7 @@ def _obstacle_mover(name, verts, motion, times, opose, orad, samples) -> _Mover:
     radius = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
     disp = motion.max_displacement(times[:-1], times[1:], radius)
     return _Mover(name, opose[:, :2], np.maximum(orad[:-1], orad[1:]), np.maximum(np.asarray(disp, float), 0.0),
-                  samples, polys)
+                  samples, np.zeros(len(times) - 1, dtype=bool), polys)
 
 
 def _advance(t0, t1, speed, distance):
@@ -1126,9 +1131,11 @@ def _check_between(times, robots, obstacles, plans, statics, static_names, width
     found: dict = {}  # (kind, robot, other) -> [first time, distance, intervals]
     unsure: dict = {}
 
-    def check(kind, robot, other, ks, speed, distance, d0, d1, budget):
-        """Intervals ``ks`` (with end distances d0, d1 and the bodies' joint displacement ``budget``)."""
-        risky = (d0 > CONTACT_TOL) & (d1 > CONTACT_TOL) & (d0 + d1 <= budget)  # touching ends are reported already
+    def check(kind, robot, other, ks, speed, distance, d0, d1, budget, switch):
+        """Intervals ``ks`` (with end distances d0, d1 and the bodies' joint displacement ``budget``); one whose
+        end shows a new footprint (``switch``) says nothing of the old one until then, and is walked."""
+        # touching ends are reported already
+        risky = (d0 > CONTACT_TOL) & (d1 > CONTACT_TOL) & ((d0 + d1 <= budget) | switch)
         ks = ks[risky]
         if not len(ks):
             return
@@ -1151,11 +1158,11 @@ def _check_between(times, robots, obstacles, plans, statics, static_names, width
             return a.room(t) + FLOOR_TOL + CONTACT_TOL
         room = a.room_at + FLOOR_TOL + CONTACT_TOL
         ks = np.arange(len(t0))
-        check("floor", a.name, None, ks, a.disp / span, wall, room[:-1], room[1:], a.disp)
+        check("floor", a.name, None, ks, a.disp / span, wall, room[:-1], room[1:], a.disp, a.switch)
         # static obstacles near the footprint at an instant
         if tree is not None:
             # only where it moves: standing still, it cannot come to touch what it did not touch at an instant
-            moving = np.flatnonzero(a.disp > 0.0)
+            moving = np.flatnonzero((a.disp > 0.0) | a.switch)
             here = a.samples
             near = np.union1d(moving, moving + 1)
             qi, si = tree.query(here[near], predicate="dwithin", distance=float(np.max(a.disp, initial=0.0)) + 1e-9)
@@ -1170,14 +1177,14 @@ def _check_between(times, robots, obstacles, plans, statics, static_names, width
                 def to_static(k, t, a=a, s=s):
                     return shapely.distance(a.polys(t), statics[s])
                 check("static", a.name, static_names[s], ks, a.disp[ks] / span[ks], to_static, d[ks], d[ks + 1],
-                      a.disp[ks])
+                      a.disp[ks], a.switch[ks])
         # moving obstacles, then the robots planned after this one
         others = [(ob, "dynamic", None) for ob in obstacles] + [(b, "robot", j) for j, b in enumerate(robots) if j > r]
         for b, kind, j in others:
             centre = np.hypot(a.pos[:, 0] - b.pos[:, 0], a.pos[:, 1] - b.pos[:, 1])
             gap = np.minimum(centre[:-1], centre[1:]) - a.rad - b.rad  # lower bounds of the distance
             budget = a.disp + b.disp
-            ks = np.flatnonzero(2.0 * gap <= budget)
+            ks = np.flatnonzero((2.0 * gap <= budget) | ((a.switch | b.switch) & (gap <= 0.0)))
             if not len(ks):
                 continue
             ends = np.union1d(ks, ks + 1)
@@ -1189,7 +1196,8 @@ def _check_between(times, robots, obstacles, plans, statics, static_names, width
             robot, other = a.name, b.name
             if kind == "robot" and (plans[j].solved or not plans[r].solved):
                 robot, other = b.name, a.name  # blamed as at the instants: the later-planned one, unless unsolved
-            check(kind, robot, other, ks, budget[ks] / span[ks], apart, d[ks], d[ks + 1], budget[ks])
+            check(kind, robot, other, ks, budget[ks] / span[ks], apart, d[ks], d[ks + 1], budget[ks],
+                  (a.switch | b.switch)[ks])
     for (kind, robot, other), (t, _, n) in found.items():
         what = {"floor": "leaves the floor", "static": "touches", "dynamic": "touches", "robot": "touches"}[kind]
         out.violations.append(Violation(float(t), robot, other, kind,

@@ -601,3 +601,20 @@ def test_contacts_between_the_sampled_instants_are_found():
                                                       rotation=True, turn_rate=10000.0)])
     (v,) = validate_plan(sc, plan_of(plan_entry("n", [[0, 8.52, 3, -45], [0.01, 8.52, 3, 45]]))).violations
     assert (v.kind, v.robot) == ("floor", "n") and 0.0 < v.time < 0.01
+
+
+def test_an_origin_outside_its_polygon_is_no_sure_hit_and_an_old_footprint_counts_to_its_end():
+    """Two validator bugs a fuzzing helper found: a robot parked 0.2 m inside the notch of a U-shaped obstacle
+    (whose origin lies in the notch, outside its polygon) was a 'sure hit' by the inner-disc shortcut; and a
+    fast cart meeting a robot's old 1 m footprint in the 3 ms before its 0.2 m one applied was not seen,
+    because the instant after showed the new one."""
+    from pathlib import Path
+
+    from swarmplan_cli.scenario import load_scenario
+
+    data = Path(__file__).parent / "data"
+    sc = load_scenario(data / "validator-origin-outside.yaml")
+    assert validate_plan(sc, load_plan(data / "validator-origin-outside.plan.json")).ok
+    sc = load_scenario(data / "validator-footprint-switch.yaml")
+    (v,) = validate_plan(sc, load_plan(data / "validator-footprint-switch.plan.json")).violations
+    assert (v.kind, v.robot, v.other) == ("dynamic", "a", "cart") and 5.0 < v.time < 5.005
