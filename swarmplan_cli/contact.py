@@ -169,6 +169,12 @@ def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool =
         c = np.ascontiguousarray
         return _halfplanes(c(start_a, dtype=float), c(edges_a, dtype=float), c(ang_a, dtype=float),
                            c(start_b, dtype=float), c(edges_b, dtype=float), c(ang_b, dtype=float), bool(corners))
+    *planes, reach = _halfplanes_plain(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners)
+    return _compact(*planes, reach)
+
+
+def _halfplanes_plain(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool):
+    """:func:`halfplanes` in numpy, and each sum's largest distance from the origin."""
     ang = np.concatenate([ang_a, ang_b], axis=1)
     order = np.argsort(ang, axis=1)
     e = np.take_along_axis(np.concatenate([edges_a, edges_b], axis=1), order[..., None], axis=1)
@@ -178,9 +184,9 @@ def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool =
     inv = np.divide(1.0, length, out=np.zeros_like(length), where=real)
     fx, fy = e[..., 1] * inv, -e[..., 0] * inv
     vx, vy = v[..., 0], v[..., 1]
+    reach = np.max(np.hypot(vx, vy), axis=1)
     if not corners:
-        planes = fx, fy, fx * vx + fy * vy
-        return _compact(*planes, np.max(np.hypot(vx, vy), axis=1)) if compact else planes
+        return fx, fy, fx * vx + fy * vy, reach
     # the face before each vertex, skipping zero-length ones (cyclically)
     idx = np.where(real, np.arange(real.shape[1]), -1)
     upto = np.maximum.accumulate(idx, axis=1)
@@ -192,8 +198,7 @@ def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool =
     inv = np.divide(1.0, bl, out=np.zeros_like(bl), where=bl > 1e-12)
     bx, by = bx * inv, by * inv
     nx, ny = np.concatenate([fx, bx], axis=1), np.concatenate([fy, by], axis=1)
-    planes = nx, ny, np.concatenate([fx * vx + fy * vy, bx * vx + by * vy], axis=1)
-    return _compact(*planes, np.max(np.hypot(vx, vy), axis=1)) if compact else planes
+    return nx, ny, np.concatenate([fx * vx + fy * vy, bx * vx + by * vy], axis=1), reach
 
 
 @njit(cache=True)

@@ -175,3 +175,29 @@ def test_a_point_moving_along_a_face_is_on_it():
     support = np.array([[1.0, 0.0, 1.0, 0.0]])  # the unit square
     s_lo, s_hi = clip(nx, ny, support, np.array([[0.5, 1.0]]), np.array([[0.2, 0.0]]), np.array([-TOUCH]))
     assert (s_lo[0], s_hi[0]) == (0.0, 1.0)
+
+
+def test_compiled_halfplanes_are_the_numpy_ones():
+    """The compiled Minkowski-sum half-planes equal the numpy build: parallel edges, zero-length edges, wide
+    polygons, with and without corner cuts."""
+    from swarmplan_cli.contact import _halfplanes_plain, halfplanes
+
+    rng = np.random.default_rng(4)
+
+    def convex(k, v):
+        ang = np.sort(rng.uniform(0, 2 * np.pi, (k, v)), axis=1)
+        pts = np.stack([np.cos(ang), np.sin(ang)], -1) * rng.uniform(0.2, 1.0, (k, 1, 1)) + rng.uniform(-3, 3, (k, 1, 2))
+        if v >= 4:
+            pts[::5, 1] = pts[::5, 0]  # a zero-length edge
+        if v == 4:
+            pts[::3] = [[0, 0], [1, 0], [1, 1], [0, 1]]  # axis-aligned: parallel to the other square's edges
+        return pts
+
+    for k, va, vb in [(400, 3, 4), (400, 4, 4), (200, 8, 8), (100, 4, 32), (0, 3, 4)]:
+        a, b = chains(convex(k, va)), chains(convex(k, vb))
+        for corners in (True, False):
+            got = halfplanes(*a, *b, corners=corners)
+            want = _halfplanes_plain(*a, *b, corners)[:3]
+            for g, w in zip(got, want):
+                assert g.shape == w.shape
+                assert np.array_equal(g, w) if va + vb <= 16 else np.allclose(g, w, atol=1e-12)
