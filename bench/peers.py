@@ -238,7 +238,8 @@ Model differences, read before comparing:
     PRM: dilation {prm_dil} m, which covers the gap between the poses checked along an any-angle edge. The PRM
     has as many nodes as the map has free cells and min_edges {prm_edges} (the default 6 leaves it so sparse that
     paths run 30-60 % longer).
-  * every plan is checked with validate_plan (dense sampling every {dt:g} s, up to just past the last arrival).
+  * every plan is checked with validate_plan (every {dt:g} s up to just past the last arrival, and between those
+    instants by conservative advancement).
 """
 
 
