@@ -201,63 +201,94 @@ def _halfplanes_plain(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners:
     return nx, ny, np.concatenate([fx * vx + fy * vy, bx * vx + by * vy], axis=1), reach
 
 
+@njit(cache=True, inline="always")
+def _sum_row(start_a, edges_a, ang_a, ka, start_b, edges_b, ang_b, kb, corners, nx, ny, sup, r, scratch):
+    """Half-planes of ``A[ka] + B[kb]`` (chains as :func:`chains` gives them) into row ``r`` of nx, ny, sup:
+    the two sorted chains merged (a first on equal angles, as a stable sort of both), faces, corner cuts."""
+    na, nb = ang_a.shape[1], ang_b.shape[1]
+    n = na + nb
+    ex, ey, fx, fy, vx, vy, real = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4], scratch[5], scratch[6]
+    i = j = 0
+    for m in range(n):
+        if j >= nb or (i < na and ang_a[ka, i] <= ang_b[kb, j]):
+            ex[m], ey[m] = edges_a[ka, i, 0], edges_a[ka, i, 1]
+            i += 1
+        else:
+            ex[m], ey[m] = edges_b[kb, j, 0], edges_b[kb, j, 1]
+            j += 1
+    sx = start_a[ka, 0] + start_b[kb, 0]
+    sy = start_a[ka, 1] + start_b[kb, 1]
+    cx = cy = 0.0
+    last = -1
+    for m in range(n):
+        cx += ex[m]
+        cy += ey[m]
+        vx[m] = (sx + cx) - ex[m]
+        vy[m] = (sy + cy) - ey[m]
+        length = math.hypot(ex[m], ey[m])
+        real[m] = 1.0 if length > 0.0 else 0.0
+        inv = 1.0 / length if length > 0.0 else 0.0
+        fx[m] = ey[m] * inv
+        fy[m] = -ex[m] * inv
+        nx[r, m], ny[r, m], sup[r, m] = fx[m], fy[m], fx[m] * vx[m] + fy[m] * vy[m]
+        if length > 0.0:
+            last = m
+    if not corners:
+        return
+    upto = -1
+    for m in range(n):
+        # the face before vertex m: the last real one before it, cyclically
+        prev = upto if m > 0 else last
+        if prev < 0:
+            prev = last
+        if prev < 0:
+            prev = 0
+        bx = fx[m] + fx[prev]
+        by = fy[m] + fy[prev]
+        bl = math.hypot(bx, by)
+        inv = 1.0 / bl if bl > 1e-12 else 0.0
+        bx, by = bx * inv, by * inv
+        nx[r, n + m], ny[r, n + m], sup[r, n + m] = bx, by, bx * vx[m] + by * vy[m]
+        if real[m] > 0.0:
+            upto = m
+
+
 @njit(cache=True)
 def _halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners):
-    """:func:`halfplanes` without ``compact``, compiled: the two sorted chains merged row by row (a first on
-    equal angles, as a stable sort of both), faces and corner cuts as there."""
-    K, na = ang_a.shape
-    nb = ang_b.shape[1]
-    n = na + nb
+    """:func:`halfplanes` without ``compact``, compiled (:func:`_sum_row` for each row)."""
+    K = ang_a.shape[0]
+    n = ang_a.shape[1] + ang_b.shape[1]
     F = 2 * n if corners else n
     nx, ny, sup = np.empty((K, F)), np.empty((K, F)), np.empty((K, F))
-    ex, ey, fx, fy, vx, vy = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    real = np.empty(n, dtype=np.bool_)
+    scratch = np.empty((7, n))
     for k in range(K):
-        i = j = 0
-        for m in range(n):  # merge of the two sorted chains, a first on ties (a stable sort of a + b)
-            if j >= nb or (i < na and ang_a[k, i] <= ang_b[k, j]):
-                ex[m], ey[m] = edges_a[k, i, 0], edges_a[k, i, 1]
-                i += 1
-            else:
-                ex[m], ey[m] = edges_b[k, j, 0], edges_b[k, j, 1]
-                j += 1
-        sx = start_a[k, 0] + start_b[k, 0]
-        sy = start_a[k, 1] + start_b[k, 1]
-        cx = cy = 0.0
-        for m in range(n):
-            cx += ex[m]
-            cy += ey[m]
-            vx[m] = (sx + cx) - ex[m]
-            vy[m] = (sy + cy) - ey[m]
-            length = math.hypot(ex[m], ey[m])
-            real[m] = length > 0.0
-            inv = 1.0 / length if real[m] else 0.0
-            fx[m] = ey[m] * inv
-            fy[m] = -ex[m] * inv
-            nx[k, m], ny[k, m], sup[k, m] = fx[m], fy[m], fx[m] * vx[m] + fy[m] * vy[m]
-        if not corners:
-            continue
-        last = -1
-        for m in range(n):
-            if real[m]:
-                last = m
-        upto = -1
-        for m in range(n):
-            # the face before vertex m: the last real one before it, cyclically
-            prev = upto if m > 0 else last
-            if prev < 0:
-                prev = last
-            if prev < 0:
-                prev = 0
-            bx = fx[m] + fx[prev]
-            by = fy[m] + fy[prev]
-            bl = math.hypot(bx, by)
-            inv = 1.0 / bl if bl > 1e-12 else 0.0
-            bx, by = bx * inv, by * inv
-            nx[k, n + m], ny[k, n + m], sup[k, n + m] = bx, by, bx * vx[m] + by * vy[m]
-            if real[m]:
-                upto = m
+        _sum_row(start_a, edges_a, ang_a, k, start_b, edges_b, ang_b, k, corners, nx, ny, sup, k, scratch)
     return nx, ny, sup
+
+
+def sum_clip(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, a, u, d, corners: bool = True):
+    """:func:`clip` of points ``a[k] + s u[k]`` against the half-planes of ``A[ia[k]] + B[ib[k]]`` pushed out
+    by ``d[k]``, made row by row and not kept: ``(s_lo, s_hi)`` per row (``u`` None: standing still)."""
+    c = np.ascontiguousarray
+    n = len(a)
+    still = u is None
+    s_lo, s_hi = np.empty(n), np.empty(n)
+    _sum_clip_rows(c(start_a, dtype=float), c(edges_a, dtype=float), c(ang_a, dtype=float), c(ia, dtype=np.int64),
+                   c(start_b, dtype=float), c(edges_b, dtype=float), c(ang_b, dtype=float), c(ib, dtype=np.int64),
+                   bool(corners), c(a, dtype=float), np.zeros((n, 2)) if still else c(u, dtype=float),
+                   np.asarray(d, dtype=float) + TOUCH, still, s_lo, s_hi)
+    return s_lo, s_hi
+
+
+@njit(cache=True, error_model="numpy")
+def _sum_clip_rows(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, corners, a, u, d, still, s_lo, s_hi):
+    n = ang_a.shape[1] + ang_b.shape[1]
+    F = 2 * n if corners else n
+    nx, ny, sup = np.empty((1, F)), np.empty((1, F)), np.empty((1, F))
+    scratch = np.empty((7, n))
+    for i in range(len(a)):
+        _sum_row(start_a, edges_a, ang_a, ia[i], start_b, edges_b, ang_b, ib[i], corners, nx, ny, sup, 0, scratch)
+        s_lo[i], s_hi[i] = clip_one(nx, ny, sup, 0, a[i, 0], a[i, 1], u[i, 0], u[i, 1], d[i], still)
 
 
 PARALLEL = 1e-12  # unit normals closer than this (L1) count as one direction

@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from .collision import angle_delta
-from .contact import TOUCH, chains, clip, clip_one, convex_parts, gentle, halfplanes
+from .contact import TOUCH, chains, clip, clip_one, convex_parts, gentle, halfplanes, sum_clip
 from .geometry import circumradius, place
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "standing_contacts",
@@ -375,15 +375,15 @@ class ObstacleSet:
             rpart = which[row] * nr + local % nr
         qq = q[row]
         at = a[qq]
+        u, d = None if still else b[qq] - a[qq], grow[qq] + pad[p[row]]
         if cache and len(heads) == 1:
             planes, rows, shift = self._cached_halfplanes(verts, float(heads[0]), elem, rpart)
-            at = at - shift
+            s_lo, s_hi = clip(*planes, at - shift, u, d, rows)
         else:
+            # each (piece part, robot part) sum made and clipped in one compiled pass, not kept
             r_start, r_edges, r_ang = _robot_chains(parts, heads)
-            planes = halfplanes(p_start[elem], p_edges[elem], p_ang[elem], r_start[rpart], r_edges[rpart], r_ang[rpart],
-                                corners=not gentle(parts))
-            rows = None
-        s_lo, s_hi = clip(*planes, at, None if still else b[qq] - a[qq], grow[qq] + pad[p[row]], rows)
+            s_lo, s_hi = sum_clip(p_start, p_edges, p_ang, elem, r_start, r_edges, r_ang, rpart, at, u, d,
+                                  corners=not gentle(parts))
         hit = s_lo <= s_hi
         return row[hit], s_lo[hit], s_hi[hit]
 

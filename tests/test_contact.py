@@ -201,3 +201,27 @@ def test_compiled_halfplanes_are_the_numpy_ones():
             for g, w in zip(got, want):
                 assert g.shape == w.shape
                 assert np.array_equal(g, w) if va + vb <= 16 else np.allclose(g, w, atol=1e-12)
+
+
+def test_sum_clip_is_clip_of_the_halfplanes():
+    """The fused pass (sums made and clipped row by row, from index arrays) gives what clip(halfplanes(...))
+    gives on the gathered rows, moving and standing still, with and without corner cuts."""
+    from swarmplan_cli.contact import clip, halfplanes, sum_clip
+
+    rng = np.random.default_rng(9)
+    for trial in range(20):
+        pa = place(np.array([[-0.3, -0.2], [0.4, -0.1], [0.2, 0.3], [-0.2, 0.25]]),
+                   np.column_stack([rng.uniform(-2, 2, (30, 2)), rng.uniform(-180, 180, 30)]))
+        pb = place(np.array([[-0.5, -0.05], [0.5, -0.05], [0.5, 0.05], [-0.5, 0.05]]),
+                   np.column_stack([np.zeros((7, 2)), rng.uniform(-180, 180, 7)]))
+        a_chains, b_chains = chains(pa), chains(pb)
+        ia, ib = rng.integers(0, 30, 500), rng.integers(0, 7, 500)
+        at = rng.uniform(-3, 3, (500, 2))
+        u = rng.uniform(-2, 2, (500, 2))
+        d = rng.uniform(0, 0.2, 500)
+        for corners in (True, False):
+            for move in (u, None):
+                planes = halfplanes(*(x[ia] for x in a_chains), *(x[ib] for x in b_chains), corners=corners)
+                want = clip(*planes, at, move, d)
+                got = sum_clip(*a_chains, ia, *b_chains, ib, at, move, d, corners=corners)
+                assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
