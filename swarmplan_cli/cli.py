@@ -256,9 +256,12 @@ def _load_plan(path: Path, sc):
 def validate(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     plan: Path = typer.Argument(..., help="plan.json to check (ours or another tool's)."),
-    dt: float = typer.Option(0.01, "--dt", min=1e-4, max=1.0, help="Sampling step of the dense check (s)."),
+    dt: float = typer.Option(0.01, "--dt", min=1e-4, max=1.0,
+                             help="Step of the checked instants (s); contacts between them are looked for too."),
 ) -> None:
     """Check a plan densely in time: floor, static and moving obstacles, other robots, speeds, start and goal.
+
+    Between the checked instants, contact is looked for by conservative advancement.
 
     Exit code 0 when clean, 1 on any violation, 2 on unreadable input.
     """
