@@ -268,7 +268,8 @@ def _halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners):
 
 def sum_clip(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, a, u, d, corners: bool = True):
     """:func:`clip` of points ``a[k] + s u[k]`` against the half-planes of ``A[ia[k]] + B[ib[k]]`` pushed out
-    by ``d[k]``, made row by row and not kept: ``(s_lo, s_hi)`` per row (``u`` None: standing still)."""
+    by ``d[k]``, made row by row and not kept: ``(s_lo, s_hi)`` per row (``u`` None: standing still), the same
+    as clip gives where ``s_lo <= s_hi`` (contact), and empty where it gives empty."""
     c = np.ascontiguousarray
     n = len(a)
     still = u is None
@@ -280,6 +281,18 @@ def sum_clip(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, a, u, d, 
     return s_lo, s_hi
 
 
+@njit(cache=True, inline="always")
+def _chain_box(start, edges, k):
+    """Bounding box ``(x0, y0, x1, y1)`` of the polygon walked by chain ``k``."""
+    x = x0 = x1 = start[k, 0]
+    y = y0 = y1 = start[k, 1]
+    for m in range(edges.shape[1]):
+        x += edges[k, m, 0]
+        y += edges[k, m, 1]
+        x0, x1, y0, y1 = min(x0, x), max(x1, x), min(y0, y), max(y1, y)
+    return x0, y0, x1, y1
+
+
 @njit(cache=True, error_model="numpy")
 def _sum_clip_rows(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, corners, a, u, d, still, s_lo, s_hi):
     n = ang_a.shape[1] + ang_b.shape[1]
@@ -287,6 +300,18 @@ def _sum_clip_rows(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, cor
     nx, ny, sup = np.empty((1, F)), np.empty((1, F)), np.empty((1, F))
     scratch = np.empty((7, n))
     for i in range(len(a)):
+        # The half-planes pushed out by d hold no point farther than sqrt(2) d from the sum (consecutive
+        # normals, corner cuts included, are at most 90 degrees apart; 22.5 without them, on gentle sums), so a
+        # segment whose box misses the sum's box grown by 1.5 d has no contact and needs no planes.
+        ax0, ay0, ax1, ay1 = _chain_box(start_a, edges_a, ia[i])
+        bx0, by0, bx1, by1 = _chain_box(start_b, edges_b, ib[i])
+        px, py = a[i, 0], a[i, 1]
+        qx, qy = px + u[i, 0], py + u[i, 1]
+        grow = 1.5 * d[i] + 1e-9 * (1.0 + abs(ax0) + abs(ay0) + abs(ax1) + abs(ay1) + abs(px) + abs(py))
+        if (min(px, qx) > ax1 + bx1 + grow or max(px, qx) < ax0 + bx0 - grow
+                or min(py, qy) > ay1 + by1 + grow or max(py, qy) < ay0 + by0 - grow):
+            s_lo[i], s_hi[i] = 1.0, -1.0
+            continue
         _sum_row(start_a, edges_a, ang_a, ia[i], start_b, edges_b, ang_b, ib[i], corners, nx, ny, sup, 0, scratch)
         s_lo[i], s_hi[i] = clip_one(nx, ny, sup, 0, a[i, 0], a[i, 1], u[i, 0], u[i, 1], d[i], still)
 

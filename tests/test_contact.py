@@ -204,8 +204,9 @@ def test_compiled_halfplanes_are_the_numpy_ones():
 
 
 def test_sum_clip_is_clip_of_the_halfplanes():
-    """The fused pass (sums made and clipped row by row, from index arrays) gives what clip(halfplanes(...))
-    gives on the gathered rows, moving and standing still, with and without corner cuts."""
+    """The fused pass (sums made and clipped row by row, from index arrays, boxes first) finds the contacts
+    clip(halfplanes(...)) finds on the gathered rows, with the same ranges, moving and standing still, with
+    and without corner cuts, near misses included."""
     from swarmplan_cli.contact import clip, halfplanes, sum_clip
 
     rng = np.random.default_rng(9)
@@ -218,10 +219,12 @@ def test_sum_clip_is_clip_of_the_halfplanes():
         ia, ib = rng.integers(0, 30, 500), rng.integers(0, 7, 500)
         at = rng.uniform(-3, 3, (500, 2))
         u = rng.uniform(-2, 2, (500, 2))
-        d = rng.uniform(0, 0.2, 500)
+        d = rng.uniform(0, 0.2, 500) * (rng.random(500) < 0.8) + 2.0 * (rng.random(500) < 0.1)  # some wide
         for corners in (True, False):
             for move in (u, None):
                 planes = halfplanes(*(x[ia] for x in a_chains), *(x[ib] for x in b_chains), corners=corners)
                 want = clip(*planes, at, move, d)
                 got = sum_clip(*a_chains, ia, *b_chains, ib, at, move, d, corners=corners)
-                assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+                hit = want[0] <= want[1]
+                assert np.array_equal(got[0] <= got[1], hit) and 0 < hit.sum() < len(hit)
+                assert np.array_equal(got[0][hit], want[0][hit]) and np.array_equal(got[1][hit], want[1][hit])
