@@ -314,8 +314,10 @@ class ObstacleSet:
             src, piece = self._repeats(j, t_lo[q], t_hi[q])
             keep = (t1[piece] >= t_lo[q[src]]) & (t0[piece] <= t_hi[q[src]])
             src, piece = src[keep], piece[keep]
-            live = np.unique(src)  # the pairs with a lap in the window
-            x_row = np.searchsorted(live, src)  # src is sorted: its index among the live pairs
+            # the pairs with a lap in the window, and each lap's index among them (src is sorted)
+            new = np.ones(len(src), dtype=bool)
+            new[1:] = src[1:] != src[:-1]
+            live, x_row = src[new], np.cumsum(new) - 1
             q, p = q[live], p[live]
             row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
         else:
