@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 
 from .collision import StaticWorld
 from .geometry import circumradius
-from .roadmap import QueryGraph, Roadmap, query_graph
+from .roadmap import QueryGraph, Roadmap, kept_for, query_graph
 
 __all__ = ["OFFSETS", "lattice_cells", "build_lattice", "attach_lattice"]
 
@@ -207,29 +207,23 @@ def attach_lattice(
     return query_graph(all_nodes, np.concatenate(parts), qidx)
 
 
-_KEPT: dict = {}  # roadmap key -> (KD-tree, plain graph, copies of nodes and edges, the arrays seen), last few lattices
+_KEPT: dict = {}  # roadmap key -> (KD-tree, plain graph) with what roadmap.kept_for checks, last few lattices
 KEPT_LATTICES = 4
 
 
 def _kept(roadmap: Roadmap):
     """The node tree and plain query graph of a lattice, built once and shared by every robot attached to it.
 
-    They are kept by the lattice's content, so a roadmap loaded again from
-    the cache (another scenario on the same floor) finds them too, and with
-    them everything robots keep per shared graph (see ``planner._of_shared``).
+    They are kept by the lattice's content (:func:`roadmap.kept_for`), so a
+    roadmap loaded again from the cache (another scenario on the same floor)
+    finds them too, and with them everything robots keep per shared graph
+    (see ``planner._of_shared``).
     """
-    hit = _KEPT.get(roadmap.key)
-    if hit is not None and not all(
-            (y is seen and not y.flags.writeable) or np.array_equal(x, y)  # the same read-only array, or equal
-            for x, seen, y in zip(hit[2:4], hit[4:6], (roadmap.nodes, roadmap.edges))):
-        hit = None
-    if hit is None:
-        _KEPT.pop(roadmap.key, None)
-        if len(_KEPT) >= KEPT_LATTICES:
-            _KEPT.pop(next(iter(_KEPT)))
+    def build():
         tree = cKDTree(roadmap.nodes[:, :2]) if len(roadmap.nodes) else None
         plain = query_graph(roadmap.nodes.copy(), roadmap.edges.copy(), np.zeros(0, dtype=np.int64))
         for arr in (plain.nodes, plain.edges, plain.indptr, plain.indices, plain.edge_of):
             arr.flags.writeable = False  # shared between robots
-        hit = _KEPT[roadmap.key] = (tree, plain, plain.nodes, plain.edges, roadmap.nodes, roadmap.edges)
-    return hit[0], hit[1]
+        return tree, plain
+
+    return kept_for(_KEPT, roadmap.key, roadmap, KEPT_LATTICES, build)

@@ -24,7 +24,7 @@ from .geometry import circumradius, shape_vertices
 from .intervals import Body, Imprints, ObstacleSet
 from .motion import Motion, PathMotion, from_spec, stationary
 from .planner import Leg, RobotPlan, imprint_key, plan_robot
-from .roadmap import RoadmapCache, edge_times
+from .roadmap import RoadmapCache, edge_times, kept_for
 from .world import get_roadmap, roadmap_specs, static_world
 
 __all__ = ["FleetPlan", "plan_scenario", "robot_bodies", "footprint_schedule", "initial_order", "path_intervals_of_plan"]
@@ -190,26 +190,19 @@ def _imprint_frame(rm, verts, speed: float, turn_rate: float, margin: float):
     """``(edges, durations, boxes)`` of imprints on a roadmap: its edges with the lower node first, their travel
     times, and the dict their :class:`intervals.SegmentBoxes` are kept in.
 
-    They are kept for the next scenario on the same roadmap (the same
-    content: a roadmap loaded again finds them), so that its edges are not
-    binned again for every plan.
+    They are kept for the next scenario on the same roadmap (by content, see
+    :func:`roadmap.kept_for`), so that its edges are not binned again for
+    every plan.
     """
-    key = (rm.key, np.asarray(verts, float).tobytes(), float(speed), float(turn_rate), float(margin))
-    hit = _FRAMES.get(key)
-    if hit is not None and not all(
-            (y is seen and not y.flags.writeable) or np.array_equal(x, y)  # the same read-only array, or equal
-            for x, seen, y in zip(hit[0], hit[1], (rm.nodes, rm.edges))):
-        hit = None
-    if hit is None:
-        _FRAMES.pop(key, None)
-        if len(_FRAMES) >= KEPT_FRAMES:
-            _FRAMES.pop(next(iter(_FRAMES)))
+    def build():
         edges = np.sort(rm.edges, axis=1) if len(rm.edges) else rm.edges.copy()
         durations = edge_times(rm.nodes, edges, speed, turn_rate)
         for arr in (edges, durations):
             arr.flags.writeable = False  # shared by the imprints of every scenario on this roadmap
-        hit = _FRAMES[key] = ((rm.nodes.copy(), rm.edges.copy()), (rm.nodes, rm.edges), (edges, durations, {}))
-    return hit[2]
+        return edges, durations, {}
+
+    key = (rm.key, np.asarray(verts, float).tobytes(), float(speed), float(turn_rate), float(margin))
+    return kept_for(_FRAMES, key, rm, KEPT_FRAMES, build)
 
 
 def initial_order(scenario) -> list[int]:

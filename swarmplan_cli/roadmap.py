@@ -312,6 +312,27 @@ def _csr(lo, hi, n):
     return indptr, indices, edge_of
 
 
+def kept_for(store: dict, key, roadmap: Roadmap, limit: int, build):
+    """``build()``, kept in ``store`` under ``key`` for this roadmap's content (the last ``limit`` keys).
+
+    A roadmap loaded again (new arrays, same content) finds what was kept; one
+    whose arrays changed since, even the same ones written to, does not: the
+    read-only arrays seen are trusted by identity, the others compared with
+    copies taken then.
+    """
+    hit = store.get(key)
+    if hit is not None and not all(
+            (y is seen and not y.flags.writeable) or np.array_equal(x, y)
+            for x, seen, y in zip(hit[0], hit[1], (roadmap.nodes, roadmap.edges))):
+        hit = None
+    if hit is None:
+        store.pop(key, None)
+        if len(store) >= limit:
+            store.pop(next(iter(store)))
+        hit = store[key] = ((roadmap.nodes.copy(), roadmap.edges.copy()), (roadmap.nodes, roadmap.edges), build())
+    return hit[2]
+
+
 HELD_ROADMAPS = 8  # roadmaps a cache keeps in memory after loading them
 
 
