@@ -583,7 +583,6 @@ class _ByCell:
         self.order = small[order].astype(np.int64)
         self.ptr = np.searchsorted(key[order], np.arange(int(self.shape[0] * self.shape[1]) + 1)).astype(np.int64)
 
-
     def meeting(self, lo: np.ndarray, hi: np.ndarray, mark_binned: bool) -> np.ndarray:
         """Which binned boxes meet one of the query boxes ``[lo[q], hi[q]]`` (``mark_binned``), or which
         query boxes meet one of the binned boxes (otherwise); touching counts."""
@@ -712,14 +711,6 @@ def _robot_chains(parts: np.ndarray, heads: np.ndarray):
     poses = np.column_stack([np.zeros((len(heads), 2)), heads])
     rob = np.stack([place(part, poses) for part in parts], axis=1)
     return chains(-rob.reshape(len(heads) * len(parts), -1, 2))
-
-
-def _segment_gap(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Distance from each point ``c[i]`` to the segment ``a[i] -> b[i]``."""
-    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-    wx, wy = c[:, 0] - a[:, 0], c[:, 1] - a[:, 1]
-    s = np.clip((wx * dx + wy * dy) / np.maximum(dx * dx + dy * dy, 1e-300), 0.0, 1.0)
-    return np.hypot(wx - s * dx, wy - s * dy)
 
 
 def merge_intervals(group: np.ndarray, lo: np.ndarray, hi: np.ndarray, n_groups: int):

@@ -204,9 +204,17 @@ def test_segment_boxes_find_the_segments_near_segments_finds():
     assert not empty.near_segments(a, b, 0.1).any()
 
 
+def _segment_gap(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Distance from each point ``c[i]`` to the segment ``a[i] -> b[i]``."""
+    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    wx, wy = c[:, 0] - a[:, 0], c[:, 1] - a[:, 1]
+    s = np.clip((wx * dx + wy * dy) / np.maximum(dx * dx + dy * dy, 1e-300), 0.0, 1.0)
+    return np.hypot(wx - s * dx, wy - s * dy)
+
+
 def test_grid_broad_phase_finds_every_near_piece():
     """The compiled grid pass finds exactly the (query, piece) pairs of a plain box, time and reach test, touching boxes included."""
-    from swarmplan_cli.intervals import Body, _ByCell, _near_pieces, _segment_gap
+    from swarmplan_cli.intervals import Body, _ByCell, _near_pieces
     from swarmplan_cli.motion import stationary
 
     rng = np.random.default_rng(8)
@@ -232,7 +240,7 @@ def test_grid_broad_phase_finds_every_near_piece():
             if win:
                 meet &= (t1[None, :] >= t_lo[:, None]) & (t0[None, :] <= t_hi[:, None])
             wq, wp = np.nonzero(meet)
-            keep = _segment_gap(a[wq], b[wq], pc[wp]) <= r[wq] + reach[wp]
+            keep = _segment_gap(a[wq], b[wq], pc[wp]) <= r[wq] + reach[wp]  # the plain reference
             assert set(zip(q.tolist(), p.tolist())) == set(zip(wq[keep].tolist(), wp[keep].tolist()))
             assert len(q) == keep.sum()
 
