@@ -898,19 +898,20 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
             verts = shape_vertices(shapes[k])
             placed = _place(verts, poses[starts[sel]])
             polys[sel] = shapely.polygons(placed)
-            lo, hi = placed.min(axis=1), placed.max(axis=1)
-            excess_u[sel] = np.max(np.stack([-lo[:, 0], -lo[:, 1], hi[:, 0] - W, hi[:, 1] - H], axis=-1), axis=-1)
+            excess_u[sel] = -_floor_room(placed, W, H)
             rad[r, which == k] = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
             inr[r, which == k] = _inner_radius(verts)
         flat[r * T : (r + 1) * T] = polys[run_id]
         excess = excess_u[run_id]
-        movers.append(_robot_mover(rp, shapes, froms, times, rad[r], flat[r * T : (r + 1) * T], -excess, W, H))
+        movers.append(_robot_mover(rp, shapes, froms, which, times, pos[r], rad[r], flat[r * T : (r + 1) * T], -excess,
+                                   W, H))
         bad = np.flatnonzero(excess > FLOOR_TOL)
         out.valued_hit("floor", rp.spec.name, None, bad, excess[bad], "leaves the floor by up to {:.4g} m")
 
         _check_footprints(rp, shapes, which, switches, times, out)
 
     # ---- static obstacles (un-dilated): contact is a violation, the dilation band a note
+    statics, s_names = None, []
     if scenario.static_obstacles:
         statics = np.empty(len(scenario.static_obstacles), dtype=object)
         statics[:] = [
@@ -997,19 +998,14 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
         cuts = np.flatnonzero(np.diff(cand_j)) + 1  # np.nonzero gives candidates grouped by j
         for seg in np.split(np.arange(len(cand_j)), cuts):
             j = int(cand_j[seg[0]])
-            # blame the later-planned robot (it had to avoid the earlier one), unless only the
-            # earlier one was solved: an unsolved robot just sits at its start
-            victim, culprit = (i, j) if plans[j].solved or not plans[i].solved else (j, i)
+            culprit, victim = _blamed(plans, i, j)
             hit = seg[inter[seg]]
             out.collision("robot", names[culprit], names[victim], cand_t[hit], flat, fa[hit], flat, fb[hit])
             if dist is not None:
                 close = seg[~inter[seg] & (dist[seg] < margin - 1e-12)]
                 out.close("margin", names[culprit], names[victim], cand_t[close], dist[close], margin)
 
-    if scenario.static_obstacles:
-        _check_between(times, movers, ob_movers, plans, statics, s_names, W, H, out)
-    else:
-        _check_between(times, movers, ob_movers, plans, None, [], W, H, out)
+    _check_between(times, movers, ob_movers, plans, statics, s_names, W, H, out)
     out.finish()
     return ValidationReport(out.violations, out.notes, T)
 
@@ -1034,7 +1030,20 @@ class _Mover:
     room_at: np.ndarray | None = None  # (T,) that at the checked instants
 
 
-def _robot_mover(rp, shapes, froms, times, rad, samples, room_at, width, height) -> _Mover:
+def _blamed(plans, i: int, j: int) -> tuple[int, int]:
+    """``(culprit, victim)`` of robots ``i`` and ``j > i`` that touch: the later-planned robot (it had to avoid
+    the earlier one), unless only the earlier one was solved (an unsolved robot just sits at its start)."""
+    return (j, i) if plans[j].solved or not plans[i].solved else (i, j)
+
+
+def _floor_room(placed: np.ndarray, width: float, height: float) -> np.ndarray:
+    """How far each placed footprint ``(P, V, 2)`` keeps from the floor's walls (negative: out by that much);
+    its vertices are its extremes."""
+    return np.minimum(np.minimum(placed[..., 0], width - placed[..., 0]),
+                      np.minimum(placed[..., 1], height - placed[..., 1])).min(axis=1)
+
+
+def _robot_mover(rp, shapes, froms, which, times, pos, rad, samples, room_at, width, height) -> _Mover:
     """A robot along its trajectory rows (at its start when it was not planned), with its footprints in force."""
     rows = rp.rows if rp.solved else np.asarray([[0.0, *rp.spec.start]], dtype=float)
     verts = [shape_vertices(sh) for sh in shapes]
@@ -1051,17 +1060,14 @@ def _robot_mover(rp, shapes, froms, times, rad, samples, room_at, width, height)
         return out
 
     def room(ts):
-        # the vertices are the footprint's extremes
-        return placed(ts, lambda at: np.minimum(np.minimum(at[..., 0], width - at[..., 0]),
-                                                np.minimum(at[..., 1], height - at[..., 1])).min(axis=1))
+        return placed(ts, lambda at: _floor_room(at, width, height))
 
     # along a row segment the origin moves its travel and a point at radius R its travel plus R times the turn
     travel = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(rows[:, 1]), np.diff(rows[:, 2])))])
     turn = np.concatenate([[0.0], np.cumsum(np.radians(np.abs(np.diff(rows[:, 3]))))])
     r_int = np.maximum(rad[:-1], rad[1:])
     disp = np.diff(np.interp(times, rows[:, 0], travel)) + r_int * np.diff(np.interp(times, rows[:, 0], turn))
-    which = np.searchsorted(froms, times, side="right") if len(froms) else np.zeros(len(times), dtype=int)
-    return _Mover(rp.spec.name, _interp_rows(rows, times)[:, :2], r_int, np.maximum(disp, 0.0), samples,
+    return _Mover(rp.spec.name, pos, r_int, np.maximum(disp, 0.0), samples,
                   which[1:] != which[:-1], lambda ts: placed(ts, None), room, room_at)
 
 
@@ -1193,9 +1199,7 @@ def _check_between(times, robots, obstacles, plans, statics, static_names, width
 
             def apart(k, t, a=a, b=b):
                 return shapely.distance(a.polys(t), b.polys(t))
-            robot, other = a.name, b.name
-            if kind == "robot" and (plans[j].solved or not plans[r].solved):
-                robot, other = b.name, a.name  # blamed as at the instants: the later-planned one, unless unsolved
+            robot, other = (robots[k].name for k in _blamed(plans, r, j)) if kind == "robot" else (a.name, b.name)
             check(kind, robot, other, ks, budget[ks] / span[ks], apart, d[ks], d[ks + 1], budget[ks],
                   (a.switch | b.switch)[ks])
     for (kind, robot, other), (t, _, n) in found.items():
