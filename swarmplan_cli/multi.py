@@ -23,7 +23,7 @@ import numpy as np
 from .geometry import circumradius, shape_vertices
 from .intervals import Body, Imprints, ObstacleSet
 from .motion import Motion, PathMotion, from_spec, stationary
-from .planner import Leg, RobotPlan, imprint_key, plan_robot
+from .planner import Leg, MissionGraph, RobotPlan, imprint_key, mission_graph, plan_robot
 from .roadmap import RoadmapCache, edge_times, kept_for
 from .world import get_roadmap, roadmap_specs, static_world
 
@@ -363,6 +363,13 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             legs_of[robot.name] = mission(robot, roadmap_for(robot))
         return legs_of[robot.name]
 
+    graphs: dict[str, MissionGraph] = {}  # each robot's mission graph: no order changes it
+
+    def graph_of(robot) -> MissionGraph:
+        if robot.name not in graphs:
+            graphs[robot.name] = mission_graph(robot, mission_of(robot), world, scenario)
+        return graphs[robot.name]
+
     base_imprints, imprint_users = _imprint_classes(scenario, mission_of, base, base_bodies)
 
     robots = scenario.robots
@@ -410,7 +417,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                     + (f"attempt {attempts})" if not improve["tried"] else
                        f"order {improve['tried']} tried for a lower sum of arrival times)"))
                 later = [discs[j] for j in order[pos + 1:]]
-                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints, progress)
+                plan = plan_robot(robot, mission_of(robot), world, obstacles, scenario, later, imprints, progress,
+                                  graph_of(robot))
                 searches += 1
                 plan.footprints = footprint_schedule(robot, plan) if plan.solved else [(0.0, robot.shape)]
                 memo[prefix] = plan

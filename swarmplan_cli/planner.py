@@ -17,7 +17,7 @@ dwell.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -32,7 +32,7 @@ from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
 from .search import SearchProblem, SearchResult, lower_bounds, sipp
 
-__all__ = ["Leg", "RobotPlan", "plan_robot", "trajectory_rows", "imprint_key", "roadmap_edge_ids"]
+__all__ = ["Leg", "MissionGraph", "RobotPlan", "mission_graph", "plan_robot", "trajectory_rows", "imprint_key", "roadmap_edge_ids"]
 
 
 @dataclass(frozen=True)
@@ -187,23 +187,45 @@ def _unsafe_to_hold(safe_lists, dwell: float):
     return mlo, mhi
 
 
-def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario, later_goals=(),
-               imprints: dict | None = None, progress: Callable[[str], None] | None = None) -> RobotPlan:
-    """Plan one robot's mission against the static world and every body in ``obstacles``.
+@dataclass
+class MissionGraph:
+    """A robot's mission as one layered graph, with its static travel times: what no moving body changes.
 
-    ``later_goals`` are ``(x, y, radius)`` discs around where robots planned
-    after this one will park: among equally fast paths, one that touches
-    fewest of them is taken. ``imprints`` maps :func:`imprint_key` to
-    :class:`intervals.Imprints` holding every body of ``obstacles``; roadmap
-    edges and nodes of a leg with one are read from it.
-    ``progress``, when given, hears how a long search is getting on.
-    Never raises for an unsolvable query: the result says why.
+    Built by :func:`mission_graph` and handed to :func:`plan_robot`, so that a
+    robot planned again (in another order) is not attached and searched
+    statically again.
     """
-    t_start = time.perf_counter()
-    planner = scenario.planner
-    margin, step, horizon = planner.margin, scenario.time.step, scenario.time.horizon
-    start = np.asarray(robot.start, dtype=float)
 
+    layers: list  # _Layer per leg (ivs and safety unset)
+    degrees: list  # (start degree, goal degree) per leg
+    park: int  # the parking node, last of the graph
+    edges_all: np.ndarray  # the layers' edges (offset) and the dwell moves after them
+    times_all: np.ndarray
+    n_layer_edges: int
+    edge_layer: np.ndarray  # layer of each edge (-1: a dwell move)
+    edge_local: np.ndarray  # its index in the layer (or among the dwell moves)
+    indptr: np.ndarray
+    indices: np.ndarray
+    edge_of: np.ndarray
+    offsets: np.ndarray  # first node of each layer, the parking node last
+    heuristic: np.ndarray  # static shortest time from each node to the end of the mission
+    s_node: int
+    park_pose: np.ndarray
+    park_verts: np.ndarray
+    from_start: np.ndarray | None = None  # static shortest time from the start to each node (made when first asked)
+    build_s: float = 0.0  # time spent building it, not yet counted in a plan's attach_s
+
+    @property
+    def static_time(self) -> float:
+        """Shortest time through the whole mission with no moving body about (inf when there is no path)."""
+        return float(self.heuristic[self.s_node])
+
+
+def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> MissionGraph:
+    """The layered graph of a robot's mission (see the module's docstring) and its static shortest times."""
+    t0 = time.perf_counter()
+    planner = scenario.planner
+    start = np.asarray(robot.start, dtype=float)
     layers: list[_Layer] = []
     offset = 0
     here = start
@@ -224,8 +246,86 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         degrees.append((int(qg.indptr[s + 1] - qg.indptr[s]), int(qg.indptr[g + 1] - qg.indptr[g])))
         offset += len(qg.nodes)
         here = goal
-    park_verts = legs[-1].next_verts
-    park_pose = np.asarray(legs[-1].goal, dtype=float)[None, :]
+
+    # ---- one graph: layers, dwell moves between them, the parking node last
+    park = offset
+    n_total = offset + 1
+    edge_parts, time_parts = [], []
+    for layer in layers:
+        edge_parts.append(layer.edges + layer.offset)
+        time_parts.append(layer.durations)
+    n_layer_edges = sum(len(e) for e in edge_parts)
+    dwell_edges = []
+    for k, (layer, leg) in enumerate(zip(layers, legs)):
+        nxt = layers[k + 1].offset + layers[k + 1].entry if k + 1 < len(layers) else park
+        dwell_edges.append((layer.offset + layer.exit, nxt))
+        time_parts.append(np.array([leg.dwell]))
+    edges_all = np.concatenate(edge_parts + [np.array(dwell_edges, dtype=np.int64)])
+    times_all = np.concatenate(time_parts)
+    edge_layer = np.concatenate([np.full(len(layer.edges), i) for i, layer in enumerate(layers)] + [np.full(len(legs), -1)])
+    edge_local = np.concatenate([np.arange(len(layer.edges)) for layer in layers] + [np.arange(len(legs))])
+
+    # CSR: layer edges both ways, dwell moves one way only, each row by neighbour
+    if len(layers) == 1:  # the query graph's own CSR with the dwell move added at the end of its row (park is last)
+        ip, ix, eo = layers[0].csr
+        ex = layers[0].exit
+        indptr = np.concatenate([ip[:ex + 1], ip[ex + 1:] + 1, [ip[-1] + 1]])
+        indices, edge_of = np.insert(ix, ip[ex + 1], park), np.insert(eo, ip[ex + 1], n_layer_edges)
+    else:
+        src = np.concatenate([edges_all[:n_layer_edges, 0], edges_all[:n_layer_edges, 1], edges_all[n_layer_edges:, 0]])
+        dst = np.concatenate([edges_all[:n_layer_edges, 1], edges_all[:n_layer_edges, 0], edges_all[n_layer_edges:, 1]])
+        eid = np.concatenate([np.arange(n_layer_edges), np.arange(n_layer_edges), n_layer_edges + np.arange(len(legs))])
+        order = np.lexsort((dst, src))
+        indptr = np.searchsorted(src[order], np.arange(n_total + 1))
+        indices, edge_of = dst[order], eid[order]
+
+    offsets = np.array([layer.offset for layer in layers] + [park])
+
+    # consistent heuristic: the static shortest time to the end of the mission over the whole graph
+    if len(layers) == 1:
+        # reversed, the graph is the layer's (both ways alike) and the dwell move from the park node
+        ip, ix, eo = layers[0].csr
+        weights = _of_shared(layers[0].shared, (eo,), ("weights", float(robot.speed), float(robot.turn_rate)),
+                             lambda: times_all[eo])
+        heuristic = lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layers[0].exit),
+                                 np.append(weights, times_all[-1]), park, reversed_graph=True)
+    else:
+        heuristic = lower_bounds(indptr, indices, times_all[edge_of], park)
+    return MissionGraph(layers, degrees, park, edges_all, times_all, n_layer_edges, edge_layer, edge_local, indptr,
+                        indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
+                        np.asarray(legs[-1].goal, dtype=float)[None, :], legs[-1].next_verts,
+                        build_s=time.perf_counter() - t0)
+
+
+def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario, later_goals=(),
+               imprints: dict | None = None, progress: Callable[[str], None] | None = None,
+               graph: MissionGraph | None = None) -> RobotPlan:
+    """Plan one robot's mission against the static world and every body in ``obstacles``.
+
+    ``later_goals`` are ``(x, y, radius)`` discs around where robots planned
+    after this one will park: among equally fast paths, one that touches
+    fewest of them is taken. ``imprints`` maps :func:`imprint_key` to
+    :class:`intervals.Imprints` holding every body of ``obstacles``; roadmap
+    edges and nodes of a leg with one are read from it.
+    ``progress``, when given, hears how a long search is getting on.
+    ``graph`` is the mission's :func:`mission_graph` when the caller keeps it
+    (made here otherwise).
+    Never raises for an unsolvable query: the result says why.
+    """
+    t_start = time.perf_counter()
+    planner = scenario.planner
+    margin, step, horizon = planner.margin, scenario.time.step, scenario.time.horizon
+    start = np.asarray(robot.start, dtype=float)
+    if graph is None:
+        graph = mission_graph(robot, legs, world, scenario)
+        graph.build_s = 0.0  # counted below, from t_start
+    layers = [replace(layer) for layer in graph.layers]  # this plan's intervals and edge checks go on copies
+    degrees, park, park_pose, park_verts = graph.degrees, graph.park, graph.park_pose, graph.park_verts
+    n_total = park + 1
+    times_all, n_layer_edges = graph.times_all, graph.n_layer_edges
+    edge_layer, edge_local, offsets = graph.edge_layer, graph.edge_local, graph.offsets
+    indptr, indices, edge_of, heuristic, s_node = graph.indptr, graph.indices, graph.edge_of, graph.heuristic, graph.s_node
+    built_s, graph.build_s = graph.build_s, 0.0  # counted in the first plan made on it
     t_graph = time.perf_counter()
     for layer, leg in zip(layers, legs):
         key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
@@ -252,41 +352,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
         park_csr = (np.diff(park_ivs.ptr), park_ivs.lo, park_ivs.hi)
     t_iv = time.perf_counter()
-
-    # ---- one graph: layers, dwell moves between them, the parking node last
-    park = offset
-    n_total = offset + 1
-    edge_parts, time_parts = [], []
-    for layer in layers:
-        edge_parts.append(layer.edges + layer.offset)
-        time_parts.append(layer.durations)
-    n_layer_edges = sum(len(e) for e in edge_parts)
-    dwell_edges = []
-    for k, (layer, leg) in enumerate(zip(layers, legs)):
-        nxt = layers[k + 1].offset + layers[k + 1].entry if k + 1 < len(layers) else park
-        dwell_edges.append((layer.offset + layer.exit, nxt))
-        time_parts.append(np.array([leg.dwell]))
-    edges_all = np.concatenate(edge_parts + [np.array(dwell_edges, dtype=np.int64)])
-    times_all = np.concatenate(time_parts)
     dwell_forbid = [_unsafe_to_hold(layer.ivs([layer.exit])[0], leg.dwell) for layer, leg in zip(layers, legs)]
-    edge_layer = np.concatenate([np.full(len(layer.edges), i) for i, layer in enumerate(layers)] + [np.full(len(legs), -1)])
-    edge_local = np.concatenate([np.arange(len(layer.edges)) for layer in layers] + [np.arange(len(legs))])
-
-    # CSR: layer edges both ways, dwell moves one way only, each row by neighbour
-    if len(layers) == 1:  # the query graph's own CSR with the dwell move added at the end of its row (park is last)
-        ip, ix, eo = layers[0].csr
-        ex = layers[0].exit
-        indptr = np.concatenate([ip[:ex + 1], ip[ex + 1:] + 1, [ip[-1] + 1]])
-        indices, edge_of = np.insert(ix, ip[ex + 1], park), np.insert(eo, ip[ex + 1], n_layer_edges)
-    else:
-        src = np.concatenate([edges_all[:n_layer_edges, 0], edges_all[:n_layer_edges, 1], edges_all[n_layer_edges:, 0]])
-        dst = np.concatenate([edges_all[:n_layer_edges, 1], edges_all[:n_layer_edges, 0], edges_all[n_layer_edges:, 1]])
-        eid = np.concatenate([np.arange(n_layer_edges), np.arange(n_layer_edges), n_layer_edges + np.arange(len(legs))])
-        order = np.lexsort((dst, src))
-        indptr = np.searchsorted(src[order], np.arange(n_total + 1))
-        indices, edge_of = dst[order], eid[order]
-
-    offsets = np.array([layer.offset for layer in layers] + [park])
 
     lazy_s = [0.0]  # time spent on node intervals during the search, reported as intervals
 
@@ -366,18 +432,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         crossings[park] = np.count_nonzero(np.hypot(park_pose[0, 0] - goals[:, 0], park_pose[0, 1] - goals[:, 1])
                                            < circumradius(park_verts) + goals[:, 2] + margin)
 
-    # consistent heuristic: the static shortest time to the end of the mission over the whole graph
-    if len(layers) == 1:
-        # reversed, the graph is the layer's (both ways alike) and the dwell move from the park node
-        ip, ix, eo = layers[0].csr
-        weights = _of_shared(layers[0].shared, (eo,), ("weights", float(robot.speed), float(robot.turn_rate)),
-                             lambda: times_all[eo])
-        heuristic = lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layers[0].exit),
-                                 np.append(weights, times_all[-1]), park, reversed_graph=True)
-    else:
-        heuristic = lower_bounds(indptr, indices, times_all[edge_of], park)
-    edge_tail = edges_all[:, 0]
-    s_node = layers[0].offset + layers[0].entry
+    edge_tail = graph.edges_all[:, 0]
 
     # one leg: the search reads what is known for all times itself (imprinted edges, edges nothing comes near)
     known_edges = layers[0].safety.known_for_all_times(2 * len(times_all)) if one_leg else None
@@ -391,17 +446,18 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         problem = SearchProblem(
             indptr, indices, edge_of, times_all, edge_tail, None, None, None,
             unsafe_departures, heuristic, s_node, park, release=robot.release, horizon=cap, intervals=intervals,
-            crossings=crossings, known_edges=known_edges,
+            crossings=crossings, known_edges=known_edges, from_start=graph.from_start,
             tick=None if progress is None else
             (lambda n: progress(f"planning {robot.name}: {n} states expanded in {time.perf_counter() - t_start:.0f} s")),
         )
         result = sipp(problem)
+        graph.from_start = problem.from_start  # the search made it when it needed it: kept for the next plan
         if result.solved or not result.pruned or cap >= horizon:
             break
         cap = min(horizon, 2.0 * cap)
     t_end = time.perf_counter()
     stats = {
-        "attach_s": t_graph - t_start,
+        "attach_s": t_graph - t_start + built_s,
         "intervals_s": t_iv - t_graph + lazy_s[0],  # node intervals, computed as the search reaches nodes
         "search_s": t_end - t_iv - lazy_s[0],  # includes lazily computed edge checks
         "expansions": result.expansions,

@@ -117,6 +117,9 @@ class SearchProblem:
     -1: ask, -2: nothing forbidden, ever."""
     tick: Callable | None = None
     """Called with the states expanded so far, every TICK_S seconds of a long search (progress)."""
+    from_start: np.ndarray | None = None
+    """Static shortest time from ``start`` to each node over this graph, when the caller kept it from
+    an earlier search of the same graph and start; the search fills it in when it makes it."""
 
 
 @dataclass
@@ -168,7 +171,9 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         if n <= ALL_AT_ONCE:
             tube = np.where(np.isfinite(heuristic), 0.0, INF)
         else:
-            tube = _graph_times(indptr, indices, edge_time[edge_of], p.start, to_node=False) + heuristic
+            if p.from_start is None:
+                p.from_start = _graph_times(indptr, indices, edge_time[edge_of], p.start, to_node=False)
+            tube = p.from_start + heuristic
         ranked = np.argsort(tube, kind="stable")
         ranked = ranked[np.isfinite(tube[ranked])]
         ranked_tube = tube[ranked]
