@@ -52,6 +52,8 @@ RADIUS = 0.353553
 SPEED = 1.0
 VARIANTS = ("lattice", "lattice-improve", "prm")
 IMPROVE = 10  # planner.improve_attempts of the lattice-improve variant
+# shortest-first: on these instances its sum of arrival times is 0.3-4 % lower than file order's (AA-SIPP-m's fifo)
+ORDER = "shortest-first"
 PRM_DILATION = 0.025  # half of the default translation resolution (0.05 m): it covers the gap between checked poses
 # the default: the agents keep >= 0.146 m from blocked cells at cell centres and on the moves between them, so
 # it changes no node or edge of the lattice (with none, swarmplan warns that a move could graze a cell)
@@ -94,7 +96,7 @@ def read_peers(path: Path) -> dict:
 def scenario_data(map_name, map_path, width, height, free, agents, variant, footprint, reorder,
                   improve=IMPROVE) -> dict:
     """The scenario of one instance, as the mapping a YAML file would hold."""
-    planner = {"dilation": LATTICE_DILATION, "margin": 0.0, "reorder_attempts": reorder, "seed": 1}
+    planner = {"dilation": LATTICE_DILATION, "margin": 0.0, "reorder_attempts": reorder, "seed": 1, "order": ORDER}
     if variant == "lattice-improve":
         planner["improve_attempts"] = improve
     if variant.startswith("lattice"):

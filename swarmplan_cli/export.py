@@ -50,6 +50,7 @@ def plan_document(scenario, scenario_path, fleet) -> dict:
             "samples": p.samples, "min_edges": p.min_edges, "dilation": p.dilation, "margin": p.margin,
             "step": scenario.time.step, "horizon": scenario.time.horizon, "seed": p.seed,
             "reorder_attempts": p.reorder_attempts, "improve_attempts": p.improve_attempts,
+            "order": p.order,
         },
     }
 

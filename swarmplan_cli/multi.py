@@ -205,8 +205,15 @@ def _imprint_frame(rm, verts, speed: float, turn_rate: float, margin: float):
     return kept_for(_FRAMES, key, rm, KEPT_FRAMES, build)
 
 
-def initial_order(scenario) -> list[int]:
-    """Robot indices by ascending priority, ties in file order."""
+def initial_order(scenario, static_times=None) -> list[int]:
+    """Robot indices by ascending priority, ties in file order.
+
+    With ``planner.order: shortest-first``, equal priorities go by
+    ``static_times[i]`` (robot ``i``'s shortest travel time with no moving
+    body about) before file order.
+    """
+    if scenario.planner.order == "shortest-first":
+        return sorted(range(len(scenario.robots)), key=lambda i: (scenario.robots[i].priority, static_times[i], i))
     return sorted(range(len(scenario.robots)), key=lambda i: (scenario.robots[i].priority, i))
 
 
@@ -478,7 +485,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         for key in [k for k in states if k not in mine]:
             del states[key]
 
-    order = initial_order(scenario)
+    shortest = [graph_of(r).static_time for r in robots] if scenario.planner.order == "shortest-first" else None
+    order = initial_order(scenario, shortest)
     tried, best, attempts, moved = set(), None, 0, set()
     while order is not None and tuple(order) not in tried:
         tried.add(tuple(order))

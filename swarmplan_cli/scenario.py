@@ -284,6 +284,11 @@ class Planner(_Model):
         0, description="Orders tried, once every robot is planned, that move a robot which waits long before the "
         "equal-priority robot it waits for; one is kept when it lowers the sum of arrival times."
     )
+    order: Literal["file", "shortest-first"] = Field(
+        "file", description="First order tried among equal-priority robots: file order, or shortest-first (by each "
+        "robot's shortest travel time with no moving body about, on its roadmap; ties in file order), which often "
+        "gives a lower sum of arrival times."
+    )
     roadmap: RoadmapChoice | None = Field(
         None, description="{lattice: {connect: 8}} for a lattice roadmap; absent or null: the sampled PRM."
     )

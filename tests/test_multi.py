@@ -236,6 +236,32 @@ def test_improvement_moves_a_waiting_robot_before_the_one_it_waits_for(tmp_path)
     assert doc["sum_of_arrival_times"] < sum(r.arrival for r in before.values()) - 1.0
 
 
+def test_shortest_first_plans_the_shorter_mission_first(tmp_path):
+    # b's 1.5 m beats a's 9 m: planned first, b does not wait for a, and the sum drops with no other order tried
+    by_file, _ = plan(OPEN, tmp_path)
+    data = copy.deepcopy(OPEN)
+    data["planner"]["order"] = "shortest-first"
+    fleet, doc = plan(data, tmp_path)
+    assert fleet.solved and fleet.order == ["b", "a"] and fleet.attempts == 1 and fleet.searches == 2
+    assert doc["settings"]["order"] == "shortest-first" and [r["name"] for r in doc["robots"]] == ["b", "a"]
+    assert {r.name: r.wait_time for r in fleet.robots}["b"] == 0.0
+    assert doc["sum_of_arrival_times"] < sum(r.arrival for r in by_file.robots) - 1.0
+
+
+def test_shortest_first_keeps_priorities_and_breaks_ties_in_file_order(tmp_path):
+    from swarmplan_cli.multi import initial_order
+
+    sc = Scenario.model_validate(copy.deepcopy(OPEN) | {"planner": {"order": "shortest-first"}})
+    assert initial_order(sc, [9.0, 1.5]) == [1, 0]
+    assert initial_order(sc, [2.0, 2.0]) == [0, 1]
+    assert initial_order(sc, [float("inf"), 1.5]) == [1, 0]  # a robot with no path at all goes last
+    data = copy.deepcopy(OPEN)
+    data["planner"]["order"] = "shortest-first"
+    data["robots"][1]["priority"] = 1  # b is shorter but plans after a
+    fleet, _ = plan(data, tmp_path)
+    assert fleet.order == ["a", "b"]
+
+
 def test_improvement_that_strands_a_robot_is_not_kept(tmp_path):
     # b waits in the bay for a; planned first, b would park in the lane that a must pass
     data = copy.deepcopy(CORRIDOR)

@@ -251,6 +251,14 @@ def test_schema_errors_name_the_place(tmp_path, old, new, place, words):
     assert words in str(exc)
 
 
+def test_planner_order_takes_file_or_shortest_first(tmp_path):
+    assert load_scenario(write(tmp_path, MINIMAL)).planner.order == "file"
+    ok = MINIMAL.replace("robots:", "planner: {order: shortest-first}\nrobots:")
+    assert load_scenario(write(tmp_path, ok)).planner.order == "shortest-first"
+    exc = error_of(tmp_path, MINIMAL.replace("robots:", "planner: {order: longest}\nrobots:"))
+    assert exc.place == "planner.order" and "'file'" in str(exc) and "'shortest-first'" in str(exc)
+
+
 def test_unknown_key_suggests_and_lists(tmp_path):
     exc = error_of(tmp_path, edit(MINIMAL, "goal: [9, 9]", "goal: [9, 9]\n    speeed: 1"))
     assert "did you mean 'speed'?" in str(exc)
