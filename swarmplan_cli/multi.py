@@ -143,6 +143,7 @@ def _note_blocked_starts(scenario, plans, order) -> None:
 IMPRINT_FROM = 8
 KEEP_STATES = True  # with improve_attempts, attempts start from the state kept after a shared prefix
 STATE_BUDGET = 256 * 2**20  # bytes the kept states of one order may take (they are kept more sparsely beyond)
+PROJECTED_BUDGET = 128 * 2**20  # bytes of robots' imprints kept for plans that come back in later orders
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
@@ -442,12 +443,28 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             after = set(order[pos + 1:])
             for key, imp in imprints.items():
                 if imprint_users[key] & after:  # no robot of the class reads it otherwise
-                    imp.add(obstacles.last(len(bodies)))
+                    imp.merge_in([imprint_of(key, imp, i, plan, lambda: obstacles.last(len(bodies)))])
                 else:
                     fresh.discard(key)
             if keep_states and pos + 1 < len(order) and (pos + 1) % _state_stride(imprints, len(order)) == 0:
                 states[prefix] = (obstacles.copy(), {key: imp.copy() for key, imp in imprints.items()}, set(fresh))
         return plans, failed_pos, blockers, obstacles, stopped
+
+    projected: dict = {}  # (imprint key, robot, its plan) -> Imprint: a robot planned again the same is not projected again
+
+    def imprint_of(key, imp, i, plan, bodies):
+        """Robot ``i``'s imprint under ``plan`` on ``imp`` (``bodies()``: its bodies, as a set)."""
+        sig = (key, i, plan.solved, np.asarray(plan.trajectory, dtype=float).tobytes(), repr(plan.footprints))
+        hit = projected.get(sig)
+        if hit is None:
+            hit = imp.project(bodies())
+            projected[sig] = hit
+            projected_bytes[0] += hit.nbytes
+            while projected_bytes[0] > PROJECTED_BUDGET and len(projected) > 1:
+                projected_bytes[0] -= projected.pop(next(iter(projected))).nbytes
+        return hit
+
+    projected_bytes = [0]
 
     def _state_stride(imprints, n: int) -> int:
         """Keep a state after every this many robots, so that an order's states fit in STATE_BUDGET bytes."""
