@@ -62,7 +62,28 @@ def shape_vertices(shape) -> np.ndarray:
     ...                      regular=None, circle=None, ellipse=None))
     >>> v.tolist()
     [[-1.0, -0.5], [1.0, -0.5], [1.0, 0.5], [-1.0, 0.5]]
+
+    A frozen scenario shape gets one read-only array, kept for it.
     """
+    frozen = bool(getattr(shape, "model_config", {}).get("frozen"))
+    if frozen:
+        hit = _VERTS.get(id(shape))
+        if hit is not None and hit[0] is shape:
+            return hit[1]
+    verts = _vertices(shape)
+    if frozen:
+        verts.flags.writeable = False
+        if len(_VERTS) >= VERTS_KEPT:
+            _VERTS.pop(next(iter(_VERTS)))
+        _VERTS[id(shape)] = (shape, verts)  # holding the shape keeps its id from being reused
+    return verts
+
+
+_VERTS: dict = {}  # id of a frozen shape -> (the shape, its vertices)
+VERTS_KEPT = 1024
+
+
+def _vertices(shape) -> np.ndarray:
     if getattr(shape, "polygon", None) is not None:
         verts = np.asarray(shape.polygon, dtype=float).reshape(-1, 2)
     elif getattr(shape, "rectangle", None) is not None:
