@@ -10,7 +10,8 @@ and prints a table beside the peers' numbers. Three variants are run: the
 ``planner.improve_attempts`` (``--improve``, default 10: orders tried for a
 lower sum of arrival times; past 80 % of the time limit none is planned
 further, and one cut there is dropped); and our sampled PRM with as many nodes
-as the map has free cells and 12 neighbours per node.
+as the map has free cells and 12 neighbours per node. All three plan with
+``planner.order: shortest-first``.
 
 Run ``.venv/bin/python bench/peers.py`` (``make bench-peers``); ``--quick``,
 ``--maps``, ``--tasks``, ``--max-agents`` and ``--variants`` run a part of it.
@@ -234,6 +235,8 @@ Model differences, read before comparing:
   * wall s = mean wall time of solved instances. Ours: plan_scenario in this process with the roadmap cached
     (its one-off build time is listed below), excluding validation, after a gc.collect(). Theirs: whole process (startup, XML I/O).
     wall/aa = our total wall / AA-SIPP-m's total wall over instances both solved.
+  * every variant plans with planner.order {order} (robots by their static shortest travel time, shortest first;
+    AA-SIPP-m starts from file order).
   * lat+i: the lattice with planner.improve_attempts = {improve} (orders tried for a lower sum of arrival times; past
     80 % of the time limit none is planned further and one cut there is dropped, so it depends on the machine's speed).
   * lattice: dilation {lat_dil} m (the default; its moves keep >= 0.14 m from blocked cells, so it drops none);
@@ -285,7 +288,7 @@ def main(argv=None) -> int:
     fdesc = {"circumscribed": f"32-gon circumscribing r = {RADIUS}", "inscribed": "32-gon inscribed in r = 0.3535"}
     print(HEADER.format(footprint=args.footprint, fdesc=fdesc[args.footprint], step=0.1, budget=args.budget, dt=args.dt,
                         prm_dil=PRM_DILATION, lat_dil=LATTICE_DILATION, improve=args.improve,
-                        prm_edges=PRM_MIN_EDGES))
+                        prm_edges=PRM_MIN_EDGES, order=ORDER))
 
     from run import load_compiled  # bench/run.py, beside this file
 
