@@ -143,6 +143,7 @@ def _note_blocked_starts(scenario, plans, order) -> None:
 IMPRINT_FROM = 8
 KEEP_STATES = True  # with improve_attempts, attempts start from the state kept after a shared prefix
 STATE_BUDGET = 256 * 2**20  # bytes the kept states of one order may take (they are kept more sparsely beyond)
+TIME_TIE = 1e-9  # relative: static travel times this close are equal for planner.order shortest-first
 PROJECTED_BUDGET = 128 * 2**20  # bytes of robots' imprints kept for plans that come back in later orders
 
 
@@ -213,9 +214,18 @@ def initial_order(scenario, static_times=None) -> list[int]:
     ``static_times[i]`` (robot ``i``'s shortest travel time with no moving
     body about) before file order.
     """
-    if scenario.planner.order == "shortest-first":
-        return sorted(range(len(scenario.robots)), key=lambda i: (scenario.robots[i].priority, static_times[i], i))
-    return sorted(range(len(scenario.robots)), key=lambda i: (scenario.robots[i].priority, i))
+    n = len(scenario.robots)
+    if scenario.planner.order != "shortest-first":
+        return sorted(range(n), key=lambda i: (scenario.robots[i].priority, i))
+    # times within TIME_TIE of the first of a run tie (a path and its reverse can differ in the last bit)
+    by_time = sorted(range(n), key=lambda i: static_times[i])
+    rank, first = [0] * n, None
+    for k, i in enumerate(by_time):
+        t = static_times[i]
+        if first is None or not t - first <= TIME_TIE * max(1.0, abs(first)):
+            first, run = t, k
+        rank[i] = run
+    return sorted(range(n), key=lambda i: (scenario.robots[i].priority, rank[i], i))
 
 
 def _next_order(order, failed_pos, robots, blockers=frozenset(), moved=frozenset()):

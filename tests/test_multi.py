@@ -254,6 +254,9 @@ def test_shortest_first_keeps_priorities_and_breaks_ties_in_file_order(tmp_path)
     sc = Scenario.model_validate(copy.deepcopy(OPEN) | {"planner": {"order": "shortest-first"}})
     assert initial_order(sc, [9.0, 1.5]) == [1, 0]
     assert initial_order(sc, [2.0, 2.0]) == [0, 1]
+    # a path and its reverse can differ in the last bit: still a tie, in file order
+    assert initial_order(sc, [13.048560162630462, 13.04856016263046]) == [0, 1]
+    assert initial_order(sc, [13.1, 13.0]) == [1, 0]
     assert initial_order(sc, [float("inf"), 1.5]) == [1, 0]  # a robot with no path at all goes last
     data = copy.deepcopy(OPEN)
     data["planner"]["order"] = "shortest-first"
