@@ -144,7 +144,8 @@ IMPRINT_FROM = 8
 KEEP_STATES = True  # with improve_attempts, attempts start from the state kept after a shared prefix
 STATE_BUDGET = 256 * 2**20  # bytes the kept states of one order may take (they are kept more sparsely beyond)
 TIME_TIE = 1e-9  # relative: static travel times this close are equal for planner.order shortest-first
-PROJECTED_BUDGET = 128 * 2**20  # bytes of robots' imprints kept for plans that come back in later orders
+PROJECTED_BUDGET = 32 * 2**20  # bytes of robots' imprints kept for plans that come back in later orders
+GRAPH_BUDGET = 32 * 2**20  # bytes of robots' mission graphs kept for their next plan (in another order)
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
@@ -381,12 +382,18 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             legs_of[robot.name] = mission(robot, roadmap_for(robot))
         return legs_of[robot.name]
 
-    graphs: dict[str, MissionGraph] = {}  # each robot's mission graph: no order changes it
+    graphs: dict[str, MissionGraph] = {}  # robots' mission graphs (no order changes them), the last used last
+    graph_bytes = [0]
 
     def graph_of(robot) -> MissionGraph:
-        if robot.name not in graphs:
-            graphs[robot.name] = mission_graph(robot, mission_of(robot), world, scenario)
-        return graphs[robot.name]
+        graph = graphs.pop(robot.name, None)
+        if graph is None:
+            graph = mission_graph(robot, mission_of(robot), world, scenario)
+            graph_bytes[0] += graph.nbytes
+            while graphs and graph_bytes[0] > GRAPH_BUDGET:
+                graph_bytes[0] -= graphs.pop(next(iter(graphs))).nbytes
+        graphs[robot.name] = graph
+        return graph
 
     base_imprints, imprint_users = _imprint_classes(scenario, mission_of, base, base_bodies)
 

@@ -216,6 +216,16 @@ class MissionGraph:
     build_s: float = 0.0  # time spent building it, not yet counted in a plan's attach_s
 
     @property
+    def nbytes(self) -> int:
+        """Memory its own arrays take (a query graph robots share is not counted), the from-start times included."""
+        own = [self.edges_all, self.times_all, self.edge_layer, self.edge_local, self.indptr, self.indices,
+               self.edge_of, self.offsets, self.heuristic, self.heuristic]  # the second: from_start, made later
+        for layer in self.layers:
+            if not layer.shared:
+                own += [layer.nodes, layer.edges, layer.durations, *layer.csr]
+        return sum(a.nbytes for a in own)
+
+    @property
     def static_time(self) -> float:
         """Shortest time through the whole mission with no moving body about (inf when there is no path)."""
         return float(self.heuristic[self.s_node])

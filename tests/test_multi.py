@@ -265,6 +265,25 @@ def test_shortest_first_keeps_priorities_and_breaks_ties_in_file_order(tmp_path)
     assert fleet.order == ["a", "b"]
 
 
+def test_kept_graphs_and_imprints_change_no_plan(tmp_path, monkeypatch):
+    # with nothing kept, every re-plan builds its mission graph and projects its imprint again
+    import swarmplan_cli.multi as multi
+
+    data = copy.deepcopy(OPEN)
+    data["floor"]["height"] = 6.0
+    data["planner"].update(order="shortest-first", improve_attempts=4)
+    # eight robots crossing the floor both ways (enough of them for imprints)
+    data["robots"] = [{"name": f"r{i}", "shape": OCT, "start": [0.6 + (i % 2) * 8.8, 0.8 + 0.6 * i, 0],
+                       "goal": [9.4 - (i % 2) * 8.8, 5.2 - 0.6 * i, 0]} for i in range(8)]
+    kept, _ = plan(data, tmp_path)
+    assert kept.solved and kept.improve["tried"] == 4 and kept.searches > 2 * len(kept.robots)
+    monkeypatch.setattr(multi, "GRAPH_BUDGET", 0)
+    monkeypatch.setattr(multi, "PROJECTED_BUDGET", 0)
+    fresh, _ = plan(data, tmp_path)
+    assert fresh.order == kept.order and fresh.searches == kept.searches
+    assert [r.trajectory for r in fresh.robots] == [r.trajectory for r in kept.robots]
+
+
 def test_improvement_that_strands_a_robot_is_not_kept(tmp_path):
     # b waits in the bay for a; planned first, b would park in the lane that a must pass
     data = copy.deepcopy(CORRIDOR)
