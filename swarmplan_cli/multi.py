@@ -472,8 +472,10 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     def imprint_of(key, imp, i, plan, bodies):
         """Robot ``i``'s imprint under ``plan`` on ``imp`` (``bodies()``: its bodies, as a set)."""
         sig = (key, i, plan.solved, np.asarray(plan.trajectory, dtype=float).tobytes(), repr(plan.footprints))
-        hit = projected.get(sig)
-        if hit is None:
+        hit = projected.pop(sig, None)  # put back last: the least recently used go first
+        if hit is not None:
+            projected[sig] = hit
+        else:
             hit = imp.project(bodies())
             projected[sig] = hit
             projected_bytes[0] += hit.nbytes
