@@ -218,6 +218,8 @@ def initial_order(scenario, static_times=None) -> list[int]:
     n = len(scenario.robots)
     if scenario.planner.order != "shortest-first":
         return sorted(range(n), key=lambda i: (scenario.robots[i].priority, i))
+    if static_times is None or len(static_times) != n:
+        raise ValueError("planner.order shortest-first needs each robot's static travel time")
     # times within TIME_TIE of the first of a run tie (a path and its reverse can differ in the last bit)
     by_time = sorted(range(n), key=lambda i: static_times[i])
     rank, first = [0] * n, None
