@@ -145,7 +145,9 @@ KEEP_STATES = True  # with improve_attempts, attempts start from the state kept 
 STATE_BUDGET = 256 * 2**20  # bytes the kept states of one order may take (they are kept more sparsely beyond)
 TIME_TIE = 1e-9  # relative: static travel times this close are equal for planner.order shortest-first
 PROJECTED_BUDGET = 32 * 2**20  # bytes of robots' imprints kept for plans that come back in later orders
-GRAPH_BUDGET = 32 * 2**20  # bytes of robots' mission graphs kept for their next plan (in another order)
+# bytes of robots' mission graphs kept for their next plan (in another order, or after the first pass of
+# planner.order shortest-first has made them all): a PRM robot's holds its query graph, a copy of the roadmap
+GRAPH_BUDGET = 128 * 2**20
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):

@@ -199,7 +199,7 @@ class MissionGraph:
     layers: list  # _Layer per leg (ivs and safety unset)
     degrees: list  # (start degree, goal degree) per leg
     park: int  # the parking node, last of the graph
-    edges_all: np.ndarray  # the layers' edges (offset) and the dwell moves after them
+    edge_tail: np.ndarray  # first node of each edge: the layers' edges (offset), then the dwell moves
     times_all: np.ndarray
     n_layer_edges: int
     edge_layer: np.ndarray  # layer of each edge (-1: a dwell move)
@@ -218,11 +218,11 @@ class MissionGraph:
     @property
     def nbytes(self) -> int:
         """Memory its own arrays take (a query graph robots share is not counted), the from-start times included."""
-        own = [self.edges_all, self.times_all, self.edge_layer, self.edge_local, self.indptr, self.indices,
+        own = [self.edge_tail, self.times_all, self.edge_layer, self.edge_local, self.indptr, self.indices,
                self.edge_of, self.offsets, self.heuristic, self.heuristic]  # the second: from_start, made later
         for layer in self.layers:
             if not layer.shared:
-                own += [layer.nodes, layer.edges, layer.durations, *layer.csr]
+                own += [layer.nodes, layer.edges, layer.durations]
         return sum(a.nbytes for a in own)
 
     @property
@@ -301,8 +301,10 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
                                  np.append(weights, times_all[-1]), park, reversed_graph=True)
     else:
         heuristic = lower_bounds(indptr, indices, times_all[edge_of], park)
-    return MissionGraph(layers, degrees, park, edges_all, times_all, n_layer_edges, edge_layer, edge_local, indptr,
-                        indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
+    # a query graph of this robot alone keeps no CSR of its own: the mission's (built from it) serves
+    layers = [layer if layer.shared else replace(layer, csr=()) for layer in layers]
+    return MissionGraph(layers, degrees, park, edges_all[:, 0].copy(), times_all, n_layer_edges, edge_layer, edge_local,
+                        indptr, indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
                         np.asarray(legs[-1].goal, dtype=float)[None, :], legs[-1].next_verts,
                         build_s=time.perf_counter() - t0)
 
@@ -442,7 +444,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         crossings[park] = np.count_nonzero(np.hypot(park_pose[0, 0] - goals[:, 0], park_pose[0, 1] - goals[:, 1])
                                            < circumradius(park_verts) + goals[:, 2] + margin)
 
-    edge_tail = graph.edges_all[:, 0]
+    edge_tail = graph.edge_tail
 
     # one leg: the search reads what is known for all times itself (imprinted edges, edges nothing comes near)
     known_edges = layers[0].safety.known_for_all_times(2 * len(times_all)) if one_leg else None
