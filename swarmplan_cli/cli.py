@@ -101,14 +101,31 @@ def _progress(quiet: bool):
 
 def _folder(path: Path, what: str) -> None:
     """Make sure ``path`` is a folder that can be written to (created when missing), or fail with exit 2."""
-    if path.exists() and not path.is_dir():
-        _fail(f"{path}: {what} must be a folder, not a file")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        _fail(f"{path}: cannot create the {what} folder: {exc.strerror or exc}")
-    if not os.access(path, os.W_OK | os.X_OK):
-        _fail(f"{path}: cannot write to the {what} folder (permission denied)")
+    _folders((path, what))
+
+
+def _folders(*wanted: tuple[Path, str]) -> None:
+    """:func:`_folder` for several ``(path, what)``: all are checked before any is created (a bad one leaves no
+    empty folder behind)."""
+    for path, what in wanted:
+        if path.exists():
+            if not path.is_dir():
+                _fail(f"{path}: {what} must be a folder, not a file")
+            if not os.access(path, os.W_OK | os.X_OK):
+                _fail(f"{path}: cannot write to the {what} folder (permission denied)")
+            continue
+        base = path.parent
+        while not base.exists() and base != base.parent:
+            base = base.parent
+        if not base.is_dir():
+            _fail(f"{path}: cannot create the {what} folder: {base} is not a folder")
+        if not os.access(base, os.W_OK | os.X_OK):
+            _fail(f"{path}: cannot create the {what} folder: permission denied in {base}")
+    for path, what in wanted:
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            _fail(f"{path}: cannot create the {what} folder: {exc.strerror or exc}")
 
 
 def _cache(cache_dir: Path):
@@ -179,7 +196,7 @@ def run(
     if seed is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"seed": seed})})
     out_dir = out if out is not None else Path("outputs") / sc.name
-    _folder(out_dir, "--out")  # before planning, which may take long
+    _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))  # before planning, which may take long
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         fleet = plan_scenario(sc, _cache(cache_dir), progress=_progress(quiet))
@@ -349,12 +366,9 @@ def check(
     """
     from .regress import check_folder
 
-    _folder(cache_dir, "--cache-dir")
-    if out is not None:
-        _folder(out, "--out")
-    if junit is not None:
-        if junit.is_dir():
-            _fail(f"{junit}: --junit must be a file, not a folder")
-        _folder(junit.parent, "--junit")
+    if junit is not None and junit.is_dir():
+        _fail(f"{junit}: --junit must be a file, not a folder")
+    _folders((cache_dir, "--cache-dir"), *([(out, "--out")] if out is not None else []),
+             *([(junit.parent, "--junit")] if junit is not None else []))
     raise typer.Exit(check_folder(folder, jobs=jobs, update=update, junit=junit, cache_dir=cache_dir,
                                   out_dir=out, echo=typer.echo))

@@ -246,7 +246,7 @@ def test_run_warns_when_no_dilation_covers_the_edge_check_gaps(tmp_path):
     assert res.exit_code == 0 and plan is not None and "warning: planner.dilation is 0" in res.stderr
 
 
-def test_unusable_output_and_cache_folders_are_input_errors(tmp_path):
+def test_unusable_output_and_cache_folders_are_input_errors(tmp_path, monkeypatch):
     """A file given as a folder, a folder under a file, and a negative --seed: exit 2 with a message, before
     any planning, and nothing written."""
     path = write(tmp_path, copy.deepcopy(BASE))
@@ -260,6 +260,12 @@ def test_unusable_output_and_cache_folders_are_input_errors(tmp_path):
     ]:
         res = runner.invoke(app, ["run", str(path), "--no-pictures", *args])
         assert res.exit_code == 2 and says in res.stderr and "Traceback" not in res.output, (args, res.output)
+    # a bad --cache-dir leaves no empty default output folder (outputs/<name>/) behind
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(app, ["run", str(path), "--no-pictures", "--cache-dir", str(afile / "x")])
+    assert res.exit_code == 2 and not (tmp_path / "outputs").exists()
+    res = runner.invoke(app, ["check", str(tmp_path), "--out", str(tmp_path / "o"), "--cache-dir", str(afile)])
+    assert res.exit_code == 2 and not (tmp_path / "o").exists()
     res = runner.invoke(app, ["run", str(path), "--seed", "-5", "--out", str(tmp_path / "o")])
     assert res.exit_code == 2 and not (tmp_path / "o" / "plan.json").exists()
     res = runner.invoke(app, ["build-roadmap", str(path), "--cache-dir", str(afile)])
