@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import time
 from dataclasses import dataclass
 
@@ -45,8 +46,25 @@ def static_polygons(scenario) -> list:
 
 
 def static_world(scenario) -> StaticWorld:
-    """The floor and the placed static obstacles (map cells included) of a scenario, grown by ``planner.dilation``."""
-    return StaticWorld(scenario.floor.width, scenario.floor.height, static_polygons(scenario), scenario.planner.dilation)
+    """The floor and the placed static obstacles (map cells included) of a scenario, grown by ``planner.dilation``.
+
+    The last few are kept by content: scenarios on one floor (``swarmplan check`` of a folder, a benchmark)
+    share one, its grown obstacles and their tree made once.
+    """
+    p = scenario.planner
+    key = json.dumps([scenario.floor.width, scenario.floor.height, p.dilation,
+                      [_static_entry(o) for o in scenario.static_obstacles]], sort_keys=True)
+    world = _WORLDS.pop(key, None)
+    if world is None:
+        world = StaticWorld(scenario.floor.width, scenario.floor.height, static_polygons(scenario), p.dilation)
+        while len(_WORLDS) >= WORLDS_KEPT:
+            _WORLDS.pop(next(iter(_WORLDS)))
+    _WORLDS[key] = world  # last: the least recently used go first
+    return world
+
+
+_WORLDS: dict = {}  # content key -> StaticWorld
+WORLDS_KEPT = 4
 
 
 @dataclass(frozen=True)

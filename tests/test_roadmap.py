@@ -307,3 +307,14 @@ def test_motions_kept_are_clear_at_every_instant():
             assert _dense_valid(world0, verts, a[k], b[k]), (trial, k)
         kept += int(ok.sum())
     assert kept > 100  # the check is not vacuous
+
+
+def test_scenarios_with_the_same_static_content_share_one_world():
+    from helpers import BASE
+
+    a, b = scenario(), scenario(robots=[{**BASE["robots"][0], "goal": [9.0, 8.0, 0]}])
+    assert static_world(a) is static_world(b)
+    grown = scenario(planner={**BASE["planner"], "dilation": 0.1})
+    moved = scenario(static_obstacles=[{**BASE["static_obstacles"][0], "pose": [5.0, 4.0, 0]}])
+    assert static_world(grown) is not static_world(a) and static_world(grown).dilation == 0.1
+    assert static_world(moved) is not static_world(a) and len(static_world(moved).dilated) == 1
