@@ -147,13 +147,21 @@ class ObstacleSet:
         t1 = np.where(t1 >= self.horizon, INF, t1)
         pose, scale, pad = pose[keep], scale[keep], pad[keep]
         # the first piece kept of each kind stands for its repetitions (same pose, scale and pad)
-        _, first_of, kind = np.unique(base[keep], return_index=True, return_inverse=True)
-        base = first_of[kind.ravel()]
+        base = base[keep]
+        if not np.all(np.diff(base) == 1):  # else every piece is its own kind (no laps)
+            _, first_of, kind = np.unique(base, return_index=True, return_inverse=True)
+            base = first_of[kind.ravel()]
+        else:
+            base = np.arange(len(base))
         parts = convex_parts(body.verts)
         n, k, v = len(t0), len(parts), parts.shape[1]
         # chains of one piece per shape; the others are its translations (their chains start further on)
-        _, rep, shape = np.unique(np.column_stack([pose[:, 2], scale]), axis=0, return_index=True, return_inverse=True)
-        shape = shape.ravel()
+        if n and np.ptp(pose[:, 2]) == 0.0 and np.ptp(scale, axis=0).max() == 0.0:  # one shape: a body that only translates
+            rep, shape = np.zeros(1, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        else:
+            _, rep, shape = np.unique(np.column_stack([pose[:, 2], scale]), axis=0, return_index=True,
+                                      return_inverse=True)
+            shape = shape.ravel()
         placed = np.stack([place(part, pose[rep], scale[rep]) for part in parts], axis=1).reshape(len(rep) * k, v, 2)
         r_start, r_edges, r_angles = chains(placed)
         row = (shape[:, None] * k + np.arange(k)).ravel()
