@@ -56,7 +56,10 @@ IMPROVE = 10  # planner.improve_attempts of the lattice-improve variant
 # planner.order of every variant (--order): on these instances shortest-first's sum of arrival times is up to
 # 4.2 % lower than file order's (AA-SIPP-m's fifo) and at most 0.2 % higher (means per map and k, plain lattice)
 ORDER = "shortest-first"
-STEP = 0.1  # time.step of the scenarios: moving bodies are checked in pieces this long
+# time.step of the scenarios (--step): moving bodies are checked in pieces this long, each grown by its motion
+# (up to 0.1 m at 0.2 s and 1 m/s). On the room map the plain lattice's flowtime is within 1 % of CCBS at every k
+# for 0.15-0.25 s (0.1 s: 1.0102 at k = 20; 0.3 s: 1.0105 at k = 15), and 0.2 s plans ~12 % quicker than 0.1 s
+STEP = 0.2
 PRM_DILATION = 0.025  # half of the default translation resolution (0.05 m): it covers the gap between checked poses
 # the default: the agents keep >= 0.146 m from blocked cells at cell centres and on the moves between them, so
 # it changes no node or edge of the lattice (with none, swarmplan warns that a move could graze a cell)
@@ -97,7 +100,7 @@ def read_peers(path: Path) -> dict:
 
 
 def scenario_data(map_name, map_path, width, height, free, agents, variant, footprint, reorder,
-                  improve=IMPROVE, order=ORDER) -> dict:
+                  improve=IMPROVE, order=ORDER, step=STEP) -> dict:
     """The scenario of one instance, as the mapping a YAML file would hold."""
     planner = {"dilation": LATTICE_DILATION, "margin": 0.0, "reorder_attempts": reorder, "seed": 1, "order": order}
     if variant == "lattice-improve":
@@ -114,7 +117,7 @@ def scenario_data(map_name, map_path, width, height, free, agents, variant, foot
         "name": f"{map_name}-k{len(agents)}-{variant}",
         "description": f"{map_name}, {len(agents)} agents, {variant} roadmap (bench/peers.py)",
         "floor": {"width": float(width), "height": float(height)},
-        "time": {"horizon": 4.0 * (width + height), "step": STEP},
+        "time": {"horizon": 4.0 * (width + height), "step": step},
         "planner": planner,
         "static_obstacles": [{"name": "map", "grid": {"file": str(map_path), "cell": 1.0, "origin": [0.0, 0.0]}}],
         "robots": [
@@ -230,7 +233,8 @@ swarmplan vs Continuous-CBS (optimal) and AA-SIPP-m (prioritised SIPP): peers' n
 Model differences, read before comparing:
   * peers: open discs r = 0.353553, touching allowed (centres exactly 1/sqrt(2) apart is legal).
     swarmplan: footprint {footprint} ({fdesc}); touching counts as a collision, and moving
-    bodies are checked conservatively in {step} s pieces. So exact-touch moves the peers use may be refused here.
+    bodies are checked conservatively in {step:g} s pieces (time.step, --step), each grown by how far it moves in
+    it. So exact-touch moves the peers use may be refused here.
   * n = instances (tasks) in the row; solved = all k agents planned within the {budget:g} s limit (in-process;
     timeouts count as unsolved).
   * flow/ccbs = mean of per-instance flowtime ratios where both CCBS and that solver solved (pairs in brackets);
@@ -262,6 +266,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="task 1 only, k <= 10, lattice only (unless --variants/--tasks/--max-agents say otherwise)")
     ap.add_argument("--budget", type=float, default=30.0, help="time limit per instance, s (default 30)")
     ap.add_argument("--improve", type=int, default=IMPROVE, help=f"planner.improve_attempts of lattice-improve (default {IMPROVE})")
+    ap.add_argument("--step", type=float, default=STEP, help=f"time.step of the scenarios, s (default {STEP:g})")
     ap.add_argument("--order", choices=["file", "shortest-first"], default=ORDER,
                     help=f"planner.order of every variant (default {ORDER})")
     ap.add_argument("--reorder", type=int, default=1000, help="planner.reorder_attempts (the time limit bounds it; default 1000)")
@@ -291,7 +296,7 @@ def main(argv=None) -> int:
     ks = {m: sorted({k for mm, _, k, _ in peers if mm == m and (max_k is None or k <= max_k)}) for m in maps}
     tasks = {m: sorted({t for mm, t, _, _ in peers if mm == m and (want_tasks is None or t in want_tasks)}) for m in maps}
     fdesc = {"circumscribed": f"32-gon circumscribing r = {RADIUS}", "inscribed": "32-gon inscribed in r = 0.3535"}
-    print(HEADER.format(footprint=args.footprint, fdesc=fdesc[args.footprint], step=STEP, budget=args.budget, dt=args.dt,
+    print(HEADER.format(footprint=args.footprint, fdesc=fdesc[args.footprint], step=args.step, budget=args.budget, dt=args.dt,
                         prm_dil=PRM_DILATION, lat_dil=LATTICE_DILATION, improve=args.improve,
                         prm_edges=PRM_MIN_EDGES, order=args.order))
 
@@ -315,7 +320,7 @@ def main(argv=None) -> int:
                         if k > len(agents):
                             continue
                         data = scenario_data(m, map_path, width, height, free, agents[:k], v, args.footprint, args.reorder,
-                                             args.improve, args.order)
+                                             args.improve, args.order, args.step)
                         path = tmp / f"{m}-{task}-{k}-{v}.yaml"
                         path.write_text(yaml.safe_dump(data, sort_keys=False))
                         if not built:  # the roadmap is the same for every instance of a map: build it once, untimed
