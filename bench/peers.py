@@ -296,8 +296,8 @@ def main(argv=None) -> int:
     ks = {m: sorted({k for mm, _, k, _ in peers if mm == m and (max_k is None or k <= max_k)}) for m in maps}
     tasks = {m: sorted({t for mm, t, _, _ in peers if mm == m and (want_tasks is None or t in want_tasks)}) for m in maps}
     fdesc = {"circumscribed": f"32-gon circumscribing r = {RADIUS}", "inscribed": "32-gon inscribed in r = 0.3535"}
-    print(HEADER.format(footprint=args.footprint, fdesc=fdesc[args.footprint], step=args.step, budget=args.budget, dt=args.dt,
-                        prm_dil=PRM_DILATION, lat_dil=LATTICE_DILATION, improve=args.improve,
+    print(HEADER.format(footprint=args.footprint, fdesc=fdesc[args.footprint], step=args.step, budget=args.budget,
+                        dt=args.dt, prm_dil=PRM_DILATION, lat_dil=LATTICE_DILATION, improve=args.improve,
                         prm_edges=PRM_MIN_EDGES, order=args.order))
 
     from run import load_compiled  # bench/run.py, beside this file

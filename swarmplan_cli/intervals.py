@@ -156,7 +156,7 @@ class ObstacleSet:
         parts = convex_parts(body.verts)
         n, k, v = len(t0), len(parts), parts.shape[1]
         # chains of one piece per shape; the others are its translations (their chains start further on)
-        if n and np.ptp(pose[:, 2]) == 0.0 and np.ptp(scale, axis=0).max() == 0.0:  # one shape: a body that only translates
+        if n and np.ptp(pose[:, 2]) == 0.0 and np.ptp(scale, axis=0).max() == 0.0:  # one shape: it only translates
             rep, shape = np.zeros(1, dtype=np.int64), np.zeros(n, dtype=np.int64)
         else:
             _, rep, shape = np.unique(np.column_stack([pose[:, 2], scale]), axis=0, return_index=True,
@@ -1017,7 +1017,8 @@ class Imprints:
 
     def merge_in(self, imprints: list) -> None:
         """Union :meth:`project` results (of this roadmap, footprint and margin) into the stores, in one pass."""
-        for store, parts in ((self.edge_store, [imp.edge for imp in imprints]), (self._node, [imp.node for imp in imprints])):
+        for store, parts in ((self.edge_store, [imp.edge for imp in imprints]),
+                             (self._node, [imp.node for imp in imprints])):
             parts = [part for part in parts if len(part[2])]
             if not parts:
                 continue
@@ -1027,8 +1028,10 @@ class Imprints:
                 continue
             keys, inv = np.unique(np.concatenate([part[0] for part in parts]), return_inverse=True)
             offsets = np.cumsum([0] + [len(part[0]) for part in parts[:-1]])
-            group = np.concatenate([inv.ravel()[off + ragged(np.diff(part[1]))[0]] for part, off in zip(parts, offsets)])
-            store.merge(keys, group, np.concatenate([part[2] for part in parts]), np.concatenate([part[3] for part in parts]))
+            group = np.concatenate([inv.ravel()[off + ragged(np.diff(part[1]))[0]]
+                                    for part, off in zip(parts, offsets)])
+            store.merge(keys, group, np.concatenate([part[2] for part in parts]),
+                        np.concatenate([part[3] for part in parts]))
 
     def key_map(self, ids: np.ndarray, flip: np.ndarray, n_keys: int) -> np.ndarray:
         """Traversal key ``2 * edge + forward`` of a query graph -> its roadmap edge's key here (-1: none); a fresh copy.

@@ -471,7 +471,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 states[prefix] = (obstacles.copy(), {key: imp.copy() for key, imp in imprints.items()}, set(fresh))
         return plans, failed_pos, blockers, obstacles, stopped
 
-    projected: dict = {}  # (imprint key, robot, its plan) -> Imprint: a robot planned again the same is not projected again
+    # (imprint key, robot, its plan) -> Imprint: a robot planned again the same is not projected again
+    projected: dict = {}
 
     def imprint_of(key, imp, i, plan, bodies):
         """Robot ``i``'s imprint under ``plan`` on ``imp`` (``bodies()``: its bodies, as a set)."""

@@ -32,7 +32,8 @@ from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
 from .search import SearchProblem, SearchResult, lower_bounds, sipp
 
-__all__ = ["Leg", "MissionGraph", "RobotPlan", "mission_graph", "plan_robot", "trajectory_rows", "imprint_key", "roadmap_edge_ids"]
+__all__ = ["Leg", "MissionGraph", "RobotPlan", "mission_graph", "plan_robot", "trajectory_rows", "imprint_key",
+           "roadmap_edge_ids"]
 
 
 @dataclass(frozen=True)
@@ -336,7 +337,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     n_total = park + 1
     times_all, n_layer_edges = graph.times_all, graph.n_layer_edges
     edge_layer, edge_local, offsets = graph.edge_layer, graph.edge_local, graph.offsets
-    indptr, indices, edge_of, heuristic, s_node = graph.indptr, graph.indices, graph.edge_of, graph.heuristic, graph.s_node
+    indptr, indices, edge_of = graph.indptr, graph.indices, graph.edge_of
+    heuristic, s_node = graph.heuristic, graph.s_node
     built_s, graph.build_s = graph.build_s, 0.0  # counted in the first plan made on it
     t_graph = time.perf_counter()
     for layer, leg in zip(layers, legs):
