@@ -458,6 +458,8 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
                 stopped = give_up(pos, blockers)
                 if stopped:
                     break  # planning the rest of this order would be thrown away
+            if pos + 1 == len(order) and not scenario.planner.improve_attempts:
+                break  # the last robot's bodies: no robot comes after it, and no order is tried for a lower sum
             bodies = robot_bodies(robots[i], plan)
             for body in bodies:
                 obstacles.add(body)
