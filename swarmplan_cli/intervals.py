@@ -916,11 +916,11 @@ class LazyNodeIntervals:
 
 @dataclass(frozen=True)
 class Imprint:
-    """What some bodies make unsafe on a roadmap (:meth:`Imprints.project`): ``(keys, ptr, lo, hi)`` each.
+    """What some bodies make unsafe on a roadmap (:meth:`Imprints.project`), as :meth:`IntervalStore.merge` takes it.
 
-    ``edge`` holds the forbidden departures of traversals ``2 * edge + forward``,
-    ``node`` the unsafe times of nodes; intervals are CSR by key (``ptr``),
-    sorted and disjoint per key.
+    ``edge`` is ``(keys, group, lo, hi)`` of the forbidden departures of
+    traversals ``2 * edge + forward`` (interval ``i`` belongs to
+    ``keys[group[i]]``), ``node`` the same of the nodes' unsafe times.
     """
 
     edge: tuple
@@ -990,7 +990,7 @@ class Imprints:
 
     def add(self, bodies) -> None:
         """Project bodies (a list, or an :class:`ObstacleSet` holding them) onto every edge and node they come near."""
-        self.merge_in([self.project(bodies)])
+        self.merge_in(self.project(bodies))
 
     def project(self, bodies) -> "Imprint":
         """What bodies (a list, or an :class:`ObstacleSet` holding them) make unsafe here, without keeping it."""
@@ -1000,38 +1000,25 @@ class Imprints:
             mine = ObstacleSet(self.horizon, self.step)
             for body in bodies:
                 mine.add(body)
-        none = (np.zeros(0, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(0), np.zeros(0))
-        edge = node = none
+        edge = node = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0))
         if len(self.edges) == 0 or len(mine) == 0:
             return Imprint(edge, node)
         near = self._near("edge", mine)
         if len(near):
             es = EdgeSafety(mine, self.verts, self.nodes, self.edges, self.durations, self.margin, self.step)
             ptr, lo, hi = es.both_ways(near)
-            edge = (np.concatenate([2 * near + 1, 2 * near]), ptr, lo, hi)
+            edge = (np.concatenate([2 * near + 1, 2 * near]), ragged(np.diff(ptr))[0], lo, hi)
         near = self._near("node", mine)
         if len(near):
             q, t0, t1 = standing_contacts(mine, self.verts, self.nodes[near], self.margin)
-            node = (near, *merge_intervals(q, t0, t1, len(near)))
+            ptr, lo, hi = merge_intervals(q, t0, t1, len(near))  # merged: a kept imprint takes less room
+            node = (near, ragged(np.diff(ptr))[0], lo, hi)
         return Imprint(edge, node)
 
-    def merge_in(self, imprints: list) -> None:
-        """Union :meth:`project` results (of this roadmap, footprint and margin) into the stores, in one pass."""
-        for store, parts in ((self.edge_store, [imp.edge for imp in imprints]),
-                             (self._node, [imp.node for imp in imprints])):
-            parts = [part for part in parts if len(part[2])]
-            if not parts:
-                continue
-            if len(parts) == 1:
-                keys, ptr, lo, hi = parts[0]
-                store.merge(keys, ragged(np.diff(ptr))[0], lo, hi)
-                continue
-            keys, inv = np.unique(np.concatenate([part[0] for part in parts]), return_inverse=True)
-            offsets = np.cumsum([0] + [len(part[0]) for part in parts[:-1]])
-            group = np.concatenate([inv.ravel()[off + ragged(np.diff(part[1]))[0]]
-                                    for part, off in zip(parts, offsets)])
-            store.merge(keys, group, np.concatenate([part[2] for part in parts]),
-                        np.concatenate([part[3] for part in parts]))
+    def merge_in(self, imprint: Imprint) -> None:
+        """Union a :meth:`project` result (of this roadmap, footprint and margin) into the stores."""
+        self.edge_store.merge(*imprint.edge)
+        self._node.merge(*imprint.node)
 
     def key_map(self, ids: np.ndarray, flip: np.ndarray, n_keys: int) -> np.ndarray:
         """Traversal key ``2 * edge + forward`` of a query graph -> its roadmap edge's key here (-1: none); a fresh copy.

@@ -466,7 +466,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             after = set(order[pos + 1:])
             for key, imp in imprints.items():
                 if imprint_users[key] & after:  # no robot of the class reads it otherwise
-                    imp.merge_in([imprint_of(key, imp, i, plan, lambda: obstacles.last(len(bodies)))])
+                    imp.merge_in(imprint_of(key, imp, i, plan, lambda: obstacles.last(len(bodies))))
                 else:
                     fresh.discard(key)
             if keep_states and pos + 1 < len(order) and (pos + 1) % _state_stride(imprints, len(order)) == 0:
