@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from .kept import Kept
+
 __all__ = [
     "shape_vertices",
     "shape_to_dict",
@@ -73,14 +75,12 @@ def shape_vertices(shape) -> np.ndarray:
     verts = _vertices(shape)
     if frozen:
         verts.flags.writeable = False
-        if len(_VERTS) >= VERTS_KEPT:
-            _VERTS.pop(next(iter(_VERTS)))
-        _VERTS[id(shape)] = (shape, verts)  # holding the shape keeps its id from being reused
+        _VERTS.put(id(shape), (shape, verts))  # holding the shape keeps its id from being reused
     return verts
 
 
-_VERTS: dict = {}  # id of a frozen shape -> (the shape, its vertices)
 VERTS_KEPT = 1024
+_VERTS = Kept(limit=VERTS_KEPT)  # id of a frozen shape -> (the shape, its vertices)
 
 
 def _vertices(shape) -> np.ndarray:

@@ -22,6 +22,7 @@ import numpy as np
 
 from .geometry import circumradius, shape_vertices
 from .intervals import Body, Imprints, ObstacleSet
+from .kept import Kept
 from .motion import Motion, PathMotion, from_spec, stationary
 from .planner import Leg, MissionGraph, RobotPlan, imprint_key, mission_graph, plan_robot
 from .roadmap import RoadmapCache, edge_times, kept_for
@@ -386,17 +387,13 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
             legs_of[robot.name] = mission(robot, roadmap_for(robot))
         return legs_of[robot.name]
 
-    graphs: dict[str, MissionGraph] = {}  # robots' mission graphs (no order changes them), the last used last
-    graph_bytes = [0]
+    graphs = Kept(budget=GRAPH_BUDGET)  # robots' mission graphs by name: no order changes them
 
     def graph_of(robot) -> MissionGraph:
-        graph = graphs.pop(robot.name, None)
+        graph = graphs.get(robot.name)
         if graph is None:
             graph = mission_graph(robot, mission_of(robot), world, scenario)
-            graph_bytes[0] += graph.nbytes
-            while graphs and graph_bytes[0] > GRAPH_BUDGET:
-                graph_bytes[0] -= graphs.pop(next(iter(graphs))).nbytes
-        graphs[robot.name] = graph
+            graphs.put(robot.name, graph, graph.nbytes)
         return graph
 
     base_imprints, imprint_users = _imprint_classes(scenario, mission_of, base, base_bodies)
@@ -474,23 +471,16 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         return plans, failed_pos, blockers, obstacles, stopped
 
     # (imprint key, robot, its plan) -> Imprint: a robot planned again the same is not projected again
-    projected: dict = {}
+    projected = Kept(budget=PROJECTED_BUDGET)
 
     def imprint_of(key, imp, i, plan, bodies):
         """Robot ``i``'s imprint under ``plan`` on ``imp`` (``bodies()``: its bodies, as a set)."""
         sig = (key, i, plan.solved, np.asarray(plan.trajectory, dtype=float).tobytes(), repr(plan.footprints))
-        hit = projected.pop(sig, None)  # put back last: the least recently used go first
-        if hit is not None:
-            projected[sig] = hit
-        else:
+        hit = projected.get(sig)
+        if hit is None:
             hit = imp.project(bodies())
-            projected[sig] = hit
-            projected_bytes[0] += hit.nbytes
-            while projected_bytes[0] > PROJECTED_BUDGET and len(projected) > 1:
-                projected_bytes[0] -= projected.pop(next(iter(projected))).nbytes
+            projected.put(sig, hit, hit.nbytes)
         return hit
-
-    projected_bytes = [0]
 
     def _state_stride(imprints, n: int) -> int:
         """Keep a state after every this many robots, so that an order's states fit in STATE_BUDGET bytes."""

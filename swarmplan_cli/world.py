@@ -12,6 +12,7 @@ import shapely
 
 from .collision import StaticWorld
 from .geometry import place, polygons, shape_vertices
+from .kept import Kept
 from .maps import lattice_frame, obstacle_cells
 from .roadmap import Roadmap, RoadmapCache, build_roadmap, roadmap_key
 
@@ -54,17 +55,15 @@ def static_world(scenario) -> StaticWorld:
     p = scenario.planner
     key = json.dumps([scenario.floor.width, scenario.floor.height, p.dilation,
                       [_static_entry(o) for o in scenario.static_obstacles]], sort_keys=True)
-    world = _WORLDS.pop(key, None)
+    world = _WORLDS.get(key)
     if world is None:
         world = StaticWorld(scenario.floor.width, scenario.floor.height, static_polygons(scenario), p.dilation)
-        while len(_WORLDS) >= WORLDS_KEPT:
-            _WORLDS.pop(next(iter(_WORLDS)))
-    _WORLDS[key] = world  # last: the least recently used go first
+        _WORLDS.put(key, world)
     return world
 
 
-_WORLDS: dict = {}  # content key -> StaticWorld
 WORLDS_KEPT = 4
+_WORLDS = Kept(limit=WORLDS_KEPT)  # content key -> StaticWorld
 
 
 @dataclass(frozen=True)
