@@ -32,6 +32,7 @@ from numba import njit
 from .collision import angle_delta
 from .contact import TOUCH, chains, clip, clip_one, convex_parts, gentle, halfplanes, sum_clip
 from .geometry import circumradius, place
+from .kept import Kept
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "standing_contacts",
            "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety", "IntervalStore", "ragged"]
@@ -134,7 +135,7 @@ class ObstacleSet:
         self._parts: list[tuple] = []
         self.names: list[str] = []
         self._built = None
-        self._planes: dict = {}
+        self._planes = Kept(limit=MAX_CACHED_HEADINGS)  # (footprint bytes, heading) -> _PlaneCache
         self._n_shapes = 0  # pieces of one shape (heading and scale) are translations of each other
 
     def add(self, body: Body) -> None:
@@ -405,15 +406,13 @@ class ObstacleSet:
         if cache is not None and cache.width != p_edges.shape[1]:
             cache = None  # a body with more vertices widened every chain: start again
         if cache is None:
-            if len(self._planes) >= MAX_CACHED_HEADINGS and key not in self._planes:
-                self._planes.pop(next(iter(self._planes)))
             parts = convex_parts(verts)
             rob = _ROBOT_CHAINS.get(key)
             if rob is None:  # the same for every set (a fleet's imprints make a new set per robot)
-                if len(_ROBOT_CHAINS) >= 4 * MAX_CACHED_HEADINGS:
-                    _ROBOT_CHAINS.pop(next(iter(_ROBOT_CHAINS)))
-                rob = _ROBOT_CHAINS[key] = _robot_chains(parts, np.array([heading]))
-            cache = self._planes[key] = _PlaneCache(len(p_start) * len(parts), rob, not gentle(parts), p_edges.shape[1])
+                rob = _robot_chains(parts, np.array([heading]))
+                _ROBOT_CHAINS.put(key, rob)
+            cache = _PlaneCache(len(p_start) * len(parts), rob, not gentle(parts), p_edges.shape[1])
+            self._planes.put(key, cache)
         cache.grow(len(p_start) * len(cache.robot[0]))  # bodies added since: their parts are not known yet
         return cache
 
@@ -711,7 +710,7 @@ def _near_contacts(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr
     return q_near[keep], p_near[keep], s_lo[keep], s_hi[keep]
 
 
-_ROBOT_CHAINS: dict = {}  # (footprint bytes, heading) -> chains of its reflected parts there
+_ROBOT_CHAINS = Kept(limit=4 * MAX_CACHED_HEADINGS)  # (footprint bytes, heading) -> chains of its reflected parts
 
 
 def _robot_chains(parts: np.ndarray, heads: np.ndarray):

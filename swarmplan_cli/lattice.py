@@ -20,6 +20,7 @@ from scipy.spatial import cKDTree
 
 from .collision import StaticWorld
 from .geometry import circumradius
+from .kept import Kept
 from .roadmap import QueryGraph, Roadmap, kept_for, query_graph
 
 __all__ = ["OFFSETS", "lattice_cells", "build_lattice", "attach_lattice"]
@@ -207,8 +208,8 @@ def attach_lattice(
     return query_graph(all_nodes, np.concatenate(parts), qidx)
 
 
-_KEPT: dict = {}  # roadmap key -> (KD-tree, plain graph) with what roadmap.kept_for checks, last few lattices
 KEPT_LATTICES = 4
+_KEPT = Kept(limit=KEPT_LATTICES)  # roadmap key -> (KD-tree, plain graph) with what roadmap.kept_for checks
 
 
 def _kept(roadmap: Roadmap):
@@ -226,4 +227,4 @@ def _kept(roadmap: Roadmap):
             arr.flags.writeable = False  # shared between robots
         return tree, plain
 
-    return kept_for(_KEPT, roadmap.key, roadmap, KEPT_LATTICES, build)
+    return kept_for(_KEPT, roadmap.key, roadmap, build)

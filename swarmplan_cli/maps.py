@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .kept import Kept
+
 __all__ = [
     "MapError",
     "MapCells",
@@ -469,8 +471,8 @@ def cell_boxes(blocked: np.ndarray, cell: float = 1.0, origin=(0.0, 0.0)) -> np.
 # Cached loading
 # --------------------------------------------------------------------------
 
-_CACHE: dict[tuple, tuple[tuple, MapCells]] = {}
 _CACHE_SIZE = 16
+_CACHE = Kept(limit=_CACHE_SIZE)  # key -> (stamp of the files read, MapCells)
 
 
 def _stamp(files) -> tuple:
@@ -492,9 +494,7 @@ def _cached(key: tuple, build):
     stamp = _stamp(files)
     cells.blocked.setflags(write=False)
     cells.boxes.setflags(write=False)
-    if len(_CACHE) >= _CACHE_SIZE:
-        _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[key] = (stamp, cells)
+    _CACHE.put(key, (stamp, cells))
     return cells
 
 

@@ -188,8 +188,8 @@ def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
     return out, {key: users[key] for key in out}
 
 
-_FRAMES: dict = {}  # (roadmap key, footprint, speed, turn rate, margin) -> what imprints on it share
 KEPT_FRAMES = 4
+_FRAMES = Kept(limit=KEPT_FRAMES)  # (roadmap key, footprint, speed, turn rate, margin) -> what imprints on it share
 
 
 def _imprint_frame(rm, verts, speed: float, turn_rate: float, margin: float):
@@ -208,7 +208,7 @@ def _imprint_frame(rm, verts, speed: float, turn_rate: float, margin: float):
         return edges, durations, {}
 
     key = (rm.key, np.asarray(verts, float).tobytes(), float(speed), float(turn_rate), float(margin))
-    return kept_for(_FRAMES, key, rm, KEPT_FRAMES, build)
+    return kept_for(_FRAMES, key, rm, build)
 
 
 def initial_order(scenario, static_times=None) -> list[int]:

@@ -27,6 +27,7 @@ from .collision import StaticWorld, turn_between
 from .geometry import circumradius
 from .intervals import (INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals,
                         ragged)
+from .kept import Kept
 from .lattice import attach_lattice
 from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
@@ -112,8 +113,8 @@ class _Layer:
     shared: bool = False  # the query graph is one robots share (QueryGraph.shared)
 
 
-_SHARED: dict = {}  # (ids of shared read-only arrays, what) -> (the arrays, value)
 SHARED_KEPT = 32
+_SHARED = Kept(limit=SHARED_KEPT)  # (ids of shared read-only arrays, what) -> (the arrays, value)
 
 
 def _of_shared(shared: bool, arrays: tuple, what, compute):
@@ -128,9 +129,8 @@ def _of_shared(shared: bool, arrays: tuple, what, compute):
     key = (tuple(id(a) for a in arrays), what)
     hit = _SHARED.get(key)
     if hit is None or any(x is not a for x, a in zip(hit[0], arrays)):
-        if len(_SHARED) >= SHARED_KEPT:
-            _SHARED.pop(next(iter(_SHARED)))
-        hit = _SHARED[key] = (arrays, compute())
+        hit = (arrays, compute())
+        _SHARED.put(key, hit)
     return hit[1]
 
 

@@ -27,6 +27,7 @@ from scipy.spatial import cKDTree
 from .collision import StaticWorld, angle_delta
 from .files import atomic_write
 from .geometry import circumradius
+from .kept import Kept
 
 __all__ = ["Roadmap", "QueryGraph", "build_roadmap", "roadmap_key", "query_graph", "RoadmapCache", "CACHE_FORMAT"]
 
@@ -312,8 +313,8 @@ def _csr(lo, hi, n):
     return indptr, indices, edge_of
 
 
-def kept_for(store: dict, key, roadmap: Roadmap, limit: int, build):
-    """``build()``, kept in ``store`` under ``key`` for this roadmap's content (the last ``limit`` keys).
+def kept_for(store: Kept, key, roadmap: Roadmap, build):
+    """``build()``, kept in ``store`` under ``key`` for this roadmap's content.
 
     A roadmap loaded again (new arrays, same content) finds what was kept; one
     whose arrays changed since, even the same ones written to, does not: the
@@ -326,10 +327,8 @@ def kept_for(store: dict, key, roadmap: Roadmap, limit: int, build):
             for x, seen, y in zip(hit[0], hit[1], (roadmap.nodes, roadmap.edges))):
         hit = None
     if hit is None:
-        store.pop(key, None)
-        if len(store) >= limit:
-            store.pop(next(iter(store)))
-        hit = store[key] = ((roadmap.nodes.copy(), roadmap.edges.copy()), (roadmap.nodes, roadmap.edges), build())
+        hit = ((roadmap.nodes.copy(), roadmap.edges.copy()), (roadmap.nodes, roadmap.edges), build())
+        store.put(key, hit)
     return hit[2]
 
 
@@ -343,7 +342,7 @@ class RoadmapCache:
         self.folder = Path(folder)
         # roadmaps this cache loaded (read-only), by key, with the file's (inode, size, mtime, ctime) then: a
         # file unchanged since is not read and checked again (many scenarios on one floor, one process)
-        self._held: dict[str, tuple] = {}
+        self._held = Kept(limit=HELD_ROADMAPS)
 
     @staticmethod
     def _stamp(path: Path):
@@ -403,9 +402,7 @@ class RoadmapCache:
             stamp = self._stamp(path)
         except OSError:
             return
-        if len(self._held) >= HELD_ROADMAPS and roadmap.key not in self._held:
-            self._held.pop(next(iter(self._held)))
-        self._held[roadmap.key] = (stamp, roadmap)
+        self._held.put(roadmap.key, (stamp, roadmap))
 
     def save(self, roadmap: Roadmap) -> Path:
         """Write atomically (temporary file in the same folder, then rename)."""
