@@ -1134,8 +1134,8 @@ def _check_between(times, robots, obstacles, plans, statics, static_names, width
         return
     t0, t1 = times[:-1], times[1:]
     span = np.maximum(t1 - t0, 1e-300)
-    found: dict = {}  # (kind, robot, other) -> [first time, distance, intervals]
-    unsure: dict = {}
+    found: dict = {}  # (kind, robot, other) -> [first time, intervals]
+    unsure: dict = {}  # (kind, robot, other) -> [first time, closest distance, intervals]
 
     def check(kind, robot, other, ks, speed, distance, d0, d1, budget, switch):
         """Intervals ``ks`` (with end distances d0, d1 and the bodies' joint displacement ``budget``); one whose
@@ -1147,9 +1147,9 @@ def _check_between(times, robots, obstacles, plans, statics, static_names, width
             return
         hits, left = _advance(t0[ks], t1[ks], speed[risky], lambda i, t: distance(ks[i], t))
         if hits:
-            entry = found.setdefault((kind, robot, other), [np.inf, 0.0, 0])
+            entry = found.setdefault((kind, robot, other), [np.inf, 0])
             entry[0] = min(entry[0], min(h[1] for h in hits))
-            entry[2] += len(hits)
+            entry[1] += len(hits)
         if left:
             entry = unsure.setdefault((kind, robot, other), [np.inf, np.inf, 0])
             entry[0] = min(entry[0], min(x[1] for x in left))
@@ -1202,7 +1202,7 @@ def _check_between(times, robots, obstacles, plans, statics, static_names, width
             robot, other = (robots[k].name for k in _blamed(plans, r, j)) if kind == "robot" else (a.name, b.name)
             check(kind, robot, other, ks, budget[ks] / span[ks], apart, d[ks], d[ks + 1], budget[ks],
                   (a.switch | b.switch)[ks])
-    for (kind, robot, other), (t, _, n) in found.items():
+    for (kind, robot, other), (t, n) in found.items():
         what = {"floor": "leaves the floor", "static": "touches", "dynamic": "touches", "robot": "touches"}[kind]
         out.violations.append(Violation(float(t), robot, other, kind,
                                         f"{what} between the checked instants, first at t={t:.6f}"
