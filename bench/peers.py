@@ -242,8 +242,8 @@ Model differences, read before comparing:
   * wall s = mean wall time of solved instances. Ours: plan_scenario in this process with the roadmap cached
     (its one-off build time is listed below), excluding validation, after a gc.collect(). Theirs: whole process (startup, XML I/O).
     wall/aa = our total wall / AA-SIPP-m's total wall over instances both solved.
-  * every variant plans with planner.order {order} (robots by their static shortest travel time, shortest first;
-    AA-SIPP-m starts from file order).
+  * every variant plans with planner.order {order} (--order; shortest-first: robots by their static shortest
+    travel time, shortest first; AA-SIPP-m starts from file order).
   * lat+i: the lattice with planner.improve_attempts = {improve} (orders tried for a lower sum of arrival times; past
     80 % of the time limit none is planned further and one cut there is dropped, so it depends on the machine's speed).
   * lattice: dilation {lat_dil} m (the default; its moves keep >= 0.14 m from blocked cells, so it drops none);
