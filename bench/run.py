@@ -33,7 +33,7 @@ from swarmplan_cli.motion import from_spec  # noqa: E402
 from swarmplan_cli.multi import plan_scenario  # noqa: E402
 from swarmplan_cli.roadmap import attach, build_roadmap, edge_times  # noqa: E402
 from swarmplan_cli.scenario import Scenario, parse_scenario  # noqa: E402
-from swarmplan_cli.search import SearchProblem, lower_bounds, sipp  # noqa: E402
+from swarmplan_cli.search import SearchProblem, lower_bounds, per_traversal, sipp  # noqa: E402
 from swarmplan_cli.world import static_world  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -192,7 +192,7 @@ def bench_sipp():
         es = EdgeSafety(obstacles, verts, qg.nodes, qg.edges, durations, sc.planner.margin, sc.time.step)
         t1 = time.perf_counter()
         res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], None, None, None,
-                                 es.unsafe_many, h, s, g, horizon=sc.time.horizon, intervals=lazy.csr,
+                                 per_traversal(es.unsafe_many), h, s, g, horizon=sc.time.horizon, intervals=lazy.csr,
                                  known_edges=es.known_for_all_times(2 * len(qg.edges))))
         t2 = time.perf_counter()
         return t1 - t0, t2 - t1, res, obstacles, es
@@ -207,7 +207,7 @@ def bench_sipp():
     ivs = node_intervals(obstacles, verts, qg.nodes, sc.planner.margin)  # every node, for both baselines
     t = time.perf_counter()
     sipp_res = sipp(SearchProblem(qg.indptr, qg.indices, qg.edge_of, durations, qg.edges[:, 0], ivs.ptr, ivs.lo,
-                                  ivs.hi, es.unsafe_many, heuristic, s, g, horizon=sc.time.horizon))
+                                  ivs.hi, per_traversal(es.unsafe_many), heuristic, s, g, horizon=sc.time.horizon))
     sipp_s = time.perf_counter() - t
     t = time.perf_counter()
     st_arr, st_exp = spacetime_astar(qg, durations, ivs, es, heuristic, s, g, sc.time.step, sc.time.horizon)

@@ -1195,6 +1195,11 @@ class EdgeSafety:
         self.near = np.full(len(edges), -1, dtype=np.int8)
         self.fixed = len(nodes) > 0 and np.ptp(nodes[:, 2]) == 0.0  # one heading: obstacles in C-space are reused
         self._empty = (np.zeros(0), np.zeros(0))
+        # One heading, every departure, and the edges near those asked for computed along in one pass: the
+        # answers are kept per traversal key ``2 * edge + forward`` in arrays, both ways of an edge at once.
+        self.batched = self.whole and self.fixed and edge_boxes is not None
+        self._store = IntervalStore(2 * len(edges)) if self.batched else None
+        self._done = np.zeros(len(edges), dtype=bool) if self.batched else None
 
     def unsafe(self, edge: int, forward: bool, t_lo: float = 0.0, t_hi: float = INF):
         """Sorted, disjoint closed intervals of forbidden departure times of one traversal.
@@ -1292,27 +1297,17 @@ class EdgeSafety:
             ``(lo, hi, known_lo, known_hi)``, where the answer is exact for
             departures in ``[known_lo, known_hi]``, which holds the window asked for.
         """
+        if self.batched:
+            keys = 2 * np.asarray(edges, dtype=np.int64) + np.asarray(forwards, dtype=bool)
+            got, ptr, lo, hi, _, _ = self.departures(keys, t_los, t_his)
+            at = np.searchsorted(got, keys).tolist()
+            p = ptr.tolist()
+            if windows:
+                return [(lo[p[k]:p[k + 1]], hi[p[k]:p[k + 1]], -INF, INF) for k in at]
+            return [(lo[p[k]:p[k + 1]], hi[p[k]:p[k + 1]]) for k in at]
         out = [self._empty] * len(edges)
         known = [(-INF, INF)] * len(edges)  # what no moving body comes near, and imprints, hold for all times
         todo = self._missing(edges, forwards, t_los, t_his, out, known)
-        if todo and self.whole and self.fixed and self.edge_boxes is not None:
-            # Both ways of every edge asked for, and of the edges near them that bodies come near: the
-            # search reaches those next, and one pass over many edges costs little more than over a few.
-            asked = np.unique(np.array([e for _, e, _, _, _ in todo], dtype=np.int64))
-            ij = self.edges[asked]
-            a, b = self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2]
-            around = self.edge_boxes.meeting(np.minimum(a, b) - NEAR_EDGES, np.maximum(a, b) + NEAR_EDGES)
-            around = around[self.near[around] == 1]
-            fresh = np.array([(e, True) not in self._cache for e in around.tolist()], dtype=bool)
-            batch = np.union1d(asked, around[fresh])
-            ptr, lo, hi = self.both_ways(batch)
-            n = len(batch)
-            for k, e in enumerate(batch.tolist()):
-                self._cache[(e, True)] = (-INF, INF, (lo[ptr[k]:ptr[k + 1]], hi[ptr[k]:ptr[k + 1]]))
-                self._cache[(e, False)] = (-INF, INF, (lo[ptr[n + k]:ptr[n + k + 1]], hi[ptr[n + k]:ptr[n + k + 1]]))
-            for k, e, fwd, _, _ in todo:
-                out[k] = self._cache[(e, bool(fwd))][2]
-            todo = []
         if todo:
             # a traversal asked twice in one batch is computed once, over both windows
             merged: dict = {}
@@ -1333,6 +1328,54 @@ class EdgeSafety:
         if windows:
             return [(lo, hi, *w) for (lo, hi), w in zip(out, known)]
         return out
+
+    def departures(self, keys, t_los, t_his) -> tuple:
+        """Forbidden departure times of traversals ``keys`` (``2 * edge + forward``), in arrays.
+
+        The form :attr:`search.SearchProblem.unsafe_departures` takes:
+        ``(keys, ptr, lo, hi, known_lo, known_hi)``, where traversal ``keys[j]``
+        has ``lo[ptr[j]:ptr[j + 1]]`` to ``hi[...]``, exact for departures in
+        ``[known_lo[j], known_hi[j]]`` (which holds the window asked for). Every
+        key asked for is there, and so are both ways of the edges near them
+        that were computed along (the search reaches those next, and
+        one pass over many edges costs little more than over a few), all for
+        every departure, and the keys come sorted. Batched mode only (see
+        :attr:`batched`); :meth:`unsafe_many` answers in every mode.
+        """
+        if not self.batched:
+            raise ValueError("departures: only in batched mode (one heading, every departure, edge boxes)")
+        keys = np.asarray(keys, dtype=np.int64)
+        edges, done, store = keys // 2, self._done, self._store
+        unknown = edges[self.near[edges] < 0]
+        if len(unknown):
+            self._learn_near(np.unique(unknown))
+        if self.imprints is not None:  # imprinted edges are read from the imprints, both ways
+            on = edges[(self.imprint_id_array[edges] >= 0) & ~done[edges]]
+            if len(on):
+                on = np.unique(on)
+                own = np.concatenate([2 * on + 1, 2 * on])
+                theirs = self.imprints.key_map(self.imprint_id_array, self.imprint_flip_array, len(store.count))[own]
+                _, lo, hi = self.imprints.edge_store.gather(theirs)
+                store.put(own, np.concatenate([[0], np.cumsum(self.imprints.edge_store.count[theirs])]), lo, hi)
+                done[on] = True
+        need = edges[(self.near[edges] == 1) & ~done[edges]]
+        if len(need):
+            need = np.unique(need)
+            ij = self.edges[need]
+            a, b = self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2]
+            around = self.edge_boxes.meeting(np.minimum(a, b) - NEAR_EDGES, np.maximum(a, b) + NEAR_EDGES)
+            around = around[(self.near[around] == 1) & ~done[around]]
+            if self.imprints is not None:
+                around = around[self.imprint_id_array[around] < 0]
+            batch = np.union1d(need, around)
+            ptr, lo, hi = self.both_ways(batch)
+            store.put(np.concatenate([2 * batch + 1, 2 * batch]), ptr, lo, hi)  # forward first, as both_ways gives them
+            done[batch] = True
+            keys = np.concatenate([keys, 2 * batch, 2 * batch + 1])
+        keys = np.unique(keys)
+        _, lo, hi = store.gather(keys)
+        n = len(keys)
+        return keys, np.concatenate([[0], np.cumsum(store.count[keys])]), lo, hi, np.full(n, -INF), np.full(n, INF)
 
     def _compute(self, edges, forwards, t_lo, t_hi, csr: bool = False):
         """Unsafe departures of traversals ``edges[k]`` (direction ``forwards[k]``) in windows ``[t_lo, t_hi]``.

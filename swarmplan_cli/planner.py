@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Callable
 
 import numpy as np
@@ -31,7 +32,7 @@ from .kept import Kept
 from .lattice import attach_lattice
 from .maps import lattice_frame
 from .roadmap import Roadmap, attach, edge_times
-from .search import SearchProblem, SearchResult, lower_bounds, sipp
+from .search import SearchProblem, SearchResult, lower_bounds, per_traversal, sipp
 
 __all__ = ["Leg", "MissionGraph", "RobotPlan", "mission_graph", "plan_robot", "trajectory_rows", "imprint_key",
            "roadmap_edge_ids"]
@@ -395,38 +396,37 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         lazy_s[0] += time.perf_counter() - t
         return out
 
-    lists: dict = {}  # the two arrays as lists, for the per-request loops (made when first needed)
-
-    def edge_lists():
-        if not lists:
-            lists["layer"], lists["local"] = edge_layer.tolist(), edge_local.tolist()
-        return lists["layer"], lists["local"]
+    # each layer's edge checks in the array form the search takes; the layers' edges are consecutive blocks
+    asks = [layer.safety.departures if layer.safety.batched else per_traversal(partial(layer.safety.unsafe_many, windows=True))
+            for layer in layers]
+    first_edge = np.concatenate([[0], np.cumsum([len(layer.edges) for layer in layers])])
     one_leg = len(layers) == 1  # then the layer's edges keep their ids and the one dwell move follows them
+    dwell_ptr = np.concatenate([[0], np.cumsum([len(lo) for lo, _ in dwell_forbid])])
+    dwell_lo = np.concatenate([lo for lo, _ in dwell_forbid] + [np.zeros(0)])
+    dwell_hi = np.concatenate([hi for _, hi in dwell_forbid] + [np.zeros(0)])
 
-    def by_layer(edges):
-        edge_layer_of = edge_lists()[0]
-        groups: dict[int, list] = {}
-        for k, e in enumerate(edges):
-            groups.setdefault(edge_layer_of[e], []).append(k)
-        return groups
-
-    def unsafe_departures(edges, forwards, t_los, t_his):
-        if one_leg and n_layer_edges not in edges:
-            return layers[0].safety.unsafe_many(edges, forwards, t_los, t_his, windows=True)
-        out = [None] * len(edges)
-        edge_local_of = edge_lists()[1]
-        for li, ks in by_layer(edges).items():
-            if li < 0:
-                for k in ks:
-                    out[k] = (*dwell_forbid[edge_local_of[edges[k]]], -INF, INF)  # from the stop's own intervals
-                continue
-            res = layers[li].safety.unsafe_many(
-                [edge_local_of[edges[k]] for k in ks], [forwards[k] for k in ks], [t_los[k] for k in ks],
-                [t_his[k] for k in ks], windows=True,
-            )
-            for k, r in zip(ks, res):
-                out[k] = r
-        return out
+    def unsafe_departures(keys, t_los, t_his):
+        if one_leg and keys[-1] < 2 * n_layer_edges:  # keys come sorted: no dwell move among them
+            return asks[0](keys, t_los, t_his)
+        parts = []  # (keys, first and end of each one's run in lo/hi, lo, hi, known_lo, known_hi)
+        layer_of = edge_layer[keys // 2]
+        for li in np.unique(layer_of).tolist():
+            rows = np.flatnonzero(layer_of == li)
+            if li < 0:  # dwell moves: from the stops' own intervals, for all times
+                d = edge_local[keys[rows] // 2]
+                parts.append((keys[rows], dwell_ptr[d], dwell_ptr[d + 1], dwell_lo, dwell_hi,
+                              np.full(len(rows), -INF), np.full(len(rows), INF)))
+            else:
+                base = 2 * first_edge[li]
+                got, ptr, lo, hi, k_lo, k_hi = asks[li](keys[rows] - base, t_los[rows], t_his[rows])
+                parts.append((got + base, ptr[:-1], ptr[1:], lo, hi, k_lo, k_hi))
+        lens = np.concatenate([end - first for _, first, end, *_ in parts])
+        shift = np.cumsum([0] + [len(part[3]) for part in parts])[:-1]
+        firsts = np.concatenate([part[1] + sh for part, sh in zip(parts, shift)])
+        at = np.arange(int(lens.sum())) + np.repeat(firsts - (np.cumsum(lens) - lens), lens)
+        return (np.concatenate([part[0] for part in parts]), np.concatenate([[0], np.cumsum(lens)]),
+                np.concatenate([part[3] for part in parts])[at], np.concatenate([part[4] for part in parts])[at],
+                np.concatenate([part[5] for part in parts]), np.concatenate([part[6] for part in parts]))
 
     crossings = None
     if len(later_goals):

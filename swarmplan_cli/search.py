@@ -17,7 +17,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["SearchProblem", "SearchResult", "sipp", "lower_bounds"]
+__all__ = ["SearchProblem", "SearchResult", "sipp", "lower_bounds", "per_traversal"]
 
 INF = float("inf")
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
@@ -56,6 +56,22 @@ def _graph_times(indptr, indices, weights, node: int, to_node: bool) -> np.ndarr
     return dijkstra(indptr, dst, weights, int(node))
 
 
+def per_traversal(fn: Callable) -> Callable:
+    """``SearchProblem.unsafe_departures`` from ``fn(edges, forwards, t_los, t_his) -> [(lo, hi), ...]``.
+
+    ``fn`` answers traversal by traversal (lists in, a list out); an answer may
+    be ``(lo, hi, known_lo, known_hi)``, exact over that window.
+    """
+    def departures(keys, t_los, t_his):
+        got = fn((keys // 2).tolist(), (keys % 2 == 1).tolist(), t_los.tolist(), t_his.tolist())
+        lens = np.fromiter((len(r[0]) for r in got), np.int64, len(got))
+        lo = np.concatenate([np.asarray(r[0], dtype=float) for r in got] + [np.zeros(0)])
+        hi = np.concatenate([np.asarray(r[1], dtype=float) for r in got] + [np.zeros(0)])
+        known = np.array([(r[2], r[3]) if len(r) == 4 else (np.nan, np.nan) for r in got], dtype=float).reshape(-1, 2)
+        return keys, np.concatenate([[0], np.cumsum(lens)]), lo, hi, known[:, 0], known[:, 1]
+    return departures
+
+
 @dataclass
 class SearchProblem:
     """One query.
@@ -72,13 +88,19 @@ class SearchProblem:
     iv_ptr, iv_lo, iv_hi : numpy.ndarray or None
         Safe intervals of each node, CSR; or None with ``intervals`` given.
     unsafe_departures : callable
-        ``(edges, forwards, t_los, t_his) -> [(lo, hi), ...]``: forbidden
-        departure times of several traversals, each exact for departures
-        within ``[t_los[k], t_his[k]]``. The search asks for the moves of the
-        state it expands together with those of the states next in its open
-        list, so one call computes a batch. An answer may also be
-        ``(lo, hi, known_lo, known_hi)``: exact over that wider window, which
-        spares the search asking again.
+        ``(keys, t_los, t_his) -> (keys, ptr, lo, hi, known_lo, known_hi)``,
+        all arrays: forbidden departure times of several traversals, keyed
+        ``2 * edge + forward`` (sorted, distinct), each needed exact for
+        departures within ``[t_los[k], t_his[k]]``. The search asks for the
+        moves of the state it expands together with those of the states next
+        in its open list, so one call computes a batch. The answer gives
+        traversal ``keys[j]`` the sorted, disjoint closed intervals
+        ``lo[ptr[j]:ptr[j + 1]]`` to ``hi[...]``, exact over ``[known_lo[j],
+        known_hi[j]]``; where that window does not hold the one asked for (NaN,
+        say) the answer counts for the asked window only. It may also answer
+        keys not asked for (computed along, say), which are taken when their
+        window holds what the search knew of them. :func:`per_traversal`
+        makes one from a function answering traversal by traversal.
     heuristic : numpy.ndarray
         Lower bound on the time from each node to the goal (consistent).
     start, goal : int
@@ -261,24 +283,28 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         elif status == core.NEED_EDGES:
             # what this expansion needs, and what the states next in line will, answered together
             n_all = int(ints[core.I_N_REQ])
-            keys = 2 * req[0][:n_all] + req[1][:n_all]
-            rows = np.unique(keys, return_index=True)[1]  # a traversal asked twice: its first window (this expansion's)
-            rows.sort()
-            keys, t_lo, t_hi = keys[rows], req[2][rows], req[3][rows]
-            got = p.unsafe_departures((keys // 2).tolist(), (keys % 2 == 1).tolist(), t_lo.tolist(), t_hi.tolist())
-            lens = np.fromiter((len(r[0]) for r in got), np.int64, len(got))
+            keys, rows = np.unique(2 * req[0][:n_all] + req[1][:n_all], return_index=True)
+            t_lo, t_hi = req[2][rows], req[3][rows]  # a traversal asked twice: its first window (this expansion's)
+            got, ptr, lo, hi, k_lo, k_hi = p.unsafe_departures(keys, t_lo, t_hi)
+            # exact over the window asked for, or over a wider one the callee says it knows (when it holds the
+            # asked one); a key not asked for is taken when its window holds what the search knew of it
+            at = np.minimum(np.searchsorted(keys, got), len(keys) - 1)
+            asked = keys[at] == got
+            a_lo, a_hi = np.where(asked, t_lo[at], INF), np.where(asked, t_hi[at], -INF)
+            holds = (k_lo <= a_lo) & (k_hi >= a_hi)
+            take = np.flatnonzero(asked | (holds & (k_lo <= w_lo[got]) & (k_hi >= w_hi[got])))
+            lens = np.diff(ptr)[take]
             size = pool_n + int(lens.sum())
+            at = np.arange(size - pool_n) + np.repeat(ptr[take] - (np.cumsum(lens) - lens), lens)
             if size > len(pool[0]):
                 pool = [np.concatenate([a, np.zeros(max(size, 2 * len(a)) - len(a))]) for a in pool]
-            if size > pool_n:
-                pool[0][pool_n:size] = np.concatenate([r[0] for r in got])
-                pool[1][pool_n:size] = np.concatenate([r[1] for r in got])
+            pool[0][pool_n:size], pool[1][pool_n:size] = lo[at], hi[at]
+            keys = got[take]
             e_start[keys], e_len[keys] = pool_n + np.cumsum(lens) - lens, lens
             pool_n = size
-            # exact over the window asked for, or over a wider one the callee says it knows (when it holds the asked one)
-            wider = np.array([(r[2], r[3]) if len(r) == 4 else (np.nan, np.nan) for r in got], dtype=float).reshape(-1, 2)
-            holds = (wider[:, 0] <= t_lo) & (wider[:, 1] >= t_hi)
-            w_lo[keys], w_hi[keys] = np.where(holds, wider[:, 0], t_lo), np.where(holds, wider[:, 1], t_hi)
+            holds = holds[take]
+            w_lo[keys] = np.where(holds, k_lo[take], a_lo[take])
+            w_hi[keys] = np.where(holds, k_hi[take], a_hi[take])
         else:
             break
     expansions, generated = int(ints[core.I_EXPANSIONS]), int(ints[core.I_GENERATED])

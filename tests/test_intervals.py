@@ -320,10 +320,23 @@ def test_shared_graph_batches_give_the_plain_answers():
             want = plain.unsafe(e, f, -INF, INF)  # every departure
             assert len(got[k][0]) == len(want[0])
             assert np.allclose(got[k][0], want[0], atol=1e-9) and np.allclose(got[k][1], want[1], atol=1e-9)
-        # the edges the batch took along are right too, for all times
-        for (e, f), (_lo, _hi, res) in list(fast._cache.items()):
-            want = plain.unsafe(e, f, -INF, INF)
-            assert np.allclose(res[0], want[0], atol=1e-9) and np.allclose(res[1], want[1], atol=1e-9)
+        # the edges the batch took along are right too, for all times, and handed out in the array form
+        keys = 2 * ask[:3] + fwd[:3]
+        got, ptr, lo, hi, k_lo, k_hi = fast.departures(keys, t_lo[:3], t_lo[:3] + 3)
+        assert set(keys.tolist()) <= set(got.tolist()) and np.all(np.diff(got) > 0)
+        assert np.all(k_lo == -INF) and np.all(k_hi == INF)
+        taken = np.flatnonzero(fast._done)
+        assert len(taken) >= len(np.unique(ask[fast.near[ask] == 1]))
+        for j, key in enumerate(got.tolist()):
+            want = plain.unsafe(key // 2, key % 2 == 1, -INF, INF)
+            assert ptr[j + 1] - ptr[j] == len(want[0])
+            assert np.allclose(lo[ptr[j]:ptr[j + 1]], want[0], atol=1e-9)
+            assert np.allclose(hi[ptr[j]:ptr[j + 1]], want[1], atol=1e-9)
+        for e in taken.tolist():
+            for f in (True, False):
+                res = fast._store.get(2 * e + f)
+                want = plain.unsafe(e, f, -INF, INF)
+                assert np.allclose(res[0], want[0], atol=1e-9) and np.allclose(res[1], want[1], atol=1e-9)
         boxed = LazyNodeIntervals(obs, OCTAGON, nodes, 0.05, node_boxes=SegmentBoxes(nodes[:, :2], nodes[:, :2], grow))
         every = node_intervals(obs, OCTAGON, nodes, 0.05)
         pick = rng.permutation(len(nodes))[:18]

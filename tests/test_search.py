@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from swarmplan_cli.intervals import merge_intervals
-from swarmplan_cli.search import SearchProblem, sipp
+from swarmplan_cli.search import SearchProblem, per_traversal, sipp
 
 INF = math.inf
 
@@ -64,7 +64,7 @@ def random_problem(seed: int, n: int = 7, horizon: float = 30.0):
     heur = np.minimum(heur, dijkstra_static(n, edges, times, goal))
     release = float(rng.choice([0.0, 0.0, rng.uniform(0, 5)]))
     return SearchProblem(indptr, dst[order], eid[order], times, edges[:, 0], ptr, ilo, ihi,
-                         lambda es, fs, a=0.0, bs=None: [unsafe[(e, f)] for e, f in zip(es, fs)], heur, 0, goal,
+                         per_traversal(lambda es, fs, a, b: [unsafe[(e, f)] for e, f in zip(es, fs)]), heur, 0, goal,
                          release=release, horizon=horizon), (edges, times, ivs, unsafe)
 
 
@@ -259,7 +259,7 @@ def test_equal_time_paths_avoid_later_robots_goals(blocked):
     crossings = np.zeros(4, dtype=int)
     crossings[blocked] = 1
     problem = SearchProblem(indptr, dst[order], eid[order], times, edges[:, 0], ptr, lo, hi,
-                            lambda es, fs, a=0.0, bs=None: [(np.zeros(0), np.zeros(0))] * len(es),
+                            per_traversal(lambda es, fs, a, b: [(np.zeros(0), np.zeros(0))] * len(es)),
                             heur, 0, 3, crossings=crossings)
     result = sipp(problem)
     assert result.arrival == pytest.approx(2.0)
@@ -325,9 +325,9 @@ def test_windows_of_the_answers_change_nothing(seed):
                 for k, (e, f, a, b) in enumerate(zip(es, fs, t_los, t_his))]
 
     base = sipp(problem)
-    narrow = sipp(dataclasses.replace(problem, unsafe_departures=windowed))
-    wide = sipp(dataclasses.replace(problem, unsafe_departures=whole))
-    doubtful = sipp(dataclasses.replace(problem, unsafe_departures=odd))
+    narrow = sipp(dataclasses.replace(problem, unsafe_departures=per_traversal(windowed)))
+    wide = sipp(dataclasses.replace(problem, unsafe_departures=per_traversal(whole)))
+    doubtful = sipp(dataclasses.replace(problem, unsafe_departures=per_traversal(odd)))
     assert narrow.solved == wide.solved == doubtful.solved == base.solved
     if base.solved:
         assert narrow.arrival == pytest.approx(base.arrival, abs=1e-9)
