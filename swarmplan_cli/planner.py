@@ -214,14 +214,13 @@ class MissionGraph:
     s_node: int
     park_pose: np.ndarray
     park_verts: np.ndarray
-    from_start: np.ndarray | None = None  # static shortest time from the start to each node (made when first asked)
     build_s: float = 0.0  # time spent building it, not yet counted in a plan's attach_s
 
     @property
     def nbytes(self) -> int:
-        """Memory its own arrays take (a query graph robots share is not counted), the from-start times included."""
+        """Memory its own arrays take (a query graph robots share is not counted)."""
         own = [self.edge_tail, self.times_all, self.edge_layer, self.edge_local, self.indptr, self.indices,
-               self.edge_of, self.offsets, self.heuristic, self.heuristic]  # the second: from_start, made later
+               self.edge_of, self.offsets, self.heuristic]
         for layer in self.layers:
             if not layer.shared:
                 own += [layer.nodes, layer.edges, layer.durations]
@@ -451,6 +450,10 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     # one leg: the search reads what is known for all times itself (imprinted edges, edges nothing comes near)
     known_edges = layers[0].safety.known_for_all_times(2 * len(times_all)) if one_leg else None
 
+    # no path from the start is shorter than the straight line, at full speed
+    poses = np.concatenate([layer.nodes for layer in layers] + [park_pose])
+    from_start = np.hypot(poses[:, 0] - start[0], poses[:, 1] - start[1]) / robot.speed
+
     cap = min(horizon, robot.release + 2.0 * float(min(heuristic[s_node], horizon)) + 10.0)
     while True:
         if not np.isfinite(heuristic[s_node]):
@@ -460,12 +463,11 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         problem = SearchProblem(
             indptr, indices, edge_of, times_all, edge_tail, None, None, None,
             unsafe_departures, heuristic, s_node, park, release=robot.release, horizon=cap, intervals=intervals,
-            crossings=crossings, known_edges=known_edges, from_start=graph.from_start,
+            crossings=crossings, known_edges=known_edges, from_start=from_start,
             tick=None if progress is None else
             (lambda n: progress(f"planning {robot.name}: {n} states expanded in {time.perf_counter() - t_start:.0f} s")),
         )
         result = sipp(problem)
-        graph.from_start = problem.from_start  # the search made it when it needed it: kept for the next plan
         if result.solved or not result.pruned or cap >= horizon:
             break
         cap = min(horizon, 2.0 * cap)
@@ -494,7 +496,6 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         row = [0.0, *(float(v) for v in start)]
         return RobotPlan(robot.name, False, None, [row], reason, stats=stats)
 
-    poses = np.concatenate([layer.nodes for layer in layers] + [park_pose])
     steps = result.steps
     on_path = [u for u, _, _ in steps]
     layer_of = dict(zip(on_path, (np.searchsorted(offsets, on_path, side="right") - 1).tolist()))

@@ -140,8 +140,9 @@ class SearchProblem:
     tick: Callable | None = None
     """Called with the states expanded so far, every TICK_S seconds of a long search (progress)."""
     from_start: np.ndarray | None = None
-    """Static shortest time from ``start`` to each node over this graph, when the caller kept it from
-    an earlier search of the same graph and start; the search fills it in when it makes it."""
+    """A lower bound on the time from ``start`` to each node (a straight line at full speed, say); node
+    intervals are fetched in order of it plus the heuristic. Without it the search makes the static
+    shortest times over the graph."""
 
 
 @dataclass
@@ -186,16 +187,17 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         def learn(nodes):
             pass
     else:
-        # Nodes are fetched in order of the static bound on any path through them (time from the start
+        # Nodes are fetched in order of a static bound on any path through them (time from the start
         # plus the heuristic to the goal): the search expands states by f = g + h with g at least that
         # time from the start, so each batch holds the nodes it will reach until f passes the bound.
         # A small graph is fetched whole in the first batch.
         if n <= ALL_AT_ONCE:
             tube = np.where(np.isfinite(heuristic), 0.0, INF)
         else:
-            if p.from_start is None:
-                p.from_start = _graph_times(indptr, indices, edge_time[edge_of], p.start, to_node=False)
-            tube = p.from_start + heuristic
+            from_start = p.from_start
+            if from_start is None:
+                from_start = _graph_times(indptr, indices, edge_time[edge_of], p.start, to_node=False)
+            tube = from_start + heuristic
         ranked = np.argsort(tube, kind="stable")
         ranked = ranked[np.isfinite(tube[ranked])]
         ranked_tube = tube[ranked]

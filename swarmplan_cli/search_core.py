@@ -45,22 +45,26 @@ N_FLOATS = 5
 
 
 @njit
-def _less(f1, c1, n1, s1, f2, c2, n2, s2):
+def _less(f1, c1, n1, s1, f2, c2, n2, s2, node_of):
+    # the last ties go by node, then by interval (a node's states are consecutive, in time order): never by
+    # the order in which the nodes' intervals were fetched
     if f1 != f2:
         return f1 < f2
     if c1 != c2:
         return c1 < c2
     if n1 != n2:
         return n1 < n2
+    if node_of[s1] != node_of[s2]:
+        return node_of[s1] < node_of[s2]
     return s1 < s2
 
 
 @njit
-def _push(hf, hc, hn, hs, size, f, c, ng, s):
+def _push(hf, hc, hn, hs, size, f, c, ng, s, node_of):
     k = size
     while k > 0:
         up = (k - 1) // 2
-        if not _less(f, c, ng, s, hf[up], hc[up], hn[up], hs[up]):
+        if not _less(f, c, ng, s, hf[up], hc[up], hn[up], hs[up], node_of):
             break
         hf[k], hc[k], hn[k], hs[k] = hf[up], hc[up], hn[up], hs[up]
         k = up
@@ -68,7 +72,7 @@ def _push(hf, hc, hn, hs, size, f, c, ng, s):
 
 
 @njit
-def _pop_into(hf, hc, hn, hs, size):
+def _pop_into(hf, hc, hn, hs, size, node_of):
     """Remove the top of a heap of ``size`` entries (the caller read it first)."""
     last = size - 1
     f, c, ng, s = hf[last], hc[last], hn[last], hs[last]
@@ -78,9 +82,9 @@ def _pop_into(hf, hc, hn, hs, size):
         if child >= last:
             break
         if child + 1 < last and _less(hf[child + 1], hc[child + 1], hn[child + 1], hs[child + 1],
-                                      hf[child], hc[child], hn[child], hs[child]):
+                                      hf[child], hc[child], hn[child], hs[child], node_of):
             child += 1
-        if not _less(hf[child], hc[child], hn[child], hs[child], f, c, ng, s):
+        if not _less(hf[child], hc[child], hn[child], hs[child], f, c, ng, s, node_of):
             break
         hf[k], hc[k], hn[k], hs[k] = hf[child], hc[child], hn[child], hs[child]
         k = child
@@ -180,7 +184,7 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
             if size == 0:
                 return EXHAUSTED
             c, ngu, si = heap_c[0], heap_ng[0], heap_s[0]
-            _pop_into(heap_f, heap_c, heap_ng, heap_s, size)
+            _pop_into(heap_f, heap_c, heap_ng, heap_s, size, node_of)
             ints[I_HEAP_N] = size - 1
             if closed[si] or -ngu != g[si] or c != pen[si]:
                 continue  # superseded by a better entry
@@ -289,7 +293,7 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
                     par_dep[sj] = t
                     ints[I_GENERATED] += 1
                     _push(heap_f, heap_c, heap_ng, heap_s, ints[I_HEAP_N],
-                          np.rint((arrive + h[v]) * scale) / scale, c, -arrive, sj)
+                          np.rint((arrive + h[v]) * scale) / scale, c, -arrive, sj, node_of)
                     ints[I_HEAP_N] += 1
 
 
