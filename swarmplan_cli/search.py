@@ -204,10 +204,11 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         fetch = {"bound": -INF, "next": 0}
 
         def learn(nodes):
-            """Fetch the safe intervals of the nodes not known yet, in one batch."""
+            """Fetch the safe intervals of the nodes not known yet, in one batch (in node order)."""
             known = st.first
-            new = [v for v in dict.fromkeys(nodes) if known[v] < 0]
-            if not new:
+            nodes = np.asarray(nodes, dtype=np.int64)
+            new = nodes[known[nodes] < 0]
+            if not len(new):
                 return
             bound = fetch["bound"]
             grown = bound + max(1.0, 0.25 * abs(bound)) if bound > -INF else -INF
@@ -215,12 +216,10 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             k = fetch["next"]
             upto = int(np.searchsorted(ranked_tube, bound, side="right"))
             more = ranked[k:upto]
-            new += more[known[more] < 0].tolist()
+            new = np.unique(np.concatenate([new, more[known[more] < 0]]))
             fetch["next"] = max(k, upto)
-            new = list(dict.fromkeys(new))
             counts, lo, hi = p.intervals(new)
-            st.add(np.array(new, dtype=np.int64), np.asarray(counts, dtype=np.int64), np.asarray(lo, float),
-                   np.asarray(hi, float))
+            st.add(new, np.asarray(counts, dtype=np.int64), np.asarray(lo, float), np.asarray(hi, float))
 
     t0 = p.start_time
     learn([p.start, p.goal])
@@ -278,7 +277,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                           st.closed, st.asked, *heap, w_lo, w_hi, e_start, e_len, *pool, *x_store,
                           req_nodes, *req, ints, floats)
         if status == core.NEED_NODES:
-            learn(req_nodes[:ints[core.I_N_NODES]].tolist())
+            learn(req_nodes[:ints[core.I_N_NODES]])
         elif status == core.NEED_ROOM:
             cap = max(2 * len(heap[0]), int(ints[core.I_ROOM]))
             heap = [np.concatenate([a, np.zeros(cap - len(a), dtype=a.dtype)]) for a in heap]
