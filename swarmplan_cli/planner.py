@@ -62,10 +62,20 @@ class RobotPlan:
     path_length: float = 0.0
     wait_time: float = 0.0
     stats: dict = field(default_factory=dict)
-    path_nodes: list = field(default_factory=list)  # (pose, arrival, departure, safe intervals)
+    visits: tuple = ()  # (steps, poses, counts, lo, hi): the nodes visited and their safe intervals, as arrays
     stops: list = field(default_factory=list)  # [{"goal", "arrival_time", "depart_time"}]
     switches: list = field(default_factory=list)  # [(time, leg index)]: end of each stop's dwell
     footprints: list = field(default_factory=list)  # [(from, scenario shape)], filled in by the fleet planner
+
+    @property
+    def path_nodes(self) -> list:
+        """``(pose, arrival, departure, safe intervals)`` of each node visited (made when asked)."""
+        if not self.visits:
+            return []
+        steps, poses, counts, lo, hi = self.visits
+        ends, lo, hi = np.cumsum(counts).tolist(), lo.tolist(), hi.tolist()
+        return [(pose, a, d, list(zip(lo[end - n:end], hi[end - n:end])))
+                for (_, a, d), pose, end, n in zip(steps, poses.tolist(), ends, counts.tolist())]
 
 
 POSE_TIE = 1e-9  # m and degrees: consecutive visits this close are one pose held
@@ -500,7 +510,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     on_path = [u for u, _, _ in steps]
     layer_of = dict(zip(on_path, (np.searchsorted(offsets, on_path, side="right") - 1).tolist()))
     # the parking node repeats the last stop: its arrival is the end of the last dwell
-    stops, switches, moving, path_nodes = [], [], 0.0, []
+    stops, switches, moving = [], [], 0.0
     for (u, a_u, d_u), (v, a_v, _) in zip(steps[:-1], steps[1:]):
         lu, lv = layer_of[u], layer_of[v]
         if lu != lv:  # a dwell move from stop lu
@@ -512,13 +522,10 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         # it leaves the stop when it departs from the next layer's entry (or never, for the last)
         nxt = [d for (u, a, d) in steps if layer_of[u] == k + 1 and u == layers[k + 1].offset + layers[k + 1].entry] if k + 1 < len(layers) else []
         st["depart_time"] = float(nxt[0]) if nxt and nxt[0] is not None else None
-    counts, lo, hi = intervals(on_path)
-    ends, lo, hi = np.cumsum(counts).tolist(), lo.tolist(), hi.tolist()
-    for (u, a, d), pose, end, n in zip(steps, poses[on_path].tolist(), ends, counts.tolist()):
-        path_nodes.append((pose, a, d, list(zip(lo[end - n:end], hi[end - n:end]))))
+    visits = (steps, poses[on_path], *intervals(on_path))
     arrival = stops[-1]["arrival_time"] if stops else float(result.arrival)
     rows = trajectory_rows(poses, steps, arrival=arrival)
     arr = np.asarray(rows)
     length = float(np.sum(np.hypot(np.diff(arr[:, 1]), np.diff(arr[:, 2])))) if len(arr) > 1 else 0.0
     waits = max(0.0, float(result.arrival) - moving - sum(leg.dwell for leg in legs))
-    return RobotPlan(robot.name, True, arrival, rows, None, length, waits, stats, path_nodes, stops, switches)
+    return RobotPlan(robot.name, True, arrival, rows, None, length, waits, stats, visits, stops, switches)
