@@ -198,10 +198,8 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             if from_start is None:
                 from_start = _graph_times(indptr, indices, edge_time[edge_of], p.start, to_node=False)
             tube = from_start + heuristic
-        ranked = np.argsort(tube, kind="stable")
-        ranked = ranked[np.isfinite(tube[ranked])]
-        ranked_tube = tube[ranked]
-        fetch = {"bound": -INF, "next": 0}
+        reached = np.isfinite(tube)  # the others cannot lead to the goal
+        fetch = {"bound": -INF}
 
         def learn(nodes):
             """Fetch the safe intervals of the nodes not known yet, in one batch (in node order)."""
@@ -213,11 +211,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             bound = fetch["bound"]
             grown = bound + max(1.0, 0.25 * abs(bound)) if bound > -INF else -INF
             bound = fetch["bound"] = max(float(tube[new].max()), grown)
-            k = fetch["next"]
-            upto = int(np.searchsorted(ranked_tube, bound, side="right"))
-            more = ranked[k:upto]
-            new = np.unique(np.concatenate([new, more[known[more] < 0]]))
-            fetch["next"] = max(k, upto)
+            new = np.union1d(new, np.flatnonzero((tube <= bound) & reached & (known < 0)))
             counts, lo, hi = p.intervals(new)
             st.add(new, np.asarray(counts, dtype=np.int64), np.asarray(lo, float), np.asarray(hi, float))
 
