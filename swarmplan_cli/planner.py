@@ -369,16 +369,28 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, node_boxes)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
                                   imp, ids, flip, edge_boxes, whole=imp is not None or not scenario.dynamic_obstacles)
-    last = layers[-1]
-    if np.array_equal(park_verts, legs[-1].verts) and np.array_equal(last.nodes[last.exit], park_pose[0]):
-        park_csr = last.ivs.csr([last.exit])  # it parks as it arrived: the goal node's own intervals
-    else:
-        park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
-        park_csr = (np.diff(park_ivs.ptr), park_ivs.lo, park_ivs.hi)
     t_iv = time.perf_counter()
-    dwell_forbid = [_unsafe_to_hold(layer.ivs([layer.exit])[0], leg.dwell) for layer, leg in zip(layers, legs)]
-
     lazy_s = [0.0]  # time spent on node intervals during the search, reported as intervals
+    made: dict = {}  # the parking node's intervals and the dwell moves' forbidden starts, made when first asked
+
+    def park_csr():
+        if "park" not in made:
+            last = layers[-1]
+            if np.array_equal(park_verts, legs[-1].verts) and np.array_equal(last.nodes[last.exit], park_pose[0]):
+                made["park"] = last.ivs.csr([last.exit])  # it parks as it arrived: the goal node's own intervals
+            else:
+                park_ivs = node_intervals(obstacles, park_verts, park_pose, margin)
+                made["park"] = (np.diff(park_ivs.ptr), park_ivs.lo, park_ivs.hi)
+        return made["park"]
+
+    def dwell_runs():
+        """``(ptr, lo, hi)``: when starting to hold each stop for its dwell is not safe, stop after stop."""
+        if "dwell" not in made:
+            forbid = [_unsafe_to_hold(layer.ivs([layer.exit])[0], leg.dwell) for layer, leg in zip(layers, legs)]
+            made["dwell"] = (np.concatenate([[0], np.cumsum([len(lo) for lo, _ in forbid])]),
+                             np.concatenate([lo for lo, _ in forbid] + [np.zeros(0)]),
+                             np.concatenate([hi for _, hi in forbid] + [np.zeros(0)]))
+        return made["dwell"]
 
     def intervals(nodes):
         """Safe intervals ``(counts, lo, hi)`` of graph nodes, each from its layer's footprint (computed on demand)."""
@@ -389,7 +401,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         for li in np.unique(which).tolist():
             ks = np.flatnonzero(which == li)
             if li == len(layers):
-                parts.append(tuple(np.tile(x, len(ks)) for x in park_csr))
+                parts.append(tuple(np.tile(x, len(ks)) for x in park_csr()))
             else:
                 parts.append(layers[li].ivs.csr(nodes[ks] - offsets[li]))
             at.append(ks)
@@ -410,9 +422,6 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
             for layer in layers]
     first_edge = np.concatenate([[0], np.cumsum([len(layer.edges) for layer in layers])])
     one_leg = len(layers) == 1  # then the layer's edges keep their ids and the one dwell move follows them
-    dwell_ptr = np.concatenate([[0], np.cumsum([len(lo) for lo, _ in dwell_forbid])])
-    dwell_lo = np.concatenate([lo for lo, _ in dwell_forbid] + [np.zeros(0)])
-    dwell_hi = np.concatenate([hi for _, hi in dwell_forbid] + [np.zeros(0)])
 
     def unsafe_departures(keys, t_los, t_his):
         if one_leg and keys[-1] < 2 * n_layer_edges:  # keys come sorted: no dwell move among them
@@ -423,6 +432,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
             rows = np.flatnonzero(layer_of == li)
             if li < 0:  # dwell moves: from the stops' own intervals, for all times
                 d = edge_local[keys[rows] // 2]
+                dwell_ptr, dwell_lo, dwell_hi = dwell_runs()
                 parts.append((keys[rows], dwell_ptr[d], dwell_ptr[d + 1], dwell_lo, dwell_hi,
                               np.full(len(rows), -INF), np.full(len(rows), INF)))
             else:
@@ -522,7 +532,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         # it leaves the stop when it departs from the next layer's entry (or never, for the last)
         nxt = [d for (u, a, d) in steps if layer_of[u] == k + 1 and u == layers[k + 1].offset + layers[k + 1].entry] if k + 1 < len(layers) else []
         st["depart_time"] = float(nxt[0]) if nxt and nxt[0] is not None else None
-    visits = (steps, poses[on_path], *intervals(on_path))
+    visits = (steps, poses[on_path], *result.intervals)
     arrival = stops[-1]["arrival_time"] if stops else float(result.arrival)
     rows = trajectory_rows(poses, steps, arrival=arrival)
     arr = np.asarray(rows)

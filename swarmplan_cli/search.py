@@ -156,6 +156,7 @@ class SearchResult:
     expansions: int = 0
     generated: int = 0
     pruned: bool = False  # some move was cut by the horizon: a later horizon might succeed
+    intervals: tuple = ()  # (counts, lo, hi): the safe intervals of each node of the steps, node after node
 
 
 def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
@@ -304,7 +305,12 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             break
     expansions, generated = int(ints[core.I_EXPANSIONS]), int(ints[core.I_GENERATED])
     if status == core.SOLVED:
-        return SearchResult(True, float(st.g[goal_last]), _steps(st, goal_last), None, expansions, generated)
+        steps = _steps(st, goal_last)
+        on_path = np.array([u for u, _, _ in steps], dtype=np.int64)
+        counts = st.count[on_path]
+        at = np.repeat(st.first[on_path] - (np.cumsum(counts) - counts), counts) + np.arange(int(counts.sum()))
+        return SearchResult(True, float(st.g[goal_last]), steps, None, expansions, generated,
+                            intervals=(counts, st.iv_lo[at], st.iv_hi[at]))
     if status == core.TOO_MANY:
         return SearchResult(False, None, reason=f"search stopped after {max_expansions} expansions",
                             expansions=expansions, generated=generated)
