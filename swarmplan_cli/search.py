@@ -22,6 +22,7 @@ __all__ = ["SearchProblem", "SearchResult", "sipp", "lower_bounds", "per_travers
 INF = float("inf")
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
 ALL_AT_ONCE = 3000  # nodes: a graph up to this size has all its node intervals computed in one batch
+FIRST_SLACK = 5.0  # s: the first batch of node intervals reaches this far past the static shortest time (waits, detours)
 PREFETCH = 63  # open-list entries (its first six heap levels) whose edges come along when some must be computed
 TICK_S = 2.0  # s between two progress calls of a long search
 TIE = 1e-9  # s: arrivals this close count as equal; the one crossing fewer later robots' goals wins
@@ -211,7 +212,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
                 return
             bound = fetch["bound"]
             grown = bound + max(1.0, 0.25 * abs(bound)) if bound > -INF else -INF
-            bound = fetch["bound"] = max(float(tube[new].max()), grown)
+            bound = fetch["bound"] = max(float(tube[new].max()) + (FIRST_SLACK if grown == -INF else 0.0), grown)
             new = np.union1d(new, np.flatnonzero((tube <= bound) & reached & (known < 0)))
             counts, lo, hi = p.intervals(new)
             st.add(new, np.asarray(counts, dtype=np.int64), np.asarray(lo, float), np.asarray(hi, float))
