@@ -1349,12 +1349,14 @@ class EdgeSafety:
         unknown = edges[self.near[edges] < 0]
         if len(unknown):
             self._learn_near(np.unique(unknown))
-        if self.imprints is not None:  # imprinted edges are read from the imprints, both ways
+        if self.imprints is not None:
+            # imprinted edges are read from the imprints, both ways, once (nothing is imprinted during a plan)
             on = edges[(self.imprint_id_array[edges] >= 0) & ~done[edges]]
             if len(on):
                 on = np.unique(on)
                 own = np.concatenate([2 * on + 1, 2 * on])
-                theirs = self.imprints.key_map(self.imprint_id_array, self.imprint_flip_array, len(store.count))[own]
+                ids, flip = self.imprint_id_array[on], self.imprint_flip_array[on].astype(np.int64)
+                theirs = np.concatenate([2 * ids + 1 - flip, 2 * ids + flip])  # forward there unless flipped
                 _, lo, hi = self.imprints.edge_store.gather(theirs)
                 store.put(own, np.concatenate([[0], np.cumsum(self.imprints.edge_store.count[theirs])]), lo, hi)
                 done[on] = True

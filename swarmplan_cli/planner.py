@@ -62,7 +62,8 @@ class RobotPlan:
     path_length: float = 0.0
     wait_time: float = 0.0
     stats: dict = field(default_factory=dict)
-    visits: tuple = ()  # (steps, poses, counts, lo, hi): the nodes visited and their safe intervals, as arrays
+    # (steps, poses, counts, lo, hi): the nodes visited and their safe intervals, as arrays (not compared)
+    visits: tuple = field(default=(), compare=False)
     stops: list = field(default_factory=list)  # [{"goal", "arrival_time", "depart_time"}]
     switches: list = field(default_factory=list)  # [(time, leg index)]: end of each stop's dwell
     footprints: list = field(default_factory=list)  # [(from, scenario shape)], filled in by the fleet planner

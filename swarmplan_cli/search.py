@@ -98,10 +98,11 @@ class SearchProblem:
         traversal ``keys[j]`` the sorted, disjoint closed intervals
         ``lo[ptr[j]:ptr[j + 1]]`` to ``hi[...]``, exact over ``[known_lo[j],
         known_hi[j]]``; where that window does not hold the one asked for (NaN,
-        say) the answer counts for the asked window only. It may also answer
-        keys not asked for (computed along, say), which are taken when their
-        window holds what the search knew of them. :func:`per_traversal`
-        makes one from a function answering traversal by traversal.
+        say) the answer counts for the asked window only. Its keys may come
+        in any order and may include keys not asked for (computed along, say),
+        which are taken when their window holds what the search knew of them.
+        :func:`per_traversal` makes one from a function answering traversal by
+        traversal.
     heuristic : numpy.ndarray
         Lower bound on the time from each node to the goal (consistent).
     start, goal : int

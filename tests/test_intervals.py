@@ -297,6 +297,43 @@ def _lattice_with_robots(rng, n_robots: int):
     return nodes, edges, dur, obs
 
 
+def test_batched_departures_with_imprints_give_the_plain_answers():
+    """With imprints on part of a lattice's edges (listed the other way round for some), batched edge checks
+    read imprinted edges from the imprints and compute the others along: every traversal handed out, asked for
+    or not, is the plain answer for all times."""
+    from swarmplan_cli.geometry import circumradius
+    from swarmplan_cli.intervals import Imprints, SegmentBoxes
+    from swarmplan_cli.planner import roadmap_edge_ids
+
+    rng = np.random.default_rng(5)
+    for trial in range(10):
+        nodes, edges, dur, obs = _lattice_with_robots(rng, int(rng.integers(1, 5)))
+        flip = rng.random(len(edges)) < 0.5
+        edges = np.where(flip[:, None], edges[:, ::-1], edges)  # the query graph lists some edges reversed
+        imprinted = rng.random(len(edges)) < 0.6
+        rm_edges = np.sort(edges[imprinted], axis=1)
+        rm_dur = np.hypot(*(nodes[rm_edges[:, 1], :2] - nodes[rm_edges[:, 0], :2]).T)
+        imp = Imprints(40.0, 0.1, OCTAGON, nodes, rm_edges, rm_dur, 0.05)
+        imp.add(obs)
+        ids, rev = roadmap_edge_ids(edges, rm_edges, len(nodes))
+        assert np.array_equal(ids >= 0, imprinted)
+        boxes = SegmentBoxes(nodes[edges[:, 0], :2], nodes[edges[:, 1], :2], circumradius(OCTAGON) + 0.05)
+        fast = EdgeSafety(obs, OCTAGON, nodes, edges, dur, 0.05, 0.1, imp, ids, rev, boxes, whole=True)
+        plain = EdgeSafety(obs, OCTAGON, nodes, edges, dur, 0.05, 0.1)
+        assert fast.batched
+        for _ in range(4):
+            keys = np.unique(rng.integers(0, 2 * len(edges), 6))
+            t_lo = rng.uniform(0, 10, len(keys))
+            got, ptr, lo, hi, k_lo, k_hi = fast.departures(keys, t_lo, t_lo + 3)
+            assert set(keys.tolist()) <= set(got.tolist()) and np.all(np.diff(got) > 0)
+            assert np.all(k_lo == -INF) and np.all(k_hi == INF)
+            for j, key in enumerate(got.tolist()):
+                want = plain.unsafe(key // 2, key % 2 == 1, -INF, INF)
+                assert ptr[j + 1] - ptr[j] == len(want[0])
+                assert np.allclose(lo[ptr[j]:ptr[j + 1]], want[0], atol=1e-9)
+                assert np.allclose(hi[ptr[j]:ptr[j + 1]], want[1], atol=1e-9)
+
+
 def test_shared_graph_batches_give_the_plain_answers():
     """Edge checks in whole-time spatial batches through edge boxes, and node intervals through node boxes,
     are those of the plain windowed and per-node computations."""
