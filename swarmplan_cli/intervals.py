@@ -489,7 +489,7 @@ class ObstacleSet:
 
 
 FUSED_SHAPES = 4096  # shapes (heading and scale) of a set's pieces up to which half-planes are made for all ahead
-NEAR_EDGES = 2.0  # m: computing an edge's departures, those of the edges this near it come along (see unsafe_many)
+NEAR_EDGES = 2.0  # m: computing an edge's departures, those of the edges this near it come along (see departures)
 BULK_NEAR = 4_000_000  # edge x chunk pairs up to which a search's edges are all checked for moving bodies at once
 
 

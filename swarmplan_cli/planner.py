@@ -419,8 +419,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         return out
 
     # each layer's edge checks in the array form the search takes; the layers' edges are consecutive blocks
-    asks = [layer.safety.departures if layer.safety.batched else per_traversal(partial(layer.safety.unsafe_many, windows=True))
-            for layer in layers]
+    asks = [layer.safety.departures if layer.safety.batched
+            else per_traversal(partial(layer.safety.unsafe_many, windows=True)) for layer in layers]
     first_edge = np.concatenate([[0], np.cumsum([len(layer.edges) for layer in layers])])
     one_leg = len(layers) == 1  # then the layer's edges keep their ids and the one dwell move follows them
 
