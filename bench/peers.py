@@ -151,6 +151,39 @@ def _plan_with_limit(sc, cache, budget: float, profile: bool):
     return fleet, time.perf_counter() - t0, prof
 
 
+# Host speed (see speed_check): on a quiet moment of the 2-core machine these notes were written on (2026-12-17)
+# the reference instance planned in 18-20 ms; under load, minutes apart, the same code took up to 40 % longer.
+REFERENCE = ("room-64-64-8", 1, 5)
+QUIET_MS = 19.0
+
+
+def speed_check(root: Path, tmp: Path, cache, runs: int = 5):
+    """Median ms of ``runs`` plans of the reference instance (plain lattice), or None without its files.
+
+    Timed before and after the benchmark, it tells how fast the host was: single-run wall times, and so wall/aa,
+    move with it (the peers' times are fixed, from another machine).
+    """
+    m, task, k = REFERENCE
+    map_path, tasks = (root / "maps" / f"{m}.map").resolve(), root / "tasks" / f"{m}-{task}.json"
+    if not (map_path.is_file() and tasks.is_file()):
+        return None
+    blocked = read_movingai(map_path)
+    height, width = blocked.shape
+    data = scenario_data(m, map_path, width, height, int((~blocked).sum()), json.loads(tasks.read_text())[:k],
+                         "lattice", "circumscribed", 1000)
+    path = tmp / "speed-check.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    sc = load_scenario(path)
+    plan_scenario(sc, cache)  # its roadmap, built once
+    times = []
+    for _ in range(runs):
+        gc.collect()
+        t0 = time.perf_counter()
+        plan_scenario(sc, cache)
+        times.append(time.perf_counter() - t0)
+    return 1000 * sorted(times)[runs // 2]
+
+
 def run_instance(path: Path, cache, budget: float, dt: float, profile: bool) -> dict:
     """Plan and validate one scenario file."""
     sc = load_scenario(path)
@@ -241,7 +274,8 @@ Model differences, read before comparing:
     flowtime = sum of arrival times. The PRM is not grid-restricted, so it may legally beat CCBS.
   * wall s = mean wall time of solved instances. Ours: plan_scenario in this process with the roadmap cached
     (its one-off build time is listed below), excluding validation, after a gc.collect(). Theirs: whole process (startup, XML I/O).
-    wall/aa = our total wall / AA-SIPP-m's total wall over instances both solved.
+    wall/aa = our total wall / AA-SIPP-m's total wall over instances both solved. Each instance is planned once,
+    so a busy host shows in it: the host speed line below times one reference instance before and after the runs.
   * every variant plans with planner.order {order} (--order; shortest-first: robots by their static shortest
     travel time, shortest first; AA-SIPP-m starts from file order).
   * lat+i: the lattice with planner.improve_attempts = {improve} (orders tried for a lower sum of arrival times; past
@@ -307,6 +341,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="swarmplan-peers-") as tmp:
         tmp = Path(tmp)
         cache = RoadmapCache(tmp / "roadmaps")
+        speed_before = speed_check(root, tmp, cache)
         for m in maps:
             map_path = (root / "maps" / f"{m}.map").resolve()
             blocked = read_movingai(map_path)
@@ -346,8 +381,15 @@ def main(argv=None) -> int:
                                   f" wall {r['wall_s']:.2f} s (aa {_fmt(aa.get('wall_s'))}), valid {r['valid']}",
                                   flush=True)
 
+        speed_after = speed_check(root, tmp, cache)
+
     for m, v, n, e, s in builds:
         print(f"roadmap {m} {v}: {n} nodes, {e} edges, built in {s:.2f} s (once per map, not in the wall times)")
+    if speed_before is not None:
+        m, task, k = REFERENCE
+        print(f"host speed: {m} task {task}, k = {k} (plain lattice) planned in {speed_before:.1f} ms before the runs and"
+              f" {speed_after:.1f} ms after (median of 5; about {QUIET_MS:g} ms at a quiet moment of the machine these"
+              " figures were tuned on). Our wall times, and wall/aa, move with it.")
     print()
     print(summarise(results, peers, variants, maps, ks))
     print()
