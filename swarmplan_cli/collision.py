@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from .arrays import unique
 from .geometry import circumradius, inradius, place, polygons
 
 __all__ = ["StaticWorld", "angle_delta", "turn_between", "interpolate_motions"]
@@ -88,17 +89,17 @@ class StaticWorld:
             # are not made polygons (a little wider, for rounding in the rotated vertices)
             reach = circumradius(verts) * (1.0 + 1e-9) + 1e-12
             centres = shapely.points(poses[idx, :2])
-            near = np.unique(self.tree.query(centres, predicate="dwithin", distance=reach)[0])
+            near = unique(self.tree.query(centres, predicate="dwithin", distance=reach)[0])
             # and one whose centre is nearer than its inner disc's radius meets it (a little narrower)
             inner = inradius(verts) * (1.0 - 1e-9) - 1e-12
             inside = np.zeros(0, dtype=np.int64)
             if inner > 0.0 and len(near):
-                inside = np.unique(self.tree.query(centres[near], predicate="dwithin", distance=inner)[0])
+                inside = unique(self.tree.query(centres[near], predicate="dwithin", distance=inner)[0])
                 ok[idx[near[inside]]] = False
             idx = idx[np.delete(near, inside)]
         if len(idx) and len(self.dilated):
             hit = self.tree.query(polygons(placed[idx]), predicate="intersects")[0]
-            ok[idx[np.unique(hit)]] = False
+            ok[idx[hit]] = False
         return ok
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
@@ -154,7 +155,7 @@ class StaticWorld:
             segs[still] = shapely.points(a[still, :2])
             near = self.tree.query(segs, predicate="dwithin", distance=radius)[0]
             far = np.ones(len(a), dtype=bool)
-            far[np.unique(near)] = False
+            far[near] = False
         else:
             far = np.ones(len(a), dtype=bool)
         todo = np.flatnonzero(~(far & ends_clear))

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .arrays import union, unique
 from .collision import angle_delta
 from .contact import TOUCH, chains, clip, clip_one, convex_parts, gentle, halfplanes, sum_clip
 from .geometry import circumradius, place
@@ -92,7 +93,7 @@ class _PlaneCache:
         """``(planes, rows, shift)`` of elements ``elem``; ``compute(ids)`` gives ``(planes, row, shift)`` of new ones."""
         idx = self.slot[elem]
         missing = idx < 0
-        need = np.unique(elem[missing]) if missing.any() else ()
+        need = unique(elem[missing]) if missing.any() else ()
         if len(need):
             planes, row, shift = compute(need)
             width = max(planes[0].shape[1], self.planes[0].shape[1] if self.planes is not None else 0)
@@ -884,7 +885,7 @@ class LazyNodeIntervals:
     def csr(self, nodes) -> tuple:
         """``(counts, lo, hi)``: the safe intervals of each of ``nodes``, node after node."""
         nodes = np.asarray(nodes, dtype=np.int64)
-        new = np.unique(nodes[~self._have[nodes]])
+        new = unique(nodes[~self._have[nodes]])
         if len(new) and self.imprints is not None:
             mapped = new[new < len(self.imprints.nodes)]
             if len(mapped):
@@ -1348,12 +1349,12 @@ class EdgeSafety:
         edges, done, store = keys // 2, self._done, self._store
         unknown = edges[self.near[edges] < 0]
         if len(unknown):
-            self._learn_near(np.unique(unknown))
+            self._learn_near(unique(unknown))
         if self.imprints is not None:
             # imprinted edges are read from the imprints, both ways, once (nothing is imprinted during a plan)
             on = edges[(self.imprint_id_array[edges] >= 0) & ~done[edges]]
             if len(on):
-                on = np.unique(on)
+                on = unique(on)
                 own = np.concatenate([2 * on + 1, 2 * on])
                 ids, flip = self.imprint_id_array[on], self.imprint_flip_array[on].astype(np.int64)
                 theirs = np.concatenate([2 * ids + 1 - flip, 2 * ids + flip])  # forward there unless flipped
@@ -1362,19 +1363,19 @@ class EdgeSafety:
                 done[on] = True
         need = edges[(self.near[edges] == 1) & ~done[edges]]
         if len(need):
-            need = np.unique(need)
+            need = unique(need)
             ij = self.edges[need]
             a, b = self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2]
             around = self.edge_boxes.meeting(np.minimum(a, b) - NEAR_EDGES, np.maximum(a, b) + NEAR_EDGES)
             around = around[(self.near[around] == 1) & ~done[around]]
             if self.imprints is not None:
                 around = around[self.imprint_id_array[around] < 0]
-            batch = np.union1d(need, around)
+            batch = union(need, around)
             ptr, lo, hi = self.both_ways(batch)
             store.put(np.concatenate([2 * batch + 1, 2 * batch]), ptr, lo, hi)  # forward first, as both_ways gives them
             done[batch] = True
             keys = np.concatenate([keys, 2 * batch, 2 * batch + 1])
-        keys = np.unique(keys)
+        keys = unique(keys)
         _, lo, hi = store.gather(keys)
         n = len(keys)
         return keys, np.concatenate([[0], np.cumsum(store.count[keys])]), lo, hi, np.full(n, -INF), np.full(n, INF)

@@ -24,6 +24,7 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .arrays import unique
 from .collision import StaticWorld, turn_between
 from .geometry import circumradius
 from .intervals import (INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals,
@@ -399,7 +400,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         nodes = np.asarray(nodes, dtype=np.int64)
         which = np.searchsorted(offsets, nodes, side="right") - 1
         parts, at = [], []
-        for li in np.unique(which).tolist():
+        for li in unique(which).tolist():
             ks = np.flatnonzero(which == li)
             if li == len(layers):
                 parts.append(tuple(np.tile(x, len(ks)) for x in park_csr()))
@@ -429,7 +430,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
             return asks[0](keys, t_los, t_his)
         parts = []  # (keys, first and end of each one's run in lo/hi, lo, hi, known_lo, known_hi)
         layer_of = edge_layer[keys // 2]
-        for li in np.unique(layer_of).tolist():
+        for li in unique(layer_of).tolist():
             rows = np.flatnonzero(layer_of == li)
             if li < 0:  # dwell moves: from the stops' own intervals, for all times
                 d = edge_local[keys[rows] // 2]

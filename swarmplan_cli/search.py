@@ -214,7 +214,9 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             bound = fetch["bound"]
             grown = bound + max(1.0, 0.25 * abs(bound)) if bound > -INF else -INF
             bound = fetch["bound"] = max(float(tube[new].max()) + (FIRST_SLACK if grown == -INF else 0.0), grown)
-            new = np.union1d(new, np.flatnonzero((tube <= bound) & reached & (known < 0)))
+            fetch_now = (tube <= bound) & reached & (known < 0)
+            fetch_now[new] = True
+            new = np.flatnonzero(fetch_now)
             counts, lo, hi = p.intervals(new)
             st.add(new, np.asarray(counts, dtype=np.int64), np.asarray(lo, float), np.asarray(hi, float))
 

@@ -1,0 +1,29 @@
+"""Array helpers numpy has, done the quicker way for this package's arrays.
+
+numpy 2 finds the distinct values of an integer array by hashing, which on the
+index arrays of a few to a few thousand entries that planning dedups all the
+time is 4-10x slower than sorting them (about 60 us against 6 us for 1000
+ids); :func:`unique` sorts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["unique", "union"]
+
+
+def unique(a) -> np.ndarray:
+    """The sorted distinct values of ``a`` (flattened), as ``np.unique(a)`` gives them for arrays without NaN."""
+    s = np.sort(np.asarray(a), axis=None)
+    if len(s) < 2:
+        return s
+    keep = np.empty(len(s), dtype=bool)
+    keep[0] = True
+    np.not_equal(s[1:], s[:-1], out=keep[1:])
+    return s[keep]
+
+
+def union(a, b) -> np.ndarray:
+    """The sorted distinct values of ``a`` and ``b`` together, as ``np.union1d`` gives them (no NaN)."""
+    return unique(np.concatenate([np.ravel(a), np.ravel(b)]))
