@@ -1,4 +1,4 @@
-"""Array helpers numpy has, done the quicker way for this package's arrays.
+"""Array helpers: runs of a ragged array, and distinct values the quicker way for this package's arrays.
 
 numpy 2 finds the distinct values of an integer array by hashing, which on the
 index arrays of a few to a few thousand entries that planning dedups all the
@@ -10,7 +10,16 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["unique", "union"]
+__all__ = ["ragged", "unique", "union"]
+
+
+def ragged(counts: np.ndarray):
+    """``(owner, local)`` over runs of ``counts[i]`` items: item k is number ``local[k]`` of run ``owner[k]``.
+
+    The items of runs starting at ``starts`` in a flat array are at ``starts[owner] + local``.
+    """
+    owner = np.repeat(np.arange(len(counts)), counts)
+    return owner, np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
 
 
 def unique(a) -> np.ndarray:

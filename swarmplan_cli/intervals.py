@@ -29,14 +29,14 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .arrays import union, unique
+from .arrays import ragged, union, unique
 from .collision import angle_delta
 from .contact import TOUCH, chains, clip, clip_one, convex_parts, gentle, halfplanes, sum_clip
 from .geometry import circumradius, place
 from .kept import Kept
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "standing_contacts",
-           "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety", "IntervalStore", "ragged"]
+           "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety", "IntervalStore"]
 
 INF = float("inf")
 
@@ -542,12 +542,6 @@ def _lap_periods(t0: np.ndarray, start: np.ndarray, count: np.ndarray, order: np
     return period
 
 
-def ragged(counts: np.ndarray):
-    """``(owner, local)`` over runs of ``counts[i]`` items: item k is number ``local[k]`` of run ``owner[k]``."""
-    owner = np.repeat(np.arange(len(counts)), counts)
-    return owner, np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
-
-
 def _chunk_boxes(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
     """Boxes ``(lo, hi)``, each holding the reach of up to CHUNK consecutive pieces of one body, and the first piece of each."""
     if len(owner) == 0:
@@ -1030,11 +1024,16 @@ class Imprints:
         if hit is None or hit[0] is not ids or hit[1] is not flip or len(hit[2]) != n_keys:
             key_map = np.full(n_keys, -1, dtype=np.int64)
             on = np.flatnonzero(ids >= 0)
-            f = flip[on].astype(np.int64)
-            key_map[2 * on + 1] = 2 * ids[on] + 1 - f  # forward here, forward there unless flipped
-            key_map[2 * on] = 2 * ids[on] + f
+            key_map[2 * on + 1], key_map[2 * on] = self.traversal_keys(ids[on], flip[on])
             hit = self._key_maps = (ids, flip, key_map)
         return hit[2].copy()
+
+    @staticmethod
+    def traversal_keys(ids: np.ndarray, flip: np.ndarray) -> tuple:
+        """Keys here of the forward and the backward traversals of query edges on roadmap edges ``ids``
+        (``flip``: listed the other way round there)."""
+        f = np.asarray(flip).astype(np.int64)
+        return 2 * ids + 1 - f, 2 * ids + f  # forward here is forward there unless flipped
 
     def edge(self, edge: int, forward: bool):
         """Forbidden departure times ``(lo, hi)`` of one traversal of a roadmap edge."""
@@ -1356,8 +1355,7 @@ class EdgeSafety:
             if len(on):
                 on = unique(on)
                 own = np.concatenate([2 * on + 1, 2 * on])
-                ids, flip = self.imprint_id_array[on], self.imprint_flip_array[on].astype(np.int64)
-                theirs = np.concatenate([2 * ids + 1 - flip, 2 * ids + flip])  # forward there unless flipped
+                theirs = np.concatenate(Imprints.traversal_keys(self.imprint_id_array[on], self.imprint_flip_array[on]))
                 _, lo, hi = self.imprints.edge_store.gather(theirs)
                 store.put(own, np.concatenate([[0], np.cumsum(self.imprints.edge_store.count[theirs])]), lo, hi)
                 done[on] = True

@@ -24,11 +24,10 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .arrays import unique
+from .arrays import ragged, unique
 from .collision import StaticWorld, turn_between
 from .geometry import circumradius
-from .intervals import (INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals,
-                        ragged)
+from .intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals
 from .kept import Kept
 from .lattice import attach_lattice
 from .maps import lattice_frame
@@ -443,8 +442,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
                 parts.append((got + base, ptr[:-1], ptr[1:], lo, hi, k_lo, k_hi))
         lens = np.concatenate([end - first for _, first, end, *_ in parts])
         shift = np.cumsum([0] + [len(part[3]) for part in parts])[:-1]
-        firsts = np.concatenate([part[1] + sh for part, sh in zip(parts, shift)])
-        at = np.arange(int(lens.sum())) + np.repeat(firsts - (np.cumsum(lens) - lens), lens)
+        owner, local = ragged(lens)
+        at = np.concatenate([part[1] + sh for part, sh in zip(parts, shift)])[owner] + local
         return (np.concatenate([part[0] for part in parts]), np.concatenate([[0], np.cumsum(lens)]),
                 np.concatenate([part[3] for part in parts])[at], np.concatenate([part[4] for part in parts])[at],
                 np.concatenate([part[5] for part in parts]), np.concatenate([part[6] for part in parts]))

@@ -17,6 +17,8 @@ from typing import Callable
 
 import numpy as np
 
+from .arrays import ragged
+
 __all__ = ["SearchProblem", "SearchResult", "sipp", "lower_bounds", "per_traversal"]
 
 INF = float("inf")
@@ -288,16 +290,17 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
             got, ptr, lo, hi, k_lo, k_hi = p.unsafe_departures(keys, t_lo, t_hi)
             # exact over the window asked for, or over a wider one the callee says it knows (when it holds the
             # asked one); a key not asked for is taken when its window holds what the search knew of it
-            at = np.minimum(np.searchsorted(keys, got), len(keys) - 1)
-            asked = keys[at] == got
-            a_lo, a_hi = np.where(asked, t_lo[at], INF), np.where(asked, t_hi[at], -INF)
+            row = np.minimum(np.searchsorted(keys, got), len(keys) - 1)
+            asked = keys[row] == got
+            a_lo, a_hi = np.where(asked, t_lo[row], INF), np.where(asked, t_hi[row], -INF)
             holds = (k_lo <= a_lo) & (k_hi >= a_hi)
             take = np.flatnonzero(asked | (holds & (k_lo <= w_lo[got]) & (k_hi >= w_hi[got])))
             lens = np.diff(ptr)[take]
-            size = pool_n + int(lens.sum())
-            at = np.arange(size - pool_n) + np.repeat(ptr[take] - (np.cumsum(lens) - lens), lens)
+            owner, local = ragged(lens)
+            size = pool_n + len(owner)
             if size > len(pool[0]):
                 pool = [np.concatenate([a, np.zeros(max(size, 2 * len(a)) - len(a))]) for a in pool]
+            at = ptr[take][owner] + local
             pool[0][pool_n:size], pool[1][pool_n:size] = lo[at], hi[at]
             keys = got[take]
             e_start[keys], e_len[keys] = pool_n + np.cumsum(lens) - lens, lens
@@ -312,7 +315,8 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
         steps = _steps(st, goal_last)
         on_path = np.array([u for u, _, _ in steps], dtype=np.int64)
         counts = st.count[on_path]
-        at = np.repeat(st.first[on_path] - (np.cumsum(counts) - counts), counts) + np.arange(int(counts.sum()))
+        owner, local = ragged(counts)
+        at = st.first[on_path][owner] + local
         return SearchResult(True, float(st.g[goal_last]), steps, None, expansions, generated,
                             intervals=(counts, st.iv_lo[at], st.iv_hi[at]))
     if status == core.TOO_MANY:
