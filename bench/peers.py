@@ -184,8 +184,8 @@ def speed_check(root: Path, tmp: Path, cache, runs: int = 5):
     return 1000 * sorted(times)[runs // 2]
 
 
-def run_instance(path: Path, cache, budget: float, dt: float, profile: bool) -> dict:
-    """Plan and validate one scenario file."""
+def run_instance(path: Path, cache, budget: float, dt: float, profile: bool, plans: Path | None = None) -> dict:
+    """Plan and validate one scenario file; with ``plans``, write its plan.json there (timing and file aside)."""
     sc = load_scenario(path)
     gc.collect()  # the garbage of earlier instances is not collected on this one's time
     fleet, wall, prof = _plan_with_limit(sc, cache, budget, profile)
@@ -200,6 +200,11 @@ def run_instance(path: Path, cache, budget: float, dt: float, profile: bool) -> 
     out["makespan"] = max(arrivals) if fleet.solved else None
     out["attempts"] = fleet.attempts
     doc = plan_document(sc, path, fleet)
+    if plans is not None:
+        kept = {k: v for k, v in doc.items() if k != "timing"}
+        kept["scenario"] = {k: v for k, v in doc["scenario"].items() if k != "file"}
+        plans.mkdir(parents=True, exist_ok=True)
+        (plans / f"{path.stem}.json").write_text(json.dumps(kept, indent=1) + "\n")
     # Nothing moves after the last arrival, so checking up to just past it covers the whole horizon.
     last = max(row[0] for r in fleet.robots for row in r.trajectory)
     check = expand_maps(sc).model_copy(update={"time": sc.time.model_copy(update={"horizon": min(sc.time.horizon, last + 1.0)})})
@@ -307,6 +312,8 @@ def main(argv=None) -> int:
     ap.add_argument("--dt", type=float, default=0.01, help="validation sampling step, s (default 0.01)")
     ap.add_argument("--csv", type=Path, default=None, help="write one row per instance to this CSV file")
     ap.add_argument("--profile", action="store_true", help="profile every run; print the slowest one's top functions")
+    ap.add_argument("--plans", type=Path, default=None,
+                    help="write every plan.json here, timing and scenario file aside (to compare two versions' plans)")
     ap.add_argument("-v", "--verbose", action="store_true", help="print every instance as it finishes")
     args = ap.parse_args(argv)
 
@@ -366,7 +373,7 @@ def main(argv=None) -> int:
                             rm, _, _ = get_roadmap(spec, world, sc.planner, cache)
                             builds.append((m, v, len(rm.nodes), len(rm.edges), time.perf_counter() - t0))
                             built = True
-                        r = run_instance(path, cache, args.budget, args.dt, args.profile)
+                        r = run_instance(path, cache, args.budget, args.dt, args.profile, args.plans)
                         r.update(map=m, task=task, k=k, variant=v)
                         prof = r.pop("prof")
                         if prof is not None and (slowest is None or r["wall_s"] > slowest[0]):
