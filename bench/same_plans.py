@@ -53,8 +53,9 @@ def record_scenarios(out: Path) -> None:
     files = sorted((REPO / "scenarios").glob("*.yaml")) + sorted((REPO / "tests" / "data").glob("*.yaml"))
     for f in files:
         dest = out / "scenarios" / f"{f.parent.name}-{f.stem}"
-        r = subprocess.run([str(BIN / "swarmplan"), "run", str(f), "--out", str(dest), "--no-pictures", "--quiet",
-                            "--cache-dir", str(out / "roadmaps")], capture_output=True, text=True)
+        # python -m from the repository root, so this checkout's package is the one imported
+        r = subprocess.run([str(BIN / "python"), "-m", "swarmplan_cli", "run", str(f), "--out", str(dest), "--no-pictures", "--quiet",
+                            "--cache-dir", str(out / "roadmaps")], capture_output=True, text=True, cwd=REPO)
         (dest).mkdir(parents=True, exist_ok=True)
         (dest / "exit.txt").write_text(f"{r.returncode}\n{r.stderr.splitlines()[-1] if r.stderr else ''}\n")
         plan = dest / "plan.json"

@@ -10,9 +10,9 @@ import pytest
 import shapely
 import yaml
 
-from swarmplan_cli.collision import StaticWorld
-from swarmplan_cli.lattice import OFFSETS, attach_lattice, build_lattice, lattice_cells
-from swarmplan_cli.maps import (
+from swarmplan_cli.geometry.static import StaticWorld
+from swarmplan_cli.roadmap.lattice import OFFSETS, attach_lattice, build_lattice, lattice_cells
+from swarmplan_cli.scenario.maps import (
     MapError,
     cell_boxes,
     expand_maps,
@@ -23,11 +23,11 @@ from swarmplan_cli.maps import (
     read_movingai,
     read_occupancy,
 )
-from swarmplan_cli.multi import plan_scenario
-from swarmplan_cli.roadmap import Roadmap
-from swarmplan_cli.scenario import ScenarioError, load_scenario, scenario_json_schema
-from swarmplan_cli.validate import validate_plan
-from swarmplan_cli.world import roadmap_specs, static_world
+from swarmplan_cli.fleet.prioritized import plan_scenario
+from swarmplan_cli.roadmap.prm import Roadmap
+from swarmplan_cli.scenario.models import ScenarioError, load_scenario, scenario_json_schema
+from swarmplan_cli.check.validate import validate_plan
+from swarmplan_cli.roadmap.world import roadmap_specs, static_world
 
 DATA = Path(__file__).parent / "data"
 TINY = DATA / "tiny.map"
@@ -306,7 +306,7 @@ def test_schema_shows_the_map_and_lattice_keys():
 
 
 def plan_and_validate(sc, path):
-    from swarmplan_cli.export import plan_document
+    from swarmplan_cli.output.plan_json import plan_document
 
     fleet = plan_scenario(sc, None)
     report = validate_plan(expand_maps(sc), plan_document(sc, path, fleet), dt=0.02)
@@ -443,7 +443,7 @@ def test_robots_on_lattice_nodes_share_the_lattice_graph():
 
 
 def test_imprints_on_one_roadmap_share_its_sorted_edges_times_and_boxes():
-    from swarmplan_cli.multi import _imprint_frame
+    from swarmplan_cli.fleet.prioritized import _imprint_frame
 
     world = StaticWorld(4.0, 4.0, [], 0.0)
     rm = build_lattice(world, SMALL, _Planner, rotation=False, heading=0.0, key="frame", cell=1.0, origin=(0, 0),

@@ -8,10 +8,10 @@ import xml.etree.ElementTree as ET
 import pytest
 import yaml
 
-from swarmplan_cli import regress
-from swarmplan_cli.regress import check_folder, check_scenario, find_scenarios, rewrite_expect
-from swarmplan_cli.scenario import load_scenario
-from swarmplan_cli.validate import ValidationReport, Violation
+from swarmplan_cli.check import regress
+from swarmplan_cli.check.regress import check_folder, check_scenario, find_scenarios, rewrite_expect
+from swarmplan_cli.scenario.models import load_scenario
+from swarmplan_cli.check.validate import ValidationReport, Violation
 
 FINAL = re.compile(r"^(\d+) passed, (\d+) failed$")
 
@@ -376,8 +376,8 @@ def test_junit_unwritable_exits_2(tmp_path):
 
 DRIVER = """
 import multiprocessing, sys, time
-from swarmplan_cli import regress
-from swarmplan_cli.files import atomic_write
+from swarmplan_cli.check import regress
+from swarmplan_cli.util.files import atomic_write
 
 def slow(scenario, cache, progress=None):
     def write(tmp):

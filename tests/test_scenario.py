@@ -9,7 +9,7 @@ import threading
 
 import pytest
 
-from swarmplan_cli.scenario import (
+from swarmplan_cli.scenario.models import (
     MAX_FILE_BYTES,
     Scenario,
     ScenarioError,
@@ -466,7 +466,7 @@ def test_few_aliases_are_fine(tmp_path):
 
 
 def test_oversized_file_is_refused_before_reading(tmp_path, monkeypatch):
-    from swarmplan_cli import scenario
+    from swarmplan_cli.scenario import models as scenario
 
     path = tmp_path / "big.yaml"
     with open(path, "wb") as handle:
@@ -581,7 +581,7 @@ def test_json_schema_accepts_the_full_example():
 
 
 def test_node_count_is_bounded(tmp_path, monkeypatch):
-    from swarmplan_cli import scenario
+    from swarmplan_cli.scenario import models as scenario
 
     monkeypatch.setattr(scenario, "MAX_NODES", 1000)
     exc = error_of(tmp_path, "description: [" + ", ".join(["0"] * 1200) + "]\n")
@@ -589,7 +589,7 @@ def test_node_count_is_bounded(tmp_path, monkeypatch):
 
 
 def test_permission_error_is_reported(tmp_path, monkeypatch):
-    from swarmplan_cli import scenario
+    from swarmplan_cli.scenario import models as scenario
 
     def refuse(*args, **kwargs):
         raise PermissionError(13, "Permission denied")

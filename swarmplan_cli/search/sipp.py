@@ -17,7 +17,7 @@ from typing import Callable
 
 import numpy as np
 
-from .arrays import ragged
+from ..util.arrays import ragged
 
 __all__ = ["SearchProblem", "SearchResult", "sipp", "lower_bounds", "per_traversal"]
 
@@ -45,7 +45,7 @@ def lower_bounds(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, g
 
 def _graph_times(indptr, indices, weights, node: int, to_node: bool) -> np.ndarray:
     """Static shortest times to (or from) ``node`` over the CSR graph."""
-    from .search_core import dijkstra
+    from .core import dijkstra
 
     indptr = np.ascontiguousarray(indptr, dtype=np.int64)
     dst = np.ascontiguousarray(indices, dtype=np.int64)
@@ -170,7 +170,7 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     nodes' intervals and the edges' forbidden departures; whenever they need
     more, it is asked of ``p`` here and the search goes on where it stopped.
     """
-    from . import search_core as core
+    from . import core
 
     n = len(p.indptr) - 1
     n_edges = len(p.edge_time)

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .kept import Kept
+from ..util.kept import Kept
 
 __all__ = [
     "MapError",
@@ -627,7 +627,7 @@ def expand_maps(scenario):
     scenario.Scenario
         ``scenario`` itself when it has no map obstacle.
     """
-    from .scenario import Rectangle, Shape, StaticObstacle
+    from .models import Rectangle, Shape, StaticObstacle
 
     if all(o.shape is not None for o in scenario.static_obstacles):
         return scenario

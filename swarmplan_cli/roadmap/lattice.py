@@ -18,10 +18,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .collision import StaticWorld
-from .geometry import circumradius
-from .kept import Kept
-from .roadmap import QueryGraph, Roadmap, kept_for, query_graph
+from ..geometry.static import StaticWorld
+from ..geometry.shapes import circumradius
+from ..util.kept import Kept
+from .prm import QueryGraph, Roadmap, kept_for, query_graph
 
 __all__ = ["OFFSETS", "lattice_cells", "build_lattice", "attach_lattice"]
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from .kept import Kept
+from ..util.kept import Kept
 
 __all__ = [
     "shape_vertices",

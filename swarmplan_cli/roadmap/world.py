@@ -10,11 +10,11 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from .collision import StaticWorld
-from .geometry import place, polygons, shape_vertices
-from .kept import Kept
-from .maps import lattice_frame, obstacle_cells
-from .roadmap import Roadmap, RoadmapCache, build_roadmap, roadmap_key
+from ..geometry.static import StaticWorld
+from ..geometry.shapes import place, polygons, shape_vertices
+from ..util.kept import Kept
+from ..scenario.maps import lattice_frame, obstacle_cells
+from .prm import Roadmap, RoadmapCache, build_roadmap, roadmap_key
 
 __all__ = ["static_world", "static_polygons", "RoadmapSpec", "roadmap_specs", "get_roadmap"]
 

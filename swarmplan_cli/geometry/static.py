@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from .arrays import unique
-from .geometry import circumradius, inradius, place, polygons
+from ..util.arrays import unique
+from .shapes import circumradius, inradius, place, polygons
 
 __all__ = ["StaticWorld", "angle_delta", "turn_between", "interpolate_motions"]
 
