@@ -40,13 +40,13 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from swarmplan_cli.output.plan_json import plan_document  # noqa: E402
-from swarmplan_cli.scenario.maps import expand_maps, read_movingai  # noqa: E402
-from swarmplan_cli.fleet.prioritized import plan_scenario  # noqa: E402
-from swarmplan_cli.roadmap.prm import RoadmapCache  # noqa: E402
-from swarmplan_cli.scenario.models import load_scenario  # noqa: E402
-from swarmplan_cli.check.validate import validate_plan  # noqa: E402
-from swarmplan_cli.roadmap.world import get_roadmap, roadmap_specs, static_world  # noqa: E402
+from swarmplan_cli.output import plan_document  # noqa: E402
+from swarmplan_cli.scenario import expand_maps, read_movingai  # noqa: E402
+from swarmplan_cli.fleet import plan_scenario  # noqa: E402
+from swarmplan_cli.roadmap import RoadmapCache  # noqa: E402
+from swarmplan_cli.scenario import load_scenario  # noqa: E402
+from swarmplan_cli.check import validate_plan  # noqa: E402
+from swarmplan_cli.roadmap import get_roadmap, roadmap_specs, static_world  # noqa: E402
 
 #: The peers' disc radius (m) and speed (m/s).
 RADIUS = 0.353553

@@ -26,15 +26,15 @@ from shapely.prepared import prep
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from swarmplan_cli.geometry.static import StaticWorld, interpolate_motions, angle_delta  # noqa: E402
-from swarmplan_cli.geometry.shapes import place, polygons, shape_vertices  # noqa: E402
-from swarmplan_cli.safety.intervals import INF, Body, EdgeSafety, LazyNodeIntervals, ObstacleSet, node_intervals  # noqa: E402
-from swarmplan_cli.scenario.motion import from_spec  # noqa: E402
-from swarmplan_cli.fleet.prioritized import plan_scenario  # noqa: E402
-from swarmplan_cli.roadmap.prm import attach, build_roadmap, edge_times  # noqa: E402
-from swarmplan_cli.scenario.models import Scenario, parse_scenario  # noqa: E402
-from swarmplan_cli.search.sipp import SearchProblem, lower_bounds, per_traversal, sipp  # noqa: E402
-from swarmplan_cli.roadmap.world import static_world  # noqa: E402
+from swarmplan_cli.geometry import StaticWorld, interpolate_motions, angle_delta  # noqa: E402
+from swarmplan_cli.geometry import place, polygons, shape_vertices  # noqa: E402
+from swarmplan_cli.safety import INF, Body, EdgeSafety, LazyNodeIntervals, ObstacleSet, node_intervals  # noqa: E402
+from swarmplan_cli.scenario import from_spec  # noqa: E402
+from swarmplan_cli.fleet import plan_scenario  # noqa: E402
+from swarmplan_cli.roadmap import attach, build_roadmap, edge_times  # noqa: E402
+from swarmplan_cli.scenario import Scenario, parse_scenario  # noqa: E402
+from swarmplan_cli.search import SearchProblem, lower_bounds, per_traversal, sipp  # noqa: E402
+from swarmplan_cli.roadmap import static_world  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

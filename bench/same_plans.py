@@ -65,7 +65,7 @@ def record_scenarios(out: Path) -> None:
 
 
 def record_tests(out: Path) -> None:
-    env = dict(os.environ, SWARMPLAN_RECORD_PLANS=str(out / "tests"), PYTHONPATH=str(REPO / "bench"))
+    env = dict(os.environ, SWARMPLAN_RECORD_PLANS=str(out / "tests"), PYTHONPATH=os.pathsep.join([str(REPO), str(REPO / "bench")]))
     r = subprocess.run([str(BIN / "python"), "-m", "pytest", "-q", "-p", "same_plans", "-x", "-p", "no:cacheprovider"],
                        cwd=REPO, env=env)
     if r.returncode:

@@ -11,7 +11,7 @@ from typing import Optional
 import typer
 
 from . import __version__
-from .scenario.models import ScenarioError, load_scenario, scenario_json_schema
+from .scenario import ScenarioError, load_scenario, scenario_json_schema
 
 app = typer.Typer(
     add_completion=False,
@@ -129,7 +129,7 @@ def _folders(*wanted: tuple[Path, str]) -> None:
 
 
 def _cache(cache_dir: Path):
-    from .roadmap.prm import RoadmapCache
+    from .roadmap import RoadmapCache
 
     _folder(cache_dir, "--cache-dir")
     return RoadmapCache(cache_dir)
@@ -144,7 +144,7 @@ def build_roadmap_cmd(
     """Build (or find in the cache) every roadmap a scenario needs."""
     import warnings
 
-    from .roadmap.world import get_roadmap, roadmap_specs, static_world
+    from .roadmap import get_roadmap, roadmap_specs, static_world
 
     sc = _load(scenario)
     cache = _cache(cache_dir)
@@ -189,8 +189,8 @@ def run(
     """
     import warnings
 
-    from .output.plan_json import plan_document, write_json
-    from .fleet.prioritized import plan_scenario
+    from .output import plan_document, write_json
+    from .fleet import plan_scenario
 
     sc = _load(scenario)
     if seed is not None:
@@ -206,7 +206,7 @@ def run(
     write_json(out_dir / "plan.json", doc)
     written = []
     if pictures:
-        from .output.render import render_run
+        from .output import render_run
 
         say = _progress(quiet)
         if say:
@@ -258,7 +258,7 @@ def _print_plan(doc: dict) -> None:
 
 
 def _load_plan(path: Path, sc):
-    from .check.validate import PlanFormatError, check_plan_format, load_plan
+    from .check import PlanFormatError, check_plan_format, load_plan
 
     try:
         plan = load_plan(path)
@@ -282,7 +282,7 @@ def validate(
 
     Exit code 0 when clean, 1 on any violation, 2 on unreadable input.
     """
-    from .check.validate import format_report, validate_plan
+    from .check import format_report, validate_plan
 
     sc = _load(scenario)
     doc = _load_plan(plan, sc)
@@ -306,7 +306,7 @@ def _cached_roadmaps(doc: dict):
     """The roadmaps a plan of ours names, from their cache files (None when any is missing)."""
     import warnings
 
-    from .roadmap.prm import RoadmapCache
+    from .roadmap import RoadmapCache
 
     out, seen = [], {}
     for entry in doc.get("roadmaps") or []:
@@ -336,8 +336,8 @@ def render(
     dpi: int = typer.Option(100, "--dpi", min=30, max=600, help="Resolution of the pictures."),
 ) -> None:
     """Draw snapshots, animation and safe-interval chart of an existing plan."""
-    from .fleet.prioritized import path_intervals_of_plan
-    from .output.render import render_run
+    from .fleet import path_intervals_of_plan
+    from .output import render_run
 
     sc = _load(scenario)
     doc = _load_plan(plan, sc)
@@ -364,7 +364,7 @@ def check(
 
     Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used or a scenario is unreadable.
     """
-    from .check.regress import check_folder
+    from .check import check_folder
 
     if junit is not None and junit.is_dir():
         _fail(f"{junit}: --junit must be a file, not a folder")

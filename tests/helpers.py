@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import copy
 
-from swarmplan_cli.scenario.models import Scenario
+from swarmplan_cli.scenario import Scenario
 
 BASE = {
     "version": 1,

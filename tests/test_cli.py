@@ -9,8 +9,8 @@ from typer.testing import CliRunner
 
 from helpers import BASE, write
 from swarmplan_cli.cli import app
-from swarmplan_cli.scenario.models import load_scenario
-from swarmplan_cli.check.validate import validate_plan
+from swarmplan_cli.scenario import load_scenario
+from swarmplan_cli.check import validate_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"

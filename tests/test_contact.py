@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import shapely
 
-from swarmplan_cli.geometry.contact import chains, clip_segments, convex_parts
-from swarmplan_cli.geometry.shapes import place
+from swarmplan_cli.geometry import chains, clip_segments, convex_parts
+from swarmplan_cli.geometry import place
 
 
 def regular(n, r, phase=0.0):
@@ -91,7 +91,7 @@ def test_non_convex_shapes_are_split_and_exact():
 
 
 def test_gentle_footprints_skip_corner_cuts_and_stay_conservative():
-    from swarmplan_cli.geometry.contact import gentle, halfplanes, clip
+    from swarmplan_cli.geometry import gentle, halfplanes, clip
 
     octagon, square = regular(8, 0.3), regular(4, 0.5, np.pi / 4)
     assert gentle(convex_parts(octagon)) and gentle(convex_parts(regular(32, 0.35)))
@@ -141,7 +141,7 @@ def test_collinear_vertices_in_any_position_and_heading(first):
 @pytest.mark.parametrize("shape", SHAPES, ids=["square", "hexagon", "octagon", "32-gon", "rectangle"])
 def test_compacted_half_planes_hold_the_same_region(shape):
     """Dropping zero and repeated faces (a robot among bodies of its own orientation) keeps every point inside and adds none beyond rounding."""
-    from swarmplan_cli.geometry.contact import halfplanes
+    from swarmplan_cli.geometry import halfplanes
 
     rng = np.random.default_rng(7)
     poses = np.column_stack([rng.uniform(-50, 50, (20, 2)), np.zeros(20)])
@@ -169,7 +169,7 @@ def test_compacted_half_planes_hold_the_same_region(shape):
 
 def test_a_point_moving_along_a_face_is_on_it():
     """A face parallel to the motion with the point exactly on it (0/0) bounds nothing: the point is inside."""
-    from swarmplan_cli.geometry.contact import TOUCH, clip
+    from swarmplan_cli.geometry import TOUCH, clip
 
     nx, ny = np.array([[1.0, -1.0, 0.0, 0.0]]), np.array([[0.0, 0.0, 1.0, -1.0]])
     support = np.array([[1.0, 0.0, 1.0, 0.0]])  # the unit square
@@ -180,7 +180,8 @@ def test_a_point_moving_along_a_face_is_on_it():
 def test_compiled_halfplanes_are_the_numpy_ones():
     """The compiled Minkowski-sum half-planes equal the numpy build: parallel edges, zero-length edges, wide
     polygons, with and without corner cuts."""
-    from swarmplan_cli.geometry.contact import _halfplanes_plain, halfplanes
+    from swarmplan_cli.geometry import halfplanes
+    from swarmplan_cli.geometry.contact import _halfplanes_plain
 
     rng = np.random.default_rng(4)
 
@@ -207,7 +208,7 @@ def test_sum_clip_is_clip_of_the_halfplanes():
     """The fused pass (sums made and clipped row by row, from index arrays, boxes first) finds the contacts
     clip(halfplanes(...)) finds on the gathered rows, with the same ranges, moving and standing still, with
     and without corner cuts, near misses included."""
-    from swarmplan_cli.geometry.contact import clip, halfplanes, sum_clip
+    from swarmplan_cli.geometry import clip, halfplanes, sum_clip
 
     rng = np.random.default_rng(9)
     for trial in range(20):

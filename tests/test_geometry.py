@@ -3,8 +3,8 @@ import pytest
 import shapely
 from shapely import affinity
 
-from swarmplan_cli.geometry.shapes import circumradius, inradius, place, polygon_problem, polygons, shape_vertices
-from swarmplan_cli.scenario.models import Shape
+from swarmplan_cli.geometry import circumradius, inradius, place, polygon_problem, polygons, shape_vertices
+from swarmplan_cli.scenario import Shape
 
 
 def verts(spec):

@@ -5,10 +5,10 @@ import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from swarmplan_cli.geometry.static import angle_delta
-from swarmplan_cli.geometry.shapes import place, polygons
-from swarmplan_cli.safety.intervals import INF, Body, EdgeSafety, ObstacleSet, node_intervals
-from swarmplan_cli.scenario.motion import CircleMotionQ, Motion, PathMotion, ScaleProfile
+from swarmplan_cli.geometry import angle_delta
+from swarmplan_cli.geometry import place, polygons
+from swarmplan_cli.safety import INF, Body, EdgeSafety, ObstacleSet, node_intervals
+from swarmplan_cli.scenario import CircleMotionQ, Motion, PathMotion, ScaleProfile
 
 OCTAGON = np.column_stack([0.3 * np.cos(np.arange(8) * np.pi / 4), 0.3 * np.sin(np.arange(8) * np.pi / 4)])
 BAR = np.array([[-0.01, -0.5], [0.01, -0.5], [0.01, 0.5], [-0.01, 0.5]])
@@ -113,7 +113,7 @@ def test_safe_departures_are_safe_along_the_whole_edge(seed):
 
 def test_repeating_bodies_share_one_lap_of_pieces(monkeypatch):
     """A circling cart and a looping shuttle are cut into laps of identical pieces; the safe sets are the same as without sharing."""
-    from swarmplan_cli.scenario.motion import Motion as M
+    from swarmplan_cli.scenario import Motion as M
 
     cart = Motion(CircleMotionQ([5.0, 5.0], 1.5, 6.0, phase=30.0))
     loop = Motion(PathMotion([1.0, 3.0, 5.0], [[2.0, 2.0, 0.0], [8.0, 2.0, 90.0], [2.0, 2.0, 0.0]], repeat=True))
@@ -184,7 +184,7 @@ def test_binned_boxes_keep_boxes_that_touch_exactly():
 def test_segment_boxes_find_the_segments_near_segments_finds():
     """Binned segment boxes and near_segments both give the segments whose grown box meets a chunk box,
     exact touches and long segments included."""
-    from swarmplan_cli.safety.intervals import ObstacleSet, SegmentBoxes
+    from swarmplan_cli.safety import ObstacleSet, SegmentBoxes
 
     rng = np.random.default_rng(11)
     for trial in range(60):
@@ -214,8 +214,9 @@ def _segment_gap(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
 
 def test_grid_broad_phase_finds_every_near_piece():
     """The compiled grid pass finds exactly the (query, piece) pairs of a plain box, time and reach test, touching boxes included."""
-    from swarmplan_cli.safety.intervals import Body, _ByCell, _near_pieces
-    from swarmplan_cli.scenario.motion import stationary
+    from swarmplan_cli.safety import Body
+    from swarmplan_cli.safety.intervals import _ByCell, _near_pieces
+    from swarmplan_cli.scenario import stationary
 
     rng = np.random.default_rng(8)
     for trial in range(40):
@@ -246,8 +247,8 @@ def test_grid_broad_phase_finds_every_near_piece():
 
 
 def test_the_last_bodies_of_a_set_keep_their_names():
-    from swarmplan_cli.safety.intervals import Body, ObstacleSet
-    from swarmplan_cli.scenario.motion import stationary
+    from swarmplan_cli.safety import Body, ObstacleSet
+    from swarmplan_cli.scenario import stationary
 
     obs = ObstacleSet(10.0, 0.5)
     for k, x in enumerate([0.0, 3.0, 6.0]):
@@ -260,8 +261,8 @@ def test_the_last_bodies_of_a_set_keep_their_names():
 
 def _standing_boxes(rng, most: int, spread: float, digits=None, largest=1.5):
     """A set of 1 to ``most - 1`` rectangles standing still within ``spread`` of the origin (rounded to ``digits``)."""
-    from swarmplan_cli.safety.intervals import Body, ObstacleSet
-    from swarmplan_cli.scenario.motion import stationary
+    from swarmplan_cli.safety import Body, ObstacleSet
+    from swarmplan_cli.scenario import stationary
 
     obs = ObstacleSet(10.0, 0.5)
     for k in range(int(rng.integers(1, most))):
@@ -280,7 +281,7 @@ def _rect(w, h):
 
 def _lattice_with_robots(rng, n_robots: int):
     """A 6 x 6 lattice (8-connected) and an obstacle set of robots driving straight between random cells."""
-    from swarmplan_cli.scenario.motion import Motion, PathMotion
+    from swarmplan_cli.scenario import Motion, PathMotion
 
     xy = np.array([(x + 0.5, y + 0.5) for x in range(6) for y in range(6)], dtype=float)
     nodes = np.column_stack([xy, np.zeros(len(xy))])
@@ -301,9 +302,9 @@ def test_batched_departures_with_imprints_give_the_plain_answers():
     """With imprints on part of a lattice's edges (listed the other way round for some), batched edge checks
     read imprinted edges from the imprints and compute the others along: every traversal handed out, asked for
     or not, is the plain answer for all times."""
-    from swarmplan_cli.geometry.shapes import circumradius
-    from swarmplan_cli.safety.intervals import Imprints, SegmentBoxes
-    from swarmplan_cli.fleet.robot import roadmap_edge_ids
+    from swarmplan_cli.geometry import circumradius
+    from swarmplan_cli.safety import Imprints, SegmentBoxes
+    from swarmplan_cli.fleet import roadmap_edge_ids
 
     rng = np.random.default_rng(5)
     for trial in range(10):
@@ -337,8 +338,8 @@ def test_batched_departures_with_imprints_give_the_plain_answers():
 def test_shared_graph_batches_give_the_plain_answers():
     """Edge checks in whole-time spatial batches through edge boxes, and node intervals through node boxes,
     are those of the plain windowed and per-node computations."""
-    from swarmplan_cli.geometry.shapes import circumradius
-    from swarmplan_cli.safety.intervals import LazyNodeIntervals, SegmentBoxes
+    from swarmplan_cli.geometry import circumradius
+    from swarmplan_cli.safety import LazyNodeIntervals, SegmentBoxes
 
     rng = np.random.default_rng(21)
     for trial in range(12):

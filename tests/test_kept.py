@@ -1,6 +1,6 @@
 """The least-recently-used cache behind the planner's kept graphs, imprints, worlds and shapes."""
 
-from swarmplan_cli.util.kept import Kept
+from swarmplan_cli.util import Kept
 
 
 def test_limit_drops_the_least_recently_used():

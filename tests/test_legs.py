@@ -6,12 +6,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarmplan_cli.output.plan_json import plan_document
-from swarmplan_cli.safety.intervals import INF
-from swarmplan_cli.fleet.prioritized import plan_scenario
+from swarmplan_cli.output import plan_document
+from swarmplan_cli.safety import INF
+from swarmplan_cli.fleet import plan_scenario
 from swarmplan_cli.fleet.robot import _unsafe_to_hold
-from swarmplan_cli.scenario.models import Scenario, load_scenario
-from swarmplan_cli.check.validate import validate_plan
+from swarmplan_cli.scenario import Scenario, load_scenario
+from swarmplan_cli.check import validate_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -6,13 +6,13 @@ import math
 import numpy as np
 import pytest
 
-from swarmplan_cli.geometry.shapes import shape_vertices
-from swarmplan_cli.safety.intervals import INF, Body, EdgeSafety, ObstacleSet, node_intervals
-from swarmplan_cli.scenario.motion import from_spec
-from swarmplan_cli.fleet.prioritized import mission, plan_scenario
-from swarmplan_cli.roadmap.prm import attach, edge_times
-from swarmplan_cli.scenario.models import Scenario
-from swarmplan_cli.roadmap.world import get_roadmap, roadmap_specs, static_world
+from swarmplan_cli.geometry import shape_vertices
+from swarmplan_cli.safety import INF, Body, EdgeSafety, ObstacleSet, node_intervals
+from swarmplan_cli.scenario import from_spec
+from swarmplan_cli.fleet import mission, plan_scenario
+from swarmplan_cli.roadmap import attach, edge_times
+from swarmplan_cli.scenario import Scenario
+from swarmplan_cli.roadmap import get_roadmap, roadmap_specs, static_world
 
 
 def random_mission(seed):

@@ -10,24 +10,14 @@ import pytest
 import shapely
 import yaml
 
-from swarmplan_cli.geometry.static import StaticWorld
-from swarmplan_cli.roadmap.lattice import OFFSETS, attach_lattice, build_lattice, lattice_cells
-from swarmplan_cli.scenario.maps import (
-    MapError,
-    cell_boxes,
-    expand_maps,
-    lattice_frame,
-    load_grid,
-    load_occupancy,
-    merge_cells,
-    read_movingai,
-    read_occupancy,
-)
-from swarmplan_cli.fleet.prioritized import plan_scenario
-from swarmplan_cli.roadmap.prm import Roadmap
-from swarmplan_cli.scenario.models import ScenarioError, load_scenario, scenario_json_schema
-from swarmplan_cli.check.validate import validate_plan
-from swarmplan_cli.roadmap.world import roadmap_specs, static_world
+from swarmplan_cli.geometry import StaticWorld
+from swarmplan_cli.roadmap import OFFSETS, attach_lattice, build_lattice, lattice_cells
+from swarmplan_cli.scenario import MapError, cell_boxes, expand_maps, lattice_frame, load_grid, load_occupancy, merge_cells, read_movingai, read_occupancy
+from swarmplan_cli.fleet import plan_scenario
+from swarmplan_cli.roadmap import Roadmap
+from swarmplan_cli.scenario import ScenarioError, load_scenario, scenario_json_schema
+from swarmplan_cli.check import validate_plan
+from swarmplan_cli.roadmap import roadmap_specs, static_world
 
 DATA = Path(__file__).parent / "data"
 TINY = DATA / "tiny.map"
@@ -306,7 +296,7 @@ def test_schema_shows_the_map_and_lattice_keys():
 
 
 def plan_and_validate(sc, path):
-    from swarmplan_cli.output.plan_json import plan_document
+    from swarmplan_cli.output import plan_document
 
     fleet = plan_scenario(sc, None)
     report = validate_plan(expand_maps(sc), plan_document(sc, path, fleet), dt=0.02)

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from swarmplan_cli.geometry.shapes import circumradius, place
-from swarmplan_cli.scenario.motion import CircleMotionQ, Motion, PathMotion, ScaleProfile, stationary
+from swarmplan_cli.geometry import circumradius, place
+from swarmplan_cli.scenario import CircleMotionQ, Motion, PathMotion, ScaleProfile, stationary
 
 
 def test_waypoints_interpolate_hold_and_no_wrap():
@@ -75,7 +75,7 @@ def test_laps_leave_no_instant_uncovered(period, horizon):
 
 def test_pieces_after_a_body_settles_are_one_still_piece():
     """A path that ends before the horizon is cut up to its end only; the pieces are those of the full grid, merged."""
-    from swarmplan_cli.scenario.motion import Motion, PathMotion
+    from swarmplan_cli.scenario import Motion, PathMotion
 
     m = Motion(PathMotion([0.0, 2.0, 3.05], [[0, 0, 0], [2, 0, 0], [2, 1, 90]]))
     t0, t1, pose, _scale, pad, _base = m.pieces(500.0, 0.1, 0.3)

@@ -7,10 +7,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from swarmplan_cli.output.plan_json import plan_document
-from swarmplan_cli.fleet.prioritized import _next_order, plan_scenario
-from swarmplan_cli.scenario.models import Scenario
-from swarmplan_cli.check.validate import validate_plan
+from swarmplan_cli.output import plan_document
+from swarmplan_cli.fleet import plan_scenario
+from swarmplan_cli.fleet.prioritized import _next_order
+from swarmplan_cli.scenario import Scenario
+from swarmplan_cli.check import validate_plan
 
 OCT = {"regular": {"sides": 8, "radius": 0.3}}
 
@@ -106,7 +107,7 @@ def test_random_fleets_are_valid(seed):
                                "motion": {"circle": {"center": [4, 4], "radius": float(rng.uniform(1, 3)), "period": float(rng.uniform(5, 15))}}}],
         "robots": [],
     }
-    from swarmplan_cli.scenario.models import ScenarioError, parse_scenario
+    from swarmplan_cli.scenario import ScenarioError, parse_scenario
     import yaml
 
     corners = [(0.6, 0.6), (7.4, 7.4), (0.6, 7.4), (7.4, 0.6), (4.0, 0.6), (0.6, 4.0)]
@@ -170,7 +171,7 @@ def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
 
 
 def test_query_edges_are_matched_to_roadmap_edges_either_way():
-    from swarmplan_cli.fleet.robot import roadmap_edge_ids
+    from swarmplan_cli.fleet import roadmap_edge_ids
 
     roadmap = np.array([[0, 1], [2, 1], [3, 0]])
     query = np.array([[0, 1], [1, 2], [0, 3], [1, 4], [2, 3]])
@@ -186,7 +187,7 @@ def test_shipped_scenarios_plan_the_same_with_imprints(name, imprint_from, monke
     from pathlib import Path
 
     from swarmplan_cli.fleet import prioritized as multi
-    from swarmplan_cli.scenario.models import load_scenario
+    from swarmplan_cli.scenario import load_scenario
 
     sc = load_scenario(Path(__file__).parent.parent / "scenarios" / f"{name}.yaml")
     monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
@@ -250,7 +251,7 @@ def test_shortest_first_plans_the_shorter_mission_first(tmp_path):
 
 
 def test_shortest_first_keeps_priorities_and_breaks_ties_in_file_order(tmp_path):
-    from swarmplan_cli.fleet.prioritized import initial_order
+    from swarmplan_cli.fleet import initial_order
 
     sc = Scenario.model_validate(copy.deepcopy(OPEN) | {"planner": {"order": "shortest-first"}})
     assert initial_order(sc, [9.0, 1.5]) == [1, 0]
@@ -328,7 +329,7 @@ def test_last_robot_failing_moves_before_its_blocker_not_to_the_front(tmp_path):
 
 def test_waits_that_no_order_shortens_are_not_counted():
     from swarmplan_cli.fleet.prioritized import _longest_wait
-    from swarmplan_cli.fleet.robot import RobotPlan
+    from swarmplan_cli.fleet import RobotPlan
 
     rows = [[0.0, 0, 0, 0], [2.0, 0, 0, 0], [3.0, 1, 0, 0], [4.0, 1, 0, 0], [7.0, 1, 0, 0], [8.0, 2, 0, 0]]
     p = RobotPlan("r", True, 8.0, rows, stops=[{"goal": [1, 0, 0], "arrival_time": 3.0, "depart_time": 7.0}],
@@ -387,7 +388,7 @@ def test_attempts_started_from_kept_states_plan_as_from_scratch(tmp_path, monkey
 def test_a_long_search_reports_progress(monkeypatch):
     """Every TICK_S seconds a search tells the progress callback how many states it expanded."""
     from helpers import scenario as base_scenario
-    from swarmplan_cli.search import sipp as search
+    from swarmplan_cli.search import driver as search
 
     monkeypatch.setattr(search, "TICK_S", 0.0)
     heard = []

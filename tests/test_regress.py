@@ -9,9 +9,9 @@ import pytest
 import yaml
 
 from swarmplan_cli.check import regress
-from swarmplan_cli.check.regress import check_folder, check_scenario, find_scenarios, rewrite_expect
-from swarmplan_cli.scenario.models import load_scenario
-from swarmplan_cli.check.validate import ValidationReport, Violation
+from swarmplan_cli.check import check_folder, check_scenario, find_scenarios, rewrite_expect
+from swarmplan_cli.scenario import load_scenario
+from swarmplan_cli.check import ValidationReport, Violation
 
 FINAL = re.compile(r"^(\d+) passed, (\d+) failed$")
 

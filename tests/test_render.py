@@ -10,8 +10,8 @@ from PIL import Image
 
 from helpers import plan_entry, plan_of
 from swarmplan_cli.output import render as R
-from swarmplan_cli.output.render import animation_frame_count, render_run, robot_colors, snapshot_figure, snapshot_times
-from swarmplan_cli.scenario.models import Scenario
+from swarmplan_cli.output import animation_frame_count, render_run, robot_colors, snapshot_figure, snapshot_times
+from swarmplan_cli.scenario import Scenario
 
 SQUARE = {"rectangle": {"width": 1.0, "height": 1.0}}
 OCTAGON = {"regular": {"sides": 8, "radius": 0.3}}

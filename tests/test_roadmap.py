@@ -6,10 +6,10 @@ import shapely
 from shapely import affinity
 
 from helpers import scenario
-from swarmplan_cli.geometry.static import angle_delta
-from swarmplan_cli.geometry.shapes import shape_vertices
-from swarmplan_cli.roadmap.prm import RoadmapCache, attach
-from swarmplan_cli.roadmap.world import get_roadmap, roadmap_specs, static_world
+from swarmplan_cli.geometry import angle_delta
+from swarmplan_cli.geometry import shape_vertices
+from swarmplan_cli.roadmap import RoadmapCache, attach
+from swarmplan_cli.roadmap import get_roadmap, roadmap_specs, static_world
 
 
 def plain_valid(sc, verts, pose) -> bool:
@@ -217,8 +217,8 @@ class TestCache:
 def test_bridge_test_finds_a_door(seed, monkeypatch):
     """A door 0.2 m wider than the robot in a wall across the floor: the bridge test puts nodes in it."""
     import swarmplan_cli.roadmap.prm as roadmap
-    from swarmplan_cli.search.sipp import lower_bounds
-    from swarmplan_cli.roadmap.prm import edge_times
+    from swarmplan_cli.search import lower_bounds
+    from swarmplan_cli.roadmap import edge_times
 
     walls = [
         {"name": "south", "shape": {"rectangle": {"width": 0.4, "height": 4.6}}, "pose": [5.0, 2.3, 0]},
@@ -241,7 +241,7 @@ def test_bridge_test_finds_a_door(seed, monkeypatch):
 
 def test_query_graph_csr_matches_a_plain_build():
     """Duplicates both ways dropped, pairs sorted, each CSR row by neighbour with its edge: as unique + lexsort give."""
-    from swarmplan_cli.roadmap.prm import query_graph
+    from swarmplan_cli.roadmap import query_graph
 
     rng = np.random.default_rng(5)
     for trial in range(60):
@@ -262,7 +262,7 @@ def test_query_graph_csr_matches_a_plain_build():
 
 def _dense_valid(world0, verts, a, b, n=1500) -> bool:
     """The motion checked at n poses against the undilated world (a far finer check than the planner's)."""
-    from swarmplan_cli.geometry.static import interpolate_motions
+    from swarmplan_cli.geometry import interpolate_motions
 
     return bool(world0.poses_valid(verts, interpolate_motions(a[None], b[None], np.array([n]))).all())
 
@@ -270,7 +270,7 @@ def _dense_valid(world0, verts, a, b, n=1500) -> bool:
 def test_a_long_footprint_turning_keeps_clear_between_checked_headings():
     """A 4 m bar turning in place past a post's corner, and a needle turning next to a wall: the turn is refused
     (or the motions kept are clear at every instant), with the default dilation and steps."""
-    from swarmplan_cli.geometry.static import StaticWorld
+    from swarmplan_cli.geometry import StaticWorld
 
     bar = np.array([[-2.0, -0.01], [2.0, -0.01], [2.0, 0.01], [-2.0, 0.01]])
     post = affinity.rotate(shapely.box(-0.15, -0.15, 0.15, 0.15), 2.5, origin=(0, 0))
@@ -289,7 +289,7 @@ def test_a_long_footprint_turning_keeps_clear_between_checked_headings():
 def test_motions_kept_are_clear_at_every_instant():
     """Random long and odd footprints moving and turning among random posts: every motion the planner's check
     keeps is clear of the undilated obstacles and inside the floor at 1500 poses along it."""
-    from swarmplan_cli.geometry.static import StaticWorld
+    from swarmplan_cli.geometry import StaticWorld
 
     rng = np.random.default_rng(12)
     kept = 0

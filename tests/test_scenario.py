@@ -9,14 +9,7 @@ import threading
 
 import pytest
 
-from swarmplan_cli.scenario.models import (
-    MAX_FILE_BYTES,
-    Scenario,
-    ScenarioError,
-    load_scenario,
-    parse_scenario,
-    scenario_json_schema,
-)
+from swarmplan_cli.scenario import MAX_FILE_BYTES, Scenario, ScenarioError, load_scenario, parse_scenario, scenario_json_schema
 
 FULL = """\
 version: 1

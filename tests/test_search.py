@@ -8,8 +8,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from swarmplan_cli.safety.intervals import merge_intervals
-from swarmplan_cli.search.sipp import SearchProblem, per_traversal, sipp
+from swarmplan_cli.safety import merge_intervals
+from swarmplan_cli.search import SearchProblem, per_traversal, sipp
 
 INF = math.inf
 
@@ -220,7 +220,7 @@ def test_lazy_intervals_in_batches_give_the_same_plan(seed):
     """Node intervals asked for lazily, batch by batch along the static bound, change nothing."""
     import dataclasses
 
-    import swarmplan_cli.search.sipp as search
+    import swarmplan_cli.search.driver as search
 
     problem, data = random_problem(seed, n=12)
     eager = sipp(problem)
@@ -268,7 +268,7 @@ def test_equal_time_paths_avoid_later_robots_goals(blocked):
 
 def test_graph_times_same_on_sorted_and_unsorted_csr():
     """The CSR arrays used as the matrix directly (rows ascending, no parallel entries) or rebuilt."""
-    from swarmplan_cli.search.sipp import _graph_times
+    from swarmplan_cli.search.driver import _graph_times
 
     rng = np.random.default_rng(5)
     for _ in range(50):
@@ -342,7 +342,7 @@ def test_graph_times_match_scipy_dijkstra_both_ways():
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import dijkstra
 
-    from swarmplan_cli.search.sipp import _graph_times
+    from swarmplan_cli.search.driver import _graph_times
 
     rng = np.random.default_rng(5)
     for _ in range(300):

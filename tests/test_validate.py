@@ -10,16 +10,8 @@ import pytest
 
 from helpers import plan_entry, plan_of
 from swarmplan_cli.check import validate as V
-from swarmplan_cli.scenario.models import Scenario
-from swarmplan_cli.check.validate import (
-    PlanFormatError,
-    ValidationReport,
-    Violation,
-    check_plan_format,
-    format_report,
-    load_plan,
-    validate_plan,
-)
+from swarmplan_cli.scenario import Scenario
+from swarmplan_cli.check import PlanFormatError, ValidationReport, Violation, check_plan_format, format_report, load_plan, validate_plan
 
 OCTAGON = {"regular": {"sides": 8, "radius": 0.3}}
 
@@ -610,7 +602,7 @@ def test_an_origin_outside_its_polygon_is_no_sure_hit_and_an_old_footprint_count
     because the instant after showed the new one."""
     from pathlib import Path
 
-    from swarmplan_cli.scenario.models import load_scenario
+    from swarmplan_cli.scenario import load_scenario
 
     data = Path(__file__).parent / "data"
     sc = load_scenario(data / "validator-origin-outside.yaml")

@@ -39,11 +39,11 @@ from typing import Callable
 
 import yaml
 
-from ..output.plan_json import plan_document, write_json
-from ..util.files import discard_in_flight, write_bytes_atomic
-from ..fleet.prioritized import plan_scenario
-from ..roadmap.prm import RoadmapCache
-from ..scenario.models import ScenarioError, load_scenario, parse_scenario
+from ..output import plan_document, write_json
+from ..util import discard_in_flight, write_bytes_atomic
+from ..fleet import plan_scenario
+from ..roadmap import RoadmapCache
+from ..scenario import ScenarioError, load_scenario, parse_scenario
 from .validate import validate_plan
 
 __all__ = [

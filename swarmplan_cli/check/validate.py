@@ -38,10 +38,10 @@ import numpy as np
 import shapely
 from pydantic import ValidationError
 
-from ..geometry.shapes import shape_vertices
-from ..scenario.maps import expand_maps
-from ..scenario.motion import from_spec
-from ..scenario.models import Shape
+from ..geometry import shape_vertices
+from ..scenario import expand_maps
+from ..scenario import from_spec
+from ..scenario import Shape
 
 __all__ = [
     "PLAN_FORMAT",

@@ -20,13 +20,13 @@ from typing import Callable
 
 import numpy as np
 
-from ..geometry.shapes import circumradius, shape_vertices
-from ..safety.intervals import Body, Imprints, ObstacleSet
-from ..util.kept import Kept
-from ..scenario.motion import Motion, PathMotion, from_spec, stationary
+from ..geometry import circumradius, shape_vertices
+from ..safety import Body, Imprints, ObstacleSet
+from ..util import Kept
+from ..scenario import Motion, PathMotion, from_spec, stationary
 from .robot import Leg, MissionGraph, RobotPlan, imprint_key, mission_graph, plan_robot
-from ..roadmap.prm import RoadmapCache, edge_times, kept_for
-from ..roadmap.world import get_roadmap, roadmap_specs, static_world
+from ..roadmap import RoadmapCache, edge_times, kept_for
+from ..roadmap import get_roadmap, roadmap_specs, static_world
 
 __all__ = ["FleetPlan", "plan_scenario", "robot_bodies", "footprint_schedule", "initial_order", "path_intervals_of_plan"]
 
@@ -598,7 +598,7 @@ def path_intervals_of_plan(scenario, plan: dict) -> dict:
     Each robot is judged against the moving obstacles and every other robot of
     the plan (any order: a plan made elsewhere has no priorities we know of).
     """
-    from ..safety.intervals import node_intervals
+    from ..safety import node_intervals
 
     robots = {r.name: r for r in scenario.robots}
     rows_of = {e["name"]: np.asarray(e["trajectory"], dtype=float) for e in plan["robots"]}

@@ -24,15 +24,15 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..util.arrays import ragged, unique
-from ..geometry.static import StaticWorld, turn_between
-from ..geometry.shapes import circumradius
-from ..safety.intervals import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals
-from ..util.kept import Kept
-from ..roadmap.lattice import attach_lattice
-from ..scenario.maps import lattice_frame
-from ..roadmap.prm import Roadmap, attach, edge_times
-from ..search.sipp import SearchProblem, SearchResult, lower_bounds, per_traversal, sipp
+from ..util import ragged, unique
+from ..geometry import StaticWorld, turn_between
+from ..geometry import circumradius
+from ..safety import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals
+from ..util import Kept
+from ..roadmap import attach_lattice
+from ..scenario import lattice_frame
+from ..roadmap import Roadmap, attach, edge_times
+from ..search import SearchProblem, SearchResult, lower_bounds, per_traversal, sipp
 
 __all__ = ["Leg", "MissionGraph", "RobotPlan", "mission_graph", "plan_robot", "trajectory_rows", "imprint_key",
            "roadmap_edge_ids"]

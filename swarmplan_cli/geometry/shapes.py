@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from ..util.kept import Kept
+from ..util import Kept
 
 __all__ = [
     "shape_vertices",

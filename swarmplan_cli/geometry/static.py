@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from ..util.arrays import unique
+from ..util import unique
 from .shapes import circumradius, inradius, place, polygons
 
 __all__ = ["StaticWorld", "angle_delta", "turn_between", "interpolate_motions"]

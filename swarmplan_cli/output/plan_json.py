@@ -6,8 +6,8 @@ import hashlib
 import json
 from pathlib import Path
 
-from ..util.files import write_bytes_atomic
-from ..geometry.shapes import shape_to_dict
+from ..util import write_bytes_atomic
+from ..geometry import shape_to_dict
 
 __all__ = ["PLAN_FORMAT", "plan_document", "write_json"]
 

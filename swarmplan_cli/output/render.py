@@ -37,11 +37,11 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon, Rectangle
 from PIL import Image
 
-from ..util.files import atomic_write
-from ..geometry.shapes import place, shape_vertices
-from ..scenario.maps import expand_maps
-from ..scenario.motion import from_spec
-from ..scenario.models import Shape
+from ..util import atomic_write
+from ..geometry import place, shape_vertices
+from ..scenario import expand_maps
+from ..scenario import from_spec
+from ..scenario import Shape
 
 __all__ = [
     "render_run",

@@ -18,9 +18,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..geometry.static import StaticWorld
-from ..geometry.shapes import circumradius
-from ..util.kept import Kept
+from ..geometry import StaticWorld
+from ..geometry import circumradius
+from ..util import Kept
 from .prm import QueryGraph, Roadmap, kept_for, query_graph
 
 __all__ = ["OFFSETS", "lattice_cells", "build_lattice", "attach_lattice"]

@@ -24,10 +24,10 @@ import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
 
-from ..geometry.static import StaticWorld, angle_delta
-from ..util.files import atomic_write
-from ..geometry.shapes import circumradius
-from ..util.kept import Kept
+from ..geometry import StaticWorld, angle_delta
+from ..util import atomic_write
+from ..geometry import circumradius
+from ..util import Kept
 
 __all__ = ["Roadmap", "QueryGraph", "build_roadmap", "roadmap_key", "query_graph", "RoadmapCache", "CACHE_FORMAT"]
 

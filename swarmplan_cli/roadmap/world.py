@@ -10,10 +10,10 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from ..geometry.static import StaticWorld
-from ..geometry.shapes import place, polygons, shape_vertices
-from ..util.kept import Kept
-from ..scenario.maps import lattice_frame, obstacle_cells
+from ..geometry import StaticWorld
+from ..geometry import place, polygons, shape_vertices
+from ..util import Kept
+from ..scenario import lattice_frame, obstacle_cells
 from .prm import Roadmap, RoadmapCache, build_roadmap, roadmap_key
 
 __all__ = ["static_world", "static_polygons", "RoadmapSpec", "roadmap_specs", "get_roadmap"]

@@ -29,11 +29,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..util.arrays import ragged, union, unique
-from ..geometry.static import angle_delta
-from ..geometry.contact import TOUCH, chains, clip, clip_one, convex_parts, gentle, halfplanes, sum_clip
-from ..geometry.shapes import circumradius, place
-from ..util.kept import Kept
+from ..util import ragged, union, unique
+from ..geometry import angle_delta
+from ..geometry import TOUCH, chains, clip, clip_one, convex_parts, gentle, halfplanes, sum_clip
+from ..geometry import circumradius, place
+from ..util import Kept
 
 __all__ = ["Body", "ObstacleSet", "merge_intervals", "NodeIntervals", "node_intervals", "standing_contacts",
            "safe_complement", "LazyNodeIntervals", "Imprints", "EdgeSafety", "IntervalStore"]

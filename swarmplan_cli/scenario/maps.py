@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..util.kept import Kept
+from ..util import Kept
 
 __all__ = [
     "MapError",

@@ -36,7 +36,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from ..geometry.shapes import place, polygon_problem, shape_vertices
+from ..geometry import place, polygon_problem, shape_vertices
 from .maps import MapError, lattice_frame, obstacle_cells
 
 __all__ = [

@@ -1,13 +1,13 @@
 """The SIPP expansion loop, compiled with numba.
 
-:func:`search.sipp` owns the problem: it learns node intervals and edge
+:func:`driver.sipp` owns the problem: it learns node intervals and edge
 checks from the caller's functions and keeps them in flat arrays, and this
 loop runs over those arrays only. When an expansion needs something not in
 them yet, the loop stops *before changing anything* and says what it needs
 (:data:`NEED_NODES`, :data:`NEED_EDGES`, :data:`NEED_ROOM`); the driver
 fetches it and calls the loop again, which takes up the same expansion.
 
-Arrays the loop reads and writes, all indexed as :func:`search.sipp` lays
+Arrays the loop reads and writes, all indexed as :func:`driver.sipp` lays
 them out:
 
 * per node: ``first_state`` (-1 while unknown), ``n_states``;

@@ -17,7 +17,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..util.arrays import ragged
+from ..util import ragged
 
 __all__ = ["SearchProblem", "SearchResult", "sipp", "lower_bounds", "per_traversal"]
 

@@ -1,0 +1,92 @@
+"""The package layout follows the method: a stage imports only the stages below it (swarmplan_cli/__init__.py)."""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "swarmplan_cli"
+
+#: The stages each stage may import (besides itself), as swarmplan_cli/__init__.py lists them.
+BELOW = {
+    "util": set(),
+    "geometry": {"util"},
+    "scenario": {"util", "geometry"},
+    "roadmap": {"util", "geometry", "scenario"},
+    "safety": {"util", "geometry", "scenario"},
+    "search": {"util"},
+    "fleet": {"util", "geometry", "scenario", "roadmap", "safety", "search"},
+    "output": {"util", "geometry", "scenario"},
+    "check": {"util", "geometry", "scenario", "roadmap", "safety", "search", "fleet", "output"},
+}
+#: The validator checks plans independently of the planner: it reads the scenario and its geometry only.
+VALIDATOR = {"util", "geometry", "scenario"}
+
+
+def _stage_imports(path: Path) -> set[str]:
+    """The stages a module imports, at its top or inside functions."""
+    parts = path.relative_to(PACKAGE).with_suffix("").parts
+    here = ["swarmplan_cli", *parts[:-1]]  # the package the module is in
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here[: len(here) - (node.level - 1)]
+                mod = ".".join(base + ([node.module] if node.module else []))
+                names = [mod] if node.module else [f"{mod}.{a.name}" for a in node.names]
+            else:
+                names = [node.module or ""]
+        elif isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        else:
+            continue
+        for name in names:
+            bits = name.split(".")
+            if bits[0] == "swarmplan_cli" and len(bits) > 1:
+                found.add(bits[1])
+    return found
+
+
+def _modules(stage: str):
+    return sorted((PACKAGE / stage).rglob("*.py"))
+
+
+def test_every_stage_is_listed():
+    stages = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()}
+    assert stages == set(BELOW)
+
+
+@pytest.mark.parametrize("stage", sorted(BELOW))
+def test_a_stage_imports_only_stages_below_it(stage):
+    for path in _modules(stage):
+        wrong = _stage_imports(path) - BELOW[stage] - {stage}
+        assert not wrong, f"{path.relative_to(PACKAGE)} imports {sorted(wrong)}, above or beside its stage {stage}"
+
+
+def test_the_validator_knows_no_planner():
+    validator = [p for p in _modules("check") if "regress" not in p.relative_to(PACKAGE / "check").as_posix()]
+    assert validator
+    for path in validator:
+        wrong = _stage_imports(path) - VALIDATOR - {"check"}
+        assert not wrong, f"{path.relative_to(PACKAGE)} imports {sorted(wrong)}: the validator must not use the planner"
+
+
+@pytest.mark.parametrize("stage", sorted(BELOW))
+def test_each_public_name_is_where_the_face_says(stage):
+    pkg = importlib.import_module(f"swarmplan_cli.{stage}")
+    assert pkg.__doc__ and len(pkg.__doc__.strip().splitlines()) >= 3, f"{stage} states no public face"
+    for name in pkg.__all__:
+        assert getattr(pkg, name) is not None
+
+
+def test_loading_a_scenario_pulls_in_no_compiled_or_plotting_code():
+    code = ("import sys, swarmplan_cli.cli, swarmplan_cli.scenario as s, swarmplan_cli.check as c; s.load_scenario;"
+            " c.validate_plan; print(sorted(m for m in ('numba', 'matplotlib') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=PACKAGE.parent).stdout
+    assert out.strip() == "[]"
