@@ -24,8 +24,10 @@ import hashlib
 import importlib
 import json
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -57,7 +59,8 @@ def record_scenarios(out: Path) -> None:
         r = subprocess.run([str(BIN / "python"), "-m", "swarmplan_cli", "run", str(f), "--out", str(dest), "--no-pictures", "--quiet",
                             "--cache-dir", str(out / "roadmaps")], capture_output=True, text=True, cwd=REPO)
         (dest).mkdir(parents=True, exist_ok=True)
-        (dest / "exit.txt").write_text(f"{r.returncode}\n{r.stderr.splitlines()[-1] if r.stderr else ''}\n")
+        last = r.stderr.splitlines()[-1].replace(str(REPO), "<checkout>") if r.stderr else ""
+        (dest / "exit.txt").write_text(f"{r.returncode}\n{last}\n")
         plan = dest / "plan.json"
         if plan.is_file():
             plan.write_text(json.dumps(_strip(json.loads(plan.read_text())), indent=1) + "\n")
@@ -79,16 +82,36 @@ def record_peers(out: Path) -> None:
         sys.exit(f"bench/peers.py failed (exit {r.returncode})")
 
 
+def _normal(path: Path) -> bytes:
+    """A file's bytes; in JSON, a path under a temporary folder (roadmap cache files) counts by its name only."""
+    data = path.read_bytes()
+    if path.suffix != ".json":
+        return data
+
+    def walk(v):
+        if isinstance(v, dict):
+            return {k: walk(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [walk(x) for x in v]
+        if isinstance(v, str) and v.startswith(tempfile.gettempdir() + os.sep):
+            return Path(v).name
+        return v
+
+    return json.dumps(walk(json.loads(data)), indent=1).encode()
+
+
 def compare(a: Path, b: Path) -> int:
     def files(root):
         return {p.relative_to(root) for p in root.rglob("*") if p.is_file() and "roadmaps" not in p.parts}
 
     fa, fb = files(a), files(b)
-    bad = sorted(str(p) + " (only in " + (str(a) if p in fa else str(b)) + ")" for p in fa ^ fb)
-    bad += sorted(str(p) for p in fa & fb if (a / p).read_bytes() != (b / p).read_bytes())
+    random = {p for p in fa ^ fb if p.parts[0] == "tests"}  # inputs one run drew and the other did not
+    bad = sorted(str(p) + " (only in " + (str(a) if p in fa else str(b)) + ")" for p in (fa ^ fb) - random)
+    bad += sorted(str(p) for p in fa & fb if _normal(a / p) != _normal(b / p))
     for line in bad:
         print("DIFFERS", line)
-    print(f"{len(fa & fb) - sum(1 for x in bad if '(only' not in x)} of {len(fa | fb)} files the same")
+    print(f"{len(fa & fb) - sum(1 for x in bad if '(only' not in x)} of {len(fa & fb)} files on both sides the same;"
+          f" {len(random)} test inputs recorded on one side only (drawn at random), {len(bad)} differences")
     return 1 if bad else 0
 
 
@@ -109,17 +132,25 @@ def pytest_configure(config):
     else:
         raise RuntimeError("no plan_scenario found")
     original = mod.plan_scenario
-    calls: dict[str, int] = {}
 
     def recorded(scenario, *args, **kwargs):
         fleet = original(scenario, *args, **kwargs)
         test = os.environ.get("PYTEST_CURRENT_TEST", "outside").rsplit(" (", 1)[0]
-        n = calls[test] = calls.get(test, 0) + 1
-        key = hashlib.sha256(test.encode()).hexdigest()[:16]
-        path = Path(folder) / f"{key}-{n:03d}.json"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        body = {"test": test, "call": n, "scenario": scenario.model_dump(mode="json"), "plan": _fleet_record(fleet)}
-        path.write_text(json.dumps(body, indent=1, default=repr) + "\n")
+        inputs = json.dumps({"test": test, "scenario": scenario.model_dump(mode="json")}, default=repr)
+        # keyed by the test and its input: a test that draws random scenarios (hypothesis) records others each run
+        key = hashlib.sha256(inputs.encode()).hexdigest()[:20]
+        body = json.dumps({"test": test, "scenario": scenario.model_dump(mode="json"), "plan": _fleet_record(fleet)},
+                          indent=1, default=repr) + "\n"
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        for n in range(1, 1000):  # the same input planned again is kept once per distinct plan
+            path = Path(folder) / f"{key}-{n:03d}.json"
+            try:
+                with open(path, "x") as fh:
+                    fh.write(body)
+                break
+            except FileExistsError:
+                if path.read_text() == body:
+                    break
         return fleet
 
     mod.plan_scenario = recorded
@@ -138,7 +169,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.cmd == "compare":
         return compare(args.a, args.b)
-    args.out.mkdir(parents=True, exist_ok=True)
+    if args.out.exists():
+        shutil.rmtree(args.out)  # a roadmap cache left from an earlier run would change plan.json's "cached"
+    args.out.mkdir(parents=True)
     record_scenarios(args.out)
     if not args.no_tests:
         record_tests(args.out)
