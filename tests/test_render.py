@@ -1,4 +1,4 @@
-"""Tests of the pictures (``swarmplan_cli.render``): files, frame counts, and robot pixels where the robot is."""
+"""Tests of the pictures (``swarmplan_cli.output.pictures``): files, frame counts, and robot pixels where the robot is."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from helpers import plan_entry, plan_of
-from swarmplan_cli.output import render as R
+from swarmplan_cli.output.pictures import animation as A, scene as SC, style as S
 from swarmplan_cli.output import animation_frame_count, render_run, robot_colors, snapshot_figure, snapshot_times
 from swarmplan_cli.scenario import Scenario
 
@@ -48,7 +48,7 @@ ONE = plan_of(plan_entry("amr1", [[0, 2, 2, 0], [6, 8, 2, 0]]))
 def fill_rgb(color) -> np.ndarray:
     """The colour of a robot's fill over the white background, 0-255."""
     c = np.asarray(color, dtype=float)
-    return 255.0 * (R.ROBOT_ALPHA * c + (1.0 - R.ROBOT_ALPHA))
+    return 255.0 * (S.ROBOT_ALPHA * c + (1.0 - S.ROBOT_ALPHA))
 
 
 def pixels(fig) -> np.ndarray:
@@ -138,7 +138,7 @@ def test_gif_frames_and_size(tmp_path):
 def test_default_frame_count(tmp_path):
     assert animation_frame_count(6.0) == 61
     assert animation_frame_count(0.25) == 4
-    assert animation_frame_count(1000.0) == R.MAX_FRAMES
+    assert animation_frame_count(1000.0) == A.MAX_FRAMES
     assert animation_frame_count(1000.0, frames=12) == 12
     sc = scenario()
     short = plan_of(plan_entry("amr1", [[0, 2, 2, 0], [1.5, 3.5, 2, 0]]))
@@ -253,7 +253,7 @@ def test_several_robots(tmp_path):
     sc, plan = three_robots()
     files = render_run(sc, plan, tmp_path, frames=4, dpi=30)
     assert [p.name for p in files] == ["snapshots.png", "animation.gif"]
-    scene = R._Scene(sc, plan)
+    scene = SC._Scene(sc, plan)
     amr1, amr2, carrier = scene.robots
     # poses are held before the first and after the last row; the unsolved robot stays at its start
     assert np.allclose(amr1.poses([-1.0, 1.0, 6.0, 50.0])[:, :2], [[1, 1], [1, 1], [5, 1], [9, 1]])
@@ -279,12 +279,12 @@ def test_collision_instant_marked_in_red(tmp_path):
     times = snapshot_times(sc, plan, at=at)
     assert (at, "collision") in times
     fig, ax = snapshot_figure(sc, plan, at, dpi=40, at=True)
-    assert ax.title.get_color() == R.ALERT
-    red = [p for p in ax.patches if np.allclose(p.get_edgecolor()[:3], matplotlib_rgb(R.ALERT))]
+    assert ax.title.get_color() == S.ALERT
+    red = [p for p in ax.patches if np.allclose(p.get_edgecolor()[:3], matplotlib_rgb(S.ALERT))]
     assert len(red) == 2  # the robot and the press
     # and at a safe time nothing is red
     fig, ax = snapshot_figure(sc, plan, 1.0, dpi=40)
-    assert not [p for p in ax.patches if np.allclose(p.get_edgecolor()[:3], matplotlib_rgb(R.ALERT))]
+    assert not [p for p in ax.patches if np.allclose(p.get_edgecolor()[:3], matplotlib_rgb(S.ALERT))]
     files = render_run(sc, plan, tmp_path, at=at, frames=3, dpi=30)
     assert [p.name for p in files] == ["snapshots.png", "animation.gif"]
 

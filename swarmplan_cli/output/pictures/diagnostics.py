@@ -1,0 +1,195 @@
+"""The diagnostic figures: the roadmaps with the planned paths (``roadmap.png``), and the safe
+intervals along each path (``intervals.png``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+
+from .draw import _draw_static, _figure_legend, _frame_axes, _grid, _legend_handles, _new_figure, _panel_size
+from .scene import _Robot, _Scene
+
+# --------------------------------------------------------------------------- roadmaps
+
+
+def _roadmap_handles(scene: _Scene, roadmaps: list[dict], by_name: dict) -> list:
+    """Legend of ``roadmap.png``: the scene, the robots shown on some roadmap, then the roadmap marks."""
+    shown: list[_Robot] = []
+    for rm in roadmaps:
+        for name in rm.get("robots", []):
+            if name in by_name and by_name[name] not in shown:
+                shown.append(by_name[name])
+    handles = _legend_handles(scene, shown, goals=False, moving=False)
+    handles += [
+        Line2D([], [], color="#7da7c9", lw=1, label="roadmap edge"),
+        Line2D([], [], color="#1f3f5f", marker="o", ms=3, ls="none", label="roadmap node"),
+        Line2D([], [], color="0.3", marker="o", ms=6, ls="none", mec="k", label="start"),
+        Line2D([], [], color="0.3", marker="*", ms=10, ls="none", mec="k", label="goal"),
+    ]
+    return handles
+
+
+def _draw_roadmap(ax, nodes: np.ndarray, edges: np.ndarray, rotation: bool, tick: float) -> None:
+    """Edges, nodes, and with rotation a short tick along each node's heading."""
+    if len(edges):
+        segs = nodes[edges][:, :, :2]
+        ax.add_collection(LineCollection(segs, colors="#7da7c9", linewidths=0.35, alpha=0.55, zorder=2.5))
+    ax.scatter(nodes[:, 0], nodes[:, 1], s=3, color="#1f3f5f", linewidths=0, zorder=3)
+    if rotation:
+        th = np.radians(nodes[:, 2])
+        ends = nodes[:, :2] + tick * np.column_stack([np.cos(th), np.sin(th)])
+        ax.add_collection(LineCollection(np.stack([nodes[:, :2], ends], axis=1), colors="#1f3f5f",
+                                         linewidths=0.5, zorder=3))
+
+
+def _draw_planned_paths(ax, names: list, by_name: dict) -> None:
+    """The planned path of each named robot, with its start and goal."""
+    for name in names:
+        r = by_name.get(name)
+        if r is None:
+            continue
+        xy = r.rows[:, 1:3]
+        ax.plot(xy[:, 0], xy[:, 1], color="white", lw=3.6, zorder=6, solid_capstyle="round")
+        ax.plot(xy[:, 0], xy[:, 1], color=r.color, lw=2.0, zorder=6.5, marker=r.marker, ms=2.5,
+                solid_capstyle="round")
+        ax.plot([xy[0, 0]], [xy[0, 1]], marker="o", ms=6, color=r.color, mec="k", mew=0.6, zorder=7)
+        if r.goal is not None:
+            ax.plot([r.goal[0]], [r.goal[1]], marker="*", ms=10, color=r.color, mec="k", mew=0.6, zorder=7)
+
+
+def _roadmap_panel(ax, scene: _Scene, rm: dict, by_name: dict, tick: float, *, xlabel: bool, ylabel: bool) -> None:
+    """One roadmap over the static scene, the paths of its robots, titled with its size and mode."""
+    nodes = np.asarray(rm["nodes"], dtype=float).reshape(-1, 3)
+    edges = np.asarray(rm["edges"], dtype=int).reshape(-1, 2)
+    _frame_axes(ax, scene, xlabel=xlabel, ylabel=ylabel)
+    _draw_static(ax, scene)
+    _draw_roadmap(ax, nodes, edges, rm.get("rotation"), tick)
+    names = list(rm.get("robots", []))
+    _draw_planned_paths(ax, names, by_name)
+    who = ", ".join(names[:3]) + (f" +{len(names) - 3}" if len(names) > 3 else "")
+    mode = "with rotation" if rm.get("rotation") else "translation only"
+    ax.set_title(f"{who}: {len(nodes)} nodes, {len(edges)} edges\n({mode})", fontsize=9)
+
+
+def _roadmaps(scene: _Scene, roadmaps: list[dict], dpi: int) -> Figure:
+    """The figure of ``roadmap.png``: one panel per roadmap, one legend."""
+    n = len(roadmaps)
+    rows, cols = _grid(n) if n != 4 else (2, 2)
+    w, h = _panel_size(scene, 4.2)
+    by_name = {r.name: r for r in scene.robots}
+    handles = _roadmap_handles(scene, roadmaps, by_name)
+    fig = _new_figure(cols * w + 0.5, rows * (h + 0.45) + 0.3, dpi)
+    axes = fig.subplots(rows, cols, squeeze=False)
+    tick = 0.015 * max(scene.width, scene.height)
+    for k, ax in enumerate(axes.flat):
+        if k >= n:
+            ax.set_visible(False)
+            continue
+        _roadmap_panel(ax, scene, roadmaps[k], by_name, tick, xlabel=k + cols >= n, ylabel=k % cols == 0)
+    _figure_legend(fig, handles, rows * h)
+    fig.suptitle(f"{scene.scenario.name}: roadmaps and planned paths", fontsize=11)
+    return fig
+
+
+# --------------------------------------------------------------------------- safe intervals
+
+
+def _interval_names(scene: _Scene, path_intervals: dict, by_name: dict) -> list:
+    """The robots with a path, in scenario order (others last); all of them when none has a path."""
+    names = [n for n in path_intervals if path_intervals[n]]
+    names.sort(key=lambda n: [r.name for r in scene.robots].index(n) if n in by_name else len(scene.robots))
+    if not names:
+        names = list(path_intervals)
+    return names
+
+
+def _time_limit(scene: _Scene, path_intervals: dict, names: list) -> float:
+    """Right end of the time axis: a little past the last finite arrival or departure, within the horizon."""
+    finite = [0.0]
+    for n in names:
+        for node in path_intervals[n]:
+            for key in ("arrival", "departure"):
+                v = node.get(key)
+                if v is not None and math.isfinite(v):
+                    finite.append(float(v))
+    last = max(finite)
+    return min(scene.horizon, last * 1.15 + 0.5) if last > 0 else scene.horizon
+
+
+def _draw_path_intervals(ax, nodes: list, color, xmax: float) -> None:
+    """Each path node's safe intervals as bars, the time spent there, the moves, arrivals and departures."""
+    for i, node in enumerate(nodes):
+        bars = [(lo, (min(hi, xmax * 2) if math.isfinite(hi) else xmax * 2) - lo)
+                for lo, hi in node.get("intervals", []) if lo < xmax * 2]
+        if bars:
+            ax.broken_barh(bars, (i - 0.35, 0.7), facecolors=(*color, 0.28), edgecolors=(*color, 0.9),
+                           linewidths=0.6, zorder=2)
+    arr = [float(nd["arrival"]) if nd.get("arrival") is not None else np.nan for nd in nodes]
+    dep = [float(nd["departure"]) if nd.get("departure") is not None else np.nan for nd in nodes]
+    ys = np.arange(len(nodes))
+    # time spent at each node (arrival to departure), then the moves between nodes
+    for i in range(len(nodes)):
+        d = dep[i] if not math.isnan(dep[i]) else xmax * 2
+        if not math.isnan(arr[i]):
+            ax.plot([arr[i], d], [i, i], color=color, lw=2.6, zorder=4, solid_capstyle="butt")
+        if i + 1 < len(nodes) and not math.isnan(dep[i]) and not math.isnan(arr[i + 1]):
+            ax.plot([dep[i], arr[i + 1]], [i, i + 1], color="0.25", lw=0.8, ls=(0, (2, 1.5)), zorder=3)
+    ax.plot(arr, ys, ls="none", marker="o", ms=4.5, mfc="white", mec="k", mew=0.9, zorder=5)
+    ax.plot(dep, ys, ls="none", marker="|", ms=9, color="k", mew=1.4, zorder=5)
+
+
+def _label_path_axes(ax, name: str, nodes: list, color, row_h: float) -> None:
+    """Path nodes top to bottom, as many pose labels as fit, the robot's name as title."""
+    ax.set_ylim(len(nodes) - 0.5, -0.5)
+    step = max(1, math.ceil(len(nodes) / max(int(len(nodes) * row_h / 0.14), 1)))
+    ticks = list(range(0, len(nodes), step))
+    ax.set_yticks(ticks)
+    labels = []
+    for i in ticks:
+        p = nodes[i].get("pose", [np.nan, np.nan, 0.0])
+        labels.append(f"{i}: ({p[0]:.1f}, {p[1]:.1f})")
+    ax.set_yticklabels(labels, fontsize=7 if row_h >= 0.14 else 6)
+    ax.set_ylabel("path node", fontsize=8)
+    ax.set_title(name, fontsize=10, loc="left", color=color)
+    ax.grid(axis="x", color="0.9", lw=0.6, zorder=0)
+    ax.tick_params(axis="x", labelsize=8)
+
+
+def _interval_legend(fig: Figure) -> None:
+    handles = [
+        Patch(facecolor=(0.5, 0.5, 0.5, 0.28), edgecolor="0.4", label="safe interval"),
+        Line2D([], [], color="0.4", lw=2.6, label="at the node"),
+        Line2D([], [], ls="none", marker="o", ms=4.5, mfc="white", mec="k", label="arrival"),
+        Line2D([], [], ls="none", marker="|", ms=9, color="k", mew=1.4, label="departure"),
+        Line2D([], [], color="0.25", lw=0.8, ls=(0, (2, 1.5)), label="move to next node"),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncols=5, fontsize=8, frameon=False)
+
+
+def _intervals(scene: _Scene, path_intervals: dict, dpi: int) -> Figure:
+    """The figure of ``intervals.png``: one axes per robot, its path nodes against time."""
+    by_name = {r.name: r for r in scene.robots}
+    names = _interval_names(scene, path_intervals, by_name)
+    counts = [max(len(path_intervals[n]), 1) for n in names]
+    total = sum(counts)
+    row_h = min(0.24, max(0.05, 22.0 / max(total, 1)))
+    xmax = _time_limit(scene, path_intervals, names)
+    height = max(sum(c * row_h + 0.75 for c in counts) + 0.6, 2.4)
+    fig = _new_figure(9.0, height, dpi)
+    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False, height_ratios=[c * row_h + 0.4 for c in counts])
+    for ax, name in zip(axes[:, 0], names):
+        nodes = path_intervals[name]
+        r = by_name.get(name)
+        color = r.color if r is not None else (0.3, 0.3, 0.3)
+        _draw_path_intervals(ax, nodes, color, xmax)
+        _label_path_axes(ax, name, nodes, color, row_h)
+    axes[-1, 0].set_xlim(0.0, xmax)
+    axes[-1, 0].set_xlabel("time (s)")
+    _interval_legend(fig)
+    fig.suptitle(f"{scene.scenario.name}: safe intervals along the paths", fontsize=11)
+    return fig
