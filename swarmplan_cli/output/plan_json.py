@@ -15,7 +15,23 @@ PLAN_FORMAT = "swarmplan-plan/1"
 
 
 def plan_document(scenario, scenario_path, fleet) -> dict:
-    """The plan.json mapping of a fleet plan."""
+    """The plan.json mapping of a fleet plan.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario planned.
+    scenario_path : str or os.PathLike
+        Its YAML file; the document records the path and the SHA-256 of its bytes.
+    fleet : FleetPlan
+        The fleet's plan (``swarmplan_cli.fleet.plan_scenario``).
+
+    Returns
+    -------
+    dict
+        The document of ``spec/plan-format.md`` (format ``PLAN_FORMAT``); robots in
+        the fleet plan's order; ``stops`` and ``footprints`` only for robots with legs.
+    """
     data = Path(scenario_path).read_bytes()
     specs = {r.name: r for r in scenario.robots}
     robots = []
@@ -56,5 +72,14 @@ def plan_document(scenario, scenario_path, fleet) -> dict:
 
 
 def write_json(path, doc: dict) -> None:
-    """Write a JSON document atomically, UTF-8, with a final newline."""
+    """Write a JSON document atomically, UTF-8, with a final newline.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file written (replaced whole, never left half-written).
+    doc : dict
+        The document; one-space indents, non-ASCII kept, NaN and infinities refused
+        (``ValueError``).
+    """
     write_bytes_atomic(path, (json.dumps(doc, indent=1, ensure_ascii=False, allow_nan=False) + "\n").encode("utf-8"))
