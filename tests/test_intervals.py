@@ -156,7 +156,7 @@ def _plain_meet(lo, hi, b_lo, b_hi):
 
 def test_binned_boxes_keep_boxes_that_touch_exactly():
     """The grid of boxes misses no box that touches a query box only at its edge, either way round."""
-    from swarmplan_cli.safety.intervals import _ByCell
+    from swarmplan_cli.safety.broad_phase import _ByCell
 
     rng = np.random.default_rng(3)
     for trial in range(40):
@@ -215,7 +215,7 @@ def _segment_gap(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
 def test_grid_broad_phase_finds_every_near_piece():
     """The compiled grid pass finds exactly the (query, piece) pairs of a plain box, time and reach test, touching boxes included."""
     from swarmplan_cli.safety import Body
-    from swarmplan_cli.safety.intervals import _ByCell, _near_pieces
+    from swarmplan_cli.safety.broad_phase import _ByCell, _near_pieces
     from swarmplan_cli.scenario import stationary
 
     rng = np.random.default_rng(8)

@@ -130,7 +130,7 @@ def test_random_fleets_are_valid(seed):
 @pytest.mark.parametrize("seed,imprint_from", [(1, 1), (2, 1), (3, 1), (4, 3), (5, 3), (6, 3)])
 def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
     """Projecting each planned robot onto the whole roadmap ahead (a fleet) or asking per search gives one plan."""
-    from swarmplan_cli.safety import intervals
+    from swarmplan_cli.safety import projections
     from swarmplan_cli.fleet import prioritized as multi
 
     rng = np.random.default_rng(seed)
@@ -156,8 +156,8 @@ def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
     asked, _ = plan(data)
     monkeypatch.setattr(multi, "IMPRINT_FROM", imprint_from)
     reads = []
-    edge = intervals.Imprints.edge
-    monkeypatch.setattr(intervals.Imprints, "edge", lambda self, *a: reads.append(1) or edge(self, *a))
+    edge = projections.Imprints.edge
+    monkeypatch.setattr(projections.Imprints, "edge", lambda self, *a: reads.append(1) or edge(self, *a))
     from swarmplan_cli.fleet import robot as planner
     sipp = planner.sipp
     # the search reads imprinted edges itself (known_edges), or asks for them

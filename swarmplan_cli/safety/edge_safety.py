@@ -1,0 +1,399 @@
+"""Edge safety: forbidden departure times of edge traversals.
+
+An edge traversal is cut into sub-motions only where it turns; sub-motion
+``j`` is the footprint at its mid heading, grown by half its turn's sweep,
+translating over edge times ``[s_j, s_{j+1}]``. Clipping it against a piece
+(:mod:`contact`) gives the edge times ``[s_in, s_out]`` at which it is too
+close, so departures ``[t0 - s_out, t1 - s_in]`` meet the piece; their union
+is the edge's unsafe set. A straight move is one sub-motion: exact in space,
+and exact in time up to the piece's pad.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..geometry import angle_delta, circumradius
+from ..util import ragged, union, unique
+from .bodies import ObstacleSet
+from .broad_phase import SegmentBoxes
+from .interval_sets import INF, IntervalStore, _split, merge_intervals
+
+if TYPE_CHECKING:
+    from .projections import Imprints
+
+__all__ = ["EdgeSafety"]
+
+
+# see docs/design/safety.md, 'Spatial batches of edges' and 'Checking a search's edges all at once'
+NEAR_EDGES = 2.0  # m: computing an edge's departures, those of the edges this near it come along (see departures)
+BULK_NEAR = 4_000_000  # edge x chunk pairs up to which a search's edges are all checked for moving bodies at once
+
+
+def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> tuple:
+    """Unsafe departures of ``n`` one-heading traversals from their contacts, as CSR (see :func:`merge_intervals`).
+
+    Row k meets a piece present over ``[t0, t1]`` between parameters
+    ``f_lo`` and ``f_hi`` of the edge as the roadmap lists it (travel time
+    ``tau``); a traversal the other way (``back``) is there over
+    ``[1 - f_hi, 1 - f_lo]``. The robot is inside between edge times s_in and
+    s_out, so departures in ``[t0 - s_out, t1 - s_in]`` meet the piece.
+    """
+    s_in = np.where(back, 1.0 - f_hi, f_lo) * tau
+    s_out = np.where(back, 1.0 - f_lo, f_hi) * tau
+    return merge_intervals(q, t0 - s_out, t1 - s_in, n)
+
+
+class EdgeSafety:
+    """Unsafe departure times of edge traversals, computed lazily and cached.
+
+    Parameters
+    ----------
+    obstacles : ObstacleSet
+    verts : numpy.ndarray
+        Robot footprint.
+    nodes : numpy.ndarray
+        ``(n, 3)`` node poses.
+    edges : numpy.ndarray
+        ``(m, 2)`` undirected edges.
+    durations : numpy.ndarray
+        Travel time of each edge.
+    margin, step : float
+        Clearance kept, and the longest sub-motion in time.
+    imprints : Imprints, optional
+        Unsafe departures of roadmap edges, computed ahead for every body in
+        ``obstacles``; edges mapped to one by ``imprint_ids``
+        (``imprint_flip`` when the roadmap lists it the other way) are read
+        from it.
+    edge_boxes : SegmentBoxes, optional
+        The edges grown by the footprint's circumradius plus ``margin``, for
+        a graph many robots share: which edges a moving body comes near is
+        then found for all of them at once through it.
+    whole : bool, optional
+        Compute every traversal asked for over all departure times, not only
+        the window asked for (default: with ``imprints``). It pays when the
+        moving bodies pass each edge only a few times, as robots planned
+        before do; bodies that circle until the horizon are better asked for
+        by window.
+    """
+
+    def __init__(self, obstacles: ObstacleSet, verts, nodes, edges, durations, margin: float, step: float,
+                 imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None,
+                 edge_boxes: SegmentBoxes | None = None, whole: bool | None = None):
+        self.obstacles = obstacles
+        self.edge_boxes = edge_boxes
+        self.imprints = imprints
+        # see docs/design/safety.md, 'Whole-horizon edge checks'
+        # every traversal asked for is computed for all departure times at once: with imprints (the few edges a
+        # fleet robot's own poses add), or when told (the moving bodies pass each edge a few times only)
+        self.whole = imprints is not None if whole is None else bool(whole)
+        # the imprinted roadmap edge of each edge (-1 for one the roadmap does not have), and whether it
+        # runs the other way there
+        self.imprint_id_array = None if imprints is None else np.asarray(imprint_ids)
+        self.imprint_flip_array = None if imprints is None else np.asarray(imprint_flip, dtype=bool)
+        self._imprint_lists = None  # the same as lists, for the per-request loop, made when first needed
+        self.verts = verts
+        self.nodes = nodes
+        self.edges = edges
+        self.durations = durations
+        self.margin = float(margin)
+        self.step = float(step)
+        self.radius = circumradius(verts)
+        self._cache: dict[tuple[int, bool], tuple] = {}
+        self.computed = 0
+        # whether a moving body may come near each edge: learnt for the edges asked for (-1 unknown)
+        self.near = np.full(len(edges), -1, dtype=np.int8)
+        self.fixed = len(nodes) > 0 and np.ptp(nodes[:, 2]) == 0.0  # one heading: obstacles in C-space are reused
+        self._empty = (np.zeros(0), np.zeros(0))
+        # One heading, every departure, and the edges near those asked for computed along in one pass: the
+        # answers are kept per traversal key ``2 * edge + forward`` in arrays, both ways of an edge at once.
+        self.batched = self.whole and self.fixed and edge_boxes is not None
+        self._store = IntervalStore(2 * len(edges)) if self.batched else None
+        self._done = np.zeros(len(edges), dtype=bool) if self.batched else None
+
+    def unsafe(self, edge: int, forward: bool, t_lo: float = 0.0, t_hi: float = INF):
+        """Sorted, disjoint closed intervals of forbidden departure times of one traversal.
+
+        Exact for departures in ``[t_lo, t_hi]`` (only moving bodies present
+        then are looked at); ``forward`` is the direction
+        ``edges[edge, 0] -> edges[edge, 1]``.
+        """
+        return self.unsafe_many([edge], [forward], [t_lo], [t_hi])[0]
+
+    def _missing(self, edges, forwards, t_los, t_his, out=None, known=None):
+        """The requests that must be computed, as ``(k, edge, forward, lo, hi)``; the others are answered in ``out``.
+
+        ``known[k]`` is set to the window of departures each answer is exact over.
+        """
+        idx = range(len(edges))
+        if self.imprints is not None:
+            if self._imprint_lists is None:
+                self._imprint_lists = (self.imprint_id_array.tolist(), self.imprint_flip_array.tolist())
+            (ids, flip), idx = self._imprint_lists, []
+            for k, (e, fwd) in enumerate(zip(edges, forwards)):
+                if ids[e] < 0:
+                    idx.append(k)
+                elif out is not None:
+                    out[k] = self.imprints.edge(ids[e], fwd != flip[e])  # for all times (known's default)
+        near = self.near
+        unknown = [edges[k] for k in idx if near[edges[k]] < 0]
+        if unknown:
+            self._learn_near(np.array(unknown))
+        todo = []
+        whole = self.whole
+        for k in idx:
+            e, fwd, t_lo, t_hi = edges[k], forwards[k], t_los[k], t_his[k]
+            if not near[e]:
+                continue
+            if whole:
+                t_lo, t_hi = -INF, INF
+            hit = self._cache.get((e, fwd))
+            if hit is not None and hit[0] <= t_lo and t_hi <= hit[1]:
+                if out is not None:
+                    out[k] = hit[2]
+                    known[k] = hit[:2]
+                continue
+            lo, hi = (min(t_lo, hit[0]), max(t_hi, hit[1])) if hit is not None else (t_lo, t_hi)
+            todo.append((k, e, fwd, lo, hi))
+        return todo
+
+    def _learn_near(self, edges: np.ndarray) -> None:
+        """Whether a moving body may come near each of ``edges`` (into ``self.near``); with ``edge_boxes``, of every edge."""
+        if self.edge_boxes is not None:
+            self.near[:] = 0
+            self.near[self.edge_boxes.near(self.obstacles)] = 1
+            return
+        ij = self.edges[edges]
+        self.near[edges] = self.obstacles.near_segments(self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2],
+                                                        self.radius + self.margin)
+
+    def known_for_all_times(self, n_keys: int) -> tuple:
+        """What a search may read without asking, as ``SearchProblem.known_edges`` over ``n_keys`` traversal keys.
+
+        Traversal ``2 * edge + forward`` maps to the imprints' run of its
+        roadmap edge when it has one, to -2 when no moving body comes near the
+        edge (found for every edge at once when that is cheap), and to -1 (ask)
+        otherwise.
+        """
+        m = len(self.edges)
+        if self.imprints is not None:
+            key_map = self.imprints.key_map(self.imprint_id_array, self.imprint_flip_array, n_keys)
+            store = self.imprints.edge_store
+            start, count, lo, hi = store.start, store.count, store.lo, store.hi
+            ask = np.flatnonzero(self.imprint_id_array < 0)
+        else:
+            key_map = np.full(n_keys, -1, dtype=np.int64)
+            start, count, lo, hi = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
+            ask = np.arange(m)
+        unknown = ask[self.near[ask] < 0]
+        if len(unknown) and (self.edge_boxes is not None or len(unknown) * self.obstacles.n_chunks() <= BULK_NEAR):
+            self._learn_near(unknown)
+        clear = ask[self.near[ask] == 0]
+        key_map[2 * clear] = key_map[2 * clear + 1] = -2
+        return key_map, start, count, lo, hi
+
+    def unsafe_many(self, edges, forwards, t_los, t_his, windows: bool = False):
+        """Forbidden departure times of several traversals, computed together.
+
+        Traversal ``k`` is exact for departures in ``[t_los[k], t_his[k]]``.
+        Results are cached per edge and direction and reused while a later
+        window fits inside one already computed; the rest are computed in one
+        vectorized pass over all their sub-motions.
+
+        Returns
+        -------
+        list of (numpy.ndarray, numpy.ndarray)
+            ``(lo, hi)`` per requested traversal; with ``windows``,
+            ``(lo, hi, known_lo, known_hi)``, where the answer is exact for
+            departures in ``[known_lo, known_hi]``, which holds the window asked for.
+        """
+        if self.batched:
+            return self._batched_answers(edges, forwards, t_los, t_his, windows)
+        out = [self._empty] * len(edges)
+        known = [(-INF, INF)] * len(edges)  # what no moving body comes near, and imprints, hold for all times
+        todo = self._missing(edges, forwards, t_los, t_his, out, known)
+        if todo:
+            self._compute_requests(todo, out, known)
+        if windows:
+            return [(lo, hi, *w) for (lo, hi), w in zip(out, known)]
+        return out
+
+    def _batched_answers(self, edges, forwards, t_los, t_his, windows: bool) -> list:
+        """:meth:`unsafe_many` in batched mode: read from :meth:`departures`, exact for all times."""
+        keys = 2 * np.asarray(edges, dtype=np.int64) + np.asarray(forwards, dtype=bool)
+        got, ptr, lo, hi, _, _ = self.departures(keys, t_los, t_his)
+        at = np.searchsorted(got, keys).tolist()
+        p = ptr.tolist()
+        if windows:
+            return [(lo[p[k]:p[k + 1]], hi[p[k]:p[k + 1]], -INF, INF) for k in at]
+        return [(lo[p[k]:p[k + 1]], hi[p[k]:p[k + 1]]) for k in at]
+
+    def _compute_requests(self, todo: list, out: list, known: list) -> None:
+        """Compute the requests ``(k, edge, forward, lo, hi)`` of :meth:`_missing` into ``out[k]`` and ``known[k]``.
+
+        A traversal asked twice in one batch is computed once, over both
+        windows; each answer is cached with the window it is exact over.
+        """
+        merged: dict = {}
+        for k, e, fwd, lo, hi in todo:
+            m = merged.get((e, fwd))
+            merged[(e, fwd)] = (min(lo, m[0]), max(hi, m[1]), m[2] + [k]) if m else (lo, hi, [k])
+        keys = list(merged)
+        es = np.array([e for e, _ in keys])
+        fw = np.array([f for _, f in keys])
+        los = np.array([merged[k][0] for k in keys])
+        his = np.array([merged[k][1] for k in keys])
+        for key, res in zip(keys, self._compute(es, fw, los, his)):
+            lo, hi, ks = merged[key]
+            self._cache[(int(key[0]), bool(key[1]))] = (lo, hi, res)
+            for k in ks:
+                out[k] = res
+                known[k] = (lo, hi)
+
+    def departures(self, keys, t_los, t_his) -> tuple:
+        """Forbidden departure times of traversals ``keys`` (``2 * edge + forward``), in arrays.
+
+        The form :attr:`search.SearchProblem.unsafe_departures` takes:
+        ``(keys, ptr, lo, hi, known_lo, known_hi)``, where traversal ``keys[j]``
+        has ``lo[ptr[j]:ptr[j + 1]]`` to ``hi[...]``, exact for departures in
+        ``[known_lo[j], known_hi[j]]`` (which holds the window asked for). Every
+        key asked for is there, and so are both ways of the edges near them
+        that were computed along (the search reaches those next, and
+        one pass over many edges costs little more than over a few), all for
+        every departure, and the keys come sorted. Batched mode only (see
+        :attr:`batched`); :meth:`unsafe_many` answers in every mode.
+        """
+        if not self.batched:
+            raise ValueError("departures: only in batched mode (one heading, every departure, edge boxes)")
+        keys = np.asarray(keys, dtype=np.int64)
+        edges = keys // 2
+        unknown = edges[self.near[edges] < 0]
+        if len(unknown):
+            self._learn_near(unique(unknown))
+        if self.imprints is not None:
+            self._copy_imprinted(edges)
+        batch = self._compute_around(edges)
+        if batch is not None:
+            keys = np.concatenate([keys, 2 * batch, 2 * batch + 1])
+        keys = unique(keys)
+        store = self._store
+        _, lo, hi = store.gather(keys)
+        n = len(keys)
+        return keys, np.concatenate([[0], np.cumsum(store.count[keys])]), lo, hi, np.full(n, -INF), np.full(n, INF)
+
+    def _copy_imprinted(self, edges: np.ndarray) -> None:
+        """Imprinted edges among ``edges`` are read from the imprints into the store, both ways, once.
+
+        Nothing is imprinted during a plan, so what is copied stays right.
+        """
+        done = self._done
+        on = edges[(self.imprint_id_array[edges] >= 0) & ~done[edges]]
+        if len(on):
+            on = unique(on)
+            own = np.concatenate([2 * on + 1, 2 * on])
+            theirs = np.concatenate(self.imprints.traversal_keys(self.imprint_id_array[on],
+                                                                 self.imprint_flip_array[on]))
+            _, lo, hi = self.imprints.edge_store.gather(theirs)
+            self._store.put(own, np.concatenate([[0], np.cumsum(self.imprints.edge_store.count[theirs])]), lo, hi)
+            done[on] = True
+
+    def _compute_around(self, edges: np.ndarray):
+        """Compute into the store the edges of ``edges`` that a body comes near and not known yet, and along with
+        them those within NEAR_EDGES, both ways and for every departure.
+
+        Returns the edges computed (sorted), or None when there were none to compute.
+        """
+        done = self._done
+        need = edges[(self.near[edges] == 1) & ~done[edges]]
+        if not len(need):
+            return None
+        need = unique(need)
+        ij = self.edges[need]
+        a, b = self.nodes[ij[:, 0], :2], self.nodes[ij[:, 1], :2]
+        around = self.edge_boxes.meeting(np.minimum(a, b) - NEAR_EDGES, np.maximum(a, b) + NEAR_EDGES)
+        around = around[(self.near[around] == 1) & ~done[around]]
+        if self.imprints is not None:
+            around = around[self.imprint_id_array[around] < 0]
+        batch = union(need, around)
+        ptr, lo, hi = self.both_ways(batch)
+        # forward first, as both_ways gives them
+        self._store.put(np.concatenate([2 * batch + 1, 2 * batch]), ptr, lo, hi)
+        done[batch] = True
+        return batch
+
+    def _compute(self, edges, forwards, t_lo, t_hi, csr: bool = False):
+        """Unsafe departures of traversals ``edges[k]`` (direction ``forwards[k]``) in windows ``[t_lo, t_hi]``.
+
+        A list of ``(lo, hi)``, or with ``csr`` the ``(ptr, lo, hi)`` of :func:`merge_intervals`.
+        """
+        self.computed += len(edges)
+        tau = self.durations[edges]
+        if self.fixed:
+            q, t0, t1, f_lo, f_hi = self._translations(edges, t_lo, t_hi + tau)
+            out = _departures(q, t0, t1, f_lo, f_hi, tau[q], ~np.asarray(forwards, dtype=bool)[q], len(edges))
+            return out if csr else _split(*out)
+        out = self._turning(edges, forwards, t_lo, t_hi, tau)
+        return out if csr else _split(*out)
+
+    def _turning(self, edges, forwards, t_lo, t_hi, tau):
+        """Unsafe departures (CSR) of traversals that may turn, in windows ``[t_lo, t_hi]`` (travel times ``tau``).
+
+        Translation is clipped exactly; a turn is cut into sub-motions, each
+        at its mid heading and grown by the farthest a point moves turning
+        half of it.
+        """
+        ij = self.edges[edges]
+        ij = np.where(forwards[:, None], ij, ij[:, ::-1])
+        a, b = self.nodes[ij[:, 0]], self.nodes[ij[:, 1]]
+        turn = angle_delta(a[:, 2], b[:, 2])
+        rot_sweep = self.radius * np.radians(np.abs(turn))
+        parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
+        owner, local = ragged(parts)
+        frac0, frac1 = local / parts[owner], (local + 1) / parts[owner]
+        pa, pb = a[owner, :2], b[owner, :2]
+        seg_a = pa + frac0[:, None] * (pb - pa)
+        seg_b = pa + frac1[:, None] * (pb - pa)
+        heading = a[owner, 2] + 0.5 * (frac0 + frac1) * turn[owner]
+        grow = self.margin + 0.5 * (rot_sweep / parts)[owner]
+        s_start, s_end = tau[owner] * frac0, tau[owner] * frac1
+        q, p, f_lo, f_hi = self.obstacles.sweeps(
+            self.verts, seg_a, seg_b, heading, grow, t_lo[owner] + s_start, t_hi[owner] + s_end, cache=False
+        )
+        t0, t1 = self.obstacles.spans(p)
+        # the robot is inside between edge times s_in and s_out, so departures in [t0 - s_out, t1 - s_in] meet the piece
+        span = s_end[q] - s_start[q]
+        s_in, s_out = s_start[q] + f_lo * span, s_start[q] + f_hi * span
+        return merge_intervals(owner[q], t0 - s_out, t1 - s_in, len(edges))
+
+    def _translations(self, edges, t_lo=None, t_hi=None):
+        """Contacts of the footprint translating along edges as the roadmap lists them (one heading).
+
+        Returns ``(edge row, piece t0, piece t1, s_lo, s_hi)`` per contact; a
+        traversal the other way meets the same pieces over ``[1 - s_hi, 1 - s_lo]``.
+        Only pieces present in ``[t_lo[k], t_hi[k]]`` are looked at, when given.
+        """
+        ij = self.edges[edges]
+        a, b = self.nodes[ij[:, 0]], self.nodes[ij[:, 1]]
+        grow = np.full(len(edges), self.margin)
+        q, p, f_lo, f_hi = self.obstacles.sweeps(self.verts, a[:, :2], b[:, :2], a[:, 2], grow, t_lo, t_hi, cache=True)
+        t0, t1 = self.obstacles.spans(p)
+        return q, t0, t1, f_lo, f_hi
+
+    def both_ways(self, edges):
+        """Unsafe departures of both traversals of each edge, for all times.
+
+        CSR over ``2 * len(edges)`` traversals (see :func:`merge_intervals`):
+        each edge forward, then each edge backward.
+        """
+        n = len(edges)
+        if not self.fixed:
+            return self._compute(np.concatenate([edges, edges]), np.repeat([True, False], n),
+                                 np.full(2 * n, -INF), np.full(2 * n, INF), csr=True)
+        self.computed += 2 * n
+        tau = self.durations[edges]
+        q, t0, t1, f_lo, f_hi = self._translations(edges, np.full(n, -INF), np.full(n, INF))
+        # every contact read forward (traversals 0..n-1), then backward (n..2n-1)
+        t0, t1, f_lo, f_hi, tq = (np.tile(x, 2) for x in (t0, t1, f_lo, f_hi, tau[q]))
+        return _departures(np.concatenate([q, q + n]), t0, t1, f_lo, f_hi, tq, np.repeat([False, True], len(q)), 2 * n)
