@@ -9,7 +9,7 @@ import math
 import pytest
 
 from helpers import plan_entry, plan_of
-from swarmplan_cli.check import validate as V
+from swarmplan_cli.check import findings, plan_format
 from swarmplan_cli.scenario import Scenario
 from swarmplan_cli.check import PlanFormatError, ValidationReport, Violation, check_plan_format, format_report, load_plan, validate_plan
 
@@ -302,7 +302,7 @@ def test_many_intervals_are_collapsed():
     sc = scenario(time={"horizon": 20.0, "step": 0.05})
     rep = validate_plan(sc, plan_of(plan_entry("amr1", rows)))
     floor = of_kind(rep, "floor")
-    assert len(floor) == V.MAX_RUNS
+    assert len(floor) == findings.MAX_RUNS
     assert kinds(rep) == {"floor"}
     assert "2 more interval(s)" in floor[-1].detail
     assert all("samples" in v.detail for v in floor)
@@ -464,7 +464,7 @@ def test_load_plan(tmp_path, monkeypatch):
         load_plan(f)
     with pytest.raises(PlanFormatError, match="cannot read"):
         load_plan(tmp_path / "missing.json")
-    monkeypatch.setattr(V, "MAX_PLAN_BYTES", 10)
+    monkeypatch.setattr(plan_format, "MAX_PLAN_BYTES", 10)
     f.write_text(json.dumps(good), encoding="utf-8")
     with pytest.raises(PlanFormatError, match="64 MiB"):
         load_plan(f)

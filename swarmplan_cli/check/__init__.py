@@ -3,11 +3,17 @@
 Takes a scenario and a plan.json document (the validator reads nothing of the planner), or a folder.
 Gives a report of violations (contacts, speeds, turn rates, stops) found in dense time, and a regression table.
 Promises: a contact anywhere in time, between its samples included, is reported.
+
+The validator is ``validate`` (``validate_plan``) and the modules it runs: ``plan_format``, ``rules``,
+``instants``, ``between``, ``findings``, ``report`` (and ``poses``, ``tolerances``); the regression is
+``regress``, the one part of ``check`` that uses the planner.
 """
 
 from ..util.lazy import face
 
 __getattr__, __dir__, __all__ = face(__name__, {
+    "plan_format": ["PlanFormatError", "check_plan_format", "load_plan"],
+    "report": ["ValidationReport", "Violation", "format_report"],
+    "validate": ["validate_plan"],
     "regress": ["check_folder", "check_scenario", "find_scenarios", "rewrite_expect"],
-    "validate": ["PlanFormatError", "ValidationReport", "Violation", "check_plan_format", "format_report", "load_plan", "validate_plan"],
 })
