@@ -8,7 +8,7 @@ import xml.etree.ElementTree as ET
 import pytest
 import yaml
 
-from swarmplan_cli.check import regress
+from swarmplan_cli.check.regress import running  # plan_scenario and validate_plan are read from here
 from swarmplan_cli.check import check_folder, check_scenario, find_scenarios, rewrite_expect
 from swarmplan_cli.scenario import load_scenario
 from swarmplan_cli.check import ValidationReport, Violation
@@ -135,7 +135,7 @@ def test_validator_violation_fails_whatever_expect_says(tmp_path, monkeypatch):
     def contact(scenario, plan, **kw):
         return ValidationReport(violations=[Violation(1.5, "r1", "cart", "dynamic", "overlap 0.01 m")])
 
-    monkeypatch.setattr(regress, "validate_plan", contact)
+    monkeypatch.setattr(running, "validate_plan", contact)
     code, lines = run(tmp_path)
     assert code == 1
     assert " FAIL " in row(lines, "a.yaml")
@@ -161,14 +161,14 @@ def test_malformed_file_is_its_own_failure_and_others_run(tmp_path):
 def test_exception_while_planning_is_a_failure_row(tmp_path, monkeypatch):
     scenario_file(tmp_path, "a.yaml")
     scenario_file(tmp_path, "b.yaml")
-    real = regress.plan_scenario
+    real = running.plan_scenario
 
     def flaky(scenario, cache, progress=None):
         if scenario.name == "a":
             raise RuntimeError("boom\nsecond line")
         return real(scenario, cache, progress)
 
-    monkeypatch.setattr(regress, "plan_scenario", flaky)
+    monkeypatch.setattr(running, "plan_scenario", flaky)
     code, lines = run(tmp_path)
     assert code == 1
     assert final_counts(lines) == (1, 1)
@@ -295,7 +295,7 @@ def test_update_rewrites_only_the_expect_block(tmp_path):
 def test_update_skips_plans_that_fail_validation(tmp_path, monkeypatch):
     path = scenario_file(tmp_path, "a.yaml", expect="expect:\n  solved: false\n")
     before = path.read_bytes()
-    monkeypatch.setattr(regress, "validate_plan", lambda sc, plan, **kw: ValidationReport(
+    monkeypatch.setattr(running, "validate_plan", lambda sc, plan, **kw: ValidationReport(
         violations=[Violation(0.0, "r1", None, "floor", "outside")]))
     code, _ = run(tmp_path, update=True)
     assert code == 1
@@ -377,6 +377,7 @@ def test_junit_unwritable_exits_2(tmp_path):
 DRIVER = """
 import multiprocessing, sys, time
 from swarmplan_cli.check import regress
+from swarmplan_cli.check.regress import running
 from swarmplan_cli.util.files import atomic_write
 
 def slow(scenario, cache, progress=None):
@@ -391,7 +392,7 @@ import signal
 # a process started in the background by a shell inherits SIGINT ignored; swarmplan's main sets its
 # own handler, this driver stands in for it
 signal.signal(signal.SIGINT, signal.default_int_handler)
-regress.plan_scenario = slow
+running.plan_scenario = slow
 try:
     sys.exit(regress.check_folder(sys.argv[1], jobs=2, cache_dir=sys.argv[2]))
 except KeyboardInterrupt:

@@ -5,8 +5,8 @@ Gives a report of violations (contacts, speeds, turn rates, stops) found in dens
 Promises: a contact anywhere in time, between its samples included, is reported.
 
 The validator is ``validate`` (``validate_plan``) and the modules it runs: ``plan_format``, ``rules``,
-``instants``, ``between``, ``findings``, ``report`` (and ``poses``, ``tolerances``); the regression is
-``regress``, the one part of ``check`` that uses the planner.
+``instants``, ``between``, ``findings``, ``report`` (and ``poses``, ``tolerances``); the regression is the
+``regress`` subpackage, the one part of ``check`` that uses the planner.
 """
 
 from ..util.lazy import face
@@ -15,5 +15,7 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "plan_format": ["PlanFormatError", "check_plan_format", "load_plan"],
     "report": ["ValidationReport", "Violation", "format_report"],
     "validate": ["validate_plan"],
-    "regress": ["check_folder", "check_scenario", "find_scenarios", "rewrite_expect"],
+    "regress.expect": ["rewrite_expect"],
+    "regress.finding": ["find_scenarios"],
+    "regress.running": ["check_folder", "check_scenario"],
 })
