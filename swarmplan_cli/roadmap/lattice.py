@@ -18,10 +18,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..geometry import StaticWorld
-from ..geometry import circumradius
+from ..geometry import StaticWorld, circumradius
 from ..util import Kept
-from .prm import QueryGraph, Roadmap, kept_for, query_graph
+from .cache import kept_for
+from .graph import QueryGraph, Roadmap, query_graph
 
 __all__ = ["OFFSETS", "lattice_cells", "build_lattice", "attach_lattice"]
 
@@ -107,6 +107,16 @@ def build_lattice(
     radius = circumradius(verts)
     xs, ys = lattice_cells(world.width, world.height, cell, origin)
     headings = np.array(_HEADINGS if rotation else (float(heading),))
+    nodes, ids = _lattice_nodes(world, verts, xs, ys, headings)
+    pairs = _lattice_pairs(ids, connect, cell, planner.max_edge, rotation)
+    if len(pairs):
+        pairs = pairs[_valid_motions(world, verts, nodes[pairs[:, 0]], nodes[pairs[:, 1]], planner)]
+    edges = np.unique(np.sort(pairs, axis=1), axis=0) if len(pairs) else np.zeros((0, 2), dtype=np.int64)
+    return Roadmap(nodes, edges.astype(np.int64), key, rotation, radius)
+
+
+def _lattice_nodes(world: StaticWorld, verts, xs, ys, headings):
+    """The valid poses over the cells and headings, and the node of each ``ids[heading, row, column]`` (-1: none)."""
     nh, ny, nx = len(headings), len(ys), len(xs)
     gh, gy, gx = np.meshgrid(headings, ys, xs, indexing="ij")
     poses = np.column_stack([gx.ravel(), gy.ravel(), gh.ravel()])
@@ -116,11 +126,15 @@ def build_lattice(
     ids = np.full(len(poses), -1, dtype=np.int64)
     ids[valid] = np.arange(int(valid.sum()))
     ids = ids.reshape(nh, ny, nx)
-    nodes = poses[valid]
+    return poses[valid], ids
 
+
+def _lattice_pairs(ids: np.ndarray, connect: int, cell: float, max_edge, rotation: bool) -> np.ndarray:
+    """Candidate edges: node pairs one neighbourhood step apart, and with ``rotation`` quarter turns in place."""
+    nh, ny, nx = ids.shape
     pairs = []
     for dx, dy in OFFSETS[connect]:
-        if planner.max_edge is not None and np.hypot(dx, dy) * cell > planner.max_edge * (1 + 1e-12):
+        if max_edge is not None and np.hypot(dx, dy) * cell > max_edge * (1 + 1e-12):
             continue
         # a: cells (row i, col j), b: cells (i + dy, j + dx), over the overlap of the shifted grids
         if abs(dy) >= ny or dx >= nx:
@@ -134,11 +148,7 @@ def build_lattice(
         a, b = ids.reshape(nh, -1), np.roll(ids, -1, axis=0).reshape(nh, -1)
         keep = (a >= 0) & (b >= 0)
         pairs.append(np.column_stack([a[keep], b[keep]]))
-    pairs = np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
-    if len(pairs):
-        pairs = pairs[_valid_motions(world, verts, nodes[pairs[:, 0]], nodes[pairs[:, 1]], planner)]
-    edges = np.unique(np.sort(pairs, axis=1), axis=0) if len(pairs) else np.zeros((0, 2), dtype=np.int64)
-    return Roadmap(nodes, edges.astype(np.int64), key, rotation, radius)
+    return np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
 
 
 def attach_lattice(
@@ -171,13 +181,27 @@ def attach_lattice(
     Returns
     -------
     QueryGraph
-        Same layout as :func:`roadmap.attach` returns.
+        Same layout as :func:`.prm.attach` returns.
     """
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     nodes = roadmap.nodes
     n = len(nodes)
-    qidx = np.full(len(poses), -1, dtype=np.int64)
     tree, plain = _kept(roadmap)
+    qidx, extra = _query_nodes(poses, nodes, tree, cell)
+    if not extra:  # every query pose is a lattice node: the lattice graph itself
+        return QueryGraph(plain.nodes, plain.edges, qidx, plain.indptr, plain.indices, plain.edge_of, shared=True)
+    all_nodes = np.concatenate([nodes, poses[extra]])
+    parts = [roadmap.edges]
+    if extra and n:
+        parts.extend(_off_lattice_pairs(world, verts, planner, tree, all_nodes, poses[extra], n, cell, connect))
+    return query_graph(all_nodes, np.concatenate(parts), qidx)
+
+
+def _query_nodes(poses: np.ndarray, nodes: np.ndarray, tree, cell: float):
+    """``(qidx, extra)``: the node of each query pose, the lattice's own where one has its position and heading;
+    ``extra`` lists the poses that become new nodes ``n, n + 1, ...`` (identical ones share one)."""
+    n = len(nodes)
+    qidx = np.full(len(poses), -1, dtype=np.int64)
     if n:
         near = tree.query_ball_point(poses[:, :2], r=1e-9 * max(cell, 1.0))
         for k, cand in enumerate(near):
@@ -193,32 +217,33 @@ def attach_lattice(
         else:
             qidx[k] = n + len(extra)
             extra.append(k)
-    if not extra:  # every query pose is a lattice node: the lattice graph itself
-        return QueryGraph(plain.nodes, plain.edges, qidx, plain.indptr, plain.indices, plain.edge_of, shared=True)
-    all_nodes = np.concatenate([nodes, poses[extra]])
-    parts = [roadmap.edges]
-    if extra and n:
-        reach = (max(np.hypot(dx, dy) for dx, dy in OFFSETS[connect]) + np.sqrt(0.5)) * cell
-        cand = tree.query_ball_point(poses[extra, :2], r=reach)
-        q = np.concatenate([np.full(len(c), n + i, dtype=np.int64) for i, c in enumerate(cand)])
-        t = np.concatenate([np.asarray(c, dtype=np.int64) for c in cand])
-        if len(t):
-            ok = _valid_motions(world, verts, all_nodes[q], all_nodes[t], planner)
-            parts.append(np.column_stack([t[ok], q[ok]]))
-    return query_graph(all_nodes, np.concatenate(parts), qidx)
+    return qidx, extra
+
+
+def _off_lattice_pairs(world, verts, planner, tree, all_nodes, off, n: int, cell: float, connect: int) -> list:
+    """Edges (as a list of at most one array) from the new nodes ``n, n + 1, ...`` at poses ``off`` to the lattice
+    nodes within one lattice step plus half a cell diagonal, by valid straight motions."""
+    reach = (max(np.hypot(dx, dy) for dx, dy in OFFSETS[connect]) + np.sqrt(0.5)) * cell
+    cand = tree.query_ball_point(off[:, :2], r=reach)
+    q = np.concatenate([np.full(len(c), n + i, dtype=np.int64) for i, c in enumerate(cand)])
+    t = np.concatenate([np.asarray(c, dtype=np.int64) for c in cand])
+    if not len(t):
+        return []
+    ok = _valid_motions(world, verts, all_nodes[q], all_nodes[t], planner)
+    return [np.column_stack([t[ok], q[ok]])]
 
 
 KEPT_LATTICES = 4
-_KEPT = Kept(limit=KEPT_LATTICES)  # roadmap key -> (KD-tree, plain graph) with what roadmap.kept_for checks
+_KEPT = Kept(limit=KEPT_LATTICES)  # roadmap key -> (KD-tree, plain graph) with what cache.kept_for checks
 
 
 def _kept(roadmap: Roadmap):
     """The node tree and plain query graph of a lattice, built once and shared by every robot attached to it.
 
-    They are kept by the lattice's content (:func:`roadmap.kept_for`), so a
+    They are kept by the lattice's content (:func:`.cache.kept_for`), so a
     roadmap loaded again from the cache (another scenario on the same floor)
     finds them too, and with them everything robots keep per shared graph
-    (see ``planner._of_shared``).
+    (see ``fleet.robot._of_shared``).
     """
     def build():
         tree = cKDTree(roadmap.nodes[:, :2]) if len(roadmap.nodes) else None

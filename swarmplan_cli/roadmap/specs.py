@@ -1,69 +1,20 @@
-"""From a scenario to its static world and the roadmap each robot needs (built or cached)."""
+"""The roadmaps a scenario needs, one per kind of robot, and each one read from the cache or built."""
 
 from __future__ import annotations
 
-import hashlib
-import json
 import time
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 
-from ..geometry import StaticWorld
-from ..geometry import place, polygons, shape_vertices
-from ..util import Kept
-from ..scenario import lattice_frame, obstacle_cells
-from .prm import Roadmap, RoadmapCache, build_roadmap, roadmap_key
+from ..geometry import StaticWorld, shape_vertices
+from ..scenario import lattice_frame
+from .cache import RoadmapCache, roadmap_key
+from .floor import _static_entry
+from .graph import Roadmap
+from .prm import build_roadmap
 
-__all__ = ["static_world", "static_polygons", "RoadmapSpec", "roadmap_specs", "get_roadmap"]
-
-
-def static_polygons(scenario) -> list:
-    """Every static obstacle placed in the floor frame: one polygon per shape, one rectangle per merged map box.
-
-    Parameters
-    ----------
-    scenario : scenario.Scenario
-
-    Returns
-    -------
-    list of shapely.Polygon
-        Not dilated, in file order; a map obstacle contributes one rectangle per merged box.
-
-    Raises
-    ------
-    maps.MapError
-        A map file cannot be used (it changed since the scenario was loaded).
-    """
-    polys = []
-    for o in scenario.static_obstacles:
-        if o.shape is not None:
-            polys.append(polygons(place(shape_vertices(o.shape), np.asarray(o.pose)))[0])
-        else:
-            b = obstacle_cells(o).boxes
-            polys.extend(shapely.box(b[:, 0], b[:, 1], b[:, 2], b[:, 3]).tolist())
-    return polys
-
-
-def static_world(scenario) -> StaticWorld:
-    """The floor and the placed static obstacles (map cells included) of a scenario, grown by ``planner.dilation``.
-
-    The last few are kept by content: scenarios on one floor (``swarmplan check`` of a folder, a benchmark)
-    share one, its grown obstacles and their tree made once.
-    """
-    p = scenario.planner
-    key = json.dumps([scenario.floor.width, scenario.floor.height, p.dilation,
-                      [_static_entry(o) for o in scenario.static_obstacles]], sort_keys=True)
-    world = _WORLDS.get(key)
-    if world is None:
-        world = StaticWorld(scenario.floor.width, scenario.floor.height, static_polygons(scenario), p.dilation)
-        _WORLDS.put(key, world)
-    return world
-
-
-WORLDS_KEPT = 4
-_WORLDS = Kept(limit=WORLDS_KEPT)  # content key -> StaticWorld
+__all__ = ["RoadmapSpec", "roadmap_specs", "get_roadmap"]
 
 
 @dataclass(frozen=True)
@@ -78,15 +29,8 @@ class RoadmapSpec:
     lattice: tuple | None = None  # (cell, (x, y) origin, connect) of a lattice roadmap; None: PRM
 
 
-def _static_entry(o) -> dict:
-    """An obstacle for the cache key: a map by the hash of its merged boxes (its content), not its path."""
-    if o.shape is not None:
-        return o.model_dump(mode="json", exclude={"grid", "occupancy"})
-    boxes = np.ascontiguousarray(obstacle_cells(o).boxes, dtype="<f8")
-    return {"name": o.name, "map": hashlib.sha256(boxes.tobytes()).hexdigest()}
-
-
 def _payload(scenario, verts, rotation, heading, lattice, static) -> dict:
+    """Everything one roadmap of the scenario depends on, for its key (:func:`.cache.roadmap_key`)."""
     p = scenario.planner
     if lattice is None:
         roadmap = {"kind": "prm", "samples": p.samples, "min_edges": p.min_edges, "seed": p.seed}
@@ -116,7 +60,18 @@ def footprints_of(robot) -> list:
 
 
 def roadmap_specs(scenario) -> list[RoadmapSpec]:
-    """The distinct roadmaps of a scenario, in robot file order; robots that share one are listed together."""
+    """The distinct roadmaps of a scenario, in robot file order; robots that share one are listed together.
+
+    Parameters
+    ----------
+    scenario : scenario.Scenario
+
+    Returns
+    -------
+    list of RoadmapSpec
+        One per distinct key: robots (and legs) alike in footprint, rotation and
+        heading share one.
+    """
     found: dict[str, list] = {}
     lattice = None
     if scenario.planner.roadmap is not None:
@@ -142,9 +97,19 @@ def roadmap_specs(scenario) -> list[RoadmapSpec]:
 def get_roadmap(spec: RoadmapSpec, world: StaticWorld, planner, cache: RoadmapCache | None):
     """The roadmap of ``spec`` from the cache, or built (and saved) when missing.
 
-    ``planner.roadmap`` chooses the kind: a lattice (:func:`lattice.build_lattice`,
+    ``planner.roadmap`` chooses the kind: a lattice (:func:`.lattice.build_lattice`,
     over ``spec.lattice``'s cell, origin and neighbourhood) or, when None, the
-    sampled PRM (:func:`roadmap.build_roadmap`).
+    sampled PRM (:func:`.prm.build_roadmap`).
+
+    Parameters
+    ----------
+    spec : RoadmapSpec
+        From :func:`roadmap_specs`.
+    world : StaticWorld
+        The scenario's static world (:func:`.floor.static_world`).
+    planner : scenario.Planner
+    cache : RoadmapCache or None
+        Where roadmaps are read and saved; None: always built, never saved.
 
     Returns
     -------
