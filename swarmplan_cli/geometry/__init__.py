@@ -1,15 +1,21 @@
 """Shapes to polygons, placed at many poses at once, and the contact tests between them.
 
-Takes footprint shapes (the scenario's shape models, or vertex arrays) and poses ``(x, y, theta)``.
-Gives vertex arrays, shapely polygons, the static world (dilated static obstacles, pose and move checks)
-and configuration-space contact of convex parts (half-planes, clipping of a translating part).
-Promises: a pose or move it calls valid keeps the footprint clear of every dilated static obstacle.
+Takes footprint shapes (the scenario's shape models, or vertex arrays), poses ``(x, y, theta)`` (theta in
+degrees) and static obstacles as polygons.
+Gives vertex arrays and shapely polygons of placed footprints (``shapes``), heading and motion arithmetic
+(``poses``), the static world of dilated static obstacles with its pose and motion checks (``static``), and
+configuration-space contact of convex parts: Minkowski-sum half-planes and the clipping of a translating part
+against them (``contact``).
+Promises: a pose or move it calls valid keeps the footprint clear of every dilated static obstacle and inside the
+floor; the contact tests are conservative (they never miss a contact, and over-report by at most a fraction of the
+distance asked for, near corners).
 """
 
 from ..util.lazy import face
 
 __getattr__, __dir__, __all__ = face(__name__, {
     "contact": ["TOUCH", "chains", "clip", "clip_one", "clip_segments", "convex_parts", "gentle", "halfplanes", "sum_clip"],
+    "poses": ["angle_delta", "interpolate_motions", "turn_between"],
     "shapes": ["circumradius", "inradius", "place", "polygon_problem", "polygons", "shape_to_dict", "shape_vertices"],
-    "static": ["StaticWorld", "angle_delta", "interpolate_motions", "turn_between"],
+    "static": ["StaticWorld"],
 })

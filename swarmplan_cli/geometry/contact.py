@@ -174,7 +174,11 @@ def halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool =
 
 
 def _halfplanes_plain(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners: bool):
-    """:func:`halfplanes` in numpy, and each sum's largest distance from the origin."""
+    """:func:`halfplanes` in numpy, and each sum's largest distance from the origin.
+
+    Kept beside the compiled :func:`_halfplanes` for ``compact`` and as the tests' reference (see
+    docs/design/geometry.md, 'Compiled half-planes').
+    """
     ang = np.concatenate([ang_a, ang_b], axis=1)
     order = np.argsort(ang, axis=1)
     e = np.take_along_axis(np.concatenate([edges_a, edges_b], axis=1), order[..., None], axis=1)

@@ -12,34 +12,10 @@ import numpy as np
 import shapely
 
 from ..util import unique
+from .poses import angle_delta, interpolate_motions
 from .shapes import circumradius, inradius, place, polygons
 
-__all__ = ["StaticWorld", "angle_delta", "turn_between", "interpolate_motions"]
-
-
-def angle_delta(a_deg, b_deg) -> np.ndarray:
-    """Signed shortest turn from heading a to heading b, in (-180, 180] degrees."""
-    d = np.mod(np.asarray(b_deg, dtype=float) - np.asarray(a_deg, dtype=float) + 180.0, 360.0) - 180.0
-    return np.where(d == -180.0, 180.0, d)
-
-
-def turn_between(a_deg: float, b_deg: float) -> float:
-    """:func:`angle_delta` of two floats, without numpy's per-call cost (the same arithmetic)."""
-    d = (b_deg - a_deg + 180.0) % 360.0 - 180.0
-    return 180.0 if d == -180.0 else d
-
-
-def interpolate_motions(a: np.ndarray, b: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """Poses along straight motions a[i] -> b[i], ``counts[i]`` evenly spaced poses each, ends included.
-
-    The heading turns the short way. Returns the ``(sum(counts), 3)`` poses, motion by motion.
-    """
-    owner = np.repeat(np.arange(len(a)), counts)
-    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    local = np.arange(owner.size) - start[owner]
-    frac = local / np.maximum(counts[owner] - 1, 1)
-    delta = np.column_stack([b[:, 0] - a[:, 0], b[:, 1] - a[:, 1], angle_delta(a[:, 2], b[:, 2])])
-    return a[owner] + frac[:, None] * delta[owner]
+__all__ = ["StaticWorld"]
 
 
 COARSE = 8  # a motion's poses are checked every this many first (see StaticWorld.motions_valid)
@@ -142,6 +118,15 @@ class StaticWorld:
             return np.zeros(0, dtype=bool)
         radius = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
         ok = np.ones(len(a), dtype=bool)
+        todo = np.flatnonzero(~self._clear_without_poses(a, b, radius))
+        if len(todo) == 0:
+            return ok
+        counts, turn = self._pose_counts(a[todo], b[todo], radius, res_translation, res_rotation_deg)
+        ok[todo] = ~self._blocked(verts, a[todo], b[todo], counts, turn, radius)
+        return ok
+
+    def _clear_without_poses(self, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
+        """The broad phase of :meth:`motions_valid`: which motions are valid with no pose checked."""
         ends_clear = np.ones(len(a), dtype=bool)
         for p in (a, b):
             ends_clear &= (
@@ -158,27 +143,32 @@ class StaticWorld:
             far[near] = False
         else:
             far = np.ones(len(a), dtype=bool)
-        todo = np.flatnonzero(~(far & ends_clear))
-        if len(todo) == 0:
-            return ok
-        length = np.hypot(b[todo, 0] - a[todo, 0], b[todo, 1] - a[todo, 1])
-        turn = np.abs(angle_delta(a[todo, 2], b[todo, 2]))
+        return far & ends_clear
+
+    def _pose_counts(self, a: np.ndarray, b: np.ndarray, radius: float, res_translation: float,
+                     res_rotation_deg: float):
+        """``(counts, turn)``: the poses checked along each motion (ends included), and its turn in degrees."""
+        length = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
+        turn = np.abs(angle_delta(a[:, 2], b[:, 2]))
         steps = np.maximum(np.ceil(length / res_translation), np.ceil(turn / res_rotation_deg))
         if self.dilation > 0.0:
             cover = self.dilation * np.cos(np.pi / (4 * BUFFER_SEGMENTS)) * (1.0 - 1e-9)
             steps = np.maximum(steps, np.ceil((length + radius * np.radians(turn)) / (2.0 * cover)))
-        counts = steps.astype(int) + 1
-        poses = interpolate_motions(a[todo], b[todo], counts)
+        return steps.astype(int) + 1, turn
+
+    def _blocked(self, verts: np.ndarray, a: np.ndarray, b: np.ndarray, counts: np.ndarray, turn: np.ndarray,
+                 radius: float) -> np.ndarray:
+        """Which motions have an invalid pose among their ``counts`` checked ones (a turn's bow kept from the walls)."""
+        poses = interpolate_motions(a, b, counts)
         step_turn = np.radians(turn) / np.maximum(counts - 1, 1)
         bow = np.repeat(radius * (1.0 - np.cos(0.5 * step_turn)), counts)  # 0 for a motion that does not turn
-        # every COARSE-th pose and the ends first: most motions that fail, fail there, and their other
-        # poses need no check
-        owner = np.repeat(np.arange(len(todo)), counts)
+        # every COARSE-th pose and the ends first: most motions that fail, fail there, and their other poses
+        # need no check (see docs/design/geometry.md, 'Motion checks')
+        owner = np.repeat(np.arange(len(a)), counts)
         local = np.arange(len(poses)) - np.repeat(np.cumsum(counts) - counts, counts)
         first = (local % COARSE == 0) | (local == counts[owner] - 1)
-        bad = np.zeros(len(todo), dtype=bool)
+        bad = np.zeros(len(a), dtype=bool)
         bad[owner[first][~self.poses_valid(verts, poses[first], bow[first])]] = True
         rest = np.flatnonzero(~first & ~bad[owner])
         bad[owner[rest][~self.poses_valid(verts, poses[rest], bow[rest])]] = True
-        ok[todo] = ~bad
-        return ok
+        return bad
