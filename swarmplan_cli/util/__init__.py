@@ -1,7 +1,11 @@
-"""Small tools every stage uses: sorted-id array helpers, a least-recently-used cache, atomic files.
+"""Small tools every stage uses: sorted-id array helpers, a least-recently-used cache, atomic files, package faces.
 
-Takes plain numpy arrays, values and paths; gives no planning meaning to them.
-Promises: an atomic write leaves either the old file or the whole new one, never a part.
+Takes plain numpy arrays, values, paths and module names, with no planning meaning given to them.
+Gives :func:`unique` / :func:`union` (as numpy's, without NaN, by sorting), :func:`ragged` (runs of a flat
+array), :class:`Kept` (values by key within a count and a byte budget), :func:`atomic_write` and its kin, and
+:func:`face` (a package's names imported on first use).
+Promises: an atomic write leaves either the old file or the whole new one, never a part; it imports nothing of
+the other stages.
 """
 
 from .lazy import face
@@ -10,4 +14,5 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "arrays": ["ragged", "union", "unique"],
     "files": ["atomic_write", "discard_in_flight", "write_bytes_atomic"],
     "kept": ["Kept"],
+    "lazy": ["face"],
 })

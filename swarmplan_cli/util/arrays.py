@@ -1,9 +1,6 @@
 """Array helpers: runs of a ragged array, and distinct values the quicker way for this package's arrays.
 
-numpy 2 finds the distinct values of an integer array by hashing, which on the
-index arrays of a few to a few thousand entries that planning dedups all the
-time is 4-10x slower than sorting them (about 60 us against 6 us for 1000
-ids); :func:`unique` sorts.
+:func:`unique` sorts, where numpy 2 hashes integer arrays: see docs/design/util.md, 'Distinct ids'.
 """
 
 from __future__ import annotations
@@ -17,6 +14,16 @@ def ragged(counts: np.ndarray):
     """``(owner, local)`` over runs of ``counts[i]`` items: item k is number ``local[k]`` of run ``owner[k]``.
 
     The items of runs starting at ``starts`` in a flat array are at ``starts[owner] + local``.
+
+    Parameters
+    ----------
+    counts : numpy.ndarray
+        Items per run (integers, none negative).
+
+    Returns
+    -------
+    owner, local : numpy.ndarray
+        ``sum(counts)`` entries each.
     """
     owner = np.repeat(np.arange(len(counts)), counts)
     return owner, np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
