@@ -27,7 +27,8 @@ HELD_ROADMAPS = 8  # roadmaps a cache keeps in memory after loading them
 
 def roadmap_key(payload: dict) -> str:
     """Hash of everything a roadmap depends on (a JSON-able mapping)."""
-    blob = json.dumps({"format": CACHE_FORMAT, "sampling": _sampling(), **payload}, sort_keys=True, separators=(",", ":"))
+    blob = json.dumps({"format": CACHE_FORMAT, "sampling": _sampling(), **payload}, sort_keys=True,
+                      separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
