@@ -26,7 +26,6 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -80,31 +79,13 @@ def record_peers(out: Path) -> None:
         sys.exit(f"bench/peers.py failed (exit {r.returncode})")
 
 
-def _normal(path: Path) -> bytes:
-    """A file's bytes; in JSON, a path under a temporary folder (roadmap cache files) counts by its name only."""
-    data = path.read_bytes()
-    if path.suffix != ".json":
-        return data
-
-    def walk(v):
-        if isinstance(v, dict):
-            return {k: walk(x) for k, x in v.items()}
-        if isinstance(v, list):
-            return [walk(x) for x in v]
-        if isinstance(v, str) and v.startswith(tempfile.gettempdir() + os.sep):
-            return Path(v).name
-        return v
-
-    return json.dumps(walk(json.loads(data)), indent=1).encode()
-
-
 def compare(a: Path, b: Path) -> int:
     def files(root):
         return {p.relative_to(root) for p in root.rglob("*") if p.is_file() and "roadmaps" not in p.parts}
 
     fa, fb = files(a), files(b)
     bad = sorted(str(p) + " (only in " + (str(a) if p in fa else str(b)) + ")" for p in fa ^ fb)
-    bad += sorted(str(p) for p in fa & fb if _normal(a / p) != _normal(b / p))
+    bad += sorted(str(p) for p in fa & fb if (a / p).read_bytes() != (b / p).read_bytes())
     for line in bad:
         print("DIFFERS", line)
     print(f"{len(fa & fb) - sum(1 for x in bad if '(only' not in x)} of {len(fa | fb)} files the same")
