@@ -21,6 +21,7 @@ from .graph import QueryGraph, Roadmap, query_graph
 
 __all__ = ["build_roadmap", "attach"]
 
+# the shares and rounds, and what was tried: docs/design/roadmap.md, 'Sampling shares and the bridge test'
 GAUSS_SHARE = 0.15
 BRIDGE_SHARE = 0.15
 BRIDGE_ROUNDS = 12
