@@ -4,9 +4,9 @@ Takes a :class:`SearchProblem`: a graph in CSR form with travel times, the safe 
 function that gives them in batches), a function of the forbidden departures of edge traversals, and a consistent
 heuristic (:func:`lower_bounds` gives one).
 Gives a :class:`SearchResult`: the earliest arrival at the goal and the timed path to it, or the reason there is none.
-Promises: the path is time-optimal on the graph given, leaves each node inside a safe interval and departs on no
-forbidden time; it knows no geometry (``problem`` says what it takes, ``driver`` runs it, ``core`` is the
-compiled expansion loop).
+Promises: the path is time-optimal on the graph given; every arrival and wait lies in a safe interval of its node
+and no move departs at a forbidden time; it knows no geometry (``problem`` says what it takes, ``driver`` runs
+it, ``core`` is the compiled expansion loop).
 """
 
 from ..util.lazy import face
