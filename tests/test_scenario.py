@@ -459,7 +459,7 @@ def test_few_aliases_are_fine(tmp_path):
 
 
 def test_oversized_file_is_refused_before_reading(tmp_path, monkeypatch):
-    from swarmplan_cli.scenario import models as scenario
+    from swarmplan_cli.scenario import yaml_reader as scenario
 
     path = tmp_path / "big.yaml"
     with open(path, "wb") as handle:
@@ -574,7 +574,7 @@ def test_json_schema_accepts_the_full_example():
 
 
 def test_node_count_is_bounded(tmp_path, monkeypatch):
-    from swarmplan_cli.scenario import models as scenario
+    from swarmplan_cli.scenario import yaml_reader as scenario
 
     monkeypatch.setattr(scenario, "MAX_NODES", 1000)
     exc = error_of(tmp_path, "description: [" + ", ".join(["0"] * 1200) + "]\n")
@@ -582,7 +582,7 @@ def test_node_count_is_bounded(tmp_path, monkeypatch):
 
 
 def test_permission_error_is_reported(tmp_path, monkeypatch):
-    from swarmplan_cli.scenario import models as scenario
+    from swarmplan_cli.scenario import yaml_reader as scenario
 
     def refuse(*args, **kwargs):
         raise PermissionError(13, "Permission denied")

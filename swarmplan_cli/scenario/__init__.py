@@ -1,16 +1,26 @@
 """Scenario format v1: the models, the YAML loader and its limits, map files, and the input checks.
 
-Takes a YAML file (or a mapping) as ``spec/scenario-format.md`` describes it.
-Gives a validated :class:`Scenario`, its JSON schema, the maps it names as cells, and the known motions
-of its moving bodies as functions of time.
+Takes a YAML file or its text, as ``spec/scenario-format.md`` describes it, and the map files it names.
+Gives a validated, frozen :class:`Scenario`, its JSON schema, the maps it names as cells on the floor,
+and the known motions of its moving bodies as functions of time.
 Promises: a scenario it returns is well formed and geometrically sane (starts and goals free of static
-obstacles, motions that can be evaluated); every refusal is a :class:`ScenarioError` naming the place.
+obstacles, motions that can be evaluated); every refusal is a :class:`ScenarioError` naming the place
+(a :class:`MapError` naming the file and line, for a map file read on its own).
+
+Modules, in the order a file goes through them: ``limits`` (sizes against hostile input),
+``yaml_reader`` (file to YAML data), ``fields`` and ``models`` (the schema), ``validation_errors``
+(schema errors to one line), ``maps`` (map files and their cells),
+``checks`` (what the schema cannot say), ``load`` (those steps in order); ``errors`` (the error
+type) and ``motion`` (q(t) of moving bodies) stand apart.
 """
 
 from ..util.lazy import face
 
 __getattr__, __dir__, __all__ = face(__name__, {
+    "errors": ["ScenarioError"],
+    "limits": ["MAX_FILE_BYTES"],
+    "load": ["load_scenario", "parse_scenario", "scenario_json_schema"],
     "maps": ["MapError", "cell_boxes", "expand_maps", "lattice_frame", "load_grid", "load_occupancy", "merge_cells", "obstacle_cells", "read_movingai", "read_occupancy"],
-    "models": ["MAX_FILE_BYTES", "Scenario", "ScenarioError", "Shape", "load_scenario", "parse_scenario", "scenario_json_schema"],
+    "models": ["Scenario", "Shape"],
     "motion": ["CircleMotionQ", "Motion", "PathMotion", "ScaleProfile", "from_spec", "stationary"],
 })

@@ -1,0 +1,281 @@
+"""The input checks: what the schema of :mod:`.models` cannot say about a scenario.
+
+:func:`_check_semantics` goes through a validated scenario in file order and raises
+:class:`_Invalid` (a place and a message) at the first problem: limits on time and check steps,
+names used twice, polygons that cross themselves or have no area, map files that cannot be used,
+lattices with too many cells, times that do not increase, repeating motions that do not close,
+missions without a goal, headings that cannot change, and starts and goals that leave the floor or
+overlap a (dilated) static obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+
+from ..geometry import place, polygon_problem, shape_vertices
+from .errors import _Invalid, _short
+from .limits import MAX_LATTICE_CELLS, MAX_ROTATION_STEPS, MAX_TIME_STEPS, MAX_TRANSLATION_STEPS
+from .maps import MapError, lattice_frame, obstacle_cells
+from .models import DynamicObstacle, Robot, Scenario, Shape
+
+
+def _same_heading(a: float, b: float) -> bool:
+    return abs((b - a + 180.0) % 360.0 - 180.0) <= 1e-9
+
+
+def _collinear(verts: np.ndarray) -> bool:
+    """All points on one line (a polygon of zero area that GEOS calls invalid)."""
+    d = verts - verts[0]
+    cross = d[:, 0, None] * d[None, :, 1] - d[:, 1, None] * d[None, :, 0]
+    scale = max(float(np.max(np.abs(d))), 1e-300) ** 2
+    return bool(np.max(np.abs(cross)) <= 1e-12 * scale)
+
+
+def _shape_ok(shape: Shape, where: str, name: str) -> np.ndarray:
+    verts = shape_vertices(shape)
+    problem = polygon_problem(verts)
+    if problem == "crosses itself" and _collinear(verts):
+        problem = "has zero area"
+    if problem:
+        raise _Invalid(where, f"the polygon of {name!r} {problem}")
+    return verts
+
+
+class _Floor:
+    """The floor and the dilated static obstacles (map cells included), for start and goal checks.
+
+    ``obstacles`` holds, per static obstacle, its body-frame vertices or the
+    ``(k, 4)`` boxes of its map.
+    """
+
+    def __init__(self, scenario: Scenario, obstacles: list[np.ndarray]):
+        self.width = scenario.floor.width
+        self.height = scenario.floor.height
+        self.dilation = scenario.planner.dilation
+        geoms, names, boxes = [], [], []
+        for item, o in zip(obstacles, scenario.static_obstacles):
+            if o.shape is not None:
+                geoms.append(np.asarray([shapely.Polygon(place(item, np.asarray(o.pose))[0])], dtype=object))
+                names.append(o.name)
+                boxes.append(None)
+            else:
+                geoms.append(shapely.box(item[:, 0], item[:, 1], item[:, 2], item[:, 3]))
+                names.extend([o.name] * len(item))
+                boxes.extend(item.tolist())
+        grown = np.concatenate(geoms) if geoms else np.zeros(0, dtype=object)
+        if self.dilation > 0 and len(grown):
+            grown = shapely.buffer(grown, self.dilation, quad_segs=8)
+        self.names, self.boxes = names, boxes
+        self.tree = shapely.STRtree(grown)
+
+    def check(self, verts: np.ndarray, pose: tuple, where: str, what: str) -> None:
+        body = place(verts, np.asarray(pose, dtype=float))[0]
+        lo, hi = body.min(axis=0), body.max(axis=0)
+        if lo[0] < 0 or lo[1] < 0 or hi[0] > self.width or hi[1] > self.height:
+            raise _Invalid(
+                where,
+                f"{what} leaves the floor [0, {_short(self.width)}] x [0, {_short(self.height)}]"
+                f" (it spans x {lo[0]:.4g}..{hi[0]:.4g}, y {lo[1]:.4g}..{hi[1]:.4g})",
+            )
+        hits = self.tree.query(shapely.Polygon(body), predicate="intersects")
+        if len(hits):
+            first = int(np.min(hits))
+            grown = f" grown by dilation {_short(self.dilation)} m" if self.dilation > 0 else ""
+            cells = ""
+            if self.boxes[first] is not None:
+                x0, y0, x1, y1 = self.boxes[first]
+                cells = f" (its blocked cells x {x0:.4g}..{x1:.4g}, y {y0:.4g}..{y1:.4g})"
+            raise _Invalid(where, f"{what} overlaps static obstacle {self.names[first]!r}{cells}{grown}")
+
+
+def _check_limits(sc: Scenario) -> None:
+    steps = sc.time.horizon / sc.time.step
+    if steps > MAX_TIME_STEPS:
+        raise _Invalid(
+            "time.step",
+            f"horizon / step is {steps:.0f} steps; at most {MAX_TIME_STEPS} are supported (make step larger)",
+        )
+    res = sc.planner.resolution
+    extent = max(sc.floor.width, sc.floor.height)
+    if extent / res.translation > MAX_TRANSLATION_STEPS:
+        raise _Invalid(
+            "planner.resolution.translation",
+            f"must be at least {extent / MAX_TRANSLATION_STEPS:.3g} on this floor: at most"
+            f" {MAX_TRANSLATION_STEPS} steps across it are supported (got {_short(res.translation)})",
+        )
+    if 360.0 / res.rotation > MAX_ROTATION_STEPS:
+        raise _Invalid(
+            "planner.resolution.rotation",
+            f"must be at least {360.0 / MAX_ROTATION_STEPS:.3g}: at most {MAX_ROTATION_STEPS} steps"
+            f" per turn are supported (got {_short(res.rotation)})",
+        )
+
+
+def _check_lattice(sc: Scenario) -> None:
+    """A lattice roadmap must have a bounded number of cells on the floor (maps are read already)."""
+    if sc.planner.roadmap is None:
+        return
+    cell, origin = lattice_frame(sc)
+    nx = math.floor((sc.floor.width - origin[0]) / cell) - math.ceil(-origin[0] / cell) + 1
+    ny = math.floor((sc.floor.height - origin[1]) / cell) - math.ceil(-origin[1] / cell) + 1
+    if max(nx, 0) * max(ny, 0) > MAX_LATTICE_CELLS:
+        raise _Invalid(
+            "planner.roadmap.lattice.cell",
+            f"gives about {nx} x {ny} lattice cells on the floor; at most {MAX_LATTICE_CELLS} are supported"
+            f" (make cell larger than {_short(cell)})",
+        )
+
+
+def _check_increasing(items, where: str, what: str) -> None:
+    """Times ``items[k].t`` must increase strictly; the first that does not is reported at ``where[k].t``."""
+    for k in range(1, len(items)):
+        if not items[k].t > items[k - 1].t:
+            raise _Invalid(
+                f"{where}[{k}].t",
+                f"must be greater than the previous {what}'s t ({_short(items[k - 1].t)}); times must"
+                f" increase strictly (got {_short(items[k].t)})",
+            )
+
+
+def _check_motion(obstacle: DynamicObstacle, where: str) -> None:
+    motion = obstacle.motion
+    if motion.waypoints is not None:
+        wps = motion.waypoints
+        _check_increasing(wps, f"{where}.motion.waypoints", "waypoint")
+        if motion.repeat:
+            if len(wps) < 2:
+                raise _Invalid(f"{where}.motion.repeat", "repeat: true needs at least two waypoints")
+            a, b = wps[0].pose, wps[-1].pose
+            if not (math.isclose(a[0], b[0], abs_tol=1e-9) and math.isclose(a[1], b[1], abs_tol=1e-9)
+                    and _same_heading(a[2], b[2])):
+                raise _Invalid(
+                    f"{where}.motion.waypoints[{len(wps) - 1}].pose",
+                    f"with repeat: true the last pose must equal the first {_short(list(a))}"
+                    f" (got {_short(list(b))})",
+                )
+    _check_increasing(obstacle.scale or [], f"{where}.scale", "keyframe")
+
+
+def _check_robot(robot: Robot, where: str, floor: _Floor, horizon: float) -> None:
+    """One robot: its footprints, its mission, its headings, its release, and the poses it stands at."""
+    verts = _shape_ok(robot.shape, f"{where}.shape", robot.name)
+    leg_verts = [
+        _shape_ok(leg.shape, f"{where}.legs[{i}].shape", robot.name) if leg.shape is not None else None
+        for i, leg in enumerate(robot.legs or [])
+    ]
+    stops = _robot_stops(robot, where)
+    if not robot.rotation:
+        _check_headings(robot, stops)
+    if robot.release >= horizon:
+        raise _Invalid(
+            f"{where}.release", f"must be less than time.horizon ({_short(horizon)}) (got {_short(robot.release)})"
+        )
+    _check_stands(robot, where, floor, verts, leg_verts)
+
+
+def _robot_stops(robot: Robot, where: str) -> list[tuple[str, tuple]]:
+    """The place and pose of each stop: the goal, or each leg's goal; a robot needs one or the other."""
+    legs = robot.legs
+    if robot.goal is not None and legs is not None:
+        raise _Invalid(where, "has both goal and legs; give one of them")
+    if robot.goal is None and legs is None:
+        raise _Invalid(where, "needs a goal or legs")
+    if legs is not None and not legs:
+        raise _Invalid(f"{where}.legs", "must list at least one stop")
+    return [(f"{where}.goal", robot.goal)] if robot.goal is not None else [
+        (f"{where}.legs[{i}].goal", leg.goal) for i, leg in enumerate(legs)
+    ]
+
+
+def _check_headings(robot: Robot, stops: list[tuple[str, tuple]]) -> None:
+    """Without rotation, every stop keeps the start's heading."""
+    for stop_place, pose in stops:
+        if not _same_heading(robot.start[2], pose[2]):
+            raise _Invalid(
+                stop_place,
+                f"heading {_short(pose[2])} differs from the start's {_short(robot.start[2])}; with"
+                " rotation: false the heading cannot change (set rotation: true or match the start)",
+            )
+
+
+def _check_stands(robot: Robot, where: str, floor: _Floor, verts: np.ndarray, leg_verts: list) -> None:
+    """The start and every stop, with the footprint the robot has there (a leg's new one from its stop on)."""
+    footprint = f"the footprint of {robot.name!r}"
+    floor.check(verts, robot.start, f"{where}.start", footprint)
+    if robot.goal is not None:
+        floor.check(verts, robot.goal, f"{where}.goal", footprint)
+        return
+    current = verts
+    for i, leg in enumerate(robot.legs):
+        floor.check(current, leg.goal, f"{where}.legs[{i}].goal", footprint)
+        if leg_verts[i] is not None:
+            current = leg_verts[i]
+            new = f"the new footprint of {robot.name!r} at this stop"
+            floor.check(current, leg.goal, f"{where}.legs[{i}].shape", new)
+
+
+class _Names:
+    """The names used so far and where: obstacles and robots share one name space."""
+
+    def __init__(self):
+        self._seen: dict[str, str] = {}
+
+    def claim(self, entity, where: str) -> None:
+        """Record ``entity.name`` as used at ``where``; a name already used is an error."""
+        if entity.name in self._seen:
+            raise _Invalid(
+                f"{where}.name", f"duplicate name {entity.name!r} (already used by {self._seen[entity.name]})"
+            )
+        self._seen[entity.name] = where
+
+
+def _static_footprints(sc: Scenario, names: _Names) -> list[np.ndarray]:
+    """Each static obstacle's body-frame vertices, or the ``(k, 4)`` boxes of its map (read here)."""
+    obstacles = []
+    for i, obstacle in enumerate(sc.static_obstacles):
+        where = f"static_obstacles[{i}]"
+        names.claim(obstacle, where)
+        if obstacle.shape is not None:
+            obstacles.append(_shape_ok(obstacle.shape, f"{where}.shape", obstacle.name))
+            continue
+        kind = "grid" if obstacle.grid is not None else "occupancy"
+        try:
+            obstacles.append(obstacle_cells(obstacle).boxes)
+        except MapError as exc:
+            raise _Invalid(f"{where}.{kind}.file", f"cannot use the map: {exc}") from None
+    return obstacles
+
+
+def _check_dynamic_obstacles(sc: Scenario, names: _Names) -> None:
+    for i, obstacle in enumerate(sc.dynamic_obstacles):
+        where = f"dynamic_obstacles[{i}]"
+        names.claim(obstacle, where)
+        _shape_ok(obstacle.shape, f"{where}.shape", obstacle.name)
+        _check_motion(obstacle, where)
+
+
+def _check_expect(sc: Scenario) -> None:
+    """Expected arrivals name robots of the scenario."""
+    if sc.expect is not None:
+        robots = [r.name for r in sc.robots]
+        for name in sc.expect.arrival:
+            if name not in robots:
+                listed = ", ".join(robots[:8]) + (", ..." if len(robots) > 8 else "")
+                raise _Invalid(f"expect.arrival.{name}", f"no robot is named {name!r} (robots: {listed})")
+
+
+def _check_semantics(sc: Scenario) -> None:
+    """Everything the schema cannot say, in file order; raises :class:`_Invalid`."""
+    _check_limits(sc)
+    names = _Names()
+    obstacles = _static_footprints(sc, names)
+    _check_lattice(sc)
+    _check_dynamic_obstacles(sc, names)
+    floor = _Floor(sc, obstacles)
+    for i, robot in enumerate(sc.robots):
+        names.claim(robot, f"robots[{i}]")
+        _check_robot(robot, f"robots[{i}]", floor, sc.time.horizon)
+    _check_expect(sc)
