@@ -9,7 +9,7 @@ obstacles, motions that can be evaluated); every refusal is a :class:`ScenarioEr
 
 Modules, in the order a file goes through them: ``limits`` (sizes against hostile input),
 ``yaml_reader`` (file to YAML data), ``fields`` and ``models`` (the schema), ``validation_errors``
-(schema errors to one line), ``maps`` (map files and their cells),
+(schema errors to one line), ``map_files`` (reading maps), ``map_cells`` (maps on the floor),
 ``checks`` (what the schema cannot say), ``load`` (those steps in order); ``errors`` (the error
 type) and ``motion`` (q(t) of moving bodies) stand apart.
 """
@@ -20,7 +20,8 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "errors": ["ScenarioError"],
     "limits": ["MAX_FILE_BYTES"],
     "load": ["load_scenario", "parse_scenario", "scenario_json_schema"],
-    "maps": ["MapError", "cell_boxes", "expand_maps", "lattice_frame", "load_grid", "load_occupancy", "merge_cells", "obstacle_cells", "read_movingai", "read_occupancy"],
+    "map_cells": ["cell_boxes", "expand_maps", "lattice_frame", "load_grid", "load_occupancy", "merge_cells", "obstacle_cells"],
+    "map_files": ["MapError", "read_movingai", "read_occupancy"],
     "models": ["Scenario", "Shape"],
     "motion": ["CircleMotionQ", "Motion", "PathMotion", "ScaleProfile", "from_spec", "stationary"],
 })

@@ -18,7 +18,8 @@ import shapely
 from ..geometry import place, polygon_problem, shape_vertices
 from .errors import _Invalid, _short
 from .limits import MAX_LATTICE_CELLS, MAX_ROTATION_STEPS, MAX_TIME_STEPS, MAX_TRANSLATION_STEPS
-from .maps import MapError, lattice_frame, obstacle_cells
+from .map_cells import lattice_frame, obstacle_cells
+from .map_files import MapError
 from .models import DynamicObstacle, Robot, Scenario, Shape
 
 

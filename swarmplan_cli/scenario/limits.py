@@ -1,8 +1,8 @@
-"""The size limits that keep a hostile scenario file from exhausting time or memory.
+"""The size limits that keep a hostile scenario or map file from exhausting time or memory.
 
 Every limit is checked where the input is read: :mod:`.yaml_reader` (file size, YAML nodes and
-aliases), the schema in :mod:`.models` (counts and sizes of fields) and :mod:`.checks` (time steps,
-check steps, lattice cells).
+aliases), the schema in :mod:`.models` (counts and sizes of fields), :mod:`.checks` (time steps,
+check steps, lattice cells) and :mod:`.map_files` (map files, cells).
 """
 
 from __future__ import annotations
@@ -20,6 +20,9 @@ __all__ = [
     "MAX_TRANSLATION_STEPS",
     "MAX_ROTATION_STEPS",
     "MAX_LATTICE_CELLS",
+    "MAX_MAP_BYTES",
+    "MAX_YAML_BYTES",
+    "MAX_MAP_CELLS",
 ]
 
 # --------------------------------------------------------------------------
@@ -46,3 +49,13 @@ MAX_LATTICE_CELLS = 1024 * 1024
 #: The file-size limit in words, for messages.
 _LIMIT_TEXT = f"{MAX_FILE_BYTES / 2**20:g} MiB limit for scenario files"
 
+# --------------------------------------------------------------------------
+# Map files
+# --------------------------------------------------------------------------
+
+#: Largest map file (text map, YAML or image) read, in bytes.
+MAX_MAP_BYTES = 64 * 1024 * 1024
+#: Largest ROS map description (YAML) read, in bytes.
+MAX_YAML_BYTES = 64 * 1024
+#: Most cells in one map (16 Mi: 4096 x 4096).
+MAX_MAP_CELLS = 4096 * 4096

@@ -1,19 +1,10 @@
-"""Standard map files as static obstacles: MovingAI ``.map`` grids and ROS map_server occupancy maps.
+"""Standard map files read as grids of blocked cells: MovingAI ``.map`` grids and ROS map_server occupancy maps.
 
-A map becomes a boolean grid of blocked cells (row 0 is the top row, as in
-both formats), which :func:`merge_cells` turns into few axis-aligned
-rectangles: runs of blocked cells are merged along each row, then runs with
-the same columns in consecutive rows are merged into one rectangle. The
-rectangles cover exactly the blocked cells and nothing else.
-
-Placement in the scenario frame (origin bottom-left, y up): with ``H`` rows,
-cell size ``cell`` and bottom-left corner ``origin``, cell ``(i, j)`` is the
-square ``origin + cell * ([j, j + 1] x [H - 1 - i, H - i])``.
-
-Every problem with a file (missing, unreadable, malformed header, a size that
-disagrees with the header, an unknown character, a bad image) raises
-:class:`MapError` with a one-line message naming the file and, where there is
-one, the line.
+:func:`read_movingai` and :func:`read_occupancy` give a boolean grid, True where a cell is blocked,
+row 0 the top row (as in both formats); :mod:`.map_cells` places it on the floor. Every problem
+with a file (missing, unreadable, malformed header, a size that disagrees with the header, an
+unknown character, a bad image) raises :class:`MapError` with a one-line message naming the file
+and, where there is one, the line.
 """
 
 from __future__ import annotations
@@ -26,30 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..util import Kept
+from .limits import MAX_MAP_BYTES, MAX_MAP_CELLS, MAX_YAML_BYTES
 
-__all__ = [
-    "MapError",
-    "MapCells",
-    "MAX_MAP_BYTES",
-    "MAX_MAP_CELLS",
-    "read_movingai",
-    "read_occupancy",
-    "merge_cells",
-    "cell_boxes",
-    "load_grid",
-    "load_occupancy",
-    "obstacle_cells",
-    "lattice_frame",
-    "expand_maps",
-]
-
-#: Largest map file (text map, YAML or image) read, in bytes.
-MAX_MAP_BYTES = 64 * 1024 * 1024
-#: Largest ROS map description (YAML) read, in bytes.
-MAX_YAML_BYTES = 64 * 1024
-#: Most cells in one map (16 Mi: 4096 x 4096).
-MAX_MAP_CELLS = 4096 * 4096
+__all__ = ["MapError", "read_movingai", "read_occupancy"]
 
 #: MovingAI terrain characters: passable and impassable.
 FREE_CHARS = ".GS"
@@ -84,35 +54,6 @@ class MapError(Exception):
 
     def __reduce__(self):
         return type(self), (self.file, self.line, self.message)
-
-
-@dataclass(frozen=True)
-class MapCells:
-    """A map placed in the scenario frame.
-
-    Attributes
-    ----------
-    blocked : numpy.ndarray
-        ``(H, W)`` bool, True where a cell is blocked; row 0 is the top row.
-    cell : float
-        Cell size (m).
-    origin : tuple of float
-        Scenario-frame position of the map's bottom-left corner.
-    boxes : numpy.ndarray
-        ``(k, 4)`` merged rectangles ``(x0, y0, x1, y1)`` covering exactly the
-        blocked cells.
-    """
-
-    blocked: np.ndarray
-    cell: float
-    origin: tuple[float, float]
-    boxes: np.ndarray
-
-    @property
-    def size(self) -> tuple[float, float]:
-        """Width and height of the map (m)."""
-        h, w = self.blocked.shape
-        return w * self.cell, h * self.cell
 
 
 # --------------------------------------------------------------------------
@@ -150,6 +91,11 @@ def _header_int(path, lineno: int, key: str, value: str) -> int:
     return number
 
 
+# --------------------------------------------------------------------------
+# MovingAI .map
+# --------------------------------------------------------------------------
+
+
 def read_movingai(path) -> np.ndarray:
     """Read a MovingAI ``.map`` file.
 
@@ -178,6 +124,16 @@ def read_movingai(path) -> np.ndarray:
     path = Path(path)
     text = _read_bytes(path).decode("latin-1")
     lines = text.split("\n")
+    header, at, k = _movingai_header(path, lines)
+    height, width = int(header["height"]), int(header["width"])
+    if height * width > MAX_MAP_CELLS:
+        raise MapError(path, None, f"{height} x {width} cells is over the {MAX_MAP_CELLS}-cell limit")
+    rows = _movingai_rows(path, lines, k, height, width, at)
+    return _movingai_codes(path, rows, k, height, width) == 1
+
+
+def _movingai_header(path: Path, lines: list[str]) -> tuple[dict, dict[str, int], int]:
+    """The header's values, the line of each, and the index of the first line after ``map``."""
     header: dict[str, int | str] = {}
     at: dict[str, int] = {}
     k = 0
@@ -207,9 +163,11 @@ def read_movingai(path) -> np.ndarray:
     missing = [key for key in ("type", "height", "width") if key not in header]
     if missing:
         raise MapError(path, k, f"header line(s) {', '.join(missing)} missing before 'map'")
-    height, width = int(header["height"]), int(header["width"])
-    if height * width > MAX_MAP_CELLS:
-        raise MapError(path, None, f"{height} x {width} cells is over the {MAX_MAP_CELLS}-cell limit")
+    return header, at, k
+
+
+def _movingai_rows(path: Path, lines: list[str], k: int, height: int, width: int, at: dict[str, int]) -> list[str]:
+    """The map rows (from line index ``k`` on), as many and as long as the header says."""
     rows = [row.rstrip("\r \t") for row in lines[k:]]
     while rows and not rows[-1]:
         rows.pop()
@@ -222,6 +180,11 @@ def read_movingai(path) -> np.ndarray:
     if len(bad):
         r = int(bad[0])
         raise MapError(path, k + r + 1, f"row {r} has {lengths[r]} characters, but the header says width {width}")
+    return rows
+
+
+def _movingai_codes(path: Path, rows: list[str], k: int, height: int, width: int) -> np.ndarray:
+    """``(H, W)`` codes of the rows' characters: 0 free, 1 blocked; an unknown character is an error."""
     codes = _LUT[np.frombuffer("".join(rows).encode("latin-1"), dtype=np.uint8)].reshape(height, width)
     unknown = np.argwhere(codes == 2)
     if len(unknown):
@@ -231,7 +194,12 @@ def read_movingai(path) -> np.ndarray:
             f"unknown character {rows[r][c]!r} at column {c + 1}; free cells are {FREE_CHARS!r},"
             f" blocked cells {BLOCKED_CHARS!r}",
         )
-    return codes == 1
+    return codes
+
+
+# --------------------------------------------------------------------------
+# ROS map_server occupancy maps
+# --------------------------------------------------------------------------
 
 
 def _yaml_lines(text: str) -> dict:
@@ -338,9 +306,19 @@ def read_occupancy(path, unknown: str = "blocked") -> _Occupancy:
         Missing file, YAML that is not a map description, a bad value (with
         its line), or an image that cannot be read.
     """
+    path = Path(path)
+    data, lines = _ros_description(path)
+    image, resolution, occupied, free, negate, origin = _ros_settings(path, data, lines)
+    image_path = Path(image) if os.path.isabs(image) else path.parent / image
+    values = _image_values(image_path)
+    blocked = _ros_blocked(values, negate, occupied, free, unknown)
+    return _Occupancy(blocked, resolution, (float(origin[0]), float(origin[1])), (path, image_path))
+
+
+def _ros_description(path: Path) -> tuple[dict, dict]:
+    """The map description's YAML mapping, and the line of each of its top-level keys."""
     import yaml
 
-    path = Path(path)
     raw = _read_bytes(path)
     if len(raw) > MAX_YAML_BYTES:
         raise MapError(path, None, f"file is over the {MAX_YAML_BYTES // 1024} KiB limit for map descriptions")
@@ -357,6 +335,11 @@ def read_occupancy(path, unknown: str = "blocked") -> _Occupancy:
         raise MapError(path, None, f"invalid YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(data, dict):
         raise MapError(path, None, "must be a mapping with image, resolution, origin (a ROS map_server YAML file)")
+    return data, lines
+
+
+def _ros_settings(path: Path, data: dict, lines: dict) -> tuple:
+    """``image``, ``resolution``, the two thresholds, ``negate`` and ``origin``, each checked (``mode`` too)."""
     image = data.get("image")
     if not isinstance(image, str) or not image:
         raise MapError(path, lines.get("image"), "missing key 'image'" if image is None else "image must be a file name")
@@ -371,6 +354,11 @@ def read_occupancy(path, unknown: str = "blocked") -> _Occupancy:
     mode = data.get("mode", "trinary")
     if not isinstance(mode, str) or mode not in ("trinary", "scale"):
         raise MapError(path, lines.get("mode"), f"mode must be trinary or scale (got {_brief(mode)})")
+    return image, resolution, occupied, free, negate, _ros_origin(path, data, lines)
+
+
+def _ros_origin(path: Path, data: dict, lines: dict) -> list:
+    """``origin`` as ``[x, y]`` or ``[x, y, yaw]`` finite numbers, with yaw 0."""
     origin = data.get("origin")
     if origin is None:
         raise MapError(path, None, "missing key 'origin'")
@@ -380,267 +368,15 @@ def read_occupancy(path, unknown: str = "blocked") -> _Occupancy:
         raise MapError(path, lines.get("origin"), f"origin must be [x, y, yaw] numbers (got {got})")
     if len(origin) == 3 and abs(float(origin[2])) > 1e-12:
         raise MapError(path, lines.get("origin"), f"origin yaw must be 0; rotated maps are not supported (got {origin[2]})")
-    image_path = Path(image) if os.path.isabs(image) else path.parent / image
-    values = _image_values(image_path)
+    return origin
+
+
+def _ros_blocked(values: np.ndarray, negate, occupied: float, free: float, unknown: str) -> np.ndarray:
+    """Blocked pixels: occupancy over ``occupied``, and the unknown ones too when ``unknown`` is 'blocked'."""
     occupancy = values if negate else 1.0 - values
     blocked = occupancy > occupied
     if unknown == "blocked":
         blocked |= occupancy >= free
     elif unknown != "free":
         raise ValueError(f"unknown must be 'blocked' or 'free', got {unknown!r}")
-    return _Occupancy(blocked, resolution, (float(origin[0]), float(origin[1])), (path, image_path))
-
-
-# --------------------------------------------------------------------------
-# Cells to rectangles
-# --------------------------------------------------------------------------
-
-
-def merge_cells(blocked: np.ndarray) -> np.ndarray:
-    """Merge blocked cells into few axis-aligned rectangles of cells.
-
-    Runs of blocked cells are found along every row; runs with the same first
-    and last column in consecutive rows are then merged into one rectangle.
-
-    Parameters
-    ----------
-    blocked : numpy.ndarray
-        ``(H, W)`` bool grid; row 0 is the top row.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``(k, 4)`` int64 rows ``(row0, row1, col0, col1)``, half-open: the
-        rectangle holds rows ``row0 .. row1 - 1`` and columns
-        ``col0 .. col1 - 1``. They do not overlap and cover exactly the
-        blocked cells; sorted by ``row0``, then ``col0``.
-
-    Examples
-    --------
-    >>> merge_cells(np.array([[1, 1, 0], [1, 1, 0], [0, 0, 1]], dtype=bool)).tolist()
-    [[0, 2, 0, 2], [2, 3, 2, 3]]
-    """
-    blocked = np.asarray(blocked, dtype=bool)
-    if blocked.ndim != 2:
-        raise ValueError("blocked must be a 2-D grid")
-    h, w = blocked.shape
-    padded = np.zeros((h, w + 2), dtype=np.int8)
-    padded[:, 1:-1] = blocked
-    step = np.diff(padded, axis=1)
-    rows, c0 = np.nonzero(step == 1)  # row-major order: starts and ends pair up within a row
-    _, c1 = np.nonzero(step == -1)
-    if len(rows) == 0:
-        return np.zeros((0, 4), dtype=np.int64)
-    order = np.lexsort((rows, c1, c0))
-    rows, c0, c1 = rows[order], c0[order], c1[order]
-    new = np.ones(len(rows), dtype=bool)
-    new[1:] = (c0[1:] != c0[:-1]) | (c1[1:] != c1[:-1]) | (rows[1:] != rows[:-1] + 1)
-    first = np.flatnonzero(new)
-    last = np.append(first[1:], len(rows)) - 1
-    out = np.column_stack([rows[first], rows[last] + 1, c0[first], c1[first]]).astype(np.int64)
-    return out[np.lexsort((out[:, 2], out[:, 0]))]
-
-
-def cell_boxes(blocked: np.ndarray, cell: float = 1.0, origin=(0.0, 0.0)) -> np.ndarray:
-    """The merged rectangles of a blocked-cell grid in the scenario frame.
-
-    Parameters
-    ----------
-    blocked : numpy.ndarray
-        ``(H, W)`` bool grid; row 0 is the top row.
-    cell : float
-        Cell size (m).
-    origin : sequence of float
-        Scenario-frame position of the grid's bottom-left corner.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``(k, 4)`` float rows ``(x0, y0, x1, y1)``; cell ``(i, j)`` is
-        ``origin + cell * ([j, j + 1] x [H - 1 - i, H - i])``.
-    """
-    h = np.asarray(blocked).shape[0]
-    r = merge_cells(blocked).astype(float)
-    ox, oy = float(origin[0]), float(origin[1])
-    return np.column_stack([
-        ox + r[:, 2] * cell, oy + (h - r[:, 1]) * cell, ox + r[:, 3] * cell, oy + (h - r[:, 0]) * cell,
-    ])
-
-
-# --------------------------------------------------------------------------
-# Cached loading
-# --------------------------------------------------------------------------
-
-_CACHE_SIZE = 16
-_CACHE = Kept(limit=_CACHE_SIZE)  # key -> (stamp of the files read, MapCells)
-
-
-def _stamp(files) -> tuple:
-    out = []
-    for f in files:
-        try:
-            st = os.stat(f)
-            out.append((str(f), st.st_mtime_ns, st.st_size))
-        except OSError:
-            out.append((str(f), None, None))
-    return tuple(out)
-
-
-def _cached(key: tuple, build):
-    hit = _CACHE.get(key)
-    if hit is not None and _stamp(f for f, _, _ in hit[0]) == hit[0]:
-        return hit[1]
-    cells, files = build()
-    stamp = _stamp(files)
-    cells.blocked.setflags(write=False)
-    cells.boxes.setflags(write=False)
-    _CACHE.put(key, (stamp, cells))
-    return cells
-
-
-def load_grid(path, cell: float = 1.0, origin=(0.0, 0.0)) -> MapCells:
-    """A MovingAI map placed in the scenario frame (read once, then cached while the file is unchanged).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The ``.map`` file.
-    cell : float
-        Cell size (m).
-    origin : sequence of float
-        Scenario-frame position of the map's bottom-left corner.
-
-    Returns
-    -------
-    MapCells
-
-    Raises
-    ------
-    MapError
-        See :func:`read_movingai`.
-    """
-    path = Path(path).absolute()
-    origin = (float(origin[0]), float(origin[1]))
-
-    def build():
-        blocked = read_movingai(path)
-        return MapCells(blocked, float(cell), origin, cell_boxes(blocked, cell, origin)), (path,)
-
-    return _cached(("grid", str(path), float(cell), origin), build)
-
-
-def load_occupancy(path, origin=None, unknown: str = "blocked") -> MapCells:
-    """A ROS map_server map placed in the scenario frame (cached while its files are unchanged).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The map's YAML file.
-    origin : sequence of float, optional
-        Scenario-frame position of the map's bottom-left corner; default the
-        YAML's ``origin``.
-    unknown : {'blocked', 'free'}
-        What pixels between the two thresholds become.
-
-    Returns
-    -------
-    MapCells
-        ``cell`` is the map's ``resolution``.
-
-    Raises
-    ------
-    MapError
-        See :func:`read_occupancy`.
-    """
-    path = Path(path).absolute()
-    where = None if origin is None else (float(origin[0]), float(origin[1]))
-
-    def build():
-        occ = read_occupancy(path, unknown)
-        at = occ.origin if where is None else where
-        return MapCells(occ.blocked, occ.resolution, at, cell_boxes(occ.blocked, occ.resolution, at)), occ.files
-
-    return _cached(("occupancy", str(path), where, unknown), build)
-
-
-def obstacle_cells(obstacle) -> MapCells | None:
-    """The map of a static obstacle given by ``grid`` or ``occupancy``; None for a ``shape`` obstacle.
-
-    Parameters
-    ----------
-    obstacle : scenario.StaticObstacle
-        The obstacle; map paths come from ``grid.path()`` / ``occupancy.path()``
-        (resolved against the scenario file's folder by the loader).
-
-    Raises
-    ------
-    MapError
-        The map file cannot be used.
-    """
-    grid = getattr(obstacle, "grid", None)
-    if grid is not None:
-        return load_grid(grid.path(), grid.cell, grid.origin)
-    occ = getattr(obstacle, "occupancy", None)
-    if occ is not None:
-        return load_occupancy(occ.path(), occ.origin, occ.unknown)
-    return None
-
-
-def lattice_frame(scenario) -> tuple[float, tuple[float, float]]:
-    """Cell size and origin of a scenario's lattice roadmap.
-
-    ``planner.roadmap.lattice.cell`` and ``origin`` when given; otherwise those
-    of the first map obstacle (a grid's ``cell`` and ``origin``, an occupancy
-    map's resolution and origin), else 1.0 and ``(0, 0)``.
-
-    Raises
-    ------
-    MapError
-        A map needed for the defaults cannot be used.
-    """
-    lattice = scenario.planner.roadmap.lattice if scenario.planner.roadmap is not None else None
-    cell = lattice.cell if lattice is not None else None
-    origin = lattice.origin if lattice is not None else None
-    if cell is None or origin is None:
-        first = next((o for o in scenario.static_obstacles if o.shape is None), None)
-        cells = obstacle_cells(first) if first is not None else None
-        if cells is not None:
-            cell = cells.cell if cell is None else cell
-            origin = cells.origin if origin is None else origin
-    cell = 1.0 if cell is None else float(cell)
-    origin = (0.0, 0.0) if origin is None else (float(origin[0]), float(origin[1]))
-    return cell, origin
-
-
-def expand_maps(scenario):
-    """The same scenario with every map obstacle replaced by its merged rectangles as ``shape`` obstacles.
-
-    Each rectangle keeps the map obstacle's name. Tools that only know
-    ``shape`` obstacles (the plan checker, pictures) see the same floor.
-
-    Parameters
-    ----------
-    scenario : scenario.Scenario
-
-    Returns
-    -------
-    scenario.Scenario
-        ``scenario`` itself when it has no map obstacle.
-    """
-    from .models import Rectangle, Shape, StaticObstacle
-
-    if all(o.shape is not None for o in scenario.static_obstacles):
-        return scenario
-    out = []
-    for o in scenario.static_obstacles:
-        cells = obstacle_cells(o)
-        if cells is None:
-            out.append(o)
-            continue
-        b = cells.boxes
-        for x0, y0, x1, y1 in b.tolist():
-            out.append(StaticObstacle(
-                name=o.name, shape=Shape(rectangle=Rectangle(width=x1 - x0, height=y1 - y0)),
-                pose=((x0 + x1) / 2.0, (y0 + y1) / 2.0, 0.0),
-            ))
-    return scenario.model_copy(update={"static_obstacles": out})
+    return blocked
