@@ -148,6 +148,7 @@ def cell_boxes(blocked: np.ndarray, cell: float = 1.0, origin=(0.0, 0.0)) -> np.
 # Cached loading
 # --------------------------------------------------------------------------
 
+# kept while the files are unchanged: see docs/design/scenario.md, 'Kept map cells'
 _CACHE_SIZE = 16
 _CACHE = Kept(limit=_CACHE_SIZE)  # key -> (stamp of the files read, MapCells)
 

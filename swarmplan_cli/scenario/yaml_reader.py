@@ -20,8 +20,8 @@ from .errors import ScenarioError
 from .limits import _LIMIT_TEXT, MAX_ALIAS_NODES, MAX_FILE_BYTES, MAX_NODES
 
 _BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-# libyaml's loader composes in C; the Python composer put first takes over
-# composition, on top of libyaml's fast events. SafeLoader has it already.
+# the Python composer first, so that it counts nodes; libyaml still parses (SafeLoader has it already):
+# see docs/design/scenario.md, 'Counting composer'
 _BASES = (_BaseLoader,) if issubclass(_BaseLoader, yaml.composer.Composer) else (yaml.composer.Composer, _BaseLoader)
 
 
