@@ -9,6 +9,7 @@ safe against each other at every instant.
 from ..util.lazy import face
 
 __getattr__, __dir__, __all__ = face(__name__, {
-    "prioritized": ["initial_order", "mission", "path_intervals_of_plan", "plan_scenario"],
-    "robot": ["RobotPlan", "roadmap_edge_ids"],
+    "graph": ["mission", "roadmap_edge_ids"],
+    "prioritized": ["initial_order", "path_intervals_of_plan", "plan_scenario"],
+    "trajectory": ["RobotPlan"],
 })

@@ -24,7 +24,9 @@ from ..geometry import circumradius, shape_vertices
 from ..safety import Body, Imprints, ObstacleSet
 from ..util import Kept
 from ..scenario import Motion, PathMotion, from_spec, stationary
-from .robot import Leg, MissionGraph, RobotPlan, imprint_key, mission_graph, plan_robot
+from .graph import Leg, MissionGraph, imprint_key, mission, mission_graph
+from .robot import plan_robot
+from .trajectory import RobotPlan
 from ..roadmap import RoadmapCache, edge_times, kept_for
 from ..roadmap import get_roadmap, roadmap_specs, static_world
 
@@ -100,20 +102,6 @@ def parking_disc(robot) -> tuple[float, float, float]:
     return float(goal[0]), float(goal[1]), circumradius(shape_vertices(shape))
 
 
-def mission(robot, roadmap_of) -> list[Leg]:
-    """The legs of a robot: its ``legs``, or one leg to its ``goal``."""
-    shape = robot.shape
-    legs = []
-    for leg in robot.legs or [None]:
-        goal = robot.goal if leg is None else leg.goal
-        dwell = 0.0 if leg is None else leg.dwell
-        new = shape if leg is None or leg.shape is None else leg.shape
-        legs.append(Leg(shape_vertices(shape), roadmap_of(shape), tuple(goal), float(dwell), shape_vertices(new),
-                        None if leg is None else leg.shape))
-        shape = new
-    return legs
-
-
 def _note_blocked_starts(scenario, plans, order) -> None:
     """Say so in the reason of an unplanned robot when robots planned before it pass over its start.
 
@@ -163,7 +151,7 @@ def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
     Returns
     -------
     imprints : dict
-        :func:`planner.imprint_key` -> :class:`Imprints`.
+        :func:`graph.imprint_key` -> :class:`Imprints`.
     users : dict
         The same keys -> indices of the robots that use each.
     """

@@ -1,0 +1,327 @@
+"""One robot's mission as one layered graph, and what robots sharing a query graph keep of it.
+
+A mission is a list of legs. Leg ``l`` drives from the previous stop (or the
+start) to stop ``l`` with the footprint in force then, on that footprint's
+roadmap; at the stop the robot holds the pose for ``dwell`` seconds with the
+old footprint, after which the new one applies. The search runs over one
+layered graph: one copy of the query graph per leg, joined by *dwell moves*
+from stop ``l`` in layer ``l`` to the same pose in layer ``l + 1``, and a last
+one-node layer where the robot parks with its final footprint. A dwell move
+takes ``dwell`` seconds; it may start only when the stop stays safe for the
+old footprint throughout, and it must end in a safe interval of the stop for
+the new footprint. SIPP on this graph is time-optimal over the whole mission,
+not leg by leg. A robot with a plain ``goal`` is a one-leg mission without
+dwell.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Callable
+
+import numpy as np
+
+from ..util import Kept
+from ..geometry import StaticWorld, shape_vertices
+from ..safety import EdgeSafety, LazyNodeIntervals
+from ..scenario import lattice_frame
+from ..roadmap import Roadmap, attach, attach_lattice, edge_times
+from ..search import lower_bounds
+
+__all__ = ["Leg", "MissionGraph", "imprint_key", "mission", "mission_graph", "roadmap_edge_ids"]
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One leg of a mission: drive with ``verts`` on ``roadmap`` to ``goal``, hold ``dwell`` s, then become ``next_verts``."""
+
+    verts: np.ndarray
+    roadmap: Roadmap
+    goal: tuple
+    dwell: float
+    next_verts: np.ndarray
+    next_shape: object = None  # scenario shape after the dwell (None: unchanged)
+
+
+def mission(robot, roadmap_of: Callable) -> list[Leg]:
+    """The legs of a robot: its ``legs``, or one leg to its ``goal``.
+
+    Parameters
+    ----------
+    robot : scenario.Robot
+    roadmap_of : callable
+        ``roadmap_of(shape)``: the roadmap the robot drives on with that footprint.
+
+    Returns
+    -------
+    list of Leg
+        One per stop, in mission order; each leg's footprint is the one in force since the stop before.
+    """
+    shape = robot.shape
+    legs = []
+    for leg in robot.legs or [None]:
+        goal = robot.goal if leg is None else leg.goal
+        dwell = 0.0 if leg is None else leg.dwell
+        new = shape if leg is None or leg.shape is None else leg.shape
+        legs.append(Leg(shape_vertices(shape), roadmap_of(shape), tuple(goal), float(dwell), shape_vertices(new),
+                        None if leg is None else leg.shape))
+        shape = new
+    return legs
+
+
+@dataclass
+class _Layer:
+    offset: int
+    nodes: np.ndarray
+    edges: np.ndarray
+    durations: np.ndarray
+    ivs: LazyNodeIntervals | None
+    safety: EdgeSafety | None
+    entry: int  # local index of the pose the layer starts from
+    exit: int  # local index of the stop it ends at
+    csr: tuple = ()  # the query graph's (indptr, indices, edge_of)
+    shared: bool = False  # the query graph is one robots share (QueryGraph.shared)
+
+
+SHARED_KEPT = 32
+_SHARED = Kept(limit=SHARED_KEPT)  # (ids of shared read-only arrays, what) -> (the arrays, value)
+
+
+def _of_shared(shared: bool, arrays: tuple, what, compute):
+    """``compute()``, kept for ``arrays`` of a query graph robots share (``QueryGraph.shared``: a lattice's own).
+
+    Other graphs (a PRM's query graph is new for every robot) get it computed
+    each time. The arrays' identity is checked, so a graph built again is not
+    mistaken for the one kept.
+    """
+    if not shared:
+        return compute()
+    key = (tuple(id(a) for a in arrays), what)
+    hit = _SHARED.get(key)
+    if hit is None or any(x is not a for x, a in zip(hit[0], arrays)):
+        hit = (arrays, compute())
+        _SHARED.put(key, hit)
+    return hit[1]
+
+
+_OF_SCENARIO: dict = {}  # what -> (scenario, value), for the last scenario planned
+
+
+def _of_scenario(scenario, what, compute):
+    """``compute()``, kept while the same scenario object is planned (its fleet asks for it once per robot)."""
+    hit = _OF_SCENARIO.get(what)
+    if hit is None or hit[0] is not scenario:
+        hit = _OF_SCENARIO[what] = (scenario, compute())
+    return hit[1]
+
+
+def imprint_key(roadmap: Roadmap, verts: np.ndarray, speed: float, turn_rate: float) -> tuple:
+    """What robots must share to share :class:`safety.Imprints`: roadmap, footprint and travel times.
+
+    Parameters
+    ----------
+    roadmap : Roadmap
+    verts : ndarray
+        The footprint's vertices, ``(n, 2)``.
+    speed, turn_rate : float
+        The robot's top speed (m/s) and turn rate.
+
+    Returns
+    -------
+    tuple
+        A hashable key (the roadmap by identity, the footprint by its bytes).
+    """
+    return id(roadmap), np.ascontiguousarray(verts, dtype=float).tobytes(), float(speed), float(turn_rate)
+
+
+def roadmap_edge_ids(edges: np.ndarray, roadmap_edges: np.ndarray, n_nodes: int):
+    """Index of each edge of a query graph among the roadmap's edges, and whether it is reversed there.
+
+    Parameters
+    ----------
+    edges : ndarray
+        The query graph's edges, ``(m, 2)`` node pairs; its first nodes are the roadmap's nodes.
+    roadmap_edges : ndarray
+        The roadmap's edges, ``(k, 2)``.
+    n_nodes : int
+        Number of nodes of the query graph.
+
+    Returns
+    -------
+    ids : ndarray of int64
+        Index of each query edge among ``roadmap_edges``, -1 for one that is not among them.
+    flip : ndarray of bool
+        Whether the query edge runs the other way round from the roadmap's.
+    """
+    if len(roadmap_edges) == 0:
+        return np.full(len(edges), -1, dtype=np.int64), np.zeros(len(edges), dtype=bool)
+    lo, hi = np.minimum(roadmap_edges[:, 0], roadmap_edges[:, 1]), np.maximum(roadmap_edges[:, 0], roadmap_edges[:, 1])
+    keys = lo.astype(np.int64) * n_nodes + hi
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    q_lo, q_hi = np.minimum(edges[:, 0], edges[:, 1]), np.maximum(edges[:, 0], edges[:, 1])
+    q = q_lo.astype(np.int64) * n_nodes + q_hi
+    pos = np.minimum(np.searchsorted(sorted_keys, q), len(keys) - 1)
+    found = sorted_keys[pos] == q
+    ids = np.where(found, order[pos], -1)
+    flip = found & (edges[:, 0] != roadmap_edges[np.maximum(ids, 0), 0])
+    return ids, flip
+
+
+@dataclass
+class MissionGraph:
+    """A robot's mission as one layered graph, with its static travel times: what no moving body changes.
+
+    Built by :func:`mission_graph` and handed to :func:`robot.plan_robot`, so
+    that a robot planned again (in another order) is not attached and searched
+    statically again.
+    """
+
+    layers: list  # _Layer per leg (ivs and safety unset)
+    degrees: list  # (start degree, goal degree) per leg
+    park: int  # the parking node, last of the graph
+    edge_tail: np.ndarray  # first node of each edge: the layers' edges (offset), then the dwell moves
+    times_all: np.ndarray
+    n_layer_edges: int
+    edge_layer: np.ndarray  # layer of each edge (-1: a dwell move)
+    edge_local: np.ndarray  # its index in the layer (or among the dwell moves)
+    indptr: np.ndarray
+    indices: np.ndarray
+    edge_of: np.ndarray
+    offsets: np.ndarray  # first node of each layer, the parking node last
+    heuristic: np.ndarray  # static shortest time from each node to the end of the mission
+    s_node: int
+    park_pose: np.ndarray
+    park_verts: np.ndarray
+    build_s: float = 0.0  # time spent building it, not yet counted in a plan's attach_s
+
+    @property
+    def nbytes(self) -> int:
+        """Memory its own arrays take (a query graph robots share is not counted)."""
+        own = [self.edge_tail, self.times_all, self.edge_layer, self.edge_local, self.indptr, self.indices,
+               self.edge_of, self.offsets, self.heuristic]
+        for layer in self.layers:
+            if not layer.shared:
+                own += [layer.nodes, layer.edges, layer.durations]
+        return sum(a.nbytes for a in own)
+
+    @property
+    def static_time(self) -> float:
+        """Shortest time through the whole mission with no moving body about (inf when there is no path)."""
+        return float(self.heuristic[self.s_node])
+
+
+def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> MissionGraph:
+    """The layered graph of a robot's mission (see the module's docstring) and its static shortest times.
+
+    Parameters
+    ----------
+    robot : scenario.Robot
+    legs : list of Leg
+        The robot's :func:`mission`.
+    world : StaticWorld
+        The static obstacles the query poses are attached around.
+    scenario : scenario.Scenario
+
+    Returns
+    -------
+    MissionGraph
+        Its ``build_s`` is the time building it took.
+    """
+    t0 = time.perf_counter()
+    layers, degrees = _leg_layers(robot, legs, world, scenario)
+    park = sum(len(layer.nodes) for layer in layers)  # the parking node follows the layers' nodes
+    edges_all, times_all, edge_layer, edge_local, n_layer_edges = _joined_edges(layers, legs, park)
+    indptr, indices, edge_of = _mission_csr(layers, edges_all, n_layer_edges, park)
+    offsets = np.array([layer.offset for layer in layers] + [park])
+    heuristic = _mission_heuristic(robot, layers, times_all, indptr, indices, edge_of, park)
+    # a query graph of this robot alone keeps no CSR of its own: the mission's (built from it) serves
+    layers = [layer if layer.shared else replace(layer, csr=()) for layer in layers]
+    return MissionGraph(layers, degrees, park, edges_all[:, 0].copy(), times_all, n_layer_edges, edge_layer, edge_local,
+                        indptr, indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
+                        np.asarray(legs[-1].goal, dtype=float)[None, :], legs[-1].next_verts,
+                        build_s=time.perf_counter() - t0)
+
+
+def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[list[_Layer], list]:
+    """One layer per leg: its query graph (start or last stop to the leg's goal) and static travel times.
+
+    Returns the layers (node offsets consecutive) and ``(start degree, goal degree)`` of each.
+    """
+    planner = scenario.planner
+    layers: list[_Layer] = []
+    offset = 0
+    here = np.asarray(robot.start, dtype=float)
+    degrees = []
+    for leg in legs:
+        goal = np.asarray(leg.goal, dtype=float)
+        if planner.roadmap is not None:  # a lattice: query poses join it the way grid planners do
+            qg = attach_lattice(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]),
+                                cell=_of_scenario(scenario, "cell", lambda: lattice_frame(scenario)[0]),
+                                connect=planner.roadmap.lattice.connect)
+        else:
+            qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
+        s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
+        durations = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
+                               lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
+        layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g, (qg.indptr, qg.indices, qg.edge_of),
+                             qg.shared))
+        degrees.append((int(qg.indptr[s + 1] - qg.indptr[s]), int(qg.indptr[g + 1] - qg.indptr[g])))
+        offset += len(qg.nodes)
+        here = goal
+    return layers, degrees
+
+
+def _joined_edges(layers: list[_Layer], legs: list[Leg], park: int):
+    """The mission's edges: each layer's (offset), then one dwell move per leg to the next layer's entry (or park).
+
+    Returns ``(edges, travel times, layer of each edge (-1: a dwell move), index in its layer or among the dwell
+    moves, number of layer edges)``.
+    """
+    edge_parts, time_parts = [], []
+    for layer in layers:
+        edge_parts.append(layer.edges + layer.offset)
+        time_parts.append(layer.durations)
+    n_layer_edges = sum(len(e) for e in edge_parts)
+    dwell_edges = []
+    for k, (layer, leg) in enumerate(zip(layers, legs)):
+        nxt = layers[k + 1].offset + layers[k + 1].entry if k + 1 < len(layers) else park
+        dwell_edges.append((layer.offset + layer.exit, nxt))
+        time_parts.append(np.array([leg.dwell]))
+    edges_all = np.concatenate(edge_parts + [np.array(dwell_edges, dtype=np.int64)])
+    times_all = np.concatenate(time_parts)
+    edge_layer = np.concatenate([np.full(len(layer.edges), i) for i, layer in enumerate(layers)] + [np.full(len(legs), -1)])
+    edge_local = np.concatenate([np.arange(len(layer.edges)) for layer in layers] + [np.arange(len(legs))])
+    return edges_all, times_all, edge_layer, edge_local, n_layer_edges
+
+
+def _mission_csr(layers: list[_Layer], edges_all: np.ndarray, n_layer_edges: int, park: int):
+    """``(indptr, indices, edge_of)`` of the mission graph.
+
+    Layer edges go both ways, dwell moves one way only; each row is sorted by neighbour.
+    """
+    n_dwell = len(edges_all) - n_layer_edges
+    if len(layers) == 1:  # the query graph's own CSR with the dwell move added at the end of its row (park is last)
+        ip, ix, eo = layers[0].csr
+        ex = layers[0].exit
+        indptr = np.concatenate([ip[:ex + 1], ip[ex + 1:] + 1, [ip[-1] + 1]])
+        return indptr, np.insert(ix, ip[ex + 1], park), np.insert(eo, ip[ex + 1], n_layer_edges)
+    src = np.concatenate([edges_all[:n_layer_edges, 0], edges_all[:n_layer_edges, 1], edges_all[n_layer_edges:, 0]])
+    dst = np.concatenate([edges_all[:n_layer_edges, 1], edges_all[:n_layer_edges, 0], edges_all[n_layer_edges:, 1]])
+    eid = np.concatenate([np.arange(n_layer_edges), np.arange(n_layer_edges), n_layer_edges + np.arange(n_dwell)])
+    order = np.lexsort((dst, src))
+    indptr = np.searchsorted(src[order], np.arange(park + 2))
+    return indptr, dst[order], eid[order]
+
+
+def _mission_heuristic(robot, layers: list[_Layer], times_all, indptr, indices, edge_of, park: int) -> np.ndarray:
+    """Consistent heuristic: the static shortest time from each node to the end of the mission over the whole graph."""
+    if len(layers) == 1:
+        # reversed, the graph is the layer's (both ways alike) and the dwell move from the park node
+        ip, ix, eo = layers[0].csr
+        weights = _of_shared(layers[0].shared, (eo,), ("weights", float(robot.speed), float(robot.turn_rate)),
+                             lambda: times_all[eo])
+        return lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layers[0].exit),
+                            np.append(weights, times_all[-1]), park, reversed_graph=True)
+    return lower_bounds(indptr, indices, times_all[edge_of], park)
