@@ -433,7 +433,7 @@ def test_robots_on_lattice_nodes_share_the_lattice_graph():
 
 
 def test_imprints_on_one_roadmap_share_its_sorted_edges_times_and_boxes():
-    from swarmplan_cli.fleet.prioritized import _imprint_frame
+    from swarmplan_cli.fleet.bodies import _imprint_frame
 
     world = StaticWorld(4.0, 4.0, [], 0.0)
     rm = build_lattice(world, SMALL, _Planner, rotation=False, heading=0.0, key="frame", cell=1.0, origin=(0, 0),

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from swarmplan_cli.output import plan_document
 from swarmplan_cli.fleet import plan_scenario
-from swarmplan_cli.fleet.prioritized import _next_order
+from swarmplan_cli.fleet.ordering import _next_order
 from swarmplan_cli.scenario import Scenario
 from swarmplan_cli.check import validate_plan
 
@@ -131,7 +131,7 @@ def test_random_fleets_are_valid(seed):
 def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
     """Projecting each planned robot onto the whole roadmap ahead (a fleet) or asking per search gives one plan."""
     from swarmplan_cli.safety import intervals
-    from swarmplan_cli.fleet import prioritized as multi
+    from swarmplan_cli.fleet import bodies
 
     rng = np.random.default_rng(seed)
     loop = [[0.0, 1.5, 1.5, 0.0], [4.0, 6.5, 1.5, 0.0], [8.0, 6.5, 6.5, 90.0], [12.0, 1.5, 1.5, 0.0]]
@@ -152,9 +152,9 @@ def test_imprinted_bodies_give_the_same_plans(seed, imprint_from, monkeypatch):
     for i in range(5):
         s, g = corners[i], corners[(i + 2) % len(corners)]
         data["robots"].append({"name": f"r{i}", "shape": shape, "start": [*s, 0], "goal": [*g, 0.0]})
-    monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
+    monkeypatch.setattr(bodies, "IMPRINT_FROM", 10**9)
     asked, _ = plan(data)
-    monkeypatch.setattr(multi, "IMPRINT_FROM", imprint_from)
+    monkeypatch.setattr(bodies, "IMPRINT_FROM", imprint_from)
     reads = []
     edge = intervals.Imprints.edge
     monkeypatch.setattr(intervals.Imprints, "edge", lambda self, *a: reads.append(1) or edge(self, *a))
@@ -186,13 +186,13 @@ def test_shipped_scenarios_plan_the_same_with_imprints(name, imprint_from, monke
     """Legs with footprint changes, a growing obstacle, a circling cart: imprints change nothing."""
     from pathlib import Path
 
-    from swarmplan_cli.fleet import prioritized as multi
+    from swarmplan_cli.fleet import bodies
     from swarmplan_cli.scenario import load_scenario
 
     sc = load_scenario(Path(__file__).parent.parent / "scenarios" / f"{name}.yaml")
-    monkeypatch.setattr(multi, "IMPRINT_FROM", 10**9)
+    monkeypatch.setattr(bodies, "IMPRINT_FROM", 10**9)
     asked = plan_scenario(sc, None)
-    monkeypatch.setattr(multi, "IMPRINT_FROM", imprint_from)
+    monkeypatch.setattr(bodies, "IMPRINT_FROM", imprint_from)
     imprinted = plan_scenario(sc, None)
     for a, b in zip(asked.robots, imprinted.robots):
         assert (a.name, a.solved) == (b.name, b.solved)
@@ -269,7 +269,7 @@ def test_shortest_first_keeps_priorities_and_breaks_ties_in_file_order(tmp_path)
 
 def test_kept_graphs_and_imprints_change_no_plan(tmp_path, monkeypatch):
     # with nothing kept, every re-plan builds its mission graph and projects its imprint again
-    import swarmplan_cli.fleet.prioritized as multi
+    import swarmplan_cli.fleet.attempts as attempts
 
     data = copy.deepcopy(OPEN)
     data["floor"]["height"] = 6.0
@@ -279,8 +279,8 @@ def test_kept_graphs_and_imprints_change_no_plan(tmp_path, monkeypatch):
                        "goal": [9.4 - (i % 2) * 8.8, 5.2 - 0.6 * i, 0]} for i in range(8)]
     kept, _ = plan(data, tmp_path)
     assert kept.solved and kept.improve["tried"] == 4 and kept.searches > 2 * len(kept.robots)
-    monkeypatch.setattr(multi, "GRAPH_BUDGET", 0)
-    monkeypatch.setattr(multi, "PROJECTED_BUDGET", 0)
+    monkeypatch.setattr(attempts, "GRAPH_BUDGET", 0)
+    monkeypatch.setattr(attempts, "PROJECTED_BUDGET", 0)
     fresh, _ = plan(data, tmp_path)
     assert fresh.order == kept.order and fresh.searches == kept.searches
     assert [r.trajectory for r in fresh.robots] == [r.trajectory for r in kept.robots]
@@ -328,7 +328,7 @@ def test_last_robot_failing_moves_before_its_blocker_not_to_the_front(tmp_path):
 
 
 def test_waits_that_no_order_shortens_are_not_counted():
-    from swarmplan_cli.fleet.prioritized import _longest_wait
+    from swarmplan_cli.fleet.ordering import _longest_wait
     from swarmplan_cli.fleet import RobotPlan
 
     rows = [[0.0, 0, 0, 0], [2.0, 0, 0, 0], [3.0, 1, 0, 0], [4.0, 1, 0, 0], [7.0, 1, 0, 0], [8.0, 2, 0, 0]]
@@ -364,7 +364,7 @@ def test_a_robot_no_order_can_help_is_not_reordered(tmp_path):
 def test_attempts_started_from_kept_states_plan_as_from_scratch(tmp_path, monkeypatch):
     """Orders tried for a lower sum of arrival times start from the obstacles and imprints kept after their
     shared prefix; the plans are those of adding every body again."""
-    import swarmplan_cli.fleet.prioritized as multi
+    import swarmplan_cli.fleet.attempts as attempts
 
     rng = np.random.default_rng(4)
     cells = rng.permutation(100)[:24]
@@ -378,7 +378,7 @@ def test_attempts_started_from_kept_states_plan_as_from_scratch(tmp_path, monkey
             "robots": robots}
     results = []
     for keep in (True, False):
-        monkeypatch.setattr(multi, "KEEP_STATES", keep)
+        monkeypatch.setattr(attempts, "KEEP_STATES", keep)
         fleet, doc = plan(data, tmp_path)
         results.append((fleet.order, fleet.improve, [r.trajectory for r in fleet.robots]))
     assert results[0] == results[1]

@@ -1,0 +1,165 @@
+"""Planned robots as moving bodies for the robots after them, and the imprints that hold those bodies.
+
+A planned robot follows its trajectory with the footprint in force at each
+time; an unplanned one stays at its start. On a roadmap that enough robots
+share, the bodies are imprinted once onto the whole roadmap
+(:class:`safety.Imprints`) instead of being asked for by every search.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..util import Kept
+from ..geometry import circumradius, shape_vertices
+from ..safety import Body, Imprints, ObstacleSet
+from ..scenario import Motion, PathMotion, stationary
+from ..roadmap import edge_times, kept_for
+from .graph import imprint_key
+from .trajectory import RobotPlan
+
+__all__ = ["IMPRINT_FROM", "footprint_schedule", "parking_disc", "robot_bodies"]
+
+
+def robot_bodies(robot, plan: RobotPlan | None) -> list[Body]:
+    """The moving bodies a robot is for robots planned after it (at its start when unplanned).
+
+    A robot whose footprint changes at its stops is one body per footprint,
+    each for the time that footprint is in force.
+
+    Parameters
+    ----------
+    robot : scenario.Robot
+    plan : RobotPlan or None
+        Its plan (None, or unsolved: it stays at its start).
+
+    Returns
+    -------
+    list of Body
+    """
+    if plan is None or not plan.solved:
+        return [Body(robot.name, shape_vertices(robot.shape), stationary(robot.start))]
+    rows = np.asarray(plan.trajectory, dtype=float)
+    motion = Motion(PathMotion(rows[:, 0], rows[:, 1:4]))
+    schedule = footprint_schedule(robot, plan)
+    bodies = []
+    for k, (t_from, shape) in enumerate(schedule):
+        t_to = schedule[k + 1][0] if k + 1 < len(schedule) else float("inf")
+        bodies.append(Body(robot.name, shape_vertices(shape), motion, t_from, t_to))
+    return bodies
+
+
+def footprint_schedule(robot, plan: RobotPlan) -> list:
+    """``[(from, shape)]``: the robot's footprint in force from each time on.
+
+    Parameters
+    ----------
+    robot : scenario.Robot
+    plan : RobotPlan
+        A solved plan; its ``switches`` say when each stop's dwell ends.
+
+    Returns
+    -------
+    list
+        ``(time, scenario shape)`` pairs, the first at 0; consecutive shapes differ.
+    """
+    out = [(0.0, robot.shape)]
+    shape = robot.shape
+    for t, leg_index in plan.switches:
+        leg = robot.legs[leg_index] if robot.legs else None
+        if leg is not None and leg.shape is not None:
+            shape = leg.shape
+        out.append((t, shape))
+    # drop switches that keep the same shape
+    merged = [out[0]]
+    for t, sh in out[1:]:
+        if sh != merged[-1][1]:
+            merged.append((t, sh))
+    return merged
+
+
+def parking_disc(robot) -> tuple[float, float, float]:
+    """``(x, y, radius)``: a disc around where the robot parks for good (its last goal, last footprint).
+
+    Parameters
+    ----------
+    robot : scenario.Robot
+
+    Returns
+    -------
+    tuple of float
+        The last goal's position and the circumradius of the last footprint.
+    """
+    goal, shape = robot.goal, robot.shape
+    for leg in robot.legs or []:
+        goal = leg.goal
+        shape = leg.shape if leg.shape is not None else shape
+    return float(goal[0]), float(goal[1]), circumradius(shape_vertices(shape))
+
+
+# Projecting the moving obstacles onto a whole roadmap costs about what a few searches spend asking for
+# the edges they reach (measured with `make bench` on the hall and `make bench-peers`): roadmaps that at
+# least IMPRINT_FROM robots share (of one footprint and speed) get imprints; on them, a planned robot's
+# body is imprinted when one of those robots comes after it (which was 5-10 % faster than leaving the
+# last seven to the searches: hall N = 50 and 100, bench-peers lattice k = 10 and 30).
+IMPRINT_FROM = 8
+
+
+def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
+    """:class:`Imprints` for each roadmap, footprint and speed that enough robots share, holding ``bodies``.
+
+    Projecting each planned robot once onto the whole roadmap pays when many
+    robots come after it; a few robots ask only for what their searches reach.
+    Roadmaps with rotation are left out: a turning edge is checked as many
+    sub-motions, and projecting a body onto all of them costs more than the
+    searches ask for.
+
+    Returns
+    -------
+    imprints : dict
+        :func:`graph.imprint_key` -> :class:`Imprints`.
+    users : dict
+        The same keys -> indices of the robots that use each.
+    """
+    users: dict[tuple, set] = {}
+    legs_by_key = {}
+    for i, robot in enumerate(scenario.robots):
+        for leg in legs_of(robot):
+            key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
+            users.setdefault(key, set()).add(i)
+            legs_by_key[key] = (leg, robot)
+    out = {}
+    for key, who in users.items():
+        leg, robot = legs_by_key[key]
+        rm = leg.roadmap
+        if len(who) < IMPRINT_FROM or rm.rotation:
+            continue
+        edges, durations, boxes = _imprint_frame(rm, leg.verts, robot.speed, robot.turn_rate, scenario.planner.margin)
+        imp = Imprints(obstacles.horizon, obstacles.step, leg.verts, rm.nodes, edges, durations,
+                       scenario.planner.margin, boxes)
+        imp.add(bodies)
+        out[key] = imp
+    return out, {key: users[key] for key in out}
+
+
+KEPT_FRAMES = 4
+_FRAMES = Kept(limit=KEPT_FRAMES)  # (roadmap key, footprint, speed, turn rate, margin) -> what imprints on it share
+
+
+def _imprint_frame(rm, verts, speed: float, turn_rate: float, margin: float):
+    """``(edges, durations, boxes)`` of imprints on a roadmap: its edges with the lower node first, their travel
+    times, and the dict their :class:`safety.SegmentBoxes` are kept in.
+
+    They are kept for the next scenario on the same roadmap (by content, see
+    :func:`roadmap.kept_for`), so that its edges are not binned again for
+    every plan.
+    """
+    def build():
+        edges = np.sort(rm.edges, axis=1) if len(rm.edges) else rm.edges.copy()
+        durations = edge_times(rm.nodes, edges, speed, turn_rate)
+        for arr in (edges, durations):
+            arr.flags.writeable = False  # shared by the imprints of every scenario on this roadmap
+        return edges, durations, {}
+
+    key = (rm.key, np.asarray(verts, float).tobytes(), float(speed), float(turn_rate), float(margin))
+    return kept_for(_FRAMES, key, rm, build)
