@@ -35,7 +35,7 @@ STATE_BUDGET = 256 * 2**20  # bytes the kept states of one order may take (they 
 PROJECTED_BUDGET = 32 * 2**20  # bytes of robots' imprints kept for plans that come back in later orders
 # bytes of robots' mission graphs kept for their next plan (in another order, or after the first pass of
 # planner.order shortest-first has made them all): a PRM robot's holds its query graph, a copy of the roadmap
-GRAPH_BUDGET = 128 * 2**20
+GRAPH_BUDGET = 128 * 2**20  # not 32 MiB: docs/design/fleet.md, "What a fleet plan keeps"
 
 
 class Attempts:
@@ -84,6 +84,7 @@ class Attempts:
         # With orders tried for a lower sum of arrival times, each re-plans the robots from some position of the
         # order kept: the obstacles and imprints after each robot of it are kept, so that an attempt starts there
         # instead of adding (and imprinting) every body before it again.
+        # See docs/design/fleet.md, "Kept states for improvement attempts".
         self.keep_states = KEEP_STATES and scenario.planner.improve_attempts > 0
         # prefix of an order -> (obstacles, imprints, the keys of the imprints holding all of its bodies)
         self.states: dict[tuple, tuple] = {}
@@ -131,7 +132,7 @@ class Attempts:
                 if stopped:
                     break  # planning the rest of this order would be thrown away
             if pos + 1 == len(order) and not self.scenario.planner.improve_attempts:
-                break  # the last robot's bodies: no robot comes after it, and no order is tried for a lower sum
+                break  # no robot reads its bodies: docs/design/fleet.md, "The last robot of an order is no body"
             self._add_bodies(order, pos, plan, obstacles, imprints, fresh)
         return plans, failed_pos, blockers, obstacles, stopped
 

@@ -97,12 +97,7 @@ def parking_disc(robot) -> tuple[float, float, float]:
     return float(goal[0]), float(goal[1]), circumradius(shape_vertices(shape))
 
 
-# Projecting the moving obstacles onto a whole roadmap costs about what a few searches spend asking for
-# the edges they reach (measured with `make bench` on the hall and `make bench-peers`): roadmaps that at
-# least IMPRINT_FROM robots share (of one footprint and speed) get imprints; on them, a planned robot's
-# body is imprinted when one of those robots comes after it (which was 5-10 % faster than leaving the
-# last seven to the searches: hall N = 50 and 100, bench-peers lattice k = 10 and 30).
-IMPRINT_FROM = 8
+IMPRINT_FROM = 8  # robots of one roadmap, footprint and speed: docs/design/fleet.md, "Imprint from eight robots"
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
@@ -112,7 +107,7 @@ def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
     robots come after it; a few robots ask only for what their searches reach.
     Roadmaps with rotation are left out: a turning edge is checked as many
     sub-motions, and projecting a body onto all of them costs more than the
-    searches ask for.
+    searches ask for (see docs/design/fleet.md, "No imprints with rotation").
 
     Returns
     -------
@@ -152,7 +147,7 @@ def _imprint_frame(rm, verts, speed: float, turn_rate: float, margin: float):
 
     They are kept for the next scenario on the same roadmap (by content, see
     :func:`roadmap.kept_for`), so that its edges are not binned again for
-    every plan.
+    every plan (see docs/design/fleet.md, "Imprint frames kept by roadmap").
     """
     def build():
         edges = np.sort(rm.edges, axis=1) if len(rm.edges) else rm.edges.copy()

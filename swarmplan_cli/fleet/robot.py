@@ -174,7 +174,9 @@ class _MissionSafety:
             last = self.layers[-1]
             if (np.array_equal(self.park_verts, self.legs[-1].verts)
                     and np.array_equal(last.nodes[last.exit], self.park_pose[0])):
-                self._park = last.ivs.csr([last.exit])  # it parks as it arrived: the goal node's own intervals
+                # it parks as it arrived: the goal node's own intervals
+                # (not every body asked again: docs/design/fleet.md, "Parking intervals from the goal node")
+                self._park = last.ivs.csr([last.exit])
             else:
                 park_ivs = node_intervals(self.obstacles, self.park_verts, self.park_pose, self.margin)
                 self._park = (np.diff(park_ivs.ptr), park_ivs.lo, park_ivs.hi)
