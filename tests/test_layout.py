@@ -90,3 +90,13 @@ def test_loading_a_scenario_pulls_in_no_compiled_or_plotting_code():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=PACKAGE.parent).stdout
     assert out.strip() == "[]"
+
+
+def test_the_readme_code_map_names_real_entry_points():
+    readme = (PACKAGE.parent / "README.md").read_text()
+    rows = [line for line in readme[readme.index("## Code map"):].splitlines() if line.startswith("| `")]
+    assert {r.split("`")[1].rstrip("/") for r in rows} == set(BELOW) | {"cli.py"}
+    for row in rows:
+        for entry in row.rsplit("|", 2)[1].split(","):
+            stage, name = entry.strip().strip("`").split(".")
+            assert getattr(importlib.import_module(f"swarmplan_cli.{stage}"), name) is not None, entry

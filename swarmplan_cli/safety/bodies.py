@@ -3,7 +3,7 @@
 Each moving body (an obstacle, or a robot planned earlier) is cut into
 space-time *pieces*: a time span ``[t0, t1]``, the body placed at the span's
 midpoint, and a pad that bounds how far any of its points moves within the
-span (see :meth:`motion.Motion.pieces`). Everything the body covers during the
+span (see :meth:`scenario.motion.Motion.pieces`). Everything the body covers during the
 span lies within ``pad`` of that polygon, so a test against the grown polygon
 holds at every instant of the span, not only at samples.
 """
@@ -42,7 +42,7 @@ class ObstacleSet:
     """Space-time pieces of moving bodies, with a spatial index over them.
 
     Each piece is kept as the convex parts of its polygon (edge chains, see
-    :mod:`contact`), so that a robot translating along a segment can be
+    :mod:`geometry.contact`), so that a robot translating along a segment can be
     clipped against it exactly.
 
     Parameters
@@ -142,7 +142,7 @@ class ObstacleSet:
         ``a[q]`` to ``b[q]`` (``a == b`` for one standing still). A row is
         reported for each piece it comes within ``grow[q] + pad[piece]`` of,
         with the range of the segment parameter (0 at ``a``, 1 at ``b``) where
-        it does (conservative, see :mod:`contact`); a piece may give several
+        it does (conservative, see :mod:`geometry.contact`); a piece may give several
         rows when the shapes are not convex.
 
         Parameters

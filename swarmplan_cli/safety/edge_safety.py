@@ -3,7 +3,7 @@
 An edge traversal is cut into sub-motions only where it turns; sub-motion
 ``j`` is the footprint at its mid heading, grown by half its turn's sweep,
 translating over edge times ``[s_j, s_{j+1}]``. Clipping it against a piece
-(:mod:`contact`) gives the edge times ``[s_in, s_out]`` at which it is too
+(:mod:`geometry.contact`) gives the edge times ``[s_in, s_out]`` at which it is too
 close, so departures ``[t0 - s_out, t1 - s_in]`` meet the piece; their union
 is the edge's unsafe set. A straight move is one sub-motion: exact in space,
 and exact in time up to the piece's pad.

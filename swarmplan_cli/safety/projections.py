@@ -133,7 +133,7 @@ class Imprints:
     def key_map(self, ids: np.ndarray, flip: np.ndarray, n_keys: int) -> np.ndarray:
         """Traversal key ``2 * edge + forward`` of a query graph -> its roadmap edge's key here (-1: none); a fresh copy.
 
-        ``ids``/``flip`` as :func:`planner.roadmap_edge_ids` gives them; the
+        ``ids``/``flip`` as :func:`fleet.roadmap_edge_ids` gives them; the
         map is kept for the last ``ids`` array seen (robots of a lattice share one).
         """
         hit = self._key_maps
