@@ -1,8 +1,10 @@
 """swarmplan: time-optimal, collision-free trajectories for shape-aware robot fleets.
 
 The packages are the stages of the method, in the order a scenario goes
-through them; a stage imports only stages above it in this list, never one
-below (``tests/test_layout.py`` holds the code to it):
+through them; a stage imports only stages earlier in this list, never a later
+one, and some fewer still (``tests/test_layout.py`` holds the code to it, in
+its table ``BELOW``: ``search`` imports only ``util``; ``output`` only ``util``,
+``geometry`` and ``scenario``; the validator in ``check`` no planning stage):
 
 * ``util``: arrays, caches and atomic files that every stage uses;
 * ``geometry``: shapes to polygons, placement at many poses, the static world,

@@ -1,4 +1,4 @@
-"""The package layout follows the method: a stage imports only the stages below it (swarmplan_cli/__init__.py)."""
+"""The package layout follows the method: a stage imports only stages earlier in swarmplan_cli/__init__.py's list."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "swarmplan_cli"
 
-#: The stages each stage may import (besides itself), as swarmplan_cli/__init__.py lists them.
+#: The stages each stage may import (besides itself): earlier ones, as swarmplan_cli/__init__.py lists them.
 BELOW = {
     "util": set(),
     "geometry": {"util"},
@@ -52,6 +52,18 @@ def _stage_imports(path: Path) -> set[str]:
     return found
 
 
+def _cross_stage_imports(path: Path):
+    """``(module, names)`` of every import from another stage, as absolute dotted names."""
+    parts = path.relative_to(PACKAGE).with_suffix("").parts
+    here = ["swarmplan_cli", *parts[:-1]]
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.level:
+            base = here[: len(here) - (node.level - 1)]
+            mod = ".".join(base + ([node.module] if node.module else []))
+            if mod.split(".")[:2] != here[:2]:
+                yield mod, [a.name for a in node.names]
+
+
 def _modules(stage: str):
     return sorted((PACKAGE / stage).rglob("*.py"))
 
@@ -62,10 +74,19 @@ def test_every_stage_is_listed():
 
 
 @pytest.mark.parametrize("stage", sorted(BELOW))
-def test_a_stage_imports_only_stages_below_it(stage):
+def test_a_stage_imports_only_earlier_stages(stage):
     for path in _modules(stage):
         wrong = _stage_imports(path) - BELOW[stage] - {stage}
-        assert not wrong, f"{path.relative_to(PACKAGE)} imports {sorted(wrong)}, above or beside its stage {stage}"
+        assert not wrong, f"{path.relative_to(PACKAGE)} imports {sorted(wrong)}, not earlier than its stage {stage}"
+
+
+@pytest.mark.parametrize("stage", sorted(BELOW))
+def test_other_stages_are_used_through_their_faces(stage):
+    for path in _modules(stage):
+        for mod, names in _cross_stage_imports(path):
+            assert mod.count(".") == 1 or mod == "swarmplan_cli.util.lazy", (
+                f"{path.relative_to(PACKAGE)} imports {names} from {mod}: use the package's face")
+            assert not [n for n in names if n.startswith("_")], f"{path.relative_to(PACKAGE)} imports private {names}"
 
 
 def test_the_validator_knows_no_planner():

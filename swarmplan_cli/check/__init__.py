@@ -16,6 +16,6 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "report": ["ValidationReport", "Violation", "format_report"],
     "validate": ["validate_plan"],
     "regress.expect": ["rewrite_expect"],
-    "regress.finding": ["find_scenarios"],
+    "regress.discovery": ["find_scenarios"],
     "regress.running": ["check_folder", "check_scenario"],
 })

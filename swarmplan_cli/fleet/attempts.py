@@ -19,10 +19,8 @@ from typing import Callable
 import numpy as np
 
 from ..util import Kept
-from ..geometry import shape_vertices
-from ..safety import Body, ObstacleSet
-from ..scenario import from_spec
-from .bodies import _imprint_classes, footprint_schedule, parking_disc, robot_bodies
+from ..safety import ObstacleSet
+from .bodies import _imprint_classes, footprint_schedule, obstacle_bodies, parking_disc, robot_bodies
 from .graph import Leg, MissionGraph, mission, mission_graph
 from .ordering import _blockers
 from .robot import plan_robot
@@ -35,7 +33,7 @@ STATE_BUDGET = 256 * 2**20  # bytes the kept states of one order may take (they 
 PROJECTED_BUDGET = 32 * 2**20  # bytes of robots' imprints kept for plans that come back in later orders
 # bytes of robots' mission graphs kept for their next plan (in another order, or after the first pass of
 # planner.order shortest-first has made them all): a PRM robot's holds its query graph, a copy of the roadmap
-GRAPH_BUDGET = 128 * 2**20  # not 32 MiB: docs/design/fleet.md, "What a fleet plan keeps"
+GRAPH_BUDGET = 128 * 2**20  # sized for fleets of PRM robots: docs/design/fleet.md, "What a fleet plan keeps"
 
 
 class Attempts:
@@ -69,7 +67,7 @@ class Attempts:
         self.scenario, self.world, self.roadmap_of, self.say, self.progress = scenario, world, roadmap_of, say, progress
         self.robots = scenario.robots
         self.base = ObstacleSet(scenario.time.horizon, scenario.time.step)
-        base_bodies = [Body(ob.name, shape_vertices(ob.shape), from_spec(ob.motion, ob.scale)) for ob in scenario.dynamic_obstacles]
+        base_bodies = obstacle_bodies(scenario)
         for body in base_bodies:
             self.base.add(body)
         self.legs_of: dict[str, list[Leg]] = {}

@@ -13,12 +13,17 @@ import numpy as np
 from ..util import Kept
 from ..geometry import circumradius, shape_vertices
 from ..safety import Body, Imprints, ObstacleSet
-from ..scenario import Motion, PathMotion, stationary
+from ..scenario import Motion, PathMotion, from_spec, stationary
 from ..roadmap import edge_times, kept_for
 from .graph import imprint_key
 from .trajectory import RobotPlan
 
-__all__ = ["IMPRINT_FROM", "footprint_schedule", "parking_disc", "robot_bodies"]
+__all__ = ["IMPRINT_FROM", "footprint_schedule", "obstacle_bodies", "parking_disc", "robot_bodies"]
+
+
+def obstacle_bodies(scenario) -> list[Body]:
+    """The scenario's moving and growing obstacles as moving bodies, in file order."""
+    return [Body(ob.name, shape_vertices(ob.shape), from_spec(ob.motion, ob.scale)) for ob in scenario.dynamic_obstacles]
 
 
 def robot_bodies(robot, plan: RobotPlan | None) -> list[Body]:

@@ -12,6 +12,11 @@ old footprint throughout, and it must end in a safe interval of the stop for
 the new footprint. SIPP on this graph is time-optimal over the whole mission,
 not leg by leg. A robot with a plain ``goal`` is a one-leg mission without
 dwell.
+
+Robots that share a query graph (a lattice's, all at one heading) share what is
+computed of it too (``_of_shared``: travel times, node and edge boxes, node trees),
+and ``imprint_key`` / ``roadmap_edge_ids`` say which robots may share imprints
+of the bodies planned before them and how their edges map onto the roadmap's.
 """
 
 from __future__ import annotations

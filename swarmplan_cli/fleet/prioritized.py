@@ -28,10 +28,10 @@ import numpy as np
 
 from ..geometry import shape_vertices
 from ..safety import Body, ObstacleSet
-from ..scenario import Motion, PathMotion, from_spec
+from ..scenario import Motion, PathMotion
 from ..roadmap import RoadmapCache, get_roadmap, roadmap_specs, static_world
 from .attempts import Attempts
-from .bodies import robot_bodies
+from .bodies import obstacle_bodies, robot_bodies
 from .ordering import _another_order, _next_order, _waiting_order, initial_order
 from .trajectory import RobotPlan
 
@@ -304,8 +304,8 @@ def path_intervals_of_plan(scenario, plan: dict) -> dict:
             continue
         name = entry["name"]
         obstacles = ObstacleSet(scenario.time.horizon, scenario.time.step)
-        for ob in scenario.dynamic_obstacles:
-            obstacles.add(Body(ob.name, shape_vertices(ob.shape), from_spec(ob.motion, ob.scale)))
+        for body in obstacle_bodies(scenario):
+            obstacles.add(body)
         for other, body in bodies.items():
             if other != name:
                 obstacles.add(body)

@@ -21,7 +21,7 @@ from .prm import _sampling
 
 __all__ = ["CACHE_FORMAT", "roadmap_key", "RoadmapCache", "kept_for"]
 
-CACHE_FORMAT = "swarmplan-roadmap/4"  # raised whenever stored roadmaps go stale: see docs/design/roadmap.md
+CACHE_FORMAT = "swarmplan-roadmap/4"  # raised whenever stored roadmaps go stale: docs/design/roadmap.md, 'Cache format'
 HELD_ROADMAPS = 8  # roadmaps a cache keeps in memory after loading them
 
 

@@ -242,8 +242,8 @@ def _kept(roadmap: Roadmap):
 
     They are kept by the lattice's content (:func:`.cache.kept_for`), so a
     roadmap loaded again from the cache (another scenario on the same floor)
-    finds them too, and with them everything robots keep per shared graph
-    (see ``fleet.robot._of_shared``).
+    finds them too, and with them everything that the robots of one floor keep
+    per shared graph.
     """
     def build():
         tree = cKDTree(roadmap.nodes[:, :2]) if len(roadmap.nodes) else None

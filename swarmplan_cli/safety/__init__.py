@@ -3,7 +3,7 @@
 Takes moving bodies (obstacles, and robots planned earlier), a roadmap, a footprint and a margin.
 Gives safe intervals per node and forbidden departure times per edge traversal.
 Promises: every interval it returns is safe at every instant, for the footprint and margin given; it knows
-no search.
+no search. What it answers, and in which arrays, is the contract written in ``search/__init__.py``.
 
 Its modules, in the order the work runs: ``bodies`` (bodies cut into space-time pieces, and where footprints
 come near them), ``broad_phase`` (boxes on a grid, compiled passes), ``half_planes`` (configuration-space

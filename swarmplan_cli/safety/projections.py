@@ -133,7 +133,8 @@ class Imprints:
     def key_map(self, ids: np.ndarray, flip: np.ndarray, n_keys: int) -> np.ndarray:
         """Traversal key ``2 * edge + forward`` of a query graph -> its roadmap edge's key here (-1: none); a fresh copy.
 
-        ``ids``/``flip`` as :func:`fleet.roadmap_edge_ids` gives them; the
+        ``ids[e]`` is the roadmap edge of query-graph edge ``e`` (-1: none, e.g. an
+        attachment edge) and ``flip[e]`` whether it runs the roadmap edge backwards; the
         map is kept for the last ``ids`` array seen (robots of a lattice share one).
         """
         hit = self._key_maps

@@ -11,7 +11,8 @@ Modules, in the order a file goes through them: ``limits`` (sizes against hostil
 ``yaml_reader`` (file to YAML data), ``fields`` and ``models`` (the schema), ``validation_errors``
 (schema errors to one line), ``map_files`` (reading maps), ``map_cells`` (maps on the floor),
 ``checks`` (what the schema cannot say), ``load`` (those steps in order); ``errors`` (the error
-type) and ``motion`` (q(t) of moving bodies) stand apart.
+type) and ``motion`` (q(t) of moving bodies) stand apart. ``Motion`` here is that q(t), made from a
+scenario's motion block (``models.Motion``) by ``from_spec``.
 """
 
 from ..util.lazy import face
@@ -22,6 +23,6 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "load": ["load_scenario", "parse_scenario", "scenario_json_schema"],
     "map_cells": ["cell_boxes", "expand_maps", "lattice_frame", "load_grid", "load_occupancy", "merge_cells", "obstacle_cells"],
     "map_files": ["MapError", "read_movingai", "read_occupancy"],
-    "models": ["Scenario", "Shape"],
+    "models": ["DynamicObstacle", "Planner", "Robot", "Scenario", "Shape", "StaticObstacle"],
     "motion": ["CircleMotionQ", "Motion", "PathMotion", "ScaleProfile", "from_spec", "stationary"],
 })

@@ -24,7 +24,8 @@ from .problem import INF, SearchProblem, SearchResult
 
 __all__ = ["sipp", "lower_bounds"]
 
-# what each setting is for and the measurements behind it: docs/design/search.md
+# what each setting is for and the measurements behind it: docs/design/search.md, 'Node intervals in batches',
+# 'Forbidden departures: look ahead, then prefetch' and 'Open list and progress'
 LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past the earliest possible one
 ALL_AT_ONCE = 3000  # nodes: a graph up to this size has all its node intervals computed in one batch
 FIRST_SLACK = 5.0  # s: the first batch of node intervals reaches this far past the static shortest time

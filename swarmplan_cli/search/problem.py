@@ -97,7 +97,7 @@ class SearchProblem:
     known_edges: tuple | None = None
     """``(key_map, start, count, lo, hi)``: forbidden departures known for all times, not asked of
     ``unsafe_departures``: traversal ``2 * edge + forward`` has run ``r = key_map[...]``,
-    ``lo[start[r]:start[r] + count[r]]`` to ``hi[...]`` (see :class:`safety.IntervalStore`);
+    ``lo[start[r]:start[r] + count[r]]`` to ``hi[start[r]:start[r] + count[r]]``, closed intervals;
     -1: ask, -2: nothing forbidden, ever."""
     tick: Callable | None = None
     """Called with the states expanded so far, every ``driver.TICK_S`` seconds of a long search (progress)."""

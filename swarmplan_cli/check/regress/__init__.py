@@ -6,7 +6,7 @@ planned, run through the dense-time validator and compared with its ``expect`` b
 ``expect`` blocks rewritten from the results. Promises: one file's failure (unreadable, invalid, a crash while
 planning) is that file's row and never ends the run; a rewrite keeps every byte outside the ``expect`` block.
 
-Modules: ``finding`` (the files), ``running`` (one scenario, the workers, the folder; it holds the
+Modules: ``discovery`` (the scenario files of a folder), ``running`` (one scenario, the workers, the folder; it holds the
 ``plan_scenario`` and ``validate_plan`` the checks call), ``expect`` (comparing, rewriting), ``results`` (one
 file's outcome), ``reports`` (JUnit XML, the table).
 """
@@ -15,7 +15,7 @@ from ...util.lazy import face
 
 __getattr__, __dir__, __all__ = face(__name__, {
     "expect": ["DEFAULT_TOLERANCE", "expect_block", "rewrite_expect"],
-    "finding": ["find_scenarios"],
+    "discovery": ["find_scenarios"],
     "reports": ["junit_xml"],
     "results": ["ScenarioResult"],
     "running": ["check_folder", "check_scenario"],

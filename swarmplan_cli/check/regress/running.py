@@ -30,7 +30,7 @@ from ...scenario import ScenarioError, load_scenario
 from ...util import discard_in_flight, write_bytes_atomic
 from ..validate import validate_plan
 from .expect import _compare, _update_files
-from .finding import find_scenarios
+from .discovery import find_scenarios
 from .reports import _Table, junit_xml
 from .results import ScenarioResult, _display, _one_line
 
