@@ -6,7 +6,9 @@ Promises: a contact anywhere in time, between its samples included, is reported.
 
 The validator is ``validate`` (``validate_plan``) and the modules it runs: ``plan_format``, ``rules``,
 ``instants``, ``between``, ``findings``, ``report`` (and ``poses``, ``tolerances``); the regression is the
-``regress`` subpackage, the one part of ``check`` that uses the planner.
+``regress`` subpackage, the one part of ``check`` that uses the planner. ``shortest`` is the exact
+shortest path of a translating robot among the static obstacles (configuration-space obstacles, visibility
+graph, Dijkstra): a yardstick for the planner's path lengths, independent of it like the validator.
 """
 
 from ..util.lazy import face
@@ -15,6 +17,7 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "plan_format": ["PlanFormatError", "check_plan_format", "load_plan"],
     "report": ["ValidationReport", "Violation", "format_report"],
     "validate": ["validate_plan"],
+    "shortest": ["ExactPath", "configuration_obstacles", "exact_shortest_path", "free_space", "visibility_path"],
     "regress.expect": ["rewrite_expect"],
     "regress.discovery": ["find_scenarios"],
     "regress.running": ["check_folder", "check_scenario"],
