@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install test demo bench bench-peers docs clean
+.PHONY: install test demo bench bench-peers bench-optimum docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -30,6 +30,10 @@ bench: install
 
 bench-peers: install
 	$(BIN)/python bench/peers.py
+
+# Path lengths against the exact optimum of a translating robot (issue #20's baseline).
+bench-optimum: install
+	$(BIN)/python bench/optimum.py
 
 clean:
 	rm -rf build *.egg-info .pytest_cache .hypothesis
