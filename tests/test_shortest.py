@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import shapely
 import yaml
+from shapely.geometry.polygon import orient
 
 from swarmplan_cli.check import configuration_obstacles, exact_shortest_path, free_space, visibility_path
 from swarmplan_cli.geometry import place, polygons, shape_vertices
@@ -73,7 +74,7 @@ def test_a_disc_like_footprint_follows_the_hull_of_the_sum():
     sums = (block[:, None, :] - octagon[None, :, :]).reshape(-1, 2)
     start, goal = np.array([1.0, 5.2]), np.array([9.0, 4.6])
     hull = shapely.convex_hull(shapely.multipoints(np.vstack([sums, start, goal])))
-    ring = np.asarray(shapely.orient_polygons(hull).exterior.coords)[:-1]
+    ring = np.asarray(orient(hull, 1.0).exterior.coords)[:-1]
     i = int(np.flatnonzero(np.all(ring == start, axis=1))[0])
     j = int(np.flatnonzero(np.all(ring == goal, axis=1))[0])
     steps = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
@@ -164,7 +165,7 @@ def test_a_dense_sampled_graph_never_beats_the_exact_path(seed, footprint):
     brute = dijkstra(graph, directed=False, indices=0)[1]
     assert math.isfinite(brute)
     assert brute >= length - 1e-9
-    assert brute <= 1.15 * length  # and the sampled graph comes close: the bound is not a vacuous one
+    assert brute <= 1.05 * length  # and the sampled graph comes close (0.3-1.9 % here): no vacuous bound
 
 
 def test_configuration_obstacles_are_the_overlapping_origins():

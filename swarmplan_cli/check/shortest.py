@@ -131,11 +131,13 @@ def _corners(free) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     convex corner), so only those are nodes; the floor's corners and collinear points never are.
     """
     out = [], [], []
-    for poly in shapely.get_parts(shapely.orient_polygons(free)):  # free space on the left of every ring
-        for ring in [poly.exterior, *poly.interiors]:
+    for poly in shapely.get_parts(free):
+        for k, ring in enumerate([poly.exterior, *poly.interiors]):
             c = np.asarray(ring.coords)[:-1]
             if len(c) < 3:
                 continue
+            if shapely.is_ccw(ring) != (k == 0):  # outer ring counter-clockwise, holes clockwise:
+                c = c[::-1]                       # the free space on the left of every ring
             prev, nxt = np.roll(c, 1, axis=0), np.roll(c, -1, axis=0)
             e1, e2 = c - prev, nxt - c
             turn = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
