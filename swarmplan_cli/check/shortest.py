@@ -21,8 +21,8 @@ import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from ..geometry import StaticWorld, convex_parts, place, polygons, shape_vertices
-from ..scenario import obstacle_cells
+from ..geometry import StaticWorld, convex_parts, place, shape_vertices
+from ..scenario import static_polygons
 
 __all__ = ["ExactPath", "configuration_obstacles", "exact_shortest_path", "free_space", "visibility_path"]
 
@@ -215,18 +215,6 @@ def visibility_path(free, start, goal) -> tuple[float, np.ndarray]:
     return float(dist[1]), nodes[order[::-1]]
 
 
-def _static_polygons(scenario) -> list:
-    """The scenario's static obstacles placed on the floor: one polygon per shape, one box per merged map box."""
-    out = []
-    for o in scenario.static_obstacles:
-        if o.shape is not None:
-            out.append(polygons(place(shape_vertices(o.shape), np.asarray(o.pose, dtype=float)))[0])
-        else:
-            b = obstacle_cells(o).boxes
-            out.extend(shapely.box(b[:, 0], b[:, 1], b[:, 2], b[:, 3]).tolist())
-    return out
-
-
 def exact_shortest_path(scenario, robot) -> ExactPath:
     """The exact shortest collision-free path of a robot that translates at its start heading, alone on the floor.
 
@@ -266,7 +254,7 @@ def exact_shortest_path(scenario, robot) -> ExactPath:
     if (goal_heading - heading) % 360.0 > 1e-9 and (heading - goal_heading) % 360.0 > 1e-9:
         raise ValueError(f"robot {robot.name!r} turns from {heading} to {goal_heading} degrees: not a translation")
     footprint = place(shape_vertices(robot.shape), np.array([0.0, 0.0, heading]))[0]
-    free = free_space(scenario.floor.width, scenario.floor.height, _static_polygons(scenario), footprint,
+    free = free_space(scenario.floor.width, scenario.floor.height, static_polygons(scenario), footprint,
                       float(scenario.planner.dilation))
     length, points = visibility_path(free, start[:2], goal[:2])
     return ExactPath(length=length, points=points, heading=heading, free=free)

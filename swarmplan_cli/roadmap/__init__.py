@@ -13,7 +13,7 @@ from ..util.lazy import face
 
 __getattr__, __dir__, __all__ = face(__name__, {
     "cache": ["CACHE_FORMAT", "RoadmapCache", "kept_for", "roadmap_key"],
-    "floor": ["static_polygons", "static_world"],
+    "floor": ["static_world"],
     "graph": ["QueryGraph", "Roadmap", "edge_times", "query_graph"],
     "lattice": ["OFFSETS", "attach_lattice", "build_lattice", "lattice_cells"],
     "prm": ["attach", "build_roadmap"],

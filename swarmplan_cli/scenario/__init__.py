@@ -10,7 +10,8 @@ obstacles, motions that can be evaluated); every refusal is a :class:`ScenarioEr
 Modules, in the order a file goes through them: ``limits`` (sizes against hostile input),
 ``yaml_reader`` (file to YAML data), ``fields`` and ``models`` (the schema), ``validation_errors``
 (schema errors to one line), ``map_files`` (reading maps), ``map_cells`` (maps on the floor),
-``checks`` (what the schema cannot say), ``load`` (those steps in order); ``errors`` (the error
+``checks`` (what the schema cannot say), ``load`` (those steps in order), ``placed`` (static obstacles
+as polygons on the floor); ``errors`` (the error
 type) and ``motion`` (q(t) of moving bodies) stand apart. ``Motion`` here is that q(t), made from a
 scenario's motion block (``models.Motion``) by ``from_spec``.
 """
@@ -24,5 +25,6 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "map_cells": ["cell_boxes", "expand_maps", "lattice_frame", "load_grid", "load_occupancy", "merge_cells", "obstacle_cells"],
     "map_files": ["MapError", "read_movingai", "read_occupancy"],
     "models": ["DynamicObstacle", "Planner", "Robot", "Scenario", "Shape", "StaticObstacle"],
+    "placed": ["static_polygons"],
     "motion": ["CircleMotionQ", "Motion", "PathMotion", "ScaleProfile", "from_spec", "stationary"],
 })
