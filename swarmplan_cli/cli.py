@@ -29,15 +29,24 @@ def _fail(message: str, code: int = 2) -> None:
         import traceback
 
         traceback.print_exc()
-    typer.echo(f"error: {message}", err=True)
+    # a message of several problems (one per line): the later lines under the first one's text
+    typer.echo("error: " + message.replace("\n", "\n       "), err=True)
     raise typer.Exit(code)
 
 
 def _load(path: Path):
+    """The scenario, its loading warnings shown (``warning: ...``); a refusal exits 2 with every problem."""
+    import warnings
+
     try:
-        return load_scenario(path)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            sc = load_scenario(path)
     except ScenarioError as exc:
         _fail(str(exc))
+    for w in caught:
+        typer.echo(f"warning: {w.message}", err=True)
+    return sc
 
 
 def _print_version(value: bool) -> None:

@@ -234,7 +234,8 @@ def test_merge_keys_work(tmp_path):
          "whole number"),
         ("goal: [9, 9]", "goal: [9, 9]\n    rotation: 'yes'", "robots[0].rotation", "true or false"),
         ("floor: {width: 10, height: 10}", "floor: [10, 10]", "floor", "must be a mapping"),
-        ("robots:", "robots: []\nx:", "robots", "at least 1 item"),
+        # the robot list that follows becomes the description's text: one problem only
+        ("robots:", "robots: []\ndescription: |", "robots", "at least 1 item"),
     ],
 )
 def test_schema_errors_name_the_place(tmp_path, old, new, place, words):

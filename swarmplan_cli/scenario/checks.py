@@ -5,7 +5,8 @@
 names used twice, polygons that cross themselves or have no area, map files that cannot be used,
 lattices with too many cells, times that do not increase, repeating motions that do not close,
 missions without a goal, headings that cannot change, and starts and goals that leave the floor or
-overlap a (dilated) static obstacle.
+overlap a (dilated) static obstacle. :func:`_radians_hints` says which robots' angles look like
+radians (a warning, not a refusal).
 """
 
 from __future__ import annotations
@@ -280,3 +281,30 @@ def _check_semantics(sc: Scenario) -> None:
         names.claim(robot, f"robots[{i}]")
         _check_robot(robot, f"robots[{i}]", floor, sc.time.horizon)
     _check_expect(sc)
+
+
+_TURN = 2.0 * math.pi
+
+
+def _radians_hints(sc: Scenario) -> list[str]:
+    """A hint for each robot whose angles look like radians, where degrees are meant.
+
+    Such a robot has every heading (start and each stop) within ±2π, at least one of them
+    non-zero, and a ``turn_rate`` below 2π: numbers that read as radians and rad/s. The hint
+    gives the values in degrees. It is a warning only: a valid scenario loads either way.
+    """
+    hints = []
+    for robot in sc.robots:
+        stops = [robot.goal] if robot.goal is not None else [leg.goal for leg in robot.legs or []]
+        headings = [("start", robot.start[2])] + [
+            ("goal" if robot.goal is not None else f"legs[{i}].goal", pose[2]) for i, pose in enumerate(stops)
+        ]
+        values = [h for _, h in headings]
+        if not (robot.turn_rate < _TURN and all(abs(h) <= _TURN for h in values) and any(h != 0 for h in values)):
+            continue
+        degrees = ", ".join(f"{what} heading {_short(round(math.degrees(h), 1))}" for what, h in headings)
+        hints.append(
+            f"robot {robot.name!r}: angles are in degrees; did you mean {degrees}"
+            f" and turn_rate {_short(round(math.degrees(robot.turn_rate), 1))} (deg/s)?"
+        )
+    return hints

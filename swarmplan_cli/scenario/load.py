@@ -1,8 +1,9 @@
 """Scenario text or file to a validated :class:`Scenario`: the loader's steps in order, and the JSON Schema.
 
 :func:`parse_scenario` takes YAML text through the reader (:mod:`.yaml_reader`), the models
-(:mod:`.models`, their errors made one line by :mod:`.validation_errors`) and the input checks
-(:mod:`.checks`); :func:`load_scenario` reads the file first. :func:`scenario_json_schema` gives
+(:mod:`.models`, their errors made one line each by :mod:`.validation_errors`) and the input checks
+(:mod:`.checks`), then warns of headings that look like radians; :func:`load_scenario` reads the
+file first, and its input-check errors name their line in the file. :func:`scenario_json_schema` gives
 the JSON Schema for editors.
 """
 
@@ -12,12 +13,14 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from .checks import _check_semantics
+import warnings
+
+from .checks import _check_semantics, _radians_hints
 from .errors import ScenarioError, _Invalid, _kind
 from .limits import _LIMIT_TEXT, MAX_FILE_BYTES
 from .models import Scenario
 from .validation_errors import _from_validation
-from .yaml_reader import _read_text, _yaml_data
+from .yaml_reader import _line_of, _read_text, _yaml_document
 
 __all__ = ["load_scenario", "parse_scenario", "scenario_json_schema"]
 
@@ -54,13 +57,25 @@ def parse_scenario(text: str, source: str = "<string>", *, base_dir=None) -> Sce
     ------
     ScenarioError
         When the text is not valid YAML, exceeds a size limit, does not match
-        the format, or describes something impossible (see :mod:`.checks`).
+        the format (every schema error, one line each), or describes something
+        impossible (see :mod:`.checks`).
+
+    Warns
+    -----
+    UserWarning
+        For a robot whose headings and turn rate look like radians (see
+        :func:`.checks._radians_hints`).
     """
+    return _parse(text, source, base_dir, lines=False)
+
+
+def _parse(text: str, source: str, base_dir, *, lines: bool) -> Scenario:
+    """:func:`parse_scenario`; with ``lines``, the input checks' errors also name their line in ``text``."""
     if len(text) > MAX_FILE_BYTES:
         raise ScenarioError(source, None, f"text is larger than the {_LIMIT_TEXT}")
     if text.startswith("\ufeff"):
         text = text[1:]
-    data = _yaml_data(text, source)
+    data, root = _yaml_document(text, source)
     if data is None:
         raise ScenarioError(
             source, None, "the file is empty; a scenario is a mapping with version, name, floor, robots"
@@ -80,7 +95,9 @@ def parse_scenario(text: str, source: str = "<string>", *, base_dir=None) -> Sce
     try:
         _check_semantics(scenario)
     except _Invalid as exc:
-        raise ScenarioError(source, exc.place, exc.message) from None
+        raise ScenarioError(source, exc.place, exc.message, _line_of(root, exc.place) if lines else None) from None
+    for hint in _radians_hints(scenario):
+        warnings.warn(hint, UserWarning, stacklevel=3)
     return scenario
 
 
@@ -102,10 +119,18 @@ def load_scenario(path) -> Scenario:
     Raises
     ------
     ScenarioError
-        With a one-line message ``<file>: <place>: <what is wanted>``.
+        With a message of one line per problem, ``<file>: <place>: <what is
+        wanted>`` (every schema error, at most 20 lines and ``... and N
+        more``), ``<file>: line L: <place>: <what is wanted>`` for a problem
+        found by the input checks.
+
+    Warns
+    -----
+    UserWarning
+        For a robot whose headings and turn rate look like radians.
     """
     path = Path(path)
-    return parse_scenario(_read_text(path), str(path), base_dir=path.parent)
+    return _parse(_read_text(path), str(path), path.parent, lines=True)
 
 
 def scenario_json_schema() -> dict:

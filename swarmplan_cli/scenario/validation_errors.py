@@ -1,8 +1,9 @@
-"""Pydantic's validation errors to one-line :class:`ScenarioError` messages in the words of the format.
+"""Pydantic's validation errors to :class:`ScenarioError` messages in the words of the format, one line each.
 
-:func:`_from_validation` takes the first problem pydantic found (an unknown key before a missing key
-of the same mapping: the typo is usually why the key is missing), names its place as a key path
-(``robots[0].speed``) and says what is wanted there, with a close match for a misspelt key.
+:func:`_from_validation` takes every problem pydantic found (an unknown key first when the first is a
+missing key of the same mapping: the typo is usually why the key is missing, and a missing key that
+is a misspelt key's close match is left out), names each place as a key path (``robots[0].speed``)
+and says what is wanted there, with a close match for a misspelt key.
 """
 
 from __future__ import annotations
@@ -142,11 +143,33 @@ def _wanted(error: dict) -> str:
     return f"{msg} (got {_short(value)})"
 
 
-def _from_validation(exc: ValidationError, source: str) -> ScenarioError:
-    """One-line error from the first problem pydantic found.
+def _problem(error: dict) -> tuple[str, str]:
+    """The place and message of one pydantic error."""
+    loc = tuple(error["loc"])
+    if error["type"] == "extra_forbidden":
+        return _unknown_key(loc)
+    if loc[-1:] == ("[key]",):
+        return _place(loc[:-2]), f"key {_short(loc[-2])} {_wanted(error)}"
+    return _place(loc), _wanted(error)
 
-    An unknown key is preferred to a missing key of the same mapping: it is
-    usually the typo that made the key go missing.
+
+def _explained(missing: dict, errors: list[dict]) -> bool:
+    """A missing key whose mapping has an unknown key that is its misspelling (the typo says it all)."""
+    key, parent = str(missing["loc"][-1]), tuple(missing["loc"][:-1])
+    return any(
+        other["type"] == "extra_forbidden" and tuple(other["loc"][:-1]) == parent
+        and difflib.get_close_matches(str(other["loc"][-1]), [key], n=1)
+        for other in errors
+    )
+
+
+def _from_validation(exc: ValidationError, source: str) -> ScenarioError:
+    """Every problem pydantic found, one line each, the first one as the error's place and message.
+
+    The first problem is pydantic's first, except that an unknown key is preferred to a missing key
+    of the same mapping: it is usually the typo that made the key go missing. A missing key whose
+    mapping has an unknown key close to its name (its misspelling) is not listed; repeated lines are
+    listed once.
     """
     errors = exc.errors(include_url=False)
     first = errors[0]
@@ -155,11 +178,12 @@ def _from_validation(exc: ValidationError, source: str) -> ScenarioError:
             if other["type"] == "extra_forbidden" and other["loc"][:-1] == first["loc"][:-1]:
                 first = other
                 break
-    loc = tuple(first["loc"])
-    if first["type"] == "extra_forbidden":
-        place_, message = _unknown_key(loc)
-    elif loc[-1:] == ("[key]",):
-        place_, message = _place(loc[:-2]), f"key {_short(loc[-2])} {_wanted(first)}"
-    else:
-        place_, message = _place(loc), _wanted(first)
-    return ScenarioError(source, place_, message)
+    problems = [_problem(first)]
+    for error in errors:
+        if error is first or (error["type"] == "missing" and _explained(error, errors)):
+            continue
+        problem = _problem(error)
+        if problem not in problems:
+            problems.append(problem)
+    (place_, message), rest = problems[0], problems[1:]
+    return ScenarioError(source, place_, message, more=[(p, m, None) for p, m in rest])

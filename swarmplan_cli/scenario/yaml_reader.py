@@ -4,7 +4,8 @@
 parses one YAML document with a safe loader that counts nodes as it composes them (aliases
 expanded), refuses duplicate keys and aliases to a value that contains them, and reads YAML 1.2
 floats. Every problem becomes a :class:`ScenarioError` naming the line and column where there is
-one.
+one. :func:`_yaml_document` also gives the composed nodes, from which :func:`_line_of` finds the
+line of a key path, for the problems found after the schema.
 """
 
 from __future__ import annotations
@@ -151,6 +152,11 @@ def _read_text(path: Path) -> str:
 
 def _yaml_data(text: str, source: str) -> Any:
     """Parse YAML safely: one document, bounded aliases, no duplicate keys."""
+    return _yaml_document(text, source)[0]
+
+
+def _yaml_document(text: str, source: str) -> tuple[Any, yaml.Node | None]:
+    """The YAML data and its composed node tree, whose nodes keep their line (see :func:`_line_of`)."""
     bad = _NON_PRINTABLE.search(text)
     if bad:
         raise ScenarioError(
@@ -160,8 +166,8 @@ def _yaml_data(text: str, source: str) -> Any:
     try:
         node = loader.get_single_node()
         if node is None:
-            return None
-        return loader.construct_document(node)
+            return None, None
+        return loader.construct_document(node), node
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or exc.context or "invalid YAML"
@@ -179,3 +185,46 @@ def _yaml_data(text: str, source: str) -> Any:
         raise ScenarioError(source, None, f"cannot read a value ({exc})") from None
     finally:
         loader.dispose()
+
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+_SEGMENT = re.compile(r"\[(\d+)\]|([^.\[\]]+)")
+
+
+def _child(node: yaml.Node, segment: str | int, depth: int = 0) -> yaml.Node | None:
+    """The node at one key (a mapping, merge keys followed as YAML applies them) or index (a list)."""
+    if isinstance(segment, int):
+        if isinstance(node, yaml.SequenceNode) and segment < len(node.value):
+            return node.value[segment]
+        return None
+    if not isinstance(node, yaml.MappingNode) or depth > 50:
+        return None
+    merged = []
+    for key, value in node.value:
+        if isinstance(key, yaml.ScalarNode):
+            if key.tag == _MERGE_TAG:
+                merged.extend(value.value if isinstance(value, yaml.SequenceNode) else [value])
+            elif key.value == segment:
+                return value
+    for source in merged:
+        found = _child(source, segment, depth + 1)
+        if found is not None:
+            return found
+    return None
+
+
+def _line_of(root: yaml.Node | None, place: str | None) -> int | None:
+    """The line (from 1) of the node at a key path such as ``robots[0].legs[1].goal``.
+
+    A key the file leaves out (a default) gives the line of the closest enclosing node the
+    file has, below the top level; None when there is none, or no place.
+    """
+    if root is None or not place:
+        return None
+    node, line = root, None
+    for index, key in _SEGMENT.findall(place):
+        node = _child(node, int(index) if index else key)
+        if node is None:
+            break
+        line = node.start_mark.line + 1
+    return line

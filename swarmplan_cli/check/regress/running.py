@@ -86,14 +86,18 @@ def check_scenario(path, *, root=None, cache_dir="outputs/roadmaps", keep_docume
 
 def _check_into(result: ScenarioResult, path: Path, cache_dir, keep_document: bool) -> None:
     try:
-        sc = load_scenario(path)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            sc = load_scenario(path)
     except ScenarioError as exc:
-        result.failures.append(str(exc))
+        result.failures.extend(str(exc).splitlines())  # every problem of the file, one failure line each
         result.kind = "scenario"
         result.summary = "error"
         return
+    loaded = [_one_line(w.message) for w in caught]
     _read_expect(result, sc)
     doc = _plan_into(result, sc, path, cache_dir, keep_document)
+    result.warnings = loaded + result.warnings
     _validate_into(result, sc, doc)
 
 
