@@ -296,6 +296,67 @@ def test_limits_are_enforced(tmp_path):
     assert exc.place == "planner.resolution.translation"
 
 
+def errors_of(tmp_path, text) -> ScenarioError:
+    """The error of a file with several problems: one line each, every line naming the file."""
+    path = write(tmp_path, text)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    return info.value
+
+
+def test_every_schema_error_in_one_run(tmp_path):
+    # a typo and a negative speed: both, one line each, the first line as for the typo alone
+    text = edit(MINIMAL, "goal: [9, 9]", "goal: [9, 9]\n    speed: -1\n    priorty: 2")
+    exc = errors_of(tmp_path, text)
+    path = tmp_path / "s.yaml"
+    lines = str(exc).split("\n")
+    assert len(lines) == 2 and len(exc.problems) == 2
+    # each line as the message of a file with that error alone (pydantic's order: the speed first)
+    speed = error_of(tmp_path, edit(MINIMAL, "goal: [9, 9]", "goal: [9, 9]\n    speed: -1"))
+    typo = error_of(tmp_path, edit(MINIMAL, "goal: [9, 9]", "goal: [9, 9]\n    priorty: 2"))
+    assert lines == [str(speed), str(typo)]
+    assert lines[0] == f"{path}: robots[0].speed: must be greater than 0 (got -1)"
+    assert lines[1].startswith(f"{path}: robots[0]: unknown key 'priorty' (did you mean 'priority'?")
+    assert (exc.place, exc.message, exc.line) == ("robots[0].speed", "must be greater than 0 (got -1)", None)
+    assert exc.problems[1][0] == "robots[0]" and exc.problems[1][1].startswith("unknown key 'priorty'")
+
+
+def test_errors_in_several_places_are_all_listed(tmp_path):
+    text = edit(MINIMAL, "width: 10,", "width: -1,")
+    text = edit(text, "{circle: {radius: 0.2}}", "{circle: {radius: 0}}")
+    text += "time: {step: 0}\nplaner: {}\n"
+    places = [p for p, _, _ in errors_of(tmp_path, text).problems]
+    assert sorted(places) == sorted(["floor.width", "time.step", "robots[0].shape.circle.radius", "top level"])
+
+
+def test_a_misspelt_key_is_not_also_reported_missing(tmp_path):
+    exc = errors_of(tmp_path, edit(MINIMAL, "start: [1, 1]", "strat: [1, 1]\n    speed: 0"))
+    assert [p for p, _, _ in exc.problems] == ["robots[0]", "robots[0].speed"]
+    # an unknown key that is no misspelling of it: the missing key is listed too, after it
+    exc = errors_of(tmp_path, edit(MINIMAL, "start: [1, 1]", "origin: [1, 1]"))
+    assert [m.split(" (")[0] for _, m, _ in exc.problems] == ["unknown key 'origin'", "missing required key"]
+
+
+def test_at_most_twenty_errors_then_a_count(tmp_path):
+    robots = "".join(f"  - {{name: r{i}, shape: {{circle: {{radius: 0.1}}}}, start: [1, 1], goal: [1, 1], speed: -1}}\n"
+                     for i in range(25))
+    exc = errors_of(tmp_path, MINIMAL.split("robots:")[0] + "robots:\n" + robots)
+    lines = str(exc).split("\n")
+    assert len(exc.problems) == 25 and len(lines) == 21
+    assert [line.split(": ")[1] for line in lines[:20]] == [f"robots[{i}].speed" for i in range(20)]
+    assert lines[-1] == "... and 5 more"
+    exactly = "".join(robots.splitlines(keepends=True)[:20])
+    assert "more" not in str(errors_of(tmp_path, MINIMAL.split("robots:")[0] + "robots:\n" + exactly))
+
+
+def test_several_errors_survive_pickling(tmp_path):
+    import pickle
+
+    exc = errors_of(tmp_path, edit(MINIMAL, "goal: [9, 9]", "goal: [9, 9]\n    speed: -1\n    priorty: 2"))
+    back = pickle.loads(pickle.dumps(exc))
+    assert str(back) == str(exc) and back.problems == exc.problems
+
+
 # --------------------------------------------------------------------------
 # Semantic errors
 # --------------------------------------------------------------------------
@@ -597,3 +658,77 @@ def test_permission_error_is_reported(tmp_path, monkeypatch):
 def test_deep_nesting_is_refused(tmp_path):
     exc = error_of(tmp_path, "description: " + "[" * 2000 + "]" * 2000 + "\n")
     assert "nest" in str(exc)
+
+
+# --------------------------------------------------------------------------
+# Lines of the input checks' errors, and the radians hint
+# --------------------------------------------------------------------------
+
+
+def test_input_check_error_names_its_line(tmp_path):
+    exc = error_of(tmp_path, edit(with_static("{rectangle: {width: 1, height: 1}}"), "goal: [9, 9]", "goal: [5, 5]"))
+    assert (exc.place, exc.line) == ("robots[0].goal", 8)
+    path = tmp_path / "s.yaml"
+    assert str(exc) == (f"{path}: line 8: robots[0].goal: the footprint of 'r' overlaps static obstacle 'box'"
+                        " grown by dilation 0.05 m")
+    # from text, not a file: the same message without the line
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(edit(with_static("{rectangle: {width: 1, height: 1}}"), "goal: [9, 9]", "goal: [5, 5]"))
+    assert info.value.line is None and str(info.value).startswith("<string>: robots[0].goal: the footprint")
+
+
+def test_lines_of_loops_headings_and_names(tmp_path):
+    text = dynamic("\n      waypoints:\n        - {t: 0, pose: [1, 1]}\n        - {t: 2, pose: [2, 1]}\n"
+                   "      repeat: true")
+    exc = error_of(tmp_path, text)
+    assert (exc.place, exc.line) == ("dynamic_obstacles[0].motion.waypoints[1].pose", 15)
+    assert ": line 15: dynamic_obstacles[0].motion.waypoints[1].pose: with repeat: true" in str(exc)
+    exc = error_of(tmp_path, edit(MINIMAL, "goal: [9, 9]", "legs:\n      - goal: [5, 5]\n      - goal: [9, 9, 10]"))
+    assert (exc.place, exc.line) == ("robots[0].legs[1].goal", 10)
+    exc = error_of(tmp_path, with_static("{rectangle: {width: 1, height: 1}}", name="r"))
+    assert (exc.place, exc.line) == ("robots[0].name", 5)
+
+
+def test_line_of_a_default_is_its_enclosing_key_and_merge_keys_are_followed(tmp_path):
+    # time.step is left at its default: the line of time
+    exc = error_of(tmp_path, MINIMAL + "time:\n  horizon: 200000\n")
+    assert (exc.place, exc.line) == ("time.step", 9)
+    # the robot's goal comes from a merged mapping: the line where it is written
+    text = MINIMAL.replace("robots:", "static_obstacles: [{name: box, shape: {circle: {radius: 1}}, pose: [5, 5]}]\n"
+                           "robots:")
+    text += "  - <<: &at\n      goal: [5, 5]\n    name: s\n    shape: {circle: {radius: 0.2}}\n    start: [2, 1]\n"
+    exc = error_of(tmp_path, text)
+    assert (exc.place, exc.line) == ("robots[1].goal", 11)
+
+
+RADIANS = edit(MINIMAL, "start: [1, 1]\n    goal: [9, 9]",
+               "start: [1, 1, 1.5708]\n    goal: [9, 9, -3.1416]\n    rotation: true\n    turn_rate: 1.5")
+
+
+def test_radians_hint(tmp_path):
+    with pytest.warns(UserWarning) as caught:
+        load_scenario(write(tmp_path, RADIANS))
+    assert [str(w.message) for w in caught] == [
+        "robot 'r': angles are in degrees; did you mean start heading 90, goal heading -180 and turn_rate 85.9"
+        " (deg/s)?"
+    ]
+    legs = edit(RADIANS, "goal: [9, 9, -3.1416]", "legs: [{goal: [5, 5, 0]}, {goal: [9, 9, 6.28]}]")
+    with pytest.warns(UserWarning, match=r"start heading 90, legs\[0\]\.goal heading 0, legs\[1\]\.goal heading 359\.8 "):
+        parse_scenario(legs)
+
+
+@pytest.mark.parametrize("old, new", [
+    ("turn_rate: 1.5", "turn_rate: 90"),                    # a turn rate in degrees
+    ("turn_rate: 1.5", "turn_rate: 7"),                     # above 2π
+    ("start: [1, 1, 1.5708]", "start: [1, 1, 90]"),         # a heading beyond 2π
+    ("start: [1, 1, 1.5708]", "start: [1, 1, -6.2832]"),    # just beyond -2π
+    ("1.5708]\n    goal: [9, 9, -3.1416]", "0]\n    goal: [9, 9, 0]"),  # every heading 0
+])
+def test_no_radians_hint_for_a_normal_robot(tmp_path, old, new):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_scenario(write(tmp_path, edit(RADIANS, old, new)))
+        load_scenario(write(tmp_path, MINIMAL))
+        load_scenario(write(tmp_path, FULL))

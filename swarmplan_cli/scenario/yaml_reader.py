@@ -191,11 +191,13 @@ _MERGE_TAG = "tag:yaml.org,2002:merge"
 _SEGMENT = re.compile(r"\[(\d+)\]|([^.\[\]]+)")
 
 
-def _child(node: yaml.Node, segment: str | int, depth: int = 0) -> yaml.Node | None:
-    """The node at one key (a mapping, merge keys followed as YAML applies them) or index (a list)."""
+def _child(node: yaml.Node, segment: str | int, depth: int = 0) -> tuple[yaml.Node, int] | None:
+    """The node at one key of a mapping (merge keys followed as YAML applies them) or index of a list,
+    with its line: the key's line for a mapping entry (a block value starts on the next line)."""
     if isinstance(segment, int):
         if isinstance(node, yaml.SequenceNode) and segment < len(node.value):
-            return node.value[segment]
+            item = node.value[segment]
+            return item, item.start_mark.line + 1
         return None
     if not isinstance(node, yaml.MappingNode) or depth > 50:
         return None
@@ -205,7 +207,7 @@ def _child(node: yaml.Node, segment: str | int, depth: int = 0) -> yaml.Node | N
             if key.tag == _MERGE_TAG:
                 merged.extend(value.value if isinstance(value, yaml.SequenceNode) else [value])
             elif key.value == segment:
-                return value
+                return value, key.start_mark.line + 1
     for source in merged:
         found = _child(source, segment, depth + 1)
         if found is not None:
@@ -216,15 +218,15 @@ def _child(node: yaml.Node, segment: str | int, depth: int = 0) -> yaml.Node | N
 def _line_of(root: yaml.Node | None, place: str | None) -> int | None:
     """The line (from 1) of the node at a key path such as ``robots[0].legs[1].goal``.
 
-    A key the file leaves out (a default) gives the line of the closest enclosing node the
-    file has, below the top level; None when there is none, or no place.
+    A key the file leaves out (a default) gives the line of the closest enclosing key or item
+    the file has, below the top level; None when there is none, or no place.
     """
     if root is None or not place:
         return None
     node, line = root, None
     for index, key in _SEGMENT.findall(place):
-        node = _child(node, int(index) if index else key)
-        if node is None:
+        found = _child(node, int(index) if index else key)
+        if found is None:
             break
-        line = node.start_mark.line + 1
+        node, line = found
     return line
