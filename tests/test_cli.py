@@ -272,3 +272,59 @@ def test_unusable_output_and_cache_folders_are_input_errors(tmp_path, monkeypatc
     assert res.exit_code == 2 and "--cache-dir must be a folder" in res.stderr
     res = runner.invoke(app, ["check", str(tmp_path), "--junit", str(afile / "r.xml")])
     assert res.exit_code == 2 and "--junit" in res.stderr
+
+
+def test_every_input_error_at_once_exits_2(tmp_path):
+    robot = {**BASE["robots"][0], "speed": -1, "priorty": 2}  # a negative speed and a typo
+    path = write(tmp_path, {**BASE, "robots": [robot]})
+    plan = tmp_path / "plan.json"
+    plan.write_text("{}")
+    for args in (["run", path, "--out", tmp_path / "o", "--cache-dir", tmp_path / "c"], ["validate", path, plan],
+                 ["render", path, plan, "--out", tmp_path / "o"], ["build-roadmap", path, "--cache-dir", tmp_path / "c"]):
+        res = runner.invoke(app, [str(a) for a in args])
+        assert res.exit_code == 2 and "Traceback" not in res.output, (args, res.output)
+        lines = res.stderr.splitlines()
+        assert lines[0] == f"error: {path}: robots[0].speed: must be greater than 0 (got -1)", args
+        assert lines[1].startswith(f"       {path}: robots[0]: unknown key 'priorty' (did you mean 'priority'?")
+        assert len(lines) == 2
+    assert not (tmp_path / "o").exists() and not (tmp_path / "c").exists()
+
+
+def test_many_input_errors_end_with_a_count(tmp_path):
+    robots = [{**BASE["robots"][0], "name": f"r{i}", "speed": 0} for i in range(25)]
+    res = runner.invoke(app, ["build-roadmap", str(write(tmp_path, {**BASE, "robots": robots})),
+                              "--cache-dir", str(tmp_path / "c")])
+    lines = res.stderr.splitlines()
+    assert res.exit_code == 2 and len(lines) == 21 and lines[-1] == "       ... and 5 more"
+    assert "robots[19].speed" in lines[19] and "robots[20]" not in res.stderr
+
+
+def test_input_check_error_names_its_line(tmp_path):
+    robot = {**BASE["robots"][0], "goal": [5.0, 5.0, 0]}  # inside 'block'
+    path = write(tmp_path, {**BASE, "robots": [robot]})
+    res = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "o")])
+    line = next(n for n, text in enumerate(path.read_text().splitlines(), 1) if text.strip().startswith("goal:"))
+    assert res.exit_code == 2
+    assert res.stderr.startswith(f"error: {path}: line {line}: robots[0].goal: the footprint of 'r1' overlaps")
+
+
+def test_radians_hint_is_a_warning(tmp_path):
+    robot = {**BASE["robots"][0], "start": [1.0, 1.0, 1.5708], "goal": [9.0, 9.0, 1.5708], "turn_rate": 1.0}
+    path = write(tmp_path, {**BASE, "robots": [robot]})
+    res = runner.invoke(app, ["build-roadmap", str(path), "--cache-dir", str(tmp_path / "c")])
+    assert res.exit_code == 0
+    assert ("warning: robot 'r1': angles are in degrees; did you mean start heading 90, goal heading 90 and"
+            " turn_rate 57.3 (deg/s)?") in res.stderr.splitlines()
+    res = runner.invoke(app, ["build-roadmap", str(write(tmp_path, BASE, "plain.yaml")), "--cache-dir", str(tmp_path / "c")])
+    assert res.exit_code == 0 and "warning" not in res.stderr
+
+
+def test_check_lists_every_input_error(tmp_path):
+    folder = tmp_path / "s"
+    folder.mkdir()
+    write(folder, {**BASE, "robots": [{**BASE["robots"][0], "speed": -1, "priorty": 2}]}, "bad.yaml")
+    res = runner.invoke(app, ["check", str(folder), "--jobs", "1", "--cache-dir", str(tmp_path / "c")])
+    assert res.exit_code == 2, res.output
+    fails = [line.strip() for line in res.output.splitlines() if "FAIL" in line]
+    assert len(fails) == 2 and "robots[0].speed: must be greater than 0" in fails[0]
+    assert "unknown key 'priorty'" in fails[1]
