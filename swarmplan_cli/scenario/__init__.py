@@ -5,11 +5,13 @@ Gives a validated, frozen :class:`Scenario`, its JSON schema, the maps it names 
 and the known motions of its moving bodies as functions of time.
 Promises: a scenario it returns is well formed and geometrically sane (starts and goals free of static
 obstacles, motions that can be evaluated); every refusal is a :class:`ScenarioError` naming the place
-(a :class:`MapError` naming the file and line, for a map file read on its own).
+(every schema error of the file, one line each; the line in the file for a problem the input checks
+find; a :class:`MapError` naming the file and line, for a map file read on its own). Loading warns
+(``UserWarning``) of a robot whose angles look like radians.
 
 Modules, in the order a file goes through them: ``limits`` (sizes against hostile input),
 ``yaml_reader`` (file to YAML data), ``fields`` and ``models`` (the schema), ``validation_errors``
-(schema errors to one line), ``map_files`` (reading maps), ``map_cells`` (maps on the floor),
+(schema errors, one line each), ``map_files`` (reading maps), ``map_cells`` (maps on the floor),
 ``checks`` (what the schema cannot say), ``load`` (those steps in order), ``placed`` (static obstacles
 as polygons on the floor); ``errors`` (the error
 type) and ``motion`` (q(t) of moving bodies) stand apart. ``Motion`` here is that q(t), made from a
