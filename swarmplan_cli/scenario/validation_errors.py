@@ -153,14 +153,19 @@ def _problem(error: dict) -> tuple[str, str]:
     return _place(loc), _wanted(error)
 
 
-def _explained(missing: dict, errors: list[dict]) -> bool:
+def _misspelt(errors: list[dict]) -> dict[tuple, list[str]]:
+    """The unknown keys of each mapping, by the mapping's location."""
+    unknown: dict[tuple, list[str]] = {}
+    for error in errors:
+        if error["type"] == "extra_forbidden":
+            unknown.setdefault(tuple(error["loc"][:-1]), []).append(str(error["loc"][-1]))
+    return unknown
+
+
+def _explained(missing: dict, unknown: dict[tuple, list[str]]) -> bool:
     """A missing key whose mapping has an unknown key that is its misspelling (the typo says it all)."""
-    key, parent = str(missing["loc"][-1]), tuple(missing["loc"][:-1])
-    return any(
-        other["type"] == "extra_forbidden" and tuple(other["loc"][:-1]) == parent
-        and difflib.get_close_matches(str(other["loc"][-1]), [key], n=1)
-        for other in errors
-    )
+    key = str(missing["loc"][-1])
+    return any(difflib.get_close_matches(other, [key], n=1) for other in unknown.get(tuple(missing["loc"][:-1]), ()))
 
 
 def _from_validation(exc: ValidationError, source: str) -> ScenarioError:
@@ -178,12 +183,15 @@ def _from_validation(exc: ValidationError, source: str) -> ScenarioError:
             if other["type"] == "extra_forbidden" and other["loc"][:-1] == first["loc"][:-1]:
                 first = other
                 break
+    unknown = _misspelt(errors)
     problems = [_problem(first)]
+    seen = set(problems)
     for error in errors:
-        if error is first or (error["type"] == "missing" and _explained(error, errors)):
+        if error is first or (error["type"] == "missing" and _explained(error, unknown)):
             continue
         problem = _problem(error)
-        if problem not in problems:
+        if problem not in seen:
+            seen.add(problem)
             problems.append(problem)
     (place_, message), rest = problems[0], problems[1:]
     return ScenarioError(source, place_, message, more=[(p, m, None) for p, m in rest])
