@@ -13,6 +13,7 @@ import difflib
 import hashlib
 import math
 import re
+import warnings
 from decimal import Decimal
 from pathlib import Path
 from typing import Callable
@@ -315,9 +316,11 @@ def _rewritten(text: str, path: Path, wanted: dict, shown: str, echo) -> str | N
         echo(f"update {shown}: {_one_line(exc)}; not updated")
         return None
     try:
-        ok = _round_trips(parse_scenario(new_text, str(path), base_dir=Path(path).parent), wanted)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # the check's row has shown the loading warnings
+            ok = _round_trips(parse_scenario(new_text, str(path), base_dir=Path(path).parent), wanted)
     except ScenarioError as exc:
-        echo(f"update {shown}: the rewritten file would not load ({exc}); not updated")
+        echo(f"update {shown}: the rewritten file would not load ({'; '.join(str(exc).splitlines())}); not updated")
         return None
     if not ok:
         echo(f"update {shown}: the rewritten expect block does not read back; not updated")
@@ -330,7 +333,9 @@ def _write_read_back(path: Path, data: bytes, new_text: str, wanted: dict, shown
     new_data = new_text.encode("utf-8")
     write_bytes_atomic(path, new_data)
     try:
-        ok = _round_trips(load_scenario(path), wanted)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # as in _rewritten
+            ok = _round_trips(load_scenario(path), wanted)
     except ScenarioError:
         ok = False
     if not ok:
