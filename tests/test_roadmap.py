@@ -318,3 +318,40 @@ def test_scenarios_with_the_same_static_content_share_one_world():
     moved = scenario(static_obstacles=[{**BASE["static_obstacles"][0], "pose": [5.0, 4.0, 0]}])
     assert static_world(grown) is not static_world(a) and static_world(grown).dilation == 0.1
     assert static_world(moved) is not static_world(a) and len(static_world(moved).dilated) == 1
+
+
+def test_a_rotating_footprint_whose_origin_is_off_the_floor_builds_its_roadmap():
+    """Issue #21 (found by the fuzzer, tests/fuzz/, seed 5): a rotating robot whose polygon lies well off its
+    origin has valid nodes with the origin outside the floor (x < 0); the periodic nearest-neighbour tree
+    refused them (``ValueError: Negative input data are outside of the periodic box`` from cKDTree, a
+    traceback from ``swarmplan run``)."""
+    sc = scenario(
+        floor={"width": 3.0, "height": 3.0},
+        planner={"samples": 30, "min_edges": 3, "seed": 1},
+        static_obstacles=[{"name": "post", "shape": {"circle": {"radius": 0.3}}, "pose": [1.5, 1.5, 0]}],
+        robots=[{"name": "r", "shape": {"polygon": [[1.0, -0.1], [1.4, -0.1], [1.4, 0.1], [1.0, 0.1]]},
+                 "start": [1, 0.5, 0], "goal": [1.5, 2.5, 0], "rotation": True}],
+    )
+    spec, rm = build(sc)
+    assert (rm.nodes[:, 0] < 0).any()  # the case that crashed
+    assert all(plain_valid(sc, spec.verts, p) for p in rm.nodes)
+    deg = np.bincount(rm.edges.ravel(), minlength=len(rm.nodes))
+    assert np.mean(deg >= 3) > 0.9
+
+
+def test_the_rotation_tree_finds_the_nearest_nodes_off_the_floor_and_at_a_whole_turn():
+    """The neighbour tree of a rotating footprint against brute force (x, y, and the heading's arc at the
+    circumradius, the short way round), with origins at x, y < 0 and headings that round to a whole turn."""
+    from swarmplan_cli.roadmap.prm import _metric_coords, _tree
+
+    rng = np.random.default_rng(3)
+    radius = 0.7
+    poses = np.column_stack([rng.uniform(-1.5, 4, 200), rng.uniform(-1.5, 4, 200), rng.uniform(-180, 180, 200)])
+    poses[:3, 2] = [-1e-15, 360.0 - 1e-13, -360.0]
+    tree = _tree(poses, radius, True)
+    queries = np.column_stack([rng.uniform(-1, 4, 30), rng.uniform(-1, 4, 30), rng.uniform(-180, 180, 30)])
+    dist, idx = tree.query(_metric_coords(queries, radius, True), k=5)
+    for q, d, i in zip(queries, dist, idx):
+        turn = np.radians(np.abs(angle_delta(q[2], poses[:, 2]))) * radius
+        brute = np.sqrt((poses[:, 0] - q[0]) ** 2 + (poses[:, 1] - q[1]) ** 2 + turn ** 2)
+        assert np.allclose(d, np.sort(brute)[:5])

@@ -116,8 +116,16 @@ def _tree(poses, radius, rotation) -> cKDTree:
     coords = _metric_coords(poses, radius, rotation)
     if not rotation:
         return cKDTree(coords)
+    # Periodic in heading only: x and y get a period far beyond their spread, so no distance wraps.
     big = float(np.max(np.abs(coords[:, :2]))) * 4 + 10.0
-    return cKDTree(coords, boxsize=[big, big, 2 * np.pi * radius])
+    box = np.array([big, big, 2 * np.pi * radius])
+    # cKDTree wants every coordinate in [0, period). A node's origin may lie off the floor (x or y < 0: a
+    # footprint whose origin is outside it, off its centre), and a heading just under 0 can round up to a
+    # whole turn; both are moved by whole periods, which keeps every distance (a coordinate already in
+    # range is kept bit for bit: the remainder is exact).
+    coords = np.mod(coords, box)
+    coords[coords >= box] = 0.0  # -1e-20 plus a period rounds to the period
+    return cKDTree(coords, boxsize=box)
 
 
 def _sample(world: StaticWorld, verts, rng, count: int, rotation: bool, heading: float) -> np.ndarray:
