@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install test demo bench bench-peers docs clean
+.PHONY: install test demo bench bench-peers fuzz docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -30,6 +30,12 @@ bench: install
 
 bench-peers: install
 	$(BIN)/python bench/peers.py
+
+# Random scenarios through run, validate and render; failing ones are written to outputs/fuzz/.
+# More: make fuzz FUZZ_ARGS="--cases 10000 --start 3000".
+FUZZ_ARGS ?= --cases 3000
+fuzz: install
+	$(BIN)/python tests/fuzz/run.py $(FUZZ_ARGS)
 
 clean:
 	rm -rf build *.egg-info .pytest_cache .hypothesis

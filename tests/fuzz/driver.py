@@ -49,8 +49,10 @@ def _invoke(args: list[str]):
     result = _RUNNER.invoke(app, args, catch_exceptions=True)
     crash = None
     if result.exception is not None and not isinstance(result.exception, SystemExit):
-        crash = "".join(traceback.format_exception(result.exception)).strip().splitlines()
-        crash = " | ".join(crash[-3:])
+        exc = result.exception
+        ours = [f for f in traceback.extract_tb(exc.__traceback__) if "swarmplan_cli" in f.filename]
+        where = f"{Path(ours[-1].filename).name}:{ours[-1].lineno} {ours[-1].name}: " if ours else ""
+        crash = f"{where}{type(exc).__name__}: {exc}"
     return result, crash
 
 
