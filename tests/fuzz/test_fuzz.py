@@ -15,7 +15,7 @@ from driver import run_case, scenario_text
 from scenarios import random_scenario
 from swarmplan_cli.scenario import Scenario
 
-#: Seeds that broke a property once: 5 (and 26, 1291) crashed in cKDTree (roadmap/prm.py ``_tree``).
+#: Seeds that broke a property once: 5 and 26 (and 1291) crashed in cKDTree (roadmap/prm.py ``_tree``).
 FOUND = [5, 26]
 SEEDS = FOUND + [s for s in range(24) if s not in FOUND]
 
