@@ -100,20 +100,32 @@ def run_case(seed: int, work: Path, *, pictures: bool = False, twice: bool = Tru
     run_args += ["--dpi", "30"] if pictures else ["--no-pictures"]
     result, crash = _invoke(run_args)
     case.exit_code = result.exit_code
+    plan = out / "plan.json"
+    if not _check_run(case, result, crash, plan):
+        return case
+    _check_validate(case, path, plan, result.exit_code)
+    if render:
+        _check_render(case, path, plan, work / "render")
+    if twice:
+        _check_again(case, path, plan, result.exit_code, work)
+    return case
+
+
+def _check_run(case: Case, result, crash, plan: Path) -> bool:
+    """The properties of ``run``'s exit code and plan.json; whether there is a plan to check further."""
     if crash:
         case.failures.append(f"run: traceback: {crash}")
-        return case
+        return False
     if result.exit_code not in (0, 1, 2):
         case.failures.append(f"run: exit {result.exit_code}: {result.output[-300:]}")
-        return case
-    plan = out / "plan.json"
+        return False
     if result.exit_code == 2:
         if plan.exists():
             case.failures.append("run: exit 2 but plan.json written")
-        return case
+        return False
     if not plan.is_file():
         case.failures.append(f"run: exit {result.exit_code} and no plan.json")
-        return case
+        return False
     doc = json.loads(plan.read_text())
     unplanned = [r for r in doc["robots"] if not r["solved"]]
     if result.exit_code == 0 and unplanned:
@@ -124,35 +136,41 @@ def run_case(seed: int, work: Path, *, pictures: bool = False, twice: bool = Tru
         for r in unplanned:
             if not (isinstance(r.get("reason"), str) and r["reason"].strip()):
                 case.failures.append(f"run: unplanned robot {r['name']!r} without a reason")
+    return True
 
+
+def _check_validate(case: Case, path: Path, plan: Path, run_exit: int) -> None:
+    """``validate`` runs without a traceback, and passes a plan that ``run`` called complete."""
     checked, crash = _invoke(["validate", str(path), str(plan)])
     if crash:
         case.failures.append(f"validate: traceback: {crash}")
-    elif result.exit_code == 0 and checked.exit_code != 0:
+    elif run_exit == 0 and checked.exit_code != 0:
         case.failures.append(f"validate: exit {checked.exit_code} on a plan of exit 0: {_violations(checked.output)}")
     elif checked.exit_code not in (0, 1):
         case.failures.append(f"validate: exit {checked.exit_code}: {checked.output[-300:]}")
 
-    if render:
-        drawn, crash = _invoke(["render", str(path), str(plan), "--out", str(work / "render"), "--no-gif",
-                                "--dpi", "30"])
-        if crash:
-            case.failures.append(f"render: traceback: {crash}")
-        elif drawn.exit_code != 0:
-            case.failures.append(f"render: exit {drawn.exit_code}: {drawn.output[-300:]}")
 
-    if twice:
-        again_out = work / "again"
-        # a fresh cache: plan.json says whether a roadmap came from the cache
-        again, crash = _invoke(["run", str(path), "--out", str(again_out), "--cache-dir", str(work / "cache-again"),
-                                "--quiet", "--no-pictures"])
-        if crash:
-            case.failures.append(f"second run: traceback: {crash}")
-        elif again.exit_code != result.exit_code:
-            case.failures.append(f"second run: exit {again.exit_code}, first {result.exit_code}")
-        elif _without_timing(again_out / "plan.json") != _without_timing(plan):
-            case.failures.append("second run: another plan.json (timing aside)")
-    return case
+def _check_render(case: Case, path: Path, plan: Path, out: Path) -> None:
+    """``render`` draws the plan again (small, no GIF) with exit 0."""
+    drawn, crash = _invoke(["render", str(path), str(plan), "--out", str(out), "--no-gif", "--dpi", "30"])
+    if crash:
+        case.failures.append(f"render: traceback: {crash}")
+    elif drawn.exit_code != 0:
+        case.failures.append(f"render: exit {drawn.exit_code}: {drawn.output[-300:]}")
+
+
+def _check_again(case: Case, path: Path, plan: Path, run_exit: int, work: Path) -> None:
+    """A second ``run`` gives the same exit code and the same plan.json bytes, timing aside."""
+    again_out = work / "again"
+    # a fresh cache: plan.json says whether a roadmap came from the cache
+    again, crash = _invoke(["run", str(path), "--out", str(again_out), "--cache-dir", str(work / "cache-again"),
+                            "--quiet", "--no-pictures"])
+    if crash:
+        case.failures.append(f"second run: traceback: {crash}")
+    elif again.exit_code != run_exit:
+        case.failures.append(f"second run: exit {again.exit_code}, first {run_exit}")
+    elif _without_timing(again_out / "plan.json") != _without_timing(plan):
+        case.failures.append("second run: another plan.json (timing aside)")
 
 
 def _violations(output: str) -> str:
