@@ -11,7 +11,7 @@ from typing import Optional
 import typer
 
 from . import __version__
-from .scenario import ScenarioError, load_scenario, scenario_json_schema
+from .scenario import ScenarioError, load_scenario_warned, scenario_json_schema
 
 app = typer.Typer(
     add_completion=False,
@@ -36,16 +36,12 @@ def _fail(message: str, code: int = 2) -> None:
 
 def _load(path: Path):
     """The scenario, its loading warnings shown (``warning: ...``); a refusal exits 2 with every problem."""
-    import warnings
-
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            sc = load_scenario(path)
+        sc, warned = load_scenario_warned(path)
     except ScenarioError as exc:
         _fail(str(exc))
-    for w in caught:
-        typer.echo(f"warning: {w.message}", err=True)
+    for message in warned:
+        typer.echo(f"warning: {message}", err=True)
     return sc
 
 

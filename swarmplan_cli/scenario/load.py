@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pydantic import ValidationError
-
 import warnings
+
+from pydantic import ValidationError
 
 from .checks import _check_semantics, _radians_hints
 from .errors import ScenarioError, _Invalid, _kind
@@ -22,7 +22,7 @@ from .models import Scenario
 from .validation_errors import _from_validation
 from .yaml_reader import _line_of, _read_text, _yaml_document
 
-__all__ = ["load_scenario", "parse_scenario", "scenario_json_schema"]
+__all__ = ["load_scenario", "load_scenario_warned", "parse_scenario", "scenario_json_schema"]
 
 SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
 
@@ -131,6 +131,26 @@ def load_scenario(path) -> Scenario:
     """
     path = Path(path)
     return _parse(_read_text(path), str(path), path.parent, lines=True)
+
+
+def load_scenario_warned(path) -> tuple[Scenario, list[str]]:
+    """:func:`load_scenario`, with the warnings it gave as messages instead of Python warnings.
+
+    Returns
+    -------
+    tuple
+        The scenario, and the text of every warning of its loading, in order
+        (each one, even if the same warning was given before in this process).
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`load_scenario`.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scenario = load_scenario(path)
+    return scenario, [str(w.message) for w in caught]
 
 
 def scenario_json_schema() -> dict:

@@ -26,7 +26,7 @@ from pathlib import Path
 from ...fleet import plan_scenario
 from ...output import plan_document, write_json
 from ...roadmap import RoadmapCache
-from ...scenario import ScenarioError, load_scenario
+from ...scenario import ScenarioError, load_scenario_warned
 from ...util import discard_in_flight, write_bytes_atomic
 from ..validate import validate_plan
 from .expect import _compare, _update_files
@@ -86,15 +86,13 @@ def check_scenario(path, *, root=None, cache_dir="outputs/roadmaps", keep_docume
 
 def _check_into(result: ScenarioResult, path: Path, cache_dir, keep_document: bool) -> None:
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            sc = load_scenario(path)
+        sc, warned = load_scenario_warned(path)
     except ScenarioError as exc:
         result.failures.extend(str(exc).splitlines())  # every problem of the file, one failure line each
         result.kind = "scenario"
         result.summary = "error"
         return
-    loaded = [_one_line(w.message) for w in caught]
+    loaded = [_one_line(m) for m in warned]
     _read_expect(result, sc)
     doc = _plan_into(result, sc, path, cache_dir, keep_document)
     result.warnings = loaded + result.warnings
