@@ -5,12 +5,15 @@ the repository root, or ``$SWARMPLAN_BENCH_DIR``) and every agent count k
 found in its ``peer-results.csv``, this builds a scenario (the MovingAI map as
 a ``grid`` static obstacle, the first k agents as 32-gon discs), plans it with
 ``plan_scenario`` under a time limit, checks every plan with ``validate_plan``,
-and prints a table beside the peers' numbers. Three variants are run: the
-8-connected lattice over cell centres (the peers' graph); the same with
-``planner.improve_attempts`` (``--improve``, default 10: orders tried for a
-lower sum of arrival times; past 80 % of the time limit none is planned
-further, and one cut there is dropped); and our sampled PRM with as many nodes
-as the map has free cells and 12 neighbours per node. All three plan with
+and prints a table beside the peers' numbers. Four variants are run: the
+8-connected lattice over cell centres (the peers' graph, ``planner.moves:
+roadmap``); the same with ``planner.improve_attempts`` (``--improve``, default
+10: orders tried for a lower sum of arrival times; past 80 % of the time limit
+none is planned further, and one cut there is dropped); ``any-angle``, the
+lattice with straight moves between cell centres that see each other (the
+default ``planner.moves``), beside AA-SIPP-m's any-angle mode; and our sampled
+PRM with as many nodes as the map has free cells and 12 neighbours per node.
+All plan with
 ``planner.order: shortest-first``.
 
 Run ``.venv/bin/python bench/peers.py`` (``make bench-peers``); ``--quick``,
@@ -51,7 +54,7 @@ from swarmplan_cli.roadmap import get_roadmap, roadmap_specs, static_world  # no
 #: The peers' disc radius (m) and speed (m/s).
 RADIUS = 0.353553
 SPEED = 1.0
-VARIANTS = ("lattice", "lattice-improve", "prm")
+VARIANTS = ("lattice", "lattice-improve", "any-angle", "prm")
 IMPROVE = 10  # planner.improve_attempts of the lattice-improve variant
 # planner.order of every variant (--order): on these instances shortest-first's sum of arrival times is up to
 # 4.2 % lower than file order's (AA-SIPP-m's fifo) and at most 0.2 % higher (means per map and k, plain lattice)
@@ -106,9 +109,13 @@ def scenario_data(map_name, map_path, width, height, free, agents, variant, foot
     if variant == "lattice-improve":
         planner["improve_attempts"] = improve
     if variant.startswith("lattice"):
-        # start and goal are lattice nodes; joining them only within one diagonal step keeps
-        # the searched graph the 8-connected lattice
-        planner.update(roadmap={"lattice": {"connect": 8}}, min_edges=8, max_edge=math.sqrt(2.0) + 1e-6)
+        # start and goal are lattice nodes; joining them only within one diagonal step and moving on
+        # roadmap edges only keeps the searched graph the 8-connected lattice
+        planner.update(roadmap={"lattice": {"connect": 8}}, min_edges=8, max_edge=math.sqrt(2.0) + 1e-6,
+                       moves="roadmap")
+    elif variant == "any-angle":
+        # the same lattice with straight moves between cell centres that see each other (AA-SIPP-m's any-angle mode)
+        planner.update(roadmap={"lattice": {"connect": 8}}, min_edges=8, moves="any-angle")
     else:
         # PRM edges run at any angle and pass blocked cells at any distance: the dilation keeps them off
         planner.update(samples=free, dilation=PRM_DILATION, min_edges=PRM_MIN_EDGES)
@@ -224,10 +231,12 @@ def _mean(xs):
 
 def summarise(results, peers, variants, maps, ks) -> str:
     """The side-by-side table: one line per (map, k)."""
-    short = {"lattice": "lat", "lattice-improve": "lat+i", "prm": "prm"}
-    solvers = ["ccbs", "aa", *[short[v] for v in variants]]
+    short = {"lattice": "lat", "lattice-improve": "lat+i", "any-angle": "any", "prm": "prm"}
+    solvers = ["ccbs", "aa", "aa-any", *[short[v] for v in variants]]
     groups = [("solved", solvers, 6), ("flowtime / ccbs (pairs)", solvers[1:], 13),
-              ("mean wall s", solvers[1:], 8), ("wall / aa", solvers[2:], 7)]
+              ("mean wall s", solvers[1:], 8), ("wall / aa (any: / aa-any)", solvers[3:], 7)]
+    if "any-angle" in variants:
+        groups.append(("any / aa-any flowtime", ["mean", "max"], 8))
     top = f"{'':<24}{'':>3}{'':>3}"
     sub = f"{'map':<24}{'k':>3}{'n':>3}"
     for title, cols, w in groups:
@@ -242,8 +251,9 @@ def summarise(results, peers, variants, maps, ks) -> str:
                 continue
             cc = {t: peers.get((m, t, k, "ccbs")) for t in tasks}
             aa = {t: peers.get((m, t, k, "aa-sipp-m")) for t in tasks}
+            aa_any = {t: peers.get((m, t, k, "aa-sipp-m-anyangle")) for t in tasks}
             ours = [{r["task"]: r for r in rows if r["variant"] == v} for v in variants]
-            everyone = [aa, *ours]
+            everyone = [aa, aa_any, *ours]
 
             def ok(src, t):
                 return bool(src.get(t) and src[t]["solved"])
@@ -259,9 +269,14 @@ def summarise(results, peers, variants, maps, ks) -> str:
                 w = _mean([src[t]["wall_s"] for t in tasks if ok(src, t)])
                 line += f"{_fmt(w, '.3f'):>8}"
             line += " | "
-            for src in ours:
-                both = [(src[t]["wall_s"], aa[t]["wall_s"]) for t in tasks if ok(src, t) and ok(aa, t)]
+            for v, src in zip(variants, ours):
+                ref = aa_any if v == "any-angle" else aa
+                both = [(src[t]["wall_s"], ref[t]["wall_s"]) for t in tasks if ok(src, t) and ok(ref, t)]
                 line += f"{sum(a for a, _ in both) / sum(b for _, b in both):>6.1f}x" if both else f"{'-':>7}"
+            if "any-angle" in variants:
+                src = ours[variants.index("any-angle")]
+                pairs = [src[t]["flowtime"] / aa_any[t]["flowtime"] for t in tasks if ok(src, t) and ok(aa_any, t)]
+                line += " | " + (f"{_mean(pairs):>8.4f}{max(pairs):>8.4f}" if pairs else f"{'-':>16}")
             lines.append(line)
     return "\n".join(lines)
 
@@ -283,6 +298,8 @@ Model differences, read before comparing:
     so a busy host shows in it: the host speed line below times one reference instance before and after the runs.
   * every variant plans with planner.order {order} (--order; shortest-first: robots by their static shortest
     travel time, shortest first; AA-SIPP-m starts from file order).
+  * any: the lattice with straight moves (planner.moves any-angle), set beside aa-any, AA-SIPP-m's any-angle mode:
+    its wall ratio is against aa-any, and the last columns give the mean and max per-instance flowtime ratio any / aa-any.
   * lat+i: the lattice with planner.improve_attempts = {improve} (orders tried for a lower sum of arrival times; past
     80 % of the time limit none is planned further and one cut there is dropped, so it depends on the machine's speed).
   * lattice: dilation {lat_dil} m (the default; its moves keep >= 0.14 m from blocked cells, so it drops none);
@@ -300,7 +317,7 @@ def main(argv=None) -> int:
     ap.add_argument("--maps", default="", help="comma-separated map names or parts of them (default: all)")
     ap.add_argument("--tasks", default="", help="comma-separated task numbers (default: all)")
     ap.add_argument("--max-agents", type=int, default=None, help="largest k to run")
-    ap.add_argument("--variants", default=None, help="lattice, lattice-improve, prm, comma-separated (default all; --quick: lattice)")
+    ap.add_argument("--variants", default=None, help="lattice, lattice-improve, any-angle, prm, comma-separated (default all; --quick: lattice)")
     ap.add_argument("--footprint", choices=sorted(FOOTPRINTS), default="circumscribed", help="agent polygon (default circumscribed)")
     ap.add_argument("--quick", action="store_true", help="task 1 only, k <= 10, lattice only (unless --variants/--tasks/--max-agents say otherwise)")
     ap.add_argument("--budget", type=float, default=30.0, help="time limit per instance, s (default 30)")

@@ -28,11 +28,13 @@ from typing import Callable
 import numpy as np
 
 from ..util import Kept
-from ..geometry import StaticWorld, shape_vertices
+from ..geometry import StaticWorld, corner_poses, shape_vertices
 from ..safety import EdgeSafety, LazyNodeIntervals
 from ..scenario import lattice_frame
-from ..roadmap import Roadmap, attach, attach_lattice, edge_times
+from ..roadmap import Roadmap, StraightMoves, attach, attach_lattice, edge_times
 from ..search import lower_bounds
+
+INF = float("inf")
 
 __all__ = ["Leg", "MissionGraph", "imprint_key", "mission", "mission_graph", "roadmap_edge_ids"]
 
@@ -89,6 +91,9 @@ class _Layer:
     shared: bool = False  # the query graph is one robots share (QueryGraph.shared)
 
 
+STRAIGHT_SLACK = 0.1  # the first corridor holds the nodes of static paths this much longer than the shortest
+STRAIGHT_ROUNDS = 3  # corridors made around ever shorter static paths, at most
+CORNER_OFFSET = 0.1  # corner poses lie this fraction of the dilation (at least 1 cm's) outside the C-obstacles
 SHARED_KEPT = 32
 _SHARED = Kept(limit=SHARED_KEPT)  # (ids of shared read-only arrays, what) -> (the arrays, value)
 
@@ -268,6 +273,8 @@ def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[l
         else:
             qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
         s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
+        if planner.moves == "any-angle":
+            qg = _straightened(qg, leg, world, robot, planner, s, g, scenario)
         durations = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
                                lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
         layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g, (qg.indptr, qg.indices, qg.edge_of),
@@ -276,6 +283,47 @@ def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[l
         offset += len(qg.nodes)
         here = goal
     return layers, degrees
+
+
+def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: int, scenario):
+    """The leg's query graph with straight moves in the corridor of its static shortest paths from ``s`` to ``g``.
+
+    The corridor follows the shortest paths of the graph as it is straightened: a round that shortens the
+    path widens it around the new one, for at most ``STRAIGHT_ROUNDS`` rounds.
+    """
+    cell = _of_scenario(scenario, "cell", lambda: lattice_frame(scenario)[0]) if planner.roadmap is not None else None
+    corners = None
+    if not leg.roadmap.rotation:  # a translating robot's path may bend at the C-obstacles' corners
+        corners = corner_poses(world, leg.verts, float(qg.nodes[s, 2]), CORNER_OFFSET * max(planner.dilation, 0.01))
+    times = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
+                       lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
+    # robots on a graph they share (a lattice's) share the moves checked on it
+    moves = _of_shared(qg.shared, (qg.nodes, qg.edges, world),
+                       ("straight moves", np.ascontiguousarray(leg.verts, dtype=float).tobytes(), planner.max_edge),
+                       lambda: StraightMoves(qg, world, leg.verts, planner, cell=cell, corners=corners))
+    along, best, dense = np.zeros((0, 2)), INF, qg
+    for k in range(STRAIGHT_ROUNDS):
+        # a lattice's shortest paths already fill the parallelogram between start and goal: no slack there
+        on_path, now = _on_shortest_paths(dense, times, s, g, STRAIGHT_SLACK if k == 0 and cell is None else 0.0)
+        if not now < best - 1e-9 * max(1.0, now):
+            break
+        best = now
+        along = np.concatenate([along, dense.nodes[on_path, :2]])
+        dense = moves.around(along)
+        times = edge_times(dense.nodes, dense.edges, robot.speed, robot.turn_rate)
+    return dense
+
+
+def _on_shortest_paths(qg, times: np.ndarray, s: int, g: int, slack: float = 0.0):
+    """``(mask of the nodes on a static path from s to g at most 1 + slack times the shortest, its time)``; the
+    time is inf without a path."""
+    weights = times[qg.edge_of]
+    to_goal = lower_bounds(qg.indptr, qg.indices, weights, g, reversed_graph=True)  # both ways alike
+    best = float(to_goal[s])
+    if not np.isfinite(best):
+        return np.zeros(len(qg.nodes), dtype=bool), INF
+    from_start = lower_bounds(qg.indptr, qg.indices, weights, s, reversed_graph=True)
+    return from_start + to_goal <= best * (1.0 + slack) + 1e-9 * max(1.0, best), best
 
 
 def _joined_edges(layers: list[_Layer], legs: list[Leg], park: int):

@@ -125,6 +125,41 @@ class StaticWorld:
         ok[todo] = ~self._blocked(verts, a[todo], b[todo], counts, turn, radius)
         return ok
 
+    def translations_valid(self, verts: np.ndarray, a: np.ndarray, b: np.ndarray, ends_valid: bool = False) -> np.ndarray:
+        """Which straight translations ``a[i] -> b[i]`` (one heading at both ends) are valid, exactly.
+
+        The region a translating convex part sweeps is the convex hull of the
+        part at both ends: the part at each end and the parallelogram between
+        its two vertices farthest out across the motion, at both ends. So a
+        translation is valid when the footprint is valid at both ends (the
+        floor is convex) and no part's parallelogram meets a dilated obstacle:
+        an exact test, where :meth:`motions_valid` checks poses a resolution
+        apart (and relies on the dilation between them). With ``ends_valid``
+        the ends are known to be valid poses (nodes of a roadmap) and are not
+        checked again.
+        """
+        from .contact import convex_parts  # contact imports numba: only when a translation is checked
+
+        a = np.atleast_2d(np.asarray(a, dtype=float))
+        b = np.atleast_2d(np.asarray(b, dtype=float))
+        ok = np.ones(len(a), dtype=bool) if ends_valid else self.poses_valid(verts, a) & self.poses_valid(verts, b)
+        todo = np.flatnonzero(ok)
+        if not len(todo) or not len(self.dilated):
+            return ok
+        for part in convex_parts(verts):
+            if not len(todo):
+                break
+            at_a = place(part, a[todo])  # (m, V, 2)
+            d = b[todo, None, :2] - a[todo, None, :2]
+            across = np.einsum("mvk,mk->mv", at_a, np.column_stack([-d[:, 0, 1], d[:, 0, 0]]))
+            rows = np.arange(len(todo))
+            lo, hi = at_a[rows, across.argmin(axis=1)], at_a[rows, across.argmax(axis=1)]
+            quads = np.stack([lo, lo + d[:, 0], hi + d[:, 0], hi], axis=1)
+            hit = unique(self.tree.query(shapely.polygons(quads), predicate="intersects")[0])
+            ok[todo[hit]] = False
+            todo = np.delete(todo, hit)
+        return ok
+
     def _clear_without_poses(self, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
         """The broad phase of :meth:`motions_valid`: which motions are valid with no pose checked."""
         ends_clear = np.ones(len(a), dtype=bool)

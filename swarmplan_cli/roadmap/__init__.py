@@ -17,5 +17,6 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "graph": ["QueryGraph", "Roadmap", "edge_times", "query_graph"],
     "lattice": ["OFFSETS", "attach_lattice", "build_lattice", "lattice_cells"],
     "prm": ["attach", "build_roadmap"],
+    "straight": ["STRAIGHT_CORRIDOR", "STRAIGHT_REACH", "StraightMoves", "straighten"],
     "specs": ["RoadmapSpec", "get_roadmap", "roadmap_specs"],
 })

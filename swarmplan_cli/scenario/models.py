@@ -121,6 +121,11 @@ class Planner(_Model):
     roadmap: RoadmapChoice | None = Field(
         None, description="{lattice: {connect: 8}} for a lattice roadmap; absent or null: the sampled PRM."
     )
+    moves: Literal["any-angle", "roadmap"] = Field(
+        "any-angle", description="any-angle: a robot may also drive straight between roadmap nodes that see each "
+        "other, near its static shortest path (never later than roadmap moves alone); roadmap: along roadmap "
+        "edges only."
+    )
 
 
 class Rectangle(_Model):

@@ -36,8 +36,8 @@ ASK, CLEAR = -1, -2  # x_map: not known (ask), and no moving body comes near (no
 
 # ints
 I_EXPANSIONS, I_GENERATED, I_PRUNED, I_PENDING, I_HEAP_N, I_GOAL_LAST, I_START, I_MAX_EXP = range(8)
-I_N_NODES, I_N_REQ, I_CROSS, I_PREFETCH, I_ROOM = range(8, 13)
-N_INTS = 13
+I_N_NODES, I_N_REQ, I_CROSS, I_PREFETCH, I_ROOM, I_REQ_CAP = range(8, 14)
+N_INTS = 14
 # floats
 F_DEPART_FLOOR, F_HORIZON, F_LOOK_AHEAD, F_TIE = range(4)
 F_TIE_SCALE = 4  # 10 ** TIE_DIGITS: f is rounded to that many decimals so that near-equal times meet
@@ -253,6 +253,8 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
             # the states next in line come along, once per arrival
             n = n_main
             for k in range(min(prefetch, ints[I_HEAP_N])):
+                if n >= ints[I_REQ_CAP]:
+                    break  # enough for one batch (dense graphs: straight moves)
                 sw = heap_s[k]
                 gw = -heap_ng[k]
                 if closed[sw] or gw != g[sw] or sw == goal_last or asked[sw] == gw:

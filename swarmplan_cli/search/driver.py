@@ -30,6 +30,7 @@ LOOK_AHEAD = 3.0  # s: forbidden departures are first asked for this far past th
 ALL_AT_ONCE = 3000  # nodes: a graph up to this size has all its node intervals computed in one batch
 FIRST_SLACK = 5.0  # s: the first batch of node intervals reaches this far past the static shortest time
 PREFETCH = 63  # open-list entries (its first six heap levels) whose edges come along when some must be computed
+PREFETCH_REQUESTS = 768  # ... until this many traversals are asked for in one batch (a dense graph reaches it first)
 TICK_S = 2.0  # s between two progress calls of a long search
 TIE = 1e-9  # s: arrivals this close count as equal; the one crossing fewer later robots' goals wins
 TIE_DIGITS = 9  # f is rounded to this many decimals in the open list, so such ties meet
@@ -240,7 +241,8 @@ def _settings(core, p: SearchProblem, goal_last: int, max_expansions: int, t0: f
     """The loop's ``ints`` (counters and settings) and ``floats`` (settings), see core's ``I_`` and ``F_``."""
     ints = np.zeros(core.N_INTS, dtype=np.int64)
     ints[[core.I_PENDING, core.I_HEAP_N, core.I_GOAL_LAST, core.I_START, core.I_MAX_EXP, core.I_CROSS,
-          core.I_PREFETCH]] = [-1, 1, goal_last, p.start, max_expansions, p.crossings is not None, PREFETCH]
+          core.I_PREFETCH, core.I_REQ_CAP]] = [-1, 1, goal_last, p.start, max_expansions, p.crossings is not None,
+                                               PREFETCH, PREFETCH_REQUESTS]
     floats = np.zeros(core.N_FLOATS)
     floats[[core.F_DEPART_FLOOR, core.F_HORIZON, core.F_LOOK_AHEAD, core.F_TIE, core.F_TIE_SCALE]] = [
         max(p.release, t0), p.horizon, LOOK_AHEAD, TIE, scale]

@@ -223,6 +223,9 @@ def random_scenario(seed: int) -> dict:
         if rng.random() < 0.3:
             lattice["origin"] = [_r(rng.uniform(-0.5, 0.5), 2), _r(rng.uniform(-0.5, 0.5), 2)]
         planner["roadmap"] = {"lattice": lattice}
+    # drawn from a stream of its own, so that each seed's scenario stays the one the named seeds were found with
+    if np.random.default_rng([seed, 20]).random() < 0.2:
+        planner["moves"] = "roadmap"  # any-angle, the default, otherwise
 
     statics = []
     for i in range(int(rng.integers(0, 5))):
