@@ -377,3 +377,115 @@ def check(
              *([(junit.parent, "--junit")] if junit is not None else []))
     raise typer.Exit(check_folder(folder, jobs=jobs, update=update, junit=junit, cache_dir=cache_dir,
                                   out_dir=out, echo=typer.echo))
+
+
+def _sizes_option(text: Optional[str]) -> Optional[list[int]]:
+    """``--sizes 5,10,20`` or ``--sizes 5:100:5`` (from:to:step, to included)."""
+    if text is None:
+        return None
+    try:
+        if ":" in text:
+            bits = [int(b) for b in text.split(":")]
+            if len(bits) not in (2, 3):
+                raise ValueError
+            start, stop, step = bits[0], bits[1], bits[2] if len(bits) == 3 else 1
+            if step < 1:
+                raise ValueError
+            sizes = list(range(start, stop + 1, step))
+        else:
+            sizes = [int(b) for b in text.split(",") if b.strip()]
+    except ValueError:
+        _fail(f"--sizes {text}: give sizes as 5,10,20 or from:to:step (5:100:5)")
+    if not sizes or min(sizes) < 1:
+        _fail(f"--sizes {text}: give at least one fleet size, each 1 or more")
+    return sizes
+
+
+def _trial_counter(quiet: bool):
+    """``progress(finished, total)`` drawing a bar on stderr (a terminal only), or None."""
+    if quiet or not sys.stderr.isatty():
+        return None
+
+    def show(finished: int, total: int) -> None:
+        filled = int(30 * finished / max(total, 1))
+        sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {finished}/{total} trials")
+        if finished == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+    return show
+
+
+def _jobs(workers: Optional[int], serial: bool, scheduler: Optional[str]):
+    from .util import Jobs
+
+    if scheduler is not None and (serial or workers is not None):
+        _fail("--scheduler runs on that cluster's workers: leave out --workers and --serial")
+    return Jobs(workers=workers, scheduler=scheduler, serial=serial)
+
+
+@app.command()
+def capacity(
+    scenario: Path = typer.Argument(..., help="Scenario YAML file with a capacity block."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>-capacity/)."),
+    cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
+    sizes: Optional[str] = typer.Option(None, "--sizes", help="Fleet sizes: 5,10,20 or from:to:step (overrides capacity.sizes)."),
+    trials: Optional[int] = typer.Option(None, "--trials", min=1, help="Trials per size (overrides capacity.trials)."),
+    seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Seed of the draws (overrides capacity.seed)."),
+    success: float = typer.Option(0.95, "--success", min=0.0, max=1.0, help="Success rate a size needs to count."),
+    delay: Optional[float] = typer.Option(None, "--delay", min=0.0, help="Also report the first size whose mean delay exceeds this (s)."),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Worker processes of the local Dask cluster (default: cores; 1: serial)."),
+    serial: bool = typer.Option(False, "--serial", help="No cluster: every trial in this process."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786)."),
+    plot: bool = typer.Option(True, "--plot/--no-plot", help="Draw capacity.png."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar on stderr (it only shows in a terminal)."),
+) -> None:
+    """How many robots fit: plan and validate many drawn fleets of each size, and report the capacity.
+
+    Exit code 0 when the study ran, 2 on bad input or an unreachable scheduler, 130 on Ctrl-C (the trials
+    finished by then are written).
+    """
+    from .study import DrawError, run_study
+    from .util import SchedulerUnreachable
+
+    sc = _load(scenario)
+    if sc.capacity is None:
+        _fail(f"{scenario}: capacity: the scenario has no capacity block (see docs/spec/scenario-format.md)")
+    chosen = _sizes_option(sizes)
+    if chosen and sc.capacity.tasks.stations is not None and max(chosen) > len(sc.capacity.tasks.stations):
+        _fail(f"{scenario}: capacity.tasks.stations: {len(sc.capacity.tasks.stations)} stations for --sizes up to"
+              f" {max(chosen)}: each robot needs its own start and goal station")
+    out_dir = out if out is not None else Path("outputs") / f"{sc.name}-capacity"
+    _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))
+    engine = _jobs(workers, serial, scheduler)
+    try:
+        with engine:
+            doc = run_study(sc, scenario, engine, out_dir=out_dir, sizes=chosen, trials=trials, seed=seed,
+                            success=success, delay=delay, cache_dir=cache_dir.absolute(), plot=plot,
+                            progress=_trial_counter(quiet))
+    except SchedulerUnreachable as exc:
+        _fail(str(exc))
+    except DrawError as exc:
+        _fail(f"{scenario}: capacity.tasks: {exc}")
+    _print_study(doc)
+    typer.echo(f"wrote {out_dir / 'capacity.json'}")
+
+
+def _print_study(doc: dict) -> None:
+    def num(v, fmt="{:.2f}"):
+        return "-" if v is None else fmt.format(v)
+
+    typer.echo(f"{'size':>5} {'trials':>6} {'success':>8} {'95% interval':>14} {'makespan':>9} {'p95':>8}"
+               f" {'delay':>7} {'plan s':>7}")
+    for r in doc["sizes"]:
+        interval = f"[{r['wilson_low']:.2f}, {r['wilson_high']:.2f}]"
+        typer.echo(f"{r['size']:>5} {r['trials']:>6} {r['success_rate']:>8.2f} {interval:>14}"
+                   f" {num(r['makespan_mean']):>9} {num(r['makespan_p95']):>8} {num(r['delay_mean']):>7}"
+                   f" {num(r['plan_s_mean']):>7}")
+    s = doc["summary"]
+    cap = "none of the sizes" if s["capacity"] is None else f"{s['capacity']} robots"
+    typer.echo(f"capacity: {cap} (success rate >= {s['success_threshold']:g}); {doc['settings']['mode']},"
+               f" {doc['wall_s']:.1f} s")
+    if s["delay_threshold"] is not None:
+        at = "no size" if s["delay_exceeded_at"] is None else f"{s['delay_exceeded_at']} robots"
+        typer.echo(f"mean delay first exceeds {s['delay_threshold']:g} s at: {at}")

@@ -26,7 +26,7 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "load": ["load_scenario", "load_scenario_warned", "parse_scenario", "scenario_json_schema"],
     "map_cells": ["cell_boxes", "expand_maps", "lattice_frame", "load_grid", "load_occupancy", "merge_cells", "obstacle_cells"],
     "map_files": ["MapError", "read_movingai", "read_occupancy"],
-    "models": ["DynamicObstacle", "Planner", "Robot", "Scenario", "Shape", "StaticObstacle"],
+    "models": ["Capacity", "DynamicObstacle", "Planner", "Robot", "Scenario", "Shape", "StaticObstacle"],
     "placed": ["static_polygons"],
     "motion": ["CircleMotionQ", "Motion", "PathMotion", "ScaleProfile", "from_spec", "stationary"],
 })

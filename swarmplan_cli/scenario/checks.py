@@ -281,6 +281,86 @@ def _check_semantics(sc: Scenario) -> None:
         names.claim(robot, f"robots[{i}]")
         _check_robot(robot, f"robots[{i}]", floor, sc.time.horizon)
     _check_expect(sc)
+    if sc.capacity is not None:
+        _check_capacity(sc, floor)
+
+
+#: Candidate poses tried per region and footprint to find out that a region has free space at all.
+REGION_PROBES = 4096
+
+
+def _check_capacity(sc: Scenario, floor: _Floor) -> None:
+    """The ``capacity`` block: robots that exist, sizes that make sense, stations and regions a copy fits in."""
+    cap = sc.capacity
+    robots = {r.name: r for r in sc.robots}
+    copied = []
+    for i, entry in enumerate(cap.fleet):
+        if entry.robot not in robots:
+            raise _Invalid(f"capacity.fleet[{i}].robot",
+                           f"no robot named {entry.robot!r} in robots (have {', '.join(sorted(robots))})")
+        copied.append(robots[entry.robot])
+    sizes = cap.size_list()
+    if not sizes:
+        raise _Invalid("capacity.sizes", f"from {cap.sizes.start} to {cap.sizes.stop} gives no size (from > to)")
+    if cap.tasks.stations is not None:
+        _check_stations(cap.tasks.stations, copied, floor, max(sizes))
+    else:
+        for i, region in enumerate(cap.tasks.regions):
+            _check_region(region, f"capacity.tasks.regions[{i}]", copied, floor)
+
+
+def _station_pose(robot: Robot, pose: tuple) -> tuple:
+    """Where a copy of ``robot`` stands at a station: its own start heading when it cannot turn."""
+    return pose if robot.rotation else (pose[0], pose[1], robot.start[2])
+
+
+def _check_stations(stations, copied: list, floor: _Floor, largest: int) -> None:
+    seen: dict[str, int] = {}
+    for j, station in enumerate(stations):
+        where = f"capacity.tasks.stations[{j}]"
+        if station.name in seen:
+            raise _Invalid(f"{where}.name", f"duplicate station name {station.name!r} (stations[{seen[station.name]}])")
+        seen[station.name] = j
+        for robot in copied:
+            floor.check(shape_vertices(robot.shape), _station_pose(robot, station.pose), f"{where}.pose",
+                        f"the footprint of {robot.name!r}")
+    if len(stations) < largest:
+        raise _Invalid("capacity.tasks.stations",
+                       f"{len(stations)} stations for fleets of up to {largest} robots: each robot needs its own"
+                       f" start station and its own goal station (add stations or lower capacity.sizes)")
+
+
+def _check_region(region, where: str, copied: list, floor: _Floor) -> None:
+    """A simple polygon holding at least one free pose for each copied footprint (probed on a grid)."""
+    verts = np.asarray(region.polygon, dtype=float)
+    problem = polygon_problem(verts)
+    if problem:
+        raise _Invalid(f"{where}.polygon", f"the polygon of region {region.name!r} {problem}")
+    area = shapely.Polygon(verts)
+    x0, y0, x1, y1 = area.bounds
+    side = int(math.sqrt(REGION_PROBES))
+    gx, gy = np.meshgrid(np.linspace(x0, x1, side), np.linspace(y0, y1, side))
+    points = np.column_stack([gx.ravel(), gy.ravel()])
+    points = points[shapely.contains_xy(area, points[:, 0], points[:, 1])]
+    for robot in copied:
+        poses = np.column_stack([points, np.full(len(points), robot.start[2])])
+        if not len(_free_poses(shape_vertices(robot.shape), poses, floor)):
+            raise _Invalid(where, f"region {region.name!r} has no free pose for the footprint of {robot.name!r}"
+                           " (it is blocked by static obstacles, off the floor, or too small)")
+
+
+def _free_poses(verts: np.ndarray, poses: np.ndarray, floor: _Floor) -> np.ndarray:
+    """The poses at which the footprint stays on the floor and clear of the dilated static obstacles."""
+    if not len(poses):
+        return poses
+    bodies = place(verts, poses)
+    lo, hi = bodies.min(axis=1), bodies.max(axis=1)
+    on = (lo[:, 0] >= 0) & (lo[:, 1] >= 0) & (hi[:, 0] <= floor.width) & (hi[:, 1] <= floor.height)
+    poses, bodies = poses[on], bodies[on]
+    if len(poses) and len(floor.tree.geometries):
+        hit = floor.tree.query(shapely.polygons(bodies), predicate="intersects")[0]
+        poses = np.delete(poses, np.unique(hit), axis=0)
+    return poses
 
 
 _TURN = 2.0 * math.pi

@@ -332,6 +332,76 @@ class Expect(_Model):
     tolerance: NonNegative = Field(0.05, description="Relative tolerance on arrival times.")
 
 
+class CapacityRobot(_Model):
+    """A robot of the file copied into the drawn fleets, and its share of them."""
+
+    robot: Name = Field(description="Name of a robot of the file; copies keep its footprint, speed, rotation, turn rate.")
+    weight: Positive = Field(1.0, description="Relative share of this robot among the copies.")
+
+
+class Station(_Model):
+    """A named pose a copied robot may start or end at."""
+
+    name: Name
+    pose: Pose = Field(description="Where the robot stands; a robot with rotation: false keeps its own heading.")
+
+
+class Region(_Model):
+    """A polygon on the floor inside which free poses are drawn."""
+
+    name: Name
+    polygon: Annotated[list[Point], Field(min_length=3, max_length=4096)] = Field(
+        description="Corners [x, y] on the floor, 3 or more, either winding."
+    )
+
+
+class Tasks(_Model):
+    """Where the drawn robots start and end: exactly one of ``stations`` or ``regions``."""
+
+    stations: Annotated[list[Station], Field(min_length=2, max_length=100_000)] | None = Field(
+        None, description="Each robot gets a distinct start station and a distinct goal station (not its start)."
+    )
+    regions: Annotated[list[Region], Field(min_length=1, max_length=1000)] | None = Field(
+        None, description="Starts and goals drawn inside these polygons: free for the footprint, apart from each other."
+    )
+
+    @model_validator(mode="after")
+    def _exactly_one(self):
+        if (self.stations is None) == (self.regions is None):
+            raise ValueError("tasks needs exactly one of stations, regions")
+        return self
+
+
+class SizeRange(_Model):
+    """Fleet sizes from, to (included) by step."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+    start: _whole(ge=1, le=MAX_ROBOTS) = Field(alias="from", description="First fleet size.")
+    stop: _whole(ge=1, le=MAX_ROBOTS) = Field(alias="to", description="Last fleet size (included when on a step).")
+    step: _whole(ge=1, le=MAX_ROBOTS) = Field(1, description="Between two sizes.")
+
+
+class Capacity(_Model):
+    """How ``swarmplan capacity`` draws fleets: the robots copied, where their tasks come from, the sizes tried."""
+
+    fleet: Annotated[list[CapacityRobot], Field(min_length=1, max_length=1000)] = Field(
+        description="The robots to copy, each with a weight."
+    )
+    tasks: Tasks
+    sizes: Annotated[list[_whole(ge=1, le=MAX_ROBOTS)], Field(min_length=1, max_length=MAX_ROBOTS)] | SizeRange = Field(
+        description="Fleet sizes to try: a list, or {from, to, step}."
+    )
+    trials: _whole(ge=1, le=100_000) = Field(10, description="Random task draws per fleet size.")
+    seed: _whole(ge=0) = Field(0, description="Seed of the draws: the same seed gives the same trials.")
+
+    def size_list(self) -> list[int]:
+        """The fleet sizes, ascending, each once."""
+        if isinstance(self.sizes, SizeRange):
+            return list(range(self.sizes.start, self.sizes.stop + 1, self.sizes.step))
+        return sorted(set(self.sizes))
+
+
 class Scenario(_Model):
     """A swarmplan scenario (format version 1): floor, entities, planner settings, expectations."""
 
@@ -345,3 +415,4 @@ class Scenario(_Model):
     dynamic_obstacles: list[DynamicObstacle] = []
     robots: Annotated[list[Robot], Field(min_length=1, max_length=MAX_ROBOTS)]
     expect: Expect | None = None
+    capacity: Capacity | None = Field(None, description="Read by `swarmplan capacity` only: how to draw fleets.")

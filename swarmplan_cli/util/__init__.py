@@ -12,6 +12,7 @@ from .lazy import face
 
 __getattr__, __dir__, __all__ = face(__name__, {
     "arrays": ["ragged", "union", "unique"],
+    "cluster": ["Jobs", "SchedulerUnreachable"],
     "files": ["atomic_write", "discard_in_flight", "write_bytes_atomic"],
     "kept": ["Kept"],
     "lazy": ["face"],

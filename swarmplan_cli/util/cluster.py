@@ -1,0 +1,121 @@
+"""Jobs run through Dask distributed: an embedded ``LocalCluster``, a cluster at an address, or this process.
+
+A :class:`Jobs` context runs one function over a list of picklable jobs and hands back each job's outcome as
+it finishes. With one worker (or ``serial``) no cluster is made and the jobs run here, in order; otherwise a
+``LocalCluster`` of worker processes (one thread each) is started for the context, or a ``dask.distributed``
+client connects to ``scheduler``. Dask reruns the job of a worker that died on another worker; a job that
+keeps killing workers comes back as its exception. Nothing of Dask is imported until a cluster is asked for.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from typing import Callable, Iterable
+
+__all__ = ["Jobs", "SchedulerUnreachable"]
+
+#: Seconds to wait for a scheduler given by address before calling it unreachable.
+CONNECT_TIMEOUT = 10.0
+
+
+class SchedulerUnreachable(RuntimeError):
+    """No Dask scheduler answered at the address given."""
+
+
+class Jobs:
+    """Where jobs run: ``with Jobs(workers=2) as jobs: jobs.run(fn, items, done)``.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Worker processes of the embedded ``LocalCluster``; default the number
+        of cores. 1 runs the jobs in this process (as ``serial``).
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``); ``workers``
+        is then not used.
+    serial : bool, optional
+        Run the jobs in this process, one after the other, with no cluster.
+    """
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None, serial: bool = False):
+        if workers is not None and workers < 1:
+            raise ValueError(f"workers must be at least 1 (got {workers})")
+        self.scheduler = scheduler
+        self.serial = scheduler is None and (serial or workers == 1)
+        self.workers = workers or os.cpu_count() or 1
+        self.client = None
+        self.cluster = None
+
+    @property
+    def mode(self) -> str:
+        """``serial``, ``local N`` or the scheduler's address."""
+        if self.serial:
+            return "serial"
+        return self.scheduler if self.scheduler else f"local {self.workers}"
+
+    def __enter__(self) -> "Jobs":
+        if self.serial:
+            return self
+        from distributed import Client, LocalCluster
+
+        if self.scheduler:
+            try:
+                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+            except (OSError, TimeoutError, ValueError, TypeError) as exc:
+                raise SchedulerUnreachable(f"{self.scheduler}: no Dask scheduler answers there ({_short(exc)})") from None
+            return self
+        self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                    dashboard_address=None, silence_logs=logging.ERROR)
+        self.client = Client(self.cluster, set_as_default=False)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+        self.client = self.cluster = None
+
+    def worker_pids(self) -> list[int]:
+        """The process ids of the cluster's workers (none when serial)."""
+        if self.client is None:
+            return []
+        return sorted(self.client.run(os.getpid).values())
+
+    def run(self, fn: Callable, items: Iterable, done: Callable[[int, bool, object], None], *, name: str = "job") -> None:
+        """Run ``fn(item)`` for every item; ``done(index, ok, value)`` as each finishes (in this process).
+
+        ``ok`` is False when the job raised (or kept killing its workers): ``value`` is then the exception.
+        In serial mode an exception of ``fn`` is handed over the same way. An exception of ``done``, or an
+        interruption (Ctrl-C), cancels the jobs not yet finished and is raised.
+        """
+        items = list(items)
+        if self.serial:
+            for i, item in enumerate(items):
+                try:
+                    value, ok = fn(item), True
+                except Exception as exc:  # the job's failure is its outcome
+                    value, ok = exc, False
+                done(i, ok, value)
+            return
+        from distributed import as_completed
+
+        futures = [self.client.submit(fn, item, key=f"{name}-{i}-{os.getpid()}-{id(items)}", pure=False)
+                   for i, item in enumerate(items)]
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for future in as_completed(futures, loop=self.client.loop):
+                if future.status == "finished":
+                    done(index[future.key], True, future.result())
+                else:
+                    done(index[future.key], False, future.exception())
+                future.release()
+        except BaseException:
+            self.client.cancel(futures)
+            raise
+
+
+def _short(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= 160 else text[:157] + "..."
