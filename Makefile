@@ -24,9 +24,12 @@ demo: install
 	  echo "== $$f"; \
 	  $(BIN)/swarmplan run "$$f" --quiet || [ $$? -eq 1 ]; \
 	done
+	@echo "== capacity study of scenarios/hall-capacity.yaml (small: 2 sizes, 3 trials each)"
+	$(BIN)/swarmplan capacity scenarios/hall-capacity.yaml --sizes 4,12 --trials 3 --quiet
 
 bench: install
 	$(BIN)/python bench/run.py
+	$(BIN)/python bench/capacity.py
 
 bench-peers: install
 	$(BIN)/python bench/peers.py

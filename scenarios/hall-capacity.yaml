@@ -31,6 +31,9 @@ robots:
     start: [19.0, 1.0, 0]
     goal: [1.0, 18.5, 0]
     speed: 0.8
+expect:
+  solved: true
+  arrival: {amr: 34.17, tug: 42.81}
 capacity:
   fleet:
     - {robot: amr, weight: 3}

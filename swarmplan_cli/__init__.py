@@ -20,7 +20,9 @@ its table ``BELOW``: ``search`` imports only ``util``; ``output`` only ``util``,
   robot a moving body for the next;
 * ``output``: plan.json and the pictures;
 * ``check``: the independent validator (it knows no planner) and the
-  regression over a scenario folder.
+  regression over a scenario folder;
+* ``study``: capacity studies, many drawn fleets planned and validated (as
+  Dask jobs) to find how many robots fit on a floor.
 
 ``cli`` maps commands onto these and errors onto exit codes.
 """

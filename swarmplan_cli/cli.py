@@ -359,24 +359,36 @@ def render(
 @app.command()
 def check(
     folder: Path = typer.Argument(..., help="Folder of scenarios (searched recursively for *.yaml)."),
-    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Parallel processes (default: number of cores)."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Parallel processes of a local process pool instead of Dask (1: in this process)."),
     update: bool = typer.Option(False, "--update", help="Rewrite each file's expect block from the current results."),
     junit: Optional[Path] = typer.Option(None, "--junit", help="Also write a JUnit XML report here."),
     cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
     out: Optional[Path] = typer.Option(None, "--out", help="Also write each plan to OUT/<name>/plan.json."),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Worker processes of the local Dask cluster (default: cores; 1: serial)."),
+    serial: bool = typer.Option(False, "--serial", help="No cluster: every scenario in this process."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786)."),
 ) -> None:
     """Plan every scenario of a folder and compare with its expect block; every plan is validated too.
 
-    Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used or a scenario is unreadable.
+    Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used, a scenario is unreadable
+    or the scheduler does not answer.
     """
     from .check import check_folder
+    from .util import SchedulerUnreachable
 
     if junit is not None and junit.is_dir():
         _fail(f"{junit}: --junit must be a file, not a folder")
+    if jobs is not None and (workers is not None or serial or scheduler is not None):
+        _fail("--jobs runs a local process pool: leave out --workers, --serial and --scheduler")
+    engine = None if jobs is not None else _jobs(workers, serial, scheduler)
     _folders((cache_dir, "--cache-dir"), *([(out, "--out")] if out is not None else []),
              *([(junit.parent, "--junit")] if junit is not None else []))
-    raise typer.Exit(check_folder(folder, jobs=jobs, update=update, junit=junit, cache_dir=cache_dir,
-                                  out_dir=out, echo=typer.echo))
+    try:
+        code = check_folder(folder, jobs=jobs, update=update, junit=junit, cache_dir=cache_dir, out_dir=out,
+                            echo=typer.echo, engine=engine)
+    except SchedulerUnreachable as exc:
+        _fail(str(exc))
+    raise typer.Exit(code)
 
 
 def _sizes_option(text: Optional[str]) -> Optional[list[int]]:

@@ -23,6 +23,8 @@ BELOW = {
     "fleet": {"util", "geometry", "scenario", "roadmap", "safety", "search"},
     "output": {"util", "geometry", "scenario"},
     "check": {"util", "geometry", "scenario", "roadmap", "safety", "search", "fleet", "output"},
+    # capacity studies plan (fleet) and validate (check) many drawn fleets: above both
+    "study": {"util", "geometry", "scenario", "roadmap", "safety", "search", "fleet", "output", "check"},
 }
 #: The validator checks plans independently of the planner: it reads the scenario and its geometry only.
 VALIDATOR = {"util", "geometry", "scenario"}
@@ -107,7 +109,7 @@ def test_each_public_name_is_where_the_face_says(stage):
 
 def test_loading_a_scenario_pulls_in_no_compiled_or_plotting_code():
     code = ("import sys, swarmplan_cli.cli, swarmplan_cli.scenario as s, swarmplan_cli.check as c; s.load_scenario;"
-            " c.validate_plan; print(sorted(m for m in ('numba', 'matplotlib') if m in sys.modules))")
+            " c.validate_plan; print(sorted(m for m in ('numba', 'matplotlib', 'distributed') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=PACKAGE.parent).stdout
     assert out.strip() == "[]"

@@ -23,7 +23,7 @@ from ..util.lazy import face
 __getattr__, __dir__, __all__ = face(__name__, {
     "errors": ["ScenarioError"],
     "limits": ["MAX_FILE_BYTES"],
-    "load": ["load_scenario", "load_scenario_warned", "parse_scenario", "scenario_json_schema"],
+    "load": ["load_scenario", "load_scenario_warned", "map_file_bytes", "parse_scenario", "scenario_json_schema"],
     "map_cells": ["cell_boxes", "expand_maps", "lattice_frame", "load_grid", "load_occupancy", "merge_cells", "obstacle_cells"],
     "map_files": ["MapError", "read_movingai", "read_occupancy"],
     "models": ["Capacity", "DynamicObstacle", "Planner", "Robot", "Scenario", "Shape", "StaticObstacle"],

@@ -9,9 +9,11 @@ the JSON Schema for editors.
 
 from __future__ import annotations
 
+import os
+import warnings
 from pathlib import Path
 
-import warnings
+import yaml
 
 from pydantic import ValidationError
 
@@ -22,7 +24,7 @@ from .models import Scenario
 from .validation_errors import _from_validation
 from .yaml_reader import _line_of, _read_text, _yaml_document
 
-__all__ = ["load_scenario", "load_scenario_warned", "parse_scenario", "scenario_json_schema"]
+__all__ = ["load_scenario", "load_scenario_warned", "map_file_bytes", "parse_scenario", "scenario_json_schema"]
 
 SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
 
@@ -165,3 +167,38 @@ def scenario_json_schema() -> dict:
     schema = Scenario.model_json_schema()
     schema.pop("title", None)
     return {"$schema": SCHEMA_DIALECT, "title": "swarmplan scenario (format version 1)", **schema}
+
+
+def map_file_bytes(sc, scenario_path) -> dict[str, bytes]:
+    """The map files a loaded scenario names (a ROS map's image too), by path relative to the scenario's folder.
+
+    What a worker on another machine needs besides the scenario's text to load it (written out in the same
+    places relative to the text's file).
+
+    Parameters
+    ----------
+    sc : Scenario
+        Loaded from ``scenario_path``.
+    scenario_path : str or os.PathLike
+        Its file.
+
+    Returns
+    -------
+    dict
+        File bytes by relative path (``os.path.relpath`` from the scenario's folder, ``..`` parts included).
+    """
+    base = Path(scenario_path).absolute().parent
+    out: dict[str, bytes] = {}
+    for o in sc.static_obstacles:
+        for spec in (o.grid, o.occupancy):
+            if spec is None:
+                continue
+            path = spec.path()
+            out[os.path.relpath(path, base)] = path.read_bytes()
+            if spec is o.occupancy:
+                meta = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+                image = Path(str(meta.get("image", "")))
+                image = image if image.is_absolute() else path.parent / image
+                if image.is_file():
+                    out[os.path.relpath(image, base)] = image.read_bytes()
+    return out

@@ -22,5 +22,5 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "plot": ["plot_study"],
     "run": ["STUDY_FORMAT", "run_study", "study_jobs"],
     "summary": ["capacity_answer", "size_summary", "wilson_interval"],
-    "trial": ["map_files", "run_trial", "study_payload"],
+    "trial": ["run_trial", "study_payload"],
 })

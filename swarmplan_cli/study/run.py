@@ -17,7 +17,8 @@ from typing import Callable
 from .files import write_failed_trial, write_tables
 from .summary import capacity_answer, size_summary
 from .draw import trial_seed
-from .trial import map_files, run_trial, study_payload
+from ..scenario import map_file_bytes
+from .trial import run_trial, study_payload
 
 __all__ = ["STUDY_FORMAT", "run_study", "study_jobs"]
 
@@ -27,7 +28,7 @@ STUDY_FORMAT = "swarmplan-capacity/1"
 def study_jobs(sc, path: Path, sizes: list[int], trials: int, seed: int, cache_dir=None) -> list[dict]:
     """One job per ``(size, trial)``, sizes ascending, each carrying the scenario's text and map files."""
     text = Path(path).read_text(encoding="utf-8")
-    payload = study_payload(text, str(path), map_files(sc, path))
+    payload = study_payload(text, str(path), map_file_bytes(sc, path))
     return [{"study": payload, "size": n, "trial": k, "seed": trial_seed(seed, n, k),
              "cache_dir": str(cache_dir) if cache_dir is not None else None, "keep_plan": True}
             for n in sizes for k in range(trials)]

@@ -29,29 +29,10 @@ from ..scenario import parse_scenario
 from ..util import Kept
 from .draw import DrawError, draw_robots, trial_data
 
-__all__ = ["map_files", "run_trial", "study_payload"]
+__all__ = ["run_trial", "study_payload"]
 
 #: Violations quoted in a failing trial's reason.
 QUOTED = 2
-
-
-def map_files(sc, scenario_path: Path) -> dict[str, bytes]:
-    """The map files a loaded scenario names (a ROS map's image too), by path relative to the scenario's folder."""
-    base = Path(scenario_path).absolute().parent
-    out: dict[str, bytes] = {}
-    for o in sc.static_obstacles:
-        for spec in (o.grid, o.occupancy):
-            if spec is None:
-                continue
-            path = spec.path()
-            out[os.path.relpath(path, base)] = path.read_bytes()
-            if spec is o.occupancy:
-                meta = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-                image = Path(str(meta.get("image", "")))
-                image = image if image.is_absolute() else path.parent / image
-                if image.is_file():
-                    out[os.path.relpath(image, base)] = image.read_bytes()
-    return out
 
 
 def study_payload(text: str, source: str, maps: dict[str, bytes]) -> dict:

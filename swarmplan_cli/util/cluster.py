@@ -16,7 +16,7 @@ from typing import Callable, Iterable
 __all__ = ["Jobs", "SchedulerUnreachable"]
 
 #: Seconds to wait for a scheduler given by address before calling it unreachable.
-CONNECT_TIMEOUT = 10.0
+CONNECT_TIMEOUT = 5.0
 
 
 class SchedulerUnreachable(RuntimeError):

@@ -18,5 +18,5 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "discovery": ["find_scenarios"],
     "reports": ["junit_xml"],
     "results": ["ScenarioResult"],
-    "running": ["check_folder", "check_scenario"],
+    "running": ["check_folder", "check_job", "check_scenario"],
 })

@@ -7,8 +7,10 @@ whatever ``expect`` says. A scenario without an ``expect`` block passes when
 its plan validates. A file that cannot be read or is not a valid scenario is
 that file's failure, with its one-line message; the other files still run.
 
-Scenarios run in worker processes (:class:`concurrent.futures.ProcessPoolExecutor`)
-and the table is printed in path order whatever finishes first.
+Scenarios run on a Dask cluster (``engine``, a :class:`~swarmplan_cli.util.Jobs`: an embedded
+``LocalCluster`` or a scheduler's workers; each job carries the file's bytes and its map files, see
+:func:`check_job`), or in worker processes (:class:`concurrent.futures.ProcessPoolExecutor`, ``jobs``),
+or in this process; the table is printed in path order whatever finishes first.
 
 ``plan_scenario`` and ``validate_plan`` are read from this module's globals
 when a scenario is checked (tests replace them here).
@@ -17,8 +19,11 @@ when a scenario is checked (tests replace them here).
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
+import hashlib
 import os
 import signal
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -26,7 +31,7 @@ from pathlib import Path
 from ...fleet import plan_scenario
 from ...output import plan_document, write_json
 from ...roadmap import RoadmapCache
-from ...scenario import ScenarioError, load_scenario_warned
+from ...scenario import ScenarioError, load_scenario_warned, map_file_bytes
 from ...util import discard_in_flight, write_bytes_atomic
 from ..validate import validate_plan
 from .expect import _compare, _update_files
@@ -34,7 +39,7 @@ from .discovery import find_scenarios
 from .reports import _Table, junit_xml
 from .results import ScenarioResult, _display, _one_line
 
-__all__ = ["check_folder", "check_scenario"]
+__all__ = ["check_folder", "check_job", "check_scenario"]
 
 #: Violations quoted per failing scenario (the rest are counted).
 MAX_QUOTED = 3
@@ -179,12 +184,86 @@ def _worker(path: str, root: str, cache_dir, keep_document: bool) -> ScenarioRes
 
 
 # --------------------------------------------------------------------------
+# One scenario as a Dask job: its bytes travel with it
+# --------------------------------------------------------------------------
+
+
+def _job(path: Path, root: Path, cache_dir, keep_document: bool) -> dict:
+    """What a worker needs to check ``path``: the file's bytes and those of the map files it names."""
+    try:
+        data = path.read_bytes()
+    except OSError:
+        data = None  # the worker reports the file as unreadable, as it would be here
+    maps = {}
+    if data is not None:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                sc, _ = load_scenario_warned(path)
+            maps = map_file_bytes(sc, path)
+        except Exception:  # an invalid scenario or map is the worker's to report, with the file's message
+            maps = {}
+    return {"path": str(path), "root": str(root), "data": data, "maps": maps,
+            "cache_dir": str(Path(cache_dir).absolute()) if cache_dir is not None else None, "keep": keep_document}
+
+
+def _same_files(job: dict) -> bool:
+    """Whether this worker sees the job's files, byte for byte, where the client did (one machine)."""
+    path = Path(job["path"])
+    try:
+        if job["data"] is None or path.read_bytes() != job["data"]:
+            return False
+        return all((path.parent / rel).read_bytes() == data for rel, data in job["maps"].items())
+    except OSError:
+        return False
+
+
+def check_job(job: dict) -> ScenarioResult:
+    """:func:`check_scenario` of a job made by the client (a Dask task; never raises).
+
+    On the machine that made the job (the files are there, unchanged) the file is checked where it is. Elsewhere
+    its bytes and its map files are written into a temporary folder in the same places relative to each other,
+    checked there, and the result names the client's paths. The roadmap cache is the job's folder when this
+    worker can write there, else none (roadmaps built in memory).
+    """
+    path, root = Path(job["path"]), Path(job["root"])
+    cache_dir = job["cache_dir"]
+    if cache_dir is not None and not (Path(cache_dir).is_dir() and os.access(cache_dir, os.W_OK | os.X_OK)):
+        cache_dir = None
+    if _same_files(job) or job["data"] is None:
+        return check_scenario(path, root=root, cache_dir=cache_dir, keep_document=job["keep"])
+    with tempfile.TemporaryDirectory(prefix="swarmplan-check-") as tmp:
+        rel = path.relative_to(root)
+        depth = max([Path(n).parts.count("..") for n in job["maps"]] + [0])
+        here_root = Path(tmp).joinpath(*[f"d{i}" for i in range(depth)])
+        here = here_root / rel
+        here.parent.mkdir(parents=True, exist_ok=True)
+        here.write_bytes(job["data"])
+        for name, data in job["maps"].items():
+            target = (here.parent / name).resolve()
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
+        result = check_scenario(here, root=here_root, cache_dir=cache_dir, keep_document=job["keep"])
+    return _renamed(result, str(here), str(path))
+
+
+def _renamed(result: ScenarioResult, here: str, there: str) -> ScenarioResult:
+    """The result of a copy checked at ``here``, naming the original file ``there``."""
+    result.path = there
+    result.failures = [f.replace(here, there) for f in result.failures]
+    result.warnings = [w.replace(here, there) for w in result.warnings]
+    if result.document is not None:
+        result.document["scenario"]["file"] = there
+    return result
+
+
+# --------------------------------------------------------------------------
 # The folder
 # --------------------------------------------------------------------------
 
 
 def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outputs/roadmaps", out_dir=None,
-                 echo=print) -> int:
+                 echo=print, engine=None) -> int:
     """Plan every scenario of a folder and compare with the ``expect`` blocks (``swarmplan check``).
 
     Parameters
@@ -210,6 +289,10 @@ def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outp
         Write each plan to ``out_dir/<scenario name>/plan.json``.
     echo : callable, optional
         Prints one line (default :func:`print`).
+    engine : util.Jobs, optional
+        Run the scenarios as Dask jobs there (entered here, once the folder
+        holds scenarios; ``jobs`` is then not used). A serial engine runs
+        them in this process.
 
     Returns
     -------
@@ -225,6 +308,9 @@ def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outp
     ------
     ValueError
         When ``jobs`` is less than 1.
+    util.SchedulerUnreachable
+        When ``engine`` names a scheduler that does not answer (before any
+        line of the table).
     """
     if jobs is not None and jobs < 1:
         raise ValueError(f"jobs must be at least 1 (got {jobs})")
@@ -233,8 +319,12 @@ def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outp
     if listed is None:
         return 2
     files, problems = listed
-    run = _Run(root, files, problems, out_dir, echo)
-    run.scenarios(jobs, cache_dir)
+    with engine if engine is not None else contextlib.nullcontext():
+        run = _Run(root, files, problems, out_dir, echo)
+        if engine is not None and not engine.serial:
+            run.on_cluster(engine, cache_dir)
+        else:
+            run.scenarios(1 if engine is not None else jobs, cache_dir)
     run.unlisted_folders()
     results = run.results
 
@@ -303,6 +393,24 @@ class _Run:
                 self.finish(check_scenario(path, root=self.root, cache_dir=cache_dir, keep_document=self.keep))
         else:
             self._in_pool(workers, cache_dir)
+
+    def on_cluster(self, engine, cache_dir) -> None:
+        """Check every file as a Dask job of ``engine``; rows printed in path order as they come in."""
+        work = [_job(p, self.root, cache_dir, self.keep) for p in self.files]
+        held: dict[int, ScenarioResult] = {}
+        nxt = 0
+
+        def done(i: int, ok: bool, value) -> None:
+            nonlocal nxt
+            if not ok:  # the job was lost: its workers kept dying
+                value = ScenarioResult(file=self.rels[i], path=str(self.files[i]), kind="crash", summary="error",
+                                       failures=[f"{type(value).__name__}: {_one_line(value) or 'the worker died'}"])
+            held[i] = value
+            while nxt in held:
+                self.finish(held.pop(nxt))
+                nxt += 1
+
+        engine.run(check_job, work, done, name="check")
 
     def _in_pool(self, workers: int, cache_dir) -> None:
         pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_init_worker)
