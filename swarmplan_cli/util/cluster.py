@@ -11,10 +11,13 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 from typing import Callable, Iterable
 
 __all__ = ["Jobs", "SchedulerUnreachable"]
 
+#: A scheduler address: ``tcp://host:port`` (or tls, ws, wss), or ``host:port``.
+ADDRESS = re.compile(r"^((tcp|tls|ws|wss)://)?(\[[0-9a-fA-F:]+\]|[^:/\s\[\]]+):\d{1,5}$")
 #: Seconds to wait for a scheduler given by address before calling it unreachable.
 CONNECT_TIMEOUT = 5.0
 
@@ -60,6 +63,8 @@ class Jobs:
         from distributed import Client, LocalCluster
 
         if self.scheduler:
+            if not ADDRESS.match(self.scheduler):
+                raise SchedulerUnreachable(f"{self.scheduler}: not a scheduler address (give tcp://host:8786)")
             try:
                 self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
             except (OSError, TimeoutError, ValueError, TypeError) as exc:
