@@ -2,7 +2,7 @@ version: 1
 name: hall-capacity
 description: >
   A 20 x 20 m hall: ten racks in five rows with 1 m aisles between them, a 2 m cross aisle at x = 10 and
-  2 m side aisles, a cart circling in the open bay at the bottom, and 24 stations (16 in the aisles, 4 at
+  2 m side aisles, a cart circling in the open bay at the bottom, and 34 stations (24 in the aisles, 6 at
   the top, 4 docks in the bay). `swarmplan run` plans the two robots below; `swarmplan capacity` copies
   them into fleets of the sizes given and answers how many fit: a robot parked at an aisle station
   blocks that aisle for the others.
@@ -40,30 +40,40 @@ capacity:
     - {robot: tug, weight: 1}
   tasks:
     stations:
-      - {name: aisle-5-04, pose: [4.0, 5.5, 0]}
-      - {name: aisle-5-07, pose: [7.0, 5.5, 0]}
-      - {name: aisle-5-13, pose: [13.0, 5.5, 0]}
-      - {name: aisle-5-16, pose: [16.0, 5.5, 0]}
-      - {name: aisle-8-04, pose: [4.0, 8.5, 0]}
-      - {name: aisle-8-07, pose: [7.0, 8.5, 0]}
-      - {name: aisle-8-13, pose: [13.0, 8.5, 0]}
-      - {name: aisle-8-16, pose: [16.0, 8.5, 0]}
-      - {name: aisle-11-04, pose: [4.0, 11.5, 0]}
-      - {name: aisle-11-07, pose: [7.0, 11.5, 0]}
-      - {name: aisle-11-13, pose: [13.0, 11.5, 0]}
-      - {name: aisle-11-16, pose: [16.0, 11.5, 0]}
-      - {name: aisle-14-04, pose: [4.0, 14.5, 0]}
-      - {name: aisle-14-07, pose: [7.0, 14.5, 0]}
-      - {name: aisle-14-13, pose: [13.0, 14.5, 0]}
-      - {name: aisle-14-16, pose: [16.0, 14.5, 0]}
-      - {name: top-04, pose: [4.0, 18.5, 0]}
-      - {name: top-08, pose: [8.0, 18.5, 0]}
-      - {name: top-12, pose: [12.0, 18.5, 0]}
-      - {name: top-16, pose: [16.0, 18.5, 0]}
+      - {name: aisle-5-030, pose: [3, 5.5, 0]}
+      - {name: aisle-5-055, pose: [5.5, 5.5, 0]}
+      - {name: aisle-5-080, pose: [8, 5.5, 0]}
+      - {name: aisle-5-120, pose: [12, 5.5, 0]}
+      - {name: aisle-5-145, pose: [14.5, 5.5, 0]}
+      - {name: aisle-5-170, pose: [17, 5.5, 0]}
+      - {name: aisle-8-030, pose: [3, 8.5, 0]}
+      - {name: aisle-8-055, pose: [5.5, 8.5, 0]}
+      - {name: aisle-8-080, pose: [8, 8.5, 0]}
+      - {name: aisle-8-120, pose: [12, 8.5, 0]}
+      - {name: aisle-8-145, pose: [14.5, 8.5, 0]}
+      - {name: aisle-8-170, pose: [17, 8.5, 0]}
+      - {name: aisle-11-030, pose: [3, 11.5, 0]}
+      - {name: aisle-11-055, pose: [5.5, 11.5, 0]}
+      - {name: aisle-11-080, pose: [8, 11.5, 0]}
+      - {name: aisle-11-120, pose: [12, 11.5, 0]}
+      - {name: aisle-11-145, pose: [14.5, 11.5, 0]}
+      - {name: aisle-11-170, pose: [17, 11.5, 0]}
+      - {name: aisle-14-030, pose: [3, 14.5, 0]}
+      - {name: aisle-14-055, pose: [5.5, 14.5, 0]}
+      - {name: aisle-14-080, pose: [8, 14.5, 0]}
+      - {name: aisle-14-120, pose: [12, 14.5, 0]}
+      - {name: aisle-14-145, pose: [14.5, 14.5, 0]}
+      - {name: aisle-14-170, pose: [17, 14.5, 0]}
+      - {name: top-03, pose: [3.0, 18.5, 0]}
+      - {name: top-06, pose: [6.0, 18.5, 0]}
+      - {name: top-09, pose: [9.0, 18.5, 0]}
+      - {name: top-11, pose: [11.0, 18.5, 0]}
+      - {name: top-14, pose: [14.0, 18.5, 0]}
+      - {name: top-17, pose: [17.0, 18.5, 0]}
       - {name: dock-03, pose: [3.0, 1.0, 0]}
       - {name: dock-06, pose: [6.0, 1.0, 0]}
       - {name: dock-14, pose: [14.0, 1.0, 0]}
       - {name: dock-17, pose: [17.0, 1.0, 0]}
-  sizes: [4, 8, 12, 16, 20, 24]
+  sizes: [8, 16, 24, 32]
   trials: 10
   seed: 7

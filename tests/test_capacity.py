@@ -250,7 +250,8 @@ def test_no_capacity_block_and_too_large_sizes_exit_2(folder, small):
     assert res.exit_code == 2 and "capacity.tasks.stations" in res.output
 
 
-def test_an_unreachable_scheduler_exits_2_in_one_line(small, folder):
+def test_an_unreachable_scheduler_exits_2_in_one_line(small, folder, monkeypatch):
+    monkeypatch.setenv("SWARMPLAN_CONNECT_TIMEOUT", "1.5")
     for command in (["capacity", str(small)], ["check", str(small.parent)]):
         res = runner.invoke(app, [*command, "--scheduler", "tcp://127.0.0.1:1", "--cache-dir", str(folder / "cache")])
         assert res.exit_code == 2
@@ -264,11 +265,31 @@ def test_a_worker_killed_mid_study_changes_nothing(cluster, small, folder, seria
     killed = []
 
     def progress(finished, total):
-        if not killed:
-            os.kill(pids[0], signal.SIGKILL)
-            killed.append(pids[0])
+        if killed:
+            return
+        busy = [addr for addr, keys in cluster.client.processing().items() if keys and addr in pids]
+        if busy:  # a worker in the middle of a trial
+            os.kill(pids[busy[0]], signal.SIGKILL)
+            killed.append(pids[busy[0]])
 
     doc = run_study(load_scenario(small), small, cluster, out_dir=folder / "killed", cache_dir=folder / "cache",
                     progress=progress)
-    assert killed and killed[0] not in cluster.worker_pids()
+    assert killed and killed[0] not in cluster.worker_pids().values()
     assert same_numbers(doc) == same_numbers(serial_doc)
+
+
+def test_the_schema_describes_the_capacity_block():
+    import jsonschema
+
+    from swarmplan_cli.scenario import scenario_json_schema
+
+    schema = scenario_json_schema()
+    assert set(schema["$defs"]["Capacity"]["properties"]) == {"fleet", "tasks", "sizes", "trials", "seed"}
+    assert set(schema["$defs"]["SizeRange"]["properties"]) == {"from", "to", "step"}
+    shipped = yaml.safe_load((ROOT / "scenarios" / "hall-capacity.yaml").read_text())
+    jsonschema.validate(shipped, schema)
+    jsonschema.validate(SMALL, schema)
+    ranged = copy.deepcopy(SMALL)
+    ranged["capacity"]["sizes"] = {"from": 2, "to": 8, "step": 3}
+    jsonschema.validate(ranged, schema)
+    assert parse_scenario(yaml.safe_dump(ranged)).capacity.size_list() == [2, 5, 8]

@@ -18,7 +18,8 @@ __all__ = ["Jobs", "SchedulerUnreachable"]
 
 #: A scheduler address: ``tcp://host:port`` (or tls, ws, wss), or ``host:port``.
 ADDRESS = re.compile(r"^((tcp|tls|ws|wss)://)?(\[[0-9a-fA-F:]+\]|[^:/\s\[\]]+):\d{1,5}$")
-#: Seconds to wait for a scheduler given by address before calling it unreachable.
+#: Seconds to wait for a scheduler given by address before calling it unreachable (environment variable
+#: ``SWARMPLAN_CONNECT_TIMEOUT`` overrides it).
 CONNECT_TIMEOUT = 5.0
 
 
@@ -66,7 +67,8 @@ class Jobs:
             if not ADDRESS.match(self.scheduler):
                 raise SchedulerUnreachable(f"{self.scheduler}: not a scheduler address (give tcp://host:8786)")
             try:
-                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+                timeout = float(os.environ.get("SWARMPLAN_CONNECT_TIMEOUT", CONNECT_TIMEOUT))
+                self.client = Client(self.scheduler, timeout=timeout, set_as_default=False)
             except (OSError, TimeoutError, ValueError, TypeError) as exc:
                 raise SchedulerUnreachable(f"{self.scheduler}: no Dask scheduler answers there ({_short(exc)})") from None
             return self
@@ -82,11 +84,11 @@ class Jobs:
             self.cluster.close()
         self.client = self.cluster = None
 
-    def worker_pids(self) -> list[int]:
-        """The process ids of the cluster's workers (none when serial)."""
+    def worker_pids(self) -> dict[str, int]:
+        """The process id of each of the cluster's workers, by worker address (none when serial)."""
         if self.client is None:
-            return []
-        return sorted(self.client.run(os.getpid).values())
+            return {}
+        return dict(self.client.run(os.getpid))
 
     def run(self, fn: Callable, items: Iterable, done: Callable[[int, bool, object], None], *, name: str = "job") -> None:
         """Run ``fn(item)`` for every item; ``done(index, ok, value)`` as each finishes (in this process).
