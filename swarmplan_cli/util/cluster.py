@@ -73,7 +73,7 @@ class Jobs:
                 raise SchedulerUnreachable(f"{self.scheduler}: no Dask scheduler answers there ({_short(exc)})") from None
             return self
         self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                    dashboard_address=None, silence_logs=logging.ERROR)
+                                    dashboard_address=":0", silence_logs=logging.ERROR)
         self.client = Client(self.cluster, set_as_default=False)
         return self
 
