@@ -457,16 +457,16 @@ def capacity(
     Exit code 0 when the study ran, 2 on bad input or an unreachable scheduler, 130 on Ctrl-C (the trials
     finished by then are written).
     """
-    from .study import DrawError, run_study
+    from .study import run_study, sizes_problem
     from .util import SchedulerUnreachable
 
     sc = _load(scenario)
     if sc.capacity is None:
         _fail(f"{scenario}: capacity: the scenario has no capacity block (see docs/spec/scenario-format.md)")
     chosen = _sizes_option(sizes)
-    if chosen and sc.capacity.tasks.stations is not None and max(chosen) > len(sc.capacity.tasks.stations):
-        _fail(f"{scenario}: capacity.tasks.stations: {len(sc.capacity.tasks.stations)} stations for --sizes up to"
-              f" {max(chosen)}: each robot needs its own start and goal station")
+    problem = sizes_problem(sc, chosen)
+    if problem:
+        _fail(f"{scenario}: {problem}")
     out_dir = out if out is not None else Path("outputs") / f"{sc.name}-capacity"
     _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))
     engine = _jobs(workers, serial, scheduler)
@@ -477,8 +477,6 @@ def capacity(
                             progress=_trial_counter(quiet))
     except SchedulerUnreachable as exc:
         _fail(str(exc))
-    except DrawError as exc:
-        _fail(f"{scenario}: capacity.tasks: {exc}")
     _print_study(doc)
     typer.echo(f"wrote {out_dir / 'capacity.json'}")
 

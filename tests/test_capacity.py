@@ -258,6 +258,27 @@ def test_an_unreachable_scheduler_exits_2_in_one_line(small, folder, monkeypatch
         assert len(res.output.strip().splitlines()) == 1 and "tcp://127.0.0.1:1" in res.output, res.output
 
 
+@pytest.mark.parametrize("where", ["serial", "cluster"])
+def test_an_interruption_keeps_the_finished_trials(where, cluster, small, folder, serial_doc):
+    """Ctrl-C arrives as KeyboardInterrupt in the main thread: the queued trials are cancelled, the finished
+    ones written (atomically, as every file), and the interruption goes on up."""
+    out = folder / f"interrupted-{where}"
+
+    def progress(finished, total):
+        if finished == 3:
+            raise KeyboardInterrupt
+
+    engine = cluster if where == "cluster" else Jobs(serial=True)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(load_scenario(small), small, engine, out_dir=out, cache_dir=folder / "cache", progress=progress)
+    doc = json.loads((out / "capacity.json").read_text())
+    assert doc["interrupted"] and len(doc["trials"]) == 3
+    by_key = {(t["size"], t["trial"]): t for t in same_numbers(serial_doc)["trials"]}
+    assert all({k: v for k, v in t.items() if k != "plan_s"} == by_key[(t["size"], t["trial"])] for t in doc["trials"])
+    assert len(list(csv.DictReader((out / "capacity.csv").open()))) == 3
+    assert not list(out.glob(".*"))  # no temporary file left
+
+
 def test_a_worker_killed_mid_study_changes_nothing(cluster, small, folder, serial_doc):
     """Last in the module: one worker process is killed while trials run; Dask reruns its task elsewhere."""
     pids = cluster.worker_pids()

@@ -20,7 +20,7 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "draw": ["DrawError", "draw_robots", "trial_data", "trial_seed"],
     "files": ["CSV_COLUMNS", "write_failed_trial", "write_tables"],
     "plot": ["plot_study"],
-    "run": ["STUDY_FORMAT", "run_study", "study_jobs"],
+    "run": ["STUDY_FORMAT", "run_study", "sizes_problem", "study_jobs"],
     "summary": ["capacity_answer", "size_summary", "wilson_interval"],
     "trial": ["run_trial", "study_payload"],
 })

@@ -20,9 +20,18 @@ from .draw import trial_seed
 from ..scenario import map_file_bytes
 from .trial import run_trial, study_payload
 
-__all__ = ["STUDY_FORMAT", "run_study", "study_jobs"]
+__all__ = ["STUDY_FORMAT", "run_study", "sizes_problem", "study_jobs"]
 
 STUDY_FORMAT = "swarmplan-capacity/1"
+
+
+def sizes_problem(sc, sizes: list[int] | None) -> str | None:
+    """Why fleet sizes given instead of the block's cannot be drawn (``<place>: <what>``), or None."""
+    stations = sc.capacity.tasks.stations
+    if sizes and stations is not None and max(sizes) > len(stations):
+        return (f"capacity.tasks.stations: {len(stations)} stations for --sizes up to {max(sizes)}: each robot"
+                " needs its own start station and its own goal station")
+    return None
 
 
 def study_jobs(sc, path: Path, sizes: list[int], trials: int, seed: int, cache_dir=None) -> list[dict]:
