@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -32,7 +33,12 @@ def study(scenario: Path, out: Path, cache: Path, sizes: str, trials: int, mode:
 
 
 def numbers(doc: dict) -> list:
-    return [{k: v for k, v in t.items() if k != "plan_s"} for t in doc["trials"]]
+    return [{k: v for k, v in t.items() if k not in ("plan_s", "plan_cpu_s")} for t in doc["trials"]]
+
+
+def cpu(doc: dict) -> float:
+    """CPU seconds the trials' planning took (the planning thread's), whatever else ran on the machine."""
+    return sum(t["plan_cpu_s"] for t in doc["trials"])
 
 
 def main() -> None:
@@ -43,6 +49,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=1, help="Serial and distributed runs, interleaved.")
     args = ap.parse_args()
+    load = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="swarmplan-bench-capacity-") as tmp:
         tmp = Path(tmp)
         cache = tmp / "roadmaps"
@@ -53,14 +60,16 @@ def main() -> None:
             d_wall, d_doc = study(args.scenario, tmp / f"dask{r}", cache, args.sizes, args.trials,
                                   ["--workers", str(args.workers)])
             same = numbers(s_doc) == numbers(d_doc)
-            rows.append((s_wall, s_doc["wall_s"], d_wall, d_doc["wall_s"], same))
+            rows.append((s_wall, s_doc["wall_s"], d_wall, d_doc["wall_s"], same, cpu(s_doc), cpu(d_doc)))
         n = len(s_doc["trials"])
         print(f"capacity study of {args.scenario.name}: sizes {args.sizes}, {args.trials} trials each ({n} trials)")
         print(f"{'round':>5} {'serial s':>9} {'(trials)':>9} {f'{args.workers} workers s':>12} {'(trials)':>9}"
-              f" {'speed-up':>9} {'(trials)':>9} {'same numbers':>13}")
-        for r, (sw, st, dw, dt, same) in enumerate(rows):
+              f" {'speed-up':>9} {'(trials)':>9} {'same numbers':>13} {'planning cpu s serial/workers':>30}")
+        for r, (sw, st, dw, dt, same, sc, dc) in enumerate(rows):
             print(f"{r:>5} {sw:>9.1f} {st:>9.1f} {dw:>12.1f} {dt:>9.1f} {sw / dw:>8.2f}x {st / dt:>8.2f}x"
-                  f" {'yes' if same else 'NO':>13}")
+                  f" {'yes' if same else 'NO':>13} {f'{sc:.1f} / {dc:.1f}':>30}")
+        print(f"load average (1 min) before / after: {load[0]:.1f} / {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+              " (other work on the machine takes its share of the cores: compare the CPU seconds too)")
         cap = s_doc["summary"]["capacity"]
         print(f"capacity (success >= 0.95): {cap}; per size: "
               + ", ".join(f"{s['size']}: {s['success_rate']:.2f}" for s in s_doc["sizes"]))

@@ -61,7 +61,7 @@ def write_scenario(folder: Path, data: dict, name: str = "small.yaml") -> Path:
 
 def same_numbers(doc: dict) -> dict:
     """A study document without what depends on the machine (plan and wall times, where it ran)."""
-    trials = [{k: v for k, v in t.items() if k != "plan_s"} for t in doc["trials"]]
+    trials = [{k: v for k, v in t.items() if k not in ("plan_s", "plan_cpu_s")} for t in doc["trials"]]
     sizes = [{k: v for k, v in s.items() if k != "plan_s_mean"} for s in doc["sizes"]]
     return {"trials": trials, "sizes": sizes, "summary": doc["summary"]}
 
@@ -274,7 +274,8 @@ def test_an_interruption_keeps_the_finished_trials(where, cluster, small, folder
     doc = json.loads((out / "capacity.json").read_text())
     assert doc["interrupted"] and len(doc["trials"]) == 3
     by_key = {(t["size"], t["trial"]): t for t in same_numbers(serial_doc)["trials"]}
-    assert all({k: v for k, v in t.items() if k != "plan_s"} == by_key[(t["size"], t["trial"])] for t in doc["trials"])
+    assert all({k: v for k, v in t.items() if k not in ("plan_s", "plan_cpu_s")} == by_key[(t["size"], t["trial"])]
+               for t in doc["trials"])
     assert len(list(csv.DictReader((out / "capacity.csv").open()))) == 3
     assert not list(out.glob(".*"))  # no temporary file left
 

@@ -17,7 +17,7 @@ from .draw import trial_data
 __all__ = ["CSV_COLUMNS", "write_failed_trial", "write_tables"]
 
 CSV_COLUMNS = ("size", "trial", "seed", "success", "error", "reason", "robots", "planned", "makespan",
-               "mean_delay", "max_delay", "plan_s", "violations")
+               "mean_delay", "max_delay", "plan_s", "plan_cpu_s", "violations")
 
 
 def write_tables(doc: dict, out_dir: Path) -> None:

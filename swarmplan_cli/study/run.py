@@ -108,7 +108,7 @@ def run_study(sc, path, jobs, *, out_dir, sizes=None, trials=None, seed=None, su
 def _blank(job: dict) -> dict:
     return {"size": job["size"], "trial": job["trial"], "seed": job["seed"], "success": False, "reason": None,
             "error": False, "robots": job["size"], "planned": 0, "makespan": None, "mean_delay": None,
-            "max_delay": None, "plan_s": 0.0, "violations": 0}
+            "max_delay": None, "plan_s": 0.0, "plan_cpu_s": 0.0, "violations": 0}
 
 
 def _document(sc, path, settings: dict, trials: list[dict], sizes: list[int], interrupted: bool, wall: float):

@@ -101,12 +101,12 @@ def run_trial(job: dict) -> dict:
     dict
         ``size``, ``trial``, ``seed``, ``success``, ``reason`` (None on success), ``error`` (the trial raised),
         ``robots``, ``planned``, ``makespan``, ``mean_delay``, ``max_delay`` (seconds; None when not every
-        robot is planned), ``plan_s`` (wall time of planning), ``violations``; ``plan`` (plan.json) and
+        robot is planned), ``plan_s`` (wall time of planning) and ``plan_cpu_s`` (its CPU time), ``violations``; ``plan`` (plan.json) and
         ``robots_data`` (the drawn robots) for a failing trial when ``keep_plan``.
     """
     out = {"size": job["size"], "trial": job["trial"], "seed": job["seed"], "success": False, "reason": None,
            "error": False, "robots": job["size"], "planned": 0, "makespan": None, "mean_delay": None,
-           "max_delay": None, "plan_s": 0.0, "violations": 0}
+           "max_delay": None, "plan_s": 0.0, "plan_cpu_s": 0.0, "violations": 0}
     try:
         _run_into(out, job)
     except DrawError as exc:
@@ -124,9 +124,10 @@ def _run_into(out: dict, job: dict) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sc = parse_scenario(yaml.safe_dump(data, sort_keys=False), job["study"]["source"], base_dir=study.folder)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         fleet = plan_scenario(sc, study.cache)
         out["plan_s"] = time.perf_counter() - t0
+        out["plan_cpu_s"] = time.thread_time() - c0
     doc = plan_document(sc, study.path, fleet)
     solved = [r for r in fleet.robots if r.solved]
     out["planned"] = len(solved)
