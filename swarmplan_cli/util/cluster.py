@@ -27,6 +27,22 @@ class SchedulerUnreachable(RuntimeError):
     """No Dask scheduler answered at the address given."""
 
 
+class _Tidy:
+    """A Dask worker plugin: when a worker closes (the cluster stopped, Ctrl-C), the temporary files of the
+    atomic writes it has in progress (roadmap cache files) are removed, as a pool worker's SIGTERM does."""
+
+    name = "swarmplan-tidy"
+
+    def setup(self, worker) -> None:
+        """Nothing to set up."""
+
+    def teardown(self, worker) -> None:
+        """Remove the worker's temporary files of writes under way."""
+        from .files import discard_in_flight
+
+        discard_in_flight()
+
+
 class Jobs:
     """Where jobs run: ``with Jobs(workers=2) as jobs: jobs.run(fn, items, done)``.
 
@@ -71,11 +87,19 @@ class Jobs:
                 self.client = Client(self.scheduler, timeout=timeout, set_as_default=False)
             except (OSError, TimeoutError, ValueError, TypeError) as exc:
                 raise SchedulerUnreachable(f"{self.scheduler}: no Dask scheduler answers there ({_short(exc)})") from None
+            self._tidy()
             return self
         self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                     dashboard_address=":0", silence_logs=logging.ERROR)
         self.client = Client(self.cluster, set_as_default=False)
+        self._tidy()
         return self
+
+    def _tidy(self) -> None:
+        from distributed.diagnostics.plugin import WorkerPlugin
+
+        plugin = type("SwarmplanTidy", (_Tidy, WorkerPlugin), {})
+        self.client.register_plugin(plugin())
 
     def __exit__(self, *exc) -> None:
         if self.client is not None:
