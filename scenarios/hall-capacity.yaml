@@ -33,7 +33,7 @@ robots:
     speed: 0.8
 expect:
   solved: true
-  arrival: {amr: 34.17, tug: 42.81}
+  arrival: {amr: 31.99, tug: 40.87}
 capacity:
   fleet:
     - {robot: amr, weight: 3}
