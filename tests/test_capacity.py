@@ -30,7 +30,7 @@ runner = CliRunner()
 SMALL = {
     "version": 1, "name": "small-hall",
     "floor": {"width": 10.0, "height": 10.0},
-    "time": {"horizon": 14.0, "step": 0.1},
+    "time": {"horizon": 12.0, "step": 0.1},
     "planner": {"samples": 300, "min_edges": 6, "dilation": 0.05, "seed": 1},
     "static_obstacles": [
         {"name": "rack-a", "shape": {"rectangle": {"width": 6.0, "height": 1.0}}, "pose": [5.0, 3.5, 0]},
@@ -141,7 +141,7 @@ def test_a_two_worker_cluster_gives_the_serial_numbers(cluster, small, folder, s
 
 
 def test_a_trial_that_raises_is_recorded_and_reasoned(small):
-    text = small.read_text().replace("horizon: 14.0", "horizon: -1")  # the worker cannot parse this
+    text = small.read_text().replace("horizon: 12.0", "horizon: -1")  # the worker cannot parse this
     job = {"study": study_payload(text, "broken.yaml", {}), "size": 2, "trial": 0, "seed": 1, "cache_dir": None}
     out = run_trial(job)
     assert out["error"] and not out["success"] and "ScenarioError" in out["reason"] and "time.horizon" in out["reason"]
@@ -187,8 +187,10 @@ def test_cli_capacity_serial_prints_the_answer(small, folder):
 def test_check_on_a_scheduler_started_here_keeps_table_and_junit(cluster, folder, tmp_path):
     scen = tmp_path / "scen"
     scen.mkdir()
-    for name in ("paper-case-1.yaml", "paper-case-4.yaml"):
-        shutil.copy(ROOT / "scenarios" / name, scen / name)
+    for name, horizon in (("a.yaml", 20.0), ("b.yaml", 30.0)):
+        data = {k: v for k, v in copy.deepcopy(SMALL).items() if k != "capacity"}
+        data["name"], data["time"]["horizon"] = name[0], horizon
+        write_scenario(scen, data, name)
     (scen / "bad.yaml").write_text("version: [\n")
     address = cluster.client.scheduler.address
     args = ["--cache-dir", str(folder / "cache")]
@@ -215,7 +217,7 @@ def test_check_job_elsewhere_carries_the_files(folder, tmp_path):
 
     scen = tmp_path / "scen"
     scen.mkdir()
-    shutil.copy(ROOT / "scenarios" / "paper-case-1.yaml", scen / "p.yaml")
+    write_scenario(scen, {k: v for k, v in SMALL.items() if k != "capacity"}, "p.yaml")
     job = _job(scen / "p.yaml", scen, folder / "cache", True)
     shutil.rmtree(scen)  # as on a worker that does not see this folder
     result = check_job(job)
