@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install test demo bench bench-peers bench-optimum fuzz docs clean
+.PHONY: install test demo bench bench-peers bench-optimum bench-gain fuzz docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -34,6 +34,10 @@ bench-peers: install
 # Path lengths against the exact optimum of a translating robot (issue #20's baseline).
 bench-optimum: install
 	$(BIN)/python bench/optimum.py
+
+# Arrivals with straight moves against roadmap moves on the shipped scenarios, and planning times (issue #20).
+bench-gain: install
+	$(BIN)/python bench/gain.py
 
 # Random scenarios through run, validate and render; failing ones are written to outputs/fuzz/.
 # More: make fuzz FUZZ_ARGS="--cases 10000 --start 3000".

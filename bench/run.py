@@ -16,6 +16,7 @@ import argparse
 import heapq
 import math
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -31,7 +32,7 @@ from swarmplan_cli.geometry import place, polygons, shape_vertices  # noqa: E402
 from swarmplan_cli.safety import INF, Body, EdgeSafety, LazyNodeIntervals, ObstacleSet, node_intervals  # noqa: E402
 from swarmplan_cli.scenario import from_spec  # noqa: E402
 from swarmplan_cli.fleet import plan_scenario  # noqa: E402
-from swarmplan_cli.roadmap import attach, build_roadmap, edge_times  # noqa: E402
+from swarmplan_cli.roadmap import RoadmapCache, attach, build_roadmap, edge_times  # noqa: E402
 from swarmplan_cli.scenario import Scenario, parse_scenario  # noqa: E402
 from swarmplan_cli.search import SearchProblem, lower_bounds, per_traversal, sipp  # noqa: E402
 from swarmplan_cli.roadmap import static_world  # noqa: E402
@@ -80,13 +81,13 @@ static_obstacles:
 """
 
 
-def paper_floor(robot: str) -> Scenario:
+def paper_floor(robot: str, moves: str = "any-angle") -> Scenario:
     text = f"""
 version: 1
 name: bench
 floor: {{width: 10.0, height: 10.0}}
 time: {{horizon: 40.0, step: 0.05}}
-planner: {{samples: 1000, min_edges: 6, dilation: 0.05, seed: 1}}
+planner: {{samples: 1000, min_edges: 6, dilation: 0.05, seed: 1, moves: {moves}}}
 {EIGHT_OBSTACLES}
 dynamic_obstacles:
   - name: cart
@@ -216,9 +217,32 @@ def bench_sipp():
     print(f"{'SIPP':<30} {sipp_res.arrival:10.3f} {sipp_res.expansions:11d} {sipp_s:9.4f}")
     print(f"{'space-time A*, dt = step':<30} {st_arr if st_arr is not None else float('nan'):10.3f} {st_exp:11d} {st_s:9.4f}")
     print(f"ratio SIPP / space-time A*: time {sipp_s / st_s:.3f}, expansions {sipp_res.expansions / st_exp:.4f}")
+    _one_robot_moves()
 
 
-def hall(n: int, samples: int = 2000) -> Scenario:
+def _one_robot_moves():
+    """The same robot through the planner, with roadmap moves and with straight moves (fastest of 5, interleaved)."""
+    robot = "{name: r, shape: {regular: {sides: 8, radius: 0.2}}, start: [1, 1, 0], goal: [9, 9, 0]}"
+    best = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = RoadmapCache(Path(tmp))
+        for _ in range(5):
+            for moves in MOVES:
+                r = plan_scenario(paper_floor(robot, moves), cache).robots[0]
+                work = (r.stats["intervals_s"] + r.stats["search_s"], r.stats["attach_s"], r.arrival)
+                best[moves] = min(best.get(moves, work), work)
+    print(f"{'through the planner':<30} {'arrival s':>10} {'attach ms':>10} {'intervals + search ms':>22}")
+    for moves in MOVES:
+        work, attach_s, arrival = best[moves]
+        print(f"{'moves: ' + moves:<30} {arrival:10.3f} {1e3 * attach_s:10.1f} {1e3 * work:22.1f}")
+    ratio = best["any-angle"][0] / best["roadmap"][0]
+    print(f"ratio any-angle / roadmap: intervals + search {ratio:.2f} (#20's target <= 2)")
+
+
+MOVES = ("roadmap", "any-angle")  # planner.moves the fleet benches compare, interleaved
+
+
+def hall(n: int, samples: int = 2000, moves: str = "any-angle") -> Scenario:
     """N octagon robots crossing a 20 m x 20 m hall with racks and two circling carts."""
     racks = []
     k = 0
@@ -240,7 +264,7 @@ version: 1
 name: hall-{n}
 floor: {{width: 20.0, height: 20.0}}
 time: {{horizon: 90.0, step: 0.1}}
-planner: {{samples: {samples}, min_edges: 6, dilation: 0.05, seed: 1}}
+planner: {{samples: {samples}, min_edges: 6, dilation: 0.05, seed: 1, moves: {moves}}}
 static_obstacles:
 {chr(10).join(racks)}
 dynamic_obstacles:
@@ -256,7 +280,7 @@ robots:
     return parse_scenario(text, f"hall-{n}.yaml")
 
 
-def yard(n: int) -> Scenario:
+def yard(n: int, moves: str = "any-angle") -> Scenario:
     """N octagon robots spread over a yard, one 4 m x 4 m cell each (10 across), each crossing its own cell.
 
     No carts: a cart circling through the yard would cross some goals, which then cannot be parked on.
@@ -275,7 +299,7 @@ version: 1
 name: yard-{n}
 floor: {{width: {width}, height: {height}}}
 time: {{horizon: 60.0, step: 0.1}}
-planner: {{samples: {int(30 * width * height / 16)}, min_edges: 6, dilation: 0.05, seed: 1}}
+planner: {{samples: {int(30 * width * height / 16)}, min_edges: 6, dilation: 0.05, seed: 1, moves: {moves}}}
 robots:
 {chr(10).join(robots)}
 """
@@ -284,48 +308,70 @@ robots:
 
 def bench_spread(sizes):
     print("\n== fleet, spread out: octagon robots each crossing its own 4 m x 4 m cell of a 40 m x 40 m yard, 3000 samples")
-    print(f"{'N':>4} {'total s':>8} {'s/robot':>8} {'solved':>7} {'first 10% s/robot':>18} {'last 10% s/robot':>17}")
+    print(f"{'N':>4} {'moves':>9} {'total s':>8} {'s/robot':>8} {'solved':>7} {'first 10% s/robot':>18}"
+          f" {'last 10% s/robot':>17} {'flowtime':>9}")
     for n in sizes:
-        sc = yard(n)
-        t = time.perf_counter()
-        fleet = plan_scenario(sc, None)
-        total = time.perf_counter() - t
-        per = [r.stats.get("attach_s", 0) + r.stats.get("intervals_s", 0) + r.stats.get("search_s", 0) for r in fleet.robots]
-        k = max(1, n // 10)
-        print(f"{n:4d} {total:8.2f} {total / n:8.3f} {sum(r.solved for r in fleet.robots):4d}/{n:<3d}"
-              f" {sum(per[:k]) / k:18.3f} {sum(per[-k:]) / k:17.3f}", flush=True)
+        per_robot = {}
+        for moves in MOVES:  # interleaved: the machine's load touches both alike
+            sc = yard(n, moves)
+            t = time.perf_counter()
+            fleet = plan_scenario(sc, None)
+            total = time.perf_counter() - t
+            per = [r.stats.get("attach_s", 0) + r.stats.get("intervals_s", 0) + r.stats.get("search_s", 0)
+                   for r in fleet.robots]
+            k = max(1, n // 10)
+            flow = sum(r.arrival for r in fleet.robots if r.solved)
+            per_robot[moves] = (total / n, flow)
+            print(f"{n:4d} {moves:>9} {total:8.2f} {total / n:8.3f} {sum(r.solved for r in fleet.robots):4d}/{n:<3d}"
+                  f" {sum(per[:k]) / k:18.3f} {sum(per[-k:]) / k:17.3f} {flow:9.1f}", flush=True)
+        _ratio_line(per_robot)
     print("planning robot k looks only at what comes near it: s/robot should not grow with N")
 
 
 def bench_fleet(sizes):
     print("\n== fleet: octagon robots crossing a 20 m x 20 m hall, racks, two circling carts, 2000 samples")
-    print(f"{'N':>4} {'total s':>8} {'s/robot':>8} {'solved':>7} {'attempts':>8} {'searches':>8} {'s/search':>8}"
-          f" {'makespan':>9} {'flowtime':>9} {'exp/robot':>9} {'ms/exp':>7} {'exp last 10%':>12}"
+    print(f"{'N':>4} {'moves':>9} {'total s':>8} {'s/robot':>8} {'solved':>7} {'attempts':>8} {'searches':>8}"
+          f" {'s/search':>8} {'makespan':>9} {'flowtime':>9} {'exp/robot':>9} {'ms/exp':>7} {'exp last 10%':>12}"
           f" {'roadmap s':>9} {'plan s/robot':>12} {'first 10%':>9} {'last 10%':>8}")
     for n in sizes:
-        sc = hall(n)
-        t = time.perf_counter()
-        fleet = plan_scenario(sc, None)
-        total = time.perf_counter() - t
-        solved = sum(r.solved for r in fleet.robots)
-        arr = [r.arrival for r in fleet.robots if r.solved]
-        ms = max(arr) if arr else float("nan")
-        exps = [r.stats.get("expansions", 0) for r in fleet.robots]
-        search_s = sum(r.stats.get("search_s", 0.0) for r in fleet.robots)
-        tail = exps[-max(1, n // 10):]
-        per = [r.stats.get("attach_s", 0) + r.stats.get("intervals_s", 0) + r.stats.get("search_s", 0) for r in fleet.robots]
-        k = max(1, n // 10)
-        roadmap_s = fleet.timing.get("roadmap_s", 0.0)
-        print(f"{n:4d} {total:8.2f} {total / n:8.3f} {solved:4d}/{n:<3d} {fleet.attempts:8d} {fleet.searches:8d}"
-              f" {total / max(fleet.searches, 1):8.3f} {ms:9.2f} {sum(arr):9.1f}"
-              f" {sum(exps) / n:9.0f} {1e3 * search_s / max(sum(exps), 1):7.2f} {sum(tail) / len(tail):12.0f}"
-              f" {roadmap_s:9.2f} {(total - roadmap_s) / n:12.3f} {sum(per[:k]) / k:9.3f} {sum(per[-k:]) / k:8.3f}", flush=True)
+        per_robot = {moves: _fleet_row(n, moves) for moves in MOVES}  # interleaved: the load touches both alike
+        _ratio_line(per_robot)
     print("targets: 50 robots <= 30 s, 100 <= 90 s, all solved, s/robot nearly flat")
     print("plan s/robot: (total - roadmap) / N; first/last 10%: attach + intervals + search s per robot of the first"
           " and the last tenth of the planned order")
     print("searches: robots planned over all attempts (a re-ordering plans again from the robot it moves);"
           " exp/robot: SIPP expansions per robot of the plan kept (later robots wait and detour around earlier ones"
           " in this hall); ms/exp: search time per expansion, edge checks included")
+
+
+def _fleet_row(n: int, moves: str) -> tuple:
+    """Plan the hall of ``n`` robots with ``planner.moves``; print its row; ``(plan s/robot, flowtime)``."""
+    sc = hall(n, moves=moves)
+    t = time.perf_counter()
+    fleet = plan_scenario(sc, None)
+    total = time.perf_counter() - t
+    solved = sum(r.solved for r in fleet.robots)
+    arr = [r.arrival for r in fleet.robots if r.solved]
+    ms = max(arr) if arr else float("nan")
+    exps = [r.stats.get("expansions", 0) for r in fleet.robots]
+    search_s = sum(r.stats.get("search_s", 0.0) for r in fleet.robots)
+    tail = exps[-max(1, n // 10):]
+    per = [r.stats.get("attach_s", 0) + r.stats.get("intervals_s", 0) + r.stats.get("search_s", 0) for r in fleet.robots]
+    k = max(1, n // 10)
+    roadmap_s = fleet.timing.get("roadmap_s", 0.0)
+    print(f"{n:4d} {moves:>9} {total:8.2f} {total / n:8.3f} {solved:4d}/{n:<3d} {fleet.attempts:8d} {fleet.searches:8d}"
+          f" {total / max(fleet.searches, 1):8.3f} {ms:9.2f} {sum(arr):9.1f}"
+          f" {sum(exps) / n:9.0f} {1e3 * search_s / max(sum(exps), 1):7.2f} {sum(tail) / len(tail):12.0f}"
+          f" {roadmap_s:9.2f} {(total - roadmap_s) / n:12.3f} {sum(per[:k]) / k:9.3f} {sum(per[-k:]) / k:8.3f}", flush=True)
+    return (total - roadmap_s) / n, sum(arr)
+
+
+def _ratio_line(per_robot: dict) -> None:
+    """Straight moves against roadmap moves, measured just before: per-robot cost and flowtime ratios."""
+    if set(per_robot) == set(MOVES):
+        (c_rm, f_rm), (c_aa, f_aa) = per_robot["roadmap"], per_robot["any-angle"]
+        print(f"{'':4} {'ratio':>9}  any-angle / roadmap: s/robot {c_aa / c_rm:.2f} (#20's target <= 1.5),"
+              f" flowtime {f_aa / f_rm:.4f}")
 
 
 def load_compiled() -> float:

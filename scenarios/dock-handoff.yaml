@@ -36,5 +36,5 @@ robots:
     goal: [8.0, 4.0, 0]
 expect:
   solved: true
-  arrival: {amr-a: 2.50, tugger: 11.23, amr-b: 2.50}
+  arrival: {tugger: 10.96, amr-a: 2.5, amr-b: 2.5}
   tolerance: 0.01

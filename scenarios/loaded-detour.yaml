@@ -26,5 +26,5 @@ robots:
         shape: {regular: {sides: 8, radius: 0.25}}
 expect:
   solved: true
-  arrival: {carrier: 21.0}
+  arrival: {carrier: 20.29}
   tolerance: 0.01

@@ -36,5 +36,5 @@ robots:
     speed: 1.0
 expect:
   solved: true
-  arrival: {amr1: 13.6}
+  arrival: {amr1: 12.19}
   tolerance: 0.01

@@ -36,5 +36,5 @@ robots:
     speed: 1.0
 expect:
   solved: true
-  arrival: {amr1: 15.76}
+  arrival: {amr1: 12.98}
   tolerance: 0.01

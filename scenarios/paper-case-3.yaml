@@ -38,5 +38,5 @@ robots:
     turn_rate: 90.0
 expect:
   solved: true
-  arrival: {amr1: 15.26}
+  arrival: {amr1: 12.91}
   tolerance: 0.01

@@ -46,5 +46,5 @@ robots:
     speed: 1.0
 expect:
   solved: true
-  arrival: {amr1: 12.83, amr2: 13.89}
+  arrival: {amr1: 12.01, amr2: 12.97}
   tolerance: 0.01

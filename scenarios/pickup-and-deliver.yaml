@@ -41,5 +41,5 @@ robots:
     rotation: true
 expect:
   solved: true
-  arrival: {carrier: 15.74, crosser: 11.08}
+  arrival: {carrier: 15.06, crosser: 10.21}
   tolerance: 0.01

@@ -310,7 +310,8 @@ def test_grid_scenario_plans_on_prm_and_lattice(tmp_path):
         {"name": "a", "shape": DISC, "start": [1.5, 1.5], "goal": [4.5, 3.5]},
         {"name": "b", "shape": DISC, "start": [5.5, 1.5], "goal": [1.5, 3.5]},
     ]
-    for planner in ({"samples": 300, "min_edges": 10, "dilation": 0.025}, {"roadmap": {"lattice": {"connect": 8}}, "max_edge": 1.5, "min_edges": 8}):
+    lattice = {"roadmap": {"lattice": {"connect": 8}}, "max_edge": 1.5, "min_edges": 8, "moves": "roadmap"}
+    for planner in ({"samples": 300, "min_edges": 10, "dilation": 0.025}, lattice):
         path = grid_scenario(tmp_path, robots, planner=planner)
         sc = load_scenario(path)
         fleet = plan_and_validate(sc, path)
@@ -319,6 +320,10 @@ def test_grid_scenario_plans_on_prm_and_lattice(tmp_path):
     arrival = {r.name: r.arrival for r in fleet.robots}
     assert arrival["a"] == pytest.approx(5.0, abs=1e-9)
     assert arrival["b"] >= 6.0 - 1e-9
+    # with straight moves (the default) a drives the line from its start to the corner's far side: sooner
+    path = grid_scenario(tmp_path, robots, planner={**lattice, "moves": "any-angle"})
+    straight = {r.name: r.arrival for r in plan_and_validate(load_scenario(path), path).robots}
+    assert straight["a"] < arrival["a"] - 0.1
 
 
 def test_four_connected_lattice_on_an_empty_grid_is_manhattan_optimal(tmp_path):

@@ -72,7 +72,8 @@ class Attempts:
             self.base.add(body)
         self.legs_of: dict[str, list[Leg]] = {}
         self.graphs = Kept(budget=GRAPH_BUDGET)  # robots' mission graphs by name: no order changes them
-        self.base_imprints, self.imprint_users = _imprint_classes(scenario, self.mission_of, self.base, base_bodies)
+        self.base_imprints, self.imprint_users = _imprint_classes(scenario, self.mission_of, self.base, base_bodies,
+                                                                  self.graph_of)
         self.memo: dict[tuple, RobotPlan] = {}
         self.searches = 0
         self.attempts = 0

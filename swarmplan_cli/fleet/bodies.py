@@ -8,6 +8,8 @@ share, the bodies are imprinted once onto the whole roadmap
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from ..util import Kept
@@ -105,7 +107,7 @@ def parking_disc(robot) -> tuple[float, float, float]:
 IMPRINT_FROM = 8  # robots of one roadmap, footprint and speed: docs/design/fleet.md, "Imprint from eight robots"
 
 
-def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
+def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list, graph_of=None):
     """:class:`Imprints` for each roadmap, footprint and speed that enough robots share, holding ``bodies``.
 
     Projecting each planned robot once onto the whole roadmap pays when many
@@ -113,6 +115,10 @@ def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
     Roadmaps with rotation are left out: a turning edge is checked as many
     sub-motions, and projecting a body onto all of them costs more than the
     searches ask for (see docs/design/fleet.md, "No imprints with rotation").
+
+    With ``graph_of`` (robot -> its :class:`graph.MissionGraph`), the straight moves between roadmap nodes of
+    the robots of a class are imprinted with the roadmap's edges (see docs/design/fleet.md, "Straight moves
+    imprinted").
 
     Returns
     -------
@@ -134,7 +140,11 @@ def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list):
         rm = leg.roadmap
         if len(who) < IMPRINT_FROM or rm.rotation:
             continue
-        edges, durations, boxes = _imprint_frame(rm, leg.verts, robot.speed, robot.turn_rate, scenario.planner.margin)
+        extra = None
+        if graph_of is not None and scenario.planner.moves == "any-angle":
+            extra = _straight_pairs(rm, [scenario.robots[i] for i in sorted(who)], legs_of, graph_of, key)
+        edges, durations, boxes = _imprint_frame(rm, leg.verts, robot.speed, robot.turn_rate, scenario.planner.margin,
+                                                 extra)
         imp = Imprints(obstacles.horizon, obstacles.step, leg.verts, rm.nodes, edges, durations,
                        scenario.planner.margin, boxes)
         imp.add(bodies)
@@ -146,20 +156,45 @@ KEPT_FRAMES = 4
 _FRAMES = Kept(limit=KEPT_FRAMES)  # (roadmap key, footprint, speed, turn rate, margin) -> what imprints on it share
 
 
-def _imprint_frame(rm, verts, speed: float, turn_rate: float, margin: float):
-    """``(edges, durations, boxes)`` of imprints on a roadmap: its edges with the lower node first, their travel
-    times, and the dict their :class:`safety.SegmentBoxes` are kept in.
+def _straight_pairs(rm, robots: list, legs_of, graph_of, key) -> np.ndarray:
+    """The straight moves between nodes of roadmap ``rm`` in the robots' legs of imprint class ``key``, lower node
+    first."""
+    n = len(rm.nodes)
+    found = []
+    for robot in robots:
+        for layer, leg in zip(graph_of(robot).layers, legs_of(robot)):
+            if imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate) != key:
+                continue
+            e = layer.edges
+            e = e[(e[:, 0] < n) & (e[:, 1] < n)]
+            found.append(np.sort(e, axis=1))
+    if not found:
+        return np.zeros((0, 2), dtype=np.int64)
+    pairs = np.unique(np.concatenate(found), axis=0)
+    own = np.sort(rm.edges, axis=1).astype(np.int64) @ np.array([n, 1], dtype=np.int64) if len(rm.edges) else []
+    return pairs[~np.isin(pairs.astype(np.int64) @ np.array([n, 1], dtype=np.int64), own)]
+
+
+def _imprint_frame(rm, verts, speed: float, turn_rate: float, margin: float, extra: np.ndarray | None = None):
+    """``(edges, durations, boxes)`` of imprints on a roadmap: its edges with the lower node first, then the
+    ``extra`` node pairs (straight moves), their travel times, and the dict their :class:`safety.SegmentBoxes`
+    are kept in.
 
     They are kept for the next scenario on the same roadmap (by content, see
-    :func:`roadmap.kept_for`), so that its edges are not binned again for
+    :func:`roadmap.kept_for`) and straight moves, so that its edges are not binned again for
     every plan (see docs/design/fleet.md, "Imprint frames kept by roadmap").
     """
+    extra = np.zeros((0, 2), dtype=np.int64) if extra is None else np.asarray(extra, dtype=np.int64)
+
     def build():
         edges = np.sort(rm.edges, axis=1) if len(rm.edges) else rm.edges.copy()
+        if len(extra):
+            edges = np.concatenate([edges.astype(np.int64), extra])
         durations = edge_times(rm.nodes, edges, speed, turn_rate)
         for arr in (edges, durations):
             arr.flags.writeable = False  # shared by the imprints of every scenario on this roadmap
         return edges, durations, {}
 
-    key = (rm.key, np.asarray(verts, float).tobytes(), float(speed), float(turn_rate), float(margin))
+    key = (rm.key, np.asarray(verts, float).tobytes(), float(speed), float(turn_rate), float(margin),
+           hashlib.sha1(extra.tobytes()).hexdigest() if len(extra) else "")
     return kept_for(_FRAMES, key, rm, build)

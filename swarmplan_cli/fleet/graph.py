@@ -94,6 +94,7 @@ class _Layer:
 STRAIGHT_SLACK = 0.1  # the first corridor holds the nodes of static paths this much longer than the shortest
 STRAIGHT_ROUNDS = 3  # corridors made around ever shorter static paths, at most
 CORNER_OFFSET = 0.1  # corner poses lie this fraction of the dilation (at least 1 cm's) outside the C-obstacles
+CORNER_SPACING = 1.0  # ... and at most one in a square this many dilations wide (a rounded corner gives a few)
 SHARED_KEPT = 32
 _SHARED = Kept(limit=SHARED_KEPT)  # (ids of shared read-only arrays, what) -> (the arrays, value)
 
@@ -294,13 +295,16 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
     cell = _of_scenario(scenario, "cell", lambda: lattice_frame(scenario)[0]) if planner.roadmap is not None else None
     corners = None
     if not leg.roadmap.rotation:  # a translating robot's path may bend at the C-obstacles' corners
-        corners = corner_poses(world, leg.verts, float(qg.nodes[s, 2]), CORNER_OFFSET * max(planner.dilation, 0.01))
+        pad = max(planner.dilation, 0.01)
+        corners = corner_poses(world, leg.verts, float(qg.nodes[s, 2]), CORNER_OFFSET * pad, CORNER_SPACING * pad)
     times = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
                        lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
     # robots on a graph they share (a lattice's) share the moves checked on it
     moves = _of_shared(qg.shared, (qg.nodes, qg.edges, world),
                        ("straight moves", np.ascontiguousarray(leg.verts, dtype=float).tobytes(), planner.max_edge),
-                       lambda: StraightMoves(qg, world, leg.verts, planner, cell=cell, corners=corners))
+                       lambda: StraightMoves(qg, world, leg.verts, planner, cell=cell, corners=corners,
+                                             turn_limit=float(robot.turn_rate / robot.speed) if leg.roadmap.rotation
+                                             else None))
     along, best, dense = np.zeros((0, 2)), INF, qg
     for k in range(STRAIGHT_ROUNDS):
         # a lattice's shortest paths already fill the parallelogram between start and goal: no slack there

@@ -30,7 +30,8 @@ __all__ = ["corner_poses"]
 _KEPT = Kept(limit=16)  # (world, footprint, heading, offset) -> poses
 
 
-def corner_poses(world: StaticWorld, verts: np.ndarray, heading: float, offset: float) -> np.ndarray:
+def corner_poses(world: StaticWorld, verts: np.ndarray, heading: float, offset: float,
+                 spacing: float = 0.0) -> np.ndarray:
     """Valid poses ``offset`` outside each corner of the C-obstacles of ``verts`` at ``heading``.
 
     Parameters
@@ -42,8 +43,10 @@ def corner_poses(world: StaticWorld, verts: np.ndarray, heading: float, offset: 
     heading : float
         The footprint's fixed heading (degrees).
     offset : float
-        How far outside the C-obstacles the poses lie (m); with a mitred
-        offset the corners stay corners.
+        How far outside the C-obstacles the poses lie (m), off both edges at each corner.
+    spacing : float, optional
+        Corners closer than about this (m) give one pose: the many short edges of a rounded corner (the
+        dilation's arcs) give a few poses, not one per vertex.
 
     Returns
     -------
@@ -52,22 +55,25 @@ def corner_poses(world: StaticWorld, verts: np.ndarray, heading: float, offset: 
         fixed order (the same world and footprint give the same poses).
     """
     verts = np.ascontiguousarray(verts, dtype=float)
-    key = (id(world), verts.tobytes(), float(heading), float(offset))
+    key = (id(world), verts.tobytes(), float(heading), float(offset), float(spacing))
     hit = _KEPT.get(key)
     if hit is not None and hit[0] is world:
         return hit[1]
-    poses = _corner_poses(world, verts, float(heading), float(offset))
+    poses = _corner_poses(world, verts, float(heading), float(offset), float(spacing))
     poses.setflags(write=False)
     _KEPT.put(key, (world, poses))
     return poses
 
 
-def _corner_poses(world: StaticWorld, verts: np.ndarray, heading: float, offset: float) -> np.ndarray:
+def _corner_poses(world: StaticWorld, verts: np.ndarray, heading: float, offset: float, spacing: float) -> np.ndarray:
     if len(world.dilated) == 0:
         return np.zeros((0, 3))
     c_obstacles = shapely.get_parts(_c_obstacles(world.dilated, -place(verts, np.array([0.0, 0.0, heading]))[0]))
     xy = _convex_corners(c_obstacles, offset)
     xy = xy[(xy[:, 0] >= 0) & (xy[:, 0] <= world.width) & (xy[:, 1] >= 0) & (xy[:, 1] <= world.height)]
+    if spacing > 0.0 and len(xy):  # one corner per cell of a grid of that spacing (the first in ring order)
+        _, first = np.unique(np.floor(xy / spacing).astype(np.int64), axis=0, return_index=True)
+        xy = xy[np.sort(first)]
     xy = np.unique(np.round(xy, 12), axis=0)
     poses = np.column_stack([xy, np.full(len(xy), heading)])
     return poses[world.poses_valid(verts, poses)] if len(poses) else poses

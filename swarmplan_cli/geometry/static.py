@@ -20,6 +20,7 @@ __all__ = ["StaticWorld"]
 
 COARSE = 8  # a motion's poses are checked every this many first (see StaticWorld.motions_valid)
 BUFFER_SEGMENTS = 8  # segments per quarter circle of the dilated obstacles' rounded corners
+DENSE_BOXES = 256  # up to this many obstacles, translations are filtered by their boxes in numpy
 
 
 class StaticWorld:
@@ -43,6 +44,7 @@ class StaticWorld:
         self.dilated = shapely.buffer(obstacles, dilation, quad_segs=BUFFER_SEGMENTS) if dilation > 0 else obstacles
         self.tree = shapely.STRtree(self.dilated)
         self._union = None  # built when clearance is first asked for (a map's many boxes take a while)
+        self._bounds = None  # the dilated obstacles' boxes, for translations_valid
 
     def poses_valid(self, verts: np.ndarray, poses: np.ndarray, floor_pad=0.0) -> np.ndarray:
         """Which of the ``(P, 3)`` poses place the footprint ``verts`` validly.
@@ -146,6 +148,7 @@ class StaticWorld:
         todo = np.flatnonzero(ok)
         if not len(todo) or not len(self.dilated):
             return ok
+        todo = todo[self._boxes_meet(a[todo], b[todo], circumradius(verts))]
         for part in convex_parts(verts):
             if not len(todo):
                 break
@@ -159,6 +162,26 @@ class StaticWorld:
             ok[todo[hit]] = False
             todo = np.delete(todo, hit)
         return ok
+
+    def _boxes_meet(self, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
+        """Which motions' boxes (their segment's, grown by ``radius``) meet some dilated obstacle's box.
+
+        Dense over motions x obstacles in numpy where the obstacles are few; with many (a map's cells) the
+        tree's own box test, in :meth:`translations_valid`'s query, does it.
+        """
+        if len(self.dilated) > DENSE_BOXES:
+            return np.ones(len(a), dtype=bool)
+        if self._bounds is None:
+            self._bounds = shapely.bounds(self.dilated)
+        lo = np.minimum(a[:, :2], b[:, :2]) - radius
+        hi = np.maximum(a[:, :2], b[:, :2]) + radius
+        bx = self._bounds
+        meet = np.zeros(len(a), dtype=bool)
+        for k in range(0, len(a), 4096):  # bounded memory: 4096 x DENSE_BOXES
+            l, h = lo[k:k + 4096, None, :], hi[k:k + 4096, None, :]
+            meet[k:k + 4096] = np.any((l[..., 0] <= bx[:, 2]) & (h[..., 0] >= bx[:, 0])
+                                      & (l[..., 1] <= bx[:, 3]) & (h[..., 1] >= bx[:, 1]), axis=1)
+        return meet
 
     def _clear_without_poses(self, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
         """The broad phase of :meth:`motions_valid`: which motions are valid with no pose checked."""

@@ -34,7 +34,8 @@ STRAIGHT_CORRIDOR = 1.5
 
 
 def straighten(qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, along: np.ndarray, *,
-               cell: float | None = None, corners: np.ndarray | None = None) -> QueryGraph:
+               cell: float | None = None, corners: np.ndarray | None = None,
+               turn_limit: float | None = None) -> QueryGraph:
     """The query graph with straight moves added between the nodes of the corridor around the points ``along``.
 
     Parameters
@@ -52,6 +53,9 @@ def straighten(qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, a
     cell : float, optional
         The lattice's cell size when ``qg`` is a lattice's: moves keep their heading, and a move that is a
         whole multiple of a shorter one is left out (it is that move repeated, without the chance to wait).
+    turn_limit : float, optional
+        On a roadmap with rotation: the most a move may turn per metre (degrees), so that it goes at full
+        speed (the robot's turn rate over its speed).
     corners : numpy.ndarray, optional
         ``(k, 3)`` valid poses (:func:`geometry.corner_poses`): those in the corridor become nodes too, joined
         by straight moves only, so that a path can bend where the shortest path of a translating robot does.
@@ -62,7 +66,7 @@ def straighten(qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, a
         The same nodes (corner poses after them) and query nodes, the roadmap's edges and the valid straight
         moves; ``qg`` itself when there is nothing to add.
     """
-    return StraightMoves(qg, world, verts, planner, cell=cell, corners=corners).around(along)
+    return StraightMoves(qg, world, verts, planner, cell=cell, corners=corners, turn_limit=turn_limit).around(along)
 
 
 class StraightMoves:
@@ -72,8 +76,9 @@ class StraightMoves:
     """
 
     def __init__(self, qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, *, cell: float | None = None,
-                 corners: np.ndarray | None = None):
+                 corners: np.ndarray | None = None, turn_limit: float | None = None):
         self.qg, self.world, self.verts, self.planner, self.cell = qg, world, verts, planner, cell
+        self.turn_limit = turn_limit
         # every corner pose is numbered after the graph's nodes, so that a move keeps its number across corridors
         self.nodes = qg.nodes if corners is None or not len(corners) else np.concatenate([qg.nodes, corners])
         lengths = np.hypot(*(qg.nodes[qg.edges[:, 1], :2] - qg.nodes[qg.edges[:, 0], :2]).T)
@@ -93,6 +98,8 @@ class StraightMoves:
         pairs = _new_pairs(pairs, qg.edges, n)
         if self.cell is not None:
             pairs = _lattice_moves(nodes, pairs, self.cell, len(qg.nodes))
+        elif self.turn_limit is not None:
+            pairs = _turning_moves(nodes, pairs, self.turn_limit)
         keys = pairs[:, 0] * n + pairs[:, 1]
         at = np.minimum(np.searchsorted(self._keys, keys), max(len(self._keys) - 1, 0))
         known = (self._keys[at] == keys) if len(self._keys) else np.zeros(len(keys), dtype=bool)
@@ -136,6 +143,14 @@ def _new_pairs(pairs: np.ndarray, edges: np.ndarray, n: int) -> np.ndarray:
         return pairs
     have = np.minimum(edges[:, 0], edges[:, 1]).astype(np.int64) * n + np.maximum(edges[:, 0], edges[:, 1])
     return pairs[~np.isin(pairs[:, 0] * n + pairs[:, 1], have)]
+
+
+def _turning_moves(nodes: np.ndarray, pairs: np.ndarray, turn_limit: float) -> np.ndarray:
+    """The moves among ``pairs`` that turn at most ``turn_limit`` degrees per metre: at full speed, not turn-bound
+    (a turning move is checked as many sub-motions, for the static world and for every moving body)."""
+    a, b = nodes[pairs[:, 0]], nodes[pairs[:, 1]]
+    turn = np.abs((b[:, 2] - a[:, 2] + 180.0) % 360.0 - 180.0)
+    return pairs[turn <= turn_limit * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) + 1e-9]
 
 
 def _lattice_moves(nodes: np.ndarray, pairs: np.ndarray, cell: float, n_cells: int) -> np.ndarray:
