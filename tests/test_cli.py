@@ -328,3 +328,50 @@ def test_check_lists_every_input_error(tmp_path):
     fails = [line.strip() for line in res.output.splitlines() if "FAIL" in line]
     assert len(fails) == 2 and "robots[0].speed: must be greater than 0" in fails[0]
     assert "unknown key 'priorty'" in fails[1]
+
+
+def _line_of(path, prefix, nth=0):
+    """The line (from 1) of the ``nth`` line of ``path`` that starts with ``prefix`` once stripped."""
+    return [n for n, text in enumerate(path.read_text().splitlines(), 1) if text.strip().startswith(prefix)][nth]
+
+
+def test_overlapping_starts_are_an_input_error_naming_both_robots(tmp_path):
+    # r3 starts 0.5 m from r1 (octagons of radius 0.3 overlap), r2 apart; r3's release does not excuse it:
+    # every robot stands at its start from t = 0
+    r1 = BASE["robots"][0]
+    r2 = {**r1, "name": "r2", "start": [3.0, 1.0, 0], "goal": [9.0, 7.0, 0]}
+    r3 = {**r1, "name": "r3", "start": [1.5, 1.0, 0], "goal": [9.0, 3.0, 0], "release": 5.0}
+    path = write(tmp_path, {**BASE, "robots": [r1, r2, r3]})
+    res = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2 and not (tmp_path / "o").exists()
+    assert res.stderr.startswith(
+        f"error: {path}: line {_line_of(path, 'start:', 2)}: robots[2].start: the footprint of 'r3' at its start"
+        f" overlaps (or touches) that of 'r1' at its start")
+    assert f"(robots[0].start, line {_line_of(path, 'start:', 0)})" in res.stderr
+    # apart by a hair: it loads
+    r3["start"] = [1.0 + 2 * 0.3 + 1e-6, 1.0, 0]
+    res = runner.invoke(app, ["build-roadmap", str(write(tmp_path, {**BASE, "robots": [r1, r2, r3]}, "apart.yaml")),
+                              "--cache-dir", str(tmp_path / "c")])
+    assert res.exit_code == 0, res.output
+
+
+def test_overlapping_last_stops_are_an_input_error_intermediate_stops_are_not(tmp_path):
+    r1 = BASE["robots"][0]
+    # r2 passes through r1's goal on its way (a visit), then parks at [9, 7]: loads
+    r2 = {**r1, "name": "r2", "start": [3.0, 1.0, 0], "goal": None,
+          "legs": [{"goal": [9.0, 9.0, 0], "dwell": 1.0}, {"goal": [9.0, 7.0, 0]}]}
+    del r2["goal"]
+    ok = write(tmp_path, {**BASE, "robots": [r1, r2]}, "ok.yaml")
+    res = runner.invoke(app, ["build-roadmap", str(ok), "--cache-dir", str(tmp_path / "c")])
+    assert res.exit_code == 0, res.output
+    # r2 parks for good beside r1's goal with a wider footprint that reaches it
+    r2["legs"] = [{"goal": [8.0, 7.0, 0], "dwell": 1.0, "shape": {"rectangle": {"width": 1.0, "height": 0.4}}},
+                  {"goal": [8.5, 9.0, 0]}]
+    path = write(tmp_path, {**BASE, "robots": [r1, r2]})
+    res = runner.invoke(app, ["run", str(path), "--no-pictures", "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2
+    line = _line_of(path, "- goal:", 1)
+    assert res.stderr.startswith(
+        f"error: {path}: line {line}: robots[1].legs[1].goal: the footprint of 'r2' parked at its goal overlaps"
+        f" (or touches) that of 'r1' at its goal")
+    assert f"(robots[0].goal, line {_line_of(path, 'goal:', 0)})" in res.stderr

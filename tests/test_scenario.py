@@ -195,10 +195,11 @@ def test_utf8_bom_and_comments_accepted(tmp_path):
 def test_merge_keys_work(tmp_path):
     text = edit(MINIMAL, "robots:\n  - name: r\n    shape: {circle: {radius: 0.2}}\n",
                 "robots:\n  - &base\n    name: r\n    shape: {circle: {radius: 0.2}}\n")
-    text += "  - <<: *base\n    name: s\n    start: [2, 1]\n"
+    text += "  - <<: *base\n    name: s\n    start: [2, 1]\n    goal: [8, 9]\n"  # robots park apart
     sc = load_scenario(write(tmp_path, text))
     assert [r.name for r in sc.robots] == ["r", "s"]
-    assert sc.robots[1].goal == (9.0, 9.0, 0.0) and sc.robots[1].start == (2.0, 1.0, 0.0)
+    assert sc.robots[1].shape == sc.robots[0].shape and sc.robots[1].speed == sc.robots[0].speed
+    assert sc.robots[1].goal == (8.0, 9.0, 0.0) and sc.robots[1].start == (2.0, 1.0, 0.0)
 
 
 # --------------------------------------------------------------------------

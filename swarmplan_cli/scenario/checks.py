@@ -4,8 +4,8 @@
 :class:`_Invalid` (a place and a message) at the first problem: limits on time and check steps,
 names used twice, polygons that cross themselves or have no area, map files that cannot be used,
 lattices with too many cells, times that do not increase, repeating motions that do not close,
-missions without a goal, headings that cannot change, and starts and goals that leave the floor or
-overlap a (dilated) static obstacle. :func:`_radians_hints` says which robots' angles look like
+missions without a goal, headings that cannot change, starts and goals that leave the floor or
+overlap a (dilated) static obstacle, and robots whose starts, or whose last stops, overlap. :func:`_radians_hints` says which robots' angles look like
 radians (a warning, not a refusal).
 """
 
@@ -161,8 +161,11 @@ def _check_motion(obstacle: DynamicObstacle, where: str) -> None:
     _check_increasing(obstacle.scale or [], f"{where}.scale", "keyframe")
 
 
-def _check_robot(robot: Robot, where: str, floor: _Floor, horizon: float) -> None:
-    """One robot: its footprints, its mission, its headings, its release, and the poses it stands at."""
+def _check_robot(robot: Robot, where: str, floor: _Floor, horizon: float) -> tuple[np.ndarray, np.ndarray]:
+    """One robot: its footprints, its mission, its headings, its release, and the poses it stands at.
+
+    Returns its footprint at the start and the one it keeps for good at its last stop.
+    """
     verts = _shape_ok(robot.shape, f"{where}.shape", robot.name)
     leg_verts = [
         _shape_ok(leg.shape, f"{where}.legs[{i}].shape", robot.name) if leg.shape is not None else None
@@ -176,8 +179,62 @@ def _check_robot(robot: Robot, where: str, floor: _Floor, horizon: float) -> Non
             f"{where}.release", f"must be less than time.horizon ({_short(horizon)}) (got {_short(robot.release)})"
         )
     _check_stands(robot, where, floor, verts, leg_verts)
+    final = verts
+    for leg_shape in leg_verts:
+        final = final if leg_shape is None else leg_shape
+    return verts, final
 
 
+def _first_overlap(geoms: list) -> tuple[int, int] | None:
+    """The first pair ``(i, j)``, ``i < j``, of placed footprints that overlap or touch, by ``j`` then ``i``.
+
+    One STRtree query of every footprint against all of them (no loop over pairs).
+    """
+    tree = shapely.STRtree(geoms)
+    a, b = tree.query(np.asarray(geoms, dtype=object), predicate="intersects")
+    keep = a < b
+    if not np.any(keep):
+        return None
+    a, b = a[keep], b[keep]
+    first = np.lexsort((a, b))[0]
+    return int(a[first]), int(b[first])
+
+
+def _check_apart(sc: Scenario, footprints: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    """No two robots' start footprints overlap or touch, nor two robots' footprints parked at their last stops.
+
+    Robots all stand at their starts at t = 0 (before a ``release`` too), so overlapping starts collide
+    whatever the releases. A robot parks at its last stop for good, with the footprint it has after the
+    last dwell; the stops before are visits that other robots can wait out, and are not compared.
+    """
+    robots = sc.robots
+    if len(robots) < 2:
+        return
+    starts = [shapely.Polygon(place(v, np.asarray(r.start, dtype=float))[0]) for r, (v, _) in zip(robots, footprints)]
+    pair = _first_overlap(starts)
+    if pair is not None:
+        i, j = pair
+        raise _Invalid(
+            f"robots[{j}].start",
+            f"the footprint of {robots[j].name!r} at its start overlaps (or touches) that of {robots[i].name!r}"
+            " at its start; robots must start apart (move one of the starts)",
+            also=f"robots[{i}].start",
+        )
+    lasts = [r.goal if r.goal is not None else r.legs[-1].goal for r in robots]
+    places = [
+        f"robots[{k}].goal" if r.goal is not None else f"robots[{k}].legs[{len(r.legs) - 1}].goal"
+        for k, r in enumerate(robots)
+    ]
+    parked = [shapely.Polygon(place(f, np.asarray(p, dtype=float))[0]) for p, (_, f) in zip(lasts, footprints)]
+    pair = _first_overlap(parked)
+    if pair is not None:
+        i, j = pair
+        raise _Invalid(
+            places[j],
+            f"the footprint of {robots[j].name!r} parked at its goal overlaps (or touches) that of"
+            f" {robots[i].name!r} at its goal; robots park apart for good (move one of the goals)",
+            also=places[i],
+        )
 def _robot_stops(robot: Robot, where: str) -> list[tuple[str, tuple]]:
     """The place and pose of each stop: the goal, or each leg's goal; a robot needs one or the other."""
     legs = robot.legs
@@ -277,9 +334,11 @@ def _check_semantics(sc: Scenario) -> None:
     _check_lattice(sc)
     _check_dynamic_obstacles(sc, names)
     floor = _Floor(sc, obstacles)
+    footprints = []
     for i, robot in enumerate(sc.robots):
         names.claim(robot, f"robots[{i}]")
-        _check_robot(robot, f"robots[{i}]", floor, sc.time.horizon)
+        footprints.append(_check_robot(robot, f"robots[{i}]", floor, sc.time.horizon))
+    _check_apart(sc, footprints)
     _check_expect(sc)
 
 

@@ -71,12 +71,17 @@ class ScenarioError(Exception):
 
 
 class _Invalid(Exception):
-    """A semantic problem at a place; becomes a :class:`ScenarioError` with the file name."""
+    """A semantic problem at a place; becomes a :class:`ScenarioError` with the file name.
 
-    def __init__(self, place: str, message: str):
+    ``also`` is another place the problem involves (the other robot of an overlap); the loader
+    names it, with its line when known, at the end of the message.
+    """
+
+    def __init__(self, place: str, message: str, also: str | None = None):
         super().__init__(place, message)
         self.place = place
         self.message = message
+        self.also = also
 
 
 def _short(value: Any, limit: int = 40) -> str:

@@ -95,7 +95,11 @@ def _parse(text: str, source: str, base_dir, *, lines: bool) -> Scenario:
     try:
         _check_semantics(scenario)
     except _Invalid as exc:
-        raise ScenarioError(source, exc.place, exc.message, _line_of(root, exc.place) if lines else None) from None
+        message = exc.message
+        if exc.also:
+            other = _line_of(root, exc.also) if lines else None
+            message += f" ({exc.also}" + (f", line {other})" if other is not None else ")")
+        raise ScenarioError(source, exc.place, message, _line_of(root, exc.place) if lines else None) from None
     for hint in _radians_hints(scenario):
         warnings.warn(hint, UserWarning, stacklevel=3)
     return scenario
