@@ -33,6 +33,7 @@ from ..roadmap import RoadmapCache, get_roadmap, roadmap_specs, static_world
 from .attempts import Attempts
 from .bodies import obstacle_bodies, robot_bodies
 from .ordering import _another_order, _next_order, _waiting_order, initial_order
+from .reasons import explain_unplanned
 from .trajectory import RobotPlan
 
 __all__ = ["FleetPlan", "path_intervals_of_plan", "plan_scenario"]
@@ -237,6 +238,7 @@ def _fleet_plan(fleet: Attempts, maps: _Roadmaps, best, t0: float) -> FleetPlan:
     """The :class:`FleetPlan` of the order kept, its robots' reasons completed and the time every search took."""
     _, plans, order, _ = best
     robots = fleet.robots
+    explain_unplanned(fleet, plans, order)
     _note_blocked_starts(fleet.scenario, plans, order)
     stats = [p.stats for p in fleet.memo.values()]  # every search made, in orders kept or not
     timing = {

@@ -17,7 +17,8 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "bodies": ["Body", "ObstacleSet"],
     "broad_phase": ["SegmentBoxes"],
     "interval_sets": ["INF", "IntervalStore", "merge_intervals"],
-    "node_safety": ["LazyNodeIntervals", "NodeIntervals", "node_intervals", "safe_complement", "standing_contacts"],
+    "node_safety": ["LazyNodeIntervals", "NodeIntervals", "node_intervals", "safe_complement", "standing_bodies",
+                    "standing_contacts"],
     "edge_safety": ["EdgeSafety"],
     "projections": ["Imprint", "Imprints"],
 })

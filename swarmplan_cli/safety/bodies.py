@@ -352,6 +352,10 @@ class ObstacleSet:
         owner = self._arrays()[3]
         return {self.names[k] for k in np.unique(owner[p])}
 
+    def body_of(self, pieces) -> np.ndarray:
+        """Index in :attr:`names` of the body each of ``pieces`` belongs to."""
+        return self._arrays()[3][np.asarray(pieces, dtype=np.int64)]
+
     def n_chunks(self) -> int:
         """How many boxes :meth:`near_segments` holds (each segment is tested against those binned near it)."""
         self._arrays()

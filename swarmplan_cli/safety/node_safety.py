@@ -20,7 +20,8 @@ from .interval_sets import INF, IntervalStore, _split, merge_intervals
 if TYPE_CHECKING:
     from .projections import Imprints
 
-__all__ = ["NodeIntervals", "node_intervals", "standing_contacts", "safe_complement", "LazyNodeIntervals"]
+__all__ = ["NodeIntervals", "node_intervals", "standing_bodies", "standing_contacts", "safe_complement",
+           "LazyNodeIntervals"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,39 @@ def standing_contacts(obstacles: ObstacleSet, verts: np.ndarray, poses: np.ndarr
     xy = poses[:, :2]
     q, p, _, _ = obstacles.sweeps(verts, xy, xy, poses[:, 2], margin, cache=same)
     return (q, *obstacles.spans(p))
+
+
+def standing_bodies(obstacles: ObstacleSet, verts: np.ndarray, pose, margin: float) -> list[tuple[str, float, float]]:
+    """Which bodies come within ``margin`` of the footprint standing at ``pose``, and when.
+
+    The unsafe spans of :func:`node_intervals` told apart by body, to say why a pose is not free.
+
+    Parameters
+    ----------
+    obstacles : ObstacleSet
+    verts : numpy.ndarray
+        ``(N, 2)`` body-frame footprint.
+    pose : array_like
+        ``(x, y, theta_deg)``.
+    margin : float
+
+    Returns
+    -------
+    list of (str, float, float)
+        ``(body name, from, to)`` for each run of time a body is too close (its pieces' spans merged, so
+        a run is safe to quote: the body is near throughout it, within a piece), by ``from``, then name;
+        ``to`` is ``INF`` for a body that stays to the horizon.
+    """
+    pose = np.asarray(pose, dtype=float).reshape(1, 3)
+    _, p, _, _ = obstacles.sweeps(verts, pose[:, :2], pose[:, :2], pose[:, 2], margin)
+    if len(p) == 0:
+        return []
+    t0, t1 = obstacles.spans(p)
+    owner = obstacles.body_of(p)
+    ptr, lo, hi = merge_intervals(owner, t0, t1, len(obstacles.names))
+    who = np.repeat(np.arange(len(obstacles.names)), np.diff(ptr))
+    order = np.lexsort((who, lo))
+    return [(obstacles.names[int(who[k])], float(lo[k]), float(hi[k])) for k in order]
 
 
 def safe_complement(uptr: np.ndarray, ulo: np.ndarray, uhi: np.ndarray, n: int) -> NodeIntervals:

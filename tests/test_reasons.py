@@ -1,0 +1,119 @@
+"""Reasons that say why a robot is not planned (issue #25): each cause named, through ``swarmplan run``."""
+
+import copy
+import json
+import re
+
+from typer.testing import CliRunner
+
+from helpers import write
+from swarmplan_cli.check import validate_plan
+from swarmplan_cli.cli import app
+from swarmplan_cli.scenario import load_scenario
+
+runner = CliRunner()
+OCTAGON = {"regular": {"sides": 8, "radius": 0.3}}
+LATTICE = {"roadmap": {"lattice": {"connect": 8}}, "dilation": 0.05, "min_edges": 8, "max_edge": 1.4143,
+           "reorder_attempts": 0}
+BASE = {
+    "version": 1, "name": "why", "floor": {"width": 10.0, "height": 10.0},
+    "time": {"horizon": 40.0, "step": 0.05}, "planner": LATTICE,
+    "static_obstacles": [], "dynamic_obstacles": [],
+    "robots": [{"name": "r", "shape": OCTAGON, "start": [5.5, 0.5, 0], "goal": [5.5, 8.5, 0]}],
+}
+
+
+def reasons_of(tmp_path, data, hit_by=None):
+    """Plan ``data`` through the CLI (exit 1 expected), validate the plan, and give each robot's reason.
+
+    With ``hit_by``, the unplanned robot ``r`` staying at its start is hit by that body (and nothing else is).
+    """
+    path = write(tmp_path, data)
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["run", str(path), "--out", str(out), "--cache-dir", str(tmp_path / "c"), "--no-pictures"])
+    assert res.exit_code == 1, res.output
+    plan = json.loads((out / "plan.json").read_text())
+    report = validate_plan(load_scenario(path), plan)
+    if hit_by is None:
+        assert report.ok, [str(v) for v in report.violations]
+    else:
+        assert report.violations and all((v.robot, v.other, v.kind) == ("r", hit_by, "dynamic")
+                                          for v in report.violations), [str(v) for v in report.violations]
+    for r in plan["robots"]:
+        if r["reason"]:
+            assert f"reason: {r['reason']}" in res.output
+    return {r["name"]: r["reason"] for r in plan["robots"]}
+
+
+def scenario(**changes):
+    data = copy.deepcopy(BASE)
+    data.update(copy.deepcopy(changes))
+    return data
+
+
+def test_horizon_shorter_than_the_shortest_travel_time(tmp_path):
+    data = scenario(time={"horizon": 6.0, "step": 0.05})
+    data["robots"][0]["release"] = 2.0
+    why = reasons_of(tmp_path, data)["r"]
+    # 8 m straight up the lattice at 1 m/s, after a release at 2 s
+    assert why == "the horizon is shorter than the shortest travel time: needs at least 10 s (release 2 s + travel 8 s), horizon 6 s"
+
+
+def test_start_not_free_at_0_names_the_body_and_until_when(tmp_path):
+    forklift = {"name": "forklift", "shape": {"rectangle": {"width": 1.0, "height": 1.0}},
+                "motion": {"waypoints": [{"t": 0, "pose": [5.5, 0.5, 0]}, {"t": 3, "pose": [5.5, 0.5, 0]},
+                                         {"t": 5, "pose": [1.5, 4.5, 0]}]}}
+    why = reasons_of(tmp_path, scenario(dynamic_obstacles=[forklift]), "forklift")["r"]
+    m = re.fullmatch(r"the start is not free of moving bodies at t=0: forklift is there until ([0-9.]+) s", why)
+    assert m and 3.0 < float(m.group(1)) < 5.0, why
+
+
+def test_start_reached_before_the_release_names_the_body(tmp_path):
+    forklift = {"name": "forklift", "shape": {"rectangle": {"width": 1.0, "height": 1.0}},
+                "motion": {"waypoints": [{"t": 0, "pose": [1.5, 4.5, 0]}, {"t": 2, "pose": [5.5, 0.5, 0]}]}}
+    data = scenario(dynamic_obstacles=[forklift])
+    data["robots"][0]["release"] = 5.0
+    why = reasons_of(tmp_path, data, "forklift")["r"]
+    m = re.fullmatch(r"the start is reached by forklift at ([0-9.]+) s, before the release at 5 s", why)
+    assert m and 1.0 < float(m.group(1)) < 2.0, why
+
+
+def test_goal_not_free_for_good_names_the_body_and_from_when(tmp_path):
+    part = {"name": "printed-part", "shape": {"rectangle": {"width": 1.0, "height": 1.0}},
+            "motion": {"waypoints": [{"t": 0, "pose": [1.5, 8.5, 0]}, {"t": 20, "pose": [1.5, 8.5, 0]},
+                                     {"t": 24, "pose": [5.5, 8.5, 0]}]}}
+    why = reasons_of(tmp_path, scenario(dynamic_obstacles=[part]))["r"]
+    m = re.fullmatch(r"the goal is not free for good before the horizon: printed-part is there from ([0-9.]+) s on", why)
+    assert m and 20.0 < float(m.group(1)) < 24.0, why
+
+
+def test_start_hit_before_the_robot_can_get_away(tmp_path):
+    # a bar across the whole floor comes down on the bottom row at once: no way past it
+    bar = {"name": "gantry", "shape": {"rectangle": {"width": 12.0, "height": 0.5}},
+           "motion": {"waypoints": [{"t": 0, "pose": [5.0, 3.0, 0]}, {"t": 1, "pose": [5.0, 0.5, 0]},
+                                    {"t": 2, "pose": [5.0, 3.0, 0]}]}}
+    why = reasons_of(tmp_path, scenario(dynamic_obstacles=[bar]), "gantry")["r"]
+    m = re.fullmatch(r"the start is hit by gantry at ([0-9.]+) s, before the robot can get away", why)
+    assert m and 0.0 < float(m.group(1)) < 1.0, why
+
+
+def test_goal_that_never_stays_free_in_time_names_the_body_and_when_it_comes_back(tmp_path):
+    # a cart sweeps the top band, the goal's row, end to end every 2 s until 38 s; the horizon is 38.5 s
+    poses = [{"t": 2.0 * k, "pose": [0.75 if k % 2 == 0 else 9.25, 8.5, 0]} for k in range(20)]
+    cart = {"name": "cart", "shape": {"rectangle": {"width": 1.5, "height": 2.0}}, "motion": {"waypoints": poses}}
+    why = reasons_of(tmp_path, scenario(time={"horizon": 38.5, "step": 0.05}, dynamic_obstacles=[cart]))["r"]
+    m = re.fullmatch(r"the goal never stays free in time: cart comes back to it until ([0-9.]+) s \(last at ([0-9.]+) s\),"
+                     r" and no path waits that out before the horizon \(the robot could be there at 8 s\)", why)
+    assert m and 36.0 < float(m.group(2)) < float(m.group(1)) < 38.5, why
+
+
+def test_blocked_by_robots_planned_earlier_names_them(tmp_path):
+    # a wall with a one-cell door; robot 'a' (planned first) parks in the doorway's cell
+    wall = [{"name": "wall-low", "shape": {"rectangle": {"width": 0.2, "height": 5.0}}, "pose": [5.0, 2.5, 0]},
+            {"name": "wall-high", "shape": {"rectangle": {"width": 0.2, "height": 4.0}}, "pose": [5.0, 8.0, 0]}]
+    robots = [{"name": "a", "shape": OCTAGON, "start": [8.5, 5.5, 0], "goal": [5.5, 5.5, 0], "priority": 0},
+              {"name": "b", "shape": OCTAGON, "start": [1.5, 5.5, 0], "goal": [8.5, 2.5, 0], "priority": 1}]
+    why = reasons_of(tmp_path, scenario(static_obstacles=wall, robots=robots))
+    assert why["a"] is None
+    m = re.fullmatch(r"blocked by robots planned earlier: a \(without them it would arrive at ([0-9.]+) s\)", why["b"])
+    assert m, why["b"]
