@@ -73,20 +73,21 @@ def standing_bodies(obstacles: ObstacleSet, verts: np.ndarray, pose, margin: flo
     Returns
     -------
     list of (str, float, float)
-        ``(body name, from, to)`` for each run of time a body is too close (its pieces' spans merged, so
-        a run is safe to quote: the body is near throughout it, within a piece), by ``from``, then name;
-        ``to`` is ``INF`` for a body that stays to the horizon.
+        ``(body name, from, to)`` for each run of time a body is too close: the spans of its pieces
+        that come near, merged (bodies of one name, such as a robot's footprints, as one), by ``from``,
+        then name. As the safe intervals, a run may begin and end up to a piece's length early and late
+        (pieces are grown by their motion); ``to`` is ``INF`` for a body that stays to the horizon.
     """
     pose = np.asarray(pose, dtype=float).reshape(1, 3)
     _, p, _, _ = obstacles.sweeps(verts, pose[:, :2], pose[:, :2], pose[:, 2], margin)
     if len(p) == 0:
         return []
     t0, t1 = obstacles.spans(p)
-    owner = obstacles.body_of(p)
-    ptr, lo, hi = merge_intervals(owner, t0, t1, len(obstacles.names))
-    who = np.repeat(np.arange(len(obstacles.names)), np.diff(ptr))
+    names, of_name = np.unique(np.asarray(obstacles.names, dtype=object).astype(str), return_inverse=True)
+    ptr, lo, hi = merge_intervals(of_name[obstacles.body_of(p)], t0, t1, len(names))
+    who = np.repeat(np.arange(len(names)), np.diff(ptr))
     order = np.lexsort((who, lo))
-    return [(obstacles.names[int(who[k])], float(lo[k]), float(hi[k])) for k in order]
+    return [(str(names[int(who[k])]), float(lo[k]), float(hi[k])) for k in order]
 
 
 def safe_complement(uptr: np.ndarray, ulo: np.ndarray, uhi: np.ndarray, n: int) -> NodeIntervals:
