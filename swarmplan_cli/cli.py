@@ -364,9 +364,13 @@ def check(
     junit: Optional[Path] = typer.Option(None, "--junit", help="Also write a JUnit XML report here."),
     cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
     out: Optional[Path] = typer.Option(None, "--out", help="Also write each plan to OUT/<name>/plan.json."),
+    allow_unsolved: bool = typer.Option(False, "--allow-unsolved",
+                                        help="A scenario without an expect block that is not solved passes."),
 ) -> None:
     """Plan every scenario of a folder and compare with its expect block; every plan is validated too.
 
+    A scenario without an expect block that is not solved is reported "unsolved (no expectation)" and fails,
+    unless --allow-unsolved is given.
     Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used or a scenario is unreadable.
     """
     from .check import check_folder
@@ -376,4 +380,4 @@ def check(
     _folders((cache_dir, "--cache-dir"), *([(out, "--out")] if out is not None else []),
              *([(junit.parent, "--junit")] if junit is not None else []))
     raise typer.Exit(check_folder(folder, jobs=jobs, update=update, junit=junit, cache_dir=cache_dir,
-                                  out_dir=out, echo=typer.echo))
+                                  out_dir=out, echo=typer.echo, allow_unsolved=allow_unsolved))

@@ -94,6 +94,31 @@ def test_no_expect_passes_when_plan_validates(tmp_path):
     assert " OK " in row(lines, "a.yaml")
 
 
+def test_unsolved_without_expect_fails_unless_allowed(tmp_path):
+    scenario_file(tmp_path, "a.yaml")
+    scenario_file(tmp_path, "walled.yaml", template=WALLED)
+    code, lines = run(tmp_path)
+    assert code == 1 and final_counts(lines) == (1, 1)
+    assert "unsolved (no expectation)" in row(lines, "walled.yaml")
+    assert any(line.strip().startswith("FAIL unsolved (no expectation)") for line in lines)
+    code, lines = run(tmp_path, allow_unsolved=True)
+    assert code == 0 and final_counts(lines) == (2, 0)
+    assert "unsolved (no expectation)" in row(lines, "walled.yaml")
+    assert not any("FAIL" in line for line in lines)
+
+
+def test_check_allow_unsolved_through_the_cli(tmp_path):
+    from typer.testing import CliRunner
+    from swarmplan_cli.cli import app
+
+    scenario_file(tmp_path / "s", "walled.yaml", template=WALLED)
+    args = ["check", str(tmp_path / "s"), "--jobs", "1", "--cache-dir", str(tmp_path / "c")]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 1 and "unsolved (no expectation)" in res.output and res.output.splitlines()[-1] == "0 passed, 1 failed"
+    res = CliRunner().invoke(app, args + ["--allow-unsolved"])
+    assert res.exit_code == 0 and res.output.splitlines()[-1] == "1 passed, 0 failed"
+
+
 def test_solved_mismatch_fails(tmp_path):
     scenario_file(tmp_path, "good.yaml", expect="expect:\n  solved: true\n")
     scenario_file(tmp_path, "wrong.yaml", expect="expect:\n  solved: false\n")

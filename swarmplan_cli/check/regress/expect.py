@@ -24,7 +24,7 @@ from ...scenario import ScenarioError, load_scenario, parse_scenario
 from ...util import write_bytes_atomic
 from .results import ScenarioResult, _display, _num, _one_line, _yes
 
-__all__ = ["DEFAULT_TOLERANCE", "expect_block", "rewrite_expect"]
+__all__ = ["DEFAULT_TOLERANCE", "UNSOLVED_NO_EXPECT", "expect_block", "rewrite_expect"]
 
 #: Tolerance written by ``--update`` when a file has none.
 DEFAULT_TOLERANCE = 0.05
@@ -51,11 +51,23 @@ def _arrival_ok(actual: float | None, expected: float, tolerance: float) -> bool
     return abs(actual - expected) <= tolerance * abs(expected) + ARRIVAL_SLACK
 
 
+UNSOLVED_NO_EXPECT = ("unsolved (no expectation): the file has no expect block; add one (`swarmplan check"
+                      " --update` writes it, with solved: false) or pass --allow-unsolved")
+"""The failure of a scenario that has no ``expect`` block and is not solved (``--allow-unsolved`` drops it)."""
+
+
 def _compare(result: ScenarioResult, expect) -> None:
-    """Fill ``failures`` and ``summary`` from the expectations."""
+    """Fill ``failures`` and ``summary`` from the expectations.
+
+    Without an ``expect`` block, an unsolved plan is a failure (:data:`UNSOLVED_NO_EXPECT`).
+    """
     parts = []
     if expect is None:
-        parts.append("no expect")
+        if result.solved is False:
+            parts.append("unsolved (no expectation)")
+            result.failures.append(UNSOLVED_NO_EXPECT)
+        else:
+            parts.append("no expect")
     else:
         if expect.solved is not None:
             parts.append(f"solved {_yes(expect.solved)} vs {_yes(result.solved)}")

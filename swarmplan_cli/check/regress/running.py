@@ -29,7 +29,7 @@ from ...roadmap import RoadmapCache
 from ...scenario import ScenarioError, load_scenario_warned
 from ...util import discard_in_flight, write_bytes_atomic
 from ..validate import validate_plan
-from .expect import _compare, _update_files
+from .expect import UNSOLVED_NO_EXPECT, _compare, _update_files
 from .discovery import find_scenarios
 from .reports import _Table, junit_xml
 from .results import ScenarioResult, _display, _one_line
@@ -184,7 +184,7 @@ def _worker(path: str, root: str, cache_dir, keep_document: bool) -> ScenarioRes
 
 
 def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outputs/roadmaps", out_dir=None,
-                 echo=print) -> int:
+                 echo=print, allow_unsolved=False) -> int:
     """Plan every scenario of a folder and compare with the ``expect`` blocks (``swarmplan check``).
 
     Parameters
@@ -210,6 +210,9 @@ def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outp
         Write each plan to ``out_dir/<scenario name>/plan.json``.
     echo : callable, optional
         Prints one line (default :func:`print`).
+    allow_unsolved : bool, optional
+        A scenario without an ``expect`` block that is not solved passes (its row still says
+        "unsolved (no expectation)"); by default it fails.
 
     Returns
     -------
@@ -233,7 +236,7 @@ def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outp
     if listed is None:
         return 2
     files, problems = listed
-    run = _Run(root, files, problems, out_dir, echo)
+    run = _Run(root, files, problems, out_dir, echo, allow_unsolved)
     run.scenarios(jobs, cache_dir)
     run.unlisted_folders()
     results = run.results
@@ -274,8 +277,9 @@ def _scenario_files(root: Path, echo) -> tuple[list, list] | None:
 class _Run:
     """One run over a folder's files: each result printed (and its plan written) in path order as it comes."""
 
-    def __init__(self, root: Path, files: list, problems: list, out_dir, echo):
+    def __init__(self, root: Path, files: list, problems: list, out_dir, echo, allow_unsolved: bool = False):
         self.root, self.files = root, files
+        self.allow_unsolved = allow_unsolved
         self.keep = out_dir is not None
         self.out_path = Path(out_dir) if self.keep else None
         self.rels = [p.relative_to(root).as_posix() for p in files]
@@ -290,6 +294,10 @@ class _Run:
 
     def finish(self, r: ScenarioResult) -> None:
         """One result in: its plan written when asked for, its row printed."""
+        if self.allow_unsolved and UNSOLVED_NO_EXPECT in r.failures:
+            r.failures.remove(UNSOLVED_NO_EXPECT)
+            if not r.failures:
+                r.kind = "ok"
         if self.keep:
             _write_plan(r, self.out_path, self.written)
         self.results.append(r)
