@@ -180,7 +180,7 @@ def build_roadmap_cmd(
 def run(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>/)."),
-    cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ beside the output folder, in its parent; outputs/roadmaps/ without --out)."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Override planner.seed."),
     pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw pictures beside plan.json (--no-pictures: none at all, GIF included)."),
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
@@ -201,6 +201,8 @@ def run(
     if seed is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"seed": seed})})
     out_dir = out if out is not None else Path("outputs") / sc.name
+    if cache_dir is None:  # beside the output folder: outputs/roadmaps/ for the default outputs/<name>/
+        cache_dir = out_dir.parent / "roadmaps"
     _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))  # before planning, which may take long
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -221,6 +223,7 @@ def run(
     _drop_stale_pictures(out_dir, written)
     _print_plan(doc)
     typer.echo(f"wrote {out_dir / 'plan.json'}")
+    typer.echo(f"roadmap cache: {cache_dir}")
     raise typer.Exit(0 if doc["solved"] else 1)
 
 

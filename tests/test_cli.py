@@ -375,3 +375,23 @@ def test_overlapping_last_stops_are_an_input_error_intermediate_stops_are_not(tm
         f"error: {path}: line {line}: robots[1].legs[1].goal: the footprint of 'r2' parked at its goal overlaps"
         f" (or touches) that of 'r1' at its goal")
     assert f"(robots[0].goal, line {_line_of(path, 'goal:', 0)})" in res.stderr
+
+
+def test_roadmap_cache_defaults_beside_the_output_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # nothing may land in the current folder's outputs/
+    out = tmp_path / "runs" / "first"
+    res = invoke("run", SCENARIOS / "paper-case-1.yaml", "--out", out, "--no-pictures")
+    assert res.exit_code == 0, res.output
+    assert res.output.splitlines()[-1] == f"roadmap cache: {tmp_path / 'runs' / 'roadmaps'}"
+    plan = json.loads((out / "plan.json").read_text())
+    cached = Path(plan["roadmaps"][0]["file"])
+    assert cached.parent == tmp_path / "runs" / "roadmaps" and cached.is_file()
+    assert not (tmp_path / "outputs").exists()
+    assert_valid(SCENARIOS / "paper-case-1.yaml", plan)
+    # a second run beside it finds the cache
+    res = invoke("run", SCENARIOS / "paper-case-1.yaml", "--out", tmp_path / "runs" / "second", "--no-pictures")
+    assert json.loads((tmp_path / "runs" / "second" / "plan.json").read_text())["roadmaps"][0]["cached"] is True
+    # without --out: outputs/<name>/ and outputs/roadmaps/, as before
+    res = invoke("run", SCENARIOS / "paper-case-1.yaml", "--no-pictures")
+    assert res.exit_code == 0 and res.output.splitlines()[-1] == f"roadmap cache: {Path('outputs') / 'roadmaps'}"
+    assert (tmp_path / "outputs" / "roadmaps").is_dir() and (tmp_path / "outputs" / "paper-case-1" / "plan.json").is_file()
