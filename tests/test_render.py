@@ -243,6 +243,7 @@ def three_robots():
         plan_entry("amr1", [[0, 1, 1, 0], [2, 1, 1, 0], [10, 9, 1, 0]]),
         plan_entry("amr2", [[0, 1, 3, 0]], solved=False),
         plan_entry("carrier", [[0, 1, 5, 0], [2, 3, 5, 0], [3, 3, 5, 0], [6, 3, 2, 0]],
+              stops=[{"goal": [3.0, 5.0, 0.0], "arrival_time": 2.0, "depart_time": 3.0}],
               footprints=[{"from": 0.0, "shape": OCTAGON},
                           {"from": 3.0, "shape": {"rectangle": {"width": 1.2, "height": 0.6}}}]),
     )
@@ -263,11 +264,14 @@ def test_several_robots(tmp_path):
     assert len(early) == 8 and len(late) == 4
     assert np.allclose(np.ptp(late, axis=0), [1.2, 0.6])
     assert np.allclose(carrier.goal_verts.shape, (4, 2))
-    # the longest waits are picked for snapshot panels
+    # the longest waits are picked for snapshot panels; standing through its loading dwell, the carrier dwells
     times = snapshot_times(sc, plan)
     assert 4 <= len(times) <= 6
     notes = {note for _, note in times}
-    assert "amr1 waits" in notes and "carrier waits" in notes
+    assert "amr1 waits" in notes and "carrier dwells" in notes
+    # the same still stretch without stops in the plan (another tool's plan) is a wait
+    del plan["robots"][2]["stops"]
+    assert "carrier waits" in {note for _, note in snapshot_times(sc, plan)}
     assert times[0][0] == 0.0 and times[-1][0] == pytest.approx(10.0)
 
 

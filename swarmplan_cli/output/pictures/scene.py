@@ -45,6 +45,7 @@ class _Robot:
     goal: tuple | None
     goal_verts: np.ndarray
     stops: list = field(default_factory=list)  # intermediate stop poses
+    dwells: list = field(default_factory=list)  # (from, to) of each dwell at a stop, from the plan's stops
 
     @property
     def label(self) -> str:
@@ -180,6 +181,9 @@ def _robot_track(spec, entry: dict | None, color, marker) -> _Robot:
         name=spec.name, color=color, marker=marker, solved=solved, rows=rows,
         starts=np.asarray(starts, dtype=float)[order], shapes=[shapes[i] for i in order],
         goal=goal, goal_verts=goal_verts, stops=stops,
+        dwells=[(s.get("arrival_time"), s.get("depart_time")) for s in (entry or {}).get("stops") or []
+                if isinstance(s, dict) and isinstance(s.get("arrival_time"), (int, float))
+                and isinstance(s.get("depart_time"), (int, float))] if solved else [],
     )
 
 

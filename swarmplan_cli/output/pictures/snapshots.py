@@ -45,22 +45,24 @@ def snapshot_times(scenario, plan: dict, *, at: float | None = None, panels: int
 def _snapshot_times(scene: _Scene, *, at=None, panels: int = 5) -> list[tuple[float, str]]:
     panels = int(min(max(panels, 4), 6))
     times = [(float(t), "") for t in np.linspace(0.0, scene.end, panels)]
+    # a robot standing still through a loading dwell "dwells" (the table counts no wait there)
     waits = sorted(
-        ((w[1], w[0], r.name) for r in scene.robots if (w := r.longest_wait()) is not None), reverse=True
+        ((w[1], w[0], r.name + (" dwells" if any(a <= w[0] <= b for a, b in r.dwells) else " waits"))
+         for r in scene.robots if (w := r.longest_wait()) is not None), reverse=True
     )
     # the two longest waits: moved onto a nearby panel, else added while there is room, else
     # replacing the nearest even time between the first and the last
     close = 0.06 * scene.end
-    for _, mid, name in waits[:2]:
+    for _, mid, note in waits[:2]:
         free = [i for i in range(len(times)) if not times[i][1]]
         near = min(free, key=lambda i: abs(times[i][0] - mid)) if free else None
         inner = [i for i in free if 0 < i < len(times) - 1]
         if near is not None and abs(times[near][0] - mid) <= close and 0 < near < len(times) - 1:
-            times[near] = (mid, f"{name} waits")
+            times[near] = (mid, note)
         elif len(times) < 6:
-            times.append((mid, f"{name} waits"))
+            times.append((mid, note))
         elif inner:
-            times[min(inner, key=lambda i: abs(times[i][0] - mid))] = (mid, f"{name} waits")
+            times[min(inner, key=lambda i: abs(times[i][0] - mid))] = (mid, note)
         times.sort()
     times.sort()
     if at is not None:
