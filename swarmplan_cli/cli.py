@@ -239,12 +239,15 @@ def _drop_stale_pictures(out_dir: Path, written) -> None:
 
 
 def _print_plan(doc: dict) -> None:
-    typer.echo(f"{'robot':<16} {'solved':<7} {'arrival':>9} {'length':>8} {'wait':>7}")
+    legs = any("done_time" in r for r in doc["robots"])  # a 'done' column (arrival plus the last dwell) then
+    typer.echo(f"{'robot':<16} {'solved':<7} {'arrival':>9} {'length':>8} {'wait':>7}" + (f" {'done':>9}" if legs else ""))
     for r in doc["robots"]:
         arr = f"{r['arrival_time']:.2f}" if r["arrival_time"] is not None else "-"
         length = f"{r['path_length']:.2f}" if r.get("path_length") is not None else "-"
         wait = f"{r['wait_time']:.2f}" if r.get("wait_time") is not None else "-"
-        typer.echo(f"{r['name']:<16} {'yes' if r['solved'] else 'no':<7} {arr:>9} {length:>8} {wait:>7}")
+        done = f"{r['done_time']:.2f}" if r.get("done_time") is not None else "-"
+        done = f" {done:>9}" if legs else ""
+        typer.echo(f"{r['name']:<16} {'yes' if r['solved'] else 'no':<7} {arr:>9} {length:>8} {wait:>7}{done}")
         if r["reason"]:
             typer.echo(f"  reason: {r['reason']}")
     order = doc.get("order", {})

@@ -395,3 +395,44 @@ def test_roadmap_cache_defaults_beside_the_output_folder(tmp_path, monkeypatch):
     res = invoke("run", SCENARIOS / "paper-case-1.yaml", "--no-pictures")
     assert res.exit_code == 0 and res.output.splitlines()[-1] == f"roadmap cache: {Path('outputs') / 'roadmaps'}"
     assert (tmp_path / "outputs" / "roadmaps").is_dir() and (tmp_path / "outputs" / "paper-case-1" / "plan.json").is_file()
+
+
+def test_done_time_of_robots_with_legs_in_plan_and_table(tmp_path):
+    sc_path = SCENARIOS / "pickup-and-deliver.yaml"
+    res, plan = run_plan(tmp_path, sc_path)
+    assert res.exit_code == 0, res.output
+    sc = load_scenario(sc_path)
+    carrier = next(r for r in plan["robots"] if r["name"] == "carrier")
+    crosser = next(r for r in plan["robots"] if r["name"] == "crosser")
+    last_dwell = next(r for r in sc.robots if r.name == "carrier").legs[-1].dwell
+    assert last_dwell > 0 and carrier["done_time"] == carrier["arrival_time"] + last_dwell
+    assert "done_time" not in crosser  # no legs: its arrival is when it is done
+    # the sum of arrival times stays the sum of arrival_time
+    assert plan["sum_of_arrival_times"] == carrier["arrival_time"] + crosser["arrival_time"]
+    lines = res.output.splitlines()
+    assert lines[0].split() == ["robot", "solved", "arrival", "length", "wait", "done"]
+    row = next(line for line in lines if line.startswith("carrier "))
+    assert row.split()[-1] == f"{carrier['done_time']:.2f}"
+    assert next(line for line in lines if line.startswith("crosser ")).split()[-1] == "-"
+    assert_valid(sc_path, plan)
+    # validate and render read plans with and without done_time; a done_time that is not a number is refused
+    for name, change in (("with.json", None), ("without.json", "drop"), ("bad.json", "text")):
+        doc = copy.deepcopy(plan)
+        if change == "drop":
+            del next(r for r in doc["robots"] if r["name"] == "carrier")["done_time"]
+        elif change == "text":
+            next(r for r in doc["robots"] if r["name"] == "carrier")["done_time"] = "soon"
+        (tmp_path / name).write_text(json.dumps(doc))
+        v = invoke("validate", sc_path, tmp_path / name)
+        if change == "text":
+            assert v.exit_code == 2 and "done_time" in v.stderr
+        else:
+            assert v.exit_code == 0 and "no violations" in v.output
+
+
+def test_plan_without_legs_has_no_done_column(tmp_path):
+    res, plan = run_plan(tmp_path, SCENARIOS / "paper-case-1.yaml")
+    assert res.output.splitlines()[0].split() == ["robot", "solved", "arrival", "length", "wait"]
+    assert "done_time" not in plan["robots"][0]
+    assert_valid(SCENARIOS / "paper-case-1.yaml", plan)
+

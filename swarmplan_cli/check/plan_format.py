@@ -233,6 +233,8 @@ def _parse_robot(entry, i: int, by_name: dict, seen: dict) -> _RobotPlan:
     arrival = _number(_get(entry, "arrival_time", where), f"{where}.arrival_time", nullable=True)
     if solved and arrival is None:
         raise PlanFormatError(f"{where}.arrival_time: a solved robot needs a number")
+    if "done_time" in entry:  # optional (robots with legs): arrival plus the last dwell
+        _number(entry["done_time"], f"{where}.done_time", nullable=True)
     rows = _parse_trajectory(_get(entry, "trajectory", where), f"{where}.trajectory")
     footprints = _parse_footprints(entry, where)
     stops = _parse_stops(entry, where)

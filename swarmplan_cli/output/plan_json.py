@@ -30,7 +30,8 @@ def plan_document(scenario, scenario_path, fleet) -> dict:
     -------
     dict
         The document of ``spec/plan-format.md`` (format ``PLAN_FORMAT``); robots in
-        the fleet plan's order; ``stops`` and ``footprints`` only for robots with legs.
+        the fleet plan's order; ``done_time`` (arrival plus the last stop's dwell), ``stops`` and
+        ``footprints`` only for robots with legs.
     """
     data = Path(scenario_path).read_bytes()
     specs = {r.name: r for r in scenario.robots}
@@ -45,7 +46,10 @@ def plan_document(scenario, scenario_path, fleet) -> dict:
             "trajectory": r.trajectory,
             "reason": r.reason,
         }
-        if specs[r.name].legs:
+        legs = specs[r.name].legs
+        if legs:
+            # the arrival at the last stop plus its dwell: when the robot is done there (arrival_time stays the sum's)
+            entry["done_time"] = r.arrival + legs[-1].dwell if r.solved else None
             entry["stops"] = r.stops if r.solved else []
             entry["footprints"] = [{"from": t, "shape": shape_to_dict(sh)} for t, sh in r.footprints]
         robots.append(entry)
