@@ -436,3 +436,23 @@ def test_plan_without_legs_has_no_done_column(tmp_path):
     assert "done_time" not in plan["robots"][0]
     assert_valid(SCENARIOS / "paper-case-1.yaml", plan)
 
+
+
+def test_foreign_plan_with_only_the_required_keys_validates_and_renders(tmp_path):
+    # docs/spec/plan-format.md, "What validate and render need": format, robots[].name, solved,
+    # arrival_time, trajectory (and footprints for a robot whose footprint changes)
+    sc_path = SCENARIOS / "pickup-and-deliver.yaml"
+    _, plan = run_plan(tmp_path, sc_path)
+    keep = ("name", "solved", "arrival_time", "trajectory", "footprints")
+    mini = {"format": plan["format"], "robots": [{k: r[k] for k in keep if k in r} for r in plan["robots"]]}
+    path = tmp_path / "foreign" / "plan.json"
+    path.parent.mkdir()
+    path.write_text(json.dumps(mini))
+    v = invoke("validate", sc_path, path)
+    assert v.exit_code == 0 and "no violations" in v.output, v.output
+    r = invoke("render", sc_path, path, "--no-gif", "--dpi", "40")
+    assert r.exit_code == 0 and (tmp_path / "foreign" / "snapshots.png").is_file(), r.output
+    del mini["robots"][0]["arrival_time"]
+    path.write_text(json.dumps(mini))
+    v = invoke("validate", sc_path, path)
+    assert v.exit_code == 2 and "arrival_time" in v.stderr
