@@ -4,6 +4,7 @@ import copy
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -456,3 +457,39 @@ def test_foreign_plan_with_only_the_required_keys_validates_and_renders(tmp_path
     path.write_text(json.dumps(mini))
     v = invoke("validate", sc_path, path)
     assert v.exit_code == 2 and "arrival_time" in v.stderr
+
+
+def test_rotate_on_every_shape_kind(tmp_path):
+    # a rectangle turned a quarter turn stands where the same rectangle drawn tall stands
+    turned = {**BASE, "static_obstacles": [
+        {"name": "bar", "shape": {"rectangle": {"width": 4.0, "height": 0.4, "rotate": 90}}, "pose": [5.0, 5.0, 0]}]}
+    tall = {**BASE, "static_obstacles": [
+        {"name": "bar", "shape": {"rectangle": {"width": 0.4, "height": 4.0}}, "pose": [5.0, 5.0, 0]}]}
+    robots = [{**BASE["robots"][0], "shape": {"regular": {"sides": 6, "radius": 0.3, "rotate": 30}}},
+              {"name": "r2", "shape": {"polygon": [[-0.3, -0.2], [0.3, -0.2], [0.3, 0.2], [-0.3, 0.2]], "rotate": 45},
+               "start": [1.0, 9.0, 0], "goal": [9.0, 1.0, 0]},
+              {"name": "r3", "shape": {"ellipse": {"width": 0.8, "height": 0.4, "rotate": -30}},
+               "start": [3.0, 1.0, 0], "goal": [7.0, 9.0, 0]},
+              {"name": "r4", "shape": {"circle": {"radius": 0.25, "points": 8}, "rotate": 22.5},
+               "start": [1.0, 3.0, 0], "goal": [9.0, 3.0, 0]}]
+    sc_path = write(tmp_path, {**turned, "robots": robots}, "turned.yaml")
+    sc = load_scenario(sc_path)
+    tall_sc = load_scenario(write(tmp_path, {**tall, "robots": robots}, "tall.yaml"))
+    from swarmplan_cli.geometry import shape_vertices
+    a = shape_vertices(sc.static_obstacles[0].shape)
+    b = shape_vertices(tall_sc.static_obstacles[0].shape)
+    assert sorted(map(tuple, a.round(9).tolist())) == sorted(map(tuple, b.round(9).tolist()))
+    # a hexagon turned by 30 degrees has a flat side on body +x
+    hexagon = shape_vertices(sc.robots[0].shape)
+    assert np.isclose(hexagon[:, 0].max(), 0.3 * np.cos(np.radians(30))) and np.isclose(hexagon[:, 1].max(), 0.3)
+    res, plan = run_plan(tmp_path, sc_path)
+    assert res.exit_code == 0, res.output
+    assert_valid(sc_path, plan)
+    # rotate given twice is refused, with its place
+    bad = {**BASE, "robots": [{**BASE["robots"][0], "shape": {"regular": {"sides": 6, "radius": 0.3, "rotate": 30},
+                                                             "rotate": 10}}]}
+    res = invoke("build-roadmap", write(tmp_path, bad, "bad.yaml"), "--cache-dir", tmp_path / "c")
+    assert res.exit_code == 2 and "robots[0].shape" in res.stderr and "rotate is given twice" in res.stderr
+    schema = json.loads(invoke("schema").output)
+    for kind in ("Rectangle", "Regular", "Circle", "Ellipse", "Shape"):
+        assert "rotate" in schema["$defs"][kind]["properties"], kind

@@ -48,7 +48,9 @@ def shape_vertices(shape) -> np.ndarray:
     shape : object
         A scenario shape (the pydantic ``Shape`` model or anything with the
         same attributes): exactly one of ``polygon``, ``rectangle``,
-        ``regular``, ``circle`` or ``ellipse`` is set.
+        ``regular``, ``circle`` or ``ellipse`` is set; an optional ``rotate``
+        (degrees, beside the kind or inside its mapping) turns the polygon
+        counter-clockwise about the body origin.
 
     Returns
     -------
@@ -100,7 +102,24 @@ def _vertices(shape) -> np.ndarray:
         verts = unit * np.array([shape.ellipse.width / 2.0, shape.ellipse.height / 2.0])
     else:
         raise ValueError("shape has no kind set")
+    turn = _rotation_of(shape)
+    if turn:
+        th = np.radians(turn)
+        c, s = np.cos(th), np.sin(th)
+        verts = verts @ np.array([[c, s], [-s, c]])  # counter-clockwise about the body origin
     return _ccw(verts)
+
+
+def _rotation_of(shape) -> float:
+    """The shape's ``rotate`` (deg): beside its kind, or inside the kind's mapping; 0 when neither is given."""
+    turn = getattr(shape, "rotate", None)
+    if turn is None:
+        for kind in ("rectangle", "regular", "circle", "ellipse"):
+            spec = getattr(shape, kind, None)
+            if spec is not None:
+                turn = getattr(spec, "rotate", None)
+                break
+    return float(turn or 0.0)
 
 
 def shape_to_dict(shape) -> dict:

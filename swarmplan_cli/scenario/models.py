@@ -128,6 +128,7 @@ class Rectangle(_Model):
 
     width: Positive
     height: Positive
+    rotate: Finite | None = Field(None, description="Turn of the shape about the body origin (deg, counter-clockwise).")
 
 
 class Regular(_Model):
@@ -135,6 +136,7 @@ class Regular(_Model):
 
     sides: _Vertices
     radius: Positive = Field(description="Circumradius (m).")
+    rotate: Finite | None = Field(None, description="Turn of the shape about the body origin (deg, counter-clockwise).")
 
 
 class Circle(_Model):
@@ -142,6 +144,7 @@ class Circle(_Model):
 
     radius: Positive
     points: _Vertices = 16
+    rotate: Finite | None = Field(None, description="Turn of the shape about the body origin (deg, counter-clockwise).")
 
 
 class Ellipse(_Model):
@@ -150,6 +153,7 @@ class Ellipse(_Model):
     width: Positive
     height: Positive
     points: _Vertices = 24
+    rotate: Finite | None = Field(None, description="Turn of the shape about the body origin (deg, counter-clockwise).")
 
 
 class Shape(_Model):
@@ -162,6 +166,10 @@ class Shape(_Model):
     regular: Regular | None = None
     circle: Circle | None = None
     ellipse: Ellipse | None = None
+    rotate: Finite | None = Field(
+        None, description="Turn of the shape about the body origin (deg, counter-clockwise), for any kind;"
+        " a rectangle, regular, circle or ellipse may give it inside its own mapping instead."
+    )
 
     @model_validator(mode="after")
     def _exactly_one(self):
@@ -171,6 +179,9 @@ class Shape(_Model):
                 "a shape needs exactly one of polygon, rectangle, regular, circle, ellipse"
                 + (f" (got {', '.join(given)})" if given else "")
             )
+        inner = getattr(getattr(self, given[0]), "rotate", None)
+        if self.rotate is not None and inner is not None:
+            raise ValueError(f"rotate is given twice (beside {given[0]} and inside it); give it once")
         return self
 
 
