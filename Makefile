@@ -10,6 +10,7 @@ $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python bench/warm_up.py  # compiles the numba kernels now, not in the first run (about 18 s of CPU)
 	@touch $(STAMP)
 
 install: $(STAMP)

@@ -331,7 +331,8 @@ def bench_fleet(sizes):
 def load_compiled() -> float:
     """Plan a tiny scenario once, so that the compiled loops are loaded before anything is timed; its seconds.
 
-    Every planning process pays this once (about 0.5 s; the first run on a machine also compiles, about 3 s).
+    Every planning process pays this once (about 0.5 s; compiling them, which `make install` does with
+    bench/warm_up.py, takes about 18 s of CPU once).
     """
     t = time.perf_counter()
     sc = parse_scenario("""
