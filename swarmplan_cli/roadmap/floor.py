@@ -38,6 +38,12 @@ _WORLDS = Kept(limit=WORLDS_KEPT)  # content key -> StaticWorld
 def _static_entry(o) -> dict:
     """An obstacle for the cache key: a map by the hash of its merged boxes (its content), not its path."""
     if o.shape is not None:
-        return o.model_dump(mode="json", exclude={"grid", "occupancy"})
+        entry = o.model_dump(mode="json", exclude={"grid", "occupancy"})
+        # a shape's rotate left out (null) is dropped, so keys made before it existed still hold
+        shape = entry["shape"]
+        for part in [shape] + [v for v in shape.values() if isinstance(v, dict)]:
+            if part.get("rotate", 0) is None:
+                del part["rotate"]
+        return entry
     boxes = np.ascontiguousarray(obstacle_cells(o).boxes, dtype="<f8")
     return {"name": o.name, "map": hashlib.sha256(boxes.tobytes()).hexdigest()}
