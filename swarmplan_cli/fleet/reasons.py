@@ -62,17 +62,19 @@ def explain_unplanned(fleet, plans: list, order: list) -> None:
     order : list of int
         Robot indices, the order planned.
     """
-    scenario, robots = fleet.scenario, fleet.robots
-    for pos, (i, plan) in enumerate(zip(order, plans)):
-        if plan.solved or plan.stats.get("static") or not plan.reason:
-            continue
-        earlier = [robots[j].name for j in order[:pos]]
-        obstacles = fleet.base.copy()
-        for j, other in zip(order[:pos], plans[:pos]):
-            for body in robot_bodies(robots[j], other):
-                obstacles.add(body)
-        why = _Why(fleet, robots[i], obstacles, set(earlier))
-        plan.reason = why.reason(plan.reason)
+    robots = fleet.robots
+    todo = [pos for pos, plan in enumerate(plans) if not plan.solved and not plan.stats.get("static") and plan.reason]
+    if not todo:
+        return
+    obstacles = fleet.base.copy()  # the moving obstacles, then each robot as the order reaches it
+    asked = set(todo)
+    for pos in range(todo[-1] + 1):
+        i, plan = order[pos], plans[pos]
+        if pos in asked:
+            why = _Why(fleet, robots[i], obstacles, {robots[j].name for j in order[:pos]})
+            plan.reason = why.reason(plan.reason)
+        for body in robot_bodies(robots[i], plan):
+            obstacles.add(body)
 
 
 class _Why:
