@@ -77,17 +77,20 @@ class _Floor:
         self.rng, self.width, self.height = rng, width, height
         self.box = shapely.box(0, 0, width, height).buffer(-1e-3)
         self.blocked = [_placed(o["shape"], o["pose"]).buffer(dilation + 0.02) for o in obstacles]
+        # robots start apart and park apart (an input check): the footprints placed so far
+        self.starts, self.parked = [], []
 
-    def fits(self, shape: dict, pose) -> bool:
+    def fits(self, shape: dict, pose, avoid=()) -> bool:
         body = _placed(shape, pose)
-        return self.box.contains(body) and not any(body.intersects(b) for b in self.blocked)
+        return (self.box.contains(body) and not any(body.intersects(b) for b in self.blocked)
+                and not any(body.intersects(b) for b in avoid))
 
-    def pose(self, shape: dict, heading=None, tries: int = 40):
-        """A pose where ``shape`` fits (heading drawn unless given), or ``None`` after ``tries`` draws."""
+    def pose(self, shape: dict, heading=None, tries: int = 40, avoid=()):
+        """A pose where ``shape`` fits, clear of ``avoid`` (heading drawn unless given), or ``None`` after ``tries`` draws."""
         for _ in range(tries):
             th = heading if heading is not None else _r(self.rng.uniform(-180, 180), 1)
             pose = [_r(self.rng.uniform(0, self.width), 2), _r(self.rng.uniform(0, self.height), 2), th]
-            if self.fits(shape, pose):
+            if self.fits(shape, pose, avoid):
                 return pose
         return None
 
@@ -138,18 +141,20 @@ def _robot(rng, i, floor: _Floor, horizon, careless: bool):
     size = rng.uniform(0.15, 0.4)
     shape = random_shape(rng, size)
     rotation = bool(rng.random() < 0.5)
-    start = floor.pose(shape)
+    start = floor.pose(shape, avoid=floor.starts)
     if start is None:
         return None
     robot = {"name": f"r{i}", "shape": shape, "start": start}
     heading = None if rotation else start[2]
     if rng.random() < 0.25:  # legs: stops with dwells and footprint changes
         legs, current = [], shape
-        for _ in range(int(rng.integers(1, 4))):
+        n_legs = int(rng.integers(1, 4))
+        for k in range(n_legs):
             leg = {}
             new = random_shape(rng, rng.uniform(0.15, 0.4)) if rng.random() < 0.5 else None
-            goal = floor.pose(current, heading)
-            if goal is None or (new is not None and not floor.fits(new, goal)):
+            avoid = floor.parked if k == n_legs - 1 else ()  # the last stop is where it parks
+            goal = floor.pose(current, heading, avoid=avoid)
+            if goal is None or (new is not None and not floor.fits(new, goal, avoid)):
                 new = None
                 if goal is None:
                     return None
@@ -162,13 +167,17 @@ def _robot(rng, i, floor: _Floor, horizon, careless: bool):
             legs.append(leg)
         robot["legs"] = legs
     else:
-        goal = floor.pose(shape, heading)
+        goal = floor.pose(shape, heading, avoid=floor.parked)
         if careless:
             th = heading if heading is not None else 0.0
             goal = [_r(rng.uniform(0, floor.width), 2), _r(rng.uniform(0, floor.height), 2), th]
         if goal is None:
             return None
         robot["goal"] = goal
+    floor.starts.append(_placed(shape, start))
+    last = robot["legs"][-1] if "legs" in robot else robot
+    final = next((leg["shape"] for leg in reversed(robot.get("legs", [])) if "shape" in leg), shape)
+    floor.parked.append(_placed(final, last["goal"]))
     if rng.random() < 0.3:
         robot["speed"] = _r(rng.uniform(0.3, 2.0))
     if rotation or rng.random() < 0.2:
