@@ -180,7 +180,7 @@ def build_roadmap_cmd(
 def run(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>/)."),
-    cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ beside the output folder, in its parent; outputs/roadmaps/ without --out)."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Override planner.seed."),
     pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw pictures beside plan.json (--no-pictures: none at all, GIF included)."),
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
@@ -201,6 +201,8 @@ def run(
     if seed is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"seed": seed})})
     out_dir = out if out is not None else Path("outputs") / sc.name
+    if cache_dir is None:  # beside the output folder: outputs/roadmaps/ for the default outputs/<name>/
+        cache_dir = out_dir.parent / "roadmaps"
     _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))  # before planning, which may take long
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -221,6 +223,7 @@ def run(
     _drop_stale_pictures(out_dir, written)
     _print_plan(doc)
     typer.echo(f"wrote {out_dir / 'plan.json'}")
+    typer.echo(f"roadmap cache: {cache_dir}")
     raise typer.Exit(0 if doc["solved"] else 1)
 
 
@@ -236,12 +239,15 @@ def _drop_stale_pictures(out_dir: Path, written) -> None:
 
 
 def _print_plan(doc: dict) -> None:
-    typer.echo(f"{'robot':<16} {'solved':<7} {'arrival':>9} {'length':>8} {'wait':>7}")
+    legs = any("done_time" in r for r in doc["robots"])  # a 'done' column (arrival plus the last dwell) then
+    typer.echo(f"{'robot':<16} {'solved':<7} {'arrival':>9} {'length':>8} {'wait':>7}" + (f" {'done':>9}" if legs else ""))
     for r in doc["robots"]:
         arr = f"{r['arrival_time']:.2f}" if r["arrival_time"] is not None else "-"
         length = f"{r['path_length']:.2f}" if r.get("path_length") is not None else "-"
         wait = f"{r['wait_time']:.2f}" if r.get("wait_time") is not None else "-"
-        typer.echo(f"{r['name']:<16} {'yes' if r['solved'] else 'no':<7} {arr:>9} {length:>8} {wait:>7}")
+        done = f"{r['done_time']:.2f}" if r.get("done_time") is not None else "-"
+        done = f" {done:>9}" if legs else ""
+        typer.echo(f"{r['name']:<16} {'yes' if r['solved'] else 'no':<7} {arr:>9} {length:>8} {wait:>7}{done}")
         if r["reason"]:
             typer.echo(f"  reason: {r['reason']}")
     order = doc.get("order", {})
@@ -364,9 +370,13 @@ def check(
     junit: Optional[Path] = typer.Option(None, "--junit", help="Also write a JUnit XML report here."),
     cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
     out: Optional[Path] = typer.Option(None, "--out", help="Also write each plan to OUT/<name>/plan.json."),
+    allow_unsolved: bool = typer.Option(False, "--allow-unsolved",
+                                        help="A scenario without an expect block that is not solved passes."),
 ) -> None:
     """Plan every scenario of a folder and compare with its expect block; every plan is validated too.
 
+    A scenario without an expect block that is not solved is reported "unsolved (no expectation)" and fails,
+    unless --allow-unsolved is given.
     Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used or a scenario is unreadable.
     """
     from .check import check_folder
@@ -376,4 +386,4 @@ def check(
     _folders((cache_dir, "--cache-dir"), *([(out, "--out")] if out is not None else []),
              *([(junit.parent, "--junit")] if junit is not None else []))
     raise typer.Exit(check_folder(folder, jobs=jobs, update=update, junit=junit, cache_dir=cache_dir,
-                                  out_dir=out, echo=typer.echo))
+                                  out_dir=out, echo=typer.echo, allow_unsolved=allow_unsolved))

@@ -4,6 +4,7 @@ import copy
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -328,3 +329,167 @@ def test_check_lists_every_input_error(tmp_path):
     fails = [line.strip() for line in res.output.splitlines() if "FAIL" in line]
     assert len(fails) == 2 and "robots[0].speed: must be greater than 0" in fails[0]
     assert "unknown key 'priorty'" in fails[1]
+
+
+def _line_of(path, prefix, nth=0):
+    """The line (from 1) of the ``nth`` line of ``path`` that starts with ``prefix`` once stripped."""
+    return [n for n, text in enumerate(path.read_text().splitlines(), 1) if text.strip().startswith(prefix)][nth]
+
+
+def test_overlapping_starts_are_an_input_error_naming_both_robots(tmp_path):
+    # r3 starts 0.5 m from r1 (octagons of radius 0.3 overlap), r2 apart; r3's release does not excuse it:
+    # every robot stands at its start from t = 0
+    r1 = BASE["robots"][0]
+    r2 = {**r1, "name": "r2", "start": [3.0, 1.0, 0], "goal": [9.0, 7.0, 0]}
+    r3 = {**r1, "name": "r3", "start": [1.5, 1.0, 0], "goal": [9.0, 3.0, 0], "release": 5.0}
+    path = write(tmp_path, {**BASE, "robots": [r1, r2, r3]})
+    res = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2 and not (tmp_path / "o").exists()
+    assert res.stderr.startswith(
+        f"error: {path}: line {_line_of(path, 'start:', 2)}: robots[2].start: the footprint of 'r3' at its start"
+        f" overlaps (or touches) that of 'r1' at its start")
+    assert f"(robots[0].start, line {_line_of(path, 'start:', 0)})" in res.stderr
+    # apart by a hair: it loads
+    r3["start"] = [1.0 + 2 * 0.3 + 1e-6, 1.0, 0]
+    res = runner.invoke(app, ["build-roadmap", str(write(tmp_path, {**BASE, "robots": [r1, r2, r3]}, "apart.yaml")),
+                              "--cache-dir", str(tmp_path / "c")])
+    assert res.exit_code == 0, res.output
+
+
+def test_overlapping_last_stops_are_an_input_error_intermediate_stops_are_not(tmp_path):
+    r1 = BASE["robots"][0]
+    # r2 passes through r1's goal on its way (a visit), then parks at [9, 7]: loads
+    r2 = {**r1, "name": "r2", "start": [3.0, 1.0, 0], "goal": None,
+          "legs": [{"goal": [9.0, 9.0, 0], "dwell": 1.0}, {"goal": [9.0, 7.0, 0]}]}
+    del r2["goal"]
+    ok = write(tmp_path, {**BASE, "robots": [r1, r2]}, "ok.yaml")
+    res = runner.invoke(app, ["build-roadmap", str(ok), "--cache-dir", str(tmp_path / "c")])
+    assert res.exit_code == 0, res.output
+    # r2 parks for good beside r1's goal with a wider footprint that reaches it
+    r2["legs"] = [{"goal": [8.0, 7.0, 0], "dwell": 1.0, "shape": {"rectangle": {"width": 1.0, "height": 0.4}}},
+                  {"goal": [8.5, 9.0, 0]}]
+    path = write(tmp_path, {**BASE, "robots": [r1, r2]})
+    res = runner.invoke(app, ["run", str(path), "--no-pictures", "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2
+    line = _line_of(path, "- goal:", 1)
+    assert res.stderr.startswith(
+        f"error: {path}: line {line}: robots[1].legs[1].goal: the footprint of 'r2' parked at its goal overlaps"
+        f" (or touches) that of 'r1' at its goal")
+    assert f"(robots[0].goal, line {_line_of(path, 'goal:', 0)})" in res.stderr
+
+
+def test_roadmap_cache_defaults_beside_the_output_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # nothing may land in the current folder's outputs/
+    out = tmp_path / "runs" / "first"
+    res = invoke("run", SCENARIOS / "paper-case-1.yaml", "--out", out, "--no-pictures")
+    assert res.exit_code == 0, res.output
+    assert res.output.splitlines()[-1] == f"roadmap cache: {tmp_path / 'runs' / 'roadmaps'}"
+    plan = json.loads((out / "plan.json").read_text())
+    cached = Path(plan["roadmaps"][0]["file"])
+    assert cached.parent == tmp_path / "runs" / "roadmaps" and cached.is_file()
+    assert not (tmp_path / "outputs").exists()
+    assert_valid(SCENARIOS / "paper-case-1.yaml", plan)
+    # a second run beside it finds the cache
+    res = invoke("run", SCENARIOS / "paper-case-1.yaml", "--out", tmp_path / "runs" / "second", "--no-pictures")
+    assert json.loads((tmp_path / "runs" / "second" / "plan.json").read_text())["roadmaps"][0]["cached"] is True
+    # without --out: outputs/<name>/ and outputs/roadmaps/, as before
+    res = invoke("run", SCENARIOS / "paper-case-1.yaml", "--no-pictures")
+    assert res.exit_code == 0 and res.output.splitlines()[-1] == f"roadmap cache: {Path('outputs') / 'roadmaps'}"
+    assert (tmp_path / "outputs" / "roadmaps").is_dir() and (tmp_path / "outputs" / "paper-case-1" / "plan.json").is_file()
+
+
+def test_done_time_of_robots_with_legs_in_plan_and_table(tmp_path):
+    sc_path = SCENARIOS / "pickup-and-deliver.yaml"
+    res, plan = run_plan(tmp_path, sc_path)
+    assert res.exit_code == 0, res.output
+    sc = load_scenario(sc_path)
+    carrier = next(r for r in plan["robots"] if r["name"] == "carrier")
+    crosser = next(r for r in plan["robots"] if r["name"] == "crosser")
+    last_dwell = next(r for r in sc.robots if r.name == "carrier").legs[-1].dwell
+    assert last_dwell > 0 and carrier["done_time"] == carrier["arrival_time"] + last_dwell
+    assert "done_time" not in crosser  # no legs: its arrival is when it is done
+    # the sum of arrival times stays the sum of arrival_time
+    assert plan["sum_of_arrival_times"] == carrier["arrival_time"] + crosser["arrival_time"]
+    lines = res.output.splitlines()
+    assert lines[0].split() == ["robot", "solved", "arrival", "length", "wait", "done"]
+    row = next(line for line in lines if line.startswith("carrier "))
+    assert row.split()[-1] == f"{carrier['done_time']:.2f}"
+    assert next(line for line in lines if line.startswith("crosser ")).split()[-1] == "-"
+    assert_valid(sc_path, plan)
+    # validate and render read plans with and without done_time; a done_time that is not a number is refused
+    for name, change in (("with.json", None), ("without.json", "drop"), ("bad.json", "text")):
+        doc = copy.deepcopy(plan)
+        if change == "drop":
+            del next(r for r in doc["robots"] if r["name"] == "carrier")["done_time"]
+        elif change == "text":
+            next(r for r in doc["robots"] if r["name"] == "carrier")["done_time"] = "soon"
+        (tmp_path / name).write_text(json.dumps(doc))
+        v = invoke("validate", sc_path, tmp_path / name)
+        if change == "text":
+            assert v.exit_code == 2 and "done_time" in v.stderr
+        else:
+            assert v.exit_code == 0 and "no violations" in v.output
+
+
+def test_plan_without_legs_has_no_done_column(tmp_path):
+    res, plan = run_plan(tmp_path, SCENARIOS / "paper-case-1.yaml")
+    assert res.output.splitlines()[0].split() == ["robot", "solved", "arrival", "length", "wait"]
+    assert "done_time" not in plan["robots"][0]
+    assert_valid(SCENARIOS / "paper-case-1.yaml", plan)
+
+
+
+def test_foreign_plan_with_only_the_required_keys_validates_and_renders(tmp_path):
+    # docs/spec/plan-format.md, "What validate and render need": format, robots[].name, solved,
+    # arrival_time, trajectory (and footprints for a robot whose footprint changes)
+    sc_path = SCENARIOS / "pickup-and-deliver.yaml"
+    _, plan = run_plan(tmp_path, sc_path)
+    keep = ("name", "solved", "arrival_time", "trajectory", "footprints")
+    mini = {"format": plan["format"], "robots": [{k: r[k] for k in keep if k in r} for r in plan["robots"]]}
+    path = tmp_path / "foreign" / "plan.json"
+    path.parent.mkdir()
+    path.write_text(json.dumps(mini))
+    v = invoke("validate", sc_path, path)
+    assert v.exit_code == 0 and "no violations" in v.output, v.output
+    r = invoke("render", sc_path, path, "--no-gif", "--dpi", "40")
+    assert r.exit_code == 0 and (tmp_path / "foreign" / "snapshots.png").is_file(), r.output
+    del mini["robots"][0]["arrival_time"]
+    path.write_text(json.dumps(mini))
+    v = invoke("validate", sc_path, path)
+    assert v.exit_code == 2 and "arrival_time" in v.stderr
+
+
+def test_rotate_on_every_shape_kind(tmp_path):
+    # a rectangle turned a quarter turn stands where the same rectangle drawn tall stands
+    turned = {**BASE, "static_obstacles": [
+        {"name": "bar", "shape": {"rectangle": {"width": 4.0, "height": 0.4, "rotate": 90}}, "pose": [5.0, 5.0, 0]}]}
+    tall = {**BASE, "static_obstacles": [
+        {"name": "bar", "shape": {"rectangle": {"width": 0.4, "height": 4.0}}, "pose": [5.0, 5.0, 0]}]}
+    robots = [{**BASE["robots"][0], "shape": {"regular": {"sides": 6, "radius": 0.3, "rotate": 30}}},
+              {"name": "r2", "shape": {"polygon": [[-0.3, -0.2], [0.3, -0.2], [0.3, 0.2], [-0.3, 0.2]], "rotate": 45},
+               "start": [1.0, 9.0, 0], "goal": [9.0, 1.0, 0]},
+              {"name": "r3", "shape": {"ellipse": {"width": 0.8, "height": 0.4, "rotate": -30}},
+               "start": [3.0, 1.0, 0], "goal": [7.0, 9.0, 0]},
+              {"name": "r4", "shape": {"circle": {"radius": 0.25, "points": 8}, "rotate": 22.5},
+               "start": [1.0, 3.0, 0], "goal": [9.0, 3.0, 0]}]
+    sc_path = write(tmp_path, {**turned, "robots": robots}, "turned.yaml")
+    sc = load_scenario(sc_path)
+    tall_sc = load_scenario(write(tmp_path, {**tall, "robots": robots}, "tall.yaml"))
+    from swarmplan_cli.geometry import shape_vertices
+    a = shape_vertices(sc.static_obstacles[0].shape)
+    b = shape_vertices(tall_sc.static_obstacles[0].shape)
+    assert sorted(map(tuple, a.round(9).tolist())) == sorted(map(tuple, b.round(9).tolist()))
+    # a hexagon turned by 30 degrees has a flat side on body +x
+    hexagon = shape_vertices(sc.robots[0].shape)
+    assert np.isclose(hexagon[:, 0].max(), 0.3 * np.cos(np.radians(30))) and np.isclose(hexagon[:, 1].max(), 0.3)
+    res, plan = run_plan(tmp_path, sc_path)
+    assert res.exit_code == 0, res.output
+    assert_valid(sc_path, plan)
+    # rotate given twice is refused, with its place
+    bad = {**BASE, "robots": [{**BASE["robots"][0], "shape": {"regular": {"sides": 6, "radius": 0.3, "rotate": 30},
+                                                             "rotate": 10}}]}
+    res = invoke("build-roadmap", write(tmp_path, bad, "bad.yaml"), "--cache-dir", tmp_path / "c")
+    assert res.exit_code == 2 and "robots[0].shape" in res.stderr and "rotate is given twice" in res.stderr
+    schema = json.loads(invoke("schema").output)
+    for kind in ("Rectangle", "Regular", "Circle", "Ellipse", "Shape"):
+        assert "rotate" in schema["$defs"][kind]["properties"], kind
