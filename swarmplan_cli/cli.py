@@ -98,6 +98,10 @@ def main() -> None:
 
 # ---------------------------------------------------------------- commands
 
+_INTERVALS_HELP = ("Robots in intervals.png, longest waits first (default 12); 'all' for every robot, "
+                   "12 a page: intervals-1.png, intervals-2.png, ...")
+
+
 def _progress(quiet: bool):
     if quiet or not sys.stderr.isatty():
         return None
@@ -186,6 +190,7 @@ def run(
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
     frames: Optional[int] = typer.Option(None, "--frames", min=2, help="Number of GIF frames (default 10 per simulated second, at most 300)."),
     dpi: int = typer.Option(100, "--dpi", min=30, max=600, help="Resolution of the pictures."),
+    intervals: str = typer.Option("12", "--intervals", metavar="N|all", help=_INTERVALS_HELP),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress display on stderr (it only shows in a terminal)."),
 ) -> None:
     """Plan every robot of a scenario and write plan.json (and pictures) to the output folder.
@@ -197,6 +202,7 @@ def run(
     from .output import plan_document, write_json
     from .fleet import plan_scenario
 
+    shown = _intervals_shown(intervals)
     sc = _load(scenario)
     if seed is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"seed": seed})})
@@ -217,7 +223,7 @@ def run(
         if say:
             say("drawing pictures")
         written = render_run(sc, doc, out_dir, roadmaps=fleet.roadmap_data, path_intervals=fleet.path_intervals(),
-                             gif=gif, frames=frames, dpi=dpi)
+                             gif=gif, frames=frames, dpi=dpi, intervals=shown)
     _drop_stale_pictures(out_dir, written)
     _print_plan(doc)
     typer.echo(f"wrote {out_dir / 'plan.json'}")
@@ -230,9 +236,23 @@ PICTURES = ("snapshots.png", "animation.gif", "roadmap.png", "intervals.png")
 def _drop_stale_pictures(out_dir: Path, written) -> None:
     """Remove pictures of an earlier run that this run did not redraw (they would show another plan)."""
     keep = {Path(p).name for p in written}
-    for name in PICTURES:
+    pages = [p.name for p in out_dir.glob("intervals-*.png") if p.stem.split("-", 1)[1].isdigit()]
+    for name in (*PICTURES, *pages):
         if name not in keep and (out_dir / name).is_file():
             (out_dir / name).unlink()
+
+
+def _intervals_shown(value: str):
+    """``--intervals``: a number of robots (at least 1), or None for ``all``; anything else exits 2."""
+    if value.strip().lower() == "all":
+        return None
+    try:
+        n = int(value)
+    except ValueError:
+        n = 0
+    if n < 1:
+        _fail(f"--intervals {value}: must be a number of robots (at least 1) or 'all'")
+    return n
 
 
 def _print_plan(doc: dict) -> None:
@@ -339,11 +359,13 @@ def render(
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
     frames: Optional[int] = typer.Option(None, "--frames", min=2, help="Number of GIF frames."),
     dpi: int = typer.Option(100, "--dpi", min=30, max=600, help="Resolution of the pictures."),
+    intervals: str = typer.Option("12", "--intervals", metavar="N|all", help=_INTERVALS_HELP),
 ) -> None:
     """Draw snapshots, animation and safe-interval chart of an existing plan."""
     from .fleet import path_intervals_of_plan
     from .output import render_run
 
+    shown = _intervals_shown(intervals)
     sc = _load(scenario)
     doc = _load_plan(plan, sc)
     if at is not None and not (0.0 <= at <= sc.time.horizon):
@@ -351,7 +373,7 @@ def render(
     out_dir = out if out is not None else plan.parent
     _folder(out_dir, "--out")
     written = render_run(sc, doc, out_dir, roadmaps=_cached_roadmaps(doc), path_intervals=path_intervals_of_plan(sc, doc),
-                         gif=gif, frames=frames, dpi=dpi, at=at)
+                         gif=gif, frames=frames, dpi=dpi, at=at, intervals=shown)
     for p in written:
         typer.echo(f"wrote {p}")
 

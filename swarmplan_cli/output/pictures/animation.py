@@ -13,18 +13,18 @@ import math
 
 import numpy as np
 from matplotlib.animation import PillowWriter
-from matplotlib.collections import LineCollection
+from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.colors import to_rgb
 from PIL import Image
 
 from .draw import (
-    _draw_goals, _draw_static, _figure_legend, _fmt_time, _frame_axes, _legend_handles, _moving_patch,
-    _new_figure, _panel_size, _robot_patch,
+    _draw_goals, _draw_static, _figure_legend, _fmt_time, _frame_axes, _label_offsets, _label_paths, _legend_handles,
+    _moving_patch, _new_figure, _panel_size,
 )
 from .scene import _Scene
-from .style import ALERT
+from .style import ALERT, ROBOT_ALPHA
 
-__all__ = ["animation_frame_count", "FPS", "MAX_FRAMES", "HOLD_SECONDS", "TRAIL_SECONDS"]
+__all__ = ["animation_frame_count", "FPS", "MAX_FRAMES", "FULL_FLEET", "MIN_CAP", "HOLD_SECONDS", "TRAIL_SECONDS"]
 
 #: GIF frames per simulated second (the default frame rate).
 FPS = 10
@@ -36,7 +36,13 @@ HOLD_SECONDS = 1.0
 TRAIL_SECONDS = 3.0
 
 
-def animation_frame_count(end: float, frames: int | None = None) -> int:
+#: Robots up to which a GIF may have ``MAX_FRAMES``; a larger fleet gets fewer (``animation_frame_count``).
+FULL_FLEET = 12
+#: Fewest frames the size-aware cap goes down to.
+MIN_CAP = 120
+
+
+def animation_frame_count(end: float, frames: int | None = None, robots: int = 0) -> int:
     """Number of GIF frames for a plan that ends at ``end`` seconds.
 
     Parameters
@@ -45,16 +51,21 @@ def animation_frame_count(end: float, frames: int | None = None) -> int:
         Makespan (s).
     frames : int, optional
         An explicit count; returned as given (at least 2).
+    robots : int
+        Robots in the scene: a frame's cost grows with them, so beyond
+        ``FULL_FLEET`` the cap shrinks in proportion, down to ``MIN_CAP``.
 
     Returns
     -------
     int
         ``FPS`` frames per simulated second from 0 to ``end`` inclusive,
-        capped at ``MAX_FRAMES``, unless ``frames`` is given.
+        capped at ``MAX_FRAMES`` (scaled by ``FULL_FLEET / robots`` for a
+        larger fleet, at least ``MIN_CAP``), unless ``frames`` is given.
     """
     if frames is not None:
         return max(int(frames), 2)
-    return int(min(max(math.ceil(end * FPS - 1e-9) + 1, 2), MAX_FRAMES))
+    cap = MAX_FRAMES if robots <= FULL_FLEET else max(MIN_CAP, int(MAX_FRAMES * FULL_FLEET / robots))
+    return int(min(max(math.ceil(end * FPS - 1e-9) + 1, 2), cap))
 
 
 class _GifWriter(PillowWriter):
@@ -133,59 +144,67 @@ def _still_scene(scene: _Scene, dpi: int):
     return fig, ax, title
 
 
-def _set_trail(trail: LineCollection, r, t: float) -> None:
-    """The last ``TRAIL_SECONDS`` of robot ``r``'s track at ``t``: newer segments darker, older faded out."""
-    ts, pts = r.trail(t - TRAIL_SECONDS, t, samples=16)
-    if len(pts) > 1:
-        segs = np.stack([pts[:-1], pts[1:]], axis=1)
-        # newer segments are darker; one TRAIL_SECONDS old has faded out
-        age = t - 0.5 * (ts[:-1] + ts[1:])
-        rgba = np.empty((len(segs), 4))
-        rgba[:, :3] = r.color
-        rgba[:, 3] = 0.95 * np.clip(1.0 - age / TRAIL_SECONDS, 0.0, 1.0) ** 0.8
-        trail.set_segments(segs)
-        trail.set_color(rgba)
-    else:
-        trail.set_segments([])
+#: Points along each robot's trail in a frame (the trail is their polyline, fading with age).
+TRAIL_POINTS = 10
+
+
+def _trail_points(r, times: np.ndarray) -> np.ndarray:
+    """``(T, TRAIL_POINTS, 2)``: the robot's positions over the ``TRAIL_SECONDS`` before each frame time."""
+    back = TRAIL_SECONDS * np.linspace(1.0, 0.0, TRAIL_POINTS)
+    ts = np.maximum(times[:, None] - back[None, :], 0.0)
+    return r.poses(ts.ravel())[:, :2].reshape(len(times), TRAIL_POINTS, 2)
 
 
 class _Movers:
-    """The artists that move in the animation (moving obstacles, robots, their trails and centres).
+    """The artists that move in the animation: moving obstacles (patches), and for every robot at once
+    one collection of bodies, one of trails, one set of centres per marker, and a label each.
 
-    Footprints and positions are placed for the whole time grid ``times`` at
-    once; :meth:`move` puts every artist where it is at frame ``k``.
+    Footprints, positions and trails are placed for the whole time grid ``times``
+    at once; :meth:`move` puts every artist where it is at frame ``k``. Few
+    artists whatever the fleet: a frame's cost is mostly per artist.
     """
 
     def __init__(self, ax, scene: _Scene, times: np.ndarray):
-        self.robots = scene.robots
+        robots = scene.robots
         self.moving = scene.dynamic_at(times)
         self.moving_patches = [ax.add_patch(_moving_patch(m[0])) for m in self.moving]
-        self.robot_feet = [r.footprints(times) for r in scene.robots]
-        self.robot_xy = [r.poses(times)[:, :2] for r in scene.robots]
-        self.robot_patches = [ax.add_patch(_robot_patch(r, feet[0])) for r, feet in zip(scene.robots, self.robot_feet)]
-        self.trails = [
-            ax.add_collection(LineCollection([], linewidths=2.0, zorder=5, capstyle="butt", joinstyle="round"))
-            for _ in scene.robots
-        ]
-        self.centres = [
-            ax.plot([], [], marker=r.marker, ms=scene.centre_size, color=r.color, mec="k", mew=0.4, ls="none",
-                    zorder=7)[0]
-            for r in scene.robots
-        ]
+        self.feet = [r.footprints(times) for r in robots]
+        self.xy = np.stack([r.poses(times)[:, :2] for r in robots], axis=1) if robots else np.zeros((len(times), 0, 2))
+        self.bodies = ax.add_collection(PolyCollection(
+            [f[0] for f in self.feet], facecolors=[(*r.color, ROBOT_ALPHA) for r in robots],
+            edgecolors=[r.color for r in robots], linewidths=1.3, zorder=6), autolim=False)
+        # trail segments: (T, R * (P - 1), 2, 2), newer darker, one TRAIL_SECONDS old faded out
+        pts = np.stack([_trail_points(r, times) for r in robots], axis=1) if robots else np.zeros((len(times), 0, 2, 2))
+        self.segs = np.stack([pts[:, :, :-1], pts[:, :, 1:]], axis=3).reshape(len(times), -1, 2, 2) if robots else pts
+        age = (np.arange(TRAIL_POINTS - 1, 0, -1) - 0.5) / (TRAIL_POINTS - 1)
+        rgba = np.empty((len(robots), TRAIL_POINTS - 1, 4))
+        rgba[:, :, :3] = np.asarray([r.color for r in robots]).reshape(-1, 1, 3)
+        rgba[:, :, 3] = 0.95 * np.clip(1.0 - age, 0.0, 1.0) ** 0.8
+        self.trails = ax.add_collection(LineCollection([], colors=rgba.reshape(-1, 4), linewidths=2.0, zorder=5,
+                                                       capstyle="butt", joinstyle="round"), autolim=False)
+        self.groups = []  # (scatter, robot indices) per centre marker
+        for marker in dict.fromkeys(r.marker for r in robots):
+            sel = np.array([i for i, r in enumerate(robots) if r.marker == marker])
+            sc = ax.scatter(self.xy[0, sel, 0], self.xy[0, sel, 1], s=scene.centre_size ** 2, marker=marker,
+                            c=[robots[i].color for i in sel], edgecolors="k", linewidths=0.4, zorder=7)
+            self.groups.append((sc, sel))
+        self.robots = robots
+        self.labels = [_label_paths(ax, robots, self.xy[0])] if robots else []
 
     @property
     def artists(self) -> list:
         """Every moving artist, in the order they are drawn over the background."""
-        return [*self.moving_patches, *self.trails, *self.robot_patches, *self.centres]
+        return [*self.moving_patches, self.trails, self.bodies, *(g for g, _ in self.groups), *self.labels]
 
     def move(self, k: int, t: float) -> None:
         for patch, m in zip(self.moving_patches, self.moving):
             patch.set_xy(m[k])
-        for r, patch, feet, xy, trail, centre in zip(self.robots, self.robot_patches, self.robot_feet, self.robot_xy,
-                                                     self.trails, self.centres):
-            patch.set_xy(feet[k])
-            centre.set_data([xy[k, 0]], [xy[k, 1]])
-            _set_trail(trail, r, t)
+        self.bodies.set_verts([f[k] for f in self.feet])
+        self.trails.set_segments(self.segs[k])
+        for sc, sel in self.groups:
+            sc.set_offsets(self.xy[k, sel])
+        for label in self.labels:
+            label.set_offsets(_label_offsets(self.robots, self.xy[k]))
 
 
 def _freeze(fig, animated: list):
@@ -215,7 +234,7 @@ def _animation(scene: _Scene, dpi: int, frames: int | None, path: str, at: float
 
     With ``at``, the frame nearest that instant has its title in red.
     """
-    n = animation_frame_count(scene.end, frames)
+    n = animation_frame_count(scene.end, frames, len(scene.robots))
     times = np.linspace(0.0, scene.end, n)
     fig, ax, title = _still_scene(scene, dpi)
     movers = _Movers(ax, scene, times)

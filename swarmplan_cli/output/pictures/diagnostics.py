@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.collections import LineCollection
+from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
@@ -99,13 +99,19 @@ def _roadmaps(scene: _Scene, roadmaps: list[dict], dpi: int) -> Figure:
 # --------------------------------------------------------------------------- safe intervals
 
 
-def _interval_names(scene: _Scene, path_intervals: dict, by_name: dict) -> list:
-    """The robots with a path, in scenario order (others last); all of them when none has a path."""
-    names = [n for n in path_intervals if path_intervals[n]]
-    names.sort(key=lambda n: [r.name for r in scene.robots].index(n) if n in by_name else len(scene.robots))
-    if not names:
-        names = list(path_intervals)
-    return names
+#: Robots per page of the safe-interval chart (and shown by default: the longest waits).
+INTERVALS_PAGE = 12
+
+
+def _interval_names(scene: _Scene, path_intervals: dict, by_name: dict, limit: int | None) -> list:
+    """The robots to chart, longest wait first (ties in scenario order), at most ``limit`` (None: all).
+
+    Only robots with a path count; all robots when none has one.
+    """
+    order = {r.name: i for i, r in enumerate(scene.robots)}
+    names = [n for n in path_intervals if path_intervals[n]] or list(path_intervals)
+    names.sort(key=lambda n: (-(by_name[n].wait if n in by_name else 0.0), order.get(n, len(order))))
+    return names if limit is None else names[:max(int(limit), 1)]
 
 
 def _time_limit(scene: _Scene, path_intervals: dict, names: list) -> float:
@@ -121,24 +127,34 @@ def _time_limit(scene: _Scene, path_intervals: dict, names: list) -> float:
     return min(scene.horizon, last * 1.15 + 0.5) if last > 0 else scene.horizon
 
 
-def _draw_path_intervals(ax, nodes: list, color, xmax: float) -> None:
-    """Each path node's safe intervals as bars, the time spent there, the moves, arrivals and departures."""
+def _draw_path_intervals(ax, nodes: list, color, xmax: float, row_h: float = 0.24) -> None:
+    """Each path node's safe intervals as bars, the time spent there, the moves, arrivals and departures.
+
+    One collection per kind of mark: a chart of a long path would otherwise be thousands of artists.
+    """
+    far = xmax * 2
+    bars = []
     for i, node in enumerate(nodes):
-        bars = [(lo, (min(hi, xmax * 2) if math.isfinite(hi) else xmax * 2) - lo)
-                for lo, hi in node.get("intervals", []) if lo < xmax * 2]
-        if bars:
-            ax.broken_barh(bars, (i - 0.35, 0.7), facecolors=(*color, 0.28), edgecolors=(*color, 0.9),
-                           linewidths=0.6, zorder=2)
-    arr = [float(nd["arrival"]) if nd.get("arrival") is not None else np.nan for nd in nodes]
-    dep = [float(nd["departure"]) if nd.get("departure") is not None else np.nan for nd in nodes]
+        for lo, hi in node.get("intervals", []):
+            if lo < far:
+                hi = min(hi, far) if math.isfinite(hi) else far
+                bars.append([(lo, i - 0.35), (hi, i - 0.35), (hi, i + 0.35), (lo, i + 0.35)])
+    if bars:
+        ax.add_collection(PolyCollection(bars, facecolors=(*color, 0.28), edgecolors=(*color, 0.9), linewidths=0.6 if row_h >= 0.1 else 0.0,
+                                         zorder=2), autolim=False)
+    arr = np.array([float(nd["arrival"]) if nd.get("arrival") is not None else np.nan for nd in nodes])
+    dep = np.array([float(nd["departure"]) if nd.get("departure") is not None else np.nan for nd in nodes])
     ys = np.arange(len(nodes))
     # time spent at each node (arrival to departure), then the moves between nodes
-    for i in range(len(nodes)):
-        d = dep[i] if not math.isnan(dep[i]) else xmax * 2
-        if not math.isnan(arr[i]):
-            ax.plot([arr[i], d], [i, i], color=color, lw=2.6, zorder=4, solid_capstyle="butt")
-        if i + 1 < len(nodes) and not math.isnan(dep[i]) and not math.isnan(arr[i + 1]):
-            ax.plot([dep[i], arr[i + 1]], [i, i + 1], color="0.25", lw=0.8, ls=(0, (2, 1.5)), zorder=3)
+    stay = [[(a, i), (d if not math.isnan(d) else far, i)] for i, (a, d) in enumerate(zip(arr, dep)) if not math.isnan(a)]
+    moves = [[(dep[i], i), (arr[i + 1], i + 1)] for i in range(len(nodes) - 1)
+             if not math.isnan(dep[i]) and not math.isnan(arr[i + 1])]
+    if stay:
+        ax.add_collection(LineCollection(stay, colors=[color], linewidths=2.6, zorder=4, capstyle="butt"),
+                          autolim=False)
+    if moves:
+        ax.add_collection(LineCollection(moves, colors="0.25", linewidths=0.8, linestyles=[(0, (2, 1.5))], zorder=3),
+                          autolim=False)
     ax.plot(arr, ys, ls="none", marker="o", ms=4.5, mfc="white", mec="k", mew=0.9, zorder=5)
     ax.plot(dep, ys, ls="none", marker="|", ms=9, color="k", mew=1.4, zorder=5)
 
@@ -171,14 +187,13 @@ def _interval_legend(fig: Figure) -> None:
     fig.legend(handles=handles, loc="outside lower center", ncols=5, fontsize=8, frameon=False)
 
 
-def _intervals(scene: _Scene, path_intervals: dict, dpi: int) -> Figure:
-    """The figure of ``intervals.png``: one axes per robot, its path nodes against time."""
+def _interval_page(scene: _Scene, path_intervals: dict, names: list, xmax: float, dpi: int, title: str) -> Figure:
+    """One page of the safe-interval chart: one axes per robot, its path nodes against time."""
     by_name = {r.name: r for r in scene.robots}
-    names = _interval_names(scene, path_intervals, by_name)
     counts = [max(len(path_intervals[n]), 1) for n in names]
     total = sum(counts)
-    row_h = min(0.24, max(0.05, 22.0 / max(total, 1)))
-    xmax = _time_limit(scene, path_intervals, names)
+    # rows shrink with the page's path nodes, so a page stays within about 16 in
+    row_h = min(0.24, max(0.02, min(22.0, 16.0 - 0.75 * len(names)) / max(total, 1)))
     height = max(sum(c * row_h + 0.75 for c in counts) + 0.6, 2.4)
     fig = _new_figure(9.0, height, dpi)
     axes = fig.subplots(len(names), 1, sharex=True, squeeze=False, height_ratios=[c * row_h + 0.4 for c in counts])
@@ -186,10 +201,33 @@ def _intervals(scene: _Scene, path_intervals: dict, dpi: int) -> Figure:
         nodes = path_intervals[name]
         r = by_name.get(name)
         color = r.color if r is not None else (0.3, 0.3, 0.3)
-        _draw_path_intervals(ax, nodes, color, xmax)
-        _label_path_axes(ax, name, nodes, color, row_h)
+        _draw_path_intervals(ax, nodes, color, xmax, row_h)
+        label = f"{r.label}: waits {r.wait:.2f} s" if r is not None else name
+        _label_path_axes(ax, label, nodes, color, row_h)
     axes[-1, 0].set_xlim(0.0, xmax)
     axes[-1, 0].set_xlabel("time (s)")
     _interval_legend(fig)
-    fig.suptitle(f"{scene.scenario.name}: safe intervals along the paths", fontsize=11)
+    fig.suptitle(title, fontsize=11)
     return fig
+
+
+def _intervals(scene: _Scene, path_intervals: dict, dpi: int, limit: int | None = INTERVALS_PAGE) -> list:
+    """The pages of the safe-interval chart: ``[(file name, Figure)]``.
+
+    The ``limit`` robots with the longest waits (None: every robot), longest first,
+    :data:`INTERVALS_PAGE` per page: ``intervals.png`` when one page holds them,
+    else ``intervals-1.png``, ``intervals-2.png``, ...
+    """
+    by_name = {r.name: r for r in scene.robots}
+    every = _interval_names(scene, path_intervals, by_name, None)
+    names = _interval_names(scene, path_intervals, by_name, limit)
+    xmax = _time_limit(scene, path_intervals, names)
+    title = f"{scene.scenario.name}: safe intervals along the paths"
+    if len(names) < len(every):
+        title += f"\n(the {len(names)} of {len(every)} robots with the longest waits; --intervals all for every robot)"
+    pages = [names[k:k + INTERVALS_PAGE] for k in range(0, len(names), INTERVALS_PAGE)]
+    if len(pages) == 1:
+        return [("intervals.png", _interval_page(scene, path_intervals, pages[0], xmax, dpi, title))]
+    return [(f"intervals-{k + 1}.png",
+             _interval_page(scene, path_intervals, page, xmax, dpi, f"{title} (page {k + 1} of {len(pages)})"))
+            for k, page in enumerate(pages)]

@@ -11,15 +11,19 @@ import math
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import LineCollection
+from matplotlib.collections import LineCollection, PathCollection, PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon, Rectangle
+from matplotlib.textpath import TextPath
+from matplotlib.transforms import Affine2D
 
 from ...geometry import place
 
 from .scene import _Robot, _Scene
-from .style import DILATION_EDGE, FLOOR_EDGE, MOVING_EDGE, MOVING_FACE, ROBOT_ALPHA, STATIC_FACE
+from .style import (
+    DILATION_EDGE, FLOOR_EDGE, MOVING_EDGE, MOVING_FACE, NAMES_UP_TO, ROBOT_ALPHA, STATIC_FACE, label_color,
+)
 
 
 def _new_figure(width_in: float, height_in: float, dpi: int, layout: str | None = "constrained") -> Figure:
@@ -29,6 +33,9 @@ def _new_figure(width_in: float, height_in: float, dpi: int, layout: str | None 
 
 
 def _panel_size(scene: _Scene, base: float = 3.4) -> tuple[float, float]:
+    """Width and height (in) of a drawing of the floor, ``base`` on its longer side (larger for a large fleet)."""
+    if len(scene.robots) > NAMES_UP_TO:
+        base *= 1.4  # room for the robots' numbers
     aspect = scene.height / scene.width
     if aspect >= 1:
         return base / min(aspect, 3.0), base
@@ -63,18 +70,48 @@ def _draw_static(ax, scene: _Scene) -> None:
     rings = [r for _, _, rs in scene.static for r in rs]
     if rings:
         ax.add_collection(LineCollection(rings, colors=DILATION_EDGE, linewidths=0.9, zorder=1.5))
-    for _, verts, _ in scene.static:
-        ax.add_patch(Polygon(verts, closed=True, facecolor=STATIC_FACE, edgecolor=STATIC_FACE, lw=0.5, zorder=2))
+    if scene.static:
+        # one collection: a drawing's cost grows with its artists, not their vertices
+        ax.add_collection(PolyCollection([v for _, v, _ in scene.static], facecolors=STATIC_FACE,
+                                         edgecolors=STATIC_FACE, linewidths=0.5, zorder=2), autolim=False)
 
 
 def _draw_goals(ax, scene: _Scene) -> None:
-    for r in scene.robots:
-        if r.goal is None:
-            continue
-        gv = place(r.goal_verts, np.asarray(r.goal, dtype=float))[0]
-        ax.add_patch(Polygon(gv, closed=True, fill=False, edgecolor=r.color, lw=1.0, ls=(0, (3, 2)), zorder=3))
-        for s in r.stops:
-            ax.plot([s[0]], [s[1]], marker="x", color=r.color, ms=5, mew=1.2, zorder=3)
+    """Every goal footprint dashed in its robot's colour, intermediate stops as crosses (one artist each)."""
+    goals = [r for r in scene.robots if r.goal is not None]
+    if goals:
+        verts = [place(r.goal_verts, np.asarray(r.goal, dtype=float))[0] for r in goals]
+        ax.add_collection(PolyCollection(verts, facecolors="none", edgecolors=[r.color for r in goals],
+                                         linewidths=1.0, linestyles=[(0, (3, 2))], zorder=3), autolim=False)
+    stops = [(s[0], s[1], r.color) for r in scene.robots for s in r.stops]
+    if stops:
+        ax.scatter([s[0] for s in stops], [s[1] for s in stops], marker="x", s=25, c=[s[2] for s in stops],
+                   linewidths=1.2, zorder=3)
+
+
+def _label_offset(r: _Robot) -> float:
+    """Distance (m, along x and along y) from a robot's centre to the corner of its label."""
+    return 0.75 * r.reach
+
+
+def _label_paths(ax, robots: list, xy) -> PathCollection:
+    """Each robot's name (its number in a large fleet) beside its body, up and to the right; one artist.
+
+    The labels are glyph outlines (``TextPath``) in points, placed at offsets in metres, so
+    a frame moves them all with ``set_offsets`` and draws them at the cost of one
+    collection (a text artist costs a layout and a rendering each time it is drawn).
+    """
+    paths = [TextPath((0, 0), r.tag, size=6.5 if r.numbered else 7.5) for r in robots]
+    col = PathCollection(paths, offsets=_label_offsets(robots, xy), offset_transform=ax.transData,
+                         facecolors=[label_color(r.color) for r in robots], edgecolors="none", zorder=8)
+    col.set_transform(Affine2D().scale(1 / 72) + ax.figure.dpi_scale_trans)
+    return ax.add_collection(col, autolim=False)
+
+
+def _label_offsets(robots: list, xy) -> np.ndarray:
+    """Where each label starts (m): ``xy`` (R, 2) moved up and right by :func:`_label_offset`."""
+    d = np.array([_label_offset(r) for r in robots]).reshape(-1, 1)
+    return np.asarray(xy, dtype=float).reshape(-1, 2) + d
 
 
 def _moving_patch(verts) -> Polygon:

@@ -12,12 +12,12 @@ from matplotlib.figure import Figure
 
 from ...util import atomic_write
 
-from .animation import _animation
-from .diagnostics import _intervals, _roadmaps
+from .animation import _animation, animation_frame_count
+from .diagnostics import INTERVALS_PAGE, _intervals, _roadmaps
 from .scene import _Scene
 from .snapshots import _snapshots
 
-__all__ = ["render_run"]
+__all__ = ["render_run", "INTERVALS_PAGE"]
 
 
 def _save_png(fig: Figure, path: Path) -> Path:
@@ -25,7 +25,7 @@ def _save_png(fig: Figure, path: Path) -> Path:
 
 
 def render_run(scenario, plan: dict, out_dir, *, roadmaps=None, path_intervals=None, gif=True, pictures=True,
-               frames=None, dpi=100, at=None) -> list[Path]:
+               frames=None, dpi=100, at=None, intervals=INTERVALS_PAGE, progress=None) -> list[Path]:
     """Draw the pictures of a plan into a folder.
 
     Parameters
@@ -45,6 +45,14 @@ def render_run(scenario, plan: dict, out_dir, *, roadmaps=None, path_intervals=N
         "departure": float or None, "intervals": [(lo, hi), ...]}`` for the
         nodes along its path (``hi`` may be infinite); ``intervals.png`` is
         drawn only when given.
+    intervals : int or None
+        How many robots ``intervals.png`` shows, those with the longest
+        waits first (default ``INTERVALS_PAGE``, 12); None shows every robot.
+        More than a page (12 robots) is written as ``intervals-1.png``,
+        ``intervals-2.png``, ... instead.
+    progress : callable, optional
+        Called with a short message (``"snapshots.png"``, ``"animation.gif
+        (120 frames)"``, ...) before each picture is drawn.
     gif : bool
         Draw ``animation.gif``.
     pictures : bool
@@ -52,7 +60,8 @@ def render_run(scenario, plan: dict, out_dir, *, roadmaps=None, path_intervals=N
         given, ``roadmap.png`` and ``intervals.png``).
     frames : int, optional
         Number of GIF frames. Default: ``FPS`` (10) per simulated second up
-        to the makespan, at most ``MAX_FRAMES`` (300). The GIF plays in
+        to the makespan, at most ``MAX_FRAMES`` (300), and fewer for a large
+        fleet (``animation_frame_count``). The GIF plays in
         real time (its frame rate follows the frame spacing, at most 50 per
         second) and holds its last frame for ``HOLD_SECONDS``.
     dpi : int
@@ -69,14 +78,21 @@ def render_run(scenario, plan: dict, out_dir, *, roadmaps=None, path_intervals=N
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    say = progress or (lambda _msg: None)
     scene = _Scene(scenario, plan)
     written: list[Path] = []
     if pictures:
+        say("snapshots.png")
         written.append(_save_png(_snapshots(scene, dpi, at), out / "snapshots.png"))
     if gif:
-        written.append(atomic_write(out / "animation.gif", lambda tmp: _animation(scene, dpi, frames, tmp, at)))
+        n = animation_frame_count(scene.end, frames, len(scene.robots))
+        say(f"animation.gif ({n} frames)")
+        written.append(atomic_write(out / "animation.gif", lambda tmp: _animation(scene, dpi, n, tmp, at)))
     if pictures and roadmaps:
+        say("roadmap.png")
         written.append(_save_png(_roadmaps(scene, list(roadmaps), dpi), out / "roadmap.png"))
     if pictures and path_intervals:
-        written.append(_save_png(_intervals(scene, dict(path_intervals), dpi), out / "intervals.png"))
+        say("intervals")
+        for name, fig in _intervals(scene, dict(path_intervals), dpi, intervals):
+            written.append(_save_png(fig, out / name))
     return written

@@ -21,7 +21,7 @@ import shapely
 from ...geometry import place, shape_vertices
 from ...scenario import Shape, expand_maps, from_spec
 
-from .style import robot_colors
+from .style import NAMES_UP_TO, robot_colors
 
 
 def _interp_rows(rows: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -45,10 +45,25 @@ class _Robot:
     goal: tuple | None
     goal_verts: np.ndarray
     stops: list = field(default_factory=list)  # intermediate stop poses
+    number: int = 0  # 1-based, in scenario order
+    numbered: bool = False  # labelled by number in the drawings (a large fleet), else by name
+    wait: float = 0.0  # time standing still (the plan's wait_time when it gives one)
+
+    @property
+    def tag(self) -> str:
+        """The text drawn beside the robot's body."""
+        return str(self.number) if self.numbered else self.name
 
     @property
     def label(self) -> str:
-        return self.name if self.solved else f"{self.name} (unsolved)"
+        """The robot's legend entry (with its number when the drawings show numbers)."""
+        name = f"{self.number}: {self.name}" if self.numbered else self.name
+        return name if self.solved else f"{name} (unsolved)"
+
+    @property
+    def reach(self) -> float:
+        """Largest distance of a footprint vertex from the body origin (m): where the label goes."""
+        return max(float(np.max(np.hypot(v[:, 0], v[:, 1]))) for v in self.shapes)
 
     def poses(self, times) -> np.ndarray:
         return _interp_rows(self.rows, np.atleast_1d(np.asarray(times, dtype=float)))
@@ -171,15 +186,25 @@ def _goal_of(spec, shapes: list, from_plan: bool) -> tuple[tuple | None, list, n
     return goal, stops, goal_verts
 
 
+def _still_time(rows: np.ndarray) -> float:
+    """Seconds the trajectory stands still (rows with the same pose)."""
+    if len(rows) < 2:
+        return 0.0
+    still = np.all(np.abs(np.diff(rows[:, 1:4], axis=0)) <= 1e-9, axis=1)
+    return float(np.sum(np.diff(rows[:, 0])[still]))
+
+
 def _robot_track(spec, entry: dict | None, color, marker) -> _Robot:
     solved, rows = _track_rows(spec, entry)
     starts, shapes, from_plan = _footprint_schedule(spec, entry, solved)
     goal, stops, goal_verts = _goal_of(spec, shapes, from_plan)
     order = np.argsort(np.asarray(starts), kind="stable")
+    wait = (entry or {}).get("wait_time") if solved else None
+    wait = float(wait) if isinstance(wait, (int, float)) and math.isfinite(wait) else _still_time(rows)
     return _Robot(
         name=spec.name, color=color, marker=marker, solved=solved, rows=rows,
         starts=np.asarray(starts, dtype=float)[order], shapes=[shapes[i] for i in order],
-        goal=goal, goal_verts=goal_verts, stops=stops,
+        goal=goal, goal_verts=goal_verts, stops=stops, wait=wait,
     )
 
 
@@ -217,6 +242,9 @@ class _Scene:
         self.robots = [
             _robot_track(spec, entries.get(spec.name), *styles[i]) for i, spec in enumerate(scenario.robots)
         ]
+        numbered = len(self.robots) > NAMES_UP_TO
+        for i, r in enumerate(self.robots):
+            r.number, r.numbered = i + 1, numbered
         # beyond 20 robots colours repeat: make the centre markers big enough to tell apart
         self.centre_size = 3.5 if len(self.robots) <= 20 else 5.0
         ends = [float(r.rows[-1, 0]) for r in self.robots if r.solved]

@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from .draw import (
-    _draw_goals, _draw_static, _figure_legend, _fmt_time, _frame_axes, _grid, _legend_handles, _moving_patch,
-    _new_figure, _panel_size, _robot_patch,
+    _draw_goals, _draw_static, _figure_legend, _fmt_time, _frame_axes, _grid, _label_paths, _legend_handles,
+    _moving_patch, _new_figure, _panel_size, _robot_patch,
 )
 from .scene import _Scene
-from .style import ALERT
+from .style import ALERT, NAMES_UP_TO
 
 __all__ = ["snapshot_times", "snapshot_figure"]
 
@@ -115,17 +116,31 @@ def _draw_instant(ax, scene: _Scene, t: float, *, alert: bool = False) -> None:
     for name, verts, _ in scene.static:
         if name in hit_s:
             ax.add_patch(Polygon(verts, closed=True, fill=False, edgecolor=ALERT, lw=2.2, zorder=5))
-    for r in scene.robots:
-        _, tr = r.trail(0.0, t)
-        if len(tr) > 1:
-            ax.plot(tr[:, 0], tr[:, 1], color=r.color, lw=1.3, zorder=5, solid_capstyle="round")
+    _draw_robots(ax, scene, t, hit_r)
+
+
+def _draw_robots(ax, scene: _Scene, t: float, hit_r: set) -> None:
+    """Trails up to ``t`` (one collection), bodies (outlined red when in ``hit_r``), centres and labels."""
+    big = len(scene.robots) > NAMES_UP_TO
+    trails = [(r.trail(0.0, t)[1], r.color) for r in scene.robots]
+    trails = [(tr, c) for tr, c in trails if len(tr) > 1]
+    if trails:
+        ax.add_collection(LineCollection([tr for tr, _ in trails], colors=[(*c, 0.7 if big else 1.0) for _, c in trails],
+                                         linewidths=0.9 if big else 1.3, zorder=5, capstyle="round"), autolim=False)
+    poses = [r.poses([t])[0] for r in scene.robots]
+    for r, pose in zip(scene.robots, poses):
         p = _robot_patch(r, r.footprints([t])[0])
         if r.name in hit_r:
             p.set_edgecolor(ALERT)
             p.set_linewidth(2.4)
         ax.add_patch(p)
-        pose = r.poses([t])[0]
-        ax.plot([pose[0]], [pose[1]], marker=r.marker, ms=scene.centre_size, color=r.color, mec="k", mew=0.4, zorder=7)
+    if scene.robots:
+        _label_paths(ax, scene.robots, [p[:2] for p in poses])
+    size = scene.centre_size ** 2
+    for marker in dict.fromkeys(r.marker for r in scene.robots):
+        sel = [i for i, r in enumerate(scene.robots) if r.marker == marker]
+        ax.scatter([poses[i][0] for i in sel], [poses[i][1] for i in sel], s=size, marker=marker,
+                   c=[scene.robots[i].color for i in sel], edgecolors="k", linewidths=0.4, zorder=7)
 
 
 def _panel(ax, scene: _Scene, t: float, note: str, *, xlabel=True, ylabel=True) -> None:
