@@ -215,19 +215,33 @@ def run(
         typer.echo(f"warning: {w.message}", err=True)
     doc = plan_document(sc, scenario, fleet)
     write_json(out_dir / "plan.json", doc)
-    written = []
-    if pictures:
-        from .output import render_run
-
-        say = _progress(quiet)
-        if say:
-            say("drawing pictures")
-        written = render_run(sc, doc, out_dir, roadmaps=fleet.roadmap_data, path_intervals=fleet.path_intervals(),
-                             gif=gif, frames=frames, dpi=dpi, intervals=shown)
-    _drop_stale_pictures(out_dir, written)
+    # the results first: drawing a large fleet takes a while, and a Ctrl-C while drawing keeps the plan
     _print_plan(doc)
     typer.echo(f"wrote {out_dir / 'plan.json'}")
+    written = []
+    if pictures:
+        written = _draw(sc, doc, out_dir, fleet, _progress(quiet), gif=gif, frames=frames, dpi=dpi, intervals=shown)
+    _drop_stale_pictures(out_dir, written)
     raise typer.Exit(0 if doc["solved"] else 1)
+
+
+def _draw(sc, doc: dict, out_dir: Path, fleet, say, **kw) -> list:
+    """The run's pictures, with progress; a Ctrl-C keeps plan.json, drops the pictures of an earlier run and exits 130."""
+    import signal
+
+    try:
+        from .output import render_run  # matplotlib: a second or so
+
+        return render_run(sc, doc, out_dir, roadmaps=fleet.roadmap_data, path_intervals=fleet.path_intervals(),
+                          progress=(lambda what: say(f"drawing {what}")) if say else None, **kw)
+    except (KeyboardInterrupt, _Stopped) as stop:
+        if isinstance(stop, _Stopped) and stop.signum != signal.SIGINT:
+            raise
+        plan_time = (out_dir / "plan.json").stat().st_mtime_ns
+        _drop_stale_pictures(out_dir, [p for p in out_dir.iterdir() if p.stat().st_mtime_ns >= plan_time])
+        typer.echo(f"swarmplan: interrupted (Ctrl-C) while drawing; {out_dir / 'plan.json'} is complete, "
+                   f"pictures not drawn are left out (swarmplan render draws them)", err=True)
+        raise typer.Exit(130)
 
 
 PICTURES = ("snapshots.png", "animation.gif", "roadmap.png", "intervals.png")

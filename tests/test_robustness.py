@@ -65,3 +65,36 @@ def test_two_runs_share_the_cache(tmp_path):
     again = swarmplan("run", SCENARIO, "--out", tmp_path / "o3", "--cache-dir", cache, "--no-gif", "--no-pictures")
     again.communicate(timeout=120)
     assert json.loads((tmp_path / "o3" / "plan.json").read_text())["roadmaps"][0]["cached"] is True
+
+
+def test_ctrl_c_while_drawing_keeps_the_plan(tmp_path):
+    """The table and plan.json come before the pictures; a SIGINT while drawing exits 130 with plan.json whole."""
+    from swarmplan_cli.check import validate_plan
+    from swarmplan_cli.scenario import load_scenario
+
+    hall = ROOT / "bench" / "hall-50.yaml"  # 50 robots: a long GIF at this size and frame count
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "roadmap.png").write_bytes(b"an earlier run's picture")
+    proc = swarmplan("run", hall, "--out", out, "--cache-dir", tmp_path / "cache", "--frames", "300", "--dpi", "150")
+    lines = []
+    for line in proc.stdout:  # the results table, then "wrote .../plan.json", then drawing starts
+        lines.append(line)
+        if line.startswith("wrote "):
+            break
+    assert lines and lines[-1].strip() == f"wrote {out / 'plan.json'}", lines[-3:]
+    assert any(line.startswith("makespan ") for line in lines) and any(line.startswith("w00 ") for line in lines)
+    plan = json.loads((out / "plan.json").read_text())  # complete before the first picture is drawn
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    rest, err = proc.communicate(timeout=120)
+    if proc.returncode in (0, 1):
+        pytest.skip("the pictures were drawn before the signal arrived")
+    assert proc.returncode == 130 and rest == ""
+    assert len(err.strip().splitlines()) == 1 and "while drawing" in err and "Traceback" not in err
+    assert json.loads((out / "plan.json").read_text()) == plan
+    assert len(plan["robots"]) == 50 and plan["solved"]
+    assert validate_plan(load_scenario(hall), plan).ok
+    assert not (out / "animation.gif").exists() or (out / "animation.gif").stat().st_size > 0
+    assert not (out / "roadmap.png").exists()  # not redrawn: it would show another plan
+    assert not [p.name for p in out.iterdir() if ".tmp-" in p.name]
