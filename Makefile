@@ -19,10 +19,15 @@ test: install
 	$(BIN)/swarmplan check scenarios/ --cache-dir outputs/roadmaps
 
 # Exit code 1 means "some robot could not be planned", which some shipped scenarios expect.
+# Each plan is also exported (outputs/<name>/trajectories.csv and outputs/<name>/ros/<robot>.yaml);
+# the output folder is the scenario's name, which is each shipped file's name.
 demo: install
 	@set -e; for f in scenarios/*.yaml; do \
 	  echo "== $$f"; \
 	  $(BIN)/swarmplan run "$$f" --quiet || [ $$? -eq 1 ]; \
+	  plan=outputs/$$(basename "$$f" .yaml)/plan.json; \
+	  $(BIN)/swarmplan export "$$plan" --format csv; \
+	  $(BIN)/swarmplan export "$$plan" --format ros; \
 	done
 
 bench: install

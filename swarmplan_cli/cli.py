@@ -393,6 +393,44 @@ def render(
 
 
 @app.command()
+def export(
+    plan: Path = typer.Argument(..., help="plan.json to export (ours or another tool's)."),
+    fmt: str = typer.Option("csv", "--format", metavar="csv|ros|ros1",
+                            help="csv: one file, a row per robot per sample; ros: a ROS 2 nav_msgs/Path YAML per "
+                                 "robot; ros1: the same with ROS 1 field names."),
+    rate: float = typer.Option(10.0, "--rate", min=0.001, max=10000.0, help="Samples per second."),
+    out: Optional[Path] = typer.Option(None, "--out",
+                                       help="Output folder (default: the plan's folder; for ros and ros1 its ros/)."),
+) -> None:
+    """Resample a plan at a fixed rate for other tools: CSV (robot,t,x,y,theta_deg,v) or ROS nav_msgs/Path YAML.
+
+    Exit code 0 when written, 2 on an unreadable plan or bad option.
+    """
+    from .check import PlanFormatError, load_plan
+    from .output import EXPORT_FORMATS, plan_samples, write_csv, write_ros_paths
+
+    if fmt not in EXPORT_FORMATS:
+        _fail(f"--format {fmt}: must be one of {', '.join(EXPORT_FORMATS)}")
+    try:
+        doc = load_plan(plan)
+        samples, skipped = plan_samples(doc, rate)
+    except (PlanFormatError, ValueError) as exc:
+        msg = str(exc)
+        _fail(msg if msg.startswith(str(plan)) else f"{plan}: {msg}")
+    out_dir = out if out is not None else (plan.parent if fmt == "csv" else plan.parent / "ros")
+    _folder(out_dir, "--out")
+    for name in skipped:
+        typer.echo(f"info: {name} is not planned: left out", err=True)
+    try:
+        written = [write_csv(samples, out_dir / "trajectories.csv")] if fmt == "csv" else \
+            write_ros_paths(samples, out_dir, ros1=fmt == "ros1")
+    except ValueError as exc:
+        _fail(f"{plan}: {exc}")
+    for p in written:
+        typer.echo(f"wrote {p}")
+
+
+@app.command()
 def check(
     folder: Path = typer.Argument(..., help="Folder of scenarios (searched recursively for *.yaml)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Parallel processes (default: number of cores)."),
