@@ -5,7 +5,9 @@ A 30 m x 30 m hall with a 4 x 4 grid of racks and two circling carts; 50 octagon
 crossing to the east wall, 25 the other way; goals are shuffled with a fixed seed so robots
 cross each other and some wait.
 
-Usage: python bench/hall50.py [--robots N] [--out FILE]
+A PRM variant (``--prm SAMPLES``) plans more slowly, like the fleet of issue #25 (5 s).
+
+Usage: python bench/hall50.py [--robots N] [--prm SAMPLES] [--out FILE]
 """
 
 from __future__ import annotations
@@ -16,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 
-def hall_yaml(n: int = 50, seed: int = 7) -> str:
-    """The scenario text: ``n`` robots in the 30 m x 30 m hall."""
+def hall_yaml(n: int = 50, seed: int = 7, prm: int | None = None) -> str:
+    """The scenario text: ``n`` robots in the 30 m x 30 m hall (on a PRM of ``prm`` samples when given)."""
     rng = np.random.default_rng(seed)
     racks = []
     for i, x in enumerate((7.5, 12.5, 17.5, 22.5)):
@@ -36,17 +38,19 @@ def hall_yaml(n: int = 50, seed: int = 7) -> str:
         f"goal: [{g[0]}, {g[1]}, 0], speed: 1.0}}"
         for name, s, g in robots
     ]
+    roadmap = f"samples: {prm}\n  min_edges: 6" if prm else "roadmap: {lattice: {connect: 8}}"
+    kind = f"a PRM of {prm} samples" if prm else "an 8-connected lattice of 1 m cells"
     return f"""version: 1
-name: hall-{n}
+name: hall-{n}{'-prm' if prm else ''}
 description: >
   {n} octagon robots crossing a 30 m x 30 m hall with a grid of racks and two circling carts,
-  on an 8-connected lattice of 1 m cells (written by bench/hall50.py).
+  on {kind} (written by bench/hall50.py).
 floor: {{width: 30.0, height: 30.0}}
 time: {{horizon: 150.0, step: 0.1}}
 planner:
   dilation: 0.05
   seed: 1
-  roadmap: {{lattice: {{connect: 8}}}}
+  {roadmap}
 static_obstacles:
 {chr(10).join(racks)}
 dynamic_obstacles:
@@ -64,9 +68,12 @@ robots:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", type=int, default=50)
-    ap.add_argument("--out", type=Path, default=Path(__file__).with_name("hall-50.yaml"))
+    ap.add_argument("--prm", type=int, default=None, metavar="SAMPLES", help="A PRM of this many samples, not the lattice.")
+    ap.add_argument("--out", type=Path, default=None, help="Default: hall-50.yaml (hall-50-prm.yaml with --prm) here.")
     args = ap.parse_args()
-    args.out.write_text(hall_yaml(args.robots))
+    out = args.out or Path(__file__).with_name(f"hall-{args.robots}{'-prm' if args.prm else ''}.yaml")
+    args.out = out
+    args.out.write_text(hall_yaml(args.robots, prm=args.prm))
     print(f"wrote {args.out}")
 
 

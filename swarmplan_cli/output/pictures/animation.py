@@ -13,18 +13,21 @@ import math
 
 import numpy as np
 from matplotlib.animation import PillowWriter
-from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.collections import LineCollection
 from matplotlib.colors import to_rgb
 from PIL import Image
 
 from .draw import (
     _draw_goals, _draw_static, _figure_legend, _fmt_time, _frame_axes, _label_offsets, _label_paths, _legend_handles,
-    _moving_patch, _new_figure, _panel_size,
+    _moving_patch, _new_figure, _panel_size, _robot_bodies,
 )
 from .scene import _Scene
-from .style import ALERT, ROBOT_ALPHA
+from .style import ALERT
 
-__all__ = ["animation_frame_count", "FPS", "MAX_FRAMES", "FULL_FLEET", "MIN_CAP", "HOLD_SECONDS", "TRAIL_SECONDS"]
+__all__ = [
+    "animation_frame_count", "FPS", "MAX_FRAMES", "FULL_FLEET", "MIN_CAP", "HOLD_SECONDS", "TRAIL_SECONDS", "TRAIL_BANDS",
+    "BAND_POINTS",
+]
 
 #: GIF frames per simulated second (the default frame rate).
 FPS = 10
@@ -132,7 +135,7 @@ class _GifWriter(PillowWriter):
 
 def _still_scene(scene: _Scene, dpi: int):
     """The animation's figure with what does not move (floor, obstacles, goals, legend); its axes and title."""
-    w, h = _panel_size(scene, 5.0)
+    w, h = _panel_size(scene, 5.0, grow=1.2)  # a frame's cost grows with its pixels
     handles = _legend_handles(scene)
     fig = _new_figure(w + 0.6, h + 0.5, dpi)
     ax = fig.add_subplot()
@@ -144,15 +147,20 @@ def _still_scene(scene: _Scene, dpi: int):
     return fig, ax, title
 
 
-#: Points along each robot's trail in a frame (the trail is their polyline, fading with age).
-TRAIL_POINTS = 10
+#: Bands of a robot's trail in a frame, oldest faintest; each a polyline of ``BAND_POINTS`` points.
+TRAIL_BANDS = 3
+BAND_POINTS = 5
 
 
 def _trail_points(r, times: np.ndarray) -> np.ndarray:
-    """``(T, TRAIL_POINTS, 2)``: the robot's positions over the ``TRAIL_SECONDS`` before each frame time."""
-    back = TRAIL_SECONDS * np.linspace(1.0, 0.0, TRAIL_POINTS)
+    """``(T, TRAIL_BANDS, BAND_POINTS, 2)``: the robot's positions over the ``TRAIL_SECONDS`` before each frame
+    time, cut into bands (oldest first) that share their ends."""
+    n = TRAIL_BANDS * (BAND_POINTS - 1) + 1
+    back = TRAIL_SECONDS * np.linspace(1.0, 0.0, n)
     ts = np.maximum(times[:, None] - back[None, :], 0.0)
-    return r.poses(ts.ravel())[:, :2].reshape(len(times), TRAIL_POINTS, 2)
+    pts = r.poses(ts.ravel())[:, :2].reshape(len(times), n, 2)
+    idx = np.arange(TRAIL_BANDS)[:, None] * (BAND_POINTS - 1) + np.arange(BAND_POINTS)[None, :]
+    return pts[:, idx]
 
 
 class _Movers:
@@ -170,18 +178,14 @@ class _Movers:
         self.moving_patches = [ax.add_patch(_moving_patch(m[0])) for m in self.moving]
         self.feet = [r.footprints(times) for r in robots]
         self.xy = np.stack([r.poses(times)[:, :2] for r in robots], axis=1) if robots else np.zeros((len(times), 0, 2))
-        self.bodies = ax.add_collection(PolyCollection(
-            [f[0] for f in self.feet], facecolors=[(*r.color, ROBOT_ALPHA) for r in robots],
-            edgecolors=[r.color for r in robots], linewidths=1.3, zorder=6), autolim=False)
-        # trail segments: (T, R * (P - 1), 2, 2), newer darker, one TRAIL_SECONDS old faded out
-        pts = np.stack([_trail_points(r, times) for r in robots], axis=1) if robots else np.zeros((len(times), 0, 2, 2))
-        self.segs = np.stack([pts[:, :, :-1], pts[:, :, 1:]], axis=3).reshape(len(times), -1, 2, 2) if robots else pts
-        age = (np.arange(TRAIL_POINTS - 1, 0, -1) - 0.5) / (TRAIL_POINTS - 1)
-        rgba = np.empty((len(robots), TRAIL_POINTS - 1, 4))
-        rgba[:, :, :3] = np.asarray([r.color for r in robots]).reshape(-1, 1, 3)
-        rgba[:, :, 3] = 0.95 * np.clip(1.0 - age, 0.0, 1.0) ** 0.8
-        self.trails = ax.add_collection(LineCollection([], colors=rgba.reshape(-1, 4), linewidths=2.0, zorder=5,
-                                                       capstyle="butt", joinstyle="round"), autolim=False)
+        self.bodies = ax.add_collection(_robot_bodies(robots, [f[0] for f in self.feet]), autolim=False)
+        # trail bands: (T, R * B, P, 2), a polyline each (few paths per frame), newer darker
+        pts = [_trail_points(r, times) for r in robots]
+        self.bands = np.concatenate(pts, axis=1) if robots else np.zeros((len(times), 0, BAND_POINTS, 2))
+        alpha = 0.95 * ((np.arange(TRAIL_BANDS) + 1.0) / TRAIL_BANDS) ** 0.8
+        rgba = [(*r.color, a) for r in robots for a in alpha]
+        self.trails = ax.add_collection(LineCollection([], colors=rgba, linewidths=2.0, zorder=5, capstyle="butt",
+                                                       joinstyle="round"), autolim=False)
         self.groups = []  # (scatter, robot indices) per centre marker
         for marker in dict.fromkeys(r.marker for r in robots):
             sel = np.array([i for i, r in enumerate(robots) if r.marker == marker])
@@ -200,7 +204,7 @@ class _Movers:
         for patch, m in zip(self.moving_patches, self.moving):
             patch.set_xy(m[k])
         self.bodies.set_verts([f[k] for f in self.feet])
-        self.trails.set_segments(self.segs[k])
+        self.trails.set_segments(self.bands[k])
         for sc, sel in self.groups:
             sc.set_offsets(self.xy[k, sel])
         for label in self.labels:

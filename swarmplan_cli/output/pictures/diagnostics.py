@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from .draw import _draw_static, _figure_legend, _frame_axes, _grid, _legend_handles, _new_figure, _panel_size
+from .draw import _draw_static, _fixed_grid, _frame_axes, _grid, _legend_handles, _new_figure, _panel_size
 from .scene import _Robot, _Scene
 
 # --------------------------------------------------------------------------- roadmaps
@@ -83,16 +83,17 @@ def _roadmaps(scene: _Scene, roadmaps: list[dict], dpi: int) -> Figure:
     w, h = _panel_size(scene, 4.2)
     by_name = {r.name: r for r in scene.robots}
     handles = _roadmap_handles(scene, roadmaps, by_name)
-    fig = _new_figure(cols * w + 0.5, rows * (h + 0.45) + 0.3, dpi)
-    axes = fig.subplots(rows, cols, squeeze=False)
+    fig = _new_figure(1.0, 1.0, dpi, layout=None)
+    # every panel keeps its tick labels: room for them and a two-line title between panels
+    axes = _fixed_grid(fig, rows, cols, w, h, handles, top=0.85, wgap=0.45, hgap=0.85)
     tick = 0.015 * max(scene.width, scene.height)
     for k, ax in enumerate(axes.flat):
         if k >= n:
             ax.set_visible(False)
             continue
         _roadmap_panel(ax, scene, roadmaps[k], by_name, tick, xlabel=k + cols >= n, ylabel=k % cols == 0)
-    _figure_legend(fig, handles, rows * h)
-    fig.suptitle(f"{scene.scenario.name}: roadmaps and planned paths", fontsize=11)
+    fig.suptitle(f"{scene.scenario.name}: roadmaps and planned paths", fontsize=11,
+                 y=1.0 - 0.08 / fig.get_size_inches()[1], va="top")
     return fig
 
 
@@ -184,7 +185,8 @@ def _interval_legend(fig: Figure) -> None:
         Line2D([], [], ls="none", marker="|", ms=9, color="k", mew=1.4, label="departure"),
         Line2D([], [], color="0.25", lw=0.8, ls=(0, (2, 1.5)), label="move to next node"),
     ]
-    fig.legend(handles=handles, loc="outside lower center", ncols=5, fontsize=8, frameon=False)
+    fig.legend(handles=handles, loc="lower center", ncols=5, fontsize=8, frameon=False,
+               bbox_to_anchor=(fig.get_size_inches()[0] / 2, 0.05), bbox_transform=fig.dpi_scale_trans)
 
 
 def _interval_page(scene: _Scene, path_intervals: dict, names: list, xmax: float, dpi: int, title: str) -> Figure:
@@ -194,21 +196,39 @@ def _interval_page(scene: _Scene, path_intervals: dict, names: list, xmax: float
     total = sum(counts)
     # rows shrink with the page's path nodes, so a page stays within about 16 in
     row_h = min(0.24, max(0.02, min(22.0, 16.0 - 0.75 * len(names)) / max(total, 1)))
-    height = max(sum(c * row_h + 0.75 for c in counts) + 0.6, 2.4)
-    fig = _new_figure(9.0, height, dpi)
-    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False, height_ratios=[c * row_h + 0.4 for c in counts])
-    for ax, name in zip(axes[:, 0], names):
+    axes = _stacked_axes([c * row_h + 0.4 for c in counts], dpi, top=0.75 if "\n" in title else 0.55)
+    fig = axes[0].figure
+    for ax, name in zip(axes, names):
         nodes = path_intervals[name]
         r = by_name.get(name)
         color = r.color if r is not None else (0.3, 0.3, 0.3)
         _draw_path_intervals(ax, nodes, color, xmax, row_h)
         label = f"{r.label}: waits {r.wait:.2f} s" if r is not None else name
         _label_path_axes(ax, label, nodes, color, row_h)
-    axes[-1, 0].set_xlim(0.0, xmax)
-    axes[-1, 0].set_xlabel("time (s)")
+    for ax in axes[:-1]:
+        ax.tick_params(labelbottom=False)
+    axes[-1].set_xlim(0.0, xmax)
+    axes[-1].set_xlabel("time (s)")
     _interval_legend(fig)
-    fig.suptitle(title, fontsize=11)
+    fig.suptitle(title, fontsize=11, y=1.0 - 0.08 / fig.get_size_inches()[1], va="top")
     return fig
+
+
+def _stacked_axes(heights: list, dpi: int, *, top: float, left=1.45, right=0.25, bottom=0.85, gap=0.35) -> list:
+    """Axes of the given heights (in) stacked top to bottom, sharing x, in a 9 in wide figure laid out by hand.
+
+    A layout engine would measure every tick label at each draw (docs/design/output.md); ``left``
+    holds the pose labels, ``gap`` each axes' title, ``bottom`` the time axis and the legend.
+    """
+    height = max(bottom + sum(heights) + gap * (len(heights) - 1) + top, 2.4)
+    fig = _new_figure(9.0, height, dpi, layout=None)
+    axes, y = [], height - top
+    for hgt in heights:
+        y -= hgt
+        axes.append(fig.add_axes((left / 9.0, y / height, (9.0 - left - right) / 9.0, hgt / height),
+                                 sharex=axes[0] if axes else None))
+        y -= gap
+    return axes
 
 
 def _intervals(scene: _Scene, path_intervals: dict, dpi: int, limit: int | None = INTERVALS_PAGE) -> list:

@@ -7,6 +7,7 @@ global state or needs a display (see docs/design/output.md, "Headless figures").
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -32,10 +33,11 @@ def _new_figure(width_in: float, height_in: float, dpi: int, layout: str | None 
     return fig
 
 
-def _panel_size(scene: _Scene, base: float = 3.4) -> tuple[float, float]:
-    """Width and height (in) of a drawing of the floor, ``base`` on its longer side (larger for a large fleet)."""
+def _panel_size(scene: _Scene, base: float = 3.4, grow: float = 1.4) -> tuple[float, float]:
+    """Width and height (in) of a drawing of the floor, ``base`` on its longer side (``grow`` times that for a
+    large fleet: room for the robots' numbers)."""
     if len(scene.robots) > NAMES_UP_TO:
-        base *= 1.4  # room for the robots' numbers
+        base *= grow
     aspect = scene.height / scene.width
     if aspect >= 1:
         return base / min(aspect, 3.0), base
@@ -101,11 +103,17 @@ def _label_paths(ax, robots: list, xy) -> PathCollection:
     a frame moves them all with ``set_offsets`` and draws them at the cost of one
     collection (a text artist costs a layout and a rendering each time it is drawn).
     """
-    paths = [TextPath((0, 0), r.tag, size=6.5 if r.numbered else 7.5) for r in robots]
+    paths = [_glyphs(r.tag, 6.5 if r.numbered else 7.5) for r in robots]
     col = PathCollection(paths, offsets=_label_offsets(robots, xy), offset_transform=ax.transData,
                          facecolors=[label_color(r.color) for r in robots], edgecolors="none", zorder=8)
     col.set_transform(Affine2D().scale(1 / 72) + ax.figure.dpi_scale_trans)
     return ax.add_collection(col, autolim=False)
+
+
+@functools.lru_cache(maxsize=4096)
+def _glyphs(text: str, size: float) -> TextPath:
+    """The outline of ``text`` at ``size`` points (made once: every panel and frame reuses it)."""
+    return TextPath((0, 0), text, size=size)
 
 
 def _label_offsets(robots: list, xy) -> np.ndarray:
@@ -118,8 +126,10 @@ def _moving_patch(verts) -> Polygon:
     return Polygon(verts, closed=True, facecolor=MOVING_FACE, edgecolor=MOVING_EDGE, hatch="////", lw=0.9, zorder=4)
 
 
-def _robot_patch(r: _Robot, verts) -> Polygon:
-    return Polygon(verts, closed=True, facecolor=(*r.color, ROBOT_ALPHA), edgecolor=r.color, lw=1.3, zorder=6)
+def _robot_bodies(robots: list, feet: list) -> PolyCollection:
+    """The robots' bodies, placed footprints ``feet``, filled in their colours: one artist for a whole fleet."""
+    return PolyCollection(feet, facecolors=[(*r.color, ROBOT_ALPHA) for r in robots],
+                          edgecolors=[r.color for r in robots], linewidths=1.3, zorder=6)
 
 
 def _legend_handles(scene: _Scene, robots: list[_Robot] | None = None, *, goals=True, moving=True) -> list:
@@ -154,6 +164,38 @@ def _figure_legend(fig: Figure, handles: list, height_in: float) -> None:
     width = legend.get_window_extent(renderer=fig.canvas.get_renderer()).width / fig.dpi
     w, h = fig.get_size_inches()
     fig.set_size_inches(w + width + 0.15, h)
+
+
+def _fixed_grid(fig: Figure, rows: int, cols: int, w: float, h: float, handles: list, *, left=0.6, bottom=0.5,
+                top=0.6, wgap=0.2, hgap=0.4) -> np.ndarray:
+    """A ``rows`` x ``cols`` grid of ``w`` x ``h`` in axes sharing x and y, laid out by hand, and the legend on
+    the right; the figure (made with ``layout=None``) is sized to hold them.
+
+    The layout is arithmetic in inches: a layout engine would measure every tick label at
+    each draw, which is most of the cost of a figure of many panels (docs/design/output.md).
+    Axes are returned in a ``(rows, cols)`` array; ``left`` holds the y tick labels,
+    ``bottom`` the x ones, ``top`` the figure title and the first row's titles, ``hgap`` a
+    row's titles.
+    """
+    grid_w = left + cols * w + (cols - 1) * wgap
+    height = bottom + rows * h + (rows - 1) * hgap + top
+    fig.set_size_inches(grid_w + 0.15, height)
+    legend = fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(grid_w + 0.1, height - top + 0.3),
+                        bbox_transform=fig.dpi_scale_trans, fontsize=8, frameon=False, handlelength=1.8,
+                        ncols=_legend_columns(handles, rows * h), borderaxespad=0.0)
+    width = legend.get_window_extent(renderer=fig.canvas.get_renderer()).width / fig.dpi
+    total_w = grid_w + 0.1 + width + 0.15
+    fig.set_size_inches(total_w, height)
+    axes = np.empty((rows, cols), dtype=object)
+    first = None
+    for r in range(rows):
+        for c in range(cols):
+            x0 = left + c * (w + wgap)
+            y0 = bottom + (rows - 1 - r) * (h + hgap)
+            ax = fig.add_axes((x0 / total_w, y0 / height, w / total_w, h / height), sharex=first, sharey=first)
+            first = first or ax
+            axes[r, c] = ax
+    return axes
 
 
 def _fmt_time(t: float) -> str:

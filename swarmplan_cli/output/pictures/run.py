@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from matplotlib.figure import Figure
+from PIL import Image
 
 from ...util import atomic_write
 
@@ -20,8 +21,18 @@ from .snapshots import _snapshots
 __all__ = ["render_run", "INTERVALS_PAGE"]
 
 
+def _png(fig: Figure, tmp: str) -> None:
+    """The figure drawn once on its canvas, and that canvas written as a PNG.
+
+    ``savefig`` would lay out and draw the figure twice; the canvas is already at ``fig.dpi``.
+    """
+    fig.canvas.draw()
+    w, h = fig.canvas.get_width_height()
+    Image.frombuffer("RGBA", (w, h), fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1).save(tmp, format="png")
+
+
 def _save_png(fig: Figure, path: Path) -> Path:
-    return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=fig.dpi))
+    return atomic_write(path, lambda tmp: _png(fig, tmp))
 
 
 def render_run(scenario, plan: dict, out_dir, *, roadmaps=None, path_intervals=None, gif=True, pictures=True,

@@ -8,8 +8,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from .draw import (
-    _draw_goals, _draw_static, _figure_legend, _fmt_time, _frame_axes, _grid, _label_paths, _legend_handles,
-    _moving_patch, _new_figure, _panel_size, _robot_patch,
+    _draw_goals, _draw_static, _figure_legend, _fixed_grid, _fmt_time, _frame_axes, _grid, _label_paths, _legend_handles,
+    _moving_patch, _new_figure, _panel_size, _robot_bodies,
 )
 from .scene import _Scene
 from .style import ALERT, NAMES_UP_TO
@@ -128,14 +128,13 @@ def _draw_robots(ax, scene: _Scene, t: float, hit_r: set) -> None:
         ax.add_collection(LineCollection([tr for tr, _ in trails], colors=[(*c, 0.7 if big else 1.0) for _, c in trails],
                                          linewidths=0.9 if big else 1.3, zorder=5, capstyle="round"), autolim=False)
     poses = [r.poses([t])[0] for r in scene.robots]
-    for r, pose in zip(scene.robots, poses):
-        p = _robot_patch(r, r.footprints([t])[0])
-        if r.name in hit_r:
-            p.set_edgecolor(ALERT)
-            p.set_linewidth(2.4)
-        ax.add_patch(p)
+    feet = [r.footprints([t])[0] for r in scene.robots]
     if scene.robots:
+        ax.add_collection(_robot_bodies(scene.robots, feet), autolim=False)
         _label_paths(ax, scene.robots, [p[:2] for p in poses])
+    for r, verts in zip(scene.robots, feet):
+        if r.name in hit_r:  # outlined in red over its body
+            ax.add_patch(Polygon(verts, closed=True, fill=False, edgecolor=ALERT, lw=2.4, zorder=6.5))
     size = scene.centre_size ** 2
     for marker in dict.fromkeys(r.marker for r in scene.robots):
         sel = [i for i, r in enumerate(scene.robots) if r.marker == marker]
@@ -160,8 +159,8 @@ def _snapshots(scene: _Scene, dpi: int, at) -> Figure:
     rows, cols = _grid(len(times))
     w, h = _panel_size(scene)
     handles = _legend_handles(scene)
-    fig = _new_figure(cols * w + 0.5, rows * (h + 0.35) + 0.3, dpi)
-    axes = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False)
+    fig = _new_figure(1.0, 1.0, dpi, layout=None)
+    axes = _fixed_grid(fig, rows, cols, w, h, handles)
     for k, ax in enumerate(axes.flat):
         if k >= len(times):
             ax.set_visible(False)
@@ -169,8 +168,7 @@ def _snapshots(scene: _Scene, dpi: int, at) -> Figure:
         r, c = divmod(k, cols)
         last_in_col = k + cols >= len(times)
         _panel(ax, scene, times[k][0], times[k][1], xlabel=last_in_col, ylabel=c == 0)
-        ax.tick_params(labelbottom=last_in_col)
-    _figure_legend(fig, handles, rows * h)
+        ax.tick_params(labelbottom=last_in_col, labelleft=c == 0)
     name = scene.scenario.name
-    fig.suptitle(f"{name}: snapshots", fontsize=11)
+    fig.suptitle(f"{name}: snapshots", fontsize=11, y=1.0 - 0.08 / fig.get_size_inches()[1], va="top")
     return fig
