@@ -3,7 +3,8 @@
 Takes a scenario and a plan document (``plan.json``, ours or another tool's: only read), and for
 the diagnostic figures the roadmaps and the path intervals the planner kept.
 Gives PNG snapshots (``snapshots.png``), a GIF animation (``animation.gif``), ``roadmap.png`` and
-``intervals.png``, drawn headless (a Figure with the Agg canvas, never pyplot) and written atomically.
+``intervals.png`` (the robots with the longest waits; more in pages ``intervals-1.png``, ...), every
+robot labelled (name, or number paired with the legend in a large fleet), drawn headless (a Figure with the Agg canvas, never pyplot) and written atomically.
 Promises: the same inputs give the same bytes (same matplotlib and Pillow); the plan is not
 changed; matplotlib is imported only when a picture is asked for.
 
