@@ -24,7 +24,8 @@ def hall_yaml(n: int = 50, seed: int = 7, prm: int | None = None) -> str:
     racks = []
     for i, x in enumerate((7.5, 12.5, 17.5, 22.5)):
         for j, y in enumerate((7.5, 12.5, 17.5, 22.5)):
-            racks.append(f"  - {{name: rack-{i}{j}, shape: {{rectangle: {{width: 3.0, height: 1.0}}}}, pose: [{x}, {y}, 0]}}")
+            racks.append(f"  - {{name: rack-{i}{j}, shape: {{rectangle: {{width: 3.0, height: 1.0}}}}, "
+                         f"pose: [{x}, {y}, 0]}}")
     west, east = n - n // 2, n // 2
     # starts spread evenly along each wall (1 m cells), goals on the far side shuffled
     ys_w = [0.5 + round((k + 0.5) * 29 / west - 0.5) for k in range(west)]
@@ -68,7 +69,8 @@ robots:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", type=int, default=50)
-    ap.add_argument("--prm", type=int, default=None, metavar="SAMPLES", help="A PRM of this many samples, not the lattice.")
+    ap.add_argument("--prm", type=int, default=None, metavar="SAMPLES",
+                    help="A PRM of this many samples, not the lattice.")
     ap.add_argument("--out", type=Path, default=None, help="Default: hall-50.yaml (hall-50-prm.yaml with --prm) here.")
     args = ap.parse_args()
     out = args.out or Path(__file__).with_name(f"hall-{args.robots}{'-prm' if args.prm else ''}.yaml")

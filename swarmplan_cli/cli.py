@@ -226,7 +226,7 @@ def run(
 
 
 def _draw(sc, doc: dict, out_dir: Path, fleet, say, **kw) -> list:
-    """The run's pictures, with progress; a Ctrl-C keeps plan.json, drops the pictures of an earlier run and exits 130."""
+    """The run's pictures, with progress; a Ctrl-C keeps plan.json, drops the earlier run's pictures, exits 130."""
     import signal
 
     try:

@@ -1,4 +1,5 @@
-"""``swarmplan export``: CSV samples and ROS nav_msgs/Path YAML, read back and checked against the plan at the sample times.
+"""``swarmplan export``: CSV samples and ROS nav_msgs/Path YAML, read back and checked against the plan
+at the sample times.
 
 The reference poses come from the validator's interpolation of the plan's rows (``check.poses``), which
 shares no code with the exporter.
@@ -106,7 +107,8 @@ def test_ros_paths_match_the_plan_at_every_sample(planned, tmp_path, fmt):
 
 
 def test_unplanned_robots_are_left_out_and_bad_input_exits_2(tmp_path):
-    doc = plan_of(plan_entry("a b/c", [[0, 1, 1, 0], [1, 2, 1, 450]]), plan_entry("stuck", [[0, 5, 5, 0]], solved=False))
+    doc = plan_of(plan_entry("a b/c", [[0, 1, 1, 0], [1, 2, 1, 450]]),
+                  plan_entry("stuck", [[0, 5, 5, 0]], solved=False))
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(doc))
     res = runner.invoke(app, ["export", str(path), "--format", "ros", "--rate", "2"])

@@ -22,8 +22,8 @@ OCTAGON = {"regular": {"sides": 8, "radius": 0.2}}
 
 def fleet(n: int) -> tuple[Scenario, dict]:
     """``n`` robots in rows crossing a 20 m floor; robot k waits k / 10 s at its start."""
-    robots = [{"name": f"bot{k:02d}", "shape": OCTAGON, "start": [1.0, 0.5 + 0.6 * k, 0], "goal": [19.0, 0.5 + 0.6 * k, 0]}
-              for k in range(n)]
+    robots = [{"name": f"bot{k:02d}", "shape": OCTAGON, "start": [1.0, 0.5 + 0.6 * k, 0],
+               "goal": [19.0, 0.5 + 0.6 * k, 0]} for k in range(n)]
     sc = Scenario.model_validate({
         "version": 1, "name": "fleet", "floor": {"width": 20.0, "height": 0.6 * n + 0.5},
         "time": {"horizon": 60.0, "step": 0.1}, "robots": robots,
@@ -36,8 +36,9 @@ def fleet(n: int) -> tuple[Scenario, dict]:
 
 
 def label_collection(ax) -> PathCollection:
-    cols = [c for c in ax.collections if isinstance(c, PathCollection) and len(c.get_paths()) and c.get_offsets().shape[0]
-            and not c.get_edgecolor().size]
+    # the labels: glyph outlines without edges (the centres' scatters have black edges)
+    cols = [c for c in ax.collections if isinstance(c, PathCollection) and len(c.get_paths())
+            and c.get_offsets().shape[0] and not c.get_edgecolor().size]
     assert len(cols) == 1
     return cols[0]
 

@@ -185,4 +185,5 @@ def write_ros_paths(samples: list[Samples], out_dir, ros1: bool = False) -> list
         raise ValueError("two robots' names give the same file name: " + ", ".join(sorted(
             {s.name for s, n in zip(samples, names) if names.count(n) > 1})))
     out.mkdir(parents=True, exist_ok=True)
-    return [write_bytes_atomic(out / f"{n}.yaml", ros_path_yaml(s, ros1).encode("utf-8")) for s, n in zip(samples, names)]
+    return [write_bytes_atomic(out / f"{n}.yaml", ros_path_yaml(s, ros1).encode("utf-8"))
+            for s, n in zip(samples, names)]

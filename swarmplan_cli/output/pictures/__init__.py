@@ -4,7 +4,8 @@ Takes a scenario and a plan document (``plan.json``, ours or another tool's: onl
 the diagnostic figures the roadmaps and the path intervals the planner kept.
 Gives PNG snapshots (``snapshots.png``), a GIF animation (``animation.gif``), ``roadmap.png`` and
 ``intervals.png`` (the robots with the longest waits; more in pages ``intervals-1.png``, ...), every
-robot labelled (name, or number paired with the legend in a large fleet), drawn headless (a Figure with the Agg canvas, never pyplot) and written atomically.
+robot labelled (name, or number paired with the legend in a large fleet), drawn headless (a Figure
+with the Agg canvas, never pyplot) and written atomically.
 Promises: the same inputs give the same bytes (same matplotlib and Pillow); the plan is not
 changed; matplotlib is imported only when a picture is asked for.
 

@@ -25,8 +25,8 @@ from .scene import _Scene
 from .style import ALERT
 
 __all__ = [
-    "animation_frame_count", "FPS", "MAX_FRAMES", "FULL_FLEET", "MIN_CAP", "HOLD_SECONDS", "TRAIL_SECONDS", "TRAIL_BANDS",
-    "BAND_POINTS",
+    "animation_frame_count", "FPS", "MAX_FRAMES", "FULL_FLEET", "MIN_CAP", "HOLD_SECONDS", "TRAIL_SECONDS",
+    "TRAIL_BANDS", "BAND_POINTS",
 ]
 
 #: GIF frames per simulated second (the default frame rate).

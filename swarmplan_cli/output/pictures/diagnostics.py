@@ -141,13 +141,15 @@ def _draw_path_intervals(ax, nodes: list, color, xmax: float, row_h: float = 0.2
                 hi = min(hi, far) if math.isfinite(hi) else far
                 bars.append([(lo, i - 0.35), (hi, i - 0.35), (hi, i + 0.35), (lo, i + 0.35)])
     if bars:
-        ax.add_collection(PolyCollection(bars, facecolors=(*color, 0.28), edgecolors=(*color, 0.9), linewidths=0.6 if row_h >= 0.1 else 0.0,
+        ax.add_collection(PolyCollection(bars, facecolors=(*color, 0.28), edgecolors=(*color, 0.9),
+                                         linewidths=0.6 if row_h >= 0.1 else 0.0,
                                          zorder=2), autolim=False)
     arr = np.array([float(nd["arrival"]) if nd.get("arrival") is not None else np.nan for nd in nodes])
     dep = np.array([float(nd["departure"]) if nd.get("departure") is not None else np.nan for nd in nodes])
     ys = np.arange(len(nodes))
     # time spent at each node (arrival to departure), then the moves between nodes
-    stay = [[(a, i), (d if not math.isnan(d) else far, i)] for i, (a, d) in enumerate(zip(arr, dep)) if not math.isnan(a)]
+    stay = [[(a, i), (d if not math.isnan(d) else far, i)] for i, (a, d) in enumerate(zip(arr, dep))
+            if not math.isnan(a)]
     moves = [[(dep[i], i), (arr[i + 1], i + 1)] for i in range(len(nodes) - 1)
              if not math.isnan(dep[i]) and not math.isnan(arr[i + 1])]
     if stay:

@@ -8,7 +8,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from .draw import (
-    _draw_goals, _draw_static, _figure_legend, _fixed_grid, _fmt_time, _frame_axes, _grid, _label_paths, _legend_handles,
+    _draw_goals, _draw_static, _figure_legend, _fixed_grid, _fmt_time, _frame_axes, _grid, _label_paths,
+    _legend_handles,
     _moving_patch, _new_figure, _panel_size, _robot_bodies,
 )
 from .scene import _Scene
@@ -125,7 +126,8 @@ def _draw_robots(ax, scene: _Scene, t: float, hit_r: set) -> None:
     trails = [(r.trail(0.0, t)[1], r.color) for r in scene.robots]
     trails = [(tr, c) for tr, c in trails if len(tr) > 1]
     if trails:
-        ax.add_collection(LineCollection([tr for tr, _ in trails], colors=[(*c, 0.7 if big else 1.0) for _, c in trails],
+        ax.add_collection(LineCollection([tr for tr, _ in trails],
+                                         colors=[(*c, 0.7 if big else 1.0) for _, c in trails],
                                          linewidths=0.9 if big else 1.3, zorder=5, capstyle="round"), autolim=False)
     poses = [r.poses([t])[0] for r in scene.robots]
     feet = [r.footprints([t])[0] for r in scene.robots]
