@@ -163,7 +163,7 @@ def _figure_legend(fig: Figure, handles: list, height_in: float) -> None:
                         ncols=_legend_columns(handles, height_in), frameon=False, handlelength=1.8)
     width = legend.get_window_extent(renderer=fig.canvas.get_renderer()).width / fig.dpi
     w, h = fig.get_size_inches()
-    fig.set_size_inches(w + width + 0.15, h)
+    fig.set_size_inches(w + width + 0.3, h)  # the measure can be short by a few pixels at a low dpi
 
 
 def _fixed_grid(fig: Figure, rows: int, cols: int, w: float, h: float, handles: list, *, left=0.6, bottom=0.5,
@@ -184,7 +184,7 @@ def _fixed_grid(fig: Figure, rows: int, cols: int, w: float, h: float, handles: 
                         bbox_transform=fig.dpi_scale_trans, fontsize=8, frameon=False, handlelength=1.8,
                         ncols=_legend_columns(handles, rows * h), borderaxespad=0.0)
     width = legend.get_window_extent(renderer=fig.canvas.get_renderer()).width / fig.dpi
-    total_w = grid_w + 0.1 + width + 0.15
+    total_w = grid_w + 0.1 + width + 0.3  # the measure can be short by a few pixels at a low dpi
     fig.set_size_inches(total_w, height)
     axes = np.empty((rows, cols), dtype=object)
     first = None
