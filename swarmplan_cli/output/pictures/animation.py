@@ -18,13 +18,16 @@ from matplotlib.colors import to_rgb
 from PIL import Image
 
 from .draw import (
-    _draw_goals, _draw_static, _figure_legend, _fmt_time, _frame_axes, _legend_handles, _moving_patch,
-    _new_figure, _panel_size, _robot_patch,
+    _draw_goals, _draw_static, _figure_legend, _fmt_time, _frame_axes, _label_offsets, _label_paths, _legend_handles,
+    _moving_patch, _new_figure, _panel_size, _robot_bodies,
 )
 from .scene import _Scene
 from .style import ALERT
 
-__all__ = ["animation_frame_count", "FPS", "MAX_FRAMES", "HOLD_SECONDS", "TRAIL_SECONDS"]
+__all__ = [
+    "animation_frame_count", "FPS", "MAX_FRAMES", "FULL_FLEET", "MIN_CAP", "HOLD_SECONDS", "TRAIL_SECONDS",
+    "TRAIL_BANDS", "BAND_POINTS",
+]
 
 #: GIF frames per simulated second (the default frame rate).
 FPS = 10
@@ -36,7 +39,13 @@ HOLD_SECONDS = 1.0
 TRAIL_SECONDS = 3.0
 
 
-def animation_frame_count(end: float, frames: int | None = None) -> int:
+#: Robots up to which a GIF may have ``MAX_FRAMES``; a larger fleet gets fewer (``animation_frame_count``).
+FULL_FLEET = 12
+#: Fewest frames the size-aware cap goes down to.
+MIN_CAP = 120
+
+
+def animation_frame_count(end: float, frames: int | None = None, robots: int = 0) -> int:
     """Number of GIF frames for a plan that ends at ``end`` seconds.
 
     Parameters
@@ -45,16 +54,21 @@ def animation_frame_count(end: float, frames: int | None = None) -> int:
         Makespan (s).
     frames : int, optional
         An explicit count; returned as given (at least 2).
+    robots : int
+        Robots in the scene: a frame's cost grows with them, so beyond
+        ``FULL_FLEET`` the cap shrinks in proportion, down to ``MIN_CAP``.
 
     Returns
     -------
     int
         ``FPS`` frames per simulated second from 0 to ``end`` inclusive,
-        capped at ``MAX_FRAMES``, unless ``frames`` is given.
+        capped at ``MAX_FRAMES`` (scaled by ``FULL_FLEET / robots`` for a
+        larger fleet, at least ``MIN_CAP``), unless ``frames`` is given.
     """
     if frames is not None:
         return max(int(frames), 2)
-    return int(min(max(math.ceil(end * FPS - 1e-9) + 1, 2), MAX_FRAMES))
+    cap = MAX_FRAMES if robots <= FULL_FLEET else max(MIN_CAP, int(MAX_FRAMES * FULL_FLEET / robots))
+    return int(min(max(math.ceil(end * FPS - 1e-9) + 1, 2), cap))
 
 
 class _GifWriter(PillowWriter):
@@ -121,7 +135,7 @@ class _GifWriter(PillowWriter):
 
 def _still_scene(scene: _Scene, dpi: int):
     """The animation's figure with what does not move (floor, obstacles, goals, legend); its axes and title."""
-    w, h = _panel_size(scene, 5.0)
+    w, h = _panel_size(scene, 5.0, grow=1.2)  # a frame's cost grows with its pixels
     handles = _legend_handles(scene)
     fig = _new_figure(w + 0.6, h + 0.5, dpi)
     ax = fig.add_subplot()
@@ -133,59 +147,68 @@ def _still_scene(scene: _Scene, dpi: int):
     return fig, ax, title
 
 
-def _set_trail(trail: LineCollection, r, t: float) -> None:
-    """The last ``TRAIL_SECONDS`` of robot ``r``'s track at ``t``: newer segments darker, older faded out."""
-    ts, pts = r.trail(t - TRAIL_SECONDS, t, samples=16)
-    if len(pts) > 1:
-        segs = np.stack([pts[:-1], pts[1:]], axis=1)
-        # newer segments are darker; one TRAIL_SECONDS old has faded out
-        age = t - 0.5 * (ts[:-1] + ts[1:])
-        rgba = np.empty((len(segs), 4))
-        rgba[:, :3] = r.color
-        rgba[:, 3] = 0.95 * np.clip(1.0 - age / TRAIL_SECONDS, 0.0, 1.0) ** 0.8
-        trail.set_segments(segs)
-        trail.set_color(rgba)
-    else:
-        trail.set_segments([])
+#: Bands of a robot's trail in a frame, oldest faintest; each a polyline of ``BAND_POINTS`` points.
+TRAIL_BANDS = 3
+BAND_POINTS = 5
+
+
+def _trail_points(r, times: np.ndarray) -> np.ndarray:
+    """``(T, TRAIL_BANDS, BAND_POINTS, 2)``: the robot's positions over the ``TRAIL_SECONDS`` before each frame
+    time, cut into bands (oldest first) that share their ends."""
+    n = TRAIL_BANDS * (BAND_POINTS - 1) + 1
+    back = TRAIL_SECONDS * np.linspace(1.0, 0.0, n)
+    ts = np.maximum(times[:, None] - back[None, :], 0.0)
+    pts = r.poses(ts.ravel())[:, :2].reshape(len(times), n, 2)
+    idx = np.arange(TRAIL_BANDS)[:, None] * (BAND_POINTS - 1) + np.arange(BAND_POINTS)[None, :]
+    return pts[:, idx]
 
 
 class _Movers:
-    """The artists that move in the animation (moving obstacles, robots, their trails and centres).
+    """The artists that move in the animation: moving obstacles (patches), and for every robot at once
+    one collection of bodies, one of trails, one set of centres per marker, and a label each.
 
-    Footprints and positions are placed for the whole time grid ``times`` at
-    once; :meth:`move` puts every artist where it is at frame ``k``.
+    Footprints, positions and trails are placed for the whole time grid ``times``
+    at once; :meth:`move` puts every artist where it is at frame ``k``. Few
+    artists whatever the fleet: a frame's cost is mostly per artist.
     """
 
     def __init__(self, ax, scene: _Scene, times: np.ndarray):
-        self.robots = scene.robots
+        robots = scene.robots
         self.moving = scene.dynamic_at(times)
         self.moving_patches = [ax.add_patch(_moving_patch(m[0])) for m in self.moving]
-        self.robot_feet = [r.footprints(times) for r in scene.robots]
-        self.robot_xy = [r.poses(times)[:, :2] for r in scene.robots]
-        self.robot_patches = [ax.add_patch(_robot_patch(r, feet[0])) for r, feet in zip(scene.robots, self.robot_feet)]
-        self.trails = [
-            ax.add_collection(LineCollection([], linewidths=2.0, zorder=5, capstyle="butt", joinstyle="round"))
-            for _ in scene.robots
-        ]
-        self.centres = [
-            ax.plot([], [], marker=r.marker, ms=scene.centre_size, color=r.color, mec="k", mew=0.4, ls="none",
-                    zorder=7)[0]
-            for r in scene.robots
-        ]
+        self.feet = [r.footprints(times) for r in robots]
+        self.xy = np.stack([r.poses(times)[:, :2] for r in robots], axis=1) if robots else np.zeros((len(times), 0, 2))
+        self.bodies = ax.add_collection(_robot_bodies(robots, [f[0] for f in self.feet]), autolim=False)
+        # trail bands: (T, R * B, P, 2), a polyline each (few paths per frame), newer darker
+        pts = [_trail_points(r, times) for r in robots]
+        self.bands = np.concatenate(pts, axis=1) if robots else np.zeros((len(times), 0, BAND_POINTS, 2))
+        alpha = 0.95 * ((np.arange(TRAIL_BANDS) + 1.0) / TRAIL_BANDS) ** 0.8
+        rgba = [(*r.color, a) for r in robots for a in alpha]
+        self.trails = ax.add_collection(LineCollection([], colors=rgba, linewidths=2.0, zorder=5, capstyle="butt",
+                                                       joinstyle="round"), autolim=False)
+        self.groups = []  # (scatter, robot indices) per centre marker
+        for marker in dict.fromkeys(r.marker for r in robots):
+            sel = np.array([i for i, r in enumerate(robots) if r.marker == marker])
+            sc = ax.scatter(self.xy[0, sel, 0], self.xy[0, sel, 1], s=scene.centre_size ** 2, marker=marker,
+                            c=[robots[i].color for i in sel], edgecolors="k", linewidths=0.4, zorder=7)
+            self.groups.append((sc, sel))
+        self.robots = robots
+        self.labels = [_label_paths(ax, robots, self.xy[0])] if robots else []
 
     @property
     def artists(self) -> list:
         """Every moving artist, in the order they are drawn over the background."""
-        return [*self.moving_patches, *self.trails, *self.robot_patches, *self.centres]
+        return [*self.moving_patches, self.trails, self.bodies, *(g for g, _ in self.groups), *self.labels]
 
     def move(self, k: int, t: float) -> None:
         for patch, m in zip(self.moving_patches, self.moving):
             patch.set_xy(m[k])
-        for r, patch, feet, xy, trail, centre in zip(self.robots, self.robot_patches, self.robot_feet, self.robot_xy,
-                                                     self.trails, self.centres):
-            patch.set_xy(feet[k])
-            centre.set_data([xy[k, 0]], [xy[k, 1]])
-            _set_trail(trail, r, t)
+        self.bodies.set_verts([f[k] for f in self.feet])
+        self.trails.set_segments(self.bands[k])
+        for sc, sel in self.groups:
+            sc.set_offsets(self.xy[k, sel])
+        for label in self.labels:
+            label.set_offsets(_label_offsets(self.robots, self.xy[k]))
 
 
 def _freeze(fig, animated: list):
@@ -215,7 +238,7 @@ def _animation(scene: _Scene, dpi: int, frames: int | None, path: str, at: float
 
     With ``at``, the frame nearest that instant has its title in red.
     """
-    n = animation_frame_count(scene.end, frames)
+    n = animation_frame_count(scene.end, frames, len(scene.robots))
     times = np.linspace(0.0, scene.end, n)
     fig, ax, title = _still_scene(scene, dpi)
     movers = _Movers(ax, scene, times)
