@@ -4,12 +4,13 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install test demo bench bench-peers bench-optimum fuzz docs clean
+.PHONY: install test demo bench bench-peers bench-optimum bench-gain fuzz docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python bench/warm_up.py  # compiles the numba kernels now, not in the first run (about 18 s of CPU)
 	@touch $(STAMP)
 
 install: $(STAMP)
@@ -19,10 +20,15 @@ test: install
 	$(BIN)/swarmplan check scenarios/ --cache-dir outputs/roadmaps
 
 # Exit code 1 means "some robot could not be planned", which some shipped scenarios expect.
+# Each plan is also exported (outputs/<name>/trajectories.csv and outputs/<name>/ros/<robot>.yaml);
+# the output folder is the scenario's name, which is each shipped file's name.
 demo: install
 	@set -e; for f in scenarios/*.yaml; do \
 	  echo "== $$f"; \
 	  $(BIN)/swarmplan run "$$f" --quiet || [ $$? -eq 1 ]; \
+	  plan=outputs/$$(basename "$$f" .yaml)/plan.json; \
+	  $(BIN)/swarmplan export "$$plan" --format csv; \
+	  $(BIN)/swarmplan export "$$plan" --format ros; \
 	done
 	@echo "== capacity study of scenarios/hall-capacity.yaml (small: 2 sizes, 3 trials each)"
 	$(BIN)/swarmplan capacity scenarios/hall-capacity.yaml --sizes 4,12 --trials 3 --quiet
@@ -37,6 +43,10 @@ bench-peers: install
 # Path lengths against the exact optimum of a translating robot (issue #20's baseline).
 bench-optimum: install
 	$(BIN)/python bench/optimum.py
+
+# Arrivals with straight moves against roadmap moves on the shipped scenarios, and planning times (issue #20).
+bench-gain: install
+	$(BIN)/python bench/gain.py
 
 # Random scenarios through run, validate and render; failing ones are written to outputs/fuzz/.
 # More: make fuzz FUZZ_ARGS="--cases 10000 --start 3000".

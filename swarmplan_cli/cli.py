@@ -98,6 +98,10 @@ def main() -> None:
 
 # ---------------------------------------------------------------- commands
 
+_INTERVALS_HELP = ("Robots in intervals.png, longest waits first (default 12); 'all' for every robot, "
+                   "12 a page: intervals-1.png, intervals-2.png, ...")
+
+
 def _progress(quiet: bool):
     if quiet or not sys.stderr.isatty():
         return None
@@ -180,12 +184,13 @@ def build_roadmap_cmd(
 def run(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>/)."),
-    cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ beside the output folder, in its parent; outputs/roadmaps/ without --out)."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Override planner.seed."),
     pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw pictures beside plan.json (--no-pictures: none at all, GIF included)."),
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
     frames: Optional[int] = typer.Option(None, "--frames", min=2, help="Number of GIF frames (default 10 per simulated second, at most 300)."),
     dpi: int = typer.Option(100, "--dpi", min=30, max=600, help="Resolution of the pictures."),
+    intervals: str = typer.Option("12", "--intervals", metavar="N|all", help=_INTERVALS_HELP),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress display on stderr (it only shows in a terminal)."),
 ) -> None:
     """Plan every robot of a scenario and write plan.json (and pictures) to the output folder.
@@ -197,10 +202,13 @@ def run(
     from .output import plan_document, write_json
     from .fleet import plan_scenario
 
+    shown = _intervals_shown(intervals)
     sc = _load(scenario)
     if seed is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"seed": seed})})
     out_dir = out if out is not None else Path("outputs") / sc.name
+    if cache_dir is None:  # beside the output folder: outputs/roadmaps/ for the default outputs/<name>/
+        cache_dir = out_dir.parent / "roadmaps"
     _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))  # before planning, which may take long
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -209,19 +217,34 @@ def run(
         typer.echo(f"warning: {w.message}", err=True)
     doc = plan_document(sc, scenario, fleet)
     write_json(out_dir / "plan.json", doc)
-    written = []
-    if pictures:
-        from .output import render_run
-
-        say = _progress(quiet)
-        if say:
-            say("drawing pictures")
-        written = render_run(sc, doc, out_dir, roadmaps=fleet.roadmap_data, path_intervals=fleet.path_intervals(),
-                             gif=gif, frames=frames, dpi=dpi)
-    _drop_stale_pictures(out_dir, written)
+    # the results first: drawing a large fleet takes a while, and a Ctrl-C while drawing keeps the plan
     _print_plan(doc)
     typer.echo(f"wrote {out_dir / 'plan.json'}")
+    typer.echo(f"roadmap cache: {cache_dir}")
+    written = []
+    if pictures:
+        written = _draw(sc, doc, out_dir, fleet, _progress(quiet), gif=gif, frames=frames, dpi=dpi, intervals=shown)
+    _drop_stale_pictures(out_dir, written)
     raise typer.Exit(0 if doc["solved"] else 1)
+
+
+def _draw(sc, doc: dict, out_dir: Path, fleet, say, **kw) -> list:
+    """The run's pictures, with progress; a Ctrl-C keeps plan.json, drops the earlier run's pictures, exits 130."""
+    import signal
+
+    try:
+        from .output import render_run  # matplotlib: a second or so
+
+        return render_run(sc, doc, out_dir, roadmaps=fleet.roadmap_data, path_intervals=fleet.path_intervals(),
+                          progress=(lambda what: say(f"drawing {what}")) if say else None, **kw)
+    except (KeyboardInterrupt, _Stopped) as stop:
+        if isinstance(stop, _Stopped) and stop.signum != signal.SIGINT:
+            raise
+        plan_time = (out_dir / "plan.json").stat().st_mtime_ns
+        _drop_stale_pictures(out_dir, [p for p in out_dir.iterdir() if p.stat().st_mtime_ns >= plan_time])
+        typer.echo(f"swarmplan: interrupted (Ctrl-C) while drawing; {out_dir / 'plan.json'} is complete, "
+                   f"pictures not drawn are left out (swarmplan render draws them)", err=True)
+        raise typer.Exit(130)
 
 
 PICTURES = ("snapshots.png", "animation.gif", "roadmap.png", "intervals.png")
@@ -230,18 +253,35 @@ PICTURES = ("snapshots.png", "animation.gif", "roadmap.png", "intervals.png")
 def _drop_stale_pictures(out_dir: Path, written) -> None:
     """Remove pictures of an earlier run that this run did not redraw (they would show another plan)."""
     keep = {Path(p).name for p in written}
-    for name in PICTURES:
+    pages = [p.name for p in out_dir.glob("intervals-*.png") if p.stem.split("-", 1)[1].isdigit()]
+    for name in (*PICTURES, *pages):
         if name not in keep and (out_dir / name).is_file():
             (out_dir / name).unlink()
 
 
+def _intervals_shown(value: str):
+    """``--intervals``: a number of robots (at least 1), or None for ``all``; anything else exits 2."""
+    if value.strip().lower() == "all":
+        return None
+    try:
+        n = int(value)
+    except ValueError:
+        n = 0
+    if n < 1:
+        _fail(f"--intervals {value}: must be a number of robots (at least 1) or 'all'")
+    return n
+
+
 def _print_plan(doc: dict) -> None:
-    typer.echo(f"{'robot':<16} {'solved':<7} {'arrival':>9} {'length':>8} {'wait':>7}")
+    legs = any("done_time" in r for r in doc["robots"])  # a 'done' column (arrival plus the last dwell) then
+    typer.echo(f"{'robot':<16} {'solved':<7} {'arrival':>9} {'length':>8} {'wait':>7}" + (f" {'done':>9}" if legs else ""))
     for r in doc["robots"]:
         arr = f"{r['arrival_time']:.2f}" if r["arrival_time"] is not None else "-"
         length = f"{r['path_length']:.2f}" if r.get("path_length") is not None else "-"
         wait = f"{r['wait_time']:.2f}" if r.get("wait_time") is not None else "-"
-        typer.echo(f"{r['name']:<16} {'yes' if r['solved'] else 'no':<7} {arr:>9} {length:>8} {wait:>7}")
+        done = f"{r['done_time']:.2f}" if r.get("done_time") is not None else "-"
+        done = f" {done:>9}" if legs else ""
+        typer.echo(f"{r['name']:<16} {'yes' if r['solved'] else 'no':<7} {arr:>9} {length:>8} {wait:>7}{done}")
         if r["reason"]:
             typer.echo(f"  reason: {r['reason']}")
     order = doc.get("order", {})
@@ -339,11 +379,13 @@ def render(
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
     frames: Optional[int] = typer.Option(None, "--frames", min=2, help="Number of GIF frames."),
     dpi: int = typer.Option(100, "--dpi", min=30, max=600, help="Resolution of the pictures."),
+    intervals: str = typer.Option("12", "--intervals", metavar="N|all", help=_INTERVALS_HELP),
 ) -> None:
     """Draw snapshots, animation and safe-interval chart of an existing plan."""
     from .fleet import path_intervals_of_plan
     from .output import render_run
 
+    shown = _intervals_shown(intervals)
     sc = _load(scenario)
     doc = _load_plan(plan, sc)
     if at is not None and not (0.0 <= at <= sc.time.horizon):
@@ -351,7 +393,45 @@ def render(
     out_dir = out if out is not None else plan.parent
     _folder(out_dir, "--out")
     written = render_run(sc, doc, out_dir, roadmaps=_cached_roadmaps(doc), path_intervals=path_intervals_of_plan(sc, doc),
-                         gif=gif, frames=frames, dpi=dpi, at=at)
+                         gif=gif, frames=frames, dpi=dpi, at=at, intervals=shown)
+    for p in written:
+        typer.echo(f"wrote {p}")
+
+
+@app.command()
+def export(
+    plan: Path = typer.Argument(..., help="plan.json to export (ours or another tool's)."),
+    fmt: str = typer.Option("csv", "--format", metavar="csv|ros|ros1",
+                            help="csv: one file, a row per robot per sample; ros: a ROS 2 nav_msgs/Path YAML per "
+                                 "robot; ros1: the same with ROS 1 field names."),
+    rate: float = typer.Option(10.0, "--rate", min=0.001, max=10000.0, help="Samples per second."),
+    out: Optional[Path] = typer.Option(None, "--out",
+                                       help="Output folder (default: the plan's folder; for ros and ros1 its ros/)."),
+) -> None:
+    """Resample a plan at a fixed rate for other tools: CSV (robot,t,x,y,theta_deg,v) or ROS nav_msgs/Path YAML.
+
+    Exit code 0 when written, 2 on an unreadable plan or bad option.
+    """
+    from .check import PlanFormatError, load_plan
+    from .output import EXPORT_FORMATS, plan_samples, write_csv, write_ros_paths
+
+    if fmt not in EXPORT_FORMATS:
+        _fail(f"--format {fmt}: must be one of {', '.join(EXPORT_FORMATS)}")
+    try:
+        doc = load_plan(plan)
+        samples, skipped = plan_samples(doc, rate)
+    except (PlanFormatError, ValueError) as exc:
+        msg = str(exc)
+        _fail(msg if msg.startswith(str(plan)) else f"{plan}: {msg}")
+    out_dir = out if out is not None else (plan.parent if fmt == "csv" else plan.parent / "ros")
+    _folder(out_dir, "--out")
+    for name in skipped:
+        typer.echo(f"info: {name} is not planned: left out", err=True)
+    try:
+        written = [write_csv(samples, out_dir / "trajectories.csv")] if fmt == "csv" else \
+            write_ros_paths(samples, out_dir, ros1=fmt == "ros1")
+    except ValueError as exc:
+        _fail(f"{plan}: {exc}")
     for p in written:
         typer.echo(f"wrote {p}")
 
@@ -364,12 +444,16 @@ def check(
     junit: Optional[Path] = typer.Option(None, "--junit", help="Also write a JUnit XML report here."),
     cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
     out: Optional[Path] = typer.Option(None, "--out", help="Also write each plan to OUT/<name>/plan.json."),
+    allow_unsolved: bool = typer.Option(False, "--allow-unsolved",
+                                        help="A scenario without an expect block that is not solved passes."),
     workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Worker processes of the local Dask cluster (default: cores; 1: serial)."),
     serial: bool = typer.Option(False, "--serial", help="No cluster: every scenario in this process."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786)."),
 ) -> None:
     """Plan every scenario of a folder and compare with its expect block; every plan is validated too.
 
+    A scenario without an expect block that is not solved is reported "unsolved (no expectation)" and fails,
+    unless --allow-unsolved is given.
     Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used, a scenario is unreadable
     or the scheduler does not answer.
     """
@@ -385,7 +469,7 @@ def check(
              *([(junit.parent, "--junit")] if junit is not None else []))
     try:
         code = check_folder(folder, jobs=jobs, update=update, junit=junit, cache_dir=cache_dir, out_dir=out,
-                            echo=typer.echo, engine=engine)
+                            echo=typer.echo, allow_unsolved=allow_unsolved, engine=engine)
     except SchedulerUnreachable as exc:
         _fail(str(exc))
     raise typer.Exit(code)
@@ -440,7 +524,7 @@ def _jobs(workers: Optional[int], serial: bool, scheduler: Optional[str]):
 def capacity(
     scenario: Path = typer.Argument(..., help="Scenario YAML file with a capacity block."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>-capacity/)."),
-    cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ beside the output folder, in its parent)."),
     sizes: Optional[str] = typer.Option(None, "--sizes", help="Fleet sizes: 5,10,20 or from:to:step (overrides capacity.sizes)."),
     trials: Optional[int] = typer.Option(None, "--trials", min=1, help="Trials per size (overrides capacity.trials)."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Seed of the draws (overrides capacity.seed)."),
@@ -468,6 +552,8 @@ def capacity(
     if problem:
         _fail(f"{scenario}: {problem}")
     out_dir = out if out is not None else Path("outputs") / f"{sc.name}-capacity"
+    if cache_dir is None:  # beside the output folder, as for run: outputs/roadmaps/ by default
+        cache_dir = out_dir.parent / "roadmaps"
     _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))
     engine = _jobs(workers, serial, scheduler)
     try:

@@ -7,19 +7,24 @@ global state or needs a display (see docs/design/output.md, "Headless figures").
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import LineCollection
+from matplotlib.collections import LineCollection, PathCollection, PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon, Rectangle
+from matplotlib.textpath import TextPath
+from matplotlib.transforms import Affine2D
 
 from ...geometry import place
 
 from .scene import _Robot, _Scene
-from .style import DILATION_EDGE, FLOOR_EDGE, MOVING_EDGE, MOVING_FACE, ROBOT_ALPHA, STATIC_FACE
+from .style import (
+    DILATION_EDGE, FLOOR_EDGE, MOVING_EDGE, MOVING_FACE, NAMES_UP_TO, ROBOT_ALPHA, STATIC_FACE, label_color,
+)
 
 
 def _new_figure(width_in: float, height_in: float, dpi: int, layout: str | None = "constrained") -> Figure:
@@ -28,7 +33,11 @@ def _new_figure(width_in: float, height_in: float, dpi: int, layout: str | None 
     return fig
 
 
-def _panel_size(scene: _Scene, base: float = 3.4) -> tuple[float, float]:
+def _panel_size(scene: _Scene, base: float = 3.4, grow: float = 1.4) -> tuple[float, float]:
+    """Width and height (in) of a drawing of the floor, ``base`` on its longer side (``grow`` times that for a
+    large fleet: room for the robots' numbers)."""
+    if len(scene.robots) > NAMES_UP_TO:
+        base *= grow
     aspect = scene.height / scene.width
     if aspect >= 1:
         return base / min(aspect, 3.0), base
@@ -63,26 +72,64 @@ def _draw_static(ax, scene: _Scene) -> None:
     rings = [r for _, _, rs in scene.static for r in rs]
     if rings:
         ax.add_collection(LineCollection(rings, colors=DILATION_EDGE, linewidths=0.9, zorder=1.5))
-    for _, verts, _ in scene.static:
-        ax.add_patch(Polygon(verts, closed=True, facecolor=STATIC_FACE, edgecolor=STATIC_FACE, lw=0.5, zorder=2))
+    if scene.static:
+        # one collection: a drawing's cost grows with its artists, not their vertices
+        ax.add_collection(PolyCollection([v for _, v, _ in scene.static], facecolors=STATIC_FACE,
+                                         edgecolors=STATIC_FACE, linewidths=0.5, zorder=2), autolim=False)
 
 
 def _draw_goals(ax, scene: _Scene) -> None:
-    for r in scene.robots:
-        if r.goal is None:
-            continue
-        gv = place(r.goal_verts, np.asarray(r.goal, dtype=float))[0]
-        ax.add_patch(Polygon(gv, closed=True, fill=False, edgecolor=r.color, lw=1.0, ls=(0, (3, 2)), zorder=3))
-        for s in r.stops:
-            ax.plot([s[0]], [s[1]], marker="x", color=r.color, ms=5, mew=1.2, zorder=3)
+    """Every goal footprint dashed in its robot's colour, intermediate stops as crosses (one artist each)."""
+    goals = [r for r in scene.robots if r.goal is not None]
+    if goals:
+        verts = [place(r.goal_verts, np.asarray(r.goal, dtype=float))[0] for r in goals]
+        ax.add_collection(PolyCollection(verts, facecolors="none", edgecolors=[r.color for r in goals],
+                                         linewidths=1.0, linestyles=[(0, (3, 2))], zorder=3), autolim=False)
+    stops = [(s[0], s[1], r.color) for r in scene.robots for s in r.stops]
+    if stops:
+        ax.scatter([s[0] for s in stops], [s[1] for s in stops], marker="x", s=25, c=[s[2] for s in stops],
+                   linewidths=1.2, zorder=3)
+
+
+def _label_offset(r: _Robot) -> float:
+    """Distance (m, along x and along y) from a robot's centre to the corner of its label."""
+    return 0.75 * r.reach
+
+
+def _label_paths(ax, robots: list, xy) -> PathCollection:
+    """Each robot's name (its number in a large fleet) beside its body, up and to the right; one artist.
+
+    The labels are glyph outlines (``TextPath``) in points, placed at offsets in metres, so
+    a frame moves them all with ``set_offsets`` and draws them at the cost of one
+    collection (a text artist costs a layout and a rendering each time it is drawn).
+    """
+    paths = [_glyphs(r.tag, 6.5 if r.numbered else 7.5) for r in robots]
+    col = PathCollection(paths, offsets=_label_offsets(robots, xy), offset_transform=ax.transData,
+                         facecolors=[label_color(r.color) for r in robots], edgecolors="none", zorder=8)
+    col.set_transform(Affine2D().scale(1 / 72) + ax.figure.dpi_scale_trans)
+    return ax.add_collection(col, autolim=False)
+
+
+@functools.lru_cache(maxsize=4096)
+def _glyphs(text: str, size: float) -> TextPath:
+    """The outline of ``text`` at ``size`` points (made once: every panel and frame reuses it)."""
+    return TextPath((0, 0), text, size=size)
+
+
+def _label_offsets(robots: list, xy) -> np.ndarray:
+    """Where each label starts (m): ``xy`` (R, 2) moved up and right by :func:`_label_offset`."""
+    d = np.array([_label_offset(r) for r in robots]).reshape(-1, 1)
+    return np.asarray(xy, dtype=float).reshape(-1, 2) + d
 
 
 def _moving_patch(verts) -> Polygon:
     return Polygon(verts, closed=True, facecolor=MOVING_FACE, edgecolor=MOVING_EDGE, hatch="////", lw=0.9, zorder=4)
 
 
-def _robot_patch(r: _Robot, verts) -> Polygon:
-    return Polygon(verts, closed=True, facecolor=(*r.color, ROBOT_ALPHA), edgecolor=r.color, lw=1.3, zorder=6)
+def _robot_bodies(robots: list, feet: list) -> PolyCollection:
+    """The robots' bodies, placed footprints ``feet``, filled in their colours: one artist for a whole fleet."""
+    return PolyCollection(feet, facecolors=[(*r.color, ROBOT_ALPHA) for r in robots],
+                          edgecolors=[r.color for r in robots], linewidths=1.3, zorder=6)
 
 
 def _legend_handles(scene: _Scene, robots: list[_Robot] | None = None, *, goals=True, moving=True) -> list:
@@ -116,7 +163,39 @@ def _figure_legend(fig: Figure, handles: list, height_in: float) -> None:
                         ncols=_legend_columns(handles, height_in), frameon=False, handlelength=1.8)
     width = legend.get_window_extent(renderer=fig.canvas.get_renderer()).width / fig.dpi
     w, h = fig.get_size_inches()
-    fig.set_size_inches(w + width + 0.15, h)
+    fig.set_size_inches(w + width + 0.3, h)  # the measure can be short by a few pixels at a low dpi
+
+
+def _fixed_grid(fig: Figure, rows: int, cols: int, w: float, h: float, handles: list, *, left=0.6, bottom=0.5,
+                top=0.6, wgap=0.2, hgap=0.4) -> np.ndarray:
+    """A ``rows`` x ``cols`` grid of ``w`` x ``h`` in axes sharing x and y, laid out by hand, and the legend on
+    the right; the figure (made with ``layout=None``) is sized to hold them.
+
+    The layout is arithmetic in inches: a layout engine would measure every tick label at
+    each draw, which is most of the cost of a figure of many panels (docs/design/output.md).
+    Axes are returned in a ``(rows, cols)`` array; ``left`` holds the y tick labels,
+    ``bottom`` the x ones, ``top`` the figure title and the first row's titles, ``hgap`` a
+    row's titles.
+    """
+    grid_w = left + cols * w + (cols - 1) * wgap
+    height = bottom + rows * h + (rows - 1) * hgap + top
+    fig.set_size_inches(grid_w + 0.15, height)
+    legend = fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(grid_w + 0.1, height - top + 0.3),
+                        bbox_transform=fig.dpi_scale_trans, fontsize=8, frameon=False, handlelength=1.8,
+                        ncols=_legend_columns(handles, rows * h), borderaxespad=0.0)
+    width = legend.get_window_extent(renderer=fig.canvas.get_renderer()).width / fig.dpi
+    total_w = grid_w + 0.1 + width + 0.3  # the measure can be short by a few pixels at a low dpi
+    fig.set_size_inches(total_w, height)
+    axes = np.empty((rows, cols), dtype=object)
+    first = None
+    for r in range(rows):
+        for c in range(cols):
+            x0 = left + c * (w + wgap)
+            y0 = bottom + (rows - 1 - r) * (h + hgap)
+            ax = fig.add_axes((x0 / total_w, y0 / height, w / total_w, h / height), sharex=first, sharey=first)
+            first = first or ax
+            axes[r, c] = ax
+    return axes
 
 
 def _fmt_time(t: float) -> str:
