@@ -217,7 +217,9 @@ def test_check_job_elsewhere_carries_the_files(folder, tmp_path):
 
     scen = tmp_path / "scen"
     scen.mkdir()
-    write_scenario(scen, {k: v for k, v in SMALL.items() if k != "capacity"}, "p.yaml")
+    data = {k: v for k, v in copy.deepcopy(SMALL).items() if k != "capacity"}
+    data["time"]["horizon"] = 30.0  # solved: an unsolved file without expectations fails check
+    write_scenario(scen, data, "p.yaml")
     job = _job(scen / "p.yaml", scen, folder / "cache", True)
     shutil.rmtree(scen)  # as on a worker that does not see this folder
     result = check_job(job)
