@@ -59,7 +59,7 @@ def test_clean_plan_passes():
     rep = validate_plan(scenario(), plan_of(plan_entry("amr1", STRAIGHT)))
     assert rep.ok, format_report(rep)
     assert rep.violations == [] and rep.notes == []
-    assert rep.checked_times >= 1001  # every 0.01 s on [0, 10]
+    assert rep.checked_times == 801  # every 0.01 s on [0, 8]: sampling ends when everything is at rest
     assert format_report(rep).splitlines()[-1].startswith("OK: no violations")
 
 

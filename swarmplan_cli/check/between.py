@@ -9,101 +9,15 @@ bound), so a contact between the instants is found and reported too.
 
 from __future__ import annotations
 
-import functools
-from dataclasses import dataclass
-
 import numpy as np
 import shapely
 
-from ..geometry import shape_vertices
-from .findings import _blamed
-from .poses import _floor_room, _interp_rows, _place
 from .report import Note, Violation
 from .tolerances import FLOOR_TOL
 
 CONTACT_TOL = 1e-9  # m: bodies this close between the checked instants count as touching
 ADVANCE_STEPS = 200  # conservative-advancement steps per interval before the rest of it is sampled finely
 FINE_SAMPLES = 256  # instants over the rest of an interval not cleared by advancing
-
-
-@dataclass
-class _Mover:
-    """A body for the check between the checked instants: where it is at them, and where at any other."""
-
-    name: str
-    pos: np.ndarray  # (T, 2) body origin at the checked instants
-    rad: np.ndarray  # (T - 1,) circumradius over each interval between two of them
-    disp: np.ndarray  # (T - 1,) how far any point of the body moves at most within each interval
-    samples: np.ndarray  # (T,) its polygons at the checked instants
-    switch: np.ndarray  # (T - 1,) whether its footprint changes at the end of the interval (not at the instant)
-    polys: object  # (times) -> shapely polygons there
-    room: object = None  # (times) -> room from the floor's walls (robots), and
-    room_at: np.ndarray | None = None  # (T,) that at the checked instants
-
-
-class _RobotAt:
-    """A robot at any time: its rows interpolated, the footprint in force placed there."""
-
-    def __init__(self, rows: np.ndarray, froms: np.ndarray, verts: list, width: float, height: float):
-        self.rows, self.froms, self.verts = rows, froms, verts
-        self.width, self.height = width, height
-
-    def _placed(self, ts, make):
-        ts = np.asarray(ts, dtype=float)
-        poses = _interp_rows(self.rows, ts)
-        froms = self.froms
-        which = np.searchsorted(froms, ts, side="right") if len(froms) else np.zeros(len(ts), dtype=int)
-        out = np.empty(len(ts), dtype=object if make is None else float)
-        for k in np.unique(which):
-            sel = which == k
-            at = _place(self.verts[k], poses[sel])
-            out[sel] = shapely.polygons(at) if make is None else make(at)
-        return out
-
-    def polys(self, ts):
-        """Its footprint polygons at times ``ts``."""
-        return self._placed(ts, None)
-
-    def room(self, ts):
-        """Its footprints' room from the floor's walls at times ``ts``."""
-        return self._placed(ts, self._room_of)
-
-    def _room_of(self, at):
-        return _floor_room(at, self.width, self.height)
-
-
-def _robot_mover(rp, shapes, froms, which, times, pos, rad, samples, room_at, width, height) -> _Mover:
-    """A robot along its trajectory rows (at its start when it was not planned), with its footprints in force."""
-    rows = rp.rows if rp.solved else np.asarray([[0.0, *rp.spec.start]], dtype=float)
-    at = _RobotAt(rows, froms, [shape_vertices(sh) for sh in shapes], width, height)
-
-    # along a row segment the origin moves its travel and a point at radius R its travel plus R times the turn
-    travel = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(rows[:, 1]), np.diff(rows[:, 2])))])
-    turn = np.concatenate([[0.0], np.cumsum(np.radians(np.abs(np.diff(rows[:, 3]))))])
-    r_int = np.maximum(rad[:-1], rad[1:])
-    disp = np.diff(np.interp(times, rows[:, 0], travel)) + r_int * np.diff(np.interp(times, rows[:, 0], turn))
-    return _Mover(rp.spec.name, pos, r_int, np.maximum(disp, 0.0), samples,
-                  which[1:] != which[:-1], at.polys, at.room, room_at)
-
-
-class _ObstacleAt:
-    """A moving obstacle at any time, with its motion and scale."""
-
-    def __init__(self, verts: np.ndarray, motion):
-        self.verts, self.motion = verts, motion
-
-    def polys(self, ts):
-        """Its polygons at times ``ts``."""
-        ts = np.asarray(ts, dtype=float)
-        return shapely.polygons(_place(self.verts, self.motion.pose(ts), self.motion.scales(ts)))
-
-
-def _obstacle_mover(name, verts, motion, times, opose, orad, samples) -> _Mover:
-    """A moving obstacle with its motion and scale."""
-    radius = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
-    disp = motion.max_displacement(times[:-1], times[1:], radius)
-    return _Mover(name, opose[:, :2], np.maximum(orad[:-1], orad[1:]), np.maximum(np.asarray(disp, float), 0.0),
-                  samples, np.zeros(len(times) - 1, dtype=bool), _ObstacleAt(verts, motion).polys)
 
 
 def _advance(t0, t1, speed, distance):
@@ -145,45 +59,24 @@ def _advance(t0, t1, speed, distance):
     return hits, unresolved
 
 
-def _check_between(times, robots, obstacles, plans, statics, static_names, width, height, out) -> None:
-    """Contacts that fall between two checked instants, found by conservative advancement.
-
-    Between two instants ``dt`` apart, bodies at distances ``d0`` and ``d1`` that move any of their points at
-    most ``D`` (together) cannot meet when ``d0 + d1 > D``; the intervals where that does not hold are walked
-    with steps no longer than the distance allows. Contacts found are violations of the same kinds as at the
-    instants; an interval left unresolved (bodies within 1e-7 m for long) is a note.
-    """
-    if len(times) < 2:
-        return
-    walk = _Between(times)
-    tree = shapely.STRtree(statics) if statics is not None and len(statics) else None
-    for r, a in enumerate(robots):
-        walk.floor(a)
-        if tree is not None:
-            walk.statics(a, tree, statics, static_names)
-        walk.others(r, a, robots, obstacles, plans)
-    walk.report(out)
-
-
 class _Between:
-    """The intervals between the checked instants, walked body by body; contacts and doubts kept per key."""
+    """The intervals between the checked instants, walked pair by pair; contacts and doubts kept per key."""
 
-    def __init__(self, times: np.ndarray):
-        self.times = times
-        self.t0, self.t1 = times[:-1], times[1:]
-        self.span = np.maximum(self.t1 - self.t0, 1e-300)
+    def __init__(self):
         self.found: dict = {}  # (kind, robot, other) -> [first time, intervals]
         self.unsure: dict = {}  # (kind, robot, other) -> [first time, closest distance, intervals]
 
-    def check(self, kind, robot, other, ks, speed, distance, d0, d1, budget, switch) -> None:
-        """Intervals ``ks`` (with end distances d0, d1 and the bodies' joint displacement ``budget``); one whose
-        end shows a new footprint (``switch``) says nothing of the old one until then, and is walked."""
+    def check(self, kind, robot, other, t0, t1, budget, distance, d0, d1, switch) -> None:
+        """Intervals ``[t0, t1]`` with end distances ``d0``, ``d1`` and the bodies' joint displacement
+        ``budget``; ``distance(t)`` is their distance at times ``t``. One whose end shows a new footprint
+        (``switch``) says nothing of the old one until then, and is walked."""
         # touching ends are reported already
         risky = (d0 > CONTACT_TOL) & (d1 > CONTACT_TOL) & ((d0 + d1 <= budget) | switch)
-        ks = ks[risky]
-        if not len(ks):
+        if not risky.any():
             return
-        hits, left = _advance(self.t0[ks], self.t1[ks], speed[risky], lambda i, t: distance(ks[i], t))
+        t0, t1 = t0[risky], t1[risky]
+        speed = budget[risky] / np.maximum(t1 - t0, 1e-300)
+        hits, left = _advance(t0, t1, speed, lambda i, t: distance(t))
         if hits:
             entry = self.found.setdefault((kind, robot, other), [np.inf, 0])
             entry[0] = min(entry[0], min(h[1] for h in hits))
@@ -194,47 +87,62 @@ class _Between:
             entry[1] = min(entry[1], min(x[2] for x in left))
             entry[2] += len(left)
 
-    def floor(self, a: _Mover) -> None:
+    def floor(self, tr, win, st, room) -> None:
         """The floor: the footprint's room from the walls, less the tolerance the instants allow, so that only
         leaving the floor by more is a contact."""
-        room = a.room_at + FLOOR_TOL + CONTACT_TOL
-        ks = np.arange(len(self.t0))
-        self.check("floor", a.name, None, ks, a.disp / self.span, functools.partial(_wall, a), room[:-1], room[1:],
-                   a.disp, a.switch)
+        k = np.flatnonzero(win[1:] == win[:-1])
+        if not len(k):
+            return
+        t0, t1 = st.ts[k], st.ts[k + 1]
+        budget = tr.disp(t0, t1, _at(st, k), _at(st, k + 1))
+        room = room + FLOOR_TOL + CONTACT_TOL
+        self.check("floor", tr.name, None, t0, t1, budget, lambda t: tr.room(t) + FLOOR_TOL + CONTACT_TOL,
+                   room[k], room[k + 1], st.which[k] != st.which[k + 1])
 
-    def statics(self, a: _Mover, tree, statics, static_names) -> None:
-        """Static obstacles near the footprint at an instant."""
-        # only where it moves: standing still, it cannot come to touch what it did not touch at an instant
-        moving = np.flatnonzero((a.disp > 0.0) | a.switch)
-        here = a.samples
-        near = np.union1d(moving, moving + 1)
-        qi, si = tree.query(here[near], predicate="dwithin", distance=float(np.max(a.disp, initial=0.0)) + 1e-9)
-        qi = near[qi]
-        for s in np.unique(si).tolist():
-            at = np.unique(qi[si == s])
-            ks = np.intersect1d(np.concatenate([at, at - 1]), moving)
-            ends = np.union1d(ks, ks + 1)
-            d = np.full(len(self.times), np.inf)
-            d[ends] = shapely.distance(here[ends], statics[s])
-            self.check("static", a.name, static_names[s], ks, a.disp[ks] / self.span[ks],
-                       functools.partial(_to_static, a, statics, s), d[ks], d[ks + 1], a.disp[ks], a.switch[ks])
+    def statics(self, tr, win, st, polys, tree, statics, static_names) -> None:
+        """Static obstacles near the footprint at the ends of the intervals in which it moves: standing still, it
+        cannot come to touch what it did not touch at an instant."""
+        k = np.flatnonzero(win[1:] == win[:-1])
+        t0, t1 = st.ts[k], st.ts[k + 1]
+        switch = st.which[k] != st.which[k + 1]
+        budget = tr.disp(t0, t1, _at(st, k), _at(st, k + 1))
+        moving = (budget > 0.0) | switch
+        k, t0, t1, budget, switch = k[moving], t0[moving], t1[moving], budget[moving], switch[moving]
+        if not len(k):
+            return
+        # intervals and statics within the interval's budget of the footprint at its start
+        ki, si = tree.query(polys[k], predicate="dwithin", distance=float(np.max(budget)) + 1e-9)
+        if not len(ki):
+            return
+        d0 = shapely.distance(polys[k[ki]], statics[si])
+        d1 = shapely.distance(polys[k[ki] + 1], statics[si])
+        b = budget[ki]
+        risky = (d0 > CONTACT_TOL) & (d1 > CONTACT_TOL) & ((d0 + d1 <= b) | switch[ki])
+        for s in np.unique(si[risky]).tolist():
+            m = si == s
+            self.check("static", tr.name, static_names[s], t0[ki[m]], t1[ki[m]], b[m],
+                       lambda t, s=s: shapely.distance(tr.polys(t), statics[s]), d0[m], d1[m], switch[ki[m]])
 
-    def others(self, r: int, a: _Mover, robots: list, obstacles: list, plans) -> None:
-        """Moving obstacles, then the robots planned after robot ``r``."""
-        others = [(ob, "dynamic", None) for ob in obstacles] + [(b, "robot", j) for j, b in enumerate(robots) if j > r]
-        for b, kind, j in others:
-            centre = np.hypot(a.pos[:, 0] - b.pos[:, 0], a.pos[:, 1] - b.pos[:, 1])
-            gap = np.minimum(centre[:-1], centre[1:]) - a.rad - b.rad  # lower bounds of the distance
-            budget = a.disp + b.disp
-            ks = np.flatnonzero((2.0 * gap <= budget) | ((a.switch | b.switch) & (gap <= 0.0)))
-            if not len(ks):
-                continue
-            ends = np.union1d(ks, ks + 1)
-            d = np.full(len(self.times), np.inf)
-            d[ends] = shapely.distance(a.samples[ends], b.samples[ends])
-            robot, other = (robots[k].name for k in _blamed(plans, r, j)) if kind == "robot" else (a.name, b.name)
-            self.check(kind, robot, other, ks, budget[ks] / self.span[ks], functools.partial(_apart, a, b),
-                       d[ks], d[ks + 1], budget[ks], (a.switch | b.switch)[ks])
+    def pair(self, kind, names, A, B, win, sa, sb, centre) -> None:
+        """Two bodies over the intervals of their windows: cleared by their circumcircles, then by their
+        distances at both ends, the rest walked."""
+        k = np.flatnonzero(win[1:] == win[:-1])
+        if not len(k):
+            return
+        t0, t1 = sa.ts[k], sa.ts[k + 1]
+        ra, rb = np.maximum(sa.rad[k], sa.rad[k + 1]), np.maximum(sb.rad[k], sb.rad[k + 1])
+        gap = np.minimum(centre[k], centre[k + 1]) - ra - rb  # lower bounds of the distance
+        budget = A.disp(t0, t1, _at(sa, k), _at(sa, k + 1)) + B.disp(t0, t1, _at(sb, k), _at(sb, k + 1))
+        switch = (sa.which[k] != sa.which[k + 1]) | (sb.which[k] != sb.which[k + 1])
+        sel = (2.0 * gap <= budget) | (switch & (gap <= 0.0))
+        if not sel.any():
+            return
+        k, t0, t1, budget, switch = k[sel], t0[sel], t1[sel], budget[sel], switch[sel]
+        ends = np.union1d(k, k + 1)
+        d = np.full(len(sa.ts), np.inf)
+        d[ends] = shapely.distance(A.polys_of(sa, ends), B.polys_of(sb, ends))
+        self.check(kind, names[0], names[1], t0, t1, budget, lambda t: shapely.distance(A.polys(t), B.polys(t)),
+                   d[k], d[k + 1], switch)
 
     def report(self, out) -> None:
         """Contacts found become violations, intervals left unresolved notes."""
@@ -250,19 +158,7 @@ class _Between:
                                   f" not be cleared ({n} interval{'s' if n != 1 else ''})"))
 
 
-# Distance functions for _Between.check, ``(interval indices, times) -> distances`` (the indices are not needed).
-
-
-def _wall(a: _Mover, ks, t):
-    """Room from the floor's walls, less the tolerance the instants allow."""
-    return a.room(t) + FLOOR_TOL + CONTACT_TOL
-
-
-def _to_static(a: _Mover, statics, s: int, k, t):
-    """Distance to static obstacle ``s``."""
-    return shapely.distance(a.polys(t), statics[s])
-
-
-def _apart(a: _Mover, b: _Mover, k, t):
-    """Distance between two moving bodies."""
-    return shapely.distance(a.polys(t), b.polys(t))
+def _at(st, k):
+    """The state ``st`` at positions ``k`` (what the tracks' ``disp`` reads: radii)."""
+    return type(st)(st.ts[k], st.poses[k], st.which[k], None if st.scale is None else st.scale[k], st.rad[k],
+                    st.inr[k])

@@ -24,12 +24,12 @@ from __future__ import annotations
 import math
 
 from ..scenario import expand_maps
-from .between import _check_between
 from .findings import _Findings
-from .instants import _check_moving, _check_pairs, _check_statics, _place_fleet, _sample_times
+from .instants import _build_world, _sample_times, _static_polygons
 from .plan_format import _parse_plan
 from .report import Note, ValidationReport
 from .rules import _check_summary
+from .sweep import _check_fleet
 
 __all__ = ["validate_plan"]
 
@@ -68,17 +68,14 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
     plans = _parse_plan(plan, scenario)
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a positive number, got {dt!r}")
-    times = _sample_times(scenario, plans, float(dt))
+    times, is_grid, t_end = _sample_times(scenario, plans, float(dt))
     out = _Findings(times)
 
     _check_summary(plan, plans, out)
     _note_other_scenario(plan, scenario, out)
-    fleet = _place_fleet(scenario, plans, times, out)
-    statics, s_names = _check_statics(scenario, fleet, out)
-    ob_movers = _check_moving(scenario, fleet, out)
-    _check_pairs(scenario, plans, fleet, out)
-    W, H = float(scenario.floor.width), float(scenario.floor.height)
-    _check_between(times, fleet.movers, ob_movers, plans, statics, s_names, W, H, out)
+    world = _build_world(scenario, plans, times, is_grid, t_end, out)
+    statics, s_names = _static_polygons(scenario)
+    _check_fleet(world, float(dt), statics, s_names, float(scenario.planner.dilation))
     out.finish()
     return ValidationReport(out.violations, out.notes, len(times))
 

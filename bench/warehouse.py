@@ -1,0 +1,176 @@
+"""Fleet-scale warehouse scenarios (issue #21): N robots on the 170 x 84 m MovingAI warehouse map.
+
+Writes a swarmplan scenario YAML: the map as a ``grid`` static obstacle (as ``bench/peers.py`` builds its
+scenarios, whose ``scenario_data`` this reuses), N robots with start and goal at random distinct free cell
+centres (``numpy.random.default_rng(seed)``), ``planner.order: shortest-first``, a 4000 s horizon, and either
+the 8-connected lattice over cell centres (32-gon discs fitting a cell) or a PRM of 20,000 samples with
+``min_edges: 8`` (octagons of radius 0.3).
+
+    python bench/warehouse.py --robots 1000 --roadmap lattice --out /tmp/wh1000.yaml
+
+With ``--run`` each N (``--robots 100,200,500,1000``) is planned with ``swarmplan run`` and checked with
+``swarmplan validate``, each in a fresh process, and a table gives planning time (plan.json's
+``timing.total_s``), run wall time, validate wall time, the peak RSS of each process, the solved count and the
+planning time per robot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from bench.peers import FOOTPRINTS, bench_dir, scenario_data  # noqa: E402
+from swarmplan_cli.scenario import read_movingai  # noqa: E402
+
+MAP = "warehouse-10-20-10-2-2"
+HORIZON = 4000.0
+PRM_SAMPLES = 20_000
+PRM_MIN_EDGES = 8
+PRM_SHAPE = {"regular": {"sides": 8, "radius": 0.3}}
+LATTICE_SHAPE = FOOTPRINTS["inscribed"]  # a 32-gon just inside the disc of radius sqrt(2)/4: fits a cell
+
+
+def free_cells(blocked: np.ndarray) -> np.ndarray:
+    """``(F, 2)`` centres ``(x, y)`` of the free cells of a MovingAI grid (row 0 at the top, 1 m cells)."""
+    height = blocked.shape[0]
+    i, j = np.nonzero(~blocked)
+    return np.stack([j + 0.5, height - i - 0.5], axis=1)
+
+
+def warehouse_data(robots: int, roadmap: str, seed: int = 1, map_path: Path | None = None) -> dict:
+    """The scenario mapping: ``robots`` robots on the warehouse map, on a ``lattice`` or ``prm`` roadmap.
+
+    Parameters
+    ----------
+    robots : int
+        Number of robots; starts are distinct free cells, goals too.
+    roadmap : {"lattice", "prm"}
+        The 8-connected lattice over cell centres, or a PRM of 20,000 samples (``min_edges: 8``).
+    seed : int, optional
+        Seed of ``numpy.random.default_rng`` drawing the cells.
+    map_path : pathlib.Path, optional
+        The map file (default: the shared bench folder's warehouse map).
+
+    Returns
+    -------
+    dict
+        What the YAML file holds.
+    """
+    map_path = Path(map_path or bench_dir() / "maps" / f"{MAP}.map").resolve()
+    blocked = read_movingai(map_path)
+    height, width = blocked.shape
+    cells = free_cells(blocked)
+    if robots > len(cells):
+        raise ValueError(f"{robots} robots but only {len(cells)} free cells")
+    rng = np.random.default_rng(seed)
+    starts = cells[rng.choice(len(cells), robots, replace=False)]
+    goals = cells[rng.choice(len(cells), robots, replace=False)]
+    agents = [{"start": [float(x), float(y)], "goal": [float(u), float(v)]} for (x, y), (u, v) in zip(starts, goals)]
+    variant = "lattice" if roadmap == "lattice" else "prm"
+    data = scenario_data(MAP, map_path, width, height, PRM_SAMPLES, agents, variant, "inscribed", 1000)
+    data["name"] = f"warehouse-{robots}-{roadmap}-s{seed}"
+    data["description"] = f"{MAP}, {robots} random robots, {roadmap} roadmap, seed {seed} (bench/warehouse.py)"
+    data["time"] = {"horizon": HORIZON}
+    planner = data["planner"]
+    planner.pop("reorder_attempts", None)  # the default, as a new user would have it
+    if roadmap == "prm":
+        planner.update(min_edges=PRM_MIN_EDGES, samples=PRM_SAMPLES)
+    shape = LATTICE_SHAPE if roadmap == "lattice" else PRM_SHAPE
+    for r in data["robots"]:
+        r["shape"] = shape
+        r["start"], r["goal"] = r["start"] + [0.0], r["goal"] + [0.0]
+    return data
+
+
+def _timed(cmd: list[str]) -> tuple[int, float, float, str]:
+    """Run ``cmd``; ``(exit code, wall s, peak RSS GB, output)`` of that process alone (``os.wait4``)."""
+    t0 = time.perf_counter()
+    with tempfile.TemporaryFile() as fh:
+        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        fh.seek(0)
+        text = fh.read().decode(errors="replace")
+    return os.waitstatus_to_exitcode(status), wall, usage.ru_maxrss / 1e6, text  # ru_maxrss is KiB on Linux
+
+
+def run_case(n: int, roadmap: str, seed: int, work: Path, validate: bool) -> dict:
+    """Write, plan (``swarmplan run``) and validate (``swarmplan validate``) one case, each in its own process."""
+    path = work / f"wh{n}-{roadmap}.yaml"
+    path.write_text(yaml.safe_dump(warehouse_data(n, roadmap, seed), sort_keys=False))
+    out = work / f"wh{n}-{roadmap}"
+    cli = [sys.executable, "-m", "swarmplan_cli"]
+    code, wall, rss, text = _timed(cli + ["run", str(path), "--out", str(out), "--cache-dir", str(work / "cache"),
+                                          "--no-pictures", "--quiet"])
+    row = {"robots": n, "run_exit": code, "run_wall_s": wall, "run_rss_gb": rss}
+    plan_path = out / "plan.json"
+    if not plan_path.is_file():
+        row["problem"] = text.strip().splitlines()[-1:] or ["no plan"]
+        return row
+    doc = json.loads(plan_path.read_text())
+    row["planning_s"] = doc["timing"]["total_s"]
+    row["solved"] = sum(r["solved"] for r in doc["robots"])
+    if validate:
+        code, wall, rss, text = _timed(cli + ["validate", str(path), str(plan_path)])
+        last = text.strip().splitlines()[-1] if text.strip() else ""
+        row.update(validate_exit=code, validate_s=wall, validate_rss_gb=rss, validate_says=last)
+    return row
+
+
+def _table(rows: list[dict]) -> str:
+    head = "| robots | planning s | run wall s | run RSS GB | solved | planning s/robot | validate s | validate RSS GB | validate |"
+    lines = [head, "|" + "---|" * head.count("|")[:-1] if False else "|---" * 9 + "|"]
+    for r in rows:
+        f = lambda k, spec=".2f": format(r[k], spec) if k in r else "-"  # noqa: E731
+        per = format(r["planning_s"] / r["robots"] * 1000, ".1f") + " ms" if "planning_s" in r else "-"
+        said = re.sub(r"\s+", " ", r.get("validate_says", r.get("problem", "-")) if isinstance(
+            r.get("validate_says", ""), str) else str(r.get("problem")))[:60]
+        lines.append(f"| {r['robots']} | {f('planning_s')} | {f('run_wall_s')} | {f('run_rss_gb')} | "
+                     f"{r.get('solved', '-')} | {per} | {f('validate_s')} | {f('validate_rss_gb')} | {said} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", default="100", help="N, or a comma-separated list of N with --run")
+    ap.add_argument("--roadmap", choices=("lattice", "prm"), default="lattice")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--out", type=Path, help="the scenario YAML to write (one N)")
+    ap.add_argument("--run", action="store_true", help="plan each N with swarmplan run and print a table")
+    ap.add_argument("--validate", action="store_true", help="with --run: also swarmplan validate each plan")
+    ap.add_argument("--work", type=Path, help="with --run: folder for scenarios, plans and the roadmap cache")
+    args = ap.parse_args(argv)
+    ns = [int(x) for x in args.robots.split(",") if x.strip()]
+    if not args.run:
+        if len(ns) != 1 or args.out is None:
+            ap.error("write one scenario: --robots N --out FILE (or --run)")
+        args.out.write_text(yaml.safe_dump(warehouse_data(ns[0], args.roadmap, args.seed), sort_keys=False))
+        print(f"wrote {args.out}")
+        return 0
+    work = args.work or Path(tempfile.mkdtemp(prefix="swarmplan-warehouse-"))
+    work.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for n in ns:
+        rows.append(run_case(n, args.roadmap, args.seed, work, args.validate))
+        print(json.dumps(rows[-1]), flush=True)
+    print(f"\nwarehouse {args.roadmap}, seed {args.seed} (files in {work})\n")
+    print(_table(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
