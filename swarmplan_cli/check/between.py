@@ -133,6 +133,8 @@ class _Between:
         ra, rb = np.maximum(sa.rad[k], sa.rad[k + 1]), np.maximum(sb.rad[k], sb.rad[k + 1])
         gap = np.minimum(centre[k], centre[k + 1]) - ra - rb  # lower bounds of the distance
         budget = A.disp(t0, t1, _at(sa, k), _at(sa, k + 1)) + B.disp(t0, t1, _at(sb, k), _at(sb, k + 1))
+        if kind == "robot":
+            budget = np.minimum(budget, _relative(sa, sb, k))
         switch = (sa.which[k] != sa.which[k + 1]) | (sb.which[k] != sb.which[k + 1])
         sel = (2.0 * gap <= budget) | (switch & (gap <= 0.0))
         if not sel.any():
@@ -162,3 +164,17 @@ def _at(st, k):
     """The state ``st`` at positions ``k`` (what the tracks' ``disp`` reads: radii)."""
     return type(st)(st.ts[k], st.poses[k], st.which[k], None if st.scale is None else st.scale[k], st.rad[k],
                     st.inr[k])
+
+
+def _relative(sa, sb, k) -> np.ndarray:
+    """How far two robots move relative to each other within intervals ``k``, where neither turns (inf where
+    one does).
+
+    The instants of a pair include both robots' rows, so within an interval each moves linearly; two translating
+    bodies' distance changes no faster than their relative offset ``pb - pa``, which then moves in a straight
+    line: two robots driving side by side are cleared at once instead of walked.
+    """
+    still = (sa.poses[k, 2] == sa.poses[k + 1, 2]) & (sb.poses[k, 2] == sb.poses[k + 1, 2])
+    q0 = sb.poses[k, :2] - sa.poses[k, :2]
+    q1 = sb.poses[k + 1, :2] - sa.poses[k + 1, :2]
+    return np.where(still, np.hypot(q1[:, 0] - q0[:, 0], q1[:, 1] - q0[:, 1]), np.inf)

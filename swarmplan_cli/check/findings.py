@@ -14,12 +14,27 @@ MAX_RUNS = 3
 
 
 def _first_per_sample(parts):
-    """Concatenate ``(sample indices, values)`` parts; sorted indices, the first value found for each."""
+    """Concatenate ``(sample indices, values, order)`` parts; sorted indices, the first value found for each, and
+    their order numbers (see :meth:`_Findings.collision`)."""
     idx = np.concatenate([p[0] for p in parts])
     val = np.concatenate([p[1] for p in parts])
+    seq = _seqs(parts, 2)
     order = np.argsort(idx, kind="stable")
     idx, first = np.unique(idx[order], return_index=True)
-    return idx, val[order][first]
+    return idx, val[order][first], seq[order][first]
+
+
+def _seqs(parts, at: int) -> np.ndarray:
+    """The order numbers of the parts' hits (item ``at`` of each part; the sample indices when None), those of
+    different parts never consecutive."""
+    out, base = [], 0
+    for p in parts:
+        seq = p[0] if p[at] is None else p[at]
+        if len(parts) > 1 and p[at] is not None:
+            seq = seq + base
+            base = int(seq.max()) + 2
+        out.append(np.asarray(seq, dtype=np.int64))
+    return np.concatenate(out)
 
 
 class _Findings:
@@ -33,24 +48,28 @@ class _Findings:
         self.violations: list[Violation] = []
         self.notes: list[Note] = []
 
-    def collision(self, kind, robot, other, idx, a, ia, b, ib):
-        """Contact at samples ``idx``; the polygons are ``a[ia]`` and ``b[ib]`` (gathered lazily)."""
-        if len(idx):
-            self.collisions.setdefault((kind, robot, other), []).append((idx, a, ia, b, ib))
+    def collision(self, kind, robot, other, idx, a, ia, b, ib, seq=None):
+        """Contact at samples ``idx``; the polygons are ``a[ia]`` and ``b[ib]`` (gathered lazily).
 
-    def valued_hit(self, kind, robot, other, idx, value, what):
+        ``seq`` numbers the hits among the instants checked for them (consecutive numbers: consecutive checked
+        instants, so one reported interval); without it the sample indices are (every instant checked).
+        """
         if len(idx):
-            self.valued.setdefault((kind, robot, other, what), []).append((idx, value))
+            self.collisions.setdefault((kind, robot, other), []).append((idx, a, ia, b, ib, seq))
 
-    def close(self, kind, robot, other, idx, dist, limit):
+    def valued_hit(self, kind, robot, other, idx, value, what, seq=None):
         if len(idx):
-            self.closeness.setdefault((kind, robot, other, limit), []).append((idx, dist))
+            self.valued.setdefault((kind, robot, other, what), []).append((idx, value, seq))
+
+    def close(self, kind, robot, other, idx, dist, limit, seq=None):
+        if len(idx):
+            self.closeness.setdefault((kind, robot, other, limit), []).append((idx, dist, seq))
 
     # ---- collapsing
 
     @staticmethod
-    def _runs(idx: np.ndarray):
-        breaks = np.flatnonzero(np.diff(idx) > 1)
+    def _runs(idx: np.ndarray, seq: np.ndarray | None = None):
+        breaks = np.flatnonzero(np.diff(idx) > 1) if seq is None else np.flatnonzero(np.diff(seq) != 1)
         starts = np.concatenate([[0], breaks + 1])
         ends = np.concatenate([breaks, [len(idx) - 1]])
         return list(zip(starts.tolist(), ends.tolist()))
@@ -62,8 +81,8 @@ class _Findings:
             return f"at t={t0:.3f}"
         return f"from t={t0:.3f} to {t1:.3f}, {n} samples"
 
-    def _emit_runs(self, kind, robot, other, idx, describe):
-        runs = self._runs(idx)
+    def _emit_runs(self, kind, robot, other, idx, describe, seq=None):
+        runs = self._runs(idx, seq)
         for r, (lo, hi) in enumerate(runs[:MAX_RUNS]):
             detail = describe(lo, hi) + " " + self._span(idx, lo, hi)
             if r == MAX_RUNS - 1 and len(runs) > MAX_RUNS:
@@ -89,20 +108,21 @@ class _Findings:
             a = np.concatenate([p[1][p[2]] if len(parts) > 1 else p[2] for p in parts])
             b = np.concatenate([p[3][p[4]] if len(parts) > 1 else p[4] for p in parts])
             src_a, src_b = (parts[0][1], parts[0][3]) if len(parts) == 1 else (None, None)
+            seq = _seqs(parts, 5)
             idx, first = np.unique(idx, return_index=True)
-            a, b = a[first], b[first]
-            self._emit_runs(kind, robot, other, idx, functools.partial(_overlap_words, a, b, src_a, src_b))
+            a, b, seq = a[first], b[first], seq[first]
+            self._emit_runs(kind, robot, other, idx, functools.partial(_overlap_words, a, b, src_a, src_b), seq)
 
     def _finish_valued(self):
         for (kind, robot, other, what), parts in self.valued.items():
-            idx, val = _first_per_sample(parts)
-            self._emit_runs(kind, robot, other, idx, functools.partial(_largest_words, val, what))
+            idx, val, seq = _first_per_sample(parts)
+            self._emit_runs(kind, robot, other, idx, functools.partial(_largest_words, val, what), seq)
 
     def _finish_closeness(self):
         for (kind, robot, other, limit), parts in self.closeness.items():
-            idx, dist = _first_per_sample(parts)
+            idx, dist, seq = _first_per_sample(parts)
             k = int(np.argmin(dist))
-            runs = self._runs(idx)
+            runs = self._runs(idx, seq)
             lo, hi = runs[0]
             t_deep = float(self.times[idx[k]])
             what = "dilation margin" if kind == "dilation" else "margin"

@@ -168,25 +168,28 @@ def _robot_statics(w: _World, r: int, first, last, statics, s_names, dilation: f
     tree = shapely.STRtree(statics)
     ui, si = tree.query(polys[uniq], predicate="intersects")
     pos_of = np.searchsorted(uniq, rep)  # each instant's run, as a position in uniq
-    _spread_static(w, tr.name, "collision", ui, si, None, pos_of, idx, polys, statics, s_names)
+    seq = np.arange(len(idx)) + win  # consecutive for consecutive checked instants of one window
+    _spread_static(w, tr.name, "collision", ui, si, None, pos_of, (idx, seq), polys, statics, s_names)
     if dilation > 0:
         ui, si = tree.query(polys[uniq], predicate="dwithin", distance=dilation)
         d = shapely.distance(polys[uniq[ui]], statics[si])
         keep = (d > 0) & (d < dilation - 1e-12)
-        _spread_static(w, tr.name, dilation, ui[keep], si[keep], d[keep], pos_of, idx, polys, statics, s_names)
+        _spread_static(w, tr.name, dilation, ui[keep], si[keep], d[keep], pos_of, (idx, seq), polys, statics,
+                       s_names)
     return idx, win, st, polys
 
 
-def _spread_static(w, name, what, ui, si, d, pos_of, idx, polys, statics, s_names) -> None:
+def _spread_static(w, name, what, ui, si, d, pos_of, instants, polys, statics, s_names) -> None:
     """Hits of runs ``ui`` with statics ``si`` spread back to the instants of each run, reported per static."""
+    idx, seq = instants
     for s in np.unique(si).tolist():
         runs = ui[si == s]
         at = np.flatnonzero(np.isin(pos_of, runs))
         if what == "collision":
-            w.out.collision("static", name, s_names[s], idx[at], polys, at, statics, np.full(len(at), s))
+            w.out.collision("static", name, s_names[s], idx[at], polys, at, statics, np.full(len(at), s), seq[at])
         else:
             dist = d[si == s][np.searchsorted(runs, pos_of[at])]
-            w.out.close("dilation", name, s_names[s], idx[at], dist, what)
+            w.out.close("dilation", name, s_names[s], idx[at], dist, what, seq[at])
 
 
 # --------------------------------------------------------------------------- the floor
@@ -202,7 +205,8 @@ def _robot_floor(w: _World, r: int, first, last):
     st = tr.state(w.times[idx])
     room = tr.room_of(st)
     bad = np.flatnonzero(-room > FLOOR_TOL)
-    w.out.valued_hit("floor", tr.name, None, idx[bad], -room[bad], "leaves the floor by up to {:.4g} m")
+    seq = np.arange(len(idx)) + win
+    w.out.valued_hit("floor", tr.name, None, idx[bad], -room[bad], "leaves the floor by up to {:.4g} m", seq[bad])
     return idx, win, st, room
 
 
@@ -231,13 +235,14 @@ def _pair_instants(w: _World, a: int, b: int, first, last):
     inter[~sure] = shapely.intersects(pa[~sure], pb[~sure])
     hit = np.flatnonzero(inter[run_of])
     kind = "robot" if b < len(w.robots) else "dynamic"
-    w.out.collision(kind, names[0], names[1], idx[cand[hit]], pa, run_of[hit], pb, run_of[hit])
+    seq = np.arange(len(idx)) + win
+    w.out.collision(kind, names[0], names[1], idx[cand[hit]], pa, run_of[hit], pb, run_of[hit], seq[cand[hit]])
     if w.margin > 0:
         dist = np.full(len(u), np.inf)
         dist[~inter] = shapely.distance(pa[~inter], pb[~inter])
         d = dist[run_of]
         close = np.flatnonzero(np.isfinite(d) & (d < w.margin - 1e-12))
-        w.out.close("margin", names[0], names[1], idx[cand[close]], d[close], w.margin)
+        w.out.close("margin", names[0], names[1], idx[cand[close]], d[close], w.margin, seq[cand[close]])
     return idx, win, sa, sb, centre, names
 
 
