@@ -5,7 +5,8 @@ Gives a report of violations (contacts, speeds, turn rates, stops) found in dens
 Promises: a contact anywhere in time, between its samples included, is reported.
 
 The validator is ``validate`` (``validate_plan``) and the modules it runs: ``plan_format``, ``rules``,
-``instants``, ``between``, ``findings``, ``report`` (and ``poses``, ``tolerances``); the regression is the
+``tracks``, ``broad``, ``sweep``, ``instants``, ``between``, ``findings``, ``report`` (and ``poses``,
+``tolerances``); the regression is the
 ``regress`` subpackage, the one part of ``check`` that uses the planner. ``shortest`` is the exact
 shortest path of a translating robot among the static obstacles (configuration-space obstacles, visibility
 graph, Dijkstra): a yardstick for the planner's path lengths, independent of it like the validator.

@@ -40,8 +40,9 @@ def _seqs(parts, at: int) -> np.ndarray:
 class _Findings:
     """Hits keyed by (kind, robot, other, label), collapsed into intervals at the end."""
 
-    def __init__(self, times: np.ndarray):
+    def __init__(self, times: np.ndarray, rest: bool = False):
         self.times = times
+        self.rest = rest  # everything is at rest from the last instant on (until the horizon)
         self.collisions: dict = {}  # key -> list of (idx, geoms_a, index_a, geoms_b, index_b)
         self.valued: dict = {}  # key -> list of (idx, value), value to maximise
         self.closeness: dict = {}  # key (its last item the limit) -> list of (idx, distance)
@@ -77,9 +78,12 @@ class _Findings:
     def _span(self, idx, lo, hi) -> str:
         t0, t1 = self.times[idx[lo]], self.times[idx[hi]]
         n = hi - lo + 1
+        later = ""
+        if self.rest and idx[hi] == len(self.times) - 1:
+            later = f" (and on: everything is at rest from t={t1:.3f})"
         if n == 1:
-            return f"at t={t0:.3f}"
-        return f"from t={t0:.3f} to {t1:.3f}, {n} samples"
+            return f"at t={t0:.3f}{later}"
+        return f"from t={t0:.3f} to {t1:.3f}, {n} samples{later}"
 
     def _emit_runs(self, kind, robot, other, idx, describe, seq=None):
         runs = self._runs(idx, seq)

@@ -1,10 +1,11 @@
 """An independent checker of ``plan.json`` files against their scenario.
 
 ``swarmplan validate SCENARIO PLAN`` reads a plan written by swarmplan or by
-any other tool and checks it at densely sampled instants (every ``dt`` on
-``[0, horizon]`` plus every trajectory row time): floor bounds, static and
-moving obstacles, other robots, speed and turn-rate limits, start, goal,
-release, horizon, stops and footprints.
+any other tool and checks it in dense time (sampled every ``dt`` up to the last
+instant anything moves, plus every trajectory row time and event, and between
+the samples by conservative advancement): floor bounds, static and moving
+obstacles, other robots, speed and turn-rate limits, start, goal, release,
+horizon, stops and footprints.
 
 It deliberately shares no collision code with the planner: footprints are
 placed here with numpy (rotation and translation of the body vertices) and
@@ -13,10 +14,12 @@ the planner's own geometry cannot hide itself.
 
 The steps, each in its module: the plan is read and its format checked
 (``plan_format``); the rules its rows alone decide are checked (``rules``);
-every robot is placed at every sampled instant and tested against the floor,
-the obstacles and the other robots (``instants``); the intervals between the
-instants are cleared or walked by conservative advancement (``between``); the
-findings are collapsed into reported intervals (``findings``, ``report``).
+every robot and moving obstacle becomes a track cut into segments with boxes
+(``tracks``); the broad phase pairs segments whose boxes meet (``broad``); in
+the windows it gives, bodies are tested at the sampled instants (``instants``)
+and the intervals between them cleared or walked by conservative advancement
+(``between``), all driven by ``sweep``; the findings are collapsed into
+reported intervals (``findings``, ``report``).
 """
 
 from __future__ import annotations
@@ -44,8 +47,13 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
     plan : dict
         Parsed ``plan.json``; its format is checked first.
     dt : float, optional
-        Sampling step (s) on ``[0, horizon]``; every trajectory row time,
-        footprint change, release time and obstacle knot is sampled as well.
+        Sampling step (s), from 0 to the last instant anything moves (the
+        last row, release or footprint change of any robot, or the horizon
+        while a moving obstacle has not settled; the state then stands for
+        every later instant); every trajectory row time, footprint change,
+        release time and obstacle knot is sampled as well. Any plan is
+        checked, in windows of time per pair of bodies: memory does not grow
+        with robots times instants.
 
     Returns
     -------
@@ -61,15 +69,14 @@ def validate_plan(scenario, plan: dict, *, dt: float = 0.01) -> ValidationReport
     PlanFormatError
         The plan is not a readable plan for this scenario.
     ValueError
-        ``dt`` is not a positive number, or the sampling would need too many
-        footprints.
+        ``dt`` is not a positive number.
     """
     scenario = expand_maps(scenario)  # map cells become plain rectangle obstacles
     plans = _parse_plan(plan, scenario)
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a positive number, got {dt!r}")
     times, is_grid, t_end = _sample_times(scenario, plans, float(dt))
-    out = _Findings(times)
+    out = _Findings(times, rest=t_end < float(scenario.time.horizon))
 
     _check_summary(plan, plans, out)
     _note_other_scenario(plan, scenario, out)
