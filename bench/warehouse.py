@@ -8,8 +8,8 @@ the 8-connected lattice over cell centres (32-gon discs fitting a cell) or a PRM
 
     python bench/warehouse.py --robots 1000 --roadmap lattice --out /tmp/wh1000.yaml
 
-With ``--run`` each N (``--robots 100,200,500,1000``) is planned with ``swarmplan run`` and checked with
-``swarmplan validate``, each in a fresh process, and a table gives planning time (plan.json's
+With ``--run`` (or ``--validate``) each N (``--robots 100,200,500,1000``) is planned with ``swarmplan run`` and
+checked with ``swarmplan validate`` (``--no-validate``: not), each in a fresh process, and a table gives planning time (plan.json's
 ``timing.total_s``), run wall time, validate wall time, the peak RSS of each process, the solved count and the
 planning time per robot.
 """
@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -96,11 +95,25 @@ def warehouse_data(robots: int, roadmap: str, seed: int = 1, map_path: Path | No
     return data
 
 
+class _Dumper(yaml.SafeDumper):
+    """YAML without anchors: every robot spells its shape out."""
+
+    def ignore_aliases(self, data):
+        return True
+
+
+def write_scenario(path: Path, robots: int, roadmap: str, seed: int = 1) -> Path:
+    """Write the scenario of :func:`warehouse_data` to ``path``."""
+    path.write_text(yaml.dump(warehouse_data(robots, roadmap, seed), Dumper=_Dumper, sort_keys=False))
+    return path
+
+
 def _timed(cmd: list[str]) -> tuple[int, float, float, str]:
     """Run ``cmd``; ``(exit code, wall s, peak RSS GB, output)`` of that process alone (``os.wait4``)."""
     t0 = time.perf_counter()
     with tempfile.TemporaryFile() as fh:
-        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT)
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
+        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=env)
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - t0
         fh.seek(0)
@@ -111,7 +124,7 @@ def _timed(cmd: list[str]) -> tuple[int, float, float, str]:
 def run_case(n: int, roadmap: str, seed: int, work: Path, validate: bool) -> dict:
     """Write, plan (``swarmplan run``) and validate (``swarmplan validate``) one case, each in its own process."""
     path = work / f"wh{n}-{roadmap}.yaml"
-    path.write_text(yaml.safe_dump(warehouse_data(n, roadmap, seed), sort_keys=False))
+    write_scenario(path, n, roadmap, seed)
     out = work / f"wh{n}-{roadmap}"
     cli = [sys.executable, "-m", "swarmplan_cli"]
     code, wall, rss, text = _timed(cli + ["run", str(path), "--out", str(out), "--cache-dir", str(work / "cache"),
@@ -132,15 +145,17 @@ def run_case(n: int, roadmap: str, seed: int, work: Path, validate: bool) -> dic
 
 
 def _table(rows: list[dict]) -> str:
-    head = "| robots | planning s | run wall s | run RSS GB | solved | planning s/robot | validate s | validate RSS GB | validate |"
-    lines = [head, "|" + "---|" * head.count("|")[:-1] if False else "|---" * 9 + "|"]
+    """The cases as a Markdown table."""
+    head = ("| robots | planning s | run wall s | run peak RSS GB | solved | planning per robot |"
+            " validate s | validate peak RSS GB | validate says |")
+    lines = [head, "|---" * 9 + "|"]
     for r in rows:
-        f = lambda k, spec=".2f": format(r[k], spec) if k in r else "-"  # noqa: E731
-        per = format(r["planning_s"] / r["robots"] * 1000, ".1f") + " ms" if "planning_s" in r else "-"
-        said = re.sub(r"\s+", " ", r.get("validate_says", r.get("problem", "-")) if isinstance(
-            r.get("validate_says", ""), str) else str(r.get("problem")))[:60]
+        def f(key, spec=".2f"):
+            return format(r[key], spec) if key in r else "-"
+        per = f"{1000 * r['planning_s'] / r['robots']:.1f} ms" if "planning_s" in r else "-"
+        said = r.get("validate_says") or " ".join(r.get("problem", ["-"]))
         lines.append(f"| {r['robots']} | {f('planning_s')} | {f('run_wall_s')} | {f('run_rss_gb')} | "
-                     f"{r.get('solved', '-')} | {per} | {f('validate_s')} | {f('validate_rss_gb')} | {said} |")
+                     f"{r.get('solved', '-')} | {per} | {f('validate_s')} | {f('validate_rss_gb')} | {said[:70]} |")
     return "\n".join(lines)
 
 
@@ -150,22 +165,25 @@ def main(argv=None) -> int:
     ap.add_argument("--roadmap", choices=("lattice", "prm"), default="lattice")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", type=Path, help="the scenario YAML to write (one N)")
-    ap.add_argument("--run", action="store_true", help="plan each N with swarmplan run and print a table")
-    ap.add_argument("--validate", action="store_true", help="with --run: also swarmplan validate each plan")
+    ap.add_argument("--run", action="store_true",
+                    help="plan each N with swarmplan run, validate it with swarmplan validate, print a table")
+    ap.add_argument("--validate", action="store_true", help="the same as --run")
+    ap.add_argument("--no-validate", action="store_true", help="with --run: plan only")
     ap.add_argument("--work", type=Path, help="with --run: folder for scenarios, plans and the roadmap cache")
     args = ap.parse_args(argv)
     ns = [int(x) for x in args.robots.split(",") if x.strip()]
+    args.run = args.run or args.validate
     if not args.run:
         if len(ns) != 1 or args.out is None:
             ap.error("write one scenario: --robots N --out FILE (or --run)")
-        args.out.write_text(yaml.safe_dump(warehouse_data(ns[0], args.roadmap, args.seed), sort_keys=False))
+        write_scenario(args.out, ns[0], args.roadmap, args.seed)
         print(f"wrote {args.out}")
         return 0
     work = args.work or Path(tempfile.mkdtemp(prefix="swarmplan-warehouse-"))
     work.mkdir(parents=True, exist_ok=True)
     rows = []
     for n in ns:
-        rows.append(run_case(n, args.roadmap, args.seed, work, args.validate))
+        rows.append(run_case(n, args.roadmap, args.seed, work, not args.no_validate))
         print(json.dumps(rows[-1]), flush=True)
     print(f"\nwarehouse {args.roadmap}, seed {args.seed} (files in {work})\n")
     print(_table(rows))

@@ -19,18 +19,21 @@ from .tracks import _swept
 
 
 def _segments(w: _World, dt: float):
-    """``(t0, t1, boxes, body)`` of every body's segments (robots first), moving ones cut about PIECE_S apart."""
+    """``(t0, t1, boxes, body, own)`` of every body's segments (robots first; ``own``: the index among its
+    body's), moving ones cut about PIECE_S apart."""
     grid = np.flatnonzero(w.is_grid)
     bounds = w.times[grid[:: max(1, int(round(PIECE_S / dt)))]]
     parts = [tr.segments(w.t_end, bounds) for tr in w.robots + w.obstacles]
-    body = np.repeat(np.arange(len(parts)), [len(p[0]) for p in parts])
+    counts = [len(p[0]) for p in parts]
+    body = np.repeat(np.arange(len(parts)), counts)
+    own = np.arange(len(body)) - np.repeat(np.cumsum(counts) - counts, counts)  # index among its body's
     return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
-            np.concatenate([p[2] for p in parts]), body)
+            np.concatenate([p[2] for p in parts]), body, own)
 
 
 def _check_fleet(w: _World, dt: float, statics, s_names, dilation: float) -> None:
     """Floor, static obstacles, moving obstacles and robot pairs, where the broad phase finds them close."""
-    t0, t1, boxes, body = _segments(w, dt)
+    t0, t1, boxes, body, own = _segments(w, dt)
     R = len(w.robots)
     walk = _Between()
     is_rob = body < R
@@ -50,7 +53,7 @@ def _check_fleet(w: _World, dt: float, statics, s_names, dilation: float) -> Non
         swept = np.empty(len(rs), dtype=object)
         for r in np.unique(body[rs]).tolist():
             m = body[rs] == r
-            swept[m] = _swept(w.robots[r], t0[rs[m]], t1[rs[m]], boxes[rs[m]])
+            swept[m] = _swept(w.robots[r], own[rs[m]], t0[rs[m]], t1[rs[m]], boxes[rs[m]])
         si, _ = _static_candidates(swept, statics, reach)
         seg = rs[np.unique(si)]
         tree = shapely.STRtree(statics)

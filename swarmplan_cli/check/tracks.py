@@ -97,19 +97,30 @@ class _RobotTrack(_Track):
         return self.room_of(self.state(np.asarray(ts, dtype=float)))
 
     def segments(self, t_end: float, bounds: np.ndarray):
-        """``(t0, t1, boxes)``: its row segments (moving ones cut at ``bounds``) and its hold to ``t_end``, each
-        with the box of its origin's path grown by its largest circumradius."""
+        """``(t0, t1, boxes)``: its row segments (moving ones cut at ``bounds``), its holds before the first row
+        and after the last to ``t_end``, each with the box of its origin's path grown by its largest circumradius.
+
+        The ends of a segment are its rows' poses (a row pair with equal times, a jump, gets a box over both),
+        kept in ``self.ends`` (``(n, 3)`` poses at both ends) for :func:`_swept`.
+        """
         rows = self.rows
-        t = np.concatenate([[0.0], rows[:, 0], [t_end]])
-        t0, t1 = t[:-1], t[1:]
-        keep = np.ones(len(t0), dtype=bool)  # zero-time rows are instants too, not the holds at either end
-        keep[0], keep[-1] = t1[0] > t0[0], t1[-1] > t0[-1] or not keep[:-1].any()
-        t0, t1 = t0[keep], t1[keep]
-        moving = np.any(_interp_rows(rows, t0) != _interp_rows(rows, t1), axis=1)
-        t0, t1 = _cut(t0, t1, moving, bounds)
-        p0, p1 = _interp_rows(rows, t0)[:, :2], _interp_rows(rows, t1)[:, :2]
+        first, last = rows[:1], rows[-1:]
+        q0 = np.concatenate([first, rows[:-1], last])
+        q1 = np.concatenate([first, rows[1:], last])
+        q0[0, 0], q1[-1, 0] = 0.0, max(t_end, float(last[0, 0]))
+        keep = np.ones(len(q0), dtype=bool)  # zero-time row pairs are instants too, not empty holds
+        keep[0], keep[-1] = q1[0, 0] > q0[0, 0], q1[-1, 0] > q0[-1, 0] or not keep[:-1].any()
+        q0, q1 = q0[keep], q1[keep]
+        moving = np.any(q0[:, 1:] != q1[:, 1:], axis=1)
+        t0, t1, parent = _cut(q0[:, 0], q1[:, 0], moving, bounds)
+        span = q1[parent, 0] - q0[parent, 0]
+        f0 = np.where(span > 0, (t0 - q0[parent, 0]) / np.where(span > 0, span, 1.0), 0.0)[:, None]
+        f1 = np.where(span > 0, (t1 - q0[parent, 0]) / np.where(span > 0, span, 1.0), 1.0)[:, None]
+        e0 = q0[parent, 1:] + f0 * (q1[parent, 1:] - q0[parent, 1:])
+        e1 = q0[parent, 1:] + f1 * (q1[parent, 1:] - q0[parent, 1:])
+        self.ends = (e0, e1)
         r = float(self.rad_k.max())
-        boxes = np.concatenate([np.minimum(p0, p1) - r, np.maximum(p0, p1) + r], axis=1)
+        boxes = np.concatenate([np.minimum(e0[:, :2], e1[:, :2]) - r, np.maximum(e0[:, :2], e1[:, :2]) + r], axis=1)
         return t0, t1, boxes
 
 
@@ -151,31 +162,35 @@ class _ObstacleTrack(_Track):
 
 
 def _cut(t0: np.ndarray, t1: np.ndarray, moving: np.ndarray, bounds: np.ndarray):
-    """Spans ``[t0, t1]`` that ``moving`` marks cut at the ``bounds`` inside them; the others kept whole."""
+    """Spans ``[t0, t1]`` that ``moving`` marks cut at the ``bounds`` inside them; the others kept whole.
+    ``(starts, ends, span of each)``."""
     lo = np.searchsorted(bounds, t0, side="right")
     hi = np.searchsorted(bounds, t1, side="left")
     n = np.where(moving, np.maximum(hi - lo, 0), 0)
     if not n.any():
-        return t0, t1
+        return t0, t1, np.arange(len(t0))
     reps = n + 1
     seg = np.repeat(np.arange(len(t0)), reps)
     k = np.arange(int(reps.sum())) - np.repeat(np.cumsum(reps) - reps, reps)  # piece number in its span
     inner = bounds[np.minimum(lo[seg] + k, len(bounds) - 1)]
     starts = np.where(k == 0, t0[seg], bounds[np.minimum(lo[seg] + k - 1, len(bounds) - 1)])
     ends = np.where(k == n[seg], t1[seg], inner)
-    return starts, ends
+    return starts, ends, seg
 
 
-def _swept(track: _RobotTrack, t0: np.ndarray, t1: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """A region holding the robot throughout each segment: the convex hull of its footprints at both ends when
-    it only translates with one footprint (every intermediate footprint is a convex combination of the two),
-    else the segment's box."""
-    s0, s1 = track.state(t0), track.state(t1)
+def _swept(track: _RobotTrack, pick: np.ndarray, t0: np.ndarray, t1: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """A region holding the robot throughout its segments ``pick`` (indices into its last :meth:`segments`):
+    the convex hull of its footprints at both ends when it only translates with one footprint (every intermediate
+    footprint is a convex combination of the two), else the segment's box."""
+    e0, e1 = track.ends[0][pick], track.ends[1][pick]
     out = shapely.box(boxes[:, 0], boxes[:, 1], boxes[:, 2], boxes[:, 3])
+    w0, w1 = track._which(t0), track._which(t1)
     inside = np.searchsorted(track.froms, t1, side="left") - np.searchsorted(track.froms, t0, side="right")
-    hull = (s0.poses[:, 2] == s1.poses[:, 2]) & (s0.which == s1.which) & (inside <= 0)
+    hull = (e0[:, 2] == e1[:, 2]) & (w0 == w1) & (inside <= 0)
     if hull.any():
         pick = np.flatnonzero(hull)
-        both = shapely.multipolygons(np.stack([track.polys_of(s0, pick), track.polys_of(s1, pick)], axis=1))
+        s0 = _State(t0[pick], e0[pick], w0[pick], None, track.rad_k[w0[pick]], track.inr_k[w0[pick]])
+        s1 = _State(t1[pick], e1[pick], w1[pick], None, track.rad_k[w1[pick]], track.inr_k[w1[pick]])
+        both = shapely.multipolygons(np.stack([track.polys_of(s0), track.polys_of(s1)], axis=1))
         out[pick] = shapely.convex_hull(both)
     return out
