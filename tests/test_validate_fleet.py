@@ -4,8 +4,10 @@ rest, parked robots still checked against obstacles that keep moving, and plans 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from typer.testing import CliRunner
 
@@ -166,3 +168,27 @@ def test_a_fleet_the_old_sampling_refused_is_checked():
     report = validate_plan(sc, plan_of(*entries))
     assert {(v.robot, v.other) for v in report.violations if v.kind == "robot"} >= {("r299", "r0")}
     assert report.checked_times < 7000  # every 0.01 s to r299's arrival at 60 s, and the rows
+
+
+WAREHOUSE = Path(__file__).resolve().parents[2] / "shared" / "bench" / "maps" / "warehouse-10-20-10-2-2.map"
+
+
+@pytest.mark.skipif(not WAREHOUSE.is_file(), reason="shared benchmark maps not present")
+def test_warehouse_generator_writes_scenarios_that_run_and_validate(tmp_path):
+    from bench.warehouse import write_scenario
+
+    prm = load_scenario(write_scenario(tmp_path / "prm.yaml", 50, "prm", seed=2))
+    assert prm.planner.samples == 20000 and prm.planner.min_edges == 8 and prm.planner.roadmap is None
+    assert prm.robots[0].shape.regular.sides == 8 and prm.time.horizon == 4000.0
+    path = write_scenario(tmp_path / "wh.yaml", 12, "lattice", seed=2)
+    sc = load_scenario(path)
+    assert sc.planner.order == "shortest-first" and sc.robots[0].shape.regular.sides == 32
+    for ends in ([r.start for r in sc.robots], [r.goal for r in sc.robots]):
+        assert len({tuple(p[:2]) for p in ends}) == 12  # distinct cells, at cell centres
+        assert all((x % 1.0, y % 1.0) == (0.5, 0.5) for x, y, _ in ends)
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["run", str(path), "--out", str(out), "--cache-dir", str(tmp_path / "c"),
+                              "--no-pictures", "--quiet"])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["validate", str(path), str(out / "plan.json")])
+    assert res.exit_code == 0 and res.output.startswith("OK"), res.output
