@@ -152,8 +152,9 @@ def _static_polygons(scenario):
     return statics, [s.name for s in scenario.static_obstacles]
 
 
-def _robot_statics(w: _World, r: int, first, last, statics, s_names, dilation: float):
-    """Robot ``r`` against the static obstacles in its windows: contact a violation, the dilation band a note.
+def _robot_statics(w: _World, r: int, first, last, tree, statics, s_names, dilation: float):
+    """Robot ``r`` against the static obstacles (``tree`` their STRtree) in its windows: contact a violation, the
+    dilation band a note.
 
     Returns ``(indices, window, state, polygons)`` of its instants there, for the check between them.
     """
@@ -165,7 +166,6 @@ def _robot_statics(w: _World, r: int, first, last, statics, s_names, dilation: f
     polys = np.empty(len(idx), dtype=object)
     polys[uniq] = tr.polys_of(st, uniq)
     polys = polys[rep]
-    tree = shapely.STRtree(statics)
     ui, si = tree.query(polys[uniq], predicate="intersects")
     pos_of = np.searchsorted(uniq, rep)  # each instant's run, as a position in uniq
     seq = np.arange(len(idx)) + win  # consecutive for consecutive checked instants of one window

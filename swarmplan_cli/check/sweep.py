@@ -58,7 +58,7 @@ def _check_fleet(w: _World, dt: float, statics, s_names, dilation: float) -> Non
         seg = rs[np.unique(si)]
         tree = shapely.STRtree(statics)
         for r, first, last in _grouped(*_windows(body[seg], t0[seg], t1[seg], w.times)):
-            idx, win, st, polys = _robot_statics(w, r, first, last, statics, s_names, dilation)
+            idx, win, st, polys = _robot_statics(w, r, first, last, tree, statics, s_names, dilation)
             walk.statics(w.robots[r], win, st, polys, tree, statics, s_names)
 
     # pairs of bodies: boxes grown by half the margin each
