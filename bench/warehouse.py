@@ -108,17 +108,35 @@ def write_scenario(path: Path, robots: int, roadmap: str, seed: int = 1) -> Path
     return path
 
 
-def _timed(cmd: list[str]) -> tuple[int, float, float, str]:
-    """Run ``cmd``; ``(exit code, wall s, peak RSS GB, output)`` of that process alone (``os.wait4``)."""
-    t0 = time.perf_counter()
-    with tempfile.TemporaryFile() as fh:
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
-        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=env)
-        _, status, usage = os.wait4(proc.pid, 0)
+# The CLI run in the child, which then writes its own peak resident set (VmHWM, kB) to the file named in
+# SWARMPLAN_HWM. getrusage's ru_maxrss would not do: Linux carries the high-water mark of the process image
+# before exec over, so every child would show at least this process's own peak.
+_CHILD = """
+import os, runpy, sys
+sys.argv = ["swarmplan", *sys.argv[1:]]
+try:
+    runpy.run_module("swarmplan_cli", run_name="__main__")
+finally:
+    with open("/proc/self/status") as fh:
+        hwm = next(line.split()[1] for line in fh if line.startswith("VmHWM:"))
+    with open(os.environ["SWARMPLAN_HWM"], "w") as fh:
+        fh.write(hwm)
+"""
+
+
+def _timed(args: list[str]) -> tuple[int, float, float, str]:
+    """Run ``swarmplan ARGS`` in a fresh process; ``(exit code, wall s, its peak RSS GB, output)``."""
+    with tempfile.TemporaryDirectory() as tmp, tempfile.TemporaryFile() as fh:
+        hwm = Path(tmp) / "hwm"
+        env = {**os.environ, "SWARMPLAN_HWM": str(hwm),
+               "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
+        t0 = time.perf_counter()
+        code = subprocess.call([sys.executable, "-c", _CHILD, *args], stdout=fh, stderr=subprocess.STDOUT, env=env)
         wall = time.perf_counter() - t0
         fh.seek(0)
         text = fh.read().decode(errors="replace")
-    return os.waitstatus_to_exitcode(status), wall, usage.ru_maxrss / 1e6, text  # ru_maxrss is KiB on Linux
+        rss = int(hwm.read_text()) / 1e6 if hwm.is_file() else float("nan")  # kB to GB
+    return code, wall, rss, text
 
 
 def run_case(n: int, roadmap: str, seed: int, work: Path, validate: bool) -> dict:
@@ -126,8 +144,7 @@ def run_case(n: int, roadmap: str, seed: int, work: Path, validate: bool) -> dic
     path = work / f"wh{n}-{roadmap}.yaml"
     write_scenario(path, n, roadmap, seed)
     out = work / f"wh{n}-{roadmap}"
-    cli = [sys.executable, "-m", "swarmplan_cli"]
-    code, wall, rss, text = _timed(cli + ["run", str(path), "--out", str(out), "--cache-dir", str(work / "cache"),
+    code, wall, rss, text = _timed(["run", str(path), "--out", str(out), "--cache-dir", str(work / "cache"),
                                           "--no-pictures", "--quiet"])
     row = {"robots": n, "run_exit": code, "run_wall_s": wall, "run_rss_gb": rss}
     plan_path = out / "plan.json"
@@ -138,7 +155,7 @@ def run_case(n: int, roadmap: str, seed: int, work: Path, validate: bool) -> dic
     row["planning_s"] = doc["timing"]["total_s"]
     row["solved"] = sum(r["solved"] for r in doc["robots"])
     if validate:
-        code, wall, rss, text = _timed(cli + ["validate", str(path), str(plan_path)])
+        code, wall, rss, text = _timed(["validate", str(path), str(plan_path)])
         last = text.strip().splitlines()[-1] if text.strip() else ""
         row.update(validate_exit=code, validate_s=wall, validate_rss_gb=rss, validate_says=last)
     return row

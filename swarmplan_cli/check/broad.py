@@ -79,9 +79,10 @@ def _windows(key: np.ndarray, s: np.ndarray, e: np.ndarray, times: np.ndarray):
     return k, a[starts] - k * (T + 1), reach[ends] - k * (T + 1)
 
 
-def _static_candidates(swept, statics, reach: float):
-    """``(segment, static)`` pairs: the swept region of a robot segment within ``reach`` of a static obstacle."""
-    if statics is None or not len(swept):
+def _static_candidates(tree, regions, reach: float):
+    """``(region, static)`` pairs: the regions (boxes or swept regions of robot segments) within ``reach`` of a
+    static obstacle of ``tree`` (their STRtree)."""
+    if not len(regions):
         z = np.zeros(0, dtype=np.int64)
         return z, z
-    return shapely.STRtree(statics).query(swept, predicate="dwithin", distance=reach)
+    return tree.query(regions, predicate="dwithin", distance=reach)

@@ -47,16 +47,16 @@ def _check_fleet(w: _World, dt: float, statics, s_names, dilation: float) -> Non
     # static obstacles: the region a robot sweeps in a segment within the dilation of one
     if statics is not None:
         reach = max(dilation, 0.0) + 1e-6
+        tree = shapely.STRtree(statics)
         rs = np.flatnonzero(is_rob)
-        near, _ = _static_candidates(shapely.box(*boxes[rs].T), statics, reach)
+        near, _ = _static_candidates(tree, shapely.box(*boxes[rs].T), reach)
         rs = np.unique(rs[near])  # segments whose box is near one; the region they sweep, tested next
         swept = np.empty(len(rs), dtype=object)
         for r in np.unique(body[rs]).tolist():
             m = body[rs] == r
             swept[m] = _swept(w.robots[r], own[rs[m]], t0[rs[m]], t1[rs[m]], boxes[rs[m]])
-        si, _ = _static_candidates(swept, statics, reach)
+        si, _ = _static_candidates(tree, swept, reach)
         seg = rs[np.unique(si)]
-        tree = shapely.STRtree(statics)
         for r, first, last in _grouped(*_windows(body[seg], t0[seg], t1[seg], w.times)):
             idx, win, st, polys = _robot_statics(w, r, first, last, tree, statics, s_names, dilation)
             walk.statics(w.robots[r], win, st, polys, tree, statics, s_names)
