@@ -143,8 +143,12 @@ class _Between:
         ends = np.union1d(k, k + 1)
         d = np.full(len(sa.ts), np.inf)
         d[ends] = shapely.distance(A.polys_of(sa, ends), B.polys_of(sb, ends))
+        d0, d1 = d[k], d[k + 1]
+        if kind == "robot":
+            keep = ~_swept_apart(A, B, sa, sb, k, d0, d1, budget, switch)
+            k, t0, t1, budget, switch, d0, d1 = k[keep], t0[keep], t1[keep], budget[keep], switch[keep], d0[keep], d1[keep]
         self.check(kind, names[0], names[1], t0, t1, budget, lambda t: shapely.distance(A.polys(t), B.polys(t)),
-                   d[k], d[k + 1], switch)
+                   d0, d1, switch)
 
     def report(self, out) -> None:
         """Contacts found become violations, intervals left unresolved notes."""
@@ -178,3 +182,27 @@ def _relative(sa, sb, k) -> np.ndarray:
     q0 = sb.poses[k, :2] - sa.poses[k, :2]
     q1 = sb.poses[k + 1, :2] - sa.poses[k + 1, :2]
     return np.where(still, np.hypot(q1[:, 0] - q0[:, 0], q1[:, 1] - q0[:, 1]), np.inf)
+
+
+def _swept_apart(A, B, sa, sb, k, d0, d1, budget, switch) -> np.ndarray:
+    """Which intervals ``k`` of two robots are cleared by the region one sweeps relative to the other.
+
+    Only for the intervals the end distances do not clear, where neither robot turns or switches footprint. In
+    ``B``'s frame ``A`` translates in a straight line (both do, within an interval), so every footprint it takes
+    is a convex combination of its two ends: the convex hull of those holds them all, and a hull clear of ``B``
+    (by more than CONTACT_TOL) clears the interval. Two robots passing at a hair's breadth, which the walk would
+    step through in steps of that breadth, are cleared at once.
+    """
+    out = np.zeros(len(k), dtype=bool)
+    test = (d0 > CONTACT_TOL) & (d1 > CONTACT_TOL) & (d0 + d1 <= budget) & ~switch
+    test &= (sa.poses[k, 2] == sa.poses[k + 1, 2]) & (sb.poses[k, 2] == sb.poses[k + 1, 2])
+    if not test.any():
+        return out
+    kk = k[test]
+    end = _at(sa, kk + 1)
+    end.poses = end.poses.copy()
+    end.poses[:, :2] -= sb.poses[kk + 1, :2] - sb.poses[kk, :2]  # A at the interval's end, in B's frame at its start
+    end.which = sa.which[kk]
+    both = shapely.multipolygons(np.stack([A.polys_of(_at(sa, kk)), A.polys_of(end)], axis=1))
+    out[test] = shapely.distance(shapely.convex_hull(both), B.polys_of(_at(sb, kk))) > CONTACT_TOL
+    return out

@@ -83,7 +83,9 @@ class _World:
         idx = np.repeat(first, n) + np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
         keep = self.is_grid[idx] | (idx == first[win]) | (idx == last[win])
         for b in bodies:
-            keep |= np.isin(idx, self.events[b])
+            ev = self.events[b]
+            if len(ev):
+                keep |= ev[np.minimum(np.searchsorted(ev, idx), len(ev) - 1)] == idx
         return idx[keep], win[keep]
 
 
