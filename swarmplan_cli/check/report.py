@@ -62,7 +62,9 @@ class ValidationReport:
     notes : list of Note
         Observations that do not fail the plan, sorted by time.
     checked_times : int
-        Number of distinct instants at which footprints were tested.
+        Number of distinct sampled instants (every ``dt`` up to the last
+        instant anything moves, and every event); each body or pair of bodies
+        is tested at those of them in the windows where it can meet something.
     """
 
     violations: list = field(default_factory=list)
