@@ -4,12 +4,13 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install test demo bench bench-peers bench-optimum fuzz docs clean
+.PHONY: install test demo bench bench-peers bench-optimum bench-gain fuzz docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python bench/warm_up.py  # compiles the numba kernels now, not in the first run (about 18 s of CPU)
 	@touch $(STAMP)
 
 install: $(STAMP)
@@ -34,6 +35,10 @@ bench-peers: install
 # Path lengths against the exact optimum of a translating robot (issue #20's baseline).
 bench-optimum: install
 	$(BIN)/python bench/optimum.py
+
+# Arrivals with straight moves against roadmap moves on the shipped scenarios, and planning times (issue #20).
+bench-gain: install
+	$(BIN)/python bench/gain.py
 
 # Random scenarios through run, validate and render; failing ones are written to outputs/fuzz/.
 # More: make fuzz FUZZ_ARGS="--cases 10000 --start 3000".

@@ -20,6 +20,7 @@ __all__ = ["StaticWorld"]
 
 COARSE = 8  # a motion's poses are checked every this many first (see StaticWorld.motions_valid)
 BUFFER_SEGMENTS = 8  # segments per quarter circle of the dilated obstacles' rounded corners
+DENSE_BOXES = 256  # up to this many obstacles, translations are filtered by their boxes in numpy
 
 
 class StaticWorld:
@@ -43,6 +44,7 @@ class StaticWorld:
         self.dilated = shapely.buffer(obstacles, dilation, quad_segs=BUFFER_SEGMENTS) if dilation > 0 else obstacles
         self.tree = shapely.STRtree(self.dilated)
         self._union = None  # built when clearance is first asked for (a map's many boxes take a while)
+        self._bounds = None  # the dilated obstacles' boxes, for translations_valid
 
     def poses_valid(self, verts: np.ndarray, poses: np.ndarray, floor_pad=0.0) -> np.ndarray:
         """Which of the ``(P, 3)`` poses place the footprint ``verts`` validly.
@@ -124,6 +126,62 @@ class StaticWorld:
         counts, turn = self._pose_counts(a[todo], b[todo], radius, res_translation, res_rotation_deg)
         ok[todo] = ~self._blocked(verts, a[todo], b[todo], counts, turn, radius)
         return ok
+
+    def translations_valid(self, verts: np.ndarray, a: np.ndarray, b: np.ndarray, ends_valid: bool = False) -> np.ndarray:
+        """Which straight translations ``a[i] -> b[i]`` (one heading at both ends) are valid, exactly.
+
+        The region a translating convex part sweeps is the convex hull of the
+        part at both ends: the part at each end and the parallelogram between
+        its two vertices farthest out across the motion, at both ends. So a
+        translation is valid when the footprint is valid at both ends (the
+        floor is convex) and no part's parallelogram meets a dilated obstacle:
+        an exact test, where :meth:`motions_valid` checks poses a resolution
+        apart (and relies on the dilation between them). With ``ends_valid``
+        the ends are known to be valid poses (nodes of a roadmap) and are not
+        checked again.
+        """
+        from .contact import convex_parts  # contact imports numba: only when a translation is checked
+
+        a = np.atleast_2d(np.asarray(a, dtype=float))
+        b = np.atleast_2d(np.asarray(b, dtype=float))
+        ok = np.ones(len(a), dtype=bool) if ends_valid else self.poses_valid(verts, a) & self.poses_valid(verts, b)
+        todo = np.flatnonzero(ok)
+        if not len(todo) or not len(self.dilated):
+            return ok
+        todo = todo[self._boxes_meet(a[todo], b[todo], circumradius(verts))]
+        for part in convex_parts(verts):
+            if not len(todo):
+                break
+            at_a = place(part, a[todo])  # (m, V, 2)
+            d = b[todo, None, :2] - a[todo, None, :2]
+            across = np.einsum("mvk,mk->mv", at_a, np.column_stack([-d[:, 0, 1], d[:, 0, 0]]))
+            rows = np.arange(len(todo))
+            lo, hi = at_a[rows, across.argmin(axis=1)], at_a[rows, across.argmax(axis=1)]
+            quads = np.stack([lo, lo + d[:, 0], hi + d[:, 0], hi], axis=1)
+            hit = unique(self.tree.query(shapely.polygons(quads), predicate="intersects")[0])
+            ok[todo[hit]] = False
+            todo = np.delete(todo, hit)
+        return ok
+
+    def _boxes_meet(self, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
+        """Which motions' boxes (their segment's, grown by ``radius``) meet some dilated obstacle's box.
+
+        Dense over motions x obstacles in numpy where the obstacles are few; with many (a map's cells) the
+        tree's own box test, in :meth:`translations_valid`'s query, does it.
+        """
+        if len(self.dilated) > DENSE_BOXES:
+            return np.ones(len(a), dtype=bool)
+        if self._bounds is None:
+            self._bounds = shapely.bounds(self.dilated)
+        lo = np.minimum(a[:, :2], b[:, :2]) - radius
+        hi = np.maximum(a[:, :2], b[:, :2]) + radius
+        bx = self._bounds
+        meet = np.zeros(len(a), dtype=bool)
+        for k in range(0, len(a), 4096):  # bounded memory: 4096 x DENSE_BOXES
+            l, h = lo[k:k + 4096, None, :], hi[k:k + 4096, None, :]
+            meet[k:k + 4096] = np.any((l[..., 0] <= bx[:, 2]) & (h[..., 0] >= bx[:, 0])
+                                      & (l[..., 1] <= bx[:, 3]) & (h[..., 1] >= bx[:, 1]), axis=1)
+        return meet
 
     def _clear_without_poses(self, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
         """The broad phase of :meth:`motions_valid`: which motions are valid with no pose checked."""

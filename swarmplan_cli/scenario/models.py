@@ -121,6 +121,11 @@ class Planner(_Model):
     roadmap: RoadmapChoice | None = Field(
         None, description="{lattice: {connect: 8}} for a lattice roadmap; absent or null: the sampled PRM."
     )
+    moves: Literal["any-angle", "roadmap"] = Field(
+        "any-angle", description="any-angle: a robot may also drive straight between roadmap nodes that see each "
+        "other, near its static shortest path (never later than roadmap moves alone); roadmap: along roadmap "
+        "edges only."
+    )
 
 
 class Rectangle(_Model):
@@ -128,6 +133,7 @@ class Rectangle(_Model):
 
     width: Positive
     height: Positive
+    rotate: Finite | None = Field(None, description="Turn of the shape about the body origin (deg, counter-clockwise).")
 
 
 class Regular(_Model):
@@ -135,6 +141,7 @@ class Regular(_Model):
 
     sides: _Vertices
     radius: Positive = Field(description="Circumradius (m).")
+    rotate: Finite | None = Field(None, description="Turn of the shape about the body origin (deg, counter-clockwise).")
 
 
 class Circle(_Model):
@@ -142,6 +149,7 @@ class Circle(_Model):
 
     radius: Positive
     points: _Vertices = 16
+    rotate: Finite | None = Field(None, description="Turn of the shape about the body origin (deg, counter-clockwise).")
 
 
 class Ellipse(_Model):
@@ -150,6 +158,7 @@ class Ellipse(_Model):
     width: Positive
     height: Positive
     points: _Vertices = 24
+    rotate: Finite | None = Field(None, description="Turn of the shape about the body origin (deg, counter-clockwise).")
 
 
 class Shape(_Model):
@@ -162,6 +171,10 @@ class Shape(_Model):
     regular: Regular | None = None
     circle: Circle | None = None
     ellipse: Ellipse | None = None
+    rotate: Finite | None = Field(
+        None, description="Turn of the shape about the body origin (deg, counter-clockwise), for any kind;"
+        " a rectangle, regular, circle or ellipse may give it inside its own mapping instead."
+    )
 
     @model_validator(mode="after")
     def _exactly_one(self):
@@ -171,6 +184,9 @@ class Shape(_Model):
                 "a shape needs exactly one of polygon, rectangle, regular, circle, ellipse"
                 + (f" (got {', '.join(given)})" if given else "")
             )
+        inner = getattr(getattr(self, given[0]), "rotate", None)
+        if self.rotate is not None and inner is not None:
+            raise ValueError(f"rotate is given twice (beside {given[0]} and inside it); give it once")
         return self
 
 
