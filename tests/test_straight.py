@@ -35,6 +35,7 @@ def _random_scenario(seed: int, lattice: bool = False) -> dict:
     data["planner"] = {"samples": 250, "min_edges": 6, "dilation": 0.05, "seed": int(seed)}
     if lattice:
         data["planner"]["roadmap"] = {"lattice": {"connect": int(rng.choice([4, 8, 16])), "cell": 0.5}}
+        data["planner"]["moves"] = "any-angle"  # a lattice's default is its own moves
     data["static_obstacles"] = [
         {"name": f"box{k}", "shape": {"rectangle": {"width": float(rng.uniform(0.5, 2.5)),
                                                     "height": float(rng.uniform(0.5, 2.5))}},
@@ -111,3 +112,12 @@ def test_corner_poses_hug_the_grown_obstacle():
     # the dilation's arcs around them; every pose lies just outside it
     d = np.maximum(np.abs(poses[:, 0] - 5.0), np.abs(poses[:, 1] - 5.0))
     assert np.all(d >= 1.25 - 1e-9) and np.all(d <= 1.25 + 0.05 + 0.02)
+
+
+def test_moves_default_to_straight_on_a_prm_and_to_the_lattice_on_a_lattice():
+    prm = Scenario.model_validate(BASE).planner
+    lattice = Scenario.model_validate({**BASE, "planner": {**BASE["planner"], "roadmap": {"lattice": {}}}}).planner
+    assert prm.moves is None and prm.straight_moves
+    assert lattice.moves is None and not lattice.straight_moves
+    assert lattice.model_copy(update={"moves": "any-angle"}).straight_moves
+    assert not prm.model_copy(update={"moves": "roadmap"}).straight_moves

@@ -274,7 +274,7 @@ def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[l
         else:
             qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
         s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
-        if planner.moves == "any-angle":
+        if planner.straight_moves:
             qg = _straightened(qg, leg, world, robot, planner, s, g, scenario)
         durations = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
                                lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))

@@ -121,11 +121,17 @@ class Planner(_Model):
     roadmap: RoadmapChoice | None = Field(
         None, description="{lattice: {connect: 8}} for a lattice roadmap; absent or null: the sampled PRM."
     )
-    moves: Literal["any-angle", "roadmap"] = Field(
-        "any-angle", description="any-angle: a robot may also drive straight between roadmap nodes that see each "
-        "other, near its static shortest path (never later than roadmap moves alone); roadmap: along roadmap "
-        "edges only."
+    moves: Literal["any-angle", "roadmap"] | None = Field(
+        None, description="any-angle: a robot may also drive straight between roadmap nodes that see each other, "
+        "near its static shortest path (never later than roadmap moves alone); roadmap: along roadmap edges only. "
+        "Default: any-angle on the PRM, roadmap on a lattice (the graph grid planners search; any-angle there costs "
+        "a large fleet several times the planning time)."
     )
+
+    @property
+    def straight_moves(self) -> bool:
+        """Whether robots may drive straight between roadmap nodes (``moves``, or its default for the roadmap)."""
+        return self.moves == "any-angle" or (self.moves is None and self.roadmap is None)
 
 
 class Rectangle(_Model):

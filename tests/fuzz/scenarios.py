@@ -233,8 +233,9 @@ def random_scenario(seed: int) -> dict:
             lattice["origin"] = [_r(rng.uniform(-0.5, 0.5), 2), _r(rng.uniform(-0.5, 0.5), 2)]
         planner["roadmap"] = {"lattice": lattice}
     # drawn from a stream of its own, so that each seed's scenario stays the one the named seeds were found with
-    if np.random.default_rng([seed, 20]).random() < 0.2:
-        planner["moves"] = "roadmap"  # any-angle, the default, otherwise
+    draw = np.random.default_rng([seed, 20]).random()
+    if draw < 0.4:  # otherwise the default: any-angle on a PRM, roadmap on a lattice
+        planner["moves"] = "roadmap" if draw < 0.2 else "any-angle"
 
     statics = []
     for i in range(int(rng.integers(0, 5))):
