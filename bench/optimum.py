@@ -59,6 +59,7 @@ def static_variant(data: dict) -> tuple[dict, list[tuple[str, str]]]:
             flags.append((r["name"], "rot-off"))
         robots.append(r)
     data["robots"] = robots
+    data.pop("capacity", None)  # a capacity study's fleet names robots that planning one alone leaves out
     return data, flags
 
 
