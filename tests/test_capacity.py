@@ -256,7 +256,7 @@ def test_no_capacity_block_and_too_large_sizes_exit_2(folder, small):
 
 def test_an_unreachable_scheduler_exits_2_in_one_line(small, folder, monkeypatch):
     monkeypatch.setenv("SWARMPLAN_CONNECT_TIMEOUT", "1.5")
-    for command in (["capacity", str(small)], ["check", str(small.parent)]):
+    for command in (["capacity", str(small), "--out", str(folder / "unreachable")], ["check", str(small.parent)]):
         res = runner.invoke(app, [*command, "--scheduler", "tcp://127.0.0.1:1", "--cache-dir", str(folder / "cache")])
         assert res.exit_code == 2
         assert len(res.output.strip().splitlines()) == 1 and "tcp://127.0.0.1:1" in res.output, res.output
