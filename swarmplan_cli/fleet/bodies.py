@@ -162,19 +162,19 @@ def _straight_pairs(rm, robots: list, legs_of, graph_of, key) -> np.ndarray:
     """The straight moves between nodes of roadmap ``rm`` in the robots' legs of imprint class ``key``, lower node
     first."""
     n = len(rm.nodes)
+    lo, hi = np.minimum(rm.edges[:, 0], rm.edges[:, 1]), np.maximum(rm.edges[:, 0], rm.edges[:, 1])
+    own = np.sort(lo.astype(np.int64) * n + hi)  # an edge i < j as the number i * n + j
     found = []
     for robot in robots:
         for layer, leg in zip(graph_of(robot).layers, legs_of(robot)):
             if imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate) != key:
                 continue
-            e = layer.edges
-            e = e[(e[:, 0] < n) & (e[:, 1] < n)]
-            found.append(np.sort(e, axis=1))
-    if not found:
-        return np.zeros((0, 2), dtype=np.int64)
-    pairs = np.unique(np.concatenate(found), axis=0)
-    own = np.sort(rm.edges, axis=1).astype(np.int64) @ np.array([n, 1], dtype=np.int64) if len(rm.edges) else []
-    return pairs[~np.isin(pairs.astype(np.int64) @ np.array([n, 1], dtype=np.int64), own)]
+            e = layer.edges[(layer.edges[:, 0] < n) & (layer.edges[:, 1] < n)]
+            keys = np.minimum(e[:, 0], e[:, 1]).astype(np.int64) * n + np.maximum(e[:, 0], e[:, 1])
+            at = np.minimum(np.searchsorted(own, keys), max(len(own) - 1, 0))
+            found.append(keys[own[at] != keys] if len(own) else keys)
+    keys = np.unique(np.concatenate(found)) if found else np.zeros(0, dtype=np.int64)
+    return np.column_stack([keys // n, keys % n]).astype(np.int64)
 
 
 def _imprint_frame(rm, verts, speed: float, turn_rate: float, margin: float, extra: np.ndarray | None = None):
