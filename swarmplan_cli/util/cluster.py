@@ -89,8 +89,13 @@ class Jobs:
                 raise SchedulerUnreachable(f"{self.scheduler}: no Dask scheduler answers there ({_short(exc)})") from None
             self._tidy()
             return self
-        self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                    dashboard_address=":0", silence_logs=logging.ERROR)
+        import dask
+
+        # the workers' statistical profiler samples every 10 ms: time a planning trial does not have
+        # (docs/design/study.md, 'Workers without the profiler')
+        with dask.config.set({"distributed.worker.profile.enabled": False}):
+            self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                        dashboard_address=":0", silence_logs=logging.ERROR)
         self.client = Client(self.cluster, set_as_default=False)
         self._tidy()
         return self
