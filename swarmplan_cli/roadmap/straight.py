@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..geometry import StaticWorld
+from ..geometry import StaticWorld, angle_delta
 from .graph import QueryGraph, query_graph
 from .lattice import _valid_motions
 
@@ -149,7 +149,7 @@ def _turning_moves(nodes: np.ndarray, pairs: np.ndarray, turn_limit: float) -> n
     """The moves among ``pairs`` that turn at most ``turn_limit`` degrees per metre: at full speed, not turn-bound
     (a turning move is checked as many sub-motions, for the static world and for every moving body)."""
     a, b = nodes[pairs[:, 0]], nodes[pairs[:, 1]]
-    turn = np.abs((b[:, 2] - a[:, 2] + 180.0) % 360.0 - 180.0)
+    turn = np.abs(angle_delta(a[:, 2], b[:, 2]))
     return pairs[turn <= turn_limit * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) + 1e-9]
 
 
@@ -157,7 +157,7 @@ def _lattice_moves(nodes: np.ndarray, pairs: np.ndarray, cell: float, n_cells: i
     """A lattice's moves among ``pairs``: at one heading, and between two of its ``n_cells`` nodes not a whole
     multiple of a shorter move."""
     a, b = nodes[pairs[:, 0]], nodes[pairs[:, 1]]
-    same = np.abs((b[:, 2] - a[:, 2] + 180.0) % 360.0 - 180.0) <= 1e-9
+    same = np.abs(angle_delta(a[:, 2], b[:, 2])) <= 1e-9
     steps = np.rint((b[:, :2] - a[:, :2]) / cell).astype(np.int64)
     repeated = (np.gcd(np.abs(steps[:, 0]), np.abs(steps[:, 1])) > 1) & (pairs[:, 1] < n_cells)
     return pairs[same & ~repeated]
@@ -165,7 +165,7 @@ def _lattice_moves(nodes: np.ndarray, pairs: np.ndarray, cell: float, n_cells: i
 
 def _valid(world: StaticWorld, verts, a: np.ndarray, b: np.ndarray, planner) -> np.ndarray:
     """Which moves are valid: translations by their swept hulls (exact), the others pose by pose as roadmap edges."""
-    turn = np.abs((b[:, 2] - a[:, 2] + 180.0) % 360.0 - 180.0) > 1e-9
+    turn = np.abs(angle_delta(a[:, 2], b[:, 2])) > 1e-9
     ok = np.zeros(len(a), dtype=bool)
     ok[~turn] = world.translations_valid(verts, a[~turn], b[~turn], ends_valid=True)  # nodes are valid poses
     if turn.any():
