@@ -33,9 +33,12 @@ demo: install
 	@echo "== capacity study of scenarios/hall-capacity.yaml (small: 2 sizes, 3 trials each)"
 	$(BIN)/swarmplan capacity scenarios/hall-capacity.yaml --sizes 4,12 --trials 3 --quiet
 
+# The fleet-scale cases of issue #21 (warehouse map, 100 to 1000 robots, lattice and PRM) take the longest.
 bench: install
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/capacity.py
+	$(BIN)/python bench/warehouse.py --robots 100,200,500,1000 --roadmap lattice --run
+	$(BIN)/python bench/warehouse.py --robots 100,200,500,1000 --roadmap prm --run
 
 bench-peers: install
 	$(BIN)/python bench/peers.py

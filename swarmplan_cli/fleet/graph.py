@@ -91,7 +91,8 @@ class _Layer:
     shared: bool = False  # the query graph is one robots share (QueryGraph.shared)
 
 
-STRAIGHT_SLACK = 0.1  # the first corridor holds the nodes of static paths this much longer than the shortest
+STRAIGHT_SLACK = 0.1  # the first corridor holds the nodes of static paths this much longer than the shortest,
+STRAIGHT_SLACK_EDGES = 4.0  # ... but at most this many median edge times longer (a long path's would be wide)
 STRAIGHT_ROUNDS = 3  # corridors made around ever shorter static paths, at most
 CORNER_OFFSET = 0.1  # corner poses lie this fraction of the dilation (at least 1 cm's) outside the C-obstacles
 CORNER_SPACING = 1.0  # ... and at most one in a square this many dilations wide (a rounded corner gives a few)
@@ -308,7 +309,7 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
     along, best, dense = np.zeros((0, 2)), INF, qg
     for k in range(STRAIGHT_ROUNDS):
         # a lattice's shortest paths already fill the parallelogram between start and goal: no slack there
-        on_path, now = _on_shortest_paths(dense, times, s, g, STRAIGHT_SLACK if k == 0 and cell is None else 0.0)
+        on_path, now = _on_shortest_paths(dense, times, s, g, k == 0 and cell is None)
         if not now < best - 1e-9 * max(1.0, now):
             break
         best = now
@@ -318,16 +319,17 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
     return dense
 
 
-def _on_shortest_paths(qg, times: np.ndarray, s: int, g: int, slack: float = 0.0):
-    """``(mask of the nodes on a static path from s to g at most 1 + slack times the shortest, its time)``; the
-    time is inf without a path."""
+def _on_shortest_paths(qg, times: np.ndarray, s: int, g: int, slack: bool = False):
+    """``(mask of the nodes on a static shortest path from s to g, its time)``, the time inf without a path; with
+    ``slack``, of the paths up to ``STRAIGHT_SLACK`` longer (at most ``STRAIGHT_SLACK_EDGES`` median edge times)."""
     weights = times[qg.edge_of]
     to_goal = lower_bounds(qg.indptr, qg.indices, weights, g, reversed_graph=True)  # both ways alike
     best = float(to_goal[s])
     if not np.isfinite(best):
         return np.zeros(len(qg.nodes), dtype=bool), INF
     from_start = lower_bounds(qg.indptr, qg.indices, weights, s, reversed_graph=True)
-    return from_start + to_goal <= best * (1.0 + slack) + 1e-9 * max(1.0, best), best
+    more = min(STRAIGHT_SLACK * best, STRAIGHT_SLACK_EDGES * float(np.median(times))) if slack and len(times) else 0.0
+    return from_start + to_goal <= best + more + 1e-9 * max(1.0, best), best
 
 
 def _joined_edges(layers: list[_Layer], legs: list[Leg], park: int):
