@@ -5,7 +5,8 @@ degrees) and static obstacles as polygons.
 Gives vertex arrays and shapely polygons of placed footprints (``shapes``), heading and motion arithmetic
 (``poses``), the static world of dilated static obstacles with its pose and motion checks (``static``), and
 configuration-space contact of convex parts: Minkowski-sum half-planes and the clipping of a translating part
-against them (``contact``).
+against them (``contact``), and poses just outside the convex corners of the configuration-space obstacles,
+where a translating robot's shortest paths bend (``corners``).
 Promises: a pose or move it calls valid keeps the footprint clear of every dilated static obstacle and inside the
 floor; the contact tests are conservative (they never miss a contact, and over-report by at most a fraction of the
 distance asked for, near corners).

@@ -4,7 +4,8 @@ Takes a scenario (its floor, static obstacles, robots' footprints and planner se
 static world, a footprint and the planner settings.
 Gives the static world (:func:`static_world`), the roadmaps the robots need (:func:`roadmap_specs`,
 :func:`get_roadmap`: nodes ``(x, y, theta)``, undirected edges, :func:`edge_times`), and per robot a
-:class:`QueryGraph` with its start, goal and stops attached (:func:`attach`, :func:`attach_lattice`) as CSR.
+:class:`QueryGraph` with its start, goal and stops attached (:func:`attach`, :func:`attach_lattice`) as CSR,
+densified with straight moves near a path when asked (:class:`StraightMoves`, ``straight``).
 Promises: every node and every edge is valid against the dilated static obstacles; the same settings and seed
 give the same roadmap, whether built or read from the cache; attaching query poses never changes the roadmap.
 """
