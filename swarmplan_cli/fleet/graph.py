@@ -275,10 +275,11 @@ def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[l
         else:
             qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
         s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
-        if planner.straight_moves:
-            qg = _straightened(qg, leg, world, robot, planner, s, g, scenario)
-        durations = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
-                               lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
+        if planner.straight_moves:  # the straightened graph comes with its travel times
+            qg, durations = _straightened(qg, leg, world, robot, planner, s, g, scenario)
+        else:
+            durations = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
+                                   lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
         layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g, (qg.indptr, qg.indices, qg.edge_of),
                              qg.shared))
         degrees.append((int(qg.indptr[s + 1] - qg.indptr[s]), int(qg.indptr[g + 1] - qg.indptr[g])))
@@ -288,7 +289,8 @@ def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[l
 
 
 def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: int, scenario):
-    """The leg's query graph with straight moves in the corridor of its static shortest paths from ``s`` to ``g``.
+    """The leg's query graph with straight moves in the corridor of its static shortest paths from ``s`` to ``g``,
+    and the travel time of each of its edges.
 
     The corridor follows the shortest paths of the graph as it is straightened: a round that shortens the
     path widens it around the new one, for at most ``STRAIGHT_ROUNDS`` rounds.
@@ -316,7 +318,7 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
         along = np.concatenate([along, dense.nodes[on_path, :2]])
         dense = moves.around(along)
         times = edge_times(dense.nodes, dense.edges, robot.speed, robot.turn_rate)
-    return dense
+    return dense, times
 
 
 def _on_shortest_paths(qg, times: np.ndarray, s: int, g: int, slack: bool = False):
