@@ -5,7 +5,7 @@ unmeasured run), timed end to end; the study's own wall time (capacity.json `wal
 start-up excluded) is given too. The two must give the same numbers (plan times aside). Timings are
 reported, never asserted.
 
-Usage: python bench/capacity.py [--scenario scenarios/hall-capacity.yaml] [--sizes 4,8,12] [--trials 4]
+Usage: python bench/capacity.py [--scenario scenarios/hall-capacity.yaml] [--sizes 8,16,24] [--trials 4]
                                 [--workers 2] [--rounds 1]
 """
 
@@ -44,7 +44,7 @@ def cpu(doc: dict) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "hall-capacity.yaml")
-    ap.add_argument("--sizes", default="4,8,12")
+    ap.add_argument("--sizes", default="8,16,24")
     ap.add_argument("--trials", type=int, default=4)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=1, help="Serial and distributed runs, interleaved.")

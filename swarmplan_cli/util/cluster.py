@@ -91,9 +91,11 @@ class Jobs:
             return self
         import dask
 
-        # the workers' statistical profiler samples every 10 ms: time a planning trial does not have
-        # (docs/design/study.md, 'Workers without the profiler')
-        with dask.config.set({"distributed.worker.profile.enabled": False}):
+        # the workers' statistical profiler samples every 10 ms, and Dask's MALLOC_TRIM_THRESHOLD_=65536 makes
+        # glibc hand freed memory back at once: time a planning trial does not have (docs/design/study.md,
+        # 'Workers as fast as the serial process'); None unsets the variable, a user's own value is kept
+        with dask.config.set({"distributed.worker.profile.enabled": False,
+                              "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                         dashboard_address=":0", silence_logs=logging.ERROR)
         self.client = Client(self.cluster, set_as_default=False)
