@@ -206,9 +206,10 @@ def _halfplanes_plain(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners:
 
 
 @njit(cache=True, inline="always")
-def _sum_row(start_a, edges_a, ang_a, ka, start_b, edges_b, ang_b, kb, corners, nx, ny, sup, r, scratch):
-    """Half-planes of ``A[ka] + B[kb]`` (chains as :func:`chains` gives them) into row ``r`` of nx, ny, sup:
-    the two sorted chains merged (a first on equal angles, as a stable sort of both), faces, corner cuts."""
+def _sum_row(sx, sy, edges_a, ang_a, ka, edges_b, ang_b, kb, corners, nx, ny, sup, r, scratch):
+    """Half-planes of ``A[ka] + B[kb]`` (chains as :func:`chains` gives them; ``(sx, sy)`` the sum of their
+    starts) into row ``r`` of nx, ny, sup: the two sorted chains merged (a first on equal angles, as a stable
+    sort of both), faces, corner cuts."""
     na, nb = ang_a.shape[1], ang_b.shape[1]
     n = na + nb
     ex, ey, fx, fy, vx, vy, real = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4], scratch[5], scratch[6]
@@ -220,8 +221,6 @@ def _sum_row(start_a, edges_a, ang_a, ka, start_b, edges_b, ang_b, kb, corners, 
         else:
             ex[m], ey[m] = edges_b[kb, j, 0], edges_b[kb, j, 1]
             j += 1
-    sx = start_a[ka, 0] + start_b[kb, 0]
-    sy = start_a[ka, 1] + start_b[kb, 1]
     cx = cy = 0.0
     last = -1
     for m in range(n):
@@ -266,19 +265,24 @@ def _halfplanes(start_a, edges_a, ang_a, start_b, edges_b, ang_b, corners):
     nx, ny, sup = np.empty((K, F)), np.empty((K, F)), np.empty((K, F))
     scratch = np.empty((7, n))
     for k in range(K):
-        _sum_row(start_a, edges_a, ang_a, k, start_b, edges_b, ang_b, k, corners, nx, ny, sup, k, scratch)
+        _sum_row(start_a[k, 0] + start_b[k, 0], start_a[k, 1] + start_b[k, 1], edges_a, ang_a, k, edges_b, ang_b, k,
+                 corners, nx, ny, sup, k, scratch)
     return nx, ny, sup
 
 
-def sum_clip(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, a, u, d, corners: bool = True):
+def sum_clip(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, a, u, d, corners: bool = True, sa=None):
     """:func:`clip` of points ``a[k] + s u[k]`` against the half-planes of ``A[ia[k]] + B[ib[k]]`` pushed out
     by ``d[k]``, made row by row and not kept: ``(s_lo, s_hi)`` per row (``u`` None: standing still), the same
-    as clip gives where ``s_lo <= s_hi`` (contact), and empty where it gives empty."""
+    as clip gives where ``s_lo <= s_hi`` (contact), and empty where it gives empty.
+
+    ``sa``, when given, indexes ``start_a`` apart from the chains (``A[k]`` starts at ``start_a[sa[k]]``): one
+    chain may then serve many translated polygons."""
     c = np.ascontiguousarray
     n = len(a)
     still = u is None
     s_lo, s_hi = np.empty(n), np.empty(n)
-    _sum_clip_rows(c(start_a, dtype=float), c(edges_a, dtype=float), c(ang_a, dtype=float), c(ia, dtype=np.int64),
+    _sum_clip_rows(c(start_a, dtype=float), c(ia if sa is None else sa, dtype=np.int64), c(edges_a, dtype=float),
+                   c(ang_a, dtype=float), c(ia, dtype=np.int64),
                    c(start_b, dtype=float), c(edges_b, dtype=float), c(ang_b, dtype=float), c(ib, dtype=np.int64),
                    bool(corners), c(a, dtype=float), np.zeros((n, 2)) if still else c(u, dtype=float),
                    np.asarray(d, dtype=float) + TOUCH, still, s_lo, s_hi)
@@ -286,10 +290,10 @@ def sum_clip(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, a, u, d, 
 
 
 @njit(cache=True, inline="always")
-def _chain_box(start, edges, k):
-    """Bounding box ``(x0, y0, x1, y1)`` of the polygon walked by chain ``k``."""
-    x = x0 = x1 = start[k, 0]
-    y = y0 = y1 = start[k, 1]
+def _chain_box(start, edges, ks, k):
+    """Bounding box ``(x0, y0, x1, y1)`` of the polygon walked by chain ``k`` from ``start[ks]``."""
+    x = x0 = x1 = start[ks, 0]
+    y = y0 = y1 = start[ks, 1]
     for m in range(edges.shape[1]):
         x += edges[k, m, 0]
         y += edges[k, m, 1]
@@ -298,7 +302,7 @@ def _chain_box(start, edges, k):
 
 
 @njit(cache=True, error_model="numpy")
-def _sum_clip_rows(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, corners, a, u, d, still, s_lo, s_hi):
+def _sum_clip_rows(start_a, sa, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, corners, a, u, d, still, s_lo, s_hi):
     n = ang_a.shape[1] + ang_b.shape[1]
     F = 2 * n if corners else n
     nx, ny, sup = np.empty((1, F)), np.empty((1, F)), np.empty((1, F))
@@ -307,8 +311,8 @@ def _sum_clip_rows(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, cor
         # The half-planes pushed out by d hold no point farther than sqrt(2) d from the sum (consecutive
         # normals, corner cuts included, are at most 90 degrees apart; 22.5 without them, on gentle sums), so a
         # segment whose box misses the sum's box grown by 1.5 d has no contact and needs no planes.
-        ax0, ay0, ax1, ay1 = _chain_box(start_a, edges_a, ia[i])
-        bx0, by0, bx1, by1 = _chain_box(start_b, edges_b, ib[i])
+        ax0, ay0, ax1, ay1 = _chain_box(start_a, edges_a, sa[i], ia[i])
+        bx0, by0, bx1, by1 = _chain_box(start_b, edges_b, ib[i], ib[i])
         px, py = a[i, 0], a[i, 1]
         qx, qy = px + u[i, 0], py + u[i, 1]
         grow = 1.5 * d[i] + 1e-9 * (1.0 + abs(ax0) + abs(ay0) + abs(ax1) + abs(ay1) + abs(px) + abs(py))
@@ -316,7 +320,8 @@ def _sum_clip_rows(start_a, edges_a, ang_a, ia, start_b, edges_b, ang_b, ib, cor
                 or min(py, qy) > ay1 + by1 + grow or max(py, qy) < ay0 + by0 - grow):
             s_lo[i], s_hi[i] = 1.0, -1.0
             continue
-        _sum_row(start_a, edges_a, ang_a, ia[i], start_b, edges_b, ang_b, ib[i], corners, nx, ny, sup, 0, scratch)
+        _sum_row(start_a[sa[i], 0] + start_b[ib[i], 0], start_a[sa[i], 1] + start_b[ib[i], 1], edges_a, ang_a, ia[i],
+                 edges_b, ang_b, ib[i], corners, nx, ny, sup, 0, scratch)
         s_lo[i], s_hi[i] = clip_one(nx, ny, sup, 0, a[i, 0], a[i, 1], u[i, 0], u[i, 1], d[i], still)
 
 

@@ -76,11 +76,11 @@ class ObstacleSet:
         parts = convex_parts(body.verts)
         n, k = len(t0), len(parts)
         rep, shape = _shapes(pose, scale)
-        start, edges, angles = _part_chains(parts, pose, scale, rep, shape)
+        start, edges, angles, chain = _part_chains(parts, pose, scale, rep, shape)
         reach = radius * np.max(scale, axis=1) + pad
         owner = np.full(n, len(self.names))
         self._parts.append((t0, t1, pad, owner, pose[:, :2], reach, np.full(n, k), start, edges, angles, base,
-                            self._n_shapes + shape))
+                            self._n_shapes + shape, chain))
         self._n_shapes += len(rep)
         self.names.append(body.name)
         self._built = None  # the half-plane caches stay: pieces are only appended
@@ -107,11 +107,12 @@ class ObstacleSet:
         """The pieces of every body in flat arrays, built when first asked for after a body was added.
 
         ``(t0, t1, pad, owner, centre, reach, n_parts, start, edges, angles,
-        first)``: each piece's span, pad, body, centre, reach and number of
-        convex parts; each part's edge chain; each piece's first part.
+        first, chain)``: each piece's span, pad, body, centre, reach and number of
+        convex parts; each part's start; the edge chains of each shape's parts;
+        each piece's first part; each part's chain.
         """
         if self._built is None:
-            cols, edges, angles, base, shape = _stacked(self._parts)
+            cols, edges, angles, base, shape, chain = _stacked(self._parts)
             c, r = cols[4], cols[5]
             # the grid holds one piece of each kind; a repeating body's later laps are found through it
             # (see docs/design/safety.md, 'Laps of repeating bodies')
@@ -129,7 +130,7 @@ class ObstacleSet:
             self._convex = bool(np.all(cols[6] == 1))
             self._chunks = _chunk_boxes(cols[3][kinds], c[kinds], r[kinds])
             self._kinds = kinds
-            self._built = (*cols, edges, angles, first)
+            self._built = (*cols, edges, angles, first, chain)
         return self._built
 
     def __len__(self) -> int:
@@ -219,7 +220,7 @@ class ObstacleSet:
         :func:`_near_pieces`.
         """
         built = self._arrays()
-        pieces = built[7:10]
+        pieces = (*built[7:10], built[11])
         plane_cache = self._planes.cache(verts, heading, pieces)
         plane_cache.complete(self._planes.rows(plane_cache, pieces, self._elem_key))
         nx, ny, sup = plane_cache.planes
@@ -300,7 +301,7 @@ class ObstacleSet:
         """Exact test of the candidate rows (query q, piece p): ``(row, s_lo, s_hi)`` of each contact, by row."""
         if len(q) == 0:
             return np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
-        pad, n_parts, p_start, p_edges, p_ang, first = (self._arrays()[k] for k in (2, 6, 7, 8, 9, 10))
+        pad, n_parts, p_start, c_edges, c_ang, first, chain = (self._arrays()[k] for k in (2, 6, 7, 8, 9, 10, 11))
         parts = convex_parts(verts)
         nr = len(parts)
         hq = heading[q]
@@ -319,14 +320,14 @@ class ObstacleSet:
         at = a[qq]
         u, d = None if still else b[qq] - a[qq], grow[qq] + pad[p[row]]
         if cache and len(heads) == 1:
-            planes, rows, shift = self._planes.lookup(verts, float(heads[0]), elem, rpart, (p_start, p_edges, p_ang),
-                                                      self._elem_key)
+            planes, rows, shift = self._planes.lookup(verts, float(heads[0]), elem, rpart,
+                                                      (p_start, c_edges, c_ang, chain), self._elem_key)
             s_lo, s_hi = clip(*planes, at - shift, u, d, rows)
         else:
             # each (piece part, robot part) sum made and clipped in one compiled pass, not kept
             r_start, r_edges, r_ang = _robot_chains(parts, heads)
-            s_lo, s_hi = sum_clip(p_start, p_edges, p_ang, elem, r_start, r_edges, r_ang, rpart, at, u, d,
-                                  corners=not gentle(parts))
+            s_lo, s_hi = sum_clip(p_start, c_edges, c_ang, chain[elem], r_start, r_edges, r_ang, rpart, at, u, d,
+                                  corners=not gentle(parts), sa=elem)
         hit = s_lo <= s_hi
         return row[hit], s_lo[hit], s_hi[hit]
 
@@ -395,31 +396,33 @@ def _shapes(pose: np.ndarray, scale: np.ndarray):
 
 
 def _part_chains(parts: np.ndarray, pose: np.ndarray, scale: np.ndarray, rep: np.ndarray, shape: np.ndarray):
-    """Edge chains ``(start, edges, angles)`` of the convex ``parts`` of every piece, piece after piece.
+    """Edge chains ``(start, edges, angles, chain)`` of the convex ``parts`` of every piece, piece after piece.
 
-    Chains are made for one piece per shape; the others are its translations
-    (their chains start further on; see docs/design/safety.md, 'Pieces of one shape share their chains and
-    half-planes').
+    Chains (``edges``, ``angles``) are made and kept for one piece per shape; the others are its translations:
+    ``start`` gives where each piece's part starts, ``chain`` which chain it walks (see docs/design/safety.md,
+    'Pieces of one shape share their chains and half-planes').
     """
     k, v = len(parts), parts.shape[1]
     placed = np.stack([place(part, pose[rep], scale[rep]) for part in parts], axis=1).reshape(len(rep) * k, v, 2)
     r_start, r_edges, r_angles = chains(placed)
     row = (shape[:, None] * k + np.arange(k)).ravel()
     start = r_start[row] + np.repeat(pose[:, :2] - pose[rep[shape], :2], k, axis=0)
-    return start, r_edges[row], r_angles[row]
+    return start, r_edges, r_angles, row
 
 
 def _stacked(parts: list):
-    """The bodies' pieces (:meth:`ObstacleSet.add`) in flat arrays: ``(cols, edges, angles, base, shape)``.
+    """The bodies' pieces (:meth:`ObstacleSet.add`) in flat arrays: ``(cols, edges, angles, base, shape, chain)``.
 
-    ``cols`` are the eight per-piece and per-part columns, ``base`` each
-    piece's first of its kind and ``shape`` each piece's shape, counted over
-    the whole set.
+    ``cols`` are the eight per-piece and per-part columns, ``edges`` and
+    ``angles`` the shapes' chains, ``base`` each piece's first of its kind,
+    ``shape`` each piece's shape, counted over the whole set, and ``chain``
+    each part's row in ``edges``.
     """
     if not parts:
         cols = [np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, dtype=int), np.zeros((0, 2)),
                 np.zeros(0), np.zeros(0, dtype=int), np.zeros((0, 2))]
-        return cols, np.zeros((0, 1, 2)), np.zeros((0, 1)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        none = np.zeros(0, dtype=np.int64)
+        return cols, np.zeros((0, 1, 2)), np.zeros((0, 1)), none, none, none
     width = max(part[8].shape[1] for part in parts)
     cols = [np.concatenate(c) for c in zip(*(part[:8] for part in parts))]
     # pad every chain to one width with zero-length edges in front (angle 0 keeps them sorted)
@@ -429,7 +432,9 @@ def _stacked(parts: list):
                              np.pad(p[9], ((0, 0), (width - p[9].shape[1], 0))) for p in parts])
     offsets = np.cumsum([0] + [len(p[0]) for p in parts[:-1]])
     base = np.concatenate([p[10] + off for p, off in zip(parts, offsets)])
-    return cols, edges, angles, base, np.concatenate([p[11] for p in parts])
+    chain_offsets = np.cumsum([0] + [len(p[8]) for p in parts[:-1]])
+    chain = np.concatenate([p[12] + off for p, off in zip(parts, chain_offsets)])
+    return cols, edges, angles, base, np.concatenate([p[11] for p in parts]), chain
 
 
 def _lap_index(t0: np.ndarray, base: np.ndarray, kinds: np.ndarray):

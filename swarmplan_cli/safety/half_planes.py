@@ -91,8 +91,8 @@ class _HalfPlanes:
 
     The most recently used ones are kept; they survive bodies being added to
     the set (pieces are only appended). Each call is given the set's piece
-    chains ``(start, edges, angles)`` and the key of each piece part (which
-    shape's part it translates).
+    chains ``(start, edges, angles, chain)`` (each part's start, the shapes' chains, each part's chain) and the
+    key of each piece part (which shape's part it translates).
     """
 
     def __init__(self):
@@ -122,7 +122,7 @@ class _HalfPlanes:
 
         The parts of other pieces of the shape are moved by the offset of their chain's start.
         """
-        p_start, p_edges, p_ang = pieces
+        p_start, c_edges, c_ang, chain = pieces
         nr = len(cache.robot[0])
         r_start, r_edges, r_ang = cache.robot
 
@@ -131,7 +131,7 @@ class _HalfPlanes:
             _, first, inv = np.unique(elem_key[el] * nr + rp, return_index=True, return_inverse=True)
             inv = inv.ravel()
             e0, r0 = el[first], rp[first]
-            planes = halfplanes(p_start[e0], p_edges[e0], p_ang[e0], r_start[r0], r_edges[r0], r_ang[r0],
+            planes = halfplanes(p_start[e0], c_edges[chain[e0]], c_ang[chain[e0]], r_start[r0], r_edges[r0], r_ang[r0],
                                 corners=cache.corners, compact=True)
             return planes, inv, p_start[el] - p_start[e0[inv]]
 
