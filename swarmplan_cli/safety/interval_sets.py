@@ -38,8 +38,11 @@ def merge_intervals(group: np.ndarray, lo: np.ndarray, hi: np.ndarray, n_groups:
     group = np.asarray(group)
     if group.min() < 0 or group.max() >= n_groups:
         raise ValueError(f"merge_intervals: groups must lie in [0, {n_groups})")
-    return _merge_runs(np.ascontiguousarray(group, dtype=np.int64), np.ascontiguousarray(lo, dtype=float),
-                       np.ascontiguousarray(hi, dtype=float), int(n_groups))
+    ptr, m_lo, m_hi = _merge_runs(np.ascontiguousarray(group, dtype=np.int64), np.ascontiguousarray(lo, dtype=float),
+                                  np.ascontiguousarray(hi, dtype=float), int(n_groups))
+    if len(m_lo) < len(lo):  # views of buffers as long as the input: a kept result would keep them whole
+        m_lo, m_hi = m_lo.copy(), m_hi.copy()
+    return ptr, m_lo, m_hi
 
 
 @njit(cache=True)
