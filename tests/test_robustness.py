@@ -1,6 +1,7 @@
 """Interrupted runs leave earlier files intact and no partial file; concurrent runs share the cache."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -25,6 +26,21 @@ def slow_copy(tmp_path) -> Path:
     return path
 
 
+def _wait_for_cpu(pid: int, seconds: float, limit: float = 60.0) -> None:
+    """Wait until process ``pid`` has run ``seconds`` of CPU time (or is gone), however busy the machine:
+    a fixed sleep reached a loaded machine's run still importing, before its signal handlers were set."""
+    tick = os.sysconf("SC_CLK_TCK")
+    end = time.monotonic() + limit
+    while time.monotonic() < end:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            return
+        if (int(fields[11]) + int(fields[12])) / tick >= seconds:
+            return
+        time.sleep(0.05)
+
+
 def swarmplan(*args, **kw):
     return subprocess.Popen([sys.executable, "-m", "swarmplan_cli", *map(str, args)], cwd=kw.pop("cwd", ROOT),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
@@ -37,7 +53,7 @@ def test_interrupt_keeps_previous_files(tmp_path, sig, code):
     (out / "plan.json").write_text('{"previous": true}')
     (out / "snapshots.png").write_bytes(b"previous")
     proc = swarmplan("run", slow_copy(tmp_path), "--out", out, "--cache-dir", tmp_path / "cache", "--quiet")
-    time.sleep(1.5)  # mid-way: imports done, roadmap or search or pictures under way
+    _wait_for_cpu(proc.pid, 1.5)  # mid-way: imports done, roadmap or search or pictures under way
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     if proc.returncode in (0, 1):

@@ -43,10 +43,12 @@ class Roadmap:
 
 def edge_times(nodes, edges, speed: float, turn_rate: float) -> np.ndarray:
     """Travel time of each edge: ``max(distance / speed, |dtheta| / turn_rate)``."""
-    a, b = nodes[edges[:, 0]], nodes[edges[:, 1]]
-    dist = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
-    turn = np.abs(angle_delta(a[:, 2], b[:, 2]))
-    return np.maximum(dist / speed, turn / turn_rate)
+    i, j = edges[:, 0], edges[:, 1]
+    x, y, th = nodes[:, 0], nodes[:, 1], nodes[:, 2]
+    times = np.hypot(x[j] - x[i], y[j] - y[i]) / speed
+    if len(th) and np.all(th == th[0]):  # no edge turns (a roadmap of one heading: every translating robot's)
+        return times
+    return np.maximum(times, np.abs(angle_delta(th[i], th[j])) / turn_rate)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..geometry import StaticWorld, angle_delta, circumradius
+from ..util import Kept
 from .graph import QueryGraph, Roadmap, query_graph
 
 __all__ = ["build_roadmap", "attach"]
@@ -81,6 +82,7 @@ def attach(roadmap: Roadmap, world: StaticWorld, verts, planner, poses) -> Query
         pairs = _connect(
             world, verts, nodes, roadmap.nodes, roadmap.radius, roadmap.rotation, qidx,
             planner.min_edges, planner, planner.max_edge, QUERY_NEIGHBOURS * planner.min_edges,
+            tree=_roadmap_tree(roadmap),
         )
         parts.append(pairs)
     if len(poses) > 1:
@@ -110,6 +112,19 @@ def _metric_coords(poses: np.ndarray, radius: float, rotation: bool) -> np.ndarr
         return poses[:, :2]
     th = np.mod(np.radians(poses[:, 2]), 2 * np.pi) * radius
     return np.column_stack([poses[:, :2], th])
+
+
+_TREES = Kept(limit=4)  # (roadmap key, radius, rotation) -> (its nodes array, their tree)
+
+
+def _roadmap_tree(roadmap: Roadmap) -> cKDTree:
+    """The k-d tree of a roadmap's nodes, kept: every robot's query poses attach to the same tree."""
+    key = (roadmap.key, roadmap.radius, roadmap.rotation)
+    hit = _TREES.get(key)
+    if hit is None or hit[0] is not roadmap.nodes:
+        hit = (roadmap.nodes, _tree(roadmap.nodes, roadmap.radius, roadmap.rotation))
+        _TREES.put(key, hit)
+    return hit[1]
 
 
 def _tree(poses, radius, rotation) -> cKDTree:
@@ -236,12 +251,14 @@ def _top_up(draw: _Samplers, want: dict, found: dict) -> np.ndarray:
     return np.concatenate([taken["uniform"], taken["gauss"], taken["bridge"]])
 
 
-def _connect(world, verts, nodes, tree_nodes, radius, rotation, query_idx, k_min, planner, max_edge, k_start):
-    """Edges from the nodes ``query_idx`` to their nearest valid neighbours among ``tree_nodes``.
+def _connect(world, verts, nodes, tree_nodes, radius, rotation, query_idx, k_min, planner, max_edge, k_start,
+             tree: cKDTree | None = None):
+    """Edges from the nodes ``query_idx`` to their nearest valid neighbours among ``tree_nodes``
+    (``tree``: their k-d tree, when made before).
 
     Returns an array of pairs ``(query node, tree node)`` of valid motions.
     """
-    tree = _tree(tree_nodes, radius, rotation)
+    tree = _tree(tree_nodes, radius, rotation) if tree is None else tree
     coords = _metric_coords(nodes[query_idx], radius, rotation)
     n_tree = len(tree_nodes)
     found = []
