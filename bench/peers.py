@@ -103,7 +103,7 @@ def read_peers(path: Path) -> dict:
 
 
 def scenario_data(map_name, map_path, width, height, free, agents, variant, footprint, reorder,
-                  improve=IMPROVE, order=ORDER, step=STEP) -> dict:
+                  improve=IMPROVE, order=ORDER, step=STEP, reach=None, corners=None) -> dict:
     """The scenario of one instance, as the mapping a YAML file would hold."""
     planner = {"dilation": LATTICE_DILATION, "margin": 0.0, "reorder_attempts": reorder, "seed": 1, "order": order}
     if variant == "lattice-improve":
@@ -115,7 +115,10 @@ def scenario_data(map_name, map_path, width, height, free, agents, variant, foot
                        moves="roadmap")
     elif variant == "any-angle":
         # the same lattice with straight moves between cell centres that see each other (AA-SIPP-m's any-angle mode)
-        planner.update(roadmap={"lattice": {"connect": 8}}, min_edges=8, moves="any-angle")
+        lattice = {"connect": 8} if reach is None else {"connect": 8, "reach": reach}
+        if corners is not None:
+            lattice["corners"] = bool(corners)
+        planner.update(roadmap={"lattice": lattice}, min_edges=8, moves="any-angle")
     else:
         # PRM edges run at any angle and pass blocked cells at any distance: the dilation keeps them off
         planner.update(samples=free, dilation=PRM_DILATION, min_edges=PRM_MIN_EDGES)
@@ -323,6 +326,10 @@ def main(argv=None) -> int:
     ap.add_argument("--budget", type=float, default=30.0, help="time limit per instance, s (default 30)")
     ap.add_argument("--improve", type=int, default=IMPROVE, help=f"planner.improve_attempts of lattice-improve (default {IMPROVE})")
     ap.add_argument("--step", type=float, default=STEP, help=f"time.step of the scenarios, s (default {STEP:g})")
+    ap.add_argument("--reach", type=float, default=None,
+                    help="planner.roadmap.lattice.reach of the any-angle variant, cells (default: the scenario default)")
+    ap.add_argument("--corners", choices=["on", "off"], default=None,
+                    help="planner.roadmap.lattice.corners of the any-angle variant (default: the scenario default)")
     ap.add_argument("--order", choices=["file", "shortest-first"], default=ORDER,
                     help=f"planner.order of every variant (default {ORDER})")
     ap.add_argument("--reorder", type=int, default=1000, help="planner.reorder_attempts (the time limit bounds it; default 1000)")
@@ -379,7 +386,8 @@ def main(argv=None) -> int:
                         if k > len(agents):
                             continue
                         data = scenario_data(m, map_path, width, height, free, agents[:k], v, args.footprint, args.reorder,
-                                             args.improve, args.order, args.step)
+                                             args.improve, args.order, args.step, args.reach,
+                                             None if args.corners is None else args.corners == "on")
                         path = tmp / f"{m}-{task}-{k}-{v}.yaml"
                         path.write_text(yaml.safe_dump(data, sort_keys=False))
                         if not built:  # the roadmap is the same for every instance of a map: build it once, untimed

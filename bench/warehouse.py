@@ -50,7 +50,8 @@ def free_cells(blocked: np.ndarray) -> np.ndarray:
     return np.stack([j + 0.5, height - i - 0.5], axis=1)
 
 
-def warehouse_data(robots: int, roadmap: str, seed: int = 1, map_path: Path | None = None) -> dict:
+def warehouse_data(robots: int, roadmap: str, seed: int = 1, map_path: Path | None = None,
+                   moves: str | None = None, corners: bool = True) -> dict:
     """The scenario mapping: ``robots`` robots on the warehouse map, on a ``lattice`` or ``prm`` roadmap.
 
     Parameters
@@ -63,6 +64,11 @@ def warehouse_data(robots: int, roadmap: str, seed: int = 1, map_path: Path | No
         Seed of ``numpy.random.default_rng`` drawing the cells.
     map_path : pathlib.Path, optional
         The map file (default: the shared bench folder's warehouse map).
+    moves : {"roadmap", "any-angle"}, optional
+        ``planner.moves`` (default: roadmap on the lattice, the scenario default on the PRM). On the lattice,
+        any-angle is its any-angle neighbourhood (no ``max_edge``).
+    corners : bool, optional
+        ``planner.roadmap.lattice.corners`` of an any-angle lattice.
 
     Returns
     -------
@@ -88,6 +94,11 @@ def warehouse_data(robots: int, roadmap: str, seed: int = 1, map_path: Path | No
     planner.pop("reorder_attempts", None)  # the default, as a new user would have it
     if roadmap == "prm":
         planner.update(min_edges=PRM_MIN_EDGES, samples=PRM_SAMPLES)
+    if moves is not None:
+        planner["moves"] = moves
+        if roadmap == "lattice" and moves == "any-angle":
+            planner.pop("max_edge", None)  # the lattice's straight moves are longer than a diagonal
+            planner["roadmap"]["lattice"]["corners"] = bool(corners)
     shape = LATTICE_SHAPE if roadmap == "lattice" else PRM_SHAPE
     for r in data["robots"]:
         r["shape"] = shape
@@ -102,9 +113,11 @@ class _Dumper(yaml.SafeDumper):
         return True
 
 
-def write_scenario(path: Path, robots: int, roadmap: str, seed: int = 1) -> Path:
+def write_scenario(path: Path, robots: int, roadmap: str, seed: int = 1, moves: str | None = None,
+                   corners: bool = True) -> Path:
     """Write the scenario of :func:`warehouse_data` to ``path``."""
-    path.write_text(yaml.dump(warehouse_data(robots, roadmap, seed), Dumper=_Dumper, sort_keys=False))
+    data = warehouse_data(robots, roadmap, seed, moves=moves, corners=corners)
+    path.write_text(yaml.dump(data, Dumper=_Dumper, sort_keys=False))
     return path
 
 
@@ -139,14 +152,16 @@ def _timed(args: list[str]) -> tuple[int, float, float, str]:
     return code, wall, rss, text
 
 
-def run_case(n: int, roadmap: str, seed: int, work: Path, validate: bool) -> dict:
+def run_case(n: int, roadmap: str, seed: int, work: Path, validate: bool, moves: str | None = None,
+             corners: bool = True) -> dict:
     """Write, plan (``swarmplan run``) and validate (``swarmplan validate``) one case, each in its own process."""
-    path = work / f"wh{n}-{roadmap}.yaml"
-    write_scenario(path, n, roadmap, seed)
-    out = work / f"wh{n}-{roadmap}"
+    tag = f"{roadmap}-{moves or 'default'}{'' if corners else '-nocorners'}"
+    path = work / f"wh{n}-{tag}.yaml"
+    write_scenario(path, n, roadmap, seed, moves, corners)
+    out = work / f"wh{n}-{tag}"
     code, wall, rss, text = _timed(["run", str(path), "--out", str(out), "--cache-dir", str(work / "cache"),
                                           "--no-pictures", "--quiet"])
-    row = {"robots": n, "run_exit": code, "run_wall_s": wall, "run_rss_gb": rss}
+    row = {"robots": n, "moves": moves or "default", "run_exit": code, "run_wall_s": wall, "run_rss_gb": rss}
     plan_path = out / "plan.json"
     if not plan_path.is_file():
         row["problem"] = text.strip().splitlines()[-1:] or ["no plan"]
@@ -163,15 +178,15 @@ def run_case(n: int, roadmap: str, seed: int, work: Path, validate: bool) -> dic
 
 def _table(rows: list[dict]) -> str:
     """The cases as a Markdown table."""
-    head = ("| robots | planning s | run wall s | run peak RSS GB | solved | planning per robot |"
+    head = ("| robots | moves | planning s | run wall s | run peak RSS GB | solved | planning per robot |"
             " validate s | validate peak RSS GB | validate says |")
-    lines = [head, "|---" * 9 + "|"]
+    lines = [head, "|---" * 10 + "|"]
     for r in rows:
         def f(key, spec=".2f"):
             return format(r[key], spec) if key in r else "-"
         per = f"{1000 * r['planning_s'] / r['robots']:.1f} ms" if "planning_s" in r else "-"
         said = r.get("validate_says") or " ".join(r.get("problem", ["-"]))
-        lines.append(f"| {r['robots']} | {f('planning_s')} | {f('run_wall_s')} | {f('run_rss_gb')} | "
+        lines.append(f"| {r['robots']} | {r.get('moves', '-')} | {f('planning_s')} | {f('run_wall_s')} | {f('run_rss_gb')} | "
                      f"{r.get('solved', '-')} | {per} | {f('validate_s')} | {f('validate_rss_gb')} | {said[:70]} |")
     return "\n".join(lines)
 
@@ -187,21 +202,26 @@ def main(argv=None) -> int:
     ap.add_argument("--validate", action="store_true", help="the same as --run")
     ap.add_argument("--no-validate", action="store_true", help="with --run: plan only")
     ap.add_argument("--work", type=Path, help="with --run: folder for scenarios, plans and the roadmap cache")
+    ap.add_argument("--moves", default=None,
+                    help="planner.moves, or a comma-separated list run in turn for each N (default: the variant's)")
+    ap.add_argument("--no-corners", action="store_true", help="an any-angle lattice without corner poses")
     args = ap.parse_args(argv)
     ns = [int(x) for x in args.robots.split(",") if x.strip()]
+    moves = [m.strip() for m in args.moves.split(",") if m.strip()] if args.moves else [None]
     args.run = args.run or args.validate
     if not args.run:
         if len(ns) != 1 or args.out is None:
             ap.error("write one scenario: --robots N --out FILE (or --run)")
-        write_scenario(args.out, ns[0], args.roadmap, args.seed)
+        write_scenario(args.out, ns[0], args.roadmap, args.seed, moves[0], not args.no_corners)
         print(f"wrote {args.out}")
         return 0
     work = args.work or Path(tempfile.mkdtemp(prefix="swarmplan-warehouse-"))
     work.mkdir(parents=True, exist_ok=True)
     rows = []
     for n in ns:
-        rows.append(run_case(n, args.roadmap, args.seed, work, not args.no_validate))
-        print(json.dumps(rows[-1]), flush=True)
+        for m in moves:  # interleaved: each N with every moves in turn
+            rows.append(run_case(n, args.roadmap, args.seed, work, not args.no_validate, m, not args.no_corners))
+            print(json.dumps(rows[-1]), flush=True)
     print(f"\nwarehouse {args.roadmap}, seed {args.seed} (files in {work})\n")
     print(_table(rows))
     return 0

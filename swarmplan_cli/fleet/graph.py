@@ -275,7 +275,8 @@ def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[l
         else:
             qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
         s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
-        if planner.straight_moves:  # the straightened graph comes with its travel times
+        # a lattice holds its straight moves in its own neighbourhood (planner.lattice_reach)
+        if planner.straight_moves and planner.roadmap is None:  # the straightened graph comes with its travel times
             qg, durations = _straightened(qg, leg, world, robot, planner, s, g, scenario)
         else:
             durations = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),

@@ -16,7 +16,7 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "cache": ["CACHE_FORMAT", "RoadmapCache", "kept_for", "roadmap_key"],
     "floor": ["static_world"],
     "graph": ["QueryGraph", "Roadmap", "edge_times", "query_graph"],
-    "lattice": ["OFFSETS", "attach_lattice", "build_lattice", "lattice_cells"],
+    "lattice": ["OFFSETS", "any_angle_offsets", "attach_lattice", "build_lattice", "lattice_cells"],
     "prm": ["attach", "build_roadmap"],
     "straight": ["STRAIGHT_CORRIDOR", "STRAIGHT_REACH", "StraightMoves", "straighten"],
     "specs": ["RoadmapSpec", "get_roadmap", "roadmap_specs"],

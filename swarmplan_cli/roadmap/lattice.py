@@ -11,6 +11,13 @@ that require both side cells free.
 
 With ``rotation`` the lattice has four headings per cell (0, 90, 180 and 270
 degrees), joined by in-place quarter turns, and moves keep their heading.
+
+With a ``reach`` (``planner.moves: any-angle``) the neighbourhood also holds
+the straight moves: every step up to ``reach`` cells long that is not a whole
+multiple of a shorter one (:func:`any_angle_offsets`), each checked exactly as
+a translation (:meth:`StaticWorld.translations_valid`). The robots on the
+lattice share them as they share its other edges (docs/design/roadmap.md,
+'Any-angle lattice').
 """
 
 from __future__ import annotations
@@ -18,12 +25,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..geometry import StaticWorld, circumradius
+from ..geometry import StaticWorld, circumradius, corner_poses
 from ..util import Kept
 from .cache import kept_for
 from .graph import QueryGraph, Roadmap, query_graph
 
-__all__ = ["OFFSETS", "lattice_cells", "build_lattice", "attach_lattice"]
+__all__ = ["OFFSETS", "any_angle_offsets", "lattice_cells", "build_lattice", "attach_lattice"]
 
 #: Half of each neighbourhood, as (column step, row step); the other half is the reverse.
 OFFSETS = {
@@ -33,6 +40,10 @@ OFFSETS = {
 }
 _HEADINGS = (0.0, 90.0, 180.0, 270.0)
 _CHUNK = 8192  # motions checked per call (bounds the memory of the pose checks)
+#: Corner poses of an any-angle lattice lie this fraction of the dilation (at least 1 cm's) outside the C-obstacles,
+CORNER_OFFSET = 0.4
+#: ... at most one in a square this many dilations wide (a rounded corner keeps the poses a path bends at).
+CORNER_SPACING = 4.0
 
 
 def lattice_cells(width: float, height: float, cell: float, origin) -> tuple[np.ndarray, np.ndarray]:
@@ -59,6 +70,31 @@ def lattice_cells(width: float, height: float, cell: float, origin) -> tuple[np.
     return ox + (j + 0.5) * cell, oy + (i + 0.5) * cell
 
 
+def any_angle_offsets(reach: float, connect: int = 8) -> tuple:
+    """Half of the any-angle neighbourhood beyond ``OFFSETS[connect]``: the steps ``(dx, dy)`` at most ``reach``
+    cells long that are not a whole multiple of a shorter step (that would be the shorter move repeated, without
+    the chance to wait halfway).
+
+    Parameters
+    ----------
+    reach : float
+        Longest step, in cells.
+    connect : {4, 8, 16}
+        The lattice's own neighbourhood, whose steps are left out (the lattice has them already).
+
+    Returns
+    -------
+    tuple of (int, int)
+        ``dx > 0``, or ``dx == 0`` and ``dy > 0`` (the other half is the reverse), shortest first.
+    """
+    r = int(np.floor(reach + 1e-9))
+    own = set(OFFSETS[connect])
+    out = [(dx, dy) for dx in range(0, r + 1) for dy in range(-r, r + 1)
+           if (dx > 0 or dy > 0) and np.gcd(dx, dy) == 1 and np.hypot(dx, dy) <= reach * (1 + 1e-12)
+           and (dx, dy) not in own and (-dx, -dy) not in own]
+    return tuple(sorted(out, key=lambda o: (np.hypot(*o), o)))
+
+
 def _valid_motions(world, verts, a, b, planner) -> np.ndarray:
     res = planner.resolution
     out = np.zeros(len(a), dtype=bool)
@@ -69,7 +105,7 @@ def _valid_motions(world, verts, a, b, planner) -> np.ndarray:
 
 def build_lattice(
     world: StaticWorld, verts: np.ndarray, planner, *, rotation: bool, heading: float, key: str,
-    cell: float, origin, connect: int,
+    cell: float, origin, connect: int, reach: float | None = None, corners: bool = False,
 ) -> Roadmap:
     """Build the lattice roadmap of one footprint.
 
@@ -95,6 +131,9 @@ def build_lattice(
         Corner of cell (0, 0).
     connect : {4, 8, 16}
         Neighbourhood: sides; sides and diagonals; and also knight moves.
+    reach : float, optional
+        The any-angle neighbourhood: also every step of :func:`any_angle_offsets` (at most ``reach`` cells,
+        and ``max_edge``, long), checked exactly as a translation. None: the ``connect`` steps only.
 
     Returns
     -------
@@ -108,9 +147,14 @@ def build_lattice(
     xs, ys = lattice_cells(world.width, world.height, cell, origin)
     headings = np.array(_HEADINGS if rotation else (float(heading),))
     nodes, ids = _lattice_nodes(world, verts, xs, ys, headings)
-    pairs = _lattice_pairs(ids, connect, cell, planner.max_edge, rotation)
+    pairs = _lattice_pairs(ids, OFFSETS[connect], cell, planner.max_edge, rotation)
     if len(pairs):
         pairs = pairs[_valid_motions(world, verts, nodes[pairs[:, 0]], nodes[pairs[:, 1]], planner)]
+    if reach is not None:  # the straight moves: translations, checked exactly
+        more = _lattice_pairs(ids, any_angle_offsets(reach, connect), cell, planner.max_edge, False)
+        pairs = np.concatenate([pairs, more[_valid_translations(world, verts, nodes, more)]])
+        if corners and not rotation:  # and the corners a translating robot's shortest path bends at
+            nodes, pairs = _with_corners(world, verts, planner, nodes, pairs, heading, cell, reach)
     edges = np.unique(np.sort(pairs, axis=1), axis=0) if len(pairs) else np.zeros((0, 2), dtype=np.int64)
     return Roadmap(nodes, edges.astype(np.int64), key, rotation, radius)
 
@@ -129,11 +173,40 @@ def _lattice_nodes(world: StaticWorld, verts, xs, ys, headings):
     return poses[valid], ids
 
 
-def _lattice_pairs(ids: np.ndarray, connect: int, cell: float, max_edge, rotation: bool) -> np.ndarray:
-    """Candidate edges: node pairs one neighbourhood step apart, and with ``rotation`` quarter turns in place."""
+def _valid_translations(world: StaticWorld, verts, nodes: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """Which of the translations between nodes ``pairs`` are valid (exactly: their swept hulls), in chunks."""
+    out = np.zeros(len(pairs), dtype=bool)
+    for k in range(0, len(pairs), _CHUNK):
+        p = pairs[k:k + _CHUNK]
+        out[k:k + _CHUNK] = world.translations_valid(verts, nodes[p[:, 0]], nodes[p[:, 1]], ends_valid=True)
+    return out
+
+
+def _with_corners(world: StaticWorld, verts, planner, nodes, pairs, heading: float, cell: float, reach: float):
+    """The lattice's nodes and edges with corner poses (:func:`geometry.corner_poses`) after its cells, each
+    joined by valid translations to every node up to ``reach`` cells (and ``max_edge``) away."""
+    pad = max(planner.dilation, 0.01)
+    corners = corner_poses(world, verts, float(heading), CORNER_OFFSET * pad, CORNER_SPACING * pad)
+    if not len(corners) or not len(nodes):
+        return nodes, pairs
+    n = len(nodes)
+    everything = np.concatenate([nodes, corners])
+    far = reach * cell if planner.max_edge is None else min(reach * cell, float(planner.max_edge))
+    tree = cKDTree(everything[:, :2])
+    near = tree.query_ball_point(corners[:, :2], r=far * (1 + 1e-12))
+    a = np.concatenate([np.full(len(c), n + i, dtype=np.int64) for i, c in enumerate(near)])
+    b = np.concatenate([np.asarray(c, dtype=np.int64) for c in near])
+    keep = (b < a) & np.any(everything[a, :2] != everything[b, :2], axis=1)  # each pair once, no move in place
+    more = np.column_stack([b[keep], a[keep]])
+    return everything, np.concatenate([pairs, more[_valid_translations(world, verts, everything, more)]])
+
+
+def _lattice_pairs(ids: np.ndarray, offsets, cell: float, max_edge, rotation: bool) -> np.ndarray:
+    """Candidate edges: node pairs one of the ``offsets`` steps apart, and with ``rotation`` quarter turns in
+    place."""
     nh, ny, nx = ids.shape
     pairs = []
-    for dx, dy in OFFSETS[connect]:
+    for dx, dy in offsets:
         if max_edge is not None and np.hypot(dx, dy) * cell > max_edge * (1 + 1e-12):
             continue
         # a: cells (row i, col j), b: cells (i + dy, j + dx), over the overlap of the shifted grids

@@ -12,6 +12,7 @@ from ..scenario import lattice_frame
 from .cache import RoadmapCache, roadmap_key
 from .floor import _static_entry
 from .graph import Roadmap
+from .lattice import CORNER_OFFSET, CORNER_SPACING
 from .prm import build_roadmap
 
 __all__ = ["RoadmapSpec", "roadmap_specs", "get_roadmap"]
@@ -27,9 +28,10 @@ class RoadmapSpec:
     heading: float
     robots: tuple[str, ...]
     lattice: tuple | None = None  # (cell, (x, y) origin, connect) of a lattice roadmap; None: PRM
+    reach: float | None = None  # a lattice's any-angle reach in cells (planner.moves any-angle); None: connect only
 
 
-def _payload(scenario, verts, rotation, heading, lattice, static) -> dict:
+def _payload(scenario, verts, rotation, heading, lattice, static, reach=None) -> dict:
     """Everything one roadmap of the scenario depends on, for its key (:func:`.cache.roadmap_key`)."""
     p = scenario.planner
     if lattice is None:
@@ -37,6 +39,10 @@ def _payload(scenario, verts, rotation, heading, lattice, static) -> dict:
     else:
         cell, origin, connect = lattice
         roadmap = {"kind": "lattice", "cell": cell, "origin": list(origin), "connect": connect}
+        if reach is not None:  # absent for roadmap moves: their keys (and cache files) are those of before
+            roadmap["reach"] = reach
+            if scenario.planner.lattice_corners:
+                roadmap["corners"] = [CORNER_OFFSET, CORNER_SPACING]
     return {
         "floor": [scenario.floor.width, scenario.floor.height],
         "static": static,
@@ -73,10 +79,11 @@ def roadmap_specs(scenario) -> list[RoadmapSpec]:
         heading share one.
     """
     found: dict[str, list] = {}
-    lattice = None
+    lattice, reach = None, None
     if scenario.planner.roadmap is not None:
         cell, origin = lattice_frame(scenario)
         lattice = (cell, origin, int(scenario.planner.roadmap.lattice.connect))
+        reach = scenario.planner.lattice_reach
     static = [_static_entry(o) for o in scenario.static_obstacles]  # the same for every robot
     keys: dict = {}
     for robot in scenario.robots:
@@ -86,12 +93,12 @@ def roadmap_specs(scenario) -> list[RoadmapSpec]:
             # robots alike share one key: same footprint, rotation and heading (as text: -0.0 is not 0.0 there)
             ask = (verts.tobytes(), robot.rotation, None if robot.rotation else repr(heading))
             if ask not in keys:
-                keys[ask] = roadmap_key(_payload(scenario, verts, robot.rotation, heading, lattice, static))
+                keys[ask] = roadmap_key(_payload(scenario, verts, robot.rotation, heading, lattice, static, reach))
             key = keys[ask]
             entry = found.setdefault(key, [verts, robot.rotation, heading, []])
             if robot.name not in entry[3]:
                 entry[3].append(robot.name)
-    return [RoadmapSpec(k, v[0], v[1], v[2], tuple(v[3]), lattice) for k, v in found.items()]
+    return [RoadmapSpec(k, v[0], v[1], v[2], tuple(v[3]), lattice, reach) for k, v in found.items()]
 
 
 def get_roadmap(spec: RoadmapSpec, world: StaticWorld, planner, cache: RoadmapCache | None):
@@ -131,6 +138,8 @@ def get_roadmap(spec: RoadmapSpec, world: StaticWorld, planner, cache: RoadmapCa
         rm: Roadmap = build_lattice(
             world, spec.verts, planner, rotation=spec.rotation, heading=spec.heading, key=spec.key,
             cell=cell, origin=origin, connect=connect,
+            reach=spec.reach if spec.lattice is not None else planner.lattice_reach,
+            corners=planner.lattice_corners,
         )
     else:
         rm = build_roadmap(world, spec.verts, planner, rotation=spec.rotation, heading=spec.heading, key=spec.key)

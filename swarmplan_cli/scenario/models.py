@@ -70,6 +70,9 @@ class Resolution(_Model):
     rotation: Positive = Field(5.0, description="Degrees between checked poses.")
 
 
+LATTICE_REACH = 4.0  # cells: docs/design/roadmap.md, 'Any-angle lattice'
+
+
 class Lattice(_Model):
     """A roadmap over the centres of a square lattice of cells, instead of sampled PRM nodes."""
 
@@ -81,6 +84,15 @@ class Lattice(_Model):
     )
     origin: Point | None = Field(
         None, description="Corner of the lattice's cell (0, 0) (m); default: the first map obstacle's origin, else [0, 0]."
+    )
+    reach: Positive = Field(
+        LATTICE_REACH, description="With planner.moves any-angle: the lattice also joins each cell centre to every "
+        "cell centre it sees up to this many cells away (moves that repeat a shorter one left out)."
+    )
+    corners: bool = Field(
+        True, description="With planner.moves any-angle, for robots that do not rotate: poses just outside the "
+        "corners of the obstacles (grown by the footprint) join the lattice, joined by straight moves up to reach "
+        "cells long, so that paths can bend where a shortest path does."
     )
 
 
@@ -132,6 +144,16 @@ class Planner(_Model):
     def straight_moves(self) -> bool:
         """Whether robots may drive straight between roadmap nodes (``moves``, or its default for the roadmap)."""
         return self.moves == "any-angle" or (self.moves is None and self.roadmap is None)
+
+    @property
+    def lattice_corners(self) -> bool:
+        """Whether an any-angle lattice holds corner poses (``roadmap.lattice.corners``)."""
+        return self.lattice_reach is not None and bool(self.roadmap.lattice.corners)
+
+    @property
+    def lattice_reach(self) -> float | None:
+        """The reach (cells) of a lattice's any-angle neighbourhood; None on a PRM or with roadmap moves."""
+        return float(self.roadmap.lattice.reach) if self.roadmap is not None and self.straight_moves else None
 
 
 class Rectangle(_Model):

@@ -1,0 +1,127 @@
+"""The any-angle lattice (``planner.moves: any-angle`` on a lattice): straight moves in the lattice's own
+neighbourhood, shared by every robot on it."""
+
+import copy
+
+import numpy as np
+import pytest
+import shapely
+
+from helpers import BASE
+from swarmplan_cli.check import validate_plan
+from swarmplan_cli.fleet import plan_scenario
+from swarmplan_cli.geometry import StaticWorld
+from swarmplan_cli.output import plan_document
+from swarmplan_cli.roadmap import OFFSETS, any_angle_offsets, attach_lattice, build_lattice, roadmap_specs
+from swarmplan_cli.scenario import Scenario
+
+SMALL = np.array([[0.2, 0.0], [0.0, 0.2], [-0.2, 0.0], [0.0, -0.2]])
+
+
+class _Planner:
+    class resolution:
+        translation = 0.05
+        rotation = 5.0
+
+    max_edge = None
+    dilation = 0.05
+
+
+def test_any_angle_offsets_are_the_primitive_steps_within_reach():
+    steps = any_angle_offsets(4.0, 8)
+    assert len(steps) == 12  # 32 directions of at most 4 cells, less the 8 of the lattice, halved
+    for dx, dy in steps:
+        assert (dx > 0 or dy > 0) and np.gcd(dx, dy) == 1 and np.hypot(dx, dy) <= 4.0
+        assert (dx, dy) not in OFFSETS[8] and (-dx, -dy) not in OFFSETS[8]
+    assert (2, 2) not in steps and (3, 0) not in steps  # whole multiples of (1, 1) and (1, 0)
+    assert (3, 2) in steps and (0, 3) not in steps and (4, 1) not in steps  # hypot(4, 1) > 4
+    assert any_angle_offsets(2.3, 16) == ()  # the knight moves are all there is within 2.3 cells
+    lengths = [np.hypot(*s) for s in steps]
+    assert lengths == sorted(lengths)
+
+
+def test_any_angle_lattice_on_an_empty_floor_has_every_step():
+    world = StaticWorld(6.0, 5.0, [], 0.0)
+    rm = build_lattice(world, SMALL, _Planner, rotation=False, heading=0.0, key="k", cell=1.0, origin=(0, 0),
+                       connect=8, reach=3.0, corners=True)
+    assert len(rm.nodes) == 30  # no obstacle: no corner poses
+    steps = OFFSETS[8] + any_angle_offsets(3.0, 8)
+    assert len(rm.edges) == sum((6 - abs(dx)) * (5 - abs(dy)) for dx, dy in steps)
+    assert np.all(rm.edges[:, 0] < rm.edges[:, 1])
+
+
+@pytest.mark.parametrize("corners", [False, True])
+def test_any_angle_lattice_holds_the_lattice_and_only_valid_straight_moves(corners):
+    world = StaticWorld(8.0, 6.0, [shapely.box(3, 2, 5, 3), shapely.box(1, 4, 2, 6)], 0.05)
+    plain = build_lattice(world, SMALL, _Planner, rotation=False, heading=0.0, key="p", cell=1.0, origin=(0, 0),
+                          connect=8)
+    dense = build_lattice(world, SMALL, _Planner, rotation=False, heading=0.0, key="d", cell=1.0, origin=(0, 0),
+                          connect=8, reach=4.0, corners=corners)
+    n = len(plain.nodes)
+    assert np.array_equal(dense.nodes[:n], plain.nodes)  # the cells first, numbered as on the lattice
+    assert (len(dense.nodes) > n) == corners and world.poses_valid(SMALL, dense.nodes[n:]).all()
+    old = set(map(tuple, plain.edges.tolist()))
+    assert old <= set(map(tuple, dense.edges.tolist()))  # the lattice's own moves stay
+    new = np.array([e for e in dense.edges.tolist() if tuple(e) not in old])
+    a, b = dense.nodes[new[:, 0]], dense.nodes[new[:, 1]]
+    assert np.all(np.hypot(*(b[:, :2] - a[:, :2]).T) <= 4.0 + 1e-9)
+    assert world.translations_valid(SMALL, a, b).all()
+    assert world.motions_valid(SMALL, a, b, 0.01, 5.0).all()  # a finer pose-by-pose check agrees
+    if corners:
+        assert (new.max(axis=1) >= n).any()  # corner poses are reached by straight moves
+    # a move through the block is not there: (2.5, 1.5) -> (5.5, 3.5) would cross it at (4, 2.5)
+    at = {tuple(p[:2]): i for i, p in enumerate(dense.nodes[:n])}
+    assert (at[(2.5, 1.5)], at[(5.5, 3.5)]) not in set(map(tuple, dense.edges.tolist()))
+    assert (at[(2.5, 0.5)], at[(5.5, 1.5)]) in set(map(tuple, dense.edges.tolist()))  # one that passes below
+
+
+def test_robots_on_an_any_angle_lattice_share_its_graph():
+    world = StaticWorld(6.0, 6.0, [shapely.box(2, 2, 4, 3)], 0.05)
+    rm = build_lattice(world, SMALL, _Planner, rotation=False, heading=0.0, key="aa-shared", cell=1.0,
+                       origin=(0, 0), connect=8, reach=4.0, corners=True)
+    a = attach_lattice(rm, world, SMALL, _Planner, [[0.5, 0.5, 0.0], [5.5, 5.5, 0.0]], cell=1.0, connect=8)
+    b = attach_lattice(rm, world, SMALL, _Planner, [[1.5, 0.5, 0.0], [0.5, 5.5, 0.0]], cell=1.0, connect=8)
+    assert a.shared and b.shared and a.edges is b.edges and len(a.edges) == len(rm.edges)
+
+
+def _lattice_fleet(moves: str, **lattice) -> dict:
+    data = copy.deepcopy(BASE)
+    data["planner"] = {"dilation": 0.05, "roadmap": {"lattice": {"connect": 8, "cell": 0.5, **lattice}},
+                       "moves": moves}
+    shape = {"regular": {"sides": 8, "radius": 0.2}}
+    pairs = [([0.75, 0.75], [9.25, 9.25]), ([9.25, 0.75], [0.75, 9.25]), ([0.75, 4.75], [9.25, 5.25]),
+             ([4.75, 0.75], [5.25, 9.25]), ([9.25, 2.25], [0.75, 2.75])]
+    data["robots"] = [{"name": f"r{k}", "shape": shape, "start": [*s, 0.0], "goal": [*g, 0.0]}
+                      for k, (s, g) in enumerate(pairs)]
+    return data
+
+
+def _planned(data, tmp_path):
+    sc = Scenario.model_validate(data)
+    fleet = plan_scenario(sc, None)
+    path = tmp_path / "s.yaml"
+    path.write_text("x")
+    report = validate_plan(sc, plan_document(sc, path, fleet))
+    assert report.ok, [str(v) for v in report.violations]
+    return sc, fleet
+
+
+@pytest.mark.parametrize("corners", [False, True])
+def test_a_fleet_on_an_any_angle_lattice_is_valid_and_drives_shorter(corners, tmp_path):
+    _, plain = _planned(_lattice_fleet("roadmap"), tmp_path)
+    sc, fleet = _planned(_lattice_fleet("any-angle", corners=corners), tmp_path)
+    assert fleet.solved and plain.solved
+    assert sum(r.path_length for r in fleet.robots) < 0.97 * sum(r.path_length for r in plain.robots)
+    alone = [r for r in fleet.robots]
+    assert min(r.arrival for r in alone) <= min(r.arrival for r in plain.robots) + 1e-9
+
+
+def test_any_angle_lattice_keys_follow_reach_and_corners():
+    def spec(moves, **lattice):
+        return roadmap_specs(Scenario.model_validate(_lattice_fleet(moves, **lattice)))[0]
+
+    plain = spec("roadmap")
+    assert plain.reach is None
+    keys = {plain.key, spec("any-angle").key, spec("any-angle", reach=5.0).key, spec("any-angle", corners=False).key}
+    assert len(keys) == 4
+    assert spec("roadmap", reach=5.0).key == plain.key  # reach means nothing with roadmap moves
