@@ -51,7 +51,7 @@ def free_cells(blocked: np.ndarray) -> np.ndarray:
 
 
 def warehouse_data(robots: int, roadmap: str, seed: int = 1, map_path: Path | None = None,
-                   moves: str | None = None, corners: bool = True) -> dict:
+                   moves: str | None = None, corners: bool = True, reach: float | None = None) -> dict:
     """The scenario mapping: ``robots`` robots on the warehouse map, on a ``lattice`` or ``prm`` roadmap.
 
     Parameters
@@ -69,6 +69,8 @@ def warehouse_data(robots: int, roadmap: str, seed: int = 1, map_path: Path | No
         any-angle is its any-angle neighbourhood (no ``max_edge``).
     corners : bool, optional
         ``planner.roadmap.lattice.corners`` of an any-angle lattice.
+    reach : float, optional
+        ``planner.roadmap.lattice.reach`` of an any-angle lattice (default: the scenario default).
 
     Returns
     -------
@@ -99,6 +101,8 @@ def warehouse_data(robots: int, roadmap: str, seed: int = 1, map_path: Path | No
         if roadmap == "lattice" and moves == "any-angle":
             planner.pop("max_edge", None)  # the lattice's straight moves are longer than a diagonal
             planner["roadmap"]["lattice"]["corners"] = bool(corners)
+            if reach is not None:
+                planner["roadmap"]["lattice"]["reach"] = float(reach)
     shape = LATTICE_SHAPE if roadmap == "lattice" else PRM_SHAPE
     for r in data["robots"]:
         r["shape"] = shape
@@ -114,9 +118,9 @@ class _Dumper(yaml.SafeDumper):
 
 
 def write_scenario(path: Path, robots: int, roadmap: str, seed: int = 1, moves: str | None = None,
-                   corners: bool = True) -> Path:
+                   corners: bool = True, reach: float | None = None) -> Path:
     """Write the scenario of :func:`warehouse_data` to ``path``."""
-    data = warehouse_data(robots, roadmap, seed, moves=moves, corners=corners)
+    data = warehouse_data(robots, roadmap, seed, moves=moves, corners=corners, reach=reach)
     path.write_text(yaml.dump(data, Dumper=_Dumper, sort_keys=False))
     return path
 
@@ -153,11 +157,11 @@ def _timed(args: list[str]) -> tuple[int, float, float, str]:
 
 
 def run_case(n: int, roadmap: str, seed: int, work: Path, validate: bool, moves: str | None = None,
-             corners: bool = True) -> dict:
+             corners: bool = True, reach: float | None = None) -> dict:
     """Write, plan (``swarmplan run``) and validate (``swarmplan validate``) one case, each in its own process."""
-    tag = f"{roadmap}-{moves or 'default'}{'' if corners else '-nocorners'}"
+    tag = f"{roadmap}-{moves or 'default'}{'' if corners else '-nocorners'}{'' if reach is None else f'-r{reach:g}'}"
     path = work / f"wh{n}-{tag}.yaml"
-    write_scenario(path, n, roadmap, seed, moves, corners)
+    write_scenario(path, n, roadmap, seed, moves, corners, reach)
     out = work / f"wh{n}-{tag}"
     code, wall, rss, text = _timed(["run", str(path), "--out", str(out), "--cache-dir", str(work / "cache"),
                                           "--no-pictures", "--quiet"])
@@ -186,7 +190,8 @@ def _table(rows: list[dict]) -> str:
             return format(r[key], spec) if key in r else "-"
         per = f"{1000 * r['planning_s'] / r['robots']:.1f} ms" if "planning_s" in r else "-"
         said = r.get("validate_says") or " ".join(r.get("problem", ["-"]))
-        lines.append(f"| {r['robots']} | {r.get('moves', '-')} | {f('planning_s')} | {f('run_wall_s')} | {f('run_rss_gb')} | "
+        moves = r.get("moves", "-") + ("" if r.get("reach") is None else f" (reach {r['reach']:g})")
+        lines.append(f"| {r['robots']} | {moves} | {f('planning_s')} | {f('run_wall_s')} | {f('run_rss_gb')} | "
                      f"{r.get('solved', '-')} | {per} | {f('validate_s')} | {f('validate_rss_gb')} | {said[:70]} |")
     return "\n".join(lines)
 
@@ -205,23 +210,28 @@ def main(argv=None) -> int:
     ap.add_argument("--moves", default=None,
                     help="planner.moves, or a comma-separated list run in turn for each N (default: the variant's)")
     ap.add_argument("--no-corners", action="store_true", help="an any-angle lattice without corner poses")
+    ap.add_argument("--reach", default=None,
+                    help="planner.roadmap.lattice.reach of an any-angle lattice, or a comma-separated list run in turn")
     args = ap.parse_args(argv)
     ns = [int(x) for x in args.robots.split(",") if x.strip()]
     moves = [m.strip() for m in args.moves.split(",") if m.strip()] if args.moves else [None]
+    reaches = [float(r) for r in args.reach.split(",") if r.strip()] if args.reach else [None]
     args.run = args.run or args.validate
     if not args.run:
         if len(ns) != 1 or args.out is None:
             ap.error("write one scenario: --robots N --out FILE (or --run)")
-        write_scenario(args.out, ns[0], args.roadmap, args.seed, moves[0], not args.no_corners)
+        write_scenario(args.out, ns[0], args.roadmap, args.seed, moves[0], not args.no_corners, reaches[0])
         print(f"wrote {args.out}")
         return 0
     work = args.work or Path(tempfile.mkdtemp(prefix="swarmplan-warehouse-"))
     work.mkdir(parents=True, exist_ok=True)
     rows = []
     for n in ns:
-        for m in moves:  # interleaved: each N with every moves in turn
-            rows.append(run_case(n, args.roadmap, args.seed, work, not args.no_validate, m, not args.no_corners))
-            print(json.dumps(rows[-1]), flush=True)
+        for m in moves:  # interleaved: each N with every moves (and any-angle reach) in turn
+            for r in (reaches if m == "any-angle" else [None]):
+                rows.append(run_case(n, args.roadmap, args.seed, work, not args.no_validate, m, not args.no_corners, r))
+                rows[-1]["reach"] = r
+                print(json.dumps(rows[-1]), flush=True)
     print(f"\nwarehouse {args.roadmap}, seed {args.seed} (files in {work})\n")
     print(_table(rows))
     return 0

@@ -35,7 +35,6 @@ def _random_scenario(seed: int, lattice: bool = False) -> dict:
     data["planner"] = {"samples": 250, "min_edges": 6, "dilation": 0.05, "seed": int(seed)}
     if lattice:
         data["planner"]["roadmap"] = {"lattice": {"connect": int(rng.choice([4, 8, 16])), "cell": 0.5}}
-        data["planner"]["moves"] = "any-angle"  # a lattice's default is its own moves
     data["static_obstacles"] = [
         {"name": f"box{k}", "shape": {"rectangle": {"width": float(rng.uniform(0.5, 2.5)),
                                                     "height": float(rng.uniform(0.5, 2.5))}},
@@ -114,10 +113,11 @@ def test_corner_poses_hug_the_grown_obstacle():
     assert np.all(d >= 1.25 - 1e-9) and np.all(d <= 1.25 + 0.05 + 0.02)
 
 
-def test_moves_default_to_straight_on_a_prm_and_to_the_lattice_on_a_lattice():
+def test_moves_default_to_straight_on_a_prm_and_on_a_lattice():
     prm = Scenario.model_validate(BASE).planner
     lattice = Scenario.model_validate({**BASE, "planner": {**BASE["planner"], "roadmap": {"lattice": {}}}}).planner
-    assert prm.moves is None and prm.straight_moves
-    assert lattice.moves is None and not lattice.straight_moves
-    assert lattice.model_copy(update={"moves": "any-angle"}).straight_moves
+    assert prm.moves is None and prm.straight_moves and prm.lattice_reach is None
+    assert lattice.moves is None and lattice.straight_moves and lattice.lattice_reach == 5.0 and lattice.lattice_corners
+    plain = lattice.model_copy(update={"moves": "roadmap"})
+    assert not plain.straight_moves and plain.lattice_reach is None and not plain.lattice_corners
     assert not prm.model_copy(update={"moves": "roadmap"}).straight_moves

@@ -290,29 +290,27 @@ def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[l
 
 
 def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: int, scenario):
-    """The leg's query graph with straight moves in the corridor of its static shortest paths from ``s`` to ``g``,
+    """The leg's PRM query graph with straight moves in the corridor of its static shortest paths from ``s`` to ``g``,
     and the travel time of each of its edges.
 
     The corridor follows the shortest paths of the graph as it is straightened: a round that shortens the
     path widens it around the new one, for at most ``STRAIGHT_ROUNDS`` rounds.
     """
-    cell = _of_scenario(scenario, "cell", lambda: lattice_frame(scenario)[0]) if planner.roadmap is not None else None
     corners = None
     if not leg.roadmap.rotation:  # a translating robot's path may bend at the C-obstacles' corners
         pad = max(planner.dilation, 0.01)
         corners = corner_poses(world, leg.verts, float(qg.nodes[s, 2]), CORNER_OFFSET * pad, CORNER_SPACING * pad)
     times = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
                        lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
-    # robots on a graph they share (a lattice's) share the moves checked on it
+    # robots on a graph they share would share the moves checked on it (a PRM's query graph is the robot's own)
     moves = _of_shared(qg.shared, (qg.nodes, qg.edges, world),
                        ("straight moves", np.ascontiguousarray(leg.verts, dtype=float).tobytes(), planner.max_edge),
-                       lambda: StraightMoves(qg, world, leg.verts, planner, cell=cell, corners=corners,
+                       lambda: StraightMoves(qg, world, leg.verts, planner, corners=corners,
                                              turn_limit=float(robot.turn_rate / robot.speed) if leg.roadmap.rotation
                                              else None))
     along, best, dense = np.zeros((0, 2)), INF, qg
     for k in range(STRAIGHT_ROUNDS):
-        # a lattice's shortest paths already fill the parallelogram between start and goal: no slack there
-        on_path, now = _on_shortest_paths(dense, times, s, g, k == 0 and cell is None)
+        on_path, now = _on_shortest_paths(dense, times, s, g, k == 0)
         if not now < best - 1e-9 * max(1.0, now):
             break
         best = now
@@ -384,6 +382,8 @@ def _mission_heuristic(robot, layers: list[_Layer], times_all, indptr, indices, 
         ip, ix, eo = layers[0].csr
         weights = _of_shared(layers[0].shared, (eo,), ("weights", float(robot.speed), float(robot.turn_rate)),
                              lambda: times_all[eo])
+        if times_all[-1] == 0.0:  # no dwell: the times to the stop itself, the same, with no copy of the graph
+            return np.append(lower_bounds(ip, ix, weights, layers[0].exit, reversed_graph=True), 0.0)
         return lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layers[0].exit),
                             np.append(weights, times_all[-1]), park, reversed_graph=True)
     return lower_bounds(indptr, indices, times_all[edge_of], park)

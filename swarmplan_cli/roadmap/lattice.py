@@ -40,10 +40,13 @@ OFFSETS = {
 }
 _HEADINGS = (0.0, 90.0, 180.0, 270.0)
 _CHUNK = 8192  # motions checked per call (bounds the memory of the pose checks)
-#: Corner poses of an any-angle lattice lie this fraction of the dilation (at least 1 cm's) outside the C-obstacles,
-CORNER_OFFSET = 0.4
+#: Corner poses of an any-angle lattice lie this many dilations (at least 1 cm) outside the C-obstacles (so that
+#: the chord between two next to each other on a rounded corner clears it),
+CORNER_OFFSET = 1.0
 #: ... at most one in a square this many dilations wide (a rounded corner keeps the poses a path bends at).
 CORNER_SPACING = 4.0
+#: ... and joined to the cells up to this many cells away (to other corner poses up to ``reach``).
+CORNER_CELLS = 1.5
 
 
 def lattice_cells(width: float, height: float, cell: float, origin) -> tuple[np.ndarray, np.ndarray]:
@@ -184,7 +187,8 @@ def _valid_translations(world: StaticWorld, verts, nodes: np.ndarray, pairs: np.
 
 def _with_corners(world: StaticWorld, verts, planner, nodes, pairs, heading: float, cell: float, reach: float):
     """The lattice's nodes and edges with corner poses (:func:`geometry.corner_poses`) after its cells, each
-    joined by valid translations to every node up to ``reach`` cells (and ``max_edge``) away."""
+    joined by valid translations to the other corner poses up to ``reach`` cells (and ``max_edge``) away and to
+    the cells up to ``CORNER_CELLS``."""
     pad = max(planner.dilation, 0.01)
     corners = corner_poses(world, verts, float(heading), CORNER_OFFSET * pad, CORNER_SPACING * pad)
     if not len(corners) or not len(nodes):
@@ -197,6 +201,7 @@ def _with_corners(world: StaticWorld, verts, planner, nodes, pairs, heading: flo
     a = np.concatenate([np.full(len(c), n + i, dtype=np.int64) for i, c in enumerate(near)])
     b = np.concatenate([np.asarray(c, dtype=np.int64) for c in near])
     keep = (b < a) & np.any(everything[a, :2] != everything[b, :2], axis=1)  # each pair once, no move in place
+    keep &= (b >= n) | (np.hypot(*(everything[a, :2] - everything[b, :2]).T) <= CORNER_CELLS * cell * (1 + 1e-12))
     more = np.column_stack([b[keep], a[keep]])
     return everything, np.concatenate([pairs, more[_valid_translations(world, verts, everything, more)]])
 

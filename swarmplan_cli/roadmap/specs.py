@@ -12,7 +12,7 @@ from ..scenario import lattice_frame
 from .cache import RoadmapCache, roadmap_key
 from .floor import _static_entry
 from .graph import Roadmap
-from .lattice import CORNER_OFFSET, CORNER_SPACING
+from .lattice import CORNER_CELLS, CORNER_OFFSET, CORNER_SPACING
 from .prm import build_roadmap
 
 __all__ = ["RoadmapSpec", "roadmap_specs", "get_roadmap"]
@@ -42,7 +42,7 @@ def _payload(scenario, verts, rotation, heading, lattice, static, reach=None) ->
         if reach is not None:  # absent for roadmap moves: their keys (and cache files) are those of before
             roadmap["reach"] = reach
             if scenario.planner.lattice_corners:
-                roadmap["corners"] = [CORNER_OFFSET, CORNER_SPACING]
+                roadmap["corners"] = [CORNER_OFFSET, CORNER_SPACING, CORNER_CELLS]
     return {
         "floor": [scenario.floor.width, scenario.floor.height],
         "static": static,

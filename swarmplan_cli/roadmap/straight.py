@@ -34,14 +34,14 @@ STRAIGHT_CORRIDOR = 1.5
 
 
 def straighten(qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, along: np.ndarray, *,
-               cell: float | None = None, corners: np.ndarray | None = None,
-               turn_limit: float | None = None) -> QueryGraph:
+               corners: np.ndarray | None = None, turn_limit: float | None = None) -> QueryGraph:
     """The query graph with straight moves added between the nodes of the corridor around the points ``along``.
 
     Parameters
     ----------
     qg : QueryGraph
-        A query graph (:func:`.prm.attach` or :func:`.lattice.attach_lattice`).
+        A PRM's query graph (:func:`.prm.attach`); a lattice holds its straight moves in its own
+        neighbourhood (:func:`.lattice.build_lattice` with ``reach``).
     world : StaticWorld
         The static world the moves are checked in.
     verts : numpy.ndarray
@@ -50,9 +50,6 @@ def straighten(qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, a
         ``resolution`` and ``max_edge`` are used.
     along : numpy.ndarray
         ``(p, 2)`` points the corridor is around: the nodes of a static shortest path from start to goal, say.
-    cell : float, optional
-        The lattice's cell size when ``qg`` is a lattice's: moves keep their heading, and a move that is a
-        whole multiple of a shorter one is left out (it is that move repeated, without the chance to wait).
     turn_limit : float, optional
         On a roadmap with rotation: the most a move may turn per metre (degrees), so that it goes at full
         speed (the robot's turn rate over its speed).
@@ -66,7 +63,7 @@ def straighten(qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, a
         The same nodes (corner poses after them) and query nodes, the roadmap's edges and the valid straight
         moves; ``qg`` itself when there is nothing to add.
     """
-    return StraightMoves(qg, world, verts, planner, cell=cell, corners=corners, turn_limit=turn_limit).around(along)
+    return StraightMoves(qg, world, verts, planner, corners=corners, turn_limit=turn_limit).around(along)
 
 
 class StraightMoves:
@@ -75,9 +72,9 @@ class StraightMoves:
     Parameters are those of :func:`straighten`; :meth:`around` gives the densified graph for one corridor.
     """
 
-    def __init__(self, qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, *, cell: float | None = None,
+    def __init__(self, qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, *,
                  corners: np.ndarray | None = None, turn_limit: float | None = None):
-        self.qg, self.world, self.verts, self.planner, self.cell = qg, world, verts, planner, cell
+        self.qg, self.world, self.verts, self.planner = qg, world, verts, planner
         self.turn_limit = turn_limit
         # every corner pose is numbered after the graph's nodes, so that a move keeps its number across corridors
         self.nodes = qg.nodes if corners is None or not len(corners) else np.concatenate([qg.nodes, corners])
@@ -96,9 +93,7 @@ class StraightMoves:
             return qg
         pairs = _corridor_pairs(nodes, along, self.width, self.reach)
         pairs = _new_pairs(pairs, qg.edges, n)
-        if self.cell is not None:
-            pairs = _lattice_moves(nodes, pairs, self.cell, len(qg.nodes))
-        elif self.turn_limit is not None:
+        if self.turn_limit is not None:
             pairs = _turning_moves(nodes, pairs, self.turn_limit)
         keys = pairs[:, 0] * n + pairs[:, 1]
         at = np.minimum(np.searchsorted(self._keys, keys), max(len(self._keys) - 1, 0))
@@ -151,16 +146,6 @@ def _turning_moves(nodes: np.ndarray, pairs: np.ndarray, turn_limit: float) -> n
     a, b = nodes[pairs[:, 0]], nodes[pairs[:, 1]]
     turn = np.abs(angle_delta(a[:, 2], b[:, 2]))
     return pairs[turn <= turn_limit * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) + 1e-9]
-
-
-def _lattice_moves(nodes: np.ndarray, pairs: np.ndarray, cell: float, n_cells: int) -> np.ndarray:
-    """A lattice's moves among ``pairs``: at one heading, and between two of its ``n_cells`` nodes not a whole
-    multiple of a shorter move."""
-    a, b = nodes[pairs[:, 0]], nodes[pairs[:, 1]]
-    same = np.abs(angle_delta(a[:, 2], b[:, 2])) <= 1e-9
-    steps = np.rint((b[:, :2] - a[:, :2]) / cell).astype(np.int64)
-    repeated = (np.gcd(np.abs(steps[:, 0]), np.abs(steps[:, 1])) > 1) & (pairs[:, 1] < n_cells)
-    return pairs[same & ~repeated]
 
 
 def _valid(world: StaticWorld, verts, a: np.ndarray, b: np.ndarray, planner) -> np.ndarray:

@@ -70,7 +70,7 @@ class Resolution(_Model):
     rotation: Positive = Field(5.0, description="Degrees between checked poses.")
 
 
-LATTICE_REACH = 4.0  # cells: docs/design/roadmap.md, 'Any-angle lattice'
+LATTICE_REACH = 5.0  # cells: docs/design/roadmap.md, 'Any-angle lattice'
 
 
 class Lattice(_Model):
@@ -134,16 +134,15 @@ class Planner(_Model):
         None, description="{lattice: {connect: 8}} for a lattice roadmap; absent or null: the sampled PRM."
     )
     moves: Literal["any-angle", "roadmap"] | None = Field(
-        None, description="any-angle: a robot may also drive straight between roadmap nodes that see each other, "
-        "near its static shortest path (never later than roadmap moves alone); roadmap: along roadmap edges only. "
-        "Default: any-angle on the PRM, roadmap on a lattice (the graph grid planners search; any-angle there costs "
-        "a large fleet several times the planning time)."
+        None, description="any-angle (the default): a robot may also drive straight between roadmap nodes that see "
+        "each other (on a PRM near its static shortest path; on a lattice, its any-angle neighbourhood, see "
+        "roadmap.lattice.reach), never later than roadmap moves alone; roadmap: along roadmap edges only."
     )
 
     @property
     def straight_moves(self) -> bool:
         """Whether robots may drive straight between roadmap nodes (``moves``, or its default for the roadmap)."""
-        return self.moves == "any-angle" or (self.moves is None and self.roadmap is None)
+        return self.moves != "roadmap"
 
     @property
     def lattice_corners(self) -> bool:
