@@ -122,6 +122,25 @@ def test_any_angle_lattice_keys_follow_reach_and_corners():
 
     plain = spec("roadmap")
     assert plain.reach is None
-    keys = {plain.key, spec("any-angle").key, spec("any-angle", reach=5.0).key, spec("any-angle", corners=False).key}
+    keys = {plain.key, spec("any-angle").key, spec("any-angle", reach=6.0).key, spec("any-angle", corners=False).key}
     assert len(keys) == 4
     assert spec("roadmap", reach=5.0).key == plain.key  # reach means nothing with roadmap moves
+
+
+def test_mission_heuristic_without_dwell_is_the_one_over_the_graph_with_its_parking_node():
+    from swarmplan_cli.fleet.graph import mission, mission_graph
+    from swarmplan_cli.roadmap import get_roadmap, static_world
+    from swarmplan_cli.search import lower_bounds
+
+    sc = Scenario.model_validate(_lattice_fleet("any-angle"))
+    world = static_world(sc)
+    rm = get_roadmap(roadmap_specs(sc)[0], world, sc.planner, None)[0]
+    robot = sc.robots[1]
+    graph = mission_graph(robot, mission(robot, lambda shape: rm), world, sc)
+    layer = graph.layers[0]
+    assert layer.shared and graph.times_all[-1] == 0.0
+    # the parking node appended to the layer's graph, reached (backwards) from the stop by the dwell move (0 s)
+    ip, ix, eo = layer.csr
+    full = lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layer.exit),
+                        np.append(graph.times_all[eo], 0.0), graph.park, reversed_graph=True)
+    assert np.array_equal(graph.heuristic, full) and np.isfinite(graph.static_time)
