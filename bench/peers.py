@@ -10,8 +10,9 @@ and prints a table beside the peers' numbers. Four variants are run: the
 roadmap``); the same with ``planner.improve_attempts`` (``--improve``, default
 10: orders tried for a lower sum of arrival times; past 80 % of the time limit
 none is planned further, and one cut there is dropped); ``any-angle``, the
-lattice with straight moves between cell centres that see each other (the
-default ``planner.moves``), beside AA-SIPP-m's any-angle mode; and our sampled
+any-angle lattice (the default ``planner.moves``: straight moves to the cell
+centres up to ``lattice.reach`` cells away and corner poses, ``--reach``,
+``--corners``), beside AA-SIPP-m's any-angle mode; and our sampled
 PRM with as many nodes as the map has free cells and 12 neighbours per node.
 All plan with
 ``planner.order: shortest-first``.
