@@ -141,8 +141,8 @@ def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list, gr
         if len(who) < IMPRINT_FROM or rm.rotation:
             continue
         extra = None
-        # on a lattice the robots' straight moves overlap little: imprinting them cost more than it saved
-        # (warehouse, 100 robots: 29.4 s against 19.7 s), on a PRM it pays (hall, 25 robots: 13.6x -> 3.2x)
+        # a PRM robot's straight moves are its own (hall, 25 robots: 13.6x -> 3.2x imprinted); an any-angle
+        # lattice's are its edges, imprinted with it (docs/design/roadmap.md, 'Any-angle lattice')
         if graph_of is not None and scenario.planner.straight_moves and scenario.planner.roadmap is None:
             extra = _straight_pairs(rm, [scenario.robots[i] for i in sorted(who)], legs_of, graph_of, key)
         edges, durations, boxes = _imprint_frame(rm, leg.verts, robot.speed, robot.turn_rate, scenario.planner.margin,
