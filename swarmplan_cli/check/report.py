@@ -23,7 +23,8 @@ class Violation:
     kind : str
         One of ``floor``, ``static``, ``dynamic``, ``robot``, ``speed``,
         ``start``, ``goal``, ``release``, ``horizon``, ``stop``,
-        ``footprint``, ``summary``.
+        ``footprint``, ``summary``, ``heading`` (a differential robot not
+        moving along its heading), ``acceleration``.
     detail : str
         Human-readable description.
     """

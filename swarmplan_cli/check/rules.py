@@ -14,6 +14,7 @@ import shapely
 
 from ..geometry import shape_vertices
 from .findings import MAX_RUNS, _Findings
+from .kinematics import _check_kinematics
 from .plan_format import _RobotPlan
 from .poses import _fmt_pose, _interp_rows, _same_pose, _same_shape
 from .report import Violation
@@ -24,7 +25,7 @@ def _final_goal(spec):
 
 
 def _check_rows(rp: _RobotPlan, scenario, out: _Findings) -> None:
-    """Start, goal, release, horizon and speed rules, from the trajectory rows alone."""
+    """Start, goal, release, horizon, speed and kinematic rules, from the trajectory rows alone."""
     add = out.violations.append
     _check_start(rp, add)
     if not rp.solved:
@@ -35,6 +36,7 @@ def _check_rows(rp: _RobotPlan, scenario, out: _Findings) -> None:
     if len(rp.rows) < 2:
         return
     _check_rates(rp, add)
+    _check_kinematics(rp, out)
 
 
 def _check_start(rp: _RobotPlan, add) -> None:

@@ -18,6 +18,7 @@ from ..safety import Body, Imprints, ObstacleSet
 from ..scenario import Motion, PathMotion, from_spec, stationary
 from ..roadmap import edge_times, kept_for
 from .graph import imprint_key
+from .kinematic import kinematics_of
 from .trajectory import RobotPlan
 
 __all__ = ["IMPRINT_FROM", "footprint_schedule", "obstacle_bodies", "parking_disc", "robot_bodies"]
@@ -131,14 +132,14 @@ def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list, gr
     legs_by_key = {}
     for i, robot in enumerate(scenario.robots):
         for leg in legs_of(robot):
-            key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
+            key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate, kinematics_of(robot))
             users.setdefault(key, set()).add(i)
             legs_by_key[key] = (leg, robot)
     out = {}
     for key, who in users.items():
         leg, robot = legs_by_key[key]
         rm = leg.roadmap
-        if len(who) < IMPRINT_FROM or rm.rotation:
+        if len(who) < IMPRINT_FROM or rm.rotation or len(key) > 4:  # a key with kinematics: moves not imprinted
             continue
         extra = None
         # on a lattice the robots' straight moves overlap little: imprinting them cost more than it saved
@@ -167,7 +168,7 @@ def _straight_pairs(rm, robots: list, legs_of, graph_of, key) -> np.ndarray:
     found = []
     for robot in robots:
         for layer, leg in zip(graph_of(robot).layers, legs_of(robot)):
-            if imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate) != key:
+            if imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate, kinematics_of(robot)) != key:
                 continue
             e = layer.edges[(layer.edges[:, 0] < n) & (layer.edges[:, 1] < n)]
             keys = np.minimum(e[:, 0], e[:, 1]).astype(np.int64) * n + np.maximum(e[:, 0], e[:, 1])

@@ -33,6 +33,7 @@ from ..safety import EdgeSafety, LazyNodeIntervals
 from ..scenario import lattice_frame
 from ..roadmap import Roadmap, StraightMoves, attach, attach_lattice, edge_times
 from ..search import lower_bounds
+from .kinematic import directed_times, kinematics_of
 
 INF = float("inf")
 
@@ -128,8 +129,8 @@ def _of_scenario(scenario, what, compute):
     return hit[1]
 
 
-def imprint_key(roadmap: Roadmap, verts: np.ndarray, speed: float, turn_rate: float) -> tuple:
-    """What robots must share to share :class:`safety.Imprints`: roadmap, footprint and travel times.
+def imprint_key(roadmap: Roadmap, verts: np.ndarray, speed: float, turn_rate: float, kin=None) -> tuple:
+    """What robots must share to share :class:`safety.Imprints`: roadmap, footprint, travel times and kinematics.
 
     Parameters
     ----------
@@ -138,13 +139,16 @@ def imprint_key(roadmap: Roadmap, verts: np.ndarray, speed: float, turn_rate: fl
         The footprint's vertices, ``(n, 2)``.
     speed, turn_rate : float
         The robot's top speed (m/s) and turn rate.
+    kin : geometry.Kinematics, optional
+        Its :func:`.kinematic.kinematics_of` (None: today's model, the only one imprinted).
 
     Returns
     -------
     tuple
         A hashable key (the roadmap by identity, the footprint by its bytes).
     """
-    return id(roadmap), np.ascontiguousarray(verts, dtype=float).tobytes(), float(speed), float(turn_rate)
+    key = id(roadmap), np.ascontiguousarray(verts, dtype=float).tobytes(), float(speed), float(turn_rate)
+    return key if kin is None else key + (kin,)
 
 
 def roadmap_edge_ids(edges: np.ndarray, roadmap_edges: np.ndarray, n_nodes: int):
@@ -207,6 +211,7 @@ class MissionGraph:
     park_pose: np.ndarray
     park_verts: np.ndarray
     build_s: float = 0.0  # time spent building it, not yet counted in a plan's attach_s
+    times_back: np.ndarray | None = None  # travel time of each edge backward, where it differs (kinematics)
 
     @property
     def nbytes(self) -> int:
@@ -244,16 +249,18 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
     t0 = time.perf_counter()
     layers, degrees = _leg_layers(robot, legs, world, scenario)
     park = sum(len(layer.nodes) for layer in layers)  # the parking node follows the layers' nodes
-    edges_all, times_all, edge_layer, edge_local, n_layer_edges = _joined_edges(layers, legs, park)
+    edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges = _joined_edges(layers, legs, park)
     indptr, indices, edge_of = _mission_csr(layers, edges_all, n_layer_edges, park)
     offsets = np.array([layer.offset for layer in layers] + [park])
-    heuristic = _mission_heuristic(robot, layers, times_all, indptr, indices, edge_of, park)
+    # the heuristic bounds both ways of an edge: the quicker one's time
+    either = times_all if times_back is None else np.minimum(times_all, times_back)
+    heuristic = _mission_heuristic(robot, layers, either, indptr, indices, edge_of, park)
     # a query graph of this robot alone keeps no CSR of its own: the mission's (built from it) serves
     layers = [layer if layer.shared else replace(layer, csr=()) for layer in layers]
     return MissionGraph(layers, degrees, park, edges_all[:, 0].copy(), times_all, n_layer_edges, edge_layer, edge_local,
                         indptr, indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
                         np.asarray(legs[-1].goal, dtype=float)[None, :], legs[-1].next_verts,
-                        build_s=time.perf_counter() - t0)
+                        build_s=time.perf_counter() - t0, times_back=times_back)
 
 
 def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[list[_Layer], list]:
@@ -262,6 +269,7 @@ def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[l
     Returns the layers (node offsets consecutive) and ``(start degree, goal degree)`` of each.
     """
     planner = scenario.planner
+    kin = kinematics_of(robot)
     layers: list[_Layer] = []
     offset = 0
     here = np.asarray(robot.start, dtype=float)
@@ -276,10 +284,10 @@ def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[l
             qg = attach(leg.roadmap, world, leg.verts, planner, np.stack([here, goal]))
         s, g = int(qg.query_nodes[0]), int(qg.query_nodes[1])
         if planner.straight_moves:  # the straightened graph comes with its travel times
-            qg, durations = _straightened(qg, leg, world, robot, planner, s, g, scenario)
+            qg, durations = _straightened(qg, leg, world, robot, planner, s, g, scenario, kin)
         else:
-            durations = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
-                                   lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
+            durations = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate), kin),
+                                   lambda: _edge_times(qg, leg, world, robot, planner, kin))
         layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g, (qg.indptr, qg.indices, qg.edge_of),
                              qg.shared))
         degrees.append((int(qg.indptr[s + 1] - qg.indptr[s]), int(qg.indptr[g + 1] - qg.indptr[g])))
@@ -288,7 +296,20 @@ def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[l
     return layers, degrees
 
 
-def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: int, scenario):
+def _edge_times(qg, leg: Leg, world: StaticWorld, robot, planner, kin) -> np.ndarray:
+    """Travel time of each edge of ``qg``: ``(m,)`` for today's model, else ``(m, 2)`` forward and backward
+    (:func:`.kinematic.directed_times`, inf where the static world forbids that way)."""
+    if kin is None:
+        return edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate)
+    return np.column_stack(directed_times(qg.nodes, qg.edges, kin, world, leg.verts, planner, leg.roadmap))
+
+
+def _either(times: np.ndarray) -> np.ndarray:
+    """Each edge's time the quicker way: the times themselves when they are one per edge."""
+    return times if times.ndim == 1 else times.min(axis=1)
+
+
+def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: int, scenario, kin=None):
     """The leg's query graph with straight moves in the corridor of its static shortest paths from ``s`` to ``g``,
     and the travel time of each of its edges.
 
@@ -300,8 +321,8 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
     if not leg.roadmap.rotation:  # a translating robot's path may bend at the C-obstacles' corners
         pad = max(planner.dilation, 0.01)
         corners = corner_poses(world, leg.verts, float(qg.nodes[s, 2]), CORNER_OFFSET * pad, CORNER_SPACING * pad)
-    times = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
-                       lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
+    times = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate), kin),
+                       lambda: _edge_times(qg, leg, world, robot, planner, kin))
     # robots on a graph they share (a lattice's) share the moves checked on it
     moves = _of_shared(qg.shared, (qg.nodes, qg.edges, world),
                        ("straight moves", np.ascontiguousarray(leg.verts, dtype=float).tobytes(), planner.max_edge),
@@ -311,13 +332,13 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
     along, best, dense = np.zeros((0, 2)), INF, qg
     for k in range(STRAIGHT_ROUNDS):
         # a lattice's shortest paths already fill the parallelogram between start and goal: no slack there
-        on_path, now = _on_shortest_paths(dense, times, s, g, k == 0 and cell is None)
+        on_path, now = _on_shortest_paths(dense, _either(times), s, g, k == 0 and cell is None)
         if not now < best - 1e-9 * max(1.0, now):
             break
         best = now
         along = np.concatenate([along, dense.nodes[on_path, :2]])
         dense = moves.around(along)
-        times = edge_times(dense.nodes, dense.edges, robot.speed, robot.turn_rate)
+        times = _edge_times(dense, leg, world, robot, planner, kin)
     return dense, times
 
 
@@ -337,24 +358,29 @@ def _on_shortest_paths(qg, times: np.ndarray, s: int, g: int, slack: bool = Fals
 def _joined_edges(layers: list[_Layer], legs: list[Leg], park: int):
     """The mission's edges: each layer's (offset), then one dwell move per leg to the next layer's entry (or park).
 
-    Returns ``(edges, travel times, layer of each edge (-1: a dwell move), index in its layer or among the dwell
-    moves, number of layer edges)``.
+    Returns ``(edges, travel times, times backward (None: the same), layer of each edge (-1: a dwell move), index
+    in its layer or among the dwell moves, number of layer edges)``.
     """
-    edge_parts, time_parts = [], []
+    edge_parts, time_parts, back_parts = [], [], []
+    directed = any(layer.durations.ndim == 2 for layer in layers)
     for layer in layers:
         edge_parts.append(layer.edges + layer.offset)
-        time_parts.append(layer.durations)
+        d = layer.durations
+        time_parts.append(d if d.ndim == 1 else d[:, 0])
+        back_parts.append(d if d.ndim == 1 else d[:, 1])
     n_layer_edges = sum(len(e) for e in edge_parts)
     dwell_edges = []
     for k, (layer, leg) in enumerate(zip(layers, legs)):
         nxt = layers[k + 1].offset + layers[k + 1].entry if k + 1 < len(layers) else park
         dwell_edges.append((layer.offset + layer.exit, nxt))
         time_parts.append(np.array([leg.dwell]))
+        back_parts.append(np.array([leg.dwell]))
     edges_all = np.concatenate(edge_parts + [np.array(dwell_edges, dtype=np.int64)])
     times_all = np.concatenate(time_parts)
+    times_back = np.concatenate(back_parts) if directed else None
     edge_layer = np.concatenate([np.full(len(layer.edges), i) for i, layer in enumerate(layers)] + [np.full(len(legs), -1)])
     edge_local = np.concatenate([np.arange(len(layer.edges)) for layer in layers] + [np.arange(len(legs))])
-    return edges_all, times_all, edge_layer, edge_local, n_layer_edges
+    return edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges
 
 
 def _mission_csr(layers: list[_Layer], edges_all: np.ndarray, n_layer_edges: int, park: int):
@@ -381,8 +407,8 @@ def _mission_heuristic(robot, layers: list[_Layer], times_all, indptr, indices, 
     if len(layers) == 1:
         # reversed, the graph is the layer's (both ways alike) and the dwell move from the park node
         ip, ix, eo = layers[0].csr
-        weights = _of_shared(layers[0].shared, (eo,), ("weights", float(robot.speed), float(robot.turn_rate)),
-                             lambda: times_all[eo])
+        what = ("weights", float(robot.speed), float(robot.turn_rate), kinematics_of(robot))
+        weights = _of_shared(layers[0].shared, (eo,), what, lambda: times_all[eo])
         return lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layers[0].exit),
                             np.append(weights, times_all[-1]), park, reversed_graph=True)
     return lower_bounds(indptr, indices, times_all[edge_of], park)

@@ -20,6 +20,7 @@ from ..geometry import StaticWorld, circumradius
 from ..safety import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals
 from ..search import SearchProblem, SearchResult, per_traversal, sipp
 from .graph import Leg, MissionGraph, _of_shared, imprint_key, mission_graph, roadmap_edge_ids
+from .kinematic import kinematics_of
 from .trajectory import RobotPlan, solved_plan, unsolved_plan
 
 __all__ = ["plan_robot"]
@@ -95,7 +96,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     }
     if not result.solved:
         return unsolved_plan(robot.name, start, legs, graph.degrees, result.reason, stats)
-    return solved_plan(robot.name, legs, layers, graph.offsets, poses, result, stats)
+    return solved_plan(robot.name, legs, layers, graph.offsets, poses, result, stats, kin=kinematics_of(robot))
 
 
 def _attach_safety(layers: list, legs: list[Leg], robot, obstacles: ObstacleSet, scenario,
@@ -106,8 +107,9 @@ def _attach_safety(layers: list, legs: list[Leg], robot, obstacles: ObstacleSet,
     edges and nodes from them.
     """
     margin, step = scenario.planner.margin, scenario.time.step
+    kin = kinematics_of(robot)
     for layer, leg in zip(layers, legs):
-        key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
+        key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate, kin)
         imp = (imprints or {}).get(key)
         ids, flip = (_of_shared(layer.shared, (layer.edges, imp.edges), "ids",
                                 lambda: roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)))
@@ -123,7 +125,8 @@ def _attach_safety(layers: list, legs: list[Leg], robot, obstacles: ObstacleSet,
         ) if shared else None
         layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, node_boxes)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
-                                  imp, ids, flip, edge_boxes, whole=imp is not None or not scenario.dynamic_obstacles)
+                                  imp, ids, flip, edge_boxes, whole=imp is not None or not scenario.dynamic_obstacles,
+                                  kinematics=kin)
 
 
 def _unsafe_to_hold(safe_lists, dwell: float):
@@ -282,6 +285,7 @@ def _search(graph: MissionGraph, asked: _MissionSafety, robot, horizon: float, c
             graph.indptr, graph.indices, graph.edge_of, graph.times_all, graph.edge_tail, None, None, None,
             asked.unsafe_departures, heuristic, s_node, graph.park, release=robot.release, horizon=cap,
             intervals=asked.intervals, crossings=crossings, known_edges=known_edges, from_start=from_start, tick=tick,
+            edge_time_back=graph.times_back,
         )
         result = sipp(problem)
         if result.solved or not result.pruned or cap >= horizon:

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..geometry import turn_between
+from ..geometry import move_rows, turn_between
 
 __all__ = ["RobotPlan", "trajectory_rows", "solved_plan", "unsolved_plan"]
 
@@ -43,7 +43,24 @@ class RobotPlan:
 POSE_TIE = 1e-9  # m and degrees: consecutive visits this close are one pose held
 
 
-def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arrival: float | None = None) -> list:
+def _move_inner(row: list, pose: tuple, arrive: float, kin) -> tuple:
+    """``(heading at the end, rows strictly inside)`` of the move from ``row`` (its departure) to ``pose`` at ``arrive``.
+
+    The rows are :func:`geometry.move_rows`'s, their times fitted to the search's arrival (equal up to rounding).
+    """
+    a = np.asarray(row[1:], dtype=float)
+    b = np.asarray(pose, dtype=float)
+    if np.hypot(*(b[:2] - a[:2])) <= POSE_TIE and abs(turn_between(a[2], b[2])) <= POSE_TIE:
+        return a[2] + turn_between(a[2], b[2]), []  # a stop's copy in the next layer, or a wait
+    _, t, p = move_rows(a[None, :], b[None, :], kin)
+    depart = row[0]
+    scale = (arrive - depart) / t[-1] if t[-1] > 0 else 0.0
+    inner = [[float(depart + tk * scale), *map(float, pk)] for tk, pk in zip(t[1:-1].tolist(), p[1:-1])]
+    return float(p[-1, 2]), inner
+
+
+def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arrival: float | None = None,
+                    kin=None) -> list:
     """Rows ``[t, x, y, theta]`` for a visit list ``(pose index, arrival, departure)``.
 
     One row per vertex visited plus one at the end of each wait; the heading is
@@ -61,6 +78,9 @@ def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arr
         Time of the first row.
     arrival : float, optional
         When the robot is done (the last visit's arrival by default).
+    kin : geometry.Kinematics, optional
+        A robot's kinematics other than today's: each move's own rows (:func:`geometry.move_rows`) come between
+        the rows of the vertices it joins.
 
     Returns
     -------
@@ -70,7 +90,11 @@ def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arr
     rows = []
     theta = None
     for k, ((node, arrive, depart), (x, y, th)) in enumerate(zip(steps, poses[[s[0] for s in steps]].tolist())):
-        theta = th if theta is None else theta + turn_between(theta, th)  # unwrapped: the short way round
+        if kin is not None and rows:
+            theta, inner = _move_inner(rows[-1], (x, y, th), arrive, kin)
+            rows.extend(inner)
+        else:
+            theta = th if theta is None else theta + turn_between(theta, th)  # unwrapped: the short way round
         if rows and all(abs(u - v) <= POSE_TIE for u, v in zip(rows[-1][1:], (x, y, theta))):
             x, y, theta = rows[-1][1:]  # the same pose up to rounding (a stop's copy in the next layer): held exactly
         t_in = start_time if k == 0 else arrive
@@ -89,11 +113,12 @@ def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arr
 
 
 def solved_plan(name: str, legs: list, layers: list, offsets: np.ndarray, poses: np.ndarray, result,
-                stats: dict) -> RobotPlan:
+                stats: dict, kin=None) -> RobotPlan:
     """The plan of a solved search over a mission graph: its rows, stops, footprint switches, length and waits.
 
     ``layers`` and ``offsets`` are the mission graph's (its layers, their first
-    nodes and the parking node's), ``poses`` the poses of all its nodes.
+    nodes and the parking node's), ``poses`` the poses of all its nodes, ``kin`` the robot's kinematics (None:
+    today's model).
     """
     steps = result.steps
     on_path = [u for u, _, _ in steps]
@@ -101,7 +126,7 @@ def solved_plan(name: str, legs: list, layers: list, offsets: np.ndarray, poses:
     stops, switches, moving = _stops(steps, layer_of, legs, layers)
     visits = (steps, poses[on_path], *result.intervals)
     arrival = stops[-1]["arrival_time"] if stops else float(result.arrival)
-    rows = trajectory_rows(poses, steps, arrival=arrival)
+    rows = trajectory_rows(poses, steps, arrival=arrival, kin=kin)
     arr = np.asarray(rows)
     length = float(np.sum(np.hypot(np.diff(arr[:, 1]), np.diff(arr[:, 2])))) if len(arr) > 1 else 0.0
     waits = max(0.0, float(result.arrival) - moving - sum(leg.dwell for leg in legs))

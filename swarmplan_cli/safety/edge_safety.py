@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..geometry import angle_delta, circumradius
+from ..geometry import angle_delta, circumradius, move_rows
 from ..util import ragged, union, unique
 from .bodies import ObstacleSet
 from .broad_phase import SegmentBoxes
@@ -77,11 +77,16 @@ class EdgeSafety:
         moving bodies pass each edge only a few times, as robots planned
         before do; bodies that circle until the horizon are better asked for
         by window.
+    kinematics : geometry.Kinematics, optional
+        A robot's kinematics other than today's: a traversal is then the
+        rows of its move (:func:`geometry.move_rows`: a differential robot's
+        turns and drive, an accelerated profile's samples), each pair of
+        consecutive rows swept as a sub-motion of its own over its own times.
     """
 
     def __init__(self, obstacles: ObstacleSet, verts, nodes, edges, durations, margin: float, step: float,
                  imprints: Imprints | None = None, imprint_ids=None, imprint_flip=None,
-                 edge_boxes: SegmentBoxes | None = None, whole: bool | None = None):
+                 edge_boxes: SegmentBoxes | None = None, whole: bool | None = None, kinematics=None):
         self.obstacles = obstacles
         self.edge_boxes = edge_boxes
         self.imprints = imprints
@@ -105,7 +110,9 @@ class EdgeSafety:
         self.computed = 0
         # whether a moving body may come near each edge: learnt for the edges asked for (-1 unknown)
         self.near = np.full(len(edges), -1, dtype=np.int8)
-        self.fixed = len(nodes) > 0 and np.ptp(nodes[:, 2]) == 0.0  # one heading: obstacles in C-space are reused
+        self.kinematics = kinematics
+        # one heading and translations at constant speed: obstacles in C-space are reused
+        self.fixed = kinematics is None and len(nodes) > 0 and np.ptp(nodes[:, 2]) == 0.0
         self._empty = (np.zeros(0), np.zeros(0))
         # One heading, every departure, and the edges near those asked for computed along in one pass: the
         # answers are kept per traversal key ``2 * edge + forward`` in arrays, both ways of an edge at once.
@@ -334,8 +341,44 @@ class EdgeSafety:
             q, t0, t1, f_lo, f_hi = self._translations(edges, t_lo, t_hi + tau)
             out = _departures(q, t0, t1, f_lo, f_hi, tau[q], ~np.asarray(forwards, dtype=bool)[q], len(edges))
             return out if csr else _split(*out)
-        out = self._turning(edges, forwards, t_lo, t_hi, tau)
+        if self.kinematics is not None:
+            out = self._moving(edges, forwards, t_lo, t_hi)
+        else:
+            out = self._turning(edges, forwards, t_lo, t_hi, tau)
         return out if csr else _split(*out)
+
+    def _moving(self, edges, forwards, t_lo, t_hi):
+        """Unsafe departures (CSR) of traversals under :attr:`kinematics`, in windows ``[t_lo, t_hi]``.
+
+        Each pair of consecutive rows of a move is straight in ``(x, y, theta)`` and in time: it is cut
+        where it turns and swept like :meth:`_turning`'s sub-motions, over its own edge times.
+        """
+        ij = self.edges[edges]
+        ij = np.where(np.asarray(forwards, dtype=bool)[:, None], ij, ij[:, ::-1])
+        ptr, t, poses = move_rows(self.nodes[ij[:, 0]], self.nodes[ij[:, 1]], self.kinematics)
+        n_rows = np.diff(ptr)
+        owner, local = ragged(np.maximum(n_rows - 1, 0))  # the row pairs of each move
+        first = ptr[owner] + local
+        pa, pb, s_a, s_b = poses[first], poses[first + 1], t[first], t[first + 1]
+        turn = pb[:, 2] - pa[:, 2]  # unwrapped along the move
+        rot_sweep = self.radius * np.radians(np.abs(turn))
+        parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
+        piece, sub = ragged(parts)
+        frac0, frac1 = sub / parts[piece], (sub + 1) / parts[piece]
+        seg_a = pa[piece, :2] + frac0[:, None] * (pb[piece, :2] - pa[piece, :2])
+        seg_b = pa[piece, :2] + frac1[:, None] * (pb[piece, :2] - pa[piece, :2])
+        heading = pa[piece, 2] + 0.5 * (frac0 + frac1) * turn[piece]
+        grow = self.margin + 0.5 * (rot_sweep / parts)[piece]
+        span_all = (s_b - s_a)[piece]
+        s_start, s_end = s_a[piece] + frac0 * span_all, s_a[piece] + frac1 * span_all
+        mv = owner[piece]
+        q, p, f_lo, f_hi = self.obstacles.sweeps(
+            self.verts, seg_a, seg_b, heading, grow, t_lo[mv] + s_start, t_hi[mv] + s_end, cache=False
+        )
+        t0, t1 = self.obstacles.spans(p)
+        span = s_end[q] - s_start[q]
+        s_in, s_out = s_start[q] + f_lo * span, s_start[q] + f_hi * span
+        return merge_intervals(mv[q], t0 - s_out, t1 - s_in, len(edges))
 
     def _turning(self, edges, forwards, t_lo, t_hi, tau):
         """Unsafe departures (CSR) of traversals that may turn, in windows ``[t_lo, t_hi]`` (travel times ``tau``).

@@ -172,6 +172,12 @@ def _check_robot(robot: Robot, where: str, floor: _Floor, horizon: float) -> tup
         for i, leg in enumerate(robot.legs or [])
     ]
     stops = _robot_stops(robot, where)
+    if robot.kinematics == "differential" and not robot.rotation:
+        raise _Invalid(f"{where}.kinematics", "differential needs rotation: true (it turns on the spot to drive"
+                       " along its heading)")
+    if robot.reverse and robot.kinematics != "differential":
+        raise _Invalid(f"{where}.reverse", "only a kinematics: differential robot is limited to its heading;"
+                       " a holonomic one drives any way already")
     if not robot.rotation:
         _check_headings(robot, stops)
     if robot.release >= horizon:

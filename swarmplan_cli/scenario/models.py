@@ -337,6 +337,14 @@ class Robot(_Model):
     speed: Positive = Field(1.0, description="m/s, constant while moving.")
     rotation: Bool = Field(False, description="May the heading change along the path?")
     turn_rate: Positive = Field(90.0, description="deg/s; used when rotation is true.")
+    kinematics: Literal["holonomic", "differential"] = Field(
+        "holonomic", description="holonomic: translates and turns at once, in any direction; differential: turns"
+        " on the spot, then drives straight along its heading, then turns (needs rotation: true).")
+    reverse: Bool = Field(False, description="differential: may it drive backward along its heading?")
+    acceleration: Positive | None = Field(None, description="m/s^2; each move starts and ends at rest. Absent:"
+                                          " full speed at once.")
+    angular_acceleration: Positive | None = Field(None, description="deg/s^2, for turns likewise. Absent: full"
+                                                  " turn rate at once.")
     priority: Int = Field(0, description="Lower plans first; equal priorities may be re-ordered, file order first.")
     release: NonNegative = Field(0.0, description="Earliest departure (s); the robot sits at its start until then.")
 

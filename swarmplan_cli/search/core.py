@@ -123,10 +123,14 @@ def _into(sj, leave, tau, hi_u, iv_lo, iv_hi, lo_e, hi_e):
 
 @njit
 def _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon):
-    """CSR entry ``k`` of node ``u``: ``(within the horizon, edge, travel time, neighbour, forward)``."""
+    """CSR entry ``k`` of node ``u``: ``(within the horizon, edge, travel time, neighbour, forward)``.
+
+    ``edge_time`` is ``(m, 2)``: each edge's travel time forward, then backward.
+    """
     e = edge_of[k]
-    tau = edge_time[e]
-    return leave + tau <= horizon, e, tau, indices[k], 1 if edge_tail[e] == u else 0
+    fwd = 1 if edge_tail[e] == u else 0
+    tau = edge_time[e, 1 - fwd]
+    return leave + tau <= horizon, e, tau, indices[k], fwd
 
 
 @njit

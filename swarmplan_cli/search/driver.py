@@ -107,7 +107,9 @@ class _Graph:
         self.indptr = np.ascontiguousarray(p.indptr, dtype=np.int64)
         self.indices = np.ascontiguousarray(p.indices, dtype=np.int64)
         self.edge_of = np.ascontiguousarray(p.edge_of, dtype=np.int64)
-        self.edge_time = np.ascontiguousarray(p.edge_time, dtype=float)
+        forward = np.asarray(p.edge_time, dtype=float)
+        back = forward if p.edge_time_back is None else np.asarray(p.edge_time_back, dtype=float)
+        self.edge_time = np.ascontiguousarray(np.column_stack([forward, back]))  # (m, 2): forward, backward
         self.edge_tail = np.ascontiguousarray(p.edge_tail, dtype=np.int64)
         self.heuristic = np.ascontiguousarray(p.heuristic, dtype=float)
         self.cross = (np.zeros(1, dtype=np.int64) if p.crossings is None
@@ -142,7 +144,7 @@ class _IntervalBatches:
         else:
             from_start = p.from_start
             if from_start is None:
-                from_start = _graph_times(g.indptr, g.indices, g.edge_time[g.edge_of], p.start, to_node=False)
+                from_start = _graph_times(g.indptr, g.indices, g.edge_time.min(axis=1)[g.edge_of], p.start, to_node=False)
             self.tube = from_start + g.heuristic
         self.reached = np.isfinite(self.tube)  # the others cannot lead to the goal
         self.bound = -INF

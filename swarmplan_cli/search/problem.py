@@ -43,7 +43,7 @@ class SearchProblem:
         CSR adjacency: the neighbours of ``u`` are ``indices[indptr[u]:indptr[u+1]]``,
         ``edge_of`` the undirected edge id of each entry.
     edge_time : numpy.ndarray
-        Travel time of each undirected edge.
+        Travel time of each undirected edge (forward, when ``edge_time_back`` is given).
     edge_tail : numpy.ndarray
         First node of each undirected edge (a traversal from it is "forward").
     iv_ptr, iv_lo, iv_hi : numpy.ndarray or None
@@ -90,6 +90,9 @@ class SearchProblem:
     crossings: np.ndarray | None = None
     """Per node, how many goals of robots planned later it touches; among paths of equal time the
     search takes one that touches fewest (their optimality is unchanged)."""
+    edge_time_back: np.ndarray | None = None
+    """Travel time of each edge backward (from its second node), where it differs from ``edge_time`` (a
+    differential robot that may not reverse); inf: that way is not allowed. The heuristic must bound both."""
     intervals: Callable | None = None
     """``nodes -> (counts, lo, hi)``: safe intervals of some nodes, ``counts[k]`` of them for
     ``nodes[k]``, node after node in ``lo``/``hi``; asked for lazily in batches (instead of the CSR

@@ -1,0 +1,222 @@
+"""Moves between two poses under a robot's kinematics: their sub-motions, their timing, and their rows.
+
+A move from pose ``a`` to pose ``b`` is a chain of *segments*, each a straight
+interpolation in ``(x, y, theta)`` over a parameter ``u`` from 0 to 1:
+
+* holonomic: one segment, translating and turning together (today's model);
+* differential: turn on the spot to the heading of travel, drive straight
+  along it (forward, or backward with ``reverse`` when that turns less in
+  time), turn on the spot to ``b``'s heading. A move that does not translate
+  is one turn.
+
+Each segment starts and ends at rest. Without an acceleration it runs at the
+top rate throughout (``u`` linear in time); with one its speed profile is
+trapezoidal, or triangular when the segment is too short to reach the top
+rate. :func:`move_rows` samples the profile so that the straight
+interpolation between consecutive rows is within :data:`ROW_TOL` of it at
+every instant (for every point of a footprint of ``radius``): the rows are the
+motion a plan states, and the one every safety check sweeps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..util import ragged
+from .poses import angle_delta
+
+__all__ = ["Kinematics", "ROW_TOL", "move_rows", "move_segments", "move_times", "profile_times",
+           "differential_valid"]
+
+ROW_TOL = 0.005  # m: rows are this close to the accelerated profile (half the 1 cm plan.json promises)
+STILL = 1e-9  # m: a move shorter than this does not translate (a turn on the spot, or a stop's copy)
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """How a robot moves between poses: top rates, drive model and accelerations.
+
+    Attributes
+    ----------
+    speed, turn_rate : float
+        Top speed (m/s) and turn rate (deg/s).
+    differential : bool
+        Translates only along its heading (turn, drive, turn).
+    reverse : bool
+        A differential robot may drive backward.
+    acceleration, angular_acceleration : float or None
+        m/s^2 and deg/s^2; None: the rate is reached at once.
+    radius : float
+        Largest circumradius of the robot's footprints (how far a heading error moves a point).
+    """
+
+    speed: float
+    turn_rate: float
+    differential: bool = False
+    reverse: bool = False
+    acceleration: float | None = None
+    angular_acceleration: float | None = None
+    radius: float = 0.0
+
+
+def _limits(d, turn, kin: Kinematics):
+    """``(rate, acc)`` of segments moving ``d`` metres and turning ``turn`` degrees: top du/dt and d2u/dt2."""
+    inf = np.inf
+    acc_lin = inf if kin.acceleration is None else kin.acceleration
+    acc_ang = inf if kin.angular_acceleration is None else kin.angular_acceleration
+    d, turn = np.asarray(d, dtype=float), np.abs(np.asarray(turn, dtype=float))
+    with np.errstate(divide="ignore"):
+        rate = np.minimum(np.where(d > 0, kin.speed / d, inf), np.where(turn > 0, kin.turn_rate / turn, inf))
+        acc = np.minimum(np.where(d > 0, acc_lin / d, inf), np.where(turn > 0, acc_ang / turn, inf))
+    return rate, acc
+
+
+def profile_times(rate, acc) -> tuple:
+    """``(T, t1)`` of rest-to-rest profiles over ``u`` in [0, 1]: total time and time spent accelerating.
+
+    ``rate`` inf: nothing moves (T = 0); ``acc`` inf: no acceleration phase.
+    """
+    rate, acc = np.asarray(rate, dtype=float), np.asarray(acc, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tri = np.sqrt(1.0 / acc)  # accelerating half the way, then braking: the peak rate stays below the top
+        t1 = np.where(np.isfinite(acc), np.minimum(rate / acc, tri), 0.0)
+        trap = np.where(np.isfinite(acc), 1.0 / rate + rate / acc, 1.0 / rate)
+        total = np.where(np.isfinite(acc) & (rate / acc >= tri), 2.0 * tri, trap)
+    total = np.where(np.isinf(rate), 0.0, total)
+    return total, np.where(np.isinf(rate), 0.0, t1)
+
+
+def move_segments(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> tuple:
+    """The segments of moves ``a[i] -> b[i]``: ``(p0, p1, rate, acc)``, ``(n, S, 3)`` poses and ``(n, S)`` limits.
+
+    Headings are unwrapped along a move (``p1``'s is ``p0``'s plus the turn), so the
+    last segment ends at ``b``'s heading up to whole turns. Holonomic: ``S = 1``;
+    differential: ``S = 3`` (turn, drive, turn; a segment that does not move has rate inf).
+    """
+    a, b = np.atleast_2d(np.asarray(a, dtype=float)), np.atleast_2d(np.asarray(b, dtype=float))
+    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    d = np.hypot(dx, dy)
+    if not kin.differential:
+        turn = angle_delta(a[:, 2], b[:, 2])
+        p1 = np.column_stack([b[:, :2], a[:, 2] + turn])
+        rate, acc = _limits(d, turn, kin)
+        return a[:, None, :], p1[:, None, :], rate[:, None], acc[:, None]
+    drives = d > STILL
+    travel = np.degrees(np.arctan2(dy, dx))
+    options = [travel, travel + 180.0] if kin.reverse else [travel]
+    best = None
+    for phi in options:  # the heading driven along: the quickest of the allowed ones (forward on a tie)
+        t_in = np.where(drives, angle_delta(a[:, 2], phi), angle_delta(a[:, 2], b[:, 2]))
+        t_out = np.where(drives, angle_delta(phi, b[:, 2]), 0.0)
+        total = sum(profile_times(*_limits(0.0, t, kin))[0] for t in (t_in, t_out))
+        if best is None:
+            best = (total, t_in, t_out)
+        else:
+            take = total < best[0]
+            best = tuple(np.where(take, x, y) for x, y in zip((total, t_in, t_out), best))
+    _, t_in, t_out = best
+    h1 = a[:, 2] + t_in
+    p0 = np.stack([a, np.column_stack([a[:, :2], h1]), np.column_stack([b[:, :2], h1])], axis=1)
+    p1 = np.stack([p0[:, 1], p0[:, 2], np.column_stack([b[:, :2], h1 + t_out])], axis=1)
+    p1[:, 1, :2] = np.where(drives[:, None], b[:, :2], a[:, :2])  # a move that does not drive stays put
+    p0[:, 2, :2] = p1[:, 1, :2]
+    p1[:, 2, :2] = p1[:, 1, :2]
+    lims = [_limits(0.0, t_in, kin), _limits(np.where(drives, d, 0.0), 0.0, kin), _limits(0.0, t_out, kin)]
+    rate = np.column_stack([r for r, _ in lims])
+    acc = np.column_stack([q for _, q in lims])
+    return p0, p1, rate, acc
+
+
+def move_times(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> np.ndarray:
+    """Travel time of each move ``a[i] -> b[i]``: the sum of its segments' profile times."""
+    _, _, rate, acc = move_segments(a, b, kin)
+    return profile_times(rate, acc)[0].sum(axis=1)
+
+
+def _samples(total, t1, acc, extent):
+    """Times (within a segment) that rows are put at, and the segments' counts of them (each ends at ``total``).
+
+    An accelerating phase of ``t1`` is cut into steps ``h`` short enough that the
+    chord of ``u(t) = acc t^2 / 2`` is within ``ROW_TOL`` of it over a segment of
+    ``extent`` metres (error ``acc * extent * h^2 / 8``); braking mirrors it, and
+    the cruise between needs no rows inside.
+    """
+    moving = total > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = np.sqrt(8.0 * ROW_TOL / (acc * extent))
+        steps = np.where(moving & (t1 > 0), np.ceil(t1 / np.where(h > 0, h, 1.0) - 1e-9), 0).astype(np.int64)
+    cruise = (total - 2.0 * t1) > 1e-12 * np.maximum(1.0, total)
+    counts = np.where(moving, np.where(steps > 0, 2 * steps + cruise, 1), 0)
+    owner, local = ragged(counts)
+    n, c = steps[owner], cruise[owner].astype(np.int64)
+    tot, ta = total[owner], t1[owner]
+    acc_t = ta * (local + 1) / np.maximum(n, 1)  # local < n: accelerating
+    dec_t = tot - ta + ta * (local - n - c + 1) / np.maximum(n, 1)  # after the cruise point
+    t = np.where(n == 0, tot, np.where(local < n, acc_t, np.where(local < n + c, tot - ta, dec_t)))
+    return t, counts, owner
+
+
+def _u_of(t, total, t1, rate, acc):
+    """Profile position ``u`` in [0, 1] at segment times ``t``."""
+    with np.errstate(invalid="ignore"):
+        peak = np.where(np.isfinite(acc), acc * t1, rate)
+        lin = np.where(np.isfinite(acc), 0.5 * acc * t1 ** 2 + peak * (t - t1), t * rate)
+        u = np.where(t < t1, 0.5 * acc * t ** 2, np.where(t > total - t1, 1.0 - 0.5 * acc * (total - t) ** 2, lin))
+    return np.clip(np.where(t >= total, 1.0, u), 0.0, 1.0)
+
+
+def move_rows(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> tuple:
+    """Timed poses of moves ``a[i] -> b[i]``, interpolated straight between them, as ragged arrays.
+
+    Returns
+    -------
+    ptr : ndarray
+        Move ``i`` has rows ``ptr[i]:ptr[i + 1]``: the first at ``a[i]`` at time 0,
+        the last at ``b[i]`` (heading unwrapped) at the move's travel time.
+    t : ndarray
+        Time of each row since the move's departure.
+    poses : ndarray
+        ``(N, 3)`` pose of each row.
+    """
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    p0, p1, rate, acc = move_segments(a, b, kin)
+    n, s = rate.shape
+    total, t1 = profile_times(rate, acc)
+    d = np.hypot(p1[..., 0] - p0[..., 0], p1[..., 1] - p0[..., 1])
+    extent = d + kin.radius * np.radians(np.abs(p1[..., 2] - p0[..., 2]))
+    flat = lambda x: x.reshape(n * s, *x.shape[2:])  # noqa: E731
+    t, counts, owner = _samples(flat(total), flat(t1), flat(acc), flat(extent))
+    u = _u_of(t, flat(total)[owner], flat(t1)[owner], flat(rate)[owner], flat(acc)[owner])
+    poses = flat(p0)[owner] + u[:, None] * (flat(p1)[owner] - flat(p0)[owner])
+    before = np.concatenate([np.zeros((n, 1)), np.cumsum(total, axis=1)[:, :-1]], axis=1)
+    t = t + flat(before)[owner]
+    per_move = counts.reshape(n, s).sum(axis=1)
+    ptr = np.concatenate([[0], np.cumsum(per_move + 1)])
+    mv = owner // s
+    at = ptr[mv] + 1 + (np.arange(len(t)) - np.concatenate([[0], np.cumsum(per_move)])[mv])
+    out_t, out_p = np.zeros(ptr[-1]), np.zeros((ptr[-1], 3))
+    out_p[ptr[:-1]] = a
+    out_t[at], out_p[at] = t, poses
+    return ptr, out_t, out_p
+
+
+def differential_valid(world, verts: np.ndarray, a: np.ndarray, b: np.ndarray, kin: Kinematics,
+                       res_translation: float, res_rotation: float) -> np.ndarray:
+    """Which differential moves ``a[i] -> b[i]`` keep the footprint valid in the static world throughout.
+
+    The turns on the spot are checked as a roadmap's motions are
+    (:meth:`StaticWorld.motions_valid`), the drive exactly
+    (:meth:`StaticWorld.translations_valid`); the end poses are taken as valid.
+    """
+    p0, p1, rate, _ = move_segments(a, b, kin)
+    ok = np.ones(len(p0), dtype=bool)
+    for k in (0, 2):  # the turns
+        todo = np.flatnonzero(ok & np.isfinite(rate[:, k]))
+        if len(todo):
+            ok[todo] = world.motions_valid(verts, p0[todo, k], p1[todo, k], res_translation, res_rotation)
+    todo = np.flatnonzero(ok & np.isfinite(rate[:, 1]))
+    if len(todo):
+        ok[todo] = world.translations_valid(verts, p0[todo, 1], p1[todo, 1])
+    return ok
