@@ -207,6 +207,7 @@ def test_acceleration_changes_which_crossing_is_safe(tmp_path):
             "goal": [7.5, 0.6, 0]}
     open_floor = lambda robot: {**cell(robot, {"moves": "any-angle"}, [crossing]), "static_obstacles": []}  # noqa: E731
     sc_i, fleet_i, doc_i = planned(open_floor(base), tmp_path)
+    assert fleet_i.robots[0].wait_time == 0.0  # straight through, ahead of the cart
     fast = dict(base, acceleration=0.5)
     sc_a, fleet_a, doc_a = planned(open_floor(fast), tmp_path)
     naive = copy.deepcopy(doc_i)
@@ -215,7 +216,7 @@ def test_acceleration_changes_which_crossing_is_safe(tmp_path):
     naive["makespan"] = naive["sum_of_arrival_times"] = naive["robots"][0]["arrival_time"]
     report = validate_plan(sc_a, naive)
     assert any(v.kind == "dynamic" for v in report.violations), [str(v) for v in report.violations]
-    assert fleet_a.robots[0].solved  # and its own plan validated above: it waits or goes round
+    assert fleet_a.robots[0].solved and fleet_a.robots[0].wait_time > 0.0  # it lets the cart pass first
 
 
 # --- optimality ----------------------------------------------------------------------------------------------

@@ -4,7 +4,7 @@
 obstacles of every shape kind (polygons non-convex and with their origin off their centre), moving
 obstacles (``circle`` with either heading, ``waypoints`` with and without ``repeat``, ``scale``
 keyframes of one factor or two), robots of every shape kind with rotation on and off, turn rates,
-speeds, priorities, releases and legs (dwells and footprint changes), on a PRM or a lattice. All the
+kinematics (differential, reverse, accelerations), speeds, priorities, releases and legs (dwells and footprint changes), on a PRM or a lattice. All the
 randomness comes from ``numpy.random.default_rng(seed)``: one seed, one mapping.
 
 Starts and stops are drawn where the robot's footprint fits (inside the floor, clear of the dilated
@@ -259,6 +259,17 @@ def random_scenario(seed: int) -> dict:
         robot = _robot(rng, i, floor, horizon, careless and i == 0)
         if robot is not None:
             robots.append(robot)
+    # kinematics from a stream of their own too (seeds found before them keep their scenarios)
+    kin = np.random.default_rng([seed, 24])
+    for robot in robots:
+        if robot.get("rotation") and kin.random() < 0.25:
+            robot["kinematics"] = "differential"
+            if kin.random() < 0.5:
+                robot["reverse"] = True
+        if kin.random() < 0.2:
+            robot["acceleration"] = _r(kin.uniform(0.5, 3.0), 2)
+        if robot.get("rotation") and kin.random() < 0.2:
+            robot["angular_acceleration"] = _r(kin.uniform(90.0, 720.0), 1)
     if not robots:  # a floor too cluttered for any footprint: an empty one with a small circle
         statics = []
         robots = [{"name": "r0", "shape": {"circle": {"radius": 0.2}}, "start": [0.5, 0.5, 0],

@@ -58,8 +58,9 @@ def test_the_generator_reaches_every_feature():
         for r in data["robots"]:
             seen["robot " + _kind(r["shape"])] += 1
             seen["rotation" if r.get("rotation") else "no rotation"] += 1
-            for key in ("turn_rate", "priority", "release", "speed"):
+            for key in ("turn_rate", "priority", "release", "speed", "reverse", "acceleration", "angular_acceleration"):
                 seen[key] += key in r
+            seen["differential"] += r.get("kinematics") == "differential"
             for leg in r.get("legs", []):
                 seen["leg"] += 1
                 seen["dwell"] += "dwell" in leg
@@ -68,6 +69,7 @@ def test_the_generator_reaches_every_feature():
     wanted = ["lattice", "prm", "max_edge", "margin", "resolution", "order", "improve_attempts", "reorder_attempts",
               "circle motion", "repeat", "waypoints", "heading tangent", "heading fixed", "scale pair", "scale number",
               "rotation", "no rotation", "turn_rate", "priority", "release", "speed", "leg", "dwell",
+              "differential", "reverse", "acceleration", "angular_acceleration",
               "footprint change"] + [f"static {k}" for k in kinds] + [f"robot {k}" for k in kinds]
     assert [w for w in wanted if not seen[w]] == []
     assert valid == 300  # the schema takes every one (the checks may still refuse a few: exit 2)
