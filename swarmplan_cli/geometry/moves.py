@@ -32,6 +32,7 @@ __all__ = ["Kinematics", "ROW_TOL", "move_rows", "move_segments", "move_times", 
 
 ROW_TOL = 0.005  # m: rows are this close to the accelerated profile (half the 1 cm plan.json promises)
 STILL = 1e-9  # m: a move shorter than this does not translate (a turn on the spot, or a stop's copy)
+TURN_TIE = 1e-9  # deg: a differential turn smaller than this is none (headings unwrapped in floats drift by less)
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,7 @@ def move_segments(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> tuple:
     for phi in options:  # the heading driven along: the quickest of the allowed ones (forward on a tie)
         t_in = np.where(drives, angle_delta(a[:, 2], phi), angle_delta(a[:, 2], b[:, 2]))
         t_out = np.where(drives, angle_delta(phi, b[:, 2]), 0.0)
+        t_in, t_out = (np.where(np.abs(x) <= TURN_TIE, 0.0, x) for x in (t_in, t_out))
         total = sum(profile_times(*_limits(0.0, t, kin))[0] for t in (t_in, t_out))
         if best is None:
             best = (total, t_in, t_out)
