@@ -27,7 +27,7 @@ import numpy as np
 from ..util import ragged
 from .poses import angle_delta
 
-__all__ = ["Kinematics", "ROW_TOL", "move_rows", "move_segments", "move_times", "profile_times",
+__all__ = ["Kinematics", "ROW_TOL", "move_pieces", "move_rows", "move_segments", "move_times", "profile_times",
            "differential_valid"]
 
 ROW_TOL = 0.005  # m: rows are this close to the accelerated profile (half the 1 cm plan.json promises)
@@ -169,6 +169,41 @@ def _u_of(t, total, t1, rate, acc):
     return np.clip(np.where(t >= total, 1.0, u), 0.0, 1.0)
 
 
+def move_pieces(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> tuple:
+    """The segments of moves ``a[i] -> b[i]`` that take time, with their rows: what a sweep needs.
+
+    Returns
+    -------
+    move : ndarray
+        ``(S,)``: the move each segment belongs to (moves in order, their segments in order).
+    p0, p1 : ndarray
+        ``(S, 3)``: where each segment starts and ends (headings unwrapped along the move).
+    start : ndarray
+        ``(S,)``: when each segment starts, since the move's departure.
+    kptr, kt, ku : ndarray
+        Segment ``k``'s rows are ``kptr[k]:kptr[k + 1]``: at times ``kt`` since the segment's
+        start (0 first, its duration last) it is at profile position ``ku`` (0 first, 1 last),
+        increasing; in between it moves straight.
+    """
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    p0, p1, rate, acc = move_segments(a, b, kin)
+    n, s = rate.shape
+    total, t1 = profile_times(rate, acc)
+    d = np.hypot(p1[..., 0] - p0[..., 0], p1[..., 1] - p0[..., 1])
+    extent = d + kin.radius * np.radians(np.abs(p1[..., 2] - p0[..., 2]))
+    before = np.concatenate([np.zeros((n, 1)), np.cumsum(total, axis=1)[:, :-1]], axis=1)
+    seg = np.flatnonzero(total.ravel() > 0)
+    pick = lambda x: x.reshape(n * s, *x.shape[2:])[seg]  # noqa: E731
+    total, t1, rate, acc = pick(total), pick(t1), pick(rate), pick(acc)
+    t, counts, owner = _samples(total, t1, acc, pick(extent))
+    u = _u_of(t, total[owner], t1[owner], rate[owner], acc[owner])
+    kptr = np.concatenate([[0], np.cumsum(counts + 1)])
+    at = kptr[owner] + 1 + np.arange(len(t)) - (np.cumsum(counts) - counts)[owner]
+    kt, ku = np.zeros(kptr[-1]), np.zeros(kptr[-1])
+    kt[at], ku[at] = t, u
+    return seg // s, pick(p0), pick(p1), pick(before), kptr, kt, ku
+
+
 def move_rows(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> tuple:
     """Timed poses of moves ``a[i] -> b[i]``, interpolated straight between them, as ragged arrays.
 
@@ -183,24 +218,18 @@ def move_rows(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> tuple:
         ``(N, 3)`` pose of each row.
     """
     a = np.atleast_2d(np.asarray(a, dtype=float))
-    p0, p1, rate, acc = move_segments(a, b, kin)
-    n, s = rate.shape
-    total, t1 = profile_times(rate, acc)
-    d = np.hypot(p1[..., 0] - p0[..., 0], p1[..., 1] - p0[..., 1])
-    extent = d + kin.radius * np.radians(np.abs(p1[..., 2] - p0[..., 2]))
-    flat = lambda x: x.reshape(n * s, *x.shape[2:])  # noqa: E731
-    t, counts, owner = _samples(flat(total), flat(t1), flat(acc), flat(extent))
-    u = _u_of(t, flat(total)[owner], flat(t1)[owner], flat(rate)[owner], flat(acc)[owner])
-    poses = flat(p0)[owner] + u[:, None] * (flat(p1)[owner] - flat(p0)[owner])
-    before = np.concatenate([np.zeros((n, 1)), np.cumsum(total, axis=1)[:, :-1]], axis=1)
-    t = t + flat(before)[owner]
-    per_move = counts.reshape(n, s).sum(axis=1)
+    move, p0, p1, start, kptr, kt, ku = move_pieces(a, b, kin)
+    seg, local = ragged(np.diff(kptr))
+    later = local > 0  # a segment's first row is the one before it
+    seg, kt, ku = seg[later], kt[later], ku[later]
+    per_move = np.bincount(move[seg], minlength=len(a))
     ptr = np.concatenate([[0], np.cumsum(per_move + 1)])
-    mv = owner // s
-    at = ptr[mv] + 1 + (np.arange(len(t)) - np.concatenate([[0], np.cumsum(per_move)])[mv])
+    mv = move[seg]
+    at = ptr[mv] + 1 + np.arange(len(seg)) - np.concatenate([[0], np.cumsum(per_move)])[mv]
     out_t, out_p = np.zeros(ptr[-1]), np.zeros((ptr[-1], 3))
     out_p[ptr[:-1]] = a
-    out_t[at], out_p[at] = t, poses
+    out_t[at] = start[seg] + kt
+    out_p[at] = p0[seg] + ku[:, None] * (p1[seg] - p0[seg])
     return ptr, out_t, out_p
 
 

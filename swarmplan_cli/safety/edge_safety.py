@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..geometry import angle_delta, circumradius, move_rows
+from ..geometry import angle_delta, circumradius, move_pieces
 from ..util import ragged, union, unique
 from .bodies import ObstacleSet
 from .broad_phase import SegmentBoxes
@@ -79,9 +79,9 @@ class EdgeSafety:
         by window.
     kinematics : geometry.Kinematics, optional
         A robot's kinematics other than today's: a traversal is then the
-        rows of its move (:func:`geometry.move_rows`: a differential robot's
-        turns and drive, an accelerated profile's samples), each pair of
-        consecutive rows swept as a sub-motion of its own over its own times.
+        segments of its move (:func:`geometry.move_pieces`: a differential
+        robot's turns and drive), each swept like a sub-motion, its times
+        those of the rows the plan gives it (an accelerated profile's samples).
     """
 
     def __init__(self, obstacles: ObstacleSet, verts, nodes, edges, durations, margin: float, step: float,
@@ -350,34 +350,37 @@ class EdgeSafety:
     def _moving(self, edges, forwards, t_lo, t_hi):
         """Unsafe departures (CSR) of traversals under :attr:`kinematics`, in windows ``[t_lo, t_hi]``.
 
-        Each pair of consecutive rows of a move is straight in ``(x, y, theta)`` and in time: it is cut
-        where it turns and swept like :meth:`_turning`'s sub-motions, over its own edge times.
+        Each segment of a move (a turn, a drive; :func:`geometry.move_pieces`) is straight in space:
+        it is cut where it turns and swept like :meth:`_turning`'s sub-motions, and a contact's place
+        along it is made a time through the segment's rows (their profile positions, in which the
+        motion is straight between rows: the inverse is exact for the rows the plan states).
         """
         ij = self.edges[edges]
         ij = np.where(np.asarray(forwards, dtype=bool)[:, None], ij, ij[:, ::-1])
-        ptr, t, poses = move_rows(self.nodes[ij[:, 0]], self.nodes[ij[:, 1]], self.kinematics)
-        n_rows = np.diff(ptr)
-        owner, local = ragged(np.maximum(n_rows - 1, 0))  # the row pairs of each move
-        first = ptr[owner] + local
-        pa, pb, s_a, s_b = poses[first], poses[first + 1], t[first], t[first + 1]
-        turn = pb[:, 2] - pa[:, 2]  # unwrapped along the move
+        move, p0, p1, start, kptr, kt, ku = move_pieces(self.nodes[ij[:, 0]], self.nodes[ij[:, 1]], self.kinematics)
+        knots_of, _ = ragged(np.diff(kptr))
+        xs = 2.0 * knots_of + ku  # each segment's positions, apart from the next's
+
+        def time_at(sg, u):  # edge time at profile position u of segment sg
+            return start[sg] + np.interp(2.0 * sg + u, xs, kt)
+
+        turn = p1[:, 2] - p0[:, 2]  # unwrapped along the move
         rot_sweep = self.radius * np.radians(np.abs(turn))
         parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
-        piece, sub = ragged(parts)
-        frac0, frac1 = sub / parts[piece], (sub + 1) / parts[piece]
-        seg_a = pa[piece, :2] + frac0[:, None] * (pb[piece, :2] - pa[piece, :2])
-        seg_b = pa[piece, :2] + frac1[:, None] * (pb[piece, :2] - pa[piece, :2])
-        heading = pa[piece, 2] + 0.5 * (frac0 + frac1) * turn[piece]
-        grow = self.margin + 0.5 * (rot_sweep / parts)[piece]
-        span_all = (s_b - s_a)[piece]
-        s_start, s_end = s_a[piece] + frac0 * span_all, s_a[piece] + frac1 * span_all
-        mv = owner[piece]
+        sg, sub = ragged(parts)
+        frac0, frac1 = sub / parts[sg], (sub + 1) / parts[sg]
+        seg_a = p0[sg, :2] + frac0[:, None] * (p1[sg, :2] - p0[sg, :2])
+        seg_b = p0[sg, :2] + frac1[:, None] * (p1[sg, :2] - p0[sg, :2])
+        heading = p0[sg, 2] + 0.5 * (frac0 + frac1) * turn[sg]
+        grow = self.margin + 0.5 * (rot_sweep / parts)[sg]
+        s_start, s_end = time_at(sg, frac0), time_at(sg, frac1)
+        mv = move[sg]
         q, p, f_lo, f_hi = self.obstacles.sweeps(
             self.verts, seg_a, seg_b, heading, grow, t_lo[mv] + s_start, t_hi[mv] + s_end, cache=False
         )
         t0, t1 = self.obstacles.spans(p)
-        span = s_end[q] - s_start[q]
-        s_in, s_out = s_start[q] + f_lo * span, s_start[q] + f_hi * span
+        span = frac1[q] - frac0[q]
+        s_in, s_out = time_at(sg[q], frac0[q] + f_lo * span), time_at(sg[q], frac0[q] + f_hi * span)
         return merge_intervals(mv[q], t0 - s_out, t1 - s_in, len(edges))
 
     def _turning(self, edges, forwards, t_lo, t_hi, tau):
