@@ -30,7 +30,7 @@ from .poses import angle_delta
 __all__ = ["Kinematics", "ROW_TOL", "move_pieces", "move_rows", "move_segments", "move_times", "profile_times",
            "differential_valid"]
 
-ROW_TOL = 0.005  # m: rows are this close to the accelerated profile (half the 1 cm plan.json promises)
+ROW_TOL = 0.01  # m: rows are this close to the accelerated profile (the 1 cm plan.json promises)
 STILL = 1e-9  # m: a move shorter than this does not translate (a turn on the spot, or a stop's copy)
 TURN_TIE = 1e-9  # deg: a differential turn smaller than this is none (headings unwrapped in floats drift by less)
 
