@@ -114,7 +114,7 @@ def test_rows_are_within_tolerance_of_the_profile(kin, monkeypatch):
     a = np.column_stack([rng.uniform(0, 5, 20), rng.uniform(0, 5, 20), rng.uniform(-180, 180, 20)])
     b = np.column_stack([rng.uniform(0, 5, 20), rng.uniform(0, 5, 20), rng.uniform(-180, 180, 20)])
     ptr, t, p = move_rows(a, b, kin)
-    monkeypatch.setattr(moves, "ROW_TOL", 1e-7)  # rows this close stand for the exact profile
+    monkeypatch.setattr(moves, "SAMPLE_TOL", 1e-7)  # rows this close stand for the exact profile
     fptr, ft, fp = move_rows(a, b, kin)
     for i in range(len(a)):
         rows = np.column_stack([t[ptr[i]:ptr[i + 1]], p[ptr[i]:ptr[i + 1]]])

@@ -22,6 +22,7 @@ __all__ = ["kinematics_of", "directed_times"]
 INF = float("inf")
 KEPT = 8
 _VALID = Kept(limit=KEPT)  # (roadmap key, footprint, kinematics) -> validity of the roadmap's edges both ways
+_OTHER = Kept(limit=KEPT)  # (id of a query graph's nodes, footprint, kinematics) -> (nodes, edge keys, validity)
 
 
 def kinematics_of(robot) -> Kinematics | None:
@@ -83,5 +84,28 @@ def directed_times(nodes: np.ndarray, edges: np.ndarray, kin: Kinematics, world,
         ok[found] = np.where(flip[found, None], got[found][:, ::-1], got[found])
         todo = np.flatnonzero(~found)
     if len(todo):
-        ok[todo] = _valid_both_ways(world, verts, nodes, edges[todo], kin, planner)
+        ok[todo] = _other_edges_valid(world, verts, nodes, edges[todo], kin, planner)
     return np.where(ok[:, 0], forward, INF), np.where(ok[:, 1], backward, INF)
+
+
+def _other_edges_valid(world, verts, nodes, edges, kin: Kinematics, planner) -> np.ndarray:
+    """:func:`_valid_both_ways` of edges not the roadmap's, kept for the same node array (a leg's graph as its
+    corridor of straight moves grows: each round asks again for the moves of the one before)."""
+    key = (id(nodes), np.ascontiguousarray(verts, dtype=float).tobytes(), kin)
+    n = max(len(nodes), 1)
+    keys = edges[:, 0].astype(np.int64) * n + edges[:, 1]
+    hit = _OTHER.get(key)
+    if hit is None or hit[0] is not nodes:
+        hit = (nodes, np.zeros(0, dtype=np.int64), np.zeros((0, 2), dtype=bool))
+    _, known, known_ok = hit
+    at = np.minimum(np.searchsorted(known, keys), max(len(known) - 1, 0))
+    found = (known[at] == keys) if len(known) else np.zeros(len(keys), dtype=bool)
+    ok = np.zeros((len(edges), 2), dtype=bool)
+    ok[found] = known_ok[at[found]]
+    fresh = np.flatnonzero(~found)
+    if len(fresh):
+        ok[fresh] = _valid_both_ways(world, verts, nodes, edges[fresh], kin, planner)
+        order = np.argsort(np.concatenate([known, keys[fresh]]), kind="stable")
+        _OTHER.put(key, (nodes, np.concatenate([known, keys[fresh]])[order],
+                         np.concatenate([known_ok, ok[fresh]])[order]))
+    return ok

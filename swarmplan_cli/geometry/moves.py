@@ -31,6 +31,7 @@ __all__ = ["Kinematics", "ROW_TOL", "move_pieces", "move_rows", "move_segments",
            "differential_valid"]
 
 ROW_TOL = 0.01  # m: rows are this close to the accelerated profile (the 1 cm plan.json promises)
+SAMPLE_TOL = 0.98 * ROW_TOL  # what the sampling aims at: rounding keeps it within ROW_TOL
 STILL = 1e-9  # m: a move shorter than this does not translate (a turn on the spot, or a stop's copy)
 TURN_TIE = 1e-9  # deg: a differential turn smaller than this is none (headings unwrapped in floats drift by less)
 
@@ -141,13 +142,13 @@ def _samples(total, t1, acc, extent):
     """Times (within a segment) that rows are put at, and the segments' counts of them (each ends at ``total``).
 
     An accelerating phase of ``t1`` is cut into steps ``h`` short enough that the
-    chord of ``u(t) = acc t^2 / 2`` is within ``ROW_TOL`` of it over a segment of
+    chord of ``u(t) = acc t^2 / 2`` is within ``SAMPLE_TOL`` of it over a segment of
     ``extent`` metres (error ``acc * extent * h^2 / 8``); braking mirrors it, and
     the cruise between needs no rows inside.
     """
     moving = total > 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        h = np.sqrt(8.0 * ROW_TOL / (acc * extent))
+        h = np.sqrt(8.0 * SAMPLE_TOL / (acc * extent))
         steps = np.where(moving & (t1 > 0), np.ceil(t1 / np.where(h > 0, h, 1.0) - 1e-9), 0).astype(np.int64)
     cruise = (total - 2.0 * t1) > 1e-12 * np.maximum(1.0, total)
     counts = np.where(moving, np.where(steps > 0, 2 * steps + cruise, 1), 0)
