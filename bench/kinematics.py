@@ -43,8 +43,10 @@ def kinematic(data: dict, accel: float, angular: float, all_rotate: bool = False
             robot["rotation"] = True
         if robot.get("rotation"):
             robot["kinematics"] = "differential"
-            robot["angular_acceleration"] = angular
-        robot["acceleration"] = accel
+            if angular > 0:
+                robot["angular_acceleration"] = angular
+        if accel > 0:
+            robot["acceleration"] = accel
     out.pop("expect", None)
     return out
 
@@ -75,8 +77,8 @@ def row(name: str, variant: str, res: tuple, base: float | None) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hall", type=int, default=25, help="robots in the hall (0: no hall)")
-    ap.add_argument("--accel", type=float, default=1.0, help="m/s^2")
-    ap.add_argument("--angular", type=float, default=180.0, help="deg/s^2")
+    ap.add_argument("--accel", type=float, default=1.0, help="m/s^2 (0: none, differential drive alone)")
+    ap.add_argument("--angular", type=float, default=180.0, help="deg/s^2 (0: none)")
     ap.add_argument("--only", default=None, help="only the scenario of this name")
     args = ap.parse_args(argv)
     timed(yaml.safe_load((REPO / "scenarios" / "paper-case-1.yaml").read_text()), "warm-up")  # compiled kernels

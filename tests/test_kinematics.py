@@ -147,6 +147,7 @@ def test_rows_follow_the_analytic_profile():
     {},  # PRM with any-angle straight moves
     {"moves": "roadmap"},  # PRM edges only
     {"roadmap": {"lattice": {"connect": 8}}, "resolution": {"translation": 0.05, "rotation": 5.0}},
+    {"roadmap": {"lattice": {"connect": 16, "cell": 0.5}}, "moves": "any-angle"},
 ])
 def test_differential_never_moves_sideways(planner, tmp_path):
     sc, fleet, doc = planned(cell(cart(kinematics="differential"), planner), tmp_path)
