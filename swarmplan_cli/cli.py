@@ -294,6 +294,10 @@ def _print_plan(doc: dict) -> None:
             else:
                 parts.append("no other order to try for a lower sum of arrival times")
         typer.echo(f"planned in the order {', '.join(order['planned'])} ({'; '.join(parts)})")
+    for g in doc.get("groups", []):
+        outcome = "solved" if g.get("solved") else "not solved"
+        typer.echo(f"planned jointly (conflict-based): {', '.join(g['robots'])}: {outcome}, "
+                   f"{g['expansions']} expansions, {g['seconds']:.3f} s")
     t = doc["timing"]
     ms = f"{doc['makespan']:.2f} s" if doc["makespan"] is not None else "-"
     typer.echo(

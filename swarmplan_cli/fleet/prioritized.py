@@ -32,6 +32,7 @@ from ..scenario import Motion, PathMotion
 from ..roadmap import RoadmapCache, get_roadmap, roadmap_specs, static_world
 from .attempts import Attempts
 from .bodies import obstacle_bodies, robot_bodies
+from .groups import all_in_one_group, group_record, groups_for_unplanned, note_groups, say_why
 from .ordering import _another_order, _next_order, _waiting_order, initial_order
 from .reasons import explain_unplanned
 from .trajectory import RobotPlan
@@ -51,6 +52,7 @@ class FleetPlan:
     roadmap_data: list[dict] = field(default_factory=list)  # arrays, for pictures
     searches: int = 0  # robots planned over all attempts (a prefix shared by two orders counts once)
     improve: dict = field(default_factory=lambda: {"tried": 0, "kept": 0})  # orders tried for a lower flowtime
+    groups: list = field(default_factory=list)  # robots planned jointly: [{robots, expansions, seconds, solved}]
 
     def path_intervals(self) -> dict:
         """Safe intervals of the nodes along each solved robot's path (for the interval chart)."""
@@ -94,10 +96,23 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     fleet = Attempts(scenario, world, maps.of, say, progress)
     shortest = ([fleet.graph_of(r).static_time for r in scenario.robots]
                 if scenario.planner.order == "shortest-first" else None)
-    best, tried = _first_pass(fleet, initial_order(scenario, shortest))
-    best = _improved(fleet, best, tried, improve_until)
+    order, groups = initial_order(scenario, shortest), []
+    best = None
+    if scenario.planner.fleet == "conflict-based":
+        joint, group = all_in_one_group(fleet, order, t0)
+        groups.append(group)
+        if joint is not None:
+            best = (len(order), joint, list(order), None)
+    if best is None:
+        best, tried = _first_pass(fleet, order)
+        best = _improved(fleet, best, tried, improve_until)
+        if groups:  # conflict-based found no joint plan: the robots planned by priority, their reasons say so
+            say_why(fleet, dict(zip(best[2], best[1])), groups[0], scenario.planner.time_limit)
+    if scenario.planner.fleet == "auto" and not all(p.solved or p.stats.get("static") for p in best[1]):
+        plans, more = groups_for_unplanned(fleet, best[1], best[2], t0)
+        best, groups = (best[0], plans, best[2], best[3]), groups + more
     fleet.states.clear()
-    return _fleet_plan(fleet, maps, best, t0)
+    return _fleet_plan(fleet, maps, best, t0, groups)
 
 
 def _quiet(_message: str) -> None:
@@ -234,12 +249,13 @@ def _flowtime(plans) -> float:
     return sum(p.arrival for p in plans if p.solved)
 
 
-def _fleet_plan(fleet: Attempts, maps: _Roadmaps, best, t0: float) -> FleetPlan:
+def _fleet_plan(fleet: Attempts, maps: _Roadmaps, best, t0: float, groups: list = ()) -> FleetPlan:
     """The :class:`FleetPlan` of the order kept, its robots' reasons completed and the time every search took."""
     _, plans, order, _ = best
     robots = fleet.robots
     explain_unplanned(fleet, plans, order)
     _note_blocked_starts(fleet.scenario, plans, order)
+    note_groups(plans)
     stats = [p.stats for p in fleet.memo.values()]  # every search made, in orders kept or not
     timing = {
         "roadmap_s": maps.seconds,
@@ -250,7 +266,8 @@ def _fleet_plan(fleet: Attempts, maps: _Roadmaps, best, t0: float) -> FleetPlan:
     names = [robots[i].name for i in order]
     rank = {n: k for k, n in enumerate(names)}
     maps.rows.sort(key=lambda r: rank[r["robot"]])
-    return FleetPlan(plans, maps.rows, timing, fleet.attempts, names, maps.data, fleet.searches, fleet.improve)
+    return FleetPlan(plans, maps.rows, timing, fleet.attempts, names, maps.data, fleet.searches, fleet.improve,
+                     [group_record(fleet, g) for g in groups])
 
 
 def _note_blocked_starts(scenario, plans, order) -> None:

@@ -27,7 +27,7 @@ __all__ = ["plan_robot"]
 
 def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario, later_goals=(),
                imprints: dict | None = None, progress: Callable[[str], None] | None = None,
-               graph: MissionGraph | None = None) -> RobotPlan:
+               graph: MissionGraph | None = None, constraints=None) -> RobotPlan:
     """Plan one robot's mission against the static world and every body in ``obstacles``.
 
     Never raises for an unsolvable query: the result says why.
@@ -52,6 +52,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         Hears how a long search is getting on.
     graph : MissionGraph, optional
         The mission's :func:`graph.mission_graph` when the caller keeps it (made here otherwise).
+    constraints : constraints.Constraints, optional
+        Conflict-based search's constraints on this robot (nodes it may not occupy, moves it may not start, when).
 
     Returns
     -------
@@ -75,12 +77,13 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     asked = _MissionSafety(graph, layers, legs, obstacles, margin)
     crossings = _crossings(graph, layers, legs, later_goals, margin) if len(later_goals) else None
     # one leg: the search reads what is known for all times itself (imprinted edges, edges nothing comes near)
-    known_edges = layers[0].safety.known_for_all_times(2 * len(graph.times_all)) if asked.one_leg else None
+    known_edges = (layers[0].safety.known_for_all_times(2 * len(graph.times_all))
+                   if asked.one_leg and not constraints else None)
     # no path from the start is shorter than the straight line, at full speed
     poses = np.concatenate([layer.nodes for layer in layers] + [graph.park_pose])
     from_start = np.hypot(poses[:, 0] - start[0], poses[:, 1] - start[1]) / robot.speed
     tick = None if progress is None else partial(_say_expanded, progress, robot.name, t_start)
-    result = _search(graph, asked, robot, horizon, crossings, known_edges, from_start, tick)
+    result = _search(graph, constraints.wrap(asked) if constraints else asked, robot, horizon, crossings, known_edges, from_start, tick)
     t_end = time.perf_counter()
     stats = {
         "attach_s": t_graph - t_start + built_s,

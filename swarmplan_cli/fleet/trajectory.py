@@ -28,6 +28,7 @@ class RobotPlan:
     stops: list = field(default_factory=list)  # [{"goal", "arrival_time", "depart_time"}]
     switches: list = field(default_factory=list)  # [(time, leg index)]: end of each stop's dwell
     footprints: list = field(default_factory=list)  # [(from, scenario shape)], filled in by the fleet planner
+    planned: str = "priority"  # or "group": by conflict-based search with other robots (planner.fleet)
 
     @property
     def path_nodes(self) -> list:

@@ -52,11 +52,13 @@ def plan_document(scenario, scenario_path, fleet) -> dict:
             entry["done_time"] = r.arrival + legs[-1].dwell if r.solved else None
             entry["stops"] = r.stops if r.solved else []
             entry["footprints"] = [{"from": t, "shape": shape_to_dict(sh)} for t, sh in r.footprints]
+        if fleet.groups:  # only when some robot was planned in a group: plans by priority alone keep their bytes
+            entry["planned"] = getattr(r, "planned", "priority")
         robots.append(entry)
     solved = fleet.solved
     arrivals = [r.arrival for r in fleet.robots]
     p = scenario.planner
-    return {
+    doc = {
         "format": PLAN_FORMAT,
         "scenario": {"name": scenario.name, "file": str(scenario_path), "sha256": hashlib.sha256(data).hexdigest()},
         "solved": solved,
@@ -73,6 +75,10 @@ def plan_document(scenario, scenario_path, fleet) -> dict:
             "order": p.order,
         },
     }
+    if fleet.groups:
+        doc["groups"] = [dict(g) for g in fleet.groups]
+        doc["settings"].update(fleet=p.fleet, group_limit=p.group_limit, time_limit=p.time_limit)
+    return doc
 
 
 def write_json(path, doc: dict) -> None:

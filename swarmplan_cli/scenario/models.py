@@ -121,6 +121,19 @@ class Planner(_Model):
     roadmap: RoadmapChoice | None = Field(
         None, description="{lattice: {connect: 8}} for a lattice roadmap; absent or null: the sampled PRM."
     )
+    fleet: Literal["prioritized", "conflict-based", "auto"] = Field(
+        "auto", description="prioritized: robots planned one after another in priority order; conflict-based: "
+        "conflict-based search (continuous time, SIPP below) over all robots jointly, for the least sum of arrival "
+        "times on the roadmaps; auto: prioritized, then each robot it leaves unplanned is planned jointly with the "
+        "robots that block it (the rest kept as they move), the group growing up to group_limit robots."
+    )
+    group_limit: _whole(ge=2, le=MAX_ATTEMPTS) = Field(
+        8, description="Most robots planned jointly in one group by fleet: auto."
+    )
+    time_limit: Positive = Field(
+        60.0, description="Seconds after the fleet plan begins past which no conflict-based search goes on "
+        "(the best plan found by then is kept; robots left unplanned say so)."
+    )
     moves: Literal["any-angle", "roadmap"] | None = Field(
         None, description="any-angle: a robot may also drive straight between roadmap nodes that see each other, "
         "near its static shortest path (never later than roadmap moves alone); roadmap: along roadmap edges only. "

@@ -1,0 +1,317 @@
+"""Conflict-based search (continuous time) over a group of robots, with SIPP as the low level.
+
+Each robot of the group is planned alone by :func:`robot.plan_robot` against
+the bodies outside the group (obstacles, robots kept as they are) and its own
+:class:`constraints.Constraints`. A node of the constraint tree holds one plan
+per robot and costs their sum of arrival times; the cheapest node is looked
+at first. Its first conflict is the earliest pair of *segments* (a robot
+standing at a node of its mission graph, or making one move) of two robots
+that the safety layer finds in contact both ways: segment ``A`` of one robot
+against the body of segment ``B`` of the other (the other's trajectory during
+``B``, with its footprint then), and ``B`` against ``A``'s. The safety layer
+never misses a contact, so one side found free is free. The conflict splits
+the node in two: one robot may not do what it did during the times that
+collide with the other's segment, as the same sweep computes them (a move may
+not start from its departure to the end of the forbidden run holding it, as in
+CCBS; a node may not be occupied during the run of unsafe times that meets its
+stay), and the other likewise. Every geometric question goes to ``safety``.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..geometry import circumradius
+from ..safety import INF, EdgeSafety, ObstacleSet, node_intervals
+from .bodies import footprint_schedule, robot_bodies
+from .constraints import Constraints
+from .robot import plan_robot
+
+__all__ = ["GroupResult", "plan_group"]
+
+TOL = 1e-9  # s: times this close are one
+
+
+@dataclass
+class GroupResult:
+    """What a conflict-based search over a group gave: plans by robot index (None: not solved), and its cost."""
+
+    robots: list
+    plans: dict | None
+    expansions: int = 0
+    seconds: float = 0.0
+    timed_out: bool = False
+    exhausted: bool = False  # every constraint tree node was looked at: no joint plan with the rest kept
+
+    @property
+    def solved(self) -> bool:
+        return self.plans is not None
+
+
+@dataclass
+class _Segment:
+    """A robot standing at ``node`` during ``[t0, t1]`` (``key`` -1), or starting move ``key`` at ``t0``."""
+
+    t0: float
+    t1: float
+    node: int
+    key: int
+    box: tuple
+
+
+@dataclass
+class _Plan:
+    """A robot's plan in the tree, with its segments and their bodies (made when first needed)."""
+
+    serial: int
+    plan: object
+    segments: list
+    bodies: dict = field(default_factory=dict)
+
+
+class _Group:
+    """What the search over one group shares: the robots' graphs and legs, the outside bodies, the caches."""
+
+    def __init__(self, fleet, members: list[int], obstacles: ObstacleSet):
+        self.fleet, self.members, self.obstacles = fleet, members, obstacles
+        sc = fleet.scenario
+        self.margin, self.step, self.horizon = sc.planner.margin, sc.time.step, sc.time.horizon
+        self.serial = itertools.count()
+        self.checks: dict = {}  # (serial, segment, serial, segment) -> conflict or None
+        self.reach = {}
+        for i in members:
+            robot = fleet.robots[i]
+            shapes = [robot.shape] + [leg.shape for leg in (robot.legs or []) if leg.shape is not None]
+            from ..geometry import shape_vertices
+            self.reach[i] = max(circumradius(shape_vertices(s)) for s in shapes) + self.margin
+        self.low_level = 0
+
+    def plan(self, i: int, constraints: Constraints) -> _Plan | None:
+        """Robot ``i`` planned alone with ``constraints`` (None when it cannot be)."""
+        fleet = self.fleet
+        robot = fleet.robots[i]
+        self.low_level += 1
+        plan = plan_robot(robot, fleet.mission_of(robot), fleet.world, self.obstacles, fleet.scenario, (), None,
+                          None, fleet.graph_of(robot), constraints=constraints)
+        if not plan.solved:
+            return None
+        plan.footprints = footprint_schedule(robot, plan)
+        return _Plan(next(self.serial), plan, _segments(fleet.graph_of(robot), plan, self.reach[i]))
+
+    def body(self, i: int, p: _Plan, k: int) -> ObstacleSet:
+        """The body of segment ``k`` of robot ``i``'s plan ``p``: its trajectory then, as a set of one robot."""
+        if k not in p.bodies:
+            seg = p.segments[k]
+            t1 = seg.t1 if seg.t1 < INF else INF
+            obs = ObstacleSet(self.horizon, self.step)
+            for b in robot_bodies(self.fleet.robots[i], p.plan):
+                lo, hi = max(b.t_from, seg.t0), min(b.t_to, t1)
+                if hi >= lo:
+                    obs.add(replace(b, t_from=lo, t_to=hi))
+            p.bodies[k] = obs
+        return p.bodies[k]
+
+    def unsafe(self, i: int, seg: _Segment, obs: ObstacleSet) -> tuple[np.ndarray, np.ndarray]:
+        """Robot ``i``'s unsafe times for ``seg``'s action against ``obs``: occupancy of its node, or departures."""
+        graph = self.fleet.graph_of(self.fleet.robots[i])
+        legs = self.fleet.mission_of(self.fleet.robots[i])
+        if seg.key < 0:
+            verts, pose = _node_pose(graph, legs, seg.node)
+            return _occupancy(obs, verts, pose, self.margin)
+        e, fwd = seg.key // 2, seg.key % 2 == 1
+        li = int(graph.edge_layer[e])
+        if li < 0:  # a dwell move: holding the stop for the dwell
+            lu = int(np.searchsorted(graph.offsets, seg.node, side="right") - 1)
+            verts, pose = _node_pose(graph, legs, seg.node)
+            lo, hi = _occupancy(obs, verts, pose, self.margin)
+            return lo - legs[lu].dwell, hi
+        layer, le = graph.layers[li], int(graph.edge_local[e])
+        a, b = layer.edges[le]
+        es = EdgeSafety(obs, legs[li].verts, layer.nodes[[a, b]], np.array([[0, 1]]), layer.durations[le:le + 1],
+                        self.margin, self.step)
+        lo, hi = es.unsafe(0, bool(fwd))
+        return np.asarray(lo, float), np.asarray(hi, float)
+
+
+def _node_pose(graph, legs, node: int):
+    """The footprint and pose of a node of a mission graph."""
+    li = int(np.searchsorted(graph.offsets, node, side="right") - 1)
+    if li >= len(graph.layers):
+        return graph.park_verts, np.asarray(graph.park_pose[0], float)
+    layer = graph.layers[li]
+    return legs[li].verts, np.asarray(layer.nodes[node - layer.offset], float)
+
+
+def _occupancy(obs: ObstacleSet, verts, pose, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Closed runs of times at which standing at ``pose`` is not safe (the gaps between its safe intervals)."""
+    safe = node_intervals(obs, verts, pose[None, :], margin).of(0)
+    lo, hi, t = [], [], 0.0
+    for a, b in safe:
+        if a > t + TOL:
+            lo.append(t)
+            hi.append(a)
+        t = b
+    if t < INF:
+        lo.append(t)
+        hi.append(INF)
+    if not safe:
+        lo, hi = [0.0], [INF]
+    return np.asarray(lo, float), np.asarray(hi, float)
+
+
+def _segments(graph, plan, reach: float) -> list[_Segment]:
+    """A solved plan as segments: each stay at a node, each move, in time order (the last stay lasts for ever)."""
+    steps = plan.visits[0]
+    poses = _poses(graph)
+    out = []
+    for k, (u, arr, dep) in enumerate(steps):
+        t0 = 0.0 if k == 0 else float(arr)
+        t1 = INF if dep is None else float(dep)
+        x, y = poses[u, 0], poses[u, 1]
+        out.append(_Segment(t0, t1, int(u), -1, (x - reach, y - reach, x + reach, y + reach)))
+        if dep is None:
+            break
+        v, arr_v = steps[k + 1][0], float(steps[k + 1][1])
+        key = _move_key(graph, int(u), int(v), arr_v - float(dep))
+        x2, y2 = poses[v, 0], poses[v, 1]
+        out.append(_Segment(float(dep), arr_v, int(u), key,
+                            (min(x, x2) - reach, min(y, y2) - reach, max(x, x2) + reach, max(y, y2) + reach)))
+    return out
+
+
+def _poses(graph) -> np.ndarray:
+    """Poses of every node of a mission graph, the parking node last."""
+    return np.concatenate([layer.nodes for layer in graph.layers] + [graph.park_pose])
+
+
+def _move_key(graph, u: int, v: int, tau: float) -> int:
+    """The traversal key ``2 * edge + forward`` of the move ``u -> v`` that takes ``tau``."""
+    row = slice(graph.indptr[u], graph.indptr[u + 1])
+    cands = graph.edge_of[row][graph.indices[row] == v]
+    e = int(cands[np.argmin(np.abs(graph.times_all[cands] - tau))])
+    return 2 * e + int(graph.edge_tail[e] == u)
+
+
+def _meets(a: _Segment, b: _Segment) -> bool:
+    """Whether two segments overlap in time and their boxes meet."""
+    if a.t0 > b.t1 + TOL or b.t0 > a.t1 + TOL:
+        return False
+    return not (a.box[2] < b.box[0] or b.box[2] < a.box[0] or a.box[3] < b.box[1] or b.box[3] < a.box[1])
+
+
+def _violated(g: _Group, i: int, seg: _Segment, lo: np.ndarray, hi: np.ndarray):
+    """The run of unsafe times ``seg`` falls in, as the constraint that forbids it (None: it is safe)."""
+    if seg.key < 0:  # a stay: the first unsafe run that meets it
+        hit = np.flatnonzero((lo < seg.t1 - TOL) & (hi > seg.t0 + TOL))
+        if len(hit) == 0:
+            return None
+        return ("node", seg.node, float(lo[hit[0]]), float(hi[hit[0]]))
+    hit = np.flatnonzero((lo <= seg.t0 + TOL) & (seg.t0 < hi - TOL))
+    if len(hit) == 0:
+        return None
+    return ("move", seg.key, seg.t0, float(hi[hit[0]]))
+
+
+def _conflict(g: _Group, i: int, pi: _Plan, j: int, pj: _Plan):
+    """The first conflict of robots ``i`` and ``j``: ``(time, constraint on i, constraint on j)``, or None."""
+    for a, sa in enumerate(pi.segments):
+        for b, sb in enumerate(pj.segments):
+            if not _meets(sa, sb):
+                continue
+            key = (pi.serial, a, pj.serial, b)
+            if key not in g.checks:
+                g.checks[key] = _pair(g, i, pi, a, j, pj, b)
+            found = g.checks[key]
+            if found is not None:
+                return found
+    return None
+
+
+def _pair(g: _Group, i: int, pi: _Plan, a: int, j: int, pj: _Plan, b: int):
+    """Whether segment ``a`` of ``i`` and ``b`` of ``j`` are in contact both ways; the constraints if so."""
+    sa, sb = pi.segments[a], pj.segments[b]
+    on_i = _violated(g, i, sa, *g.unsafe(i, sa, g.body(j, pj, b)))
+    if on_i is None:
+        return None
+    on_j = _violated(g, j, sb, *g.unsafe(j, sb, g.body(i, pi, a)))
+    if on_j is None:
+        return None
+    return max(sa.t0, sb.t0), on_i, on_j
+
+
+def _first_conflict(g: _Group, plans: dict):
+    """The earliest conflict among the plans: ``(time, i, constraint, j, constraint)``, or None."""
+    best = None
+    members = g.members
+    for x, i in enumerate(members):
+        for j in members[x + 1:]:
+            found = _conflict(g, i, plans[i], j, plans[j])
+            if found is not None and (best is None or found[0] < best[0]):
+                best = (found[0], i, found[1], j, found[2])
+    return best
+
+
+def _cost(plans: dict) -> float:
+    return sum(p.plan.arrival for p in plans.values())
+
+
+def plan_group(fleet, members: list[int], obstacles: ObstacleSet, until: float | None,
+               max_nodes: int = 100_000) -> GroupResult:
+    """Conflict-based search over robots ``members`` of ``fleet``, every body of ``obstacles`` kept as it moves.
+
+    Parameters
+    ----------
+    fleet : attempts.Attempts
+        The fleet's robots, their mission graphs and the static world.
+    members : list of int
+        Indices of the robots planned together.
+    obstacles : ObstacleSet
+        Every moving body outside the group (obstacles, robots kept).
+    until : float or None
+        A ``time.perf_counter()`` reading after which the search stops (the result then says ``timed_out``).
+    max_nodes : int
+        Constraint-tree nodes looked at, at most.
+
+    Returns
+    -------
+    GroupResult
+        Plans of minimum sum of arrival times on the mission graphs (when solved).
+    """
+    t0 = time.perf_counter()
+    g = _Group(fleet, list(members), obstacles)
+    root = {}
+    for i in g.members:
+        p = g.plan(i, Constraints())
+        if p is None:
+            return GroupResult(g.members, None, 0, time.perf_counter() - t0, exhausted=True)
+        root[i] = p
+    tie = itertools.count()
+    heap = [(_cost(root), 0, next(tie), root, {i: Constraints() for i in g.members})]
+    expansions = 0
+    while heap:
+        if (until is not None and time.perf_counter() > until) or expansions >= max_nodes:
+            return GroupResult(g.members, None, expansions, time.perf_counter() - t0, timed_out=True)
+        cost, _, _, plans, cons = heapq.heappop(heap)
+        expansions += 1
+        found = _first_conflict(g, plans)
+        if found is None:
+            return GroupResult(g.members, {i: p.plan for i, p in plans.items()}, expansions, time.perf_counter() - t0)
+        _, i, on_i, j, on_j = found
+        for who, con in ((i, on_i), (j, on_j)):
+            kind, where, lo, hi = con
+            new = cons[who].adding(kind, where, lo, hi)
+            p = g.plan(who, new)
+            if p is None:
+                continue
+            child = dict(plans)
+            child[who] = p
+            child_cons = dict(cons)
+            child_cons[who] = new
+            heapq.heappush(heap, (_cost(child), sum(len(c) for c in child_cons.values()), next(tie), child,
+                                  child_cons))
+    return GroupResult(g.members, None, expansions, time.perf_counter() - t0, exhausted=True)
