@@ -66,3 +66,16 @@ def plan_of(*entries) -> dict:
         "sum_of_arrival_times": sum(arrivals) if solved else None,
         "robots": list(entries),
     }
+
+
+def validated_plan(sc, tmp_path):
+    """``(fleet plan, plan.json document, validation report)`` of scenario ``sc``, checked by the dense-time validator."""
+    from swarmplan_cli.check import validate_plan
+    from swarmplan_cli.fleet import plan_scenario
+    from swarmplan_cli.output import plan_document
+
+    fleet = plan_scenario(sc, None)
+    path = tmp_path / "s.yaml"
+    path.write_text("x")
+    doc = plan_document(sc, path, fleet)
+    return fleet, doc, validate_plan(sc, doc)

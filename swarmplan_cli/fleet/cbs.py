@@ -22,7 +22,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -66,12 +66,11 @@ class _Segment:
 
 @dataclass
 class _Plan:
-    """A robot's plan in the tree, with its segments and their bodies (made when first needed)."""
+    """A robot's plan in the tree, with its segments."""
 
     serial: int
     plan: object
     segments: list
-    bodies: dict = field(default_factory=dict)
 
 
 class _Group:
@@ -82,7 +81,8 @@ class _Group:
         sc = fleet.scenario
         self.margin, self.step, self.horizon = sc.planner.margin, sc.time.step, sc.time.horizon
         self.serial = itertools.count()
-        self.checks: dict = {}  # (serial, segment, serial, segment) -> conflict or None
+        self.checks: dict = {}  # (robot, segment, robot, segment) -> conflict or None (segments by _ident)
+        self.bodies: dict = {}  # (robot, segment) -> its body
         self.reach = {}
         for i in members:
             robot = fleet.robots[i]
@@ -104,17 +104,21 @@ class _Group:
         return _Plan(next(self.serial), plan, _segments(fleet.graph_of(robot), plan, self.reach[i]))
 
     def body(self, i: int, p: _Plan, k: int) -> ObstacleSet:
-        """The body of segment ``k`` of robot ``i``'s plan ``p``: its trajectory then, as a set of one robot."""
-        if k not in p.bodies:
-            seg = p.segments[k]
+        """The body of segment ``k`` of robot ``i``'s plan ``p``: its trajectory then, as a set of one robot.
+
+        Kept by what the segment is (its node, move and times), for every plan that holds the same segment.
+        """
+        seg = p.segments[k]
+        key = (i, _ident(seg))
+        if key not in self.bodies:
             t1 = seg.t1 if seg.t1 < INF else INF
             obs = ObstacleSet(self.horizon, self.step)
             for b in robot_bodies(self.fleet.robots[i], p.plan):
                 lo, hi = max(b.t_from, seg.t0), min(b.t_to, t1)
                 if hi >= lo:
                     obs.add(replace(b, t_from=lo, t_to=hi))
-            p.bodies[k] = obs
-        return p.bodies[k]
+            self.bodies[key] = obs
+        return self.bodies[key]
 
     def unsafe(self, i: int, seg: _Segment, obs: ObstacleSet) -> tuple[np.ndarray, np.ndarray]:
         """Robot ``i``'s unsafe times for ``seg``'s action against ``obs``: occupancy of its node, or departures."""
@@ -197,6 +201,11 @@ def _move_key(graph, u: int, v: int, tau: float) -> int:
     return 2 * e + int(graph.edge_tail[e] == u)
 
 
+def _ident(seg: _Segment) -> tuple:
+    """What a segment is, whichever plan holds it: its node, move and times."""
+    return seg.node, seg.key, seg.t0, seg.t1
+
+
 def _meets(a: _Segment, b: _Segment) -> bool:
     """Whether two segments overlap in time and their boxes meet."""
     if a.t0 > b.t1 + TOL or b.t0 > a.t1 + TOL:
@@ -223,7 +232,7 @@ def _conflict(g: _Group, i: int, pi: _Plan, j: int, pj: _Plan):
         for b, sb in enumerate(pj.segments):
             if not _meets(sa, sb):
                 continue
-            key = (pi.serial, a, pj.serial, b)
+            key = (i, _ident(sa), j, _ident(sb))
             if key not in g.checks:
                 g.checks[key] = _pair(g, i, pi, a, j, pj, b)
             found = g.checks[key]
@@ -312,6 +321,6 @@ def plan_group(fleet, members: list[int], obstacles: ObstacleSet, until: float |
             child[who] = p
             child_cons = dict(cons)
             child_cons[who] = new
-            heapq.heappush(heap, (_cost(child), sum(len(c) for c in child_cons.values()), next(tie), child,
+            heapq.heappush(heap, (_cost(child), -sum(len(c) for c in child_cons.values()), next(tie), child,
                                   child_cons))
     return GroupResult(g.members, None, expansions, time.perf_counter() - t0, exhausted=True)
