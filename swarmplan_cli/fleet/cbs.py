@@ -83,6 +83,7 @@ class _Group:
         self.serial = itertools.count()
         self.checks: dict = {}  # (robot, segment, robot, segment) -> conflict or None (segments by _ident)
         self.bodies: dict = {}  # (robot, segment) -> its body
+        self.kept: dict = {}  # (robot, constraints) -> its plan
         self.reach = {}
         for i in members:
             robot = fleet.robots[i]
@@ -102,6 +103,13 @@ class _Group:
             return None
         plan.footprints = footprint_schedule(robot, plan)
         return _Plan(next(self.serial), plan, _segments(fleet.graph_of(robot), plan, self.reach[i]))
+
+    def plan_kept(self, i: int, constraints: Constraints) -> _Plan | None:
+        """:meth:`plan`, kept by the robot and its constraints (a conflict looked at again plans nothing)."""
+        key = (i, _key({i: constraints}))
+        if key not in self.kept:
+            self.kept[key] = self.plan(i, constraints)
+        return self.kept[key]
 
     def body(self, i: int, p: _Plan, k: int) -> ObstacleSet:
         """The body of segment ``k`` of robot ``i``'s plan ``p``: its trajectory then, as a set of one robot.
@@ -226,8 +234,9 @@ def _violated(g: _Group, i: int, seg: _Segment, lo: np.ndarray, hi: np.ndarray):
     return ("move", seg.key, seg.t0, float(hi[hit[0]]))
 
 
-def _conflict(g: _Group, i: int, pi: _Plan, j: int, pj: _Plan):
-    """The first conflict of robots ``i`` and ``j``: ``(time, constraint on i, constraint on j)``, or None."""
+def _conflicts(g: _Group, i: int, pi: _Plan, j: int, pj: _Plan, most: int) -> list:
+    """The first ``most`` conflicts of robots ``i`` and ``j`` (by ``i``'s segments): ``(time, on i, on j)``."""
+    out = []
     for a, sa in enumerate(pi.segments):
         for b, sb in enumerate(pj.segments):
             if not _meets(sa, sb):
@@ -237,8 +246,10 @@ def _conflict(g: _Group, i: int, pi: _Plan, j: int, pj: _Plan):
                 g.checks[key] = _pair(g, i, pi, a, j, pj, b)
             found = g.checks[key]
             if found is not None:
-                return found
-    return None
+                out.append(found)
+                if len(out) >= most:
+                    return out
+    return out
 
 
 def _pair(g: _Group, i: int, pi: _Plan, a: int, j: int, pj: _Plan, b: int):
@@ -253,20 +264,51 @@ def _pair(g: _Group, i: int, pi: _Plan, a: int, j: int, pj: _Plan, b: int):
     return max(sa.t0, sb.t0), on_i, on_j
 
 
-def _first_conflict(g: _Group, plans: dict):
-    """The earliest conflict among the plans: ``(time, i, constraint, j, constraint)``, or None."""
-    best = None
+def _first_conflicts(g: _Group, plans: dict, most: int) -> list:
+    """The earliest conflicts among the plans, at most ``most``: ``(time, i, constraint, j, constraint)``."""
+    found = []
     members = g.members
     for x, i in enumerate(members):
         for j in members[x + 1:]:
-            found = _conflict(g, i, plans[i], j, plans[j])
-            if found is not None and (best is None or found[0] < best[0]):
-                best = (found[0], i, found[1], j, found[2])
-    return best
+            found += [(c[0], i, c[1], j, c[2]) for c in _conflicts(g, i, plans[i], j, plans[j], most)]
+    return sorted(found, key=lambda c: c[0])[:most]
+
+
+def _key(cons: dict) -> tuple:
+    """The constraints of a tree node, as one hashable value (times to the nanosecond)."""
+    return tuple((i, tuple(sorted((k, tuple((round(a, 9), round(b, 9)) for a, b in v)) for k, v in c.nodes.items())),
+                  tuple(sorted((k, tuple((round(a, 9), round(b, 9)) for a, b in v)) for k, v in c.moves.items())))
+                 for i, c in sorted(cons.items()))
 
 
 def _cost(plans: dict) -> float:
     return sum(p.plan.arrival for p in plans.values())
+
+
+CARDINAL_AMONG = 1  # conflicts of a node whose children are made to split on a cardinal one (1: the first conflict;
+# docs/design/fleet.md, "Conflict-based search": 4 halved the expansions on 3-robot lattices, cost trade-places its solution)
+
+
+def _split(g: _Group, found: list, plans: dict, cons: dict, cost: float) -> list:
+    """The children of a node: those of its first cardinal conflict among ``found`` (both children cost more),
+    else of the one whose cheaper child costs most (the first of equals). Children that cannot be planned are
+    left out."""
+    best, best_rank = None, None
+    for _, i, on_i, j, on_j in found:
+        kids = []
+        for who, (kind, where, lo, hi) in ((i, on_i), (j, on_j)):
+            new = cons[who].adding(kind, where, lo, hi)
+            p = g.plan_kept(who, new)
+            if p is not None:
+                child, child_cons = dict(plans), dict(cons)
+                child[who], child_cons[who] = p, new
+                kids.append((child, child_cons))
+        rank = min((_cost(c) for c, _ in kids), default=INF)
+        if best_rank is None or rank > best_rank + TOL:
+            best, best_rank = kids, rank
+        if rank > cost + TOL and all(_cost(c) > cost + TOL for c, _ in kids):
+            break  # cardinal
+    return best
 
 
 def plan_group(fleet, members: list[int], obstacles: ObstacleSet, until: float | None,
@@ -301,26 +343,19 @@ def plan_group(fleet, members: list[int], obstacles: ObstacleSet, until: float |
         root[i] = p
     tie = itertools.count()
     heap = [(_cost(root), 0, next(tie), root, {i: Constraints() for i in g.members})]
-    expansions = 0
+    expansions, seen = 0, set()
     while heap:
         if (until is not None and time.perf_counter() > until) or expansions >= max_nodes:
             return GroupResult(g.members, None, expansions, time.perf_counter() - t0, timed_out=True)
         cost, _, _, plans, cons = heapq.heappop(heap)
         expansions += 1
-        found = _first_conflict(g, plans)
-        if found is None:
+        found = _first_conflicts(g, plans, CARDINAL_AMONG)
+        if not found:
             return GroupResult(g.members, {i: p.plan for i, p in plans.items()}, expansions, time.perf_counter() - t0)
-        _, i, on_i, j, on_j = found
-        for who, con in ((i, on_i), (j, on_j)):
-            kind, where, lo, hi = con
-            new = cons[who].adding(kind, where, lo, hi)
-            p = g.plan(who, new)
-            if p is None:
-                continue
-            child = dict(plans)
-            child[who] = p
-            child_cons = dict(cons)
-            child_cons[who] = new
-            heapq.heappush(heap, (_cost(child), -sum(len(c) for c in child_cons.values()), next(tie), child,
-                                  child_cons))
+        for child, child_cons in _split(g, found, plans, cons, cost):
+            key = _key(child_cons)
+            if key not in seen:  # the same constraints reached by another way: the same node
+                seen.add(key)
+                heapq.heappush(heap, (_cost(child), -sum(len(c) for c in child_cons.values()), next(tie), child,
+                                      child_cons))
     return GroupResult(g.members, None, expansions, time.perf_counter() - t0, exhausted=True)

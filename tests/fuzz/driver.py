@@ -60,6 +60,10 @@ def _without_timing(path: Path) -> bytes:
     """plan.json without its timing, and with the roadmap cache files by name only (two caches are compared)."""
     doc = json.loads(path.read_text())
     doc.pop("timing", None)
+    for group in doc.get("groups") or []:  # how long each conflict-based search took, and so how far it got
+        if isinstance(group, dict):
+            group.pop("seconds", None)
+            group.pop("expansions", None)
     for roadmap in doc.get("roadmaps") or []:
         if isinstance(roadmap, dict) and roadmap.get("file"):
             roadmap["file"] = Path(roadmap["file"]).name

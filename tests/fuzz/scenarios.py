@@ -236,6 +236,13 @@ def random_scenario(seed: int) -> dict:
     draw = np.random.default_rng([seed, 20]).random()
     if draw < 0.4:  # otherwise the default: any-angle on a PRM, roadmap on a lattice
         planner["moves"] = "roadmap" if draw < 0.2 else "any-angle"
+    # planner.fleet from a stream of its own too (absent: the default, auto); short time limits keep runs quick
+    fleet = np.random.default_rng([seed, 21])
+    if fleet.random() < 0.3:
+        planner["fleet"] = str(fleet.choice(["prioritized", "conflict-based", "auto"]))
+        planner["time_limit"] = _r(fleet.uniform(0.5, 3.0), 1)
+        if fleet.random() < 0.5:
+            planner["group_limit"] = int(fleet.integers(2, 9))
 
     statics = []
     for i in range(int(rng.integers(0, 5))):
