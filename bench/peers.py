@@ -13,7 +13,11 @@ none is planned further, and one cut there is dropped); ``any-angle``, the
 lattice with straight moves between cell centres that see each other (the
 default ``planner.moves``), beside AA-SIPP-m's any-angle mode; and our sampled
 PRM with as many nodes as the map has free cells and 12 neighbours per node.
-All plan with
+A fifth, ``cbs``, is the plain lattice planned by conflict-based search over all
+robots (``planner.fleet: conflict-based``, ``planner.time_limit`` the time limit),
+for k <= 20; an instance counts as solved only when the search solved it (not
+the priority plan made after a search that ran out of time), and a table of it
+against CCBS follows the main one. All plan with
 ``planner.order: shortest-first``.
 
 Run ``.venv/bin/python bench/peers.py`` (``make bench-peers``); ``--quick``,
@@ -54,7 +58,8 @@ from swarmplan_cli.roadmap import get_roadmap, roadmap_specs, static_world  # no
 #: The peers' disc radius (m) and speed (m/s).
 RADIUS = 0.353553
 SPEED = 1.0
-VARIANTS = ("lattice", "lattice-improve", "any-angle", "prm")
+VARIANTS = ("lattice", "lattice-improve", "any-angle", "prm", "cbs")
+CBS_MAX_K = 20  # the cbs variant (planner.fleet: conflict-based on the lattice) runs fleets up to this size
 IMPROVE = 10  # planner.improve_attempts of the lattice-improve variant
 # planner.order of every variant (--order): on these instances shortest-first's sum of arrival times is up to
 # 4.2 % lower than file order's (AA-SIPP-m's fifo) and at most 0.2 % higher (means per map and k, plain lattice)
@@ -108,7 +113,9 @@ def scenario_data(map_name, map_path, width, height, free, agents, variant, foot
     planner = {"dilation": LATTICE_DILATION, "margin": 0.0, "reorder_attempts": reorder, "seed": 1, "order": order}
     if variant == "lattice-improve":
         planner["improve_attempts"] = improve
-    if variant.startswith("lattice"):
+    if variant == "cbs":  # the plain lattice planned by conflict-based search over all robots (no fallback counted)
+        planner.update(fleet="conflict-based", time_limit=CBS_LIMIT[0])
+    if variant.startswith("lattice") or variant == "cbs":
         # start and goal are lattice nodes; joining them only within one diagonal step and moving on
         # roadmap edges only keeps the searched graph the 8-connected lattice
         planner.update(roadmap={"lattice": {"connect": 8}}, min_edges=8, max_edge=math.sqrt(2.0) + 1e-6,
@@ -133,6 +140,9 @@ def scenario_data(map_name, map_path, width, height, free, agents, variant, foot
             for i, a in enumerate(agents)
         ],
     }
+
+
+CBS_LIMIT = [30.0]  # planner.time_limit of the cbs variant (main sets it to --budget)
 
 
 def _plan_with_limit(sc, cache, budget: float, profile: bool):
@@ -203,6 +213,9 @@ def run_instance(path: Path, cache, budget: float, dt: float, profile: bool, pla
     arrivals = [r.arrival for r in fleet.robots]
     out["n_solved"] = sum(r.solved for r in fleet.robots)
     out["solved"] = fleet.solved
+    if sc.planner.fleet == "conflict-based":  # solved by the search itself, not by the priority plan after it
+        out["solved"] = fleet.solved and bool(fleet.groups) and fleet.groups[0]["solved"]
+        out["expansions"] = fleet.groups[0]["expansions"] if fleet.groups else None
     out["flowtime"] = sum(arrivals) if fleet.solved else None
     out["makespan"] = max(arrivals) if fleet.solved else None
     out["attempts"] = fleet.attempts
@@ -231,7 +244,7 @@ def _mean(xs):
 
 def summarise(results, peers, variants, maps, ks) -> str:
     """The side-by-side table: one line per (map, k)."""
-    short = {"lattice": "lat", "lattice-improve": "lat+i", "any-angle": "any", "prm": "prm"}
+    short = {"lattice": "lat", "lattice-improve": "lat+i", "any-angle": "any", "prm": "prm", "cbs": "cbs"}
     solvers = ["ccbs", "aa", "aa-any", *[short[v] for v in variants]]
     groups = [("solved", solvers, 6), ("flowtime / ccbs (pairs)", solvers[1:], 13),
               ("mean wall s", solvers[1:], 8), ("wall / aa (any: / aa-any)", solvers[3:], 7)]
@@ -281,6 +294,26 @@ def summarise(results, peers, variants, maps, ks) -> str:
     return "\n".join(lines)
 
 
+def cbs_table(results, peers, maps, ks) -> str:
+    """The cbs variant against CCBS per (map, k): solved, mean flowtime ratio and wall ratio where both solved."""
+    lines = [f"{'cbs vs ccbs':<24}{'k':>3} {'solved cbs/ccbs':>16} {'flowtime ratio (pairs)':>24} {'wall ratio':>11}"
+             f" {'mean expansions':>16}"]
+    for m in maps:
+        for k in ks[m]:
+            rows = {r["task"]: r for r in results if r["map"] == m and r["k"] == k and r["variant"] == "cbs"}
+            if not rows:
+                continue
+            cc = {t: peers.get((m, t, k, "ccbs")) for t in rows}
+            both = [t for t in rows if rows[t]["solved"] and cc[t] and cc[t]["solved"]]
+            ratio = [rows[t]["flowtime"] / cc[t]["flowtime"] for t in both]
+            wall = sum(rows[t]["wall_s"] for t in both) / sum(cc[t]["wall_s"] for t in both) if both else None
+            exp = [rows[t]["expansions"] for t in rows if rows[t]["solved"]]
+            solved = f"{sum(r['solved'] for r in rows.values())}/{sum(bool(c and c['solved']) for c in cc.values())}"
+            lines.append(f"{m:<24}{k:>3} {solved:>16} {_fmt(_mean(ratio), '.4f'):>17} ({len(ratio)})"
+                         f"     {_fmt(wall, '.2f'):>10}x {_fmt(_mean(exp), '.0f'):>16}")
+    return "\n".join(lines)
+
+
 HEADER = """\
 swarmplan vs Continuous-CBS (optimal) and AA-SIPP-m (prioritised SIPP): peers' numbers from peer-results.csv.
 Model differences, read before comparing:
@@ -317,7 +350,7 @@ def main(argv=None) -> int:
     ap.add_argument("--maps", default="", help="comma-separated map names or parts of them (default: all)")
     ap.add_argument("--tasks", default="", help="comma-separated task numbers (default: all)")
     ap.add_argument("--max-agents", type=int, default=None, help="largest k to run")
-    ap.add_argument("--variants", default=None, help="lattice, lattice-improve, any-angle, prm, comma-separated (default all; --quick: lattice)")
+    ap.add_argument("--variants", default=None, help="lattice, lattice-improve, any-angle, prm, cbs, comma-separated (default all; --quick: lattice)")
     ap.add_argument("--footprint", choices=sorted(FOOTPRINTS), default="circumscribed", help="agent polygon (default circumscribed)")
     ap.add_argument("--quick", action="store_true", help="task 1 only, k <= 10, lattice only (unless --variants/--tasks/--max-agents say otherwise)")
     ap.add_argument("--budget", type=float, default=30.0, help="time limit per instance, s (default 30)")
@@ -361,6 +394,7 @@ def main(argv=None) -> int:
     from run import load_compiled  # bench/run.py, beside this file
 
     print(f"compiled loops loaded in {load_compiled():.2f} s (once per process, before any timing)\n")
+    CBS_LIMIT[0] = args.budget
     results, builds, slowest = [], [], None
     with tempfile.TemporaryDirectory(prefix="swarmplan-peers-") as tmp:
         tmp = Path(tmp)
@@ -376,7 +410,7 @@ def main(argv=None) -> int:
                 for task in tasks[m]:
                     agents = json.loads((root / "tasks" / f"{m}-{task}.json").read_text())
                     for k in ks[m]:
-                        if k > len(agents):
+                        if k > len(agents) or (v == "cbs" and k > CBS_MAX_K):
                             continue
                         data = scenario_data(m, map_path, width, height, free, agents[:k], v, args.footprint, args.reorder,
                                              args.improve, args.order, args.step)
@@ -417,6 +451,9 @@ def main(argv=None) -> int:
     print()
     print(summarise(results, peers, variants, maps, ks))
     print()
+    if "cbs" in variants:
+        print(cbs_table(results, peers, maps, ks))
+        print()
     checked = [r for r in results if r["valid"] is not None]
     bad = [r for r in checked if not r["valid"]]
     full = [r for r in checked if r["solved"]]

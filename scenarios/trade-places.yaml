@@ -8,12 +8,14 @@ description: >
   time: every priority order leaves one cart unplanned. With planner.fleet
   auto (the default), the cart left unplanned is planned again jointly with
   the one blocking it by conflict-based search: one cart backs into the bay
-  while the other passes, then both reach their goals.
+  while the other passes, then both reach their goals (sum of arrival
+  times 19.78 s; conflict-based search over the two, about 20 s).
 floor: {width: 10.0, height: 3.0}
 time: {horizon: 60.0, step: 0.05}
 planner:
   roadmap: {lattice: {connect: 4, cell: 1.0}}
   dilation: 0.05
+  time_limit: 300  # the joint search takes about 20 s; a slow machine must not cut it short
 static_obstacles:
   - {name: wall-south, shape: {rectangle: {width: 10.0, height: 1.0}}, pose: [5.0, 0.5, 0]}
   - {name: wall-north-west, shape: {rectangle: {width: 3.5, height: 1.0}}, pose: [1.75, 2.5, 0]}
@@ -29,3 +31,7 @@ robots:
     start: [8.5, 1.5, 0]
     goal: [1.5, 1.5, 0]
     rotation: false
+expect:
+  solved: true
+  arrival: {west-cart: 11.52, east-cart: 8.26}
+  tolerance: 0.05
