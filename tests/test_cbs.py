@@ -274,3 +274,40 @@ def test_time_limit_keeps_the_priority_plan_and_says_so(tmp_path):
     assert unplanned and all("ran out of planner.time_limit (0.5 s)" in r.reason for r in unplanned)
     # the priority plan is kept: its only contacts are with a robot left standing at its start
     assert all({v.robot, v.other} & {r.name for r in unplanned} for v in report.violations)
+
+
+def test_legs_footprints_and_release_inside_a_group(tmp_path):
+    sc = corridor_instance()
+    data = sc.model_dump(mode="json", exclude_none=True)
+    a, b = data["robots"]
+    a.pop("goal")
+    a["legs"] = [{"goal": [2.5, 1.5, 0], "dwell": 1.0, "shape": {"rectangle": {"width": 0.6, "height": 0.6}}},
+                 {"goal": [5.5, 0.5, 0], "dwell": 0.5, "shape": {"regular": {"sides": 8, "radius": 0.4}}}]
+    b["release"] = 1.5
+    sc = Scenario.model_validate(data)
+    fleet, doc, report = validated_plan(sc, tmp_path)
+    assert fleet.solved and report.ok, report.violations
+    assert doc["groups"][0]["solved"]
+    a_doc = next(r for r in doc["robots"] if r["name"] == "a")
+    assert len(a_doc["stops"]) == 2 and len(a_doc["footprints"]) == 3
+    assert next(r for r in doc["robots"] if r["name"] == "b")["trajectory"][1][0] >= 1.5 - 1e-9
+
+
+def test_run_prints_the_groups_and_validate_passes(tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from helpers import write
+    from swarmplan_cli.cli import app
+
+    path = write(tmp_path, corridor_instance("auto").model_dump(mode="json", exclude_none=True))
+    runner = CliRunner()
+    res = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "out"), "--no-pictures"],
+                        catch_exceptions=False)
+    assert res.exit_code == 0
+    assert "planned jointly (conflict-based): " in res.output and "solved, " in res.output
+    plan = json.loads((tmp_path / "out" / "plan.json").read_text())
+    assert plan["groups"][0]["solved"] and plan["settings"]["fleet"] == "auto"
+    checked = runner.invoke(app, ["validate", str(path), str(tmp_path / "out" / "plan.json")], catch_exceptions=False)
+    assert checked.exit_code == 0

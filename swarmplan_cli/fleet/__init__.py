@@ -12,12 +12,15 @@ robots planned in one order after another, sharing what orders have in common), 
 re-ordering after a failure, orders tried for a lower sum of arrival times), ``graph`` (a robot's legs as one
 layered mission graph), ``robot`` (``plan_robot``: the mission's safety attached, SIPP run), ``trajectory``
 (search result to trajectory rows and stops), and ``bodies`` (``robot_bodies``: where a planned robot becomes
-a moving body for the next, and its imprints on a shared roadmap).
+a moving body for the next, and its imprints on a shared roadmap). ``planner.fleet`` plans robots jointly:
+``groups`` (which robots, after the priority pass or instead of it), ``cbs`` (``plan_group``: conflict-based
+search in continuous time over a group, ``plan_robot`` below) and ``constraints`` (what a robot may not do, when).
 """
 
 from ..util.lazy import face
 
 __getattr__, __dir__, __all__ = face(__name__, {
+    "cbs": ["GroupResult", "plan_group"],
     "graph": ["mission", "roadmap_edge_ids"],
     "ordering": ["initial_order"],
     "prioritized": ["path_intervals_of_plan", "plan_scenario"],

@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..geometry import circumradius
+from ..geometry import circumradius, shape_vertices
 from ..safety import INF, EdgeSafety, ObstacleSet, node_intervals
 from .bodies import footprint_schedule, robot_bodies
 from .constraints import Constraints
@@ -68,7 +68,6 @@ class _Segment:
 class _Plan:
     """A robot's plan in the tree, with its segments."""
 
-    serial: int
     plan: object
     segments: list
 
@@ -80,7 +79,6 @@ class _Group:
         self.fleet, self.members, self.obstacles = fleet, members, obstacles
         sc = fleet.scenario
         self.margin, self.step, self.horizon = sc.planner.margin, sc.time.step, sc.time.horizon
-        self.serial = itertools.count()
         self.checks: dict = {}  # (robot, segment, robot, segment) -> conflict or None (segments by _ident)
         self.bodies: dict = {}  # (robot, segment) -> its body
         self.kept: dict = {}  # (robot, constraints) -> its plan
@@ -88,7 +86,6 @@ class _Group:
         for i in members:
             robot = fleet.robots[i]
             shapes = [robot.shape] + [leg.shape for leg in (robot.legs or []) if leg.shape is not None]
-            from ..geometry import shape_vertices
             self.reach[i] = max(circumradius(shape_vertices(s)) for s in shapes) + self.margin
         self.low_level = 0
 
@@ -102,7 +99,7 @@ class _Group:
         if not plan.solved:
             return None
         plan.footprints = footprint_schedule(robot, plan)
-        return _Plan(next(self.serial), plan, _segments(fleet.graph_of(robot), plan, self.reach[i]))
+        return _Plan(plan, _segments(fleet.graph_of(robot), plan, self.reach[i]))
 
     def plan_kept(self, i: int, constraints: Constraints) -> _Plan | None:
         """:meth:`plan`, kept by the robot and its constraints (a conflict looked at again plans nothing)."""
@@ -285,8 +282,9 @@ def _cost(plans: dict) -> float:
     return sum(p.plan.arrival for p in plans.values())
 
 
-CARDINAL_AMONG = 1  # conflicts of a node whose children are made to split on a cardinal one (1: the first conflict;
-# docs/design/fleet.md, "Conflict-based search": 4 halved the expansions on 3-robot lattices, cost trade-places its solution)
+# conflicts of a node whose children are made, to split on a cardinal one (1: the first conflict); see
+# docs/design/fleet.md, "Conflict-based search": 4 halved the expansions on 3-robot lattices, lost trade-places
+CARDINAL_AMONG = 1
 
 
 def _split(g: _Group, found: list, plans: dict, cons: dict, cost: float) -> list:

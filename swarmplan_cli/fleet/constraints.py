@@ -89,7 +89,8 @@ class Constrained:
             new_counts.append(len(a))
             new_lo += a
             new_hi += b
-        return np.asarray(new_counts, dtype=np.asarray(counts).dtype), np.asarray(new_lo, float), np.asarray(new_hi, float)
+        dtype = np.asarray(counts).dtype
+        return np.asarray(new_counts, dtype=dtype), np.asarray(new_lo, float), np.asarray(new_hi, float)
 
     def unsafe_departures(self, keys, t_los, t_his):
         """The forbidden departures of traversals ``keys`` (``SearchProblem.unsafe_departures``), constraints added."""

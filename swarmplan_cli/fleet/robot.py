@@ -83,7 +83,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     poses = np.concatenate([layer.nodes for layer in layers] + [graph.park_pose])
     from_start = np.hypot(poses[:, 0] - start[0], poses[:, 1] - start[1]) / robot.speed
     tick = None if progress is None else partial(_say_expanded, progress, robot.name, t_start)
-    result = _search(graph, constraints.wrap(asked) if constraints else asked, robot, horizon, crossings, known_edges, from_start, tick)
+    searched = constraints.wrap(asked) if constraints else asked
+    result = _search(graph, searched, robot, horizon, crossings, known_edges, from_start, tick)
     t_end = time.perf_counter()
     stats = {
         "attach_s": t_graph - t_start + built_s,
