@@ -66,10 +66,16 @@ class _Segment:
 
 @dataclass
 class _Plan:
-    """A robot's plan in the tree, with its segments."""
+    """A robot's plan in the tree, with its segments (and their spans and boxes as arrays)."""
 
+    serial: int
     plan: object
     segments: list
+
+    def __post_init__(self):
+        segs = self.segments
+        self.spans = np.array([(s.t0, s.t1) for s in segs], dtype=float).reshape(-1, 2)
+        self.boxes = np.array([s.box for s in segs], dtype=float).reshape(-1, 4)
 
 
 class _Group:
@@ -82,6 +88,8 @@ class _Group:
         self.checks: dict = {}  # (robot, segment, robot, segment) -> conflict or None (segments by _ident)
         self.bodies: dict = {}  # (robot, segment) -> its body
         self.kept: dict = {}  # (robot, constraints) -> its plan
+        self.serial = itertools.count()  # plans are numbered: the conflicts of two plans are kept by their numbers
+        self.pairs: dict = {}  # (plan number, plan number, most) -> their first conflicts
         self.reach = {}
         for i in members:
             robot = fleet.robots[i]
@@ -99,7 +107,7 @@ class _Group:
         if not plan.solved:
             return None
         plan.footprints = footprint_schedule(robot, plan)
-        return _Plan(plan, _segments(fleet.graph_of(robot), plan, self.reach[i]))
+        return _Plan(next(self.serial), plan, _segments(fleet.graph_of(robot), plan, self.reach[i]))
 
     def plan_kept(self, i: int, constraints: Constraints) -> _Plan | None:
         """:meth:`plan`, kept by the robot and its constraints (a conflict looked at again plans nothing)."""
@@ -211,13 +219,6 @@ def _ident(seg: _Segment) -> tuple:
     return seg.node, seg.key, seg.t0, seg.t1
 
 
-def _meets(a: _Segment, b: _Segment) -> bool:
-    """Whether two segments overlap in time and their boxes meet."""
-    if a.t0 > b.t1 + TOL or b.t0 > a.t1 + TOL:
-        return False
-    return not (a.box[2] < b.box[0] or b.box[2] < a.box[0] or a.box[3] < b.box[1] or b.box[3] < a.box[1])
-
-
 def _violated(g: _Group, i: int, seg: _Segment, lo: np.ndarray, hi: np.ndarray):
     """The run of unsafe times ``seg`` falls in, as the constraint that forbids it (None: it is safe)."""
     if seg.key < 0:  # a stay: the first unsafe run that meets it
@@ -232,20 +233,29 @@ def _violated(g: _Group, i: int, seg: _Segment, lo: np.ndarray, hi: np.ndarray):
 
 
 def _conflicts(g: _Group, i: int, pi: _Plan, j: int, pj: _Plan, most: int) -> list:
-    """The first ``most`` conflicts of robots ``i`` and ``j`` (by ``i``'s segments): ``(time, on i, on j)``."""
+    """The first ``most`` conflicts of robots ``i`` and ``j`` (by ``i``'s segments): ``(time, on i, on j)``.
+
+    Only segments that overlap in time and whose boxes meet are checked (found for all pairs at once).
+    """
+    key = (pi.serial, pj.serial, most)
+    if key in g.pairs:
+        return g.pairs[key]
+    a_t, b_t, a_b, b_b = pi.spans, pj.spans, pi.boxes, pj.boxes
+    meet = ((a_t[:, None, 0] <= b_t[None, :, 1] + TOL) & (b_t[None, :, 0] <= a_t[:, None, 1] + TOL)
+            & (a_b[:, None, 0] <= b_b[None, :, 2]) & (b_b[None, :, 0] <= a_b[:, None, 2])
+            & (a_b[:, None, 1] <= b_b[None, :, 3]) & (b_b[None, :, 1] <= a_b[:, None, 3]))
     out = []
-    for a, sa in enumerate(pi.segments):
-        for b, sb in enumerate(pj.segments):
-            if not _meets(sa, sb):
-                continue
-            key = (i, _ident(sa), j, _ident(sb))
-            if key not in g.checks:
-                g.checks[key] = _pair(g, i, pi, a, j, pj, b)
-            found = g.checks[key]
-            if found is not None:
-                out.append(found)
-                if len(out) >= most:
-                    return out
+    for a, b in np.argwhere(meet).tolist():
+        sa, sb = pi.segments[a], pj.segments[b]
+        check = (i, _ident(sa), j, _ident(sb))
+        if check not in g.checks:
+            g.checks[check] = _pair(g, i, pi, a, j, pj, b)
+        found = g.checks[check]
+        if found is not None:
+            out.append(found)
+            if len(out) >= most:
+                break
+    g.pairs[key] = out
     return out
 
 
