@@ -90,6 +90,7 @@ class _Group:
         self.kept: dict = {}  # (robot, constraints) -> its plan
         self.serial = itertools.count()  # plans are numbered: the conflicts of two plans are kept by their numbers
         self.pairs: dict = {}  # (plan number, plan number, most) -> their first conflicts
+        self.poses: dict = {}  # robot -> the poses of its mission graph's nodes
         self.reach = {}
         for i in members:
             robot = fleet.robots[i]
@@ -107,7 +108,9 @@ class _Group:
         if not plan.solved:
             return None
         plan.footprints = footprint_schedule(robot, plan)
-        return _Plan(next(self.serial), plan, _segments(fleet.graph_of(robot), plan, self.reach[i]))
+        if i not in self.poses:
+            self.poses[i] = _poses(fleet.graph_of(robot))
+        return _Plan(next(self.serial), plan, _segments(fleet.graph_of(robot), self.poses[i], plan, self.reach[i]))
 
     def plan_kept(self, i: int, constraints: Constraints) -> _Plan | None:
         """:meth:`plan`, kept by the robot and its constraints (a conflict looked at again plans nothing)."""
@@ -181,21 +184,24 @@ def _occupancy(obs: ObstacleSet, verts, pose, margin: float) -> tuple[np.ndarray
     return np.asarray(lo, float), np.asarray(hi, float)
 
 
-def _segments(graph, plan, reach: float) -> list[_Segment]:
-    """A solved plan as segments: each stay at a node, each move, in time order (the last stay lasts for ever)."""
+def _segments(graph, poses: np.ndarray, plan, reach: float) -> list[_Segment]:
+    """A solved plan as segments: each stay at a node, each move, in time order (the last stay lasts for ever).
+
+    ``poses`` are the mission graph's node poses (:func:`_poses`).
+    """
     steps = plan.visits[0]
-    poses = _poses(graph)
+    poses = poses[:, :2].tolist()
     out = []
     for k, (u, arr, dep) in enumerate(steps):
         t0 = 0.0 if k == 0 else float(arr)
         t1 = INF if dep is None else float(dep)
-        x, y = poses[u, 0], poses[u, 1]
+        x, y = poses[u]
         out.append(_Segment(t0, t1, int(u), -1, (x - reach, y - reach, x + reach, y + reach)))
         if dep is None:
             break
         v, arr_v = steps[k + 1][0], float(steps[k + 1][1])
         key = _move_key(graph, int(u), int(v), arr_v - float(dep))
-        x2, y2 = poses[v, 0], poses[v, 1]
+        x2, y2 = poses[v]
         out.append(_Segment(float(dep), arr_v, int(u), key,
                             (min(x, x2) - reach, min(y, y2) - reach, max(x, x2) + reach, max(y, y2) + reach)))
     return out

@@ -35,6 +35,13 @@ class Constraints:
         table[where] = tuple(sorted(table.get(where, ()) + ((float(lo), float(hi)),)))
         return Constraints(nodes, moves)
 
+    def asked_for(self, known: tuple) -> tuple:
+        """``SearchProblem.known_edges`` with every constrained move to be asked for (its answer gets them)."""
+        key_map = np.array(known[0], dtype=np.int64, copy=True)
+        keys = [k for k in self.moves if k < len(key_map)]
+        key_map[keys] = -1
+        return (key_map, *known[1:])
+
     def wrap(self, asked) -> "Constrained":
         """What the search asks of ``asked`` (``intervals``, ``unsafe_departures``), with these constraints."""
         return Constrained(asked, self)

@@ -77,8 +77,9 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     asked = _MissionSafety(graph, layers, legs, obstacles, margin)
     crossings = _crossings(graph, layers, legs, later_goals, margin) if len(later_goals) else None
     # one leg: the search reads what is known for all times itself (imprinted edges, edges nothing comes near)
-    known_edges = (layers[0].safety.known_for_all_times(2 * len(graph.times_all))
-                   if asked.one_leg and not constraints else None)
+    known_edges = layers[0].safety.known_for_all_times(2 * len(graph.times_all)) if asked.one_leg else None
+    if constraints and known_edges is not None:
+        known_edges = constraints.asked_for(known_edges)  # a constrained move is asked for, not read
     # no path from the start is shorter than the straight line, at full speed
     poses = np.concatenate([layer.nodes for layer in layers] + [graph.park_pose])
     from_start = np.hypot(poses[:, 0] - start[0], poses[:, 1] - start[1]) / robot.speed
