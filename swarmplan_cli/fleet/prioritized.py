@@ -263,6 +263,8 @@ def _fleet_plan(fleet: Attempts, maps: _Roadmaps, best, t0: float, groups: list 
         "search_s": sum(s.get("search_s", 0.0) for s in stats),
         "total_s": time.perf_counter() - t0,
     }
+    if groups:  # the conflict-based searches (their low-level searches are not in search_s)
+        timing["groups_s"] = sum(g.seconds for g in groups)
     names = [robots[i].name for i in order]
     rank = {n: k for k, n in enumerate(names)}
     maps.rows.sort(key=lambda r: rank[r["robot"]])
