@@ -298,9 +298,12 @@ def _cost(plans: dict) -> float:
     return sum(p.plan.arrival for p in plans.values())
 
 
-# conflicts of a node whose children are made, to split on a cardinal one (1: the first conflict); see
-# docs/design/fleet.md, "Conflict-based search": 4 halved the expansions on 3-robot lattices, lost trade-places
-CARDINAL_AMONG = 1
+# conflicts of a node whose children are made, to split on a cardinal one, in groups of more than two robots
+# (two: the first conflict); docs/design/fleet.md, "Conflict-based search": 4 solved room k = 15 in 37 expansions
+# where the first conflict had not in 30 s, and lost trade-places (two robots) in 60 s where the first took 20 s
+CARDINAL_AMONG = 4
+FIRST_UNLESS_CARDINAL = True  # without a cardinal conflict among them, split on the first (else on the one whose
+# cheaper child costs most)
 
 
 def _split(g: _Group, found: list, plans: dict, cons: dict, cost: float) -> list:
@@ -318,10 +321,10 @@ def _split(g: _Group, found: list, plans: dict, cons: dict, cost: float) -> list
                 child[who], child_cons[who] = p, new
                 kids.append((child, child_cons))
         rank = min((_cost(c) for c, _ in kids), default=INF)
-        if best_rank is None or rank > best_rank + TOL:
+        if best_rank is None or (not FIRST_UNLESS_CARDINAL and rank > best_rank + TOL):
             best, best_rank = kids, rank
         if rank > cost + TOL and all(_cost(c) > cost + TOL for c, _ in kids):
-            break  # cardinal
+            return kids  # cardinal
     return best
 
 
@@ -363,7 +366,7 @@ def plan_group(fleet, members: list[int], obstacles: ObstacleSet, until: float |
             return GroupResult(g.members, None, expansions, time.perf_counter() - t0, timed_out=True)
         cost, _, _, plans, cons = heapq.heappop(heap)
         expansions += 1
-        found = _first_conflicts(g, plans, CARDINAL_AMONG)
+        found = _first_conflicts(g, plans, CARDINAL_AMONG if len(g.members) > 2 else 1)
         if not found:
             return GroupResult(g.members, {i: p.plan for i, p in plans.items()}, expansions, time.perf_counter() - t0)
         for child, child_cons in _split(g, found, plans, cons, cost):
