@@ -127,10 +127,9 @@ class _Group:
         seg = p.segments[k]
         key = (i, _ident(seg))
         if key not in self.bodies:
-            t1 = seg.t1 if seg.t1 < INF else INF
             obs = ObstacleSet(self.horizon, self.step)
             for b in robot_bodies(self.fleet.robots[i], p.plan):
-                lo, hi = max(b.t_from, seg.t0), min(b.t_to, t1)
+                lo, hi = max(b.t_from, seg.t0), min(b.t_to, seg.t1)
                 if hi >= lo:
                     obs.add(replace(b, t_from=lo, t_to=hi))
             self.bodies[key] = obs
