@@ -20,7 +20,8 @@ CORRIDOR = {
     "name": "corridor",
     "floor": {"width": 14.0, "height": 3.0},
     "time": {"horizon": 60.0, "step": 0.05},
-    "planner": {"samples": 500, "min_edges": 8, "dilation": 0.05, "seed": 3},
+    # priority planning's re-ordering and failures are the subject (fleet auto would plan a and b jointly)
+    "planner": {"samples": 500, "min_edges": 8, "dilation": 0.05, "seed": 3, "fleet": "prioritized"},
     "static_obstacles": [
         {"name": "south", "shape": {"rectangle": {"width": 11.0, "height": 1.1}}, "pose": [5.5, 0.55, 0]},
         {"name": "north-west", "shape": {"rectangle": {"width": 7.5, "height": 1.1}}, "pose": [3.75, 2.45, 0]},

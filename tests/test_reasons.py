@@ -13,8 +13,9 @@ from swarmplan_cli.scenario import load_scenario
 
 runner = CliRunner()
 OCTAGON = {"regular": {"sides": 8, "radius": 0.3}}
+# the reasons of priority planning (planner.fleet auto would plan some of these robots jointly: tests/test_cbs.py)
 LATTICE = {"roadmap": {"lattice": {"connect": 8}}, "dilation": 0.05, "min_edges": 8, "max_edge": 1.4143,
-           "reorder_attempts": 0}
+           "reorder_attempts": 0, "fleet": "prioritized"}
 BASE = {
     "version": 1, "name": "why", "floor": {"width": 10.0, "height": 10.0},
     "time": {"horizon": 40.0, "step": 0.05}, "planner": LATTICE,

@@ -40,17 +40,23 @@ def _outside(fleet, by_robot: dict, group: list[int]) -> ObstacleSet:
     return obstacles
 
 
+def _alone(fleet, i: int):
+    """Robot ``i`` planned against the moving obstacles only (no robot)."""
+    robot = fleet.robots[i]
+    return plan_robot(robot, fleet.mission_of(robot), fleet.world, fleet.base, fleet.scenario,
+                      graph=fleet.graph_of(robot))
+
+
 def _blocking(fleet, by_robot: dict, group: list[int]) -> list[int]:
     """Robots outside ``group`` that block one of its members: at its start or goals, or met by its path alone."""
     names = {r.name: i for i, r in enumerate(fleet.robots)}
     margin = fleet.scenario.planner.margin
     found: list[int] = []
+    others = _outside(fleet, by_robot, group)
     for m in group:
         robot = fleet.robots[m]
-        others = _outside(fleet, by_robot, group)
         near = _blockers(robot, others, margin)
-        alone = plan_robot(robot, fleet.mission_of(robot), fleet.world, fleet.base, fleet.scenario,
-                           graph=fleet.graph_of(robot))
+        alone = _alone(fleet, m)
         if alone.solved:
             near |= _met_on(robot, alone, others, margin)
         found += sorted((names[n] for n in near if n in names and names[n] not in group), key=lambda k: k)
@@ -113,16 +119,18 @@ def groups_for_unplanned(fleet, plans: list, order: list, t_start: float) -> tup
         if plan.solved or plan.stats.get("static") or time.perf_counter() > until:
             continue
         group, last = [f], None
+        if not _alone(fleet, f).solved:
+            continue  # no path even without robots: no group can help (its reason says why)
         while last is None or not (last.solved or last.timed_out or len(group) >= planner.group_limit):
             grow = [i for i in _blocking(fleet, by_robot, group) if i not in group]
-            if last is not None and not grow:
-                break
+            if not grow:
+                break  # no robot blocks it (or the group) any more: a group would plan as before
             group += grow[:planner.group_limit - len(group)]
             last = plan_group(fleet, group, _outside(fleet, by_robot, group), until)
             groups.append(last)
-        if last.solved:
+        if last is not None and last.solved:
             _mark(fleet, by_robot, last)
-        else:
+        elif last is not None:
             say_why(fleet, by_robot, last, planner.time_limit)
     return [by_robot[i] for i in order], groups
 
