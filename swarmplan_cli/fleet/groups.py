@@ -1,7 +1,7 @@
 """``planner.fleet``: robots planned in groups by conflict-based search, after priority planning or instead of it.
 
-``auto``: once the order is kept, each robot left unplanned (that some path
-would let through without moving bodies) is planned again with the robots
+``auto``: once the order is kept, each robot left unplanned that would get
+through with the other robots left out, and that some robot blocks, is planned again with the robots
 that block it, by :func:`cbs.plan_group`, every other robot kept as a moving
 body: the robots whose bodies stand at its start or goals, or that its path
 alone meets. While that group has no joint plan, the robots that block its
