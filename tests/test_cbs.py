@@ -233,6 +233,8 @@ def test_cbs_matches_brute_force_where_no_order_works(tmp_path):
     sc = corridor_instance()
     prioritized, _, report = validated_plan(corridor_instance("prioritized"), tmp_path)
     assert not prioritized.solved  # every order tried leaves one robot unplanned
+    stuck = {r.name for r in prioritized.robots if not r.solved}
+    assert all({v.robot, v.other} & stuck for v in report.violations)  # contacts only with the one left at its start
     _matches(sc, 2, tmp_path)
 
 
@@ -261,8 +263,8 @@ def test_auto_plans_the_blocked_robot_with_its_blocker(tmp_path):
 def test_auto_leaves_plans_alone_where_priority_planning_succeeds(tmp_path):
     sc = lattice_instance(1, 2, "auto")
     fleet, doc, report = validated_plan(sc, tmp_path)
-    _, plain, _ = validated_plan(lattice_instance(1, 2, "prioritized"), tmp_path)
-    assert fleet.solved and report.ok and not fleet.groups
+    _, plain, plain_report = validated_plan(lattice_instance(1, 2, "prioritized"), tmp_path)
+    assert fleet.solved and report.ok and plain_report.ok and not fleet.groups
     assert "groups" not in doc and doc["robots"] == plain["robots"]
 
 
