@@ -9,13 +9,13 @@ description: >
   auto (the default), the cart left unplanned is planned again jointly with
   the one blocking it by conflict-based search: one cart backs into the bay
   while the other passes, then both reach their goals (sum of arrival
-  times 19.78 s; conflict-based search over the two, about 20 s).
+  times 19.78 s; conflict-based search over the two, about 5 s).
 floor: {width: 10.0, height: 3.0}
 time: {horizon: 60.0, step: 0.05}
 planner:
   roadmap: {lattice: {connect: 4, cell: 1.0}}
   dilation: 0.05
-  time_limit: 300  # the joint search takes about 20 s; a slow machine must not cut it short
+  time_limit: 300  # the joint search takes about 5 s; a slow machine must not cut it short
 static_obstacles:
   - {name: wall-south, shape: {rectangle: {width: 10.0, height: 1.0}}, pose: [5.0, 0.5, 0]}
   - {name: wall-north-west, shape: {rectangle: {width: 3.5, height: 1.0}}, pose: [1.75, 2.5, 0]}
