@@ -33,7 +33,8 @@ def lattice_instance(seed: int, n: int, fleet: str = "conflict-based") -> Scenar
     return Scenario.model_validate({
         "version": 1, "name": f"cbs-{seed}", "floor": {"width": 5.0, "height": 3.0},
         "time": {"horizon": 30.0, "step": 0.05},
-        "planner": {"roadmap": {"lattice": {"connect": 4, "cell": 1.0}}, "fleet": fleet, "reorder_attempts": 10},
+        "planner": {"roadmap": {"lattice": {"connect": 4, "cell": 1.0}}, "moves": "roadmap", "fleet": fleet,
+                    "reorder_attempts": 10},  # the brute force takes the lattice's own 1 s moves
         "static_obstacles": [{"name": f"b{k}", "shape": {"rectangle": {"width": 1.0, "height": 1.0}},
                               "pose": [x + 0.5, y + 0.5, 0]} for k, (x, y) in enumerate(blocked)],
         "robots": [{"name": f"r{k}", "shape": {"regular": {"sides": 8, "radius": 0.4}},
@@ -52,7 +53,7 @@ def corridor_instance(fleet: str = "conflict-based", third: bool = False, **plan
     return Scenario.model_validate({
         "version": 1, "name": "corridor", "floor": {"width": 6.0, "height": 2.0},
         "time": {"horizon": 30.0, "step": 0.05},
-        "planner": {"roadmap": {"lattice": {"connect": 4, "cell": 1.0}}, "fleet": fleet, **planner},
+        "planner": {"roadmap": {"lattice": {"connect": 4, "cell": 1.0}}, "moves": "roadmap", "fleet": fleet, **planner},
         "static_obstacles": [{"name": "left", "shape": {"rectangle": {"width": 2.0, "height": 1.0}}, "pose": [1.0, 1.5, 0]},
                              {"name": "right", "shape": {"rectangle": {"width": 3.0, "height": 1.0}},
                               "pose": [4.5, 1.5, 0]}],
