@@ -14,6 +14,7 @@ floor: {width: 10.0, height: 3.0}
 time: {horizon: 60.0, step: 0.05}
 planner:
   roadmap: {lattice: {connect: 4, cell: 1.0}}
+  moves: roadmap  # the corridor's own 4-connected moves: with any-angle moves the joint search finds no plan in 300 s
   dilation: 0.05
   time_limit: 300  # the joint search takes about 5 s; a slow machine must not cut it short
 static_obstacles:
