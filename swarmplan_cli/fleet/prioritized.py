@@ -112,6 +112,9 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
         plans, more = groups_for_unplanned(fleet, best[1], best[2], t0)
         best, groups = (best[0], plans, best[2], best[3]), groups + more
     fleet.states.clear()
+    # the kept order's bodies go too: the reasons add the robots' bodies again one by one, and both sets at
+    # once made the peak of a 1000-robot fleet (docs/design/fleet.md, 'What a fleet plan keeps')
+    best = (*best[:3], None)
     return _fleet_plan(fleet, maps, best, t0, groups)
 
 
