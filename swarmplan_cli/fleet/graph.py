@@ -28,7 +28,7 @@ from typing import Callable
 import numpy as np
 
 from ..util import Kept
-from ..geometry import StaticWorld, corner_poses, shape_vertices
+from ..geometry import StaticWorld, angle_delta, corner_poses, shape_vertices
 from ..safety import EdgeSafety, LazyNodeIntervals
 from ..scenario import lattice_frame
 from ..roadmap import Roadmap, StraightMoves, attach, attach_lattice, edge_times
@@ -207,6 +207,7 @@ class MissionGraph:
     park_pose: np.ndarray
     park_verts: np.ndarray
     build_s: float = 0.0  # time spent building it, not yet counted in a plan's attach_s
+    turns: np.ndarray | None = None  # |turn| (deg) of each edge, for the search's tie-break (None: no rotation)
 
     @property
     def nbytes(self) -> int:
@@ -250,10 +251,18 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
     heuristic = _mission_heuristic(robot, layers, times_all, indptr, indices, edge_of, park)
     # a query graph of this robot alone keeps no CSR of its own: the mission's (built from it) serves
     layers = [layer if layer.shared else replace(layer, csr=()) for layer in layers]
+    turns = _edge_turns(layers, len(edges_all) - n_layer_edges) if robot.rotation else None
     return MissionGraph(layers, degrees, park, edges_all[:, 0].copy(), times_all, n_layer_edges, edge_layer, edge_local,
                         indptr, indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
                         np.asarray(legs[-1].goal, dtype=float)[None, :], legs[-1].next_verts,
-                        build_s=time.perf_counter() - t0)
+                        build_s=time.perf_counter() - t0, turns=turns)
+
+
+def _edge_turns(layers: list[_Layer], n_dwell: int) -> np.ndarray:
+    """How far each edge of the mission turns (deg, the short way): the layers' edges, then the dwell moves (none)."""
+    parts = [np.abs(angle_delta(layer.nodes[layer.edges[:, 0], 2], layer.nodes[layer.edges[:, 1], 2]))
+             for layer in layers]
+    return np.concatenate(parts + [np.zeros(n_dwell)])
 
 
 def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[list[_Layer], list]:
@@ -293,13 +302,18 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
     and the travel time of each of its edges.
 
     The corridor follows the shortest paths of the graph as it is straightened: a round that shortens the
-    path widens it around the new one, for at most ``STRAIGHT_ROUNDS`` rounds.
+    path widens it around the new one, for at most ``STRAIGHT_ROUNDS`` rounds. A robot that rotates on a PRM
+    then gets heading layers in the corridor (:class:`roadmap.StraightMoves`: its nodes at the start's and
+    goal's headings, and the corner poses at those headings), and as many rounds again with them.
     """
     cell = _of_scenario(scenario, "cell", lambda: lattice_frame(scenario)[0]) if planner.roadmap is not None else None
+    pad = max(planner.dilation, 0.01)
     corners = None
     if not leg.roadmap.rotation:  # a translating robot's path may bend at the C-obstacles' corners
-        pad = max(planner.dilation, 0.01)
         corners = corner_poses(world, leg.verts, float(qg.nodes[s, 2]), CORNER_OFFSET * pad, CORNER_SPACING * pad)
+    headings = _layer_headings(qg, s, g) if leg.roadmap.rotation and cell is None else ()
+    layer_corners = np.concatenate([corner_poses(world, leg.verts, h, CORNER_OFFSET * pad, CORNER_SPACING * pad)
+                                    for h in headings]) if headings else None
     times = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),
                        lambda: edge_times(qg.nodes, qg.edges, robot.speed, robot.turn_rate))
     # robots on a graph they share (a lattice's) share the moves checked on it
@@ -307,18 +321,47 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
                        ("straight moves", np.ascontiguousarray(leg.verts, dtype=float).tobytes(), planner.max_edge),
                        lambda: StraightMoves(qg, world, leg.verts, planner, cell=cell, corners=corners,
                                              turn_limit=float(robot.turn_rate / robot.speed) if leg.roadmap.rotation
-                                             else None))
-    along, best, dense = np.zeros((0, 2)), INF, qg
+                                             else None, headings=headings, layer_corners=layer_corners))
+    # the rounds without layers first, so that the graph holds the one straight moves alone give
+    state = (np.zeros((0, 2)), INF, qg, times)
+    state = _rounds(state, moves, robot, s, g, slack=cell is None, layers=False)
+    if headings and len(state[0]):
+        state = _rounds(state, moves, robot, s, g, slack=False, layers=True)
+    return state[2], state[3]
+
+
+def _rounds(state: tuple, moves: StraightMoves, robot, s: int, g: int, slack: bool, layers: bool) -> tuple:
+    """Up to ``STRAIGHT_ROUNDS`` corridors, each around the points so far and the static shortest paths of the
+    graph before it, while they shorten the path; ``state`` is ``(points, best time, graph, its edge times)``.
+
+    With ``layers`` the corridors hold the heading layers, and the first is made whatever the path (the layers
+    are new), around the paths that would be shortest if turning took no time (with slack): the layers' own
+    nodes lie along them, not along the paths a slow turn makes shortest.
+    """
+    along, best, dense, times = state
     for k in range(STRAIGHT_ROUNDS):
+        if layers and k == 0:
+            on_path, now = _on_shortest_paths(dense, edge_times(dense.nodes, dense.edges, robot.speed, INF), s, g, True)
+            if np.isfinite(now):
+                along = np.concatenate([along, dense.nodes[on_path, :2]])
+                dense = moves.around(along, layers=True)
+                times = edge_times(dense.nodes, dense.edges, robot.speed, robot.turn_rate)
+            continue
         # a lattice's shortest paths already fill the parallelogram between start and goal: no slack there
-        on_path, now = _on_shortest_paths(dense, times, s, g, k == 0 and cell is None)
+        on_path, now = _on_shortest_paths(dense, times, s, g, k == 0 and slack)
         if not now < best - 1e-9 * max(1.0, now):
             break
         best = now
         along = np.concatenate([along, dense.nodes[on_path, :2]])
-        dense = moves.around(along)
+        dense = moves.around(along, layers=layers)
         times = edge_times(dense.nodes, dense.edges, robot.speed, robot.turn_rate)
-    return dense, times
+    return along, best, dense, times
+
+
+def _layer_headings(qg, s: int, g: int) -> tuple:
+    """The headings of the leg's heading layers: its start's, and its goal's when that differs (modulo 360)."""
+    hs, hg = float(qg.nodes[s, 2]), float(qg.nodes[g, 2])
+    return (hs,) if abs(angle_delta(hs, hg)) <= 1e-9 else (hs, hg)
 
 
 def _on_shortest_paths(qg, times: np.ndarray, s: int, g: int, slack: bool = False):

@@ -282,6 +282,7 @@ def _search(graph: MissionGraph, asked: _MissionSafety, robot, horizon: float, c
             graph.indptr, graph.indices, graph.edge_of, graph.times_all, graph.edge_tail, None, None, None,
             asked.unsafe_departures, heuristic, s_node, graph.park, release=robot.release, horizon=cap,
             intervals=asked.intervals, crossings=crossings, known_edges=known_edges, from_start=from_start, tick=tick,
+            edge_turn=graph.turns,
         )
         result = sipp(problem)
         if result.solved or not result.pruned or cap >= horizon:

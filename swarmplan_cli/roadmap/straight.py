@@ -76,11 +76,25 @@ class StraightMoves:
     """
 
     def __init__(self, qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, *, cell: float | None = None,
-                 corners: np.ndarray | None = None, turn_limit: float | None = None):
+                 corners: np.ndarray | None = None, turn_limit: float | None = None, headings=(),
+                 layer_corners: np.ndarray | None = None):
         self.qg, self.world, self.verts, self.planner, self.cell = qg, world, verts, planner, cell
         self.turn_limit = turn_limit
         # every corner pose is numbered after the graph's nodes, so that a move keeps its number across corridors
         self.nodes = qg.nodes if corners is None or not len(corners) else np.concatenate([qg.nodes, corners])
+        # heading layers: a copy of every node of the graph at each of ``headings``, then the layers' corner
+        # poses, numbered after the rest; layer_of: the layer of each node (-1: none)
+        self.n_base, self.headings = len(self.nodes), tuple(float(h) for h in headings)
+        self.layer_of = np.full(len(self.nodes), -1, dtype=np.int64)
+        if self.headings:
+            n_q = len(qg.nodes)
+            copies = [np.column_stack([qg.nodes[:, :2], np.full(n_q, h)]) for h in self.headings]
+            lc = np.zeros((0, 3)) if layer_corners is None else np.asarray(layer_corners, dtype=float)
+            lc_layer = np.argmin(np.abs(angle_delta(lc[:, 2][:, None], np.array(self.headings)[None, :])), axis=1)
+            self.nodes = np.concatenate([self.nodes, *copies, lc])
+            self.layer_of = np.concatenate([self.layer_of, np.repeat(np.arange(len(self.headings)), n_q), lc_layer])
+        self.n_copies = len(self.headings) * len(qg.nodes)
+        self._copy_state = np.zeros(self.n_copies, dtype=np.int8)  # 0 unknown, 1 valid, 2 not
         lengths = np.hypot(*(qg.nodes[qg.edges[:, 1], :2] - qg.nodes[qg.edges[:, 0], :2]).T)
         self.step = float(np.median(lengths)) if len(lengths) else 0.0
         self.reach = STRAIGHT_REACH * self.step
@@ -89,17 +103,30 @@ class StraightMoves:
         self.width = STRAIGHT_CORRIDOR * self.step
         self._keys, self._ok = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)  # moves checked, sorted
 
-    def around(self, along: np.ndarray) -> QueryGraph:
-        """The query graph with the valid straight moves of the corridor around the points ``along``."""
+    def around(self, along: np.ndarray, layers: bool = False) -> QueryGraph:
+        """The query graph with the valid straight moves of the corridor around the points ``along``.
+
+        With ``layers`` (and ``headings`` given), the corridor's nodes get their copies at those headings too
+        (:meth:`_layer_moves`).
+        """
         qg, nodes, n = self.qg, self.nodes, len(self.nodes)
         if not self.step > 0.0 or not len(along):
             return qg
-        pairs = _corridor_pairs(nodes, along, self.width, self.reach)
+        corridor = _in_corridor(nodes[:self.n_base], along, self.width)
+        copies = self._copies_of(corridor) if layers and self.headings else np.zeros(0, dtype=np.int64)
+        if len(copies):  # the layers' corner poses in the corridor come along
+            first = self.n_base + self.n_copies
+            copies = np.concatenate([copies, first + _in_corridor(nodes[first:], along, self.width)])
+        pairs = _pairs_among(nodes, np.concatenate([corridor, copies]), self.reach)
+        if len(copies):
+            pairs = self._layer_rule(pairs)
         pairs = _new_pairs(pairs, qg.edges, n)
         if self.cell is not None:
             pairs = _lattice_moves(nodes, pairs, self.cell, len(qg.nodes))
         elif self.turn_limit is not None:
             pairs = _turning_moves(nodes, pairs, self.turn_limit)
+        if len(copies):
+            pairs = np.concatenate([pairs, self._turns_in_place(copies)])
         keys = pairs[:, 0] * n + pairs[:, 1]
         at = np.minimum(np.searchsorted(self._keys, keys), max(len(self._keys) - 1, 0))
         known = (self._keys[at] == keys) if len(self._keys) else np.zeros(len(keys), dtype=bool)
@@ -123,16 +150,57 @@ class StraightMoves:
         return query_graph(nodes, np.concatenate([qg.edges, pairs]), qg.query_nodes)
 
 
-def _corridor_pairs(nodes: np.ndarray, along: np.ndarray, width: float, reach: float) -> np.ndarray:
-    """Pairs ``i < j`` of the nodes within ``width`` of ``along``, at most ``reach`` apart in the plane (pure turns
-    aside)."""
-    xy = nodes[:, :2]
-    near = cKDTree(along).query_ball_point(xy, r=width, return_length=True)
-    corridor = np.flatnonzero(near > 0)
-    if len(corridor) < 2:
+    def _copies_of(self, corridor: np.ndarray) -> np.ndarray:
+        """The valid heading-layer copies of the graph's nodes among ``corridor`` (copies at a node's own heading
+        left out: the node serves), checked once each."""
+        n_q = len(self.qg.nodes)
+        orig = corridor[corridor < n_q]
+        ids = (self.n_base + n_q * np.arange(len(self.headings))[:, None] + orig[None, :]).ravel()
+        local = ids - self.n_base
+        fresh = local[self._copy_state[local] == 0]
+        if len(fresh):
+            same = np.abs(angle_delta(self.qg.nodes[fresh % n_q, 2], self.nodes[self.n_base + fresh, 2])) <= 1e-9
+            ok = ~same
+            if ok.any():
+                ok[ok] = self.world.poses_valid(self.verts, self.nodes[self.n_base + fresh[ok]])
+            self._copy_state[fresh] = np.where(ok, 1, 2)
+        return ids[self._copy_state[local] == 1]
+
+    def _layer_rule(self, pairs: np.ndarray) -> np.ndarray:
+        """The pairs a heading layer keeps: within one layer, between two layers, within the graph's own nodes,
+        and between a copy and a node at its heading; not the turning ones between a copy and a graph node."""
+        la, lb = self.layer_of[pairs[:, 0]], self.layer_of[pairs[:, 1]]
+        still = np.abs(angle_delta(self.nodes[pairs[:, 0], 2], self.nodes[pairs[:, 1], 2])) <= 1e-9
+        return pairs[(la == lb) | ((la >= 0) & (lb >= 0)) | still]
+
+    def _turns_in_place(self, copies: np.ndarray) -> np.ndarray:
+        """Turns on the spot between each copy and its node, and between the copies of one node (corner poses
+        of the layers aside)."""
+        n_q = len(self.qg.nodes)
+        copies = copies[copies < self.n_base + self.n_copies]
+        origin = (copies - self.n_base) % n_q
+        parts = [np.column_stack([origin, copies])]
+        order = np.argsort(origin, kind="stable")
+        o, c = origin[order], copies[order]
+        for gap in range(1, len(self.headings)):  # copies of one node are consecutive once sorted by node
+            same = o[gap:] == o[:-gap]
+            parts.append(np.column_stack([c[:-gap][same], c[gap:][same]]))
+        return np.sort(np.concatenate(parts), axis=1).astype(np.int64)
+
+
+def _in_corridor(nodes: np.ndarray, along: np.ndarray, width: float) -> np.ndarray:
+    """The nodes within ``width`` of the points ``along``, ascending."""
+    near = cKDTree(along).query_ball_point(nodes[:, :2], r=width, return_length=True)
+    return np.flatnonzero(near > 0)
+
+
+def _pairs_among(nodes: np.ndarray, ids: np.ndarray, reach: float) -> np.ndarray:
+    """Pairs ``i < j`` of the nodes ``ids``, at most ``reach`` apart in the plane (pure turns aside)."""
+    if len(ids) < 2:
         return np.zeros((0, 2), dtype=np.int64)
-    local = cKDTree(xy[corridor]).query_pairs(reach, output_type="ndarray")
-    pairs = corridor[local]
+    xy = nodes[:, :2]
+    local = cKDTree(xy[ids]).query_pairs(reach, output_type="ndarray")
+    pairs = ids[local]
     moved = np.any(xy[pairs[:, 0]] != xy[pairs[:, 1]], axis=1)
     return np.sort(pairs[moved], axis=1).astype(np.int64)
 

@@ -14,8 +14,11 @@ them out:
 * per state: ``iv_lo``, ``iv_hi``, ``node_of``, ``g``, ``pen``, ``par``,
   ``par_dep``, ``closed``, ``asked`` (the arrival at which its edges were
   last asked for ahead of time);
-* the open list, a binary heap of ``(f, crossings, -g, state)`` in
-  ``heap_f, heap_c, heap_ng, heap_s``;
+* the open list, a binary heap of ``(f, pen, -g, state)`` in
+  ``heap_f, heap_c, heap_ng, heap_s``, where ``pen`` is a state's tie-break
+  cost: the crossings of later robots' goals (per node, ``cross``), then its
+  turning (per edge, ``edge_pen``), one int64 ordered lexicographically
+  (the driver scales ``cross`` above any turning);
 * per traversal key ``2 * edge + forward``: the window ``[w_lo, w_hi]`` of
   departures its forbidden set ``pool_lo/pool_hi[e_start : e_start + e_len]``
   is exact over (empty window while unknown); or, where ``x_map[key] >= 0``,
@@ -36,8 +39,8 @@ ASK, CLEAR = -1, -2  # x_map: not known (ask), and no moving body comes near (no
 
 # ints
 I_EXPANSIONS, I_GENERATED, I_PRUNED, I_PENDING, I_HEAP_N, I_GOAL_LAST, I_START, I_MAX_EXP = range(8)
-I_N_NODES, I_N_REQ, I_CROSS, I_PREFETCH, I_ROOM, I_REQ_CAP = range(8, 14)
-N_INTS = 14
+I_N_NODES, I_N_REQ, I_CROSS, I_PREFETCH, I_ROOM, I_REQ_CAP, I_TURN = range(8, 15)
+N_INTS = 15
 # floats
 F_DEPART_FLOOR, F_HORIZON, F_LOOK_AHEAD, F_TIE = range(4)
 F_TIE_SCALE = 4  # 10 ** TIE_DIGITS: f is rounded to that many decimals so that near-equal times meet
@@ -165,7 +168,7 @@ def _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon
 
 
 @njit(cache=True)
-def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
+def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross, edge_pen,
         first_state, n_states, iv_lo, iv_hi, node_of, g, pen, par, par_dep, closed, asked,
         heap_f, heap_c, heap_ng, heap_s,
         w_lo, w_hi, e_start, e_len, pool_lo, pool_hi, x_map, x_start, x_count, x_lo, x_hi,
@@ -173,6 +176,7 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
     """Expand states until the goal, an empty open list, the expansion limit, or a need; returns the status."""
     start, goal_last, max_exp = ints[I_START], ints[I_GOAL_LAST], ints[I_MAX_EXP]
     use_cross = ints[I_CROSS] != 0
+    use_turn = ints[I_TURN] != 0
     prefetch = ints[I_PREFETCH]
     depart_floor, horizon, look_ahead, tie, scale = (floats[F_DEPART_FLOOR], floats[F_HORIZON],
                                                       floats[F_LOOK_AHEAD], floats[F_TIE], floats[F_TIE_SCALE])
@@ -286,7 +290,7 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross,
                     continue
                 if closed[sj] or h[v] == np.inf:
                     continue
-                c = pen[si] + (cross[v] if use_cross else 0)
+                c = pen[si] + (cross[v] if use_cross else 0) + (edge_pen[e] if use_turn else 0)
                 old = g[sj]
                 if arrive < old - tie or (arrive <= old + tie and c < pen[sj]):
                     g[sj] = arrive

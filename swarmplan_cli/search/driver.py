@@ -34,6 +34,8 @@ PREFETCH_REQUESTS = 768  # ... until this many traversals are asked for in one b
 TICK_S = 2.0  # s between two progress calls of a long search
 TIE = 1e-9  # s: arrivals this close count as equal; the one crossing fewer later robots' goals wins
 TIE_DIGITS = 9  # f is rounded to this many decimals in the open list, so such ties meet
+TURN_UNIT = 1e-3  # deg: an edge's turning (SearchProblem.edge_turn) counts in whole units of this in the tie-break
+TURN_SPAN = 2 ** 40  # one crossing outweighs this many turning units (over 10**9 degrees): crossings come first
 
 
 def lower_bounds(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, goal: int,
@@ -112,6 +114,11 @@ class _Graph:
         self.heuristic = np.ascontiguousarray(p.heuristic, dtype=float)
         self.cross = (np.zeros(1, dtype=np.int64) if p.crossings is None
                       else np.ascontiguousarray(p.crossings, dtype=np.int64))
+        self.edge_pen = np.zeros(1, dtype=np.int64)
+        if p.edge_turn is not None:  # turning ties after crossings: one int64 penalty, compared lexicographically
+            self.edge_pen = np.rint(np.abs(np.asarray(p.edge_turn, dtype=float)) / TURN_UNIT).astype(np.int64)
+            if p.crossings is not None:
+                self.cross = self.cross * TURN_SPAN
         self.degree = int(np.diff(self.indptr).max()) if self.n else 0
 
 
@@ -208,7 +215,7 @@ class _Run:
                 p.tick(int(ints[core.I_EXPANSIONS]))
                 last_tick = time.perf_counter()
             e = self.edges
-            status = core.run(g.indptr, g.indices, g.edge_of, g.edge_time, g.edge_tail, g.heuristic, g.cross,
+            status = core.run(g.indptr, g.indices, g.edge_of, g.edge_time, g.edge_tail, g.heuristic, g.cross, g.edge_pen,
                               st.first, st.count, st.iv_lo, st.iv_hi, st.node_of, st.g, st.pen, st.par, st.par_dep,
                               st.closed, st.asked, *self.heap, e.w_lo, e.w_hi, e.e_start, e.e_len, *e.pool, *e.x_store,
                               self.req_nodes, *self.req, ints, self.floats)
@@ -224,11 +231,11 @@ class _Run:
 
 
 def _open_list(t0: float, h_start, s_iv: int, scale: float) -> list:
-    """The open list holding the start state alone: arrays ``(f, crossings, -g, state)``, room for 1024 entries.
+    """The open list holding the start state alone: arrays ``(f, pen, -g, state)``, room for 1024 entries.
 
     f is rounded so that paths of equal time (up to rounding) are told apart
-    by how many nodes they pass that robots planned later need, then the
-    deepest first (on a lattice, where many paths tie, that expands far fewer
+    by how many nodes they pass that robots planned later need, then by how
+    much they turn (``pen`` holds both), then the deepest first (on a lattice, where many paths tie, that expands far fewer
     states: see docs/design/search.md, 'Ties').
     """
     cap = 1024  # grown when the loop asks for room
@@ -241,8 +248,9 @@ def _settings(core, p: SearchProblem, goal_last: int, max_expansions: int, t0: f
     """The loop's ``ints`` (counters and settings) and ``floats`` (settings), see core's ``I_`` and ``F_``."""
     ints = np.zeros(core.N_INTS, dtype=np.int64)
     ints[[core.I_PENDING, core.I_HEAP_N, core.I_GOAL_LAST, core.I_START, core.I_MAX_EXP, core.I_CROSS,
-          core.I_PREFETCH, core.I_REQ_CAP]] = [-1, 1, goal_last, p.start, max_expansions, p.crossings is not None,
-                                               PREFETCH, PREFETCH_REQUESTS]
+          core.I_PREFETCH, core.I_REQ_CAP, core.I_TURN]] = [-1, 1, goal_last, p.start, max_expansions,
+                                                            p.crossings is not None, PREFETCH, PREFETCH_REQUESTS,
+                                                            p.edge_turn is not None]
     floats = np.zeros(core.N_FLOATS)
     floats[[core.F_DEPART_FLOOR, core.F_HORIZON, core.F_LOOK_AHEAD, core.F_TIE, core.F_TIE_SCALE]] = [
         max(p.release, t0), p.horizon, LOOK_AHEAD, TIE, scale]

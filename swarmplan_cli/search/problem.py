@@ -90,6 +90,9 @@ class SearchProblem:
     crossings: np.ndarray | None = None
     """Per node, how many goals of robots planned later it touches; among paths of equal time the
     search takes one that touches fewest (their optimality is unchanged)."""
+    edge_turn: np.ndarray | None = None
+    """Per undirected edge, how much it turns (degrees); among paths of equal time and equal crossings the
+    search takes one that turns least in all (their optimality is unchanged)."""
     intervals: Callable | None = None
     """``nodes -> (counts, lo, hi)``: safe intervals of some nodes, ``counts[k]`` of them for
     ``nodes[k]``, node after node in ``lo``/``hi``; asked for lazily in batches (instead of the CSR
