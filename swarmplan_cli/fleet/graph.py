@@ -94,6 +94,7 @@ class _Layer:
 STRAIGHT_SLACK = 0.1  # the first corridor holds the nodes of static paths this much longer than the shortest,
 STRAIGHT_SLACK_EDGES = 4.0  # ... but at most this many median edge times longer (a long path's would be wide)
 STRAIGHT_ROUNDS = 3  # corridors made around ever shorter static paths, at most
+LAYER_STEP = 60.0  # deg: heading layers from a rotating robot's start heading to its goal's are at most this apart
 CORNER_OFFSET = 0.1  # corner poses lie this fraction of the dilation (at least 1 cm's) outside the C-obstacles
 CORNER_SPACING = 1.0  # ... and at most one in a square this many dilations wide (a rounded corner gives a few)
 SHARED_KEPT = 32
@@ -359,9 +360,12 @@ def _rounds(state: tuple, moves: StraightMoves, robot, s: int, g: int, slack: bo
 
 
 def _layer_headings(qg, s: int, g: int) -> tuple:
-    """The headings of the leg's heading layers: its start's, and its goal's when that differs (modulo 360)."""
+    """The headings of the leg's heading layers: its start's, then steps of at most ``LAYER_STEP`` the short way
+    round to its goal's (modulo 360; one layer when they agree)."""
     hs, hg = float(qg.nodes[s, 2]), float(qg.nodes[g, 2])
-    return (hs,) if abs(angle_delta(hs, hg)) <= 1e-9 else (hs, hg)
+    need = float(angle_delta(hs, hg))
+    steps = int(np.ceil(abs(need) / LAYER_STEP - 1e-9))
+    return (hs,) + tuple(hs + need * k / steps for k in range(1, steps)) + ((hg,) if steps else ())
 
 
 def _on_shortest_paths(qg, times: np.ndarray, s: int, g: int, slack: bool = False):

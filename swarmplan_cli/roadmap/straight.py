@@ -167,11 +167,12 @@ class StraightMoves:
         return ids[self._copy_state[local] == 1]
 
     def _layer_rule(self, pairs: np.ndarray) -> np.ndarray:
-        """The pairs a heading layer keeps: within one layer, between two layers, within the graph's own nodes,
-        and between a copy and a node at its heading; not the turning ones between a copy and a graph node."""
+        """The pairs heading layers keep: within one layer, between neighbouring layers, within the graph's own
+        nodes, and between a copy and a node at its heading; not the turning ones between a copy and a graph
+        node."""
         la, lb = self.layer_of[pairs[:, 0]], self.layer_of[pairs[:, 1]]
         still = np.abs(angle_delta(self.nodes[pairs[:, 0], 2], self.nodes[pairs[:, 1], 2])) <= 1e-9
-        return pairs[(la == lb) | ((la >= 0) & (lb >= 0)) | still]
+        return pairs[(la == lb) | ((la >= 0) & (lb >= 0) & (np.abs(la - lb) == 1)) | still]
 
     def _turns_in_place(self, copies: np.ndarray) -> np.ndarray:
         """Turns on the spot between each copy and its node, and between the copies of one node (corner poses
