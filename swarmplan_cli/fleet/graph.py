@@ -94,6 +94,7 @@ class _Layer:
 STRAIGHT_SLACK = 0.1  # the first corridor holds the nodes of static paths this much longer than the shortest,
 STRAIGHT_SLACK_EDGES = 4.0  # ... but at most this many median edge times longer (a long path's would be wide)
 STRAIGHT_ROUNDS = 3  # corridors made around ever shorter static paths, at most
+HEADING_LAYERS = True  # a rotating robot on a PRM gets heading layers in its any-angle corridor (read when used)
 LAYER_STEP = 60.0  # deg: heading layers from a rotating robot's start heading to its goal's are at most this apart
 CORNER_OFFSET = 0.1  # corner poses lie this fraction of the dilation (at least 1 cm's) outside the C-obstacles
 CORNER_SPACING = 1.0  # ... and at most one in a square this many dilations wide (a rounded corner gives a few)
@@ -312,7 +313,7 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
     corners = None
     if not leg.roadmap.rotation:  # a translating robot's path may bend at the C-obstacles' corners
         corners = corner_poses(world, leg.verts, float(qg.nodes[s, 2]), CORNER_OFFSET * pad, CORNER_SPACING * pad)
-    headings = _layer_headings(qg, s, g) if leg.roadmap.rotation and cell is None else ()
+    headings = _layer_headings(qg, s, g) if HEADING_LAYERS and leg.roadmap.rotation and cell is None else ()
     layer_corners = np.concatenate([corner_poses(world, leg.verts, h, CORNER_OFFSET * pad, CORNER_SPACING * pad)
                                     for h in headings]) if headings else None
     times = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate)),

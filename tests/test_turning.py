@@ -1,0 +1,155 @@
+"""No needless turning (issue #24): least turning among equally fast paths, and heading layers on the PRM."""
+
+import copy
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from helpers import BASE
+from test_search import INF, brute_force, check_path, random_problem
+from swarmplan_cli.check import validate_plan
+from swarmplan_cli.fleet import plan_scenario
+from swarmplan_cli.geometry import angle_delta
+from swarmplan_cli.output import plan_document
+from swarmplan_cli.scenario import Scenario
+from swarmplan_cli.search import SearchProblem, per_traversal, sipp
+
+CART = {"rectangle": {"width": 1.0, "height": 0.6}}
+
+
+def _turned(steps, turns, edges) -> float:
+    """Total turning of a search path, from the turning of each edge it takes."""
+    at = {frozenset(e): k for k, e in enumerate(edges.tolist())}
+    return sum(turns[at[frozenset((u, v))]] for (u, _, _), (v, _, _) in zip(steps[:-1], steps[1:]))
+
+
+def _diamond(turns, crossings=None):
+    edges = np.array([[0, 1], [0, 2], [1, 3], [2, 3]])
+    src, dst = np.concatenate([edges[:, 0], edges[:, 1]]), np.concatenate([edges[:, 1], edges[:, 0]])
+    eid = np.concatenate([np.arange(4)] * 2)
+    order = np.lexsort((dst, src))
+    indptr = np.searchsorted(src[order], np.arange(5))
+    return SearchProblem(indptr, dst[order], eid[order], np.ones(4), edges[:, 0], np.arange(5), np.zeros(4),
+                         np.full(4, INF), per_traversal(lambda es, fs, a, b: [(np.zeros(0), np.zeros(0))] * len(es)),
+                         np.array([2.0, 1.0, 1.0, 0.0]), 0, 3, crossings=crossings, edge_turn=np.asarray(turns, float))
+
+
+@pytest.mark.parametrize("low", [1, 2])
+def test_of_equally_fast_paths_the_one_turning_least_is_taken(low):
+    turns = np.full(4, 40.0)
+    turns[[0, 2] if low == 1 else [1, 3]] = 5.0
+    result = sipp(_diamond(turns))
+    assert result.arrival == pytest.approx(2.0)
+    assert [s[0] for s in result.steps] == [0, low, 3]
+
+
+def test_crossings_of_later_goals_come_before_turning():
+    crossings = np.array([0, 1, 0, 0])
+    result = sipp(_diamond([0.0, 90.0, 0.0, 90.0], crossings))  # node 1 turns less but touches a later goal
+    assert [s[0] for s in result.steps] == [0, 2, 3]
+
+
+def _tied_problem(seed: int):
+    """A random problem whose travel times are whole half seconds (so that many paths tie), with random turns."""
+    problem, (edges, times, ivs, unsafe) = random_problem(seed, n=9)
+    rng = np.random.default_rng(seed + 1)
+    times = np.maximum(0.5, np.round(times * 2.0) / 2.0)
+    from test_search import dijkstra_static
+
+    heur = np.minimum(problem.heuristic, dijkstra_static(len(ivs), edges, times, problem.goal))
+    turns = rng.choice([0.0, 15.0, 45.0, 90.0, 180.0], len(edges))
+    problem = dataclasses.replace(problem, edge_time=times, heuristic=heur, edge_turn=turns)
+    return problem, (edges, times, ivs, unsafe), turns
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_turning_ties_keep_the_search_time_optimal(seed):
+    """With turning as the tie-break the arrival is still the brute force's, and no path SIPP finds without it
+    turns less."""
+    problem, data, turns = _tied_problem(seed)
+    result = sipp(problem)
+    plain = sipp(dataclasses.replace(problem, edge_turn=None))
+    best = brute_force(problem, data)
+    assert result.solved == plain.solved == (best is not None)
+    if best is None:
+        return
+    assert result.arrival == pytest.approx(best, abs=1e-9)
+    assert plain.arrival == pytest.approx(best, abs=1e-9)
+    check_path(problem, data, result)
+    assert _turned(result.steps, turns, data[0]) <= _turned(plain.steps, turns, data[0]) + 1e-9
+
+
+def _cell(seed: int) -> dict:
+    """One rotating 1.0 x 0.6 m cart across a 10 x 10 m floor with random boxes and a circling cart."""
+    rng = np.random.default_rng(seed)
+    data = copy.deepcopy(BASE)
+    data["name"] = f"turning-{seed}"
+    data["planner"] = {"samples": 300, "min_edges": 6, "dilation": 0.05, "seed": int(seed)}
+    data["static_obstacles"] = [
+        {"name": f"box{k}", "shape": {"rectangle": {"width": float(rng.uniform(0.5, 2.0)),
+                                                    "height": float(rng.uniform(0.5, 2.0))}},
+         "pose": [float(rng.uniform(3.0, 7.0)), float(rng.uniform(2.5, 7.5)), float(rng.uniform(0, 90))]}
+        for k in range(int(rng.integers(1, 4)))
+    ]
+    data["dynamic_obstacles"] = [
+        {"name": "trolley", "shape": {"circle": {"radius": 0.35}},
+         "motion": {"circle": {"center": [5.0, 5.0], "radius": float(rng.uniform(1.5, 3.5)),
+                               "period": float(rng.uniform(10, 20)), "phase": float(rng.uniform(0, 360))}}}
+    ]
+    hs = float(rng.choice([0, 45, 90, 180, -90]))
+    hg = hs if seed % 2 == 0 else float(rng.choice([0, 90, 135, 180, -90]))
+    start = [0.8, float(rng.uniform(0.8, 9.2)), hs]
+    goal = [9.2, float(rng.uniform(0.8, 9.2)), hg]
+    data["robots"] = [{"name": "cart", "shape": CART, "start": start, "goal": goal, "speed": 1.0,
+                       "rotation": True, "turn_rate": 60.0}]
+    return data
+
+
+def _planned(data, tmp_path):
+    sc = Scenario.model_validate(data)
+    fleet = plan_scenario(sc, None)
+    path = tmp_path / "s.yaml"
+    path.write_text("x")
+    report = validate_plan(sc, plan_document(sc, path, fleet))
+    assert report.ok, [str(v) for v in report.violations]
+    return fleet.robots[0]
+
+
+def _turning(plan):
+    th = np.asarray(plan.trajectory, dtype=float)[:, 3]
+    return float(np.sum(np.abs(np.diff(th)))), float(th[-1] - th[0])
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_heading_layers_never_arrive_later_and_never_wind(seed, tmp_path, monkeypatch):
+    """On the same roadmap a rotating cart with heading layers arrives no later than without them (its graph
+    holds the one without), its plan is valid, and its heading turns by what start and goal need, not a whole
+    turn more."""
+    import swarmplan_cli.fleet.graph as graph
+
+    data = _cell(seed)
+    layered = _planned(data, tmp_path)
+    monkeypatch.setattr(graph, "HEADING_LAYERS", False)
+    plain = _planned(data, tmp_path)
+    assert layered.solved >= plain.solved
+    if not plain.solved:
+        return
+    assert layered.arrival <= plain.arrival + 1e-9
+    _, net = _turning(layered)
+    robot = data["robots"][0]
+    need = float(angle_delta(robot["start"][2], robot["goal"][2]))
+    assert abs(abs(net) - abs(need)) <= 1e-6  # the short way (a half turn either way round)
+
+
+def test_a_slow_turner_whose_headings_agree_is_as_fast_as_a_fast_one(tmp_path):
+    data = _cell(2)
+    fast = _planned(data, tmp_path)
+    data["robots"][0]["turn_rate"] = 10.0
+    slow = _planned(data, tmp_path)
+    assert fast.solved and slow.solved
+    assert slow.arrival <= 1.10 * fast.arrival
+    assert _turning(slow)[0] <= 1e-6 and _turning(fast)[0] <= 1e-6
