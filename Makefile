@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install test demo bench bench-peers bench-optimum bench-gain fuzz docs clean
+.PHONY: install test demo bench bench-peers bench-optimum bench-gain bench-turning fuzz docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -50,6 +50,10 @@ bench-optimum: install
 # Arrivals with straight moves against roadmap moves on the shipped scenarios, and planning times (issue #20).
 bench-gain: install
 	$(BIN)/python bench/gain.py
+
+# Needless turning of rotating carts in a machining cell (issue #24): turning per cart, slow against fast turners.
+bench-turning: install
+	$(BIN)/python bench/turning.py
 
 # Random scenarios through run, validate and render; failing ones are written to outputs/fuzz/.
 # More: make fuzz FUZZ_ARGS="--cases 10000 --start 3000".

@@ -102,7 +102,9 @@ def fleet_figures(data: dict) -> dict:
             per.append((r.name, tot, beyond, r.arrival, float(r.trajectory[-1][3])))
     tot = np.array([p[1] for p in per]) if per else np.zeros(1)
     beyond = np.array([p[2] for p in per]) if per else np.zeros(1)
+    work = sum(r.stats.get(k, 0.0) for r in fleet.robots for k in ("attach_s", "intervals_s", "search_s"))
     return {"per": per, "solved": sum(r.solved for r in fleet.robots), "n": len(fleet.robots), "wall": wall,
+            "work": work,
             "median_total": float(np.median(tot)), "max_total": float(np.max(tot)),
             "median_beyond": float(np.median(beyond)), "max_beyond": float(np.max(beyond)),
             "sum_arrival": sum(p[3] for p in per)}
@@ -135,7 +137,8 @@ def main(argv=None) -> int:
 
         Path(args.write).write_text(yaml.safe_dump(data, sort_keys=False))
     f = fleet_figures(data)
-    print(f"fleet: {f['solved']}/{f['n']} solved, {f['wall']:.1f} s wall, sum of arrivals {f['sum_arrival']:.2f} s")
+    print(f"fleet: {f['solved']}/{f['n']} solved, {f['wall']:.1f} s wall ({f['work']:.1f} s attaching, intervals and "
+          f"search, summed over robots), sum of arrivals {f['sum_arrival']:.2f} s")
     print(f"{'cart':8} {'turn deg':>9} {'beyond':>8} {'arrival':>8} {'last th':>8}")
     for name, tot, beyond, arr, last in f["per"]:
         print(f"{name:8} {tot:9.1f} {beyond:8.1f} {arr:8.2f} {last:8.1f}")

@@ -215,7 +215,7 @@ class MissionGraph:
     def nbytes(self) -> int:
         """Memory its own arrays take (a query graph robots share is not counted)."""
         own = [self.edge_tail, self.times_all, self.edge_layer, self.edge_local, self.indptr, self.indices,
-               self.edge_of, self.offsets, self.heuristic]
+               self.edge_of, self.offsets, self.heuristic] + ([] if self.turns is None else [self.turns])
         for layer in self.layers:
             if not layer.shared:
                 own += [layer.nodes, layer.edges, layer.durations]

@@ -72,7 +72,17 @@ def straighten(qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, a
 class StraightMoves:
     """Straight moves on one query graph, for corridors that grow: a move is checked once, whatever corridor holds it.
 
-    Parameters are those of :func:`straighten`; :meth:`around` gives the densified graph for one corridor.
+    Parameters are those of :func:`straighten`, and for a graph with rotation (no lattice, no ``corners``):
+
+    headings : sequence of float, optional
+        Headings of *heading layers* (deg), in order: ``around(along, layers=True)`` adds a copy of each corridor
+        node at each of them (where valid), joined by translations within a layer, by moves within
+        ``turn_limit`` between neighbouring layers, and by turns on the spot to the node and its other copies;
+        a copy meets a graph node only where their headings agree (start and goal poses).
+    layer_corners : numpy.ndarray, optional
+        ``(k, 3)`` valid poses at the layers' headings (corner poses at each), joined to their layer like copies.
+
+    :meth:`around` gives the densified graph for one corridor.
     """
 
     def __init__(self, qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, *, cell: float | None = None,
@@ -106,16 +116,16 @@ class StraightMoves:
     def around(self, along: np.ndarray, layers: bool = False) -> QueryGraph:
         """The query graph with the valid straight moves of the corridor around the points ``along``.
 
-        With ``layers`` (and ``headings`` given), the corridor's nodes get their copies at those headings too
-        (:meth:`_layer_moves`).
+        With ``layers`` (and ``headings`` given), the corridor holds the heading layers too (:meth:`_copies_of`,
+        :meth:`_layer_rule`, :meth:`_turns_in_place`).
         """
         qg, nodes, n = self.qg, self.nodes, len(self.nodes)
         if not self.step > 0.0 or not len(along):
             return qg
         corridor = _in_corridor(nodes[:self.n_base], along, self.width)
         copies = self._copies_of(corridor) if layers and self.headings else np.zeros(0, dtype=np.int64)
-        if len(copies):  # the layers' corner poses in the corridor come along
-            first = self.n_base + self.n_copies
+        first = self.n_base + self.n_copies
+        if len(copies) and n > first:  # the layers' corner poses in the corridor come along
             copies = np.concatenate([copies, first + _in_corridor(nodes[first:], along, self.width)])
         pairs = _pairs_among(nodes, np.concatenate([corridor, copies]), self.reach)
         if len(copies):
