@@ -88,6 +88,12 @@ def turning(rows, start, goal) -> tuple[float, float]:
     return total, total - float(abs(angle_delta(start[2], goal[2])))
 
 
+def winds(rows, start, goal) -> int:
+    """Whole turns the heading winds past the short way from the start's heading to the goal's."""
+    th = np.asarray(rows, dtype=float)[:, 3]
+    return int(round(abs((th[-1] - th[0]) - float(angle_delta(start[2], goal[2]))) / 360.0))
+
+
 def fleet_figures(data: dict) -> dict:
     """Plan the fleet; per-cart turning and the summary figures."""
     sc = Scenario.model_validate(data)
@@ -99,7 +105,8 @@ def fleet_figures(data: dict) -> dict:
     for r in fleet.robots:
         if r.solved:
             tot, beyond = turning(r.trajectory, spec[r.name]["start"], spec[r.name]["goal"])
-            per.append((r.name, tot, beyond, r.arrival, float(r.trajectory[-1][3])))
+            per.append((r.name, tot, beyond, r.arrival, float(r.trajectory[-1][3]),
+                        winds(r.trajectory, spec[r.name]["start"], spec[r.name]["goal"])))
     tot = np.array([p[1] for p in per]) if per else np.zeros(1)
     beyond = np.array([p[2] for p in per]) if per else np.zeros(1)
     work = sum(r.stats.get(k, 0.0) for r in fleet.robots for k in ("attach_s", "intervals_s", "search_s"))
@@ -139,9 +146,11 @@ def main(argv=None) -> int:
     f = fleet_figures(data)
     print(f"fleet: {f['solved']}/{f['n']} solved, {f['wall']:.1f} s wall ({f['work']:.1f} s attaching, intervals and "
           f"search, summed over robots), sum of arrivals {f['sum_arrival']:.2f} s")
-    print(f"{'cart':8} {'turn deg':>9} {'beyond':>8} {'arrival':>8} {'last th':>8}")
-    for name, tot, beyond, arr, last in f["per"]:
-        print(f"{name:8} {tot:9.1f} {beyond:8.1f} {arr:8.2f} {last:8.1f}")
+    print(f"{'cart':8} {'turn deg':>9} {'beyond':>8} {'arrival':>8} {'last th':>8} {'winds':>6}")
+    for name, tot, beyond, arr, last, wound in f["per"]:
+        print(f"{name:8} {tot:9.1f} {beyond:8.1f} {arr:8.2f} {last:8.1f} {wound:6d}")
+    print(f"carts over 360 deg in all: {sum(p[1] > 360.0 for p in f['per'])}; "
+          f"winding a whole turn past the short way: {sum(p[5] > 0 for p in f['per'])}")
     print(f"turning in all: median {f['median_total']:.1f} deg, max {f['max_total']:.1f} deg (target: max <= 360)")
     print(f"beyond need:    median {f['median_beyond']:.1f} deg, max {f['max_beyond']:.1f} deg (target: median <= 45)")
     if not args.no_alone:
