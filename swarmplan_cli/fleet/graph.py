@@ -306,7 +306,8 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
     The corridor follows the shortest paths of the graph as it is straightened: a round that shortens the
     path widens it around the new one, for at most ``STRAIGHT_ROUNDS`` rounds. A robot that rotates on a PRM
     then gets heading layers in the corridor (:class:`roadmap.StraightMoves`: its nodes at the start's and
-    goal's headings, and the corner poses at those headings), and as many rounds again with them.
+    goal's headings, and the corner poses at those headings): one corridor with them, then up to
+    ``STRAIGHT_ROUNDS - 1`` more while the path shortens.
     """
     cell = _of_scenario(scenario, "cell", lambda: lattice_frame(scenario)[0]) if planner.roadmap is not None else None
     pad = max(planner.dilation, 0.01)
