@@ -95,7 +95,8 @@ STRAIGHT_SLACK = 0.1  # the first corridor holds the nodes of static paths this 
 STRAIGHT_SLACK_EDGES = 4.0  # ... but at most this many median edge times longer (a long path's would be wide)
 STRAIGHT_ROUNDS = 3  # corridors made around ever shorter static paths, at most
 HEADING_LAYERS = True  # a rotating robot on a PRM gets heading layers in its any-angle corridor (read when used)
-LAYER_STEP = 60.0  # deg: heading layers from a rotating robot's start heading to its goal's are at most this apart
+LAYER_STEP = 90.0  # deg: heading layers from a rotating robot's start heading to its goal's are at most this apart
+# (60 spent 2-10x the search time of 90 on bench/turning.py's carts, for little less turning)
 CORNER_OFFSET = 0.1  # corner poses lie this fraction of the dilation (at least 1 cm's) outside the C-obstacles
 CORNER_SPACING = 1.0  # ... and at most one in a square this many dilations wide (a rounded corner gives a few)
 SHARED_KEPT = 32

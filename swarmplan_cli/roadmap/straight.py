@@ -31,6 +31,7 @@ __all__ = ["StraightMoves", "straighten", "STRAIGHT_REACH", "STRAIGHT_CORRIDOR"]
 STRAIGHT_REACH = 3.0
 #: Half-width of the corridor around the static shortest path, in median edge lengths.
 STRAIGHT_CORRIDOR = 1.5
+TURN_TO_NODE = False  # a heading layer's copy also turns on the spot to its graph node (see docs/design/roadmap.md)
 
 
 def straighten(qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, along: np.ndarray, *,
@@ -77,7 +78,8 @@ class StraightMoves:
     headings : sequence of float, optional
         Headings of *heading layers* (deg), in order: ``around(along, layers=True)`` adds a copy of each corridor
         node at each of them (where valid), joined by translations within a layer, by moves within
-        ``turn_limit`` between neighbouring layers, and by turns on the spot to the node and its other copies;
+        ``turn_limit`` between neighbouring layers, and by turns on the spot between the node's copies (and to the
+        node itself with ``TURN_TO_NODE``);
         a copy meets a graph node only where their headings agree (start and goal poses).
     layer_corners : numpy.ndarray, optional
         ``(k, 3)`` valid poses at the layers' headings (corner poses at each), joined to their layer like copies.
@@ -185,12 +187,12 @@ class StraightMoves:
         return pairs[(la == lb) | ((la >= 0) & (lb >= 0) & (np.abs(la - lb) == 1)) | still]
 
     def _turns_in_place(self, copies: np.ndarray) -> np.ndarray:
-        """Turns on the spot between each copy and its node, and between the copies of one node (corner poses
-        of the layers aside)."""
+        """Turns on the spot between the copies of one node, and with ``TURN_TO_NODE`` between each copy and its
+        node (corner poses of the layers aside)."""
         n_q = len(self.qg.nodes)
         copies = copies[copies < self.n_base + self.n_copies]
         origin = (copies - self.n_base) % n_q
-        parts = [np.column_stack([origin, copies])]
+        parts = [np.column_stack([origin, copies])] if TURN_TO_NODE else [np.zeros((0, 2), dtype=np.int64)]
         order = np.argsort(origin, kind="stable")
         o, c = origin[order], copies[order]
         for gap in range(1, len(self.headings)):  # copies of one node are consecutive once sorted by node
