@@ -20,6 +20,7 @@ from ..geometry import StaticWorld, circumradius
 from ..safety import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals
 from ..search import SearchProblem, SearchResult, per_traversal, sipp
 from .graph import Leg, MissionGraph, _of_shared, imprint_key, mission_graph, roadmap_edge_ids
+from .kinematic import kinematics_of
 from .trajectory import RobotPlan, solved_plan, unsolved_plan
 
 __all__ = ["plan_robot"]
@@ -27,7 +28,7 @@ __all__ = ["plan_robot"]
 
 def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario, later_goals=(),
                imprints: dict | None = None, progress: Callable[[str], None] | None = None,
-               graph: MissionGraph | None = None) -> RobotPlan:
+               graph: MissionGraph | None = None, constraints=None) -> RobotPlan:
     """Plan one robot's mission against the static world and every body in ``obstacles``.
 
     Never raises for an unsolvable query: the result says why.
@@ -52,6 +53,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         Hears how a long search is getting on.
     graph : MissionGraph, optional
         The mission's :func:`graph.mission_graph` when the caller keeps it (made here otherwise).
+    constraints : constraints.Constraints, optional
+        Conflict-based search's constraints on this robot (nodes it may not occupy, moves it may not start, when).
 
     Returns
     -------
@@ -76,11 +79,14 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     crossings = _crossings(graph, layers, legs, later_goals, margin) if len(later_goals) else None
     # one leg: the search reads what is known for all times itself (imprinted edges, edges nothing comes near)
     known_edges = layers[0].safety.known_for_all_times(2 * len(graph.times_all)) if asked.one_leg else None
+    if constraints and known_edges is not None:
+        known_edges = constraints.asked_for(known_edges)  # a constrained move is asked for, not read
     # no path from the start is shorter than the straight line, at full speed
     poses = np.concatenate([layer.nodes for layer in layers] + [graph.park_pose])
     from_start = np.hypot(poses[:, 0] - start[0], poses[:, 1] - start[1]) / robot.speed
     tick = None if progress is None else partial(_say_expanded, progress, robot.name, t_start)
-    result = _search(graph, asked, robot, horizon, crossings, known_edges, from_start, tick)
+    searched = constraints.wrap(asked) if constraints else asked
+    result = _search(graph, searched, robot, horizon, crossings, known_edges, from_start, tick)
     t_end = time.perf_counter()
     stats = {
         "attach_s": t_graph - t_start + built_s,
@@ -95,7 +101,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     }
     if not result.solved:
         return unsolved_plan(robot.name, start, legs, graph.degrees, result.reason, stats)
-    return solved_plan(robot.name, legs, layers, graph.offsets, poses, result, stats)
+    return solved_plan(robot.name, legs, layers, graph.offsets, poses, result, stats, kin=kinematics_of(robot))
 
 
 def _attach_safety(layers: list, legs: list[Leg], robot, obstacles: ObstacleSet, scenario,
@@ -106,8 +112,9 @@ def _attach_safety(layers: list, legs: list[Leg], robot, obstacles: ObstacleSet,
     edges and nodes from them.
     """
     margin, step = scenario.planner.margin, scenario.time.step
+    kin = kinematics_of(robot)
     for layer, leg in zip(layers, legs):
-        key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate)
+        key = imprint_key(leg.roadmap, leg.verts, robot.speed, robot.turn_rate, kin)
         imp = (imprints or {}).get(key)
         ids, flip = (_of_shared(layer.shared, (layer.edges, imp.edges), "ids",
                                 lambda: roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)))
@@ -123,7 +130,8 @@ def _attach_safety(layers: list, legs: list[Leg], robot, obstacles: ObstacleSet,
         ) if shared else None
         layer.ivs = LazyNodeIntervals(obstacles, leg.verts, layer.nodes, margin, imp, node_boxes)
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
-                                  imp, ids, flip, edge_boxes, whole=imp is not None or not scenario.dynamic_obstacles)
+                                  imp, ids, flip, edge_boxes, whole=imp is not None or not scenario.dynamic_obstacles,
+                                  kinematics=kin)
 
 
 def _unsafe_to_hold(safe_lists, dwell: float):
@@ -283,6 +291,7 @@ def _search(graph: MissionGraph, asked: _MissionSafety, robot, horizon: float, c
             asked.unsafe_departures, heuristic, s_node, graph.park, release=robot.release, horizon=cap,
             intervals=asked.intervals, crossings=crossings, known_edges=known_edges, from_start=from_start, tick=tick,
             edge_turn=graph.turns,
+            edge_time_back=graph.times_back,
         )
         result = sipp(problem)
         if result.solved or not result.pruned or cap >= horizon:

@@ -70,6 +70,9 @@ class Resolution(_Model):
     rotation: Positive = Field(5.0, description="Degrees between checked poses.")
 
 
+LATTICE_REACH = 5.0  # cells: docs/design/roadmap.md, 'Any-angle lattice'
+
+
 class Lattice(_Model):
     """A roadmap over the centres of a square lattice of cells, instead of sampled PRM nodes."""
 
@@ -81,6 +84,15 @@ class Lattice(_Model):
     )
     origin: Point | None = Field(
         None, description="Corner of the lattice's cell (0, 0) (m); default: the first map obstacle's origin, else [0, 0]."
+    )
+    reach: Positive = Field(
+        LATTICE_REACH, description="With planner.moves any-angle: the lattice also joins each cell centre to every "
+        "cell centre it sees up to this many cells away (moves that repeat a shorter one left out)."
+    )
+    corners: bool = Field(
+        True, description="With planner.moves any-angle, for robots that do not rotate: poses just outside the "
+        "corners of the obstacles (grown by the footprint) join the lattice, joined by straight moves up to reach "
+        "cells long, so that paths can bend where a shortest path does."
     )
 
 
@@ -121,17 +133,39 @@ class Planner(_Model):
     roadmap: RoadmapChoice | None = Field(
         None, description="{lattice: {connect: 8}} for a lattice roadmap; absent or null: the sampled PRM."
     )
+    fleet: Literal["prioritized", "conflict-based", "auto"] = Field(
+        "auto", description="prioritized: robots planned one after another in priority order; conflict-based: "
+        "conflict-based search (continuous time, SIPP below) over all robots jointly, for the least sum of arrival "
+        "times on the roadmaps; auto: prioritized, then each robot it leaves unplanned is planned jointly with the "
+        "robots that block it (the rest kept as they move), the group growing up to group_limit robots."
+    )
+    group_limit: _whole(ge=2, le=MAX_ATTEMPTS) = Field(
+        8, description="Most robots planned jointly in one group by fleet: auto."
+    )
+    time_limit: Positive = Field(
+        60.0, description="Seconds after the fleet plan begins past which no conflict-based search goes on "
+        "(the best plan found by then is kept; robots left unplanned say so)."
+    )
     moves: Literal["any-angle", "roadmap"] | None = Field(
-        None, description="any-angle: a robot may also drive straight between roadmap nodes that see each other, "
-        "near its static shortest path (never later than roadmap moves alone); roadmap: along roadmap edges only. "
-        "Default: any-angle on the PRM, roadmap on a lattice (the graph grid planners search; any-angle there costs "
-        "a large fleet several times the planning time)."
+        None, description="any-angle (the default): a robot may also drive straight between roadmap nodes that see "
+        "each other (on a PRM near its static shortest path; on a lattice, its any-angle neighbourhood, see "
+        "roadmap.lattice.reach), never later than roadmap moves alone; roadmap: along roadmap edges only."
     )
 
     @property
     def straight_moves(self) -> bool:
         """Whether robots may drive straight between roadmap nodes (``moves``, or its default for the roadmap)."""
-        return self.moves == "any-angle" or (self.moves is None and self.roadmap is None)
+        return self.moves != "roadmap"
+
+    @property
+    def lattice_corners(self) -> bool:
+        """Whether an any-angle lattice holds corner poses (``roadmap.lattice.corners``)."""
+        return self.lattice_reach is not None and bool(self.roadmap.lattice.corners)
+
+    @property
+    def lattice_reach(self) -> float | None:
+        """The reach (cells) of a lattice's any-angle neighbourhood; None on a PRM or with roadmap moves."""
+        return float(self.roadmap.lattice.reach) if self.roadmap is not None and self.straight_moves else None
 
 
 class Rectangle(_Model):
@@ -337,6 +371,14 @@ class Robot(_Model):
     speed: Positive = Field(1.0, description="m/s, constant while moving.")
     rotation: Bool = Field(False, description="May the heading change along the path?")
     turn_rate: Positive = Field(90.0, description="deg/s; used when rotation is true.")
+    kinematics: Literal["holonomic", "differential"] = Field(
+        "holonomic", description="holonomic: translates and turns at once, in any direction; differential: turns"
+        " on the spot, then drives straight along its heading, then turns (needs rotation: true).")
+    reverse: Bool = Field(False, description="differential: may it drive backward along its heading?")
+    acceleration: Positive | None = Field(None, description="m/s^2; each move starts and ends at rest. Absent:"
+                                          " full speed at once.")
+    angular_acceleration: Positive | None = Field(None, description="deg/s^2, for turns likewise. Absent: full"
+                                                  " turn rate at once.")
     priority: Int = Field(0, description="Lower plans first; equal priorities may be re-ordered, file order first.")
     release: NonNegative = Field(0.0, description="Earliest departure (s); the robot sits at its start until then.")
 
