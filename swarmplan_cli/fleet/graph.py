@@ -336,7 +336,10 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
     corners = None
     if not leg.roadmap.rotation:  # a translating robot's path may bend at the C-obstacles' corners
         corners = corner_poses(world, leg.verts, float(qg.nodes[s, 2]), CORNER_OFFSET * pad, CORNER_SPACING * pad)
-    headings = _layer_headings(qg, s, g) if HEADING_LAYERS and leg.roadmap.rotation else ()
+    # not for differential drive: on diff-drive-cell its arrivals were 8-24 % earlier with layers, but its
+    # planning took about 4x as long (every layer move is three sub-motions to check)
+    differential = kin is not None and kin.differential
+    headings = _layer_headings(qg, s, g) if HEADING_LAYERS and leg.roadmap.rotation and not differential else ()
     layer_corners = np.concatenate([corner_poses(world, leg.verts, h, CORNER_OFFSET * pad, CORNER_SPACING * pad)
                                     for h in headings]) if headings else None
     times = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate), kin),
