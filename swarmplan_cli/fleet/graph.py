@@ -28,7 +28,7 @@ from typing import Callable
 import numpy as np
 
 from ..util import Kept
-from ..geometry import StaticWorld, corner_poses, shape_vertices
+from ..geometry import StaticWorld, angle_delta, corner_poses, shape_vertices
 from ..safety import EdgeSafety, LazyNodeIntervals
 from ..scenario import lattice_frame
 from ..roadmap import Roadmap, StraightMoves, attach, attach_lattice, edge_times
@@ -95,6 +95,9 @@ class _Layer:
 STRAIGHT_SLACK = 0.1  # the first corridor holds the nodes of static paths this much longer than the shortest,
 STRAIGHT_SLACK_EDGES = 4.0  # ... but at most this many median edge times longer (a long path's would be wide)
 STRAIGHT_ROUNDS = 3  # corridors made around ever shorter static paths, at most
+HEADING_LAYERS = True  # a rotating robot on a PRM gets heading layers in its any-angle corridor (read when used)
+LAYER_STEP = 90.0  # deg: heading layers from a rotating robot's start heading to its goal's are at most this apart
+# (60 spent 2-10x the search time of 90 on bench/turning.py's carts, for little less turning)
 CORNER_OFFSET = 0.1  # corner poses lie this fraction of the dilation (at least 1 cm's) outside the C-obstacles
 CORNER_SPACING = 1.0  # ... and at most one in a square this many dilations wide (a rounded corner gives a few)
 SHARED_KEPT = 32
@@ -211,13 +214,14 @@ class MissionGraph:
     park_pose: np.ndarray
     park_verts: np.ndarray
     build_s: float = 0.0  # time spent building it, not yet counted in a plan's attach_s
+    turns: np.ndarray | None = None  # |turn| (deg) of each edge, for the search's tie-break (None: no rotation)
     times_back: np.ndarray | None = None  # travel time of each edge backward, where it differs (kinematics)
 
     @property
     def nbytes(self) -> int:
         """Memory its own arrays take (a query graph robots share is not counted)."""
         own = [self.edge_tail, self.times_all, self.edge_layer, self.edge_local, self.indptr, self.indices,
-               self.edge_of, self.offsets, self.heuristic]
+               self.edge_of, self.offsets, self.heuristic] + ([] if self.turns is None else [self.turns])
         for layer in self.layers:
             if not layer.shared:
                 own += [layer.nodes, layer.edges, layer.durations]
@@ -257,10 +261,18 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
     heuristic = _mission_heuristic(robot, layers, either, indptr, indices, edge_of, park)
     # a query graph of this robot alone keeps no CSR of its own: the mission's (built from it) serves
     layers = [layer if layer.shared else replace(layer, csr=()) for layer in layers]
+    turns = _edge_turns(layers, len(edges_all) - n_layer_edges) if robot.rotation else None
     return MissionGraph(layers, degrees, park, edges_all[:, 0].copy(), times_all, n_layer_edges, edge_layer, edge_local,
                         indptr, indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
                         np.asarray(legs[-1].goal, dtype=float)[None, :], legs[-1].next_verts,
-                        build_s=time.perf_counter() - t0, times_back=times_back)
+                        build_s=time.perf_counter() - t0, times_back=times_back, turns=turns)
+
+
+def _edge_turns(layers: list[_Layer], n_dwell: int) -> np.ndarray:
+    """How far each edge of the mission turns (deg, the short way): the layers' edges, then the dwell moves (none)."""
+    parts = [np.abs(angle_delta(layer.nodes[layer.edges[:, 0], 2], layer.nodes[layer.edges[:, 1], 2]))
+             for layer in layers]
+    return np.concatenate(parts + [np.zeros(n_dwell)])
 
 
 def _leg_layers(robot, legs: list[Leg], world: StaticWorld, scenario) -> tuple[list[_Layer], list]:
@@ -315,12 +327,21 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
     and the travel time of each of its edges.
 
     The corridor follows the shortest paths of the graph as it is straightened: a round that shortens the
-    path widens it around the new one, for at most ``STRAIGHT_ROUNDS`` rounds.
+    path widens it around the new one, for at most ``STRAIGHT_ROUNDS`` rounds. A robot that rotates on a PRM
+    then gets heading layers in the corridor (:class:`roadmap.StraightMoves`: its nodes at the start's and
+    goal's headings, and the corner poses at those headings): one corridor with them, then up to
+    ``STRAIGHT_ROUNDS - 1`` more while the path shortens.
     """
+    pad = max(planner.dilation, 0.01)
     corners = None
     if not leg.roadmap.rotation:  # a translating robot's path may bend at the C-obstacles' corners
-        pad = max(planner.dilation, 0.01)
         corners = corner_poses(world, leg.verts, float(qg.nodes[s, 2]), CORNER_OFFSET * pad, CORNER_SPACING * pad)
+    # not for differential drive: on diff-drive-cell its arrivals were 8-24 % earlier with layers, but its
+    # planning took about 4x as long (every layer move is three sub-motions to check)
+    differential = kin is not None and kin.differential
+    headings = _layer_headings(qg, s, g) if HEADING_LAYERS and leg.roadmap.rotation and not differential else ()
+    layer_corners = np.concatenate([corner_poses(world, leg.verts, h, CORNER_OFFSET * pad, CORNER_SPACING * pad)
+                                    for h in headings]) if headings else None
     times = _of_shared(qg.shared, (qg.edges,), ("times", float(robot.speed), float(robot.turn_rate), kin),
                        lambda: _edge_times(qg, leg, world, robot, planner, kin))
     # robots on a graph they share would share the moves checked on it (a PRM's query graph is the robot's own)
@@ -328,17 +349,52 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
                        ("straight moves", np.ascontiguousarray(leg.verts, dtype=float).tobytes(), planner.max_edge),
                        lambda: StraightMoves(qg, world, leg.verts, planner, corners=corners,
                                              turn_limit=float(robot.turn_rate / robot.speed) if leg.roadmap.rotation
-                                             else None))
-    along, best, dense = np.zeros((0, 2)), INF, qg
+                                             else None, headings=headings, layer_corners=layer_corners))
+    # the rounds without layers first, so that the graph holds the one straight moves alone give
+    state = (np.zeros((0, 2)), INF, qg, times)
+    state = _rounds(state, moves, (leg, world, robot, planner, kin), s, g, layers=False)
+    if headings and len(state[0]):
+        state = _rounds(state, moves, (leg, world, robot, planner, kin), s, g, layers=True)
+    return state[2], state[3]
+
+
+def _rounds(state: tuple, moves: StraightMoves, timing: tuple, s: int, g: int, layers: bool) -> tuple:
+    """Up to ``STRAIGHT_ROUNDS`` corridors, each around the points so far and the static shortest paths of the
+    graph before it, while they shorten the path; ``state`` is ``(points, best time, graph, its edge times)``.
+
+    With ``layers`` the corridors hold the heading layers, and the first is made whatever the path (the layers
+    are new), around the paths that would be shortest if turning took no time (with slack): the layers' own
+    nodes lie along them, not along the paths a slow turn makes shortest. ``timing`` is ``(leg, world, robot,
+    planner, kin)``, what the edges' travel times are made of.
+    """
+    along, best, dense, times = state
+    leg, world, robot, planner, kin = timing
     for k in range(STRAIGHT_ROUNDS):
+        if layers and k == 0:  # around the paths that would be shortest if turning took no time
+            free = edge_times(dense.nodes, dense.edges, robot.speed, INF)
+            on_path, now = _on_shortest_paths(dense, free, s, g, True)
+            if np.isfinite(now):
+                along = np.concatenate([along, dense.nodes[on_path, :2]])
+                dense = moves.around(along, layers=True)
+                times = _edge_times(dense, leg, world, robot, planner, kin)
+            continue
         on_path, now = _on_shortest_paths(dense, _either(times), s, g, k == 0)
         if not now < best - 1e-9 * max(1.0, now):
             break
         best = now
         along = np.concatenate([along, dense.nodes[on_path, :2]])
-        dense = moves.around(along)
+        dense = moves.around(along, layers=layers)
         times = _edge_times(dense, leg, world, robot, planner, kin)
-    return dense, times
+    return along, best, dense, times
+
+
+def _layer_headings(qg, s: int, g: int) -> tuple:
+    """The headings of the leg's heading layers: its start's, then steps of at most ``LAYER_STEP`` the short way
+    round to its goal's (modulo 360; one layer when they agree)."""
+    hs, hg = float(qg.nodes[s, 2]), float(qg.nodes[g, 2])
+    need = float(angle_delta(hs, hg))
+    steps = int(np.ceil(abs(need) / LAYER_STEP - 1e-9))
+    return (hs,) + tuple(hs + need * k / steps for k in range(1, steps)) + ((hg,) if steps else ())
 
 
 def _on_shortest_paths(qg, times: np.ndarray, s: int, g: int, slack: bool = False):

@@ -90,6 +90,9 @@ class SearchProblem:
     crossings: np.ndarray | None = None
     """Per node, how many goals of robots planned later it touches; among paths of equal time the
     search takes one that touches fewest (their optimality is unchanged)."""
+    edge_turn: np.ndarray | None = None
+    """Per undirected edge, how much it turns (degrees); among paths of equal time and equal crossings the
+    search takes one that turns least in all (their optimality is unchanged)."""
     edge_time_back: np.ndarray | None = None
     """Travel time of each edge backward (from its second node), where it differs from ``edge_time`` (a
     differential robot that may not reverse); inf: that way is not allowed. The heuristic must bound both."""
