@@ -584,6 +584,8 @@ def _print_study(doc: dict) -> None:
                    f" {num(r['plan_s_mean']):>7}")
     s = doc["summary"]
     cap = "none of the sizes" if s["capacity"] is None else f"{s['capacity']} robots"
+    if s.get("capacity_is_lower_bound"):
+        cap = f"at least {cap}, the largest size tried (try larger --sizes)"
     typer.echo(f"capacity: {cap} (success rate >= {s['success_threshold']:g}); {doc['settings']['mode']},"
                f" {doc['wall_s']:.1f} s")
     if s["delay_threshold"] is not None:

@@ -21,7 +21,7 @@ from typer.testing import CliRunner
 from swarmplan_cli.check import validate_plan
 from swarmplan_cli.cli import app
 from swarmplan_cli.scenario import load_scenario, parse_scenario
-from swarmplan_cli.study import draw_robots, run_study, run_trial, study_payload, trial_seed, wilson_interval
+from swarmplan_cli.study import capacity_answer, draw_robots, run_study, run_trial, study_payload, trial_seed, wilson_interval
 from swarmplan_cli.util import Jobs
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -121,6 +121,15 @@ def test_serial_study_writes_its_files_and_failing_plans_validate(serial_doc, fo
         assert all({v.robot, v.other} & unplanned for v in report.violations)
     expected = max((s["size"] for s in doc["sizes"] if s["success_rate"] >= 0.95), default=None)
     assert doc["summary"]["capacity"] == expected
+    assert doc["summary"]["capacity_is_lower_bound"] == (expected == 8)
+
+
+def test_a_capacity_at_the_largest_size_tried_is_a_lower_bound():
+    sizes = [{"size": n, "trials": 4, "success_rate": 1.0, "delay_mean": 1.0} for n in (4, 8)]
+    assert capacity_answer(sizes, 0.95, None)["capacity_is_lower_bound"]
+    sizes[1]["success_rate"] = 0.5
+    answer = capacity_answer(sizes, 0.95, None)
+    assert answer["capacity"] == 4 and not answer["capacity_is_lower_bound"]
 
 
 def test_the_same_seed_draws_the_same_trials(small):

@@ -51,7 +51,8 @@ def plot_study(doc: dict, path, dpi: int = 100) -> Path:
     if answer["capacity"] is not None:
         for ax in (top, bottom):
             ax.axvline(answer["capacity"], color="#2a8a2a", linewidth=1.5)
-        top.annotate(f"capacity {answer['capacity']}", (answer["capacity"], 0.05), xytext=(5, 0),
+        at_least = "≥ " if answer.get("capacity_is_lower_bound") else ""  # every size tried passed
+        top.annotate(f"capacity {at_least}{answer['capacity']}", (answer["capacity"], 0.05), xytext=(5, 0),
                      textcoords="offset points", color="#2a8a2a")
     for ax in (top, bottom):
         ax.grid(alpha=0.3)

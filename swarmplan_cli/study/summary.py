@@ -69,10 +69,15 @@ def size_summary(size: int, trials: list[dict]) -> dict:
 
 def capacity_answer(sizes: list[dict], success: float, delay: float | None) -> dict:
     """The capacity: the largest size whose success rate is at least ``success``; and, with ``delay``, the
-    first size whose mean delay exceeds it (None when none does)."""
+    first size whose mean delay exceeds it (None when none does).
+
+    ``capacity_is_lower_bound`` is true when the capacity is the largest size tried: the floor may hold more."""
     passing = [s["size"] for s in sizes if s["trials"] and s["success_rate"] >= success]
     over = None
     if delay is not None:
         over = next((s["size"] for s in sizes if s["delay_mean"] is not None and s["delay_mean"] > delay), None)
-    return {"capacity": max(passing) if passing else None, "success_threshold": success,
+    tried = [s["size"] for s in sizes if s["trials"]]
+    capacity = max(passing) if passing else None
+    return {"capacity": capacity, "capacity_is_lower_bound": capacity is not None and capacity == max(tried),
+            "success_threshold": success,
             "delay_threshold": delay, "delay_exceeded_at": over}
