@@ -30,6 +30,7 @@ from ..geometry import circumradius, shape_vertices
 from ..safety import INF, EdgeSafety, ObstacleSet, node_intervals
 from .bodies import footprint_schedule, robot_bodies
 from .constraints import Constraints
+from .kinematic import kinematics_of
 from .robot import plan_robot
 
 __all__ = ["GroupResult", "plan_group"]
@@ -152,7 +153,7 @@ class _Group:
         layer, le = graph.layers[li], int(graph.edge_local[e])
         a, b = layer.edges[le]
         es = EdgeSafety(obs, legs[li].verts, layer.nodes[[a, b]], np.array([[0, 1]]), layer.durations[le:le + 1],
-                        self.margin, self.step)
+                        self.margin, self.step, kinematics=kinematics_of(self.fleet.robots[i]))
         lo, hi = es.unsafe(0, bool(fwd))
         return np.asarray(lo, float), np.asarray(hi, float)
 
