@@ -409,6 +409,9 @@ def export(
                             help="csv: one file, a row per robot per sample; ros: a ROS 2 nav_msgs/Path YAML per "
                                  "robot; ros1: the same with ROS 1 field names."),
     rate: float = typer.Option(10.0, "--rate", min=0.001, max=10000.0, help="Samples per second."),
+    with_rows: bool = typer.Option(False, "--with-rows",
+                                   help="Also a sample at every row of the plan (its turns, stops and speed changes), "
+                                        "so that interpolating the samples linearly gives the plan's motion."),
     out: Optional[Path] = typer.Option(None, "--out",
                                        help="Output folder (default: the plan's folder; for ros and ros1 its ros/)."),
 ) -> None:
@@ -423,14 +426,15 @@ def export(
         _fail(f"--format {fmt}: must be one of {', '.join(EXPORT_FORMATS)}")
     try:
         doc = load_plan(plan)
-        samples, skipped = plan_samples(doc, rate)
+        samples, skipped = plan_samples(doc, rate, with_rows)
     except (PlanFormatError, ValueError) as exc:
         msg = str(exc)
         _fail(msg if msg.startswith(str(plan)) else f"{plan}: {msg}")
     out_dir = out if out is not None else (plan.parent if fmt == "csv" else plan.parent / "ros")
     _folder(out_dir, "--out")
     for name in skipped:
-        typer.echo(f"info: {name} is not planned: left out", err=True)
+        typer.echo(f"warning: {name} is not planned: left out; the robots planned after it did not see it standing at "
+                   "its start and may drive through it (swarmplan validate says where)", err=True)
     try:
         written = [write_csv(samples, out_dir / "trajectories.csv")] if fmt == "csv" else \
             write_ros_paths(samples, out_dir, ros1=fmt == "ros1")

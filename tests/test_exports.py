@@ -112,7 +112,8 @@ def test_unplanned_robots_are_left_out_and_bad_input_exits_2(tmp_path):
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(doc))
     res = runner.invoke(app, ["export", str(path), "--format", "ros", "--rate", "2"])
-    assert res.exit_code == 0 and "stuck is not planned: left out" in res.output
+    assert res.exit_code == 0 and "warning: stuck is not planned: left out" in res.output
+    assert "may drive through it" in res.output
     (f,) = (tmp_path / "ros").iterdir()
     assert f.name == "a_b_c.yaml"
     msg = yaml.safe_load(f.read_text())
@@ -129,3 +130,19 @@ def test_unplanned_robots_are_left_out_and_bad_input_exits_2(tmp_path):
     assert res.exit_code == 2 and "a b/c" in res.output and "decrease" in res.output
     path.write_text("{not json")
     assert runner.invoke(app, ["export", str(path)]).exit_code == 2
+
+
+def test_with_rows_keeps_every_corner_of_the_plan(tmp_path):
+    # a differential robot's turn on the spot then its drive: at 1 Hz the corner at t = 0.5 would be cut
+    rows = [[0, 0, 0, 0], [0.5, 0, 0, 90], [2.25, 0, 1.75, 90]]
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(plan_of(plan_entry("d", rows))))
+    res = runner.invoke(app, ["export", str(path), "--rate", "1", "--with-rows"])
+    assert res.exit_code == 0, res.output
+    got = [[float(v) for v in r[1:5]] for r in csv.reader((tmp_path / "trajectories.csv").open()) if r[0] == "d"]
+    assert [g[0] for g in got] == [0.0, 0.5, 1.0, 2.0, 2.25]
+    for want in rows:
+        assert want in got
+    plain = runner.invoke(app, ["export", str(path), "--rate", "1", "--out", str(tmp_path / "plain")])
+    assert plain.exit_code == 0
+    assert sum(1 for r in csv.reader((tmp_path / "plain" / "trajectories.csv").open()) if r[0] == "d") == 4

@@ -60,6 +60,22 @@ def test_horizon_shorter_than_the_shortest_travel_time(tmp_path):
     assert why == "the horizon is shorter than the shortest travel time: needs at least 10 s (release 2 s + travel 8 s), horizon 6 s"
 
 
+def test_a_horizon_too_short_with_a_looping_cart_ends_at_once_and_is_not_reordered(tmp_path):
+    # a new user's lattice case searched every state before its horizon (126 s) and then again in a second order;
+    # the heuristic's bound cuts every state whose goal lies beyond the horizon, so nothing is expanded past the start
+    cart = {"name": "cart", "shape": {"rectangle": {"width": 0.8, "height": 0.5}},
+            "motion": {"waypoints": [{"t": 0, "pose": [2.0, 2.0, 0]}, {"t": 5, "pose": [8.0, 2.0, 0]},
+                                     {"t": 10, "pose": [2.0, 2.0, 0]}], "repeat": True}}
+    planner = dict(LATTICE, reorder_attempts=5)
+    other = {"name": "s", "shape": OCTAGON, "start": [0.5, 5.5, 0], "goal": [6.5, 5.5, 0]}  # planned first, across r
+    data = scenario(time={"horizon": 7.0, "step": 0.05}, dynamic_obstacles=[cart], planner=planner)
+    data["robots"].insert(0, other)
+    why = reasons_of(tmp_path, data)
+    assert why["r"] == "the horizon is shorter than the shortest travel time: needs at least 8 s, horizon 7 s"
+    plan = json.loads((tmp_path / "out" / "plan.json").read_text())
+    assert plan["order"]["attempts"] == 1, plan["order"]
+
+
 def test_start_not_free_at_0_names_the_body_and_until_when(tmp_path):
     forklift = {"name": "forklift", "shape": {"rectangle": {"width": 1.0, "height": 1.0}},
                 "motion": {"waypoints": [{"t": 0, "pose": [5.5, 0.5, 0]}, {"t": 3, "pose": [5.5, 0.5, 0]},

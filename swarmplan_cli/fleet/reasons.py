@@ -63,7 +63,9 @@ def explain_unplanned(fleet, plans: list, order: list) -> None:
         Robot indices, the order planned.
     """
     robots = fleet.robots
-    todo = [pos for pos, plan in enumerate(plans) if not plan.solved and not plan.stats.get("static") and plan.reason]
+    # a static failure's reason is final, but for one cut by the horizon (the search's NO_PATH), which says by how much
+    todo = [pos for pos, plan in enumerate(plans)
+            if not plan.solved and plan.reason and (not plan.stats.get("static") or plan.reason == NO_PATH)]
     if not todo:
         return
     obstacles = fleet.base.copy()  # the moving obstacles, then each robot as the order reaches it

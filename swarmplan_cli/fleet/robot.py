@@ -61,7 +61,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     RobotPlan
         Its ``stats`` say where the time went (``attach_s``, ``intervals_s``,
         ``search_s``), the expansions, and ``static``: no path even without
-        moving bodies.
+        moving bodies, or none that arrives before the horizon.
     """
     t_start = time.perf_counter()
     planner = scenario.planner
@@ -96,8 +96,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
         "edges_checked": sum(layer.safety.computed for layer in layers),
         "start_degree": graph.degrees[0][0],
         "goal_degree": graph.degrees[-1][1],
-        # not even the static world lets it through: no planning order can help
-        "static": not bool(np.isfinite(graph.heuristic[graph.s_node])),
+        # not even the static world lets it through before the horizon: no planning order can help
+        "static": not bool(robot.release + graph.heuristic[graph.s_node] <= horizon),
     }
     if not result.solved:
         return unsolved_plan(robot.name, start, legs, graph.degrees, result.reason, stats)

@@ -52,7 +52,7 @@ def _rows(trajectory) -> np.ndarray:
     return rows
 
 
-def resample_trajectory(trajectory, rate: float, name: str = "") -> Samples:
+def resample_trajectory(trajectory, rate: float, name: str = "", with_rows: bool = False) -> Samples:
     """Resample trajectory rows at ``rate`` Hz with the plan format's interpolation.
 
     Parameters
@@ -63,12 +63,16 @@ def resample_trajectory(trajectory, rate: float, name: str = "") -> Samples:
         Samples per second (> 0).
     name : str
         The robot's name, kept in the result.
+    with_rows : bool
+        Also sample at every row's time, so that linear interpolation between the
+        samples is the plan's motion (a differential robot's corners kept).
 
     Returns
     -------
     Samples
         Poses at ``k / rate`` for ``k = 0, 1, ...`` up to the last row's time, plus
-        that time when it is off the grid; linear between rows, held outside them.
+        that time when it is off the grid (and with ``with_rows`` every row's time);
+        linear between rows, held outside them.
 
     Raises
     ------
@@ -82,6 +86,8 @@ def resample_trajectory(trajectory, rate: float, name: str = "") -> Samples:
     t = np.arange(int(math.floor(end * rate + 1e-9)) + 1) / rate
     if end - t[-1] > 1e-9:
         t = np.append(t, end)
+    if with_rows:
+        t = np.union1d(t, np.clip(rows[:, 0], 0.0, None))
     x, y, theta = (np.interp(t, rows[:, 0], rows[:, c]) for c in (1, 2, 3))
     v = np.zeros(len(t))
     if len(rows) > 1:
@@ -94,8 +100,9 @@ def resample_trajectory(trajectory, rate: float, name: str = "") -> Samples:
     return Samples(name, t, x, y, theta, v)
 
 
-def plan_samples(plan: dict, rate: float) -> tuple[list[Samples], list[str]]:
-    """Every solved robot of a plan document resampled at ``rate`` Hz, and the names of those left out.
+def plan_samples(plan: dict, rate: float, with_rows: bool = False) -> tuple[list[Samples], list[str]]:
+    """Every solved robot of a plan document resampled at ``rate`` Hz (see :func:`resample_trajectory`), and the
+    names of those left out.
 
     Raises
     ------
@@ -114,7 +121,7 @@ def plan_samples(plan: dict, rate: float) -> tuple[list[Samples], list[str]]:
             skipped.append(name)
             continue
         try:
-            out.append(resample_trajectory(r["trajectory"], rate, name))
+            out.append(resample_trajectory(r["trajectory"], rate, name, with_rows))
         except ValueError as exc:
             raise ValueError(f"robot {name}: {exc}") from None
     return out, skipped

@@ -125,15 +125,21 @@ def _into(sj, leave, tau, hi_u, iv_lo, iv_hi, lo_e, hi_e):
 
 
 @njit
-def _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon):
+def _move(u, k, indices, edge_of, edge_time, edge_tail, h, leave, horizon):
     """CSR entry ``k`` of node ``u``: ``(within the horizon, edge, travel time, neighbour, forward)``.
 
-    ``edge_time`` is ``(m, 2)``: each edge's travel time forward, then backward.
+    ``edge_time`` is ``(m, 2)``: each edge's travel time forward, then backward. A move is not within the
+    horizon when it arrives after it, or when the heuristic ``h`` (a lower bound) says the goal is then
+    reached after it: A* pops the goal before any such state, so cutting them changes no plan.
     """
     e = edge_of[k]
     fwd = 1 if edge_tail[e] == u else 0
     tau = edge_time[e, 1 - fwd]
-    return leave + tau <= horizon, e, tau, indices[k], fwd
+    v = indices[k]
+    arrive = leave + tau
+    hv = h[v]
+    ok = arrive <= horizon and (hv == np.inf or arrive + hv <= horizon + 1e-9 * (1.0 + horizon))
+    return ok, e, tau, v, fwd
 
 
 @njit
@@ -155,11 +161,11 @@ def _known(key, w_hi, e_start, e_len, pool_lo, pool_hi, x_map, x_start, x_count,
 
 
 @njit
-def _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon, look_ahead,
+def _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, h, horizon, look_ahead,
          w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n):
     """Append the near windows of u's moves not known yet; returns the new request count."""
     for k in range(indptr[u], indptr[u + 1]):
-        ok, e, tau, _, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon)
+        ok, e, tau, _, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, h, leave, horizon)
         if not ok:
             continue
         near = min(min(hi_u, horizon - tau), leave + look_ahead)
@@ -213,7 +219,7 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross, edge_pen,
         room = 0
         moves = 0
         for k in range(indptr[u], indptr[u + 1]):
-            ok, _, _, v, _ = _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon)
+            ok, _, _, v, _ = _move(u, k, indices, edge_of, edge_time, edge_tail, h, leave, horizon)
             if not ok:
                 ints[I_PRUNED] = 1
                 continue
@@ -234,12 +240,12 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross, edge_pen,
             return NEED_ROOM
 
         # 2. the forbidden departures of every move, exact a short way ahead
-        n_main = _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, horizon, look_ahead,
+        n_main = _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, h, horizon, look_ahead,
                       w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, 0)
         # 3. further ahead for the moves whose earliest free departure lies beyond what is known
         if n_main == 0:
             for k in range(indptr[u], indptr[u + 1]):
-                ok, e, tau, v, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon)
+                ok, e, tau, v, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, h, leave, horizon)
                 if not ok:
                     continue
                 full = min(hi_u, horizon - tau)
@@ -270,14 +276,14 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross, edge_pen,
                 asked[sw] = gw
                 w = node_of[sw]
                 n = _ask(w, _leave(w, gw, start, depart_floor), iv_hi[sw], indptr, indices, edge_of, edge_time,
-                         edge_tail, horizon, look_ahead, w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n)
+                         edge_tail, h, horizon, look_ahead, w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n)
             ints[I_N_REQ] = n
             return NEED_EDGES
 
         # 4. everything is known: successors
         ints[I_PENDING] = -1
         for k in range(indptr[u], indptr[u + 1]):
-            ok, e, tau, v, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, leave, horizon)
+            ok, e, tau, v, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, h, leave, horizon)
             if not ok:
                 continue
             _, lo_e, hi_e = _known(2 * e + fwd, w_hi, e_start, e_len, pool_lo, pool_hi,
