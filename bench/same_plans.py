@@ -40,6 +40,8 @@ def _strip(doc: dict) -> dict:
     out = {k: v for k, v in doc.items() if k != "timing"}
     if isinstance(doc.get("scenario"), dict):
         out["scenario"] = {k: v for k, v in doc["scenario"].items() if k != "file"}
+    if isinstance(doc.get("groups"), list):  # a group's seconds are a timing
+        out["groups"] = [{k: v for k, v in g.items() if k != "seconds"} for g in doc["groups"]]
     return out
 
 

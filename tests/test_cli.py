@@ -163,6 +163,23 @@ def test_map_scenario_runs_validates_and_renders(tmp_path):
     assert invoke("render", sc, out / "plan.json", "--no-gif", "--dpi", "40").exit_code == 0
 
 
+def test_swapped_scenario_and_plan_are_named_as_such(tmp_path):
+    sc = tmp_path / "grid.yaml"
+    sc.write_text(
+        "version: 1\nname: grid\nfloor: {width: 4.0, height: 2.0}\ntime: {horizon: 30.0, step: 0.1}\n"
+        "planner: {roadmap: {lattice: {connect: 8}}}\n"
+        "robots:\n  - {name: a, shape: {circle: {radius: 0.3}}, start: [0.5, 0.5], goal: [3.5, 1.5]}\n"
+    )
+    out = tmp_path / "out"
+    assert invoke("run", sc, "--out", out, "--cache-dir", tmp_path / "c", "--no-pictures").exit_code == 0
+    for cmd in ("validate", "render"):
+        res = invoke(cmd, out / "plan.json", sc)
+        assert res.exit_code == 2 and "is a swarmplan-plan/1 file, not a scenario" in res.output, res.output
+        assert "SCENARIO then PLAN" in res.output and len(res.output.strip().splitlines()) == 1
+    res = invoke("export", sc)
+    assert res.exit_code == 2 and "it looks like a scenario (YAML), not a plan.json" in res.output, res.output
+
+
 def test_version_alone():
     res = runner.invoke(app, ["--version"])
     assert res.exit_code == 0 and res.output.startswith("swarmplan ")

@@ -281,7 +281,7 @@ def test_collision_instant_marked_in_red(tmp_path):
     plan["robots"][0] = plan_entry("amr1", [[0, 1, 1, 0], [4, 5, 5, 0], [5, 9, 1, 0]])
     at = 4.0
     times = snapshot_times(sc, plan, at=at)
-    assert (at, "collision") in times
+    assert (at, "marked") in times
     fig, ax = snapshot_figure(sc, plan, at, dpi=40, at=True)
     assert ax.title.get_color() == S.ALERT
     red = [p for p in ax.patches if np.allclose(p.get_edgecolor()[:3], matplotlib_rgb(S.ALERT))]

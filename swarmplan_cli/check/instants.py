@@ -117,7 +117,8 @@ def _footprints_in_force(rp: _RobotPlan, switches: list, times: np.ndarray, out:
     if not declared and rp.spec.legs and switches:
         out.violations.append(
             Violation(0.0, rp.spec.name, None, "footprint",
-                      "the plan lists no footprints for a robot with legs; checked with the scenario's")
+                      "the plan lists no footprints for a robot whose legs change its footprint; "
+                      "checked with the footprints its scenario's legs give")
         )
         declared = _expected_footprints(rp.spec, switches)
     shapes = [rp.spec.shape] + [s for _, s in declared]

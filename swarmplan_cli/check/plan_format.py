@@ -86,12 +86,19 @@ def load_plan(path) -> dict:
     except PlanFormatError as exc:
         raise PlanFormatError(f"{path}: {exc}") from None
     except json.JSONDecodeError as exc:
-        raise PlanFormatError(f"{path}: line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+        hint = "; it looks like a scenario (YAML), not a plan.json" if _looks_like_scenario(text) else ""
+        raise PlanFormatError(f"{path}: line {exc.lineno} column {exc.colno}: {exc.msg}{hint}") from None
     except RecursionError:
         raise PlanFormatError(f"{path}: nested too deeply") from None
     if not isinstance(data, dict):
         raise PlanFormatError(f"{path}: the top level must be a JSON object, not {_type_name(data)}")
     return data
+
+
+def _looks_like_scenario(text: str) -> bool:
+    """Whether text that is not JSON has a scenario's top-level keys (``version:`` and ``robots:``) at line starts."""
+    keys = {line.split(":", 1)[0] for line in text.splitlines()[:2000] if line[:1].isalpha() and ":" in line}
+    return {"version", "robots"} <= keys
 
 
 def _type_name(value) -> str:

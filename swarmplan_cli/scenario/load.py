@@ -86,6 +86,9 @@ def _parse(text: str, source: str, base_dir, *, lines: bool) -> Scenario:
         raise ScenarioError(
             source, "top level", f"must be a mapping with version, name, floor, robots (got {_kind(data)})"
         )
+    if isinstance(data.get("format"), str) and data["format"].startswith("swarmplan-") and "version" not in data:
+        raise ScenarioError(source, None, f"this is a {data['format']} file, not a scenario "
+                            "(validate and render take SCENARIO then PLAN)")
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:

@@ -29,7 +29,7 @@ def snapshot_times(scenario, plan: dict, *, at: float | None = None, panels: int
         A plan document (``plan.json``).
     at : float, optional
         An instant to add (a validator's collision time); its note is
-        ``"collision"``.
+        ``"marked"`` (drawn in red).
     panels : int
         Evenly spread panels from 0 to the makespan (4 to 6).
 
@@ -68,7 +68,7 @@ def _snapshot_times(scene: _Scene, *, at=None, panels: int = 5) -> list[tuple[fl
         times.sort()
     times.sort()
     if at is not None:
-        times.append((float(at), "collision"))
+        times.append((float(at), "marked"))
         times.sort()
     return times
 
@@ -101,7 +101,7 @@ def snapshot_figure(scenario, plan: dict, t: float, dpi: int = 100, *, at: bool 
     handles = _legend_handles(scene)
     fig = _new_figure(w + 0.6, h + 0.6, dpi)
     ax = fig.add_subplot()
-    _panel(ax, scene, t, "collision" if at else "")
+    _panel(ax, scene, t, "marked" if at else "")
     _figure_legend(fig, handles, h)
     fig.canvas.draw()
     return fig, ax
@@ -147,11 +147,11 @@ def _draw_robots(ax, scene: _Scene, t: float, hit_r: set) -> None:
 
 
 def _panel(ax, scene: _Scene, t: float, note: str, *, xlabel=True, ylabel=True) -> None:
-    """The whole scene at ``t`` on one axes, titled with the time and ``note`` (red when it is a collision)."""
+    """The whole scene at ``t`` on one axes, titled with the time and ``note`` (red when it is the instant `--at` marks)."""
     _frame_axes(ax, scene, xlabel=xlabel, ylabel=ylabel)
     _draw_static(ax, scene)
     _draw_goals(ax, scene)
-    alert = note == "collision"
+    alert = note == "marked"
     _draw_instant(ax, scene, t, alert=alert)
     title = _fmt_time(t) + (f" ({note})" if note else "")
     ax.set_title(title, fontsize=10, color=ALERT if alert else "black")
