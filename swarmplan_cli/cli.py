@@ -286,7 +286,7 @@ def _print_plan(doc: dict) -> None:
             typer.echo(f"  reason: {r['reason']}")
     order = doc.get("order", {})
     improve = order.get("improve", {})
-    if len(order.get("planned", [])) > 1:
+    if len(order.get("planned", [])) > 1 and order.get("attempts"):  # none with planner.fleet: conflict-based
         parts = [f"{order['attempts']} attempt{'s' if order['attempts'] > 1 else ''}"]
         if doc["settings"].get("improve_attempts"):
             if improve.get("tried"):
@@ -588,10 +588,19 @@ def _print_study(doc: dict) -> None:
                    f" {num(r['plan_s_mean']):>7}")
     s = doc["summary"]
     cap = "none of the sizes" if s["capacity"] is None else f"{s['capacity']} robots"
+    rule = f"success rate >= {s['success_threshold']:g}"
     if s.get("capacity_is_lower_bound"):
-        cap = f"at least {cap}, the largest size tried (try larger --sizes)"
-    typer.echo(f"capacity: {cap} (success rate >= {s['success_threshold']:g}); {doc['settings']['mode']},"
-               f" {doc['wall_s']:.1f} s")
+        cap, rule = f"at least {cap}", rule + " up to the largest size tried; try larger --sizes"
+    mode = doc["settings"]["mode"]
+    if mode.startswith("local "):
+        mode = f"{mode.split()[1]} local Dask workers"
+    elif mode != "serial":
+        mode = f"Dask scheduler {mode}"
+    typer.echo(f"capacity: {cap} ({rule}); {mode}, {doc['wall_s']:.1f} s")
+    at = next((r for r in doc["sizes"] if r["size"] == s["capacity"]), None)
+    if at is not None and at["wilson_low"] < s["success_threshold"]:
+        typer.echo(f"note: from {at['trials']} trials, the 95 % interval of the success rate at {at['size']} robots"
+                   f" reaches down to {at['wilson_low']:.2f}; more --trials narrow it")
     if s["delay_threshold"] is not None:
         at = "no size" if s["delay_exceeded_at"] is None else f"{s['delay_exceeded_at']} robots"
         typer.echo(f"mean delay first exceeds {s['delay_threshold']:g} s at: {at}")

@@ -52,8 +52,13 @@ def plot_study(doc: dict, path, dpi: int = 100) -> Path:
         for ax in (top, bottom):
             ax.axvline(answer["capacity"], color="#2a8a2a", linewidth=1.5)
         at_least = "≥ " if answer.get("capacity_is_lower_bound") else ""  # every size tried passed
-        top.annotate(f"capacity {at_least}{answer['capacity']}", (answer["capacity"], 0.05), xytext=(5, 0),
-                     textcoords="offset points", color="#2a8a2a")
+        right = answer["capacity"] >= max(sizes)  # the label goes left of the line there, inside the axes
+        top.annotate(f"capacity {at_least}{answer['capacity']}", (answer["capacity"], 0.05),
+                     xytext=(-5 if right else 5, 0), textcoords="offset points", color="#2a8a2a",
+                     ha="right" if right else "left")
+    from matplotlib.ticker import MaxNLocator
+
+    bottom.xaxis.set_major_locator(MaxNLocator(integer=True))  # fleet sizes are whole robots
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
