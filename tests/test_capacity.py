@@ -187,7 +187,7 @@ def test_cli_capacity_serial_prints_the_answer(small, folder):
                               str(folder / "cache"), "--sizes", "2,5", "--trials", "2", "--seed", "9",
                               "--success", "0.5", "--delay", "0.1"])
     assert res.exit_code == 0, res.output
-    assert "capacity: " in res.output and "(success rate >= 0.5)" in res.output
+    assert "capacity: " in res.output and "(success rate >= 0.5" in res.output
     assert "mean delay first exceeds 0.1 s at" in res.output
     doc = json.loads((out / "capacity.json").read_text())
     assert doc["settings"] == {"sizes": [2, 5], "trials": 2, "seed": 9, "success": 0.5, "delay": 0.1, "mode": "serial"}
