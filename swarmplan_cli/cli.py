@@ -400,6 +400,13 @@ def render(
                          gif=gif, frames=frames, dpi=dpi, at=at, intervals=shown)
     for p in written:
         typer.echo(f"wrote {p}")
+    # pictures in the folder older than the plan and not redrawn show another plan
+    made = plan.stat().st_mtime_ns
+    older = [p for p in out_dir.iterdir() if p.stat().st_mtime_ns < made]
+    before = {p.name for p in older}
+    _drop_stale_pictures(out_dir, [p for p in out_dir.iterdir() if p not in older])
+    for name in sorted(before - {p.name for p in out_dir.iterdir()}):
+        typer.echo(f"removed {out_dir / name} (drawn before this plan was written)")
 
 
 @app.command()

@@ -2,6 +2,7 @@
 
 import copy
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -197,6 +198,12 @@ def test_stale_pictures_are_removed_and_at_is_checked(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["plan.json"]
     res = runner.invoke(app, ["render", str(SCENARIOS / "paper-case-1.yaml"), str(out / "plan.json"), "--at", "99"])
     assert res.exit_code == 2 and "--at" in res.output
+    # render into a folder whose pictures are older than the plan: what it does not redraw goes
+    (out / "animation.gif").write_bytes(b"GIF89a")
+    os.utime(out / "animation.gif", ns=(1, 1))
+    res = invoke("render", SCENARIOS / "paper-case-1.yaml", out / "plan.json", "--no-gif", "--dpi", "40")
+    assert res.exit_code == 0 and "removed" in res.output and not (out / "animation.gif").exists(), res.output
+    assert (out / "snapshots.png").exists()
 
 
 def test_debug_shows_the_traceback_and_keeps_exit_code_2(tmp_path):
