@@ -324,12 +324,14 @@ def validate(
     plan: Path = typer.Argument(..., help="plan.json to check (ours or another tool's)."),
     dt: float = typer.Option(0.01, "--dt", min=1e-4, max=1.0,
                              help="Step of the checked instants (s); contacts between them are looked for too."),
+    all_planned: bool = typer.Option(False, "--all-planned",
+                                     help="Also fail (exit 1) when some robot of the plan is not planned."),
 ) -> None:
     """Check a plan densely in time: floor, static and moving obstacles, other robots, speeds, start and goal.
 
     Between the checked instants, contact is looked for by conservative advancement.
 
-    Exit code 0 when clean, 1 on any violation, 2 on unreadable input.
+    Exit code 0 when clean, 1 on any violation (with --all-planned, also on an unplanned robot), 2 on unreadable input.
     """
     from .check import format_report, validate_plan
 
@@ -341,14 +343,21 @@ def validate(
         _fail(f"{plan}: {exc}")
     import hashlib
 
-    made_for = (doc.get("scenario") or {}).get("sha256") if isinstance(doc.get("scenario"), dict) else None
-    if made_for and made_for != hashlib.sha256(scenario.read_bytes()).hexdigest():
+    header = doc.get("scenario") if isinstance(doc.get("scenario"), dict) else {}
+    made_for, named = header.get("sha256"), header.get("name")
+    if isinstance(named, str) and named != sc.name:
+        typer.echo(f"info: {plan} was made for scenario '{named}', not '{sc.name}'")
+    elif made_for and made_for != hashlib.sha256(scenario.read_bytes()).hexdigest():
         typer.echo(f"info: {plan} was made for another version of {scenario} (sha256 differs)")
+    unplanned = [r.get("name") for r in doc.get("robots", []) if isinstance(r, dict) and r.get("solved") is False]
     for r in doc.get("robots", []):
         if isinstance(r, dict) and r.get("solved") is False:
             typer.echo(f"info: {r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
     typer.echo(format_report(report))
-    raise typer.Exit(0 if report.ok else 1)
+    if all_planned and unplanned and report.ok:
+        typer.echo(f"FAIL (--all-planned): {len(unplanned)} robot{'s' if len(unplanned) > 1 else ''} not planned: "
+                   f"{', '.join(map(str, unplanned))}")
+    raise typer.Exit(0 if report.ok and not (all_planned and unplanned) else 1)
 
 
 def _cached_roadmaps(doc: dict):

@@ -224,6 +224,11 @@ def test_validate_lists_unplanned_robots_as_info_not_as_uncounted_notes(tmp_path
     v = invoke("validate", sc, tmp_path / "out" / "plan.json")
     assert "info: amr1 is not planned" in v.output
     assert not any(line.startswith("note:") for line in v.output.splitlines()) and "0 notes" in v.output
+    assert v.exit_code == 0
+    strict = invoke("validate", sc, tmp_path / "out" / "plan.json", "--all-planned")
+    assert strict.exit_code == 1 and "FAIL (--all-planned): 1 robot not planned: amr1" in strict.output
+    other = invoke("validate", SCENARIOS / "paper-case-1.yaml", tmp_path / "out" / "plan.json")
+    assert "was made for scenario 'paper-case-3-no-rotation', not 'paper-case-1'" in other.output, other.output
 
 
 def test_run_reports_the_order_found_for_a_lower_sum_of_arrival_times(tmp_path):
