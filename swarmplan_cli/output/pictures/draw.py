@@ -107,6 +107,7 @@ def _label_paths(ax, robots: list, xy) -> PathCollection:
     col = PathCollection(paths, offsets=_label_offsets(robots, xy), offset_transform=ax.transData,
                          facecolors=[label_color(r.color) for r in robots], edgecolors="none", zorder=8)
     col.set_transform(Affine2D().scale(1 / 72) + ax.figure.dpi_scale_trans)
+    col.set_clip_on(False)  # a robot at the floor's right edge keeps its whole name, drawn past the frame
     return ax.add_collection(col, autolim=False)
 
 
