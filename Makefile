@@ -70,5 +70,7 @@ docs: install
 	$(BIN)/swarmplan run scenarios/paper-case-4.yaml --quiet --out outputs/docs-paper-case-4 --dpi 70 --frames 80
 	cp outputs/docs-paper-case-4/snapshots.png docs/paper-case-4-snapshots.png
 	cp outputs/docs-paper-case-4/animation.gif docs/paper-case-4.gif
+	$(BIN)/swarmplan run scenarios/trade-places.yaml --quiet --out outputs/docs-trade-places --no-gif
+	cp outputs/docs-trade-places/snapshots.png docs/trade-places-snapshots.png
 	$(BIN)/swarmplan capacity scenarios/hall-capacity.yaml --trials 6 --out outputs/docs-hall-capacity --quiet
 	cp outputs/docs-hall-capacity/capacity.png docs/hall-capacity.png
