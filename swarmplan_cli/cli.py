@@ -153,6 +153,8 @@ def build_roadmap_cmd(
     """Build (or find in the cache) every roadmap a scenario needs."""
     import warnings
 
+    import numpy as np
+
     from .roadmap import get_roadmap, roadmap_specs, static_world
 
     sc = _load(scenario)
@@ -163,8 +165,10 @@ def build_roadmap_cmd(
         warnings.simplefilter("always")
         for spec in roadmap_specs(sc):
             rm, cached, secs = get_roadmap(spec, world, sc.planner, cache)
+            size = np.ptp(spec.verts, axis=0)
             rows.append({
-                "robots": list(spec.robots), "key": spec.key, "nodes": int(len(rm.nodes)),
+                "robots": list(spec.robots), "footprint_size": [round(float(size[0]), 4), round(float(size[1]), 4)],
+                "key": spec.key, "nodes": int(len(rm.nodes)),
                 "edges": int(len(rm.edges)), "seconds": round(secs, 4), "file": str(cache.path(spec.key)),
                 "cached": cached,
             })
@@ -175,7 +179,8 @@ def build_roadmap_cmd(
         return
     for r in rows:
         typer.echo(
-            f"{', '.join(r['robots'])}: {r['nodes']} nodes, {r['edges']} edges, {r['seconds']:.3f} s, "
+            f"{', '.join(r['robots'])} ({r['footprint_size'][0]:g} x {r['footprint_size'][1]:g} m footprint): "
+            f"{r['nodes']} nodes, {r['edges']} edges, {r['seconds']:.3f} s, "
             f"{'cached' if r['cached'] else 'built'} -> {r['file']}"
         )
 

@@ -127,7 +127,8 @@ def test_build_roadmap_reports_cache(tmp_path):
     assert (ra["cached"], rb["cached"]) == (False, True)
     assert ra["nodes"] == 300 and Path(ra["file"]).exists()
     text = invoke("build-roadmap", sc, "--cache-dir", tmp_path / "c")
-    assert "cached" in text.output and "nodes" in text.output
+    assert "cached" in text.output and "nodes" in text.output and " m footprint)" in text.output
+    assert len(ra["footprint_size"]) == 2 and min(ra["footprint_size"]) > 0
 
 
 def test_validate_catches_a_bad_plan_and_refuses_a_foreign_file(tmp_path):
