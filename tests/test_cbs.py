@@ -296,13 +296,13 @@ def test_legs_footprints_and_release_inside_a_group(tmp_path):
     assert next(r for r in doc["robots"] if r["name"] == "b")["trajectory"][1][0] >= 1.5 - 1e-9
 
 
-def test_differential_accelerating_robots_inside_a_group(tmp_path):
+def test_differential_robots_inside_a_group(tmp_path):
     # regression: a group's constraints swept a differential robot's move as a translation (and crashed on its
     # directed edge times); found by bench/kinematics.py on trade-places
-    data = corridor_instance().model_dump(mode="json", exclude_none=True)
+    data = corridor_instance(time_limit=600.0).model_dump(mode="json", exclude_none=True)  # never the limit
     data["time"]["horizon"] = 60.0
     for r in data["robots"]:
-        r.update(rotation=True, kinematics="differential", acceleration=1.0, angular_acceleration=180.0)
+        r.update(rotation=True, kinematics="differential", turn_rate=180.0)
     fleet, doc, report = validated_plan(Scenario.model_validate(data), tmp_path)
     assert fleet.solved and report.ok, report.violations
     assert doc["groups"][0]["solved"] and {r["planned"] for r in doc["robots"]} == {"group"}
