@@ -20,6 +20,7 @@ from ..geometry import StaticWorld, circumradius
 from ..safety import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals
 from ..search import SearchProblem, SearchResult, per_traversal, sipp
 from .graph import Leg, MissionGraph, _of_shared, imprint_key, mission_graph, roadmap_edge_ids
+from .bodies import imprint_node_ids
 from .kinematic import kinematics_of
 from .trajectory import RobotPlan, solved_plan, unsolved_plan
 
@@ -118,7 +119,8 @@ def _attach_safety(layers: list, legs: list[Leg], robot, obstacles: ObstacleSet,
         imp = (imprints or {}).get(key)
         ids, flip = (_of_shared(layer.shared, (layer.edges, imp.edges), "ids",
                                 lambda: roadmap_edge_ids(layer.edges, imp.edges, len(layer.nodes)))
-                     if imp is not None else (None, None))
+                     if imp is not None and not len(imp.more_nodes) else
+                     _imprinted_ids(layer, leg.roadmap, imp) if imp is not None else (None, None))
         grow = circumradius(leg.verts) + margin
         # a graph robots share gets its nodes' and edges' boxes once (a PRM's query graph is new for each robot)
         shared = layer.shared
@@ -132,6 +134,17 @@ def _attach_safety(layers: list, legs: list[Leg], robot, obstacles: ObstacleSet,
         layer.safety = EdgeSafety(obstacles, leg.verts, layer.nodes, layer.edges, layer.durations, margin, step,
                                   imp, ids, flip, edge_boxes, whole=imp is not None or not scenario.dynamic_obstacles,
                                   kinematics=kin)
+
+
+def _imprinted_ids(layer, roadmap, imp) -> tuple:
+    """``roadmap_edge_ids`` of a PRM layer's edges on imprints that hold corner poses' moves too: each node is
+    first given its number there (:func:`bodies.imprint_node_ids`; the query poses have none)."""
+    n = len(roadmap.nodes)
+    mapped = imprint_node_ids(layer, n, imp.more_nodes)[layer.edges]
+    on = (mapped[:, 0] >= 0) & (mapped[:, 1] >= 0)
+    ids, flip = np.full(len(layer.edges), -1, dtype=np.int64), np.zeros(len(layer.edges), dtype=bool)
+    ids[on], flip[on] = roadmap_edge_ids(mapped[on], imp.edges, n + len(imp.more_nodes))
+    return ids, flip
 
 
 def _unsafe_to_hold(safe_lists, dwell: float):

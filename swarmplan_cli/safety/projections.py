@@ -65,12 +65,19 @@ class Imprints:
         Where the :class:`SegmentBoxes` of the roadmap's edges and nodes are
         kept as they are first needed; imprints of one roadmap, footprint and
         margin may share one (they are the same).
+    more_nodes : numpy.ndarray, optional
+        ``(k, 3)`` poses that are not the roadmap's (corner poses, say), numbered after ``nodes`` for
+        ``edges`` only: their moves are imprinted, their node intervals are not (:attr:`nodes` stays the
+        roadmap's, whose node intervals are kept).
     """
 
     def __init__(self, horizon: float, step: float, verts, nodes, edges, durations, margin: float,
-                 boxes: dict | None = None):
+                 boxes: dict | None = None, more_nodes: np.ndarray | None = None):
         self.horizon, self.step, self.margin = float(horizon), float(step), float(margin)
         self.verts, self.nodes, self.edges, self.durations = verts, nodes, edges, durations
+        self.more_nodes = np.zeros((0, 3)) if more_nodes is None else more_nodes
+        # the poses the edges are numbered over: the roadmap's nodes, then the others
+        self.edge_nodes = nodes if not len(self.more_nodes) else np.concatenate([nodes, self.more_nodes])
         self.radius = circumradius(verts)
         self.edge_store = IntervalStore(2 * len(edges))  # unsafe departures of traversal 2 * edge + forward
         self._node = IntervalStore(len(nodes))  # unsafe times of each node
@@ -85,7 +92,7 @@ class Imprints:
     def copy(self) -> "Imprints":
         """Another store with the same contents (for a new planning order)."""
         other = Imprints(self.horizon, self.step, self.verts, self.nodes, self.edges, self.durations, self.margin,
-                         self._boxes)
+                         self._boxes, self.more_nodes)
         other.edge_store, other._node = self.edge_store.copy(), self._node.copy()
         return other
 
@@ -93,8 +100,8 @@ class Imprints:
         """Roadmap edges (``kind`` "edge") or nodes ("node") that a chunk of ``mine`` comes near (see :class:`SegmentBoxes`)."""
         boxes = self._boxes.get(kind)
         if boxes is None:
-            a = self.nodes[self.edges[:, 0], :2] if kind == "edge" else self.nodes[:, :2]
-            b = self.nodes[self.edges[:, 1], :2] if kind == "edge" else a
+            a = self.edge_nodes[self.edges[:, 0], :2] if kind == "edge" else self.nodes[:, :2]
+            b = self.edge_nodes[self.edges[:, 1], :2] if kind == "edge" else a
             boxes = self._boxes[kind] = SegmentBoxes(a, b, self.radius + self.margin)
         return boxes.near(mine)
 
@@ -115,7 +122,7 @@ class Imprints:
             return Imprint(edge, node)
         near = self._near("edge", mine)
         if len(near):
-            es = EdgeSafety(mine, self.verts, self.nodes, self.edges, self.durations, self.margin, self.step)
+            es = EdgeSafety(mine, self.verts, self.edge_nodes, self.edges, self.durations, self.margin, self.step)
             ptr, lo, hi = es.both_ways(near)
             edge = (np.concatenate([2 * near + 1, 2 * near]), ragged(np.diff(ptr))[0], lo, hi)
         near = self._near("node", mine)
