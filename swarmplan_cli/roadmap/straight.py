@@ -22,6 +22,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..geometry import StaticWorld, angle_delta
+from ..util import Kept
 from .graph import QueryGraph, query_graph
 from .lattice import _valid_motions
 
@@ -32,6 +33,11 @@ STRAIGHT_REACH = 3.0
 #: Half-width of the corridor around the static shortest path, in median edge lengths.
 STRAIGHT_CORRIDOR = 1.5
 TURN_TO_NODE = False  # a heading layer's copy also turns on the spot to its graph node (see docs/design/roadmap.md)
+# moves checked, shared by the robots of one world and footprint (docs/design/roadmap.md, 'Straight moves checked
+# once per fleet'); a store past CHECKED_LIMIT moves starts again
+CHECKED_KEPT = 4
+CHECKED_LIMIT = 4_000_000
+_CHECKED = Kept(limit=CHECKED_KEPT)  # (world id, footprint, resolution, max_edge) -> (world, _Checked)
 
 
 def straighten(qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, along: np.ndarray, *,
@@ -110,7 +116,13 @@ class StraightMoves:
         if planner.max_edge is not None:
             self.reach = min(self.reach, float(planner.max_edge))
         self.width = STRAIGHT_CORRIDOR * self.step
-        self._keys, self._ok = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)  # moves checked, sorted
+        # the graph's edges as numbers i * n + j (i < j), sorted: pairs that are edges already are left out
+        n = len(self.nodes)
+        self._have = np.sort(np.minimum(qg.edges[:, 0], qg.edges[:, 1]).astype(np.int64) * n
+                             + np.maximum(qg.edges[:, 0], qg.edges[:, 1])) if len(qg.edges) else None
+        # moves checked, by the poses they join (robots of one fleet share most of them)
+        self._checked = _checked_store(world, verts, planner)
+        self._gid = self._checked.ids(self.nodes)
 
     def around(self, along: np.ndarray, layers: bool = False) -> QueryGraph:
         """The query graph with the valid straight moves of the corridor around the points ``along``.
@@ -129,22 +141,17 @@ class StraightMoves:
         pairs = _pairs_among(nodes, np.concatenate([corridor, copies]), self.reach)
         if len(copies):
             pairs = self._layer_rule(pairs)
-        pairs = _new_pairs(pairs, qg.edges, n)
+        pairs = _new_pairs(pairs, self._have, n)
         if self.turn_limit is not None:
             pairs = _turning_moves(nodes, pairs, self.turn_limit)
         if len(copies):
             pairs = np.concatenate([pairs, self._turns_in_place(copies)])
-        keys = pairs[:, 0] * n + pairs[:, 1]
-        at = np.minimum(np.searchsorted(self._keys, keys), max(len(self._keys) - 1, 0))
-        known = (self._keys[at] == keys) if len(self._keys) else np.zeros(len(keys), dtype=bool)
-        fresh = np.flatnonzero(~known)
-        ok = np.zeros(len(keys), dtype=bool)
-        ok[known] = self._ok[at[known]]
+        # a move from pose a to pose b, whoever's graph it is in: checked once (from a, as the graph lists it)
+        keys = self._gid[pairs[:, 0]] * _Checked.SPAN + self._gid[pairs[:, 1]]
+        ok, fresh = self._checked.lookup(keys)
         if len(fresh):
             ok[fresh] = _valid(self.world, self.verts, nodes[pairs[fresh, 0]], nodes[pairs[fresh, 1]], self.planner)
-            order = np.argsort(np.concatenate([self._keys, keys[fresh]]), kind="stable")
-            self._keys = np.concatenate([self._keys, keys[fresh]])[order]
-            self._ok = np.concatenate([self._ok, ok[fresh]])[order]
+            self._checked.keep(keys[fresh], ok[fresh])
         pairs = pairs[ok]
         if not len(pairs):
             return qg
@@ -213,12 +220,95 @@ def _pairs_among(nodes: np.ndarray, ids: np.ndarray, reach: float) -> np.ndarray
     return np.sort(pairs[moved], axis=1).astype(np.int64)
 
 
-def _new_pairs(pairs: np.ndarray, edges: np.ndarray, n: int) -> np.ndarray:
-    """The pairs that are not edges already."""
-    if not len(pairs) or not len(edges):
+def _new_pairs(pairs: np.ndarray, have: np.ndarray | None, n: int) -> np.ndarray:
+    """The pairs ``i < j`` that are not edges already (``have``: the edges as sorted numbers ``i * n + j``)."""
+    if not len(pairs) or have is None:
         return pairs
-    have = np.minimum(edges[:, 0], edges[:, 1]).astype(np.int64) * n + np.maximum(edges[:, 0], edges[:, 1])
-    return pairs[~np.isin(pairs[:, 0] * n + pairs[:, 1], have)]
+    keys = pairs[:, 0] * n + pairs[:, 1]
+    at = np.minimum(np.searchsorted(have, keys), len(have) - 1)
+    return pairs[have[at] != keys]
+
+
+class _Checked:
+    """Straight moves checked against one static world for one footprint, by the poses they join.
+
+    Each pose met gets a number (:meth:`ids`, by its exact bytes); a move from pose number ``a`` to ``b`` is the
+    key ``a * SPAN + b``. Whether a move is valid depends on its two poses alone, so the robots of a fleet,
+    whose corridors cross the same roadmap nodes and corner poses, check each move once.
+    """
+
+    SPAN = 2 ** 31
+
+    def __init__(self):
+        self._rows = np.zeros(0, dtype=np.dtype((np.void, 24)))  # poses met, sorted by their bytes
+        self._row_id = np.zeros(0, dtype=np.int64)
+        self._keys, self._ok = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)  # moves checked, sorted
+        self._last = (np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64))  # poses last numbered (bits)
+
+    def ids(self, poses: np.ndarray) -> np.ndarray:
+        """The number of each pose (``(n, 3)``), new poses numbered as they come.
+
+        The poses numbered last that begin the array alike (the roadmap's nodes, which every query graph starts
+        with) keep their numbers without a search.
+        """
+        poses = np.ascontiguousarray(poses, dtype=float)
+        bits = poses.view(np.int64)
+        last, last_ids = self._last
+        m = min(len(last), len(bits))
+        differ = np.flatnonzero(np.any(last[:m] != bits[:m], axis=1))
+        same = int(differ[0]) if len(differ) else m
+        out = np.empty(len(poses), dtype=np.int64)
+        out[:same] = last_ids[:same]
+        out[same:] = self._search(poses[same:])
+        self._last = (bits.copy(), out.copy())
+        return out
+
+    def _search(self, poses: np.ndarray) -> np.ndarray:
+        """:meth:`ids` of poses by their bytes among those met."""
+        rows = np.ascontiguousarray(poses).view(self._rows.dtype).ravel()
+        at = np.minimum(np.searchsorted(self._rows, rows), max(len(self._rows) - 1, 0))
+        out = np.where(self._rows[at] == rows, self._row_id[at], -1) if len(self._rows) else np.full(len(rows), -1)
+        new = np.flatnonzero(out < 0)
+        if len(new):
+            fresh, first, inverse = np.unique(rows[new], return_index=True, return_inverse=True)
+            numbers = len(self._rows) + np.arange(len(fresh))
+            out[new] = numbers[inverse.ravel()]
+            where = np.searchsorted(self._rows, fresh)
+            self._rows = np.insert(self._rows, where, fresh)
+            self._row_id = np.insert(self._row_id, where, numbers)
+        return out.astype(np.int64)
+
+    def lookup(self, keys: np.ndarray) -> tuple:
+        """``(valid, fresh)``: what is known of moves ``keys`` (False where not), and the indices not checked yet."""
+        ok = np.zeros(len(keys), dtype=bool)
+        if not len(self._keys):
+            return ok, np.arange(len(keys))
+        at = np.minimum(np.searchsorted(self._keys, keys), len(self._keys) - 1)
+        known = self._keys[at] == keys
+        ok[known] = self._ok[at[known]]
+        return ok, np.flatnonzero(~known)
+
+    def keep(self, keys: np.ndarray, ok: np.ndarray) -> None:
+        """Record moves ``keys`` (distinct, not known yet) as checked, valid where ``ok``."""
+        if len(self._keys) + len(keys) > CHECKED_LIMIT:
+            self._keys, self._ok = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
+        order = np.argsort(keys, kind="stable")
+        keys, ok = keys[order], ok[order]
+        where = np.searchsorted(self._keys, keys)
+        self._keys, self._ok = np.insert(self._keys, where, keys), np.insert(self._ok, where, ok)
+
+
+def _checked_store(world: StaticWorld, verts: np.ndarray, planner) -> _Checked:
+    """The :class:`_Checked` moves of ``world`` and footprint ``verts`` (a turning move is checked at the
+    planner's resolution), kept while that world is in use."""
+    res = planner.resolution
+    key = (id(world), np.ascontiguousarray(verts, dtype=float).tobytes(), float(res.translation),
+           float(res.rotation))
+    hit = _CHECKED.get(key)
+    if hit is None or hit[0] is not world:
+        hit = (world, _Checked())
+        _CHECKED.put(key, hit)
+    return hit[1]
 
 
 def _turning_moves(nodes: np.ndarray, pairs: np.ndarray, turn_limit: float) -> np.ndarray:

@@ -119,6 +119,9 @@ class EdgeSafety:
         self.batched = self.whole and self.fixed and edge_boxes is not None
         self._store = IntervalStore(2 * len(edges)) if self.batched else None
         self._done = np.zeros(len(edges), dtype=bool) if self.batched else None
+        # one heading, every departure, asked traversal by traversal: each edge's contacts, swept once for both
+        # ways (edge -> (t0, t1, s_lo, s_hi)); see docs/design/safety.md, 'Both ways from one sweep'
+        self._contacts: dict[int, tuple] = {}
 
     def unsafe(self, edge: int, forward: bool, t_lo: float = 0.0, t_hi: float = INF):
         """Sorted, disjoint closed intervals of forbidden departure times of one traversal.
@@ -338,7 +341,10 @@ class EdgeSafety:
         self.computed += len(edges)
         tau = self.durations[edges]
         if self.fixed:
-            q, t0, t1, f_lo, f_hi = self._translations(edges, t_lo, t_hi + tau)
+            if self.whole and np.all(t_lo == -INF) and np.all(t_hi == INF):
+                q, t0, t1, f_lo, f_hi = self._swept_once(edges)
+            else:
+                q, t0, t1, f_lo, f_hi = self._translations(edges, t_lo, t_hi + tau)
             out = _departures(q, t0, t1, f_lo, f_hi, tau[q], ~np.asarray(forwards, dtype=bool)[q], len(edges))
             return out if csr else _split(*out)
         if self.kinematics is not None:
@@ -426,6 +432,31 @@ class EdgeSafety:
         q, p, f_lo, f_hi = self.obstacles.sweeps(self.verts, a[:, :2], b[:, :2], a[:, 2], grow, t_lo, t_hi, cache=True)
         t0, t1 = self.obstacles.spans(p)
         return q, t0, t1, f_lo, f_hi
+
+    def _swept_once(self, edges):
+        """:meth:`_translations` for every departure, each edge swept once whichever way it is asked for.
+
+        Sweeping an edge again (the other way, later) would meet the same pieces with the same half-planes (made
+        when it was first swept) and give the same contacts, so they are kept per edge instead; the sweep of
+        the edges not met yet is the one the search would make, less repeated rows.
+        """
+        edges = np.asarray(edges, dtype=np.int64)
+        kept = self._contacts
+        new = [e for e in dict.fromkeys(edges.tolist()) if e not in kept]
+        if new:
+            new_arr = np.array(new, dtype=np.int64)
+            q, t0, t1, f_lo, f_hi = self._translations(new_arr, np.full(len(new), -INF), np.full(len(new), INF))
+            order = np.argsort(q, kind="stable")
+            q, t0, t1, f_lo, f_hi = q[order], t0[order], t1[order], f_lo[order], f_hi[order]
+            ends = np.searchsorted(q, np.arange(len(new) + 1))
+            for k, e in enumerate(new):
+                a, b = ends[k], ends[k + 1]
+                kept[e] = (t0[a:b], t1[a:b], f_lo[a:b], f_hi[a:b])
+        parts = [kept[e] for e in edges.tolist()]
+        counts = np.fromiter((len(p[0]) for p in parts), np.int64, len(parts))
+        q = np.repeat(np.arange(len(parts)), counts)
+        cols = [np.concatenate([p[c] for p in parts]) if len(parts) else np.zeros(0) for c in range(4)]
+        return q, cols[0], cols[1], cols[2], cols[3]
 
     def both_ways(self, edges):
         """Unsafe departures of both traversals of each edge, for all times.
