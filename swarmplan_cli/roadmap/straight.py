@@ -118,8 +118,9 @@ class StraightMoves:
         self.width = STRAIGHT_CORRIDOR * self.step
         # the graph's edges as numbers i * n + j (i < j), sorted: pairs that are edges already are left out
         n = len(self.nodes)
+        # (stable: the roadmap's edges come first and sorted, so the sort mostly merges runs)
         self._have = np.sort(np.minimum(qg.edges[:, 0], qg.edges[:, 1]).astype(np.int64) * n
-                             + np.maximum(qg.edges[:, 0], qg.edges[:, 1])) if len(qg.edges) else None
+                             + np.maximum(qg.edges[:, 0], qg.edges[:, 1]), kind="stable") if len(qg.edges) else None
         # moves checked, by the poses they join (robots of one fleet share most of them)
         self._checked = _checked_store(world, verts, planner)
         self._gid = self._checked.ids(self.nodes)
@@ -204,9 +205,17 @@ class StraightMoves:
 
 
 def _in_corridor(nodes: np.ndarray, along: np.ndarray, width: float) -> np.ndarray:
-    """The nodes within ``width`` of the points ``along``, ascending."""
-    near = cKDTree(along).query_ball_point(nodes[:, :2], r=width, return_length=True)
-    return np.flatnonzero(near > 0)
+    """The nodes within ``width`` of the points ``along``, ascending.
+
+    Only the nodes in the box of ``along`` grown by a little more than ``width`` are asked of the tree (the
+    others are farther): the same answer for a fraction of the queries when the corridor is short.
+    """
+    pad = width * (1.0 + 1e-9) + 1e-12
+    lo, hi = along[:, :2].min(axis=0) - pad, along[:, :2].max(axis=0) + pad
+    xy = nodes[:, :2]
+    box = np.flatnonzero((xy[:, 0] >= lo[0]) & (xy[:, 0] <= hi[0]) & (xy[:, 1] >= lo[1]) & (xy[:, 1] <= hi[1]))
+    near = cKDTree(along).query_ball_point(xy[box], r=width, return_length=True)
+    return box[near > 0]
 
 
 def _pairs_among(nodes: np.ndarray, ids: np.ndarray, reach: float) -> np.ndarray:
