@@ -401,13 +401,19 @@ def _on_shortest_paths(qg, times: np.ndarray, s: int, g: int, slack: bool = Fals
     """``(mask of the nodes on a static shortest path from s to g, its time)``, the time inf without a path; with
     ``slack``, of the paths up to ``STRAIGHT_SLACK`` longer (at most ``STRAIGHT_SLACK_EDGES`` median edge times)."""
     weights = times[qg.edge_of]
-    to_goal = lower_bounds(qg.indptr, qg.indices, weights, g, reversed_graph=True)  # both ways alike
+    ratio, cap = (0.0, 0.0)
+    if slack and len(times):
+        ratio, cap = STRAIGHT_SLACK, STRAIGHT_SLACK_EDGES * float(np.median(times))
+    # only the nodes within the test's bound of start and goal are settled (the others cannot pass it)
+    to_goal = lower_bounds(qg.indptr, qg.indices, weights, g, reversed_graph=True, until=(s, ratio, cap))
     best = float(to_goal[s])
     if not np.isfinite(best):
         return np.zeros(len(qg.nodes), dtype=bool), INF
-    from_start = lower_bounds(qg.indptr, qg.indices, weights, s, reversed_graph=True)
-    more = min(STRAIGHT_SLACK * best, STRAIGHT_SLACK_EDGES * float(np.median(times))) if slack and len(times) else 0.0
-    return from_start + to_goal <= best + more + 1e-9 * max(1.0, best), best
+    more = min(ratio * best, cap)
+    bound = best + more + 1e-9 * max(1.0, best)
+    from_start = lower_bounds(qg.indptr, qg.indices, weights, s, reversed_graph=True,
+                              within=bound * (1.0 + 1e-9) + 1e-9)
+    return from_start + to_goal <= bound, best
 
 
 def _joined_edges(layers: list[_Layer], legs: list[Leg], park: int):

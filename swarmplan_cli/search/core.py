@@ -357,3 +357,60 @@ def dijkstra(indptr, indices, weights, source):
                     k = p
                 heap_d[k], heap_v[k] = nd, v
     return dist
+
+
+@njit(cache=True)
+def dijkstra_within(indptr, indices, weights, source, target, ratio, cap, bound):
+    """:func:`dijkstra` that stops once the nodes nearer than a bound are settled: their times are exact, every
+    other node's is inf or more than the bound (a tentative time).
+
+    The bound is ``bound``, or with ``target >= 0`` found when the target is settled at time ``t``:
+    ``t + min(ratio * t, cap)`` plus a little (``1e-9 * max(1, t)`` and a relative and absolute 1e-9 more), as
+    the caller's test of the paths within that of the shortest needs.
+    """
+    n = len(indptr) - 1
+    dist = np.full(n, np.inf)
+    done = np.zeros(n, dtype=np.bool_)
+    heap_d = np.empty(max(len(indices) + 1, 1))
+    heap_v = np.empty(max(len(indices) + 1, 1), dtype=np.int64)
+    size = 1
+    heap_d[0], heap_v[0] = 0.0, source
+    dist[source] = 0.0
+    while size:
+        d, u = heap_d[0], heap_v[0]
+        if d > bound:
+            break
+        size -= 1
+        k, last_d, last_v = 0, heap_d[size], heap_v[size]
+        while True:
+            c = 2 * k + 1
+            if c >= size:
+                break
+            if c + 1 < size and heap_d[c + 1] < heap_d[c]:
+                c += 1
+            if heap_d[c] >= last_d:
+                break
+            heap_d[k], heap_v[k] = heap_d[c], heap_v[c]
+            k = c
+        if size:
+            heap_d[k], heap_v[k] = last_d, last_v
+        if done[u]:
+            continue
+        done[u] = True
+        if u == target:
+            bound = (d + min(ratio * d, cap) + 1e-9 * max(1.0, d)) * (1.0 + 1e-9) + 1e-9
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            nd = d + weights[e]
+            if nd < dist[v]:
+                dist[v] = nd
+                k = size
+                size += 1
+                while k > 0:
+                    p = (k - 1) // 2
+                    if heap_d[p] <= nd:
+                        break
+                    heap_d[k], heap_v[k] = heap_d[p], heap_v[p]
+                    k = p
+                heap_d[k], heap_v[k] = nd, v
+    return dist

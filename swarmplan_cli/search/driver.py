@@ -39,20 +39,25 @@ TURN_SPAN = 2 ** 40  # one crossing outweighs this many turning units (over 10**
 
 
 def lower_bounds(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, goal: int,
-                 reversed_graph: bool = False) -> np.ndarray:
+                 reversed_graph: bool = False, within: float | None = None, until: tuple | None = None) -> np.ndarray:
     """Shortest travel time from every node to ``goal`` on the graph, ignoring time (inf where unreachable).
 
     Waiting only adds time, so this bounds every timed arrival from below; as
     true graph distances, the bounds are consistent. ``weights`` is the travel
     time of each CSR entry; with ``reversed_graph`` the CSR given is already
     the graph with every entry turned round (no transpose is made).
+
+    With ``within`` (s) only the nodes within that time are exact, the others inf or more than ``within``;
+    with ``until`` ``(node, ratio, cap)``, those within ``t + min(ratio * t, cap)`` (and a little more) of the
+    time ``t`` of ``node`` (:func:`core.dijkstra_within`): a shortest-path corridor needs no more.
     """
-    return _graph_times(indptr, indices, weights, goal, to_node=not reversed_graph)
+    return _graph_times(indptr, indices, weights, goal, to_node=not reversed_graph, within=within, until=until)
 
 
-def _graph_times(indptr, indices, weights, node: int, to_node: bool) -> np.ndarray:
-    """Static shortest times to (or from) ``node`` over the CSR graph."""
-    from .core import dijkstra
+def _graph_times(indptr, indices, weights, node: int, to_node: bool, within=None, until=None) -> np.ndarray:
+    """Static shortest times to (or from) ``node`` over the CSR graph (all of them, or as :func:`lower_bounds`
+    bounds them)."""
+    from .core import dijkstra, dijkstra_within
 
     indptr = np.ascontiguousarray(indptr, dtype=np.int64)
     dst = np.ascontiguousarray(indices, dtype=np.int64)
@@ -63,7 +68,11 @@ def _graph_times(indptr, indices, weights, node: int, to_node: bool) -> np.ndarr
         order = np.argsort(dst, kind="stable")
         indptr = np.searchsorted(dst[order], np.arange(n + 1)).astype(np.int64)
         dst, weights = src[order], weights[order]
-    return dijkstra(indptr, dst, weights, int(node))
+    if within is None and until is None:
+        return dijkstra(indptr, dst, weights, int(node))
+    target, ratio, cap = until if until is not None else (-1, 0.0, 0.0)
+    return dijkstra_within(indptr, dst, weights, int(node), int(target), float(ratio), float(cap),
+                           INF if within is None else float(within))
 
 
 def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
