@@ -402,3 +402,22 @@ def test_fused_contacts_match_the_general_path():
             of = {(q, p): (lo, hi) for q, p, lo, hi in zip(*(x.tolist() for x in general))}
             for q, p, lo, hi in zip(*(x.tolist() for x in fused)):
                 assert abs(of[(q, p)][0] - lo) <= 1e-12 and abs(of[(q, p)][1] - hi) <= 1e-12
+
+
+def test_an_edge_swept_once_answers_both_ways_as_two_sweeps():
+    """Whole-horizon checks of one-heading edges sweep each edge once for both of its traversals: every answer,
+    whichever way and in whatever order asked, is the answer of a set that sweeps that traversal afresh."""
+    rng = np.random.default_rng(11)
+    for trial in range(6):
+        nodes, edges, dur, obs = _lattice_with_robots(rng, int(rng.integers(1, 5)))
+        once = EdgeSafety(obs, OCTAGON, nodes, edges, dur, 0.05, 0.1, whole=True)
+        for _ in range(5):
+            ks = rng.integers(0, len(edges), 8)
+            fw = rng.random(8) < 0.5
+            got = once.unsafe_many(ks.tolist(), fw.tolist(), [0.0] * 8, [5.0] * 8)
+            for e, f, (lo, hi) in zip(ks.tolist(), fw.tolist(), got):
+                fresh = EdgeSafety(obs.copy(), OCTAGON, nodes, edges, dur, 0.05, 0.1, whole=True)
+                want = fresh.unsafe(e, f, -INF, INF)
+                assert len(lo) == len(want[0])
+                assert np.allclose(lo, want[0], atol=1e-9) and np.allclose(hi, want[1], atol=1e-9)
+        assert len(once._contacts) <= len(edges)

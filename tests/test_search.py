@@ -361,3 +361,31 @@ def test_graph_times_match_scipy_dijkstra_both_ways():
         graph = csr_matrix((ww[keep], (key[keep] // n, key[keep] % n)), shape=(n, n))
         want = dijkstra(graph.T.tocsr() if to_node else graph, directed=True, indices=node)
         assert np.array_equal(_graph_times(indptr, dst, w, node, to_node), want)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_bounded_shortest_times_are_exact_within_their_bound(seed):
+    """``lower_bounds(within=)`` and ``until=`` settle every node within the bound exactly as the full search
+    does; every other node is left above the bound (inf or a tentative time)."""
+    from swarmplan_cli.search import lower_bounds
+
+    rng = np.random.default_rng(seed)
+    n = 60
+    pairs = {(k, k + 1) for k in range(n - 1)} | {tuple(sorted(rng.choice(n, 2, replace=False).tolist())) for _ in range(80)}
+    e = np.array(sorted(pairs))
+    src, dst = np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
+    w = np.tile(rng.uniform(0.1, 2.0, len(e)), 2)
+    order = np.lexsort((dst, src))
+    indptr = np.searchsorted(src[order], np.arange(n + 1))
+    indices, weights = dst[order], w[order]
+    full = lower_bounds(indptr, indices, weights, 0, reversed_graph=True)
+    for bound in (0.0, float(np.median(full)), float(full.max()) + 1.0):
+        part = lower_bounds(indptr, indices, weights, 0, reversed_graph=True, within=bound)
+        inside = full <= bound
+        assert np.array_equal(part[inside], full[inside])
+        assert np.all(part[~inside] > bound)
+    target = int(rng.integers(1, n))
+    part = lower_bounds(indptr, indices, weights, 0, reversed_graph=True, until=(target, 0.1, 1.0))
+    t = full[target]
+    inside = full <= t + min(0.1 * t, 1.0) + 1e-9 * max(1.0, t)
+    assert np.array_equal(part[inside], full[inside])

@@ -121,3 +121,50 @@ def test_moves_default_to_straight_on_a_prm_and_on_a_lattice():
     plain = lattice.model_copy(update={"moves": "roadmap"})
     assert not plain.straight_moves and plain.lattice_reach is None and not plain.lattice_corners
     assert not prm.model_copy(update={"moves": "roadmap"}).straight_moves
+
+
+def test_moves_checked_once_per_fleet_give_the_same_graphs():
+    """Straight moves are checked once for every robot of a world and footprint (by the poses they join): a
+    corridor straightened with what another robot checked is the one straightened from nothing."""
+    from swarmplan_cli.roadmap import straight
+
+    data = _random_scenario(3)
+    sc = Scenario.model_validate(data)
+    world = static_world(sc)
+    verts = shape_vertices(sc.robots[0].shape)
+    rm = build_roadmap(world, verts, sc.planner, rotation=False, heading=0.0, key="t")
+    starts = [([0.6, 1.0, 0.0], [9.4, 9.0, 0.0]), ([0.6, 2.0, 0.0], [9.4, 8.0, 0.0]), ([0.6, 1.0, 0.0], [9.4, 8.0, 0.0])]
+    graphs = []
+    for share in (True, False):
+        straight._CHECKED = straight.Kept(limit=straight.CHECKED_KEPT)
+        out = []
+        for s, g in starts:
+            if not share:
+                straight._CHECKED = straight.Kept(limit=straight.CHECKED_KEPT)
+            qg = attach(rm, world, verts, sc.planner, np.array([s, g]))
+            corners = corner_poses(world, verts, 0.0, 0.005, 0.05)
+            along = np.linspace(qg.nodes[qg.query_nodes[0], :2], qg.nodes[qg.query_nodes[1], :2], 20)
+            dense = straighten(qg, world, verts, sc.planner, along, corners=corners)
+            out.append((dense.nodes.tobytes(), dense.edges.tobytes()))
+        graphs.append(out)
+    assert graphs[0] == graphs[1]
+
+
+def test_imprinted_corner_moves_plan_as_the_searches_check_them(tmp_path, monkeypatch):
+    """``IMPRINT_CORNERS``: a PRM fleet's imprints hold the moves to its corner poses; the plans are the ones the
+    searches make checking those moves themselves, up to rounding, and valid."""
+    from swarmplan_cli.fleet import bodies
+
+    data = _random_scenario(5)
+    data["planner"]["samples"] = 300
+    data["robots"] = [{"name": f"r{i}", "shape": {"regular": {"sides": 8, "radius": 0.2}},
+                       "start": [0.5 + 0.3 * (i % 2), 0.6 + 1.1 * i, 0.0], "goal": [9.5 - 0.3 * (i % 2), 9.4 - 1.1 * i, 0.0]}
+                      for i in range(bodies.IMPRINT_FROM)]
+    _, asked = _planned(data, tmp_path)
+    monkeypatch.setattr(bodies, "IMPRINT_CORNERS", True)
+    _, imprinted = _planned(data, tmp_path)
+    assert sum(r.stats["edges_checked"] for r in imprinted.robots) < sum(r.stats["edges_checked"] for r in asked.robots)
+    for a, b in zip(asked.robots, imprinted.robots):
+        assert (a.name, a.solved) == (b.name, b.solved)
+        if a.solved:
+            assert np.allclose(np.asarray(a.trajectory), np.asarray(b.trajectory), atol=1e-9)
