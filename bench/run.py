@@ -7,12 +7,17 @@ measured in the same run.
 3. fleet: N octagon robots crossing a 20 m x 20 m hall with racks and two circling carts.
 4. spread: N robots spread over a yard, each in its own cell: the per-robot cost should stay flat.
 
-Usage: python bench/run.py [--only roadmap,sipp,fleet,spread] [--fleet-sizes 10,25,50,100]
+Usage: python bench/run.py [--only roadmap,sipp,fleet,spread] [--fleet-sizes 10,25,50,100] [--repeat K]
+
+The fleet benches plan each size with roadmap moves and with straight moves, interleaved, ``--repeat`` times
+(A, B, A, B, ...), and set the fastest of each beside the other, by wall time and by CPU time (``cpu s/robot``:
+the process's CPU seconds less those of building the roadmap, per robot; steadier on a shared machine).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import heapq
 import math
 import sys
@@ -242,6 +247,36 @@ def _one_robot_moves():
 MOVES = ("roadmap", "any-angle")  # planner.moves the fleet benches compare, interleaved
 
 
+@contextlib.contextmanager
+def _roadmap_cpu():
+    """CPU seconds spent building roadmaps inside the block: ``got[0]`` (the planner times them by the wall)."""
+    import swarmplan_cli.roadmap.specs as specs
+
+    got, build = [0.0], specs.build_roadmap
+
+    def timed(*args, **kwargs):
+        t = time.process_time()
+        try:
+            return build(*args, **kwargs)
+        finally:
+            got[0] += time.process_time() - t
+
+    specs.build_roadmap = timed
+    try:
+        yield got
+    finally:
+        specs.build_roadmap = build
+
+
+def _planned(sc: Scenario):
+    """``(fleet plan, wall s, CPU s less the roadmap's)`` of one plan of ``sc`` (no roadmap cache)."""
+    with _roadmap_cpu() as roadmap_cpu:
+        t, c = time.perf_counter(), time.process_time()
+        fleet = plan_scenario(sc, None)
+        total, cpu = time.perf_counter() - t, time.process_time() - c
+    return fleet, total, cpu - roadmap_cpu[0]
+
+
 def hall(n: int, samples: int = 2000, moves: str = "any-angle") -> Scenario:
     """N octagon robots crossing a 20 m x 20 m hall with racks and two circling carts."""
     racks = []
@@ -306,50 +341,48 @@ robots:
     return parse_scenario(text, f"yard-{n}.yaml")
 
 
-def bench_spread(sizes):
+def bench_spread(sizes, repeat: int = 1):
     print("\n== fleet, spread out: octagon robots each crossing its own 4 m x 4 m cell of a 40 m x 40 m yard, 3000 samples")
     print(f"{'N':>4} {'moves':>9} {'total s':>8} {'s/robot':>8} {'solved':>7} {'first 10% s/robot':>18}"
-          f" {'last 10% s/robot':>17} {'flowtime':>9}")
+          f" {'last 10% s/robot':>17} {'flowtime':>9} {'cpu s/robot':>11}")
     for n in sizes:
         per_robot = {}
-        for moves in MOVES:  # interleaved: the machine's load touches both alike
-            sc = yard(n, moves)
-            t = time.perf_counter()
-            fleet = plan_scenario(sc, None)
-            total = time.perf_counter() - t
-            per = [r.stats.get("attach_s", 0) + r.stats.get("intervals_s", 0) + r.stats.get("search_s", 0)
-                   for r in fleet.robots]
-            k = max(1, n // 10)
-            flow = sum(r.arrival for r in fleet.robots if r.solved)
-            per_robot[moves] = (total / n, flow)
-            print(f"{n:4d} {moves:>9} {total:8.2f} {total / n:8.3f} {sum(r.solved for r in fleet.robots):4d}/{n:<3d}"
-                  f" {sum(per[:k]) / k:18.3f} {sum(per[-k:]) / k:17.3f} {flow:9.1f}", flush=True)
+        for _ in range(repeat):
+            for moves in MOVES:  # interleaved: the machine's load touches both alike
+                fleet, total, cpu = _planned(yard(n, moves))
+                per = [r.stats.get("attach_s", 0) + r.stats.get("intervals_s", 0) + r.stats.get("search_s", 0)
+                       for r in fleet.robots]
+                k = max(1, n // 10)
+                flow = sum(r.arrival for r in fleet.robots if r.solved)
+                _keep_fastest(per_robot, moves, (total / n, flow, cpu / n))
+                print(f"{n:4d} {moves:>9} {total:8.2f} {total / n:8.3f} {sum(r.solved for r in fleet.robots):4d}/{n:<3d}"
+                      f" {sum(per[:k]) / k:18.3f} {sum(per[-k:]) / k:17.3f} {flow:9.1f} {cpu / n:11.4f}", flush=True)
         _ratio_line(per_robot)
     print("planning robot k looks only at what comes near it: s/robot should not grow with N")
 
 
-def bench_fleet(sizes):
+def bench_fleet(sizes, repeat: int = 1):
     print("\n== fleet: octagon robots crossing a 20 m x 20 m hall, racks, two circling carts, 2000 samples")
     print(f"{'N':>4} {'moves':>9} {'total s':>8} {'s/robot':>8} {'solved':>7} {'attempts':>8} {'searches':>8}"
           f" {'s/search':>8} {'makespan':>9} {'flowtime':>9} {'exp/robot':>9} {'ms/exp':>7} {'exp last 10%':>12}"
-          f" {'roadmap s':>9} {'plan s/robot':>12} {'first 10%':>9} {'last 10%':>8}")
+          f" {'roadmap s':>9} {'plan s/robot':>12} {'first 10%':>9} {'last 10%':>8} {'cpu s/robot':>11}")
     for n in sizes:
-        per_robot = {moves: _fleet_row(n, moves) for moves in MOVES}  # interleaved: the load touches both alike
+        per_robot = {}
+        for _ in range(repeat):
+            for moves in MOVES:  # interleaved: the load touches both alike
+                _keep_fastest(per_robot, moves, _fleet_row(n, moves))
         _ratio_line(per_robot)
     print("targets: 50 robots <= 30 s, 100 <= 90 s, all solved, s/robot nearly flat")
     print("plan s/robot: (total - roadmap) / N; first/last 10%: attach + intervals + search s per robot of the first"
-          " and the last tenth of the planned order")
+          " and the last tenth of the planned order; cpu s/robot: CPU s less the roadmap's, per robot")
     print("searches: robots planned over all attempts (a re-ordering plans again from the robot it moves);"
           " exp/robot: SIPP expansions per robot of the plan kept (later robots wait and detour around earlier ones"
           " in this hall); ms/exp: search time per expansion, edge checks included")
 
 
 def _fleet_row(n: int, moves: str) -> tuple:
-    """Plan the hall of ``n`` robots with ``planner.moves``; print its row; ``(plan s/robot, flowtime)``."""
-    sc = hall(n, moves=moves)
-    t = time.perf_counter()
-    fleet = plan_scenario(sc, None)
-    total = time.perf_counter() - t
+    """Plan the hall of ``n`` robots with ``planner.moves``; print its row; ``(plan s/robot, flowtime, cpu s/robot)``."""
+    fleet, total, cpu = _planned(hall(n, moves=moves))
     solved = sum(r.solved for r in fleet.robots)
     arr = [r.arrival for r in fleet.robots if r.solved]
     ms = max(arr) if arr else float("nan")
@@ -362,16 +395,23 @@ def _fleet_row(n: int, moves: str) -> tuple:
     print(f"{n:4d} {moves:>9} {total:8.2f} {total / n:8.3f} {solved:4d}/{n:<3d} {fleet.attempts:8d} {fleet.searches:8d}"
           f" {total / max(fleet.searches, 1):8.3f} {ms:9.2f} {sum(arr):9.1f}"
           f" {sum(exps) / n:9.0f} {1e3 * search_s / max(sum(exps), 1):7.2f} {sum(tail) / len(tail):12.0f}"
-          f" {roadmap_s:9.2f} {(total - roadmap_s) / n:12.3f} {sum(per[:k]) / k:9.3f} {sum(per[-k:]) / k:8.3f}", flush=True)
-    return (total - roadmap_s) / n, sum(arr)
+          f" {roadmap_s:9.2f} {(total - roadmap_s) / n:12.3f} {sum(per[:k]) / k:9.3f} {sum(per[-k:]) / k:8.3f}"
+          f" {cpu / n:11.4f}", flush=True)
+    return (total - roadmap_s) / n, sum(arr), cpu / n
+
+
+def _keep_fastest(per_robot: dict, moves: str, row: tuple) -> None:
+    """Keep ``(s/robot, flowtime, cpu s/robot)`` of ``moves``, each time the least of the runs so far."""
+    old = per_robot.get(moves)
+    per_robot[moves] = row if old is None else (min(old[0], row[0]), row[1], min(old[2], row[2]))
 
 
 def _ratio_line(per_robot: dict) -> None:
     """Straight moves against roadmap moves, measured just before: per-robot cost and flowtime ratios."""
     if set(per_robot) == set(MOVES):
-        (c_rm, f_rm), (c_aa, f_aa) = per_robot["roadmap"], per_robot["any-angle"]
+        (c_rm, f_rm, u_rm), (c_aa, f_aa, u_aa) = per_robot["roadmap"], per_robot["any-angle"]
         print(f"{'':4} {'ratio':>9}  any-angle / roadmap: s/robot {c_aa / c_rm:.2f} (#20's target <= 1.5),"
-              f" flowtime {f_aa / f_rm:.4f}")
+              f" cpu s/robot {u_aa / u_rm:.2f}, flowtime {f_aa / f_rm:.4f}")
 
 
 def load_compiled() -> float:
@@ -412,6 +452,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--only", default="roadmap,sipp,fleet,spread")
     ap.add_argument("--fleet-sizes", default="10,25,50,100")
+    ap.add_argument("--repeat", type=int, default=1, help="fleet benches: runs of each size and moves, interleaved")
     args = ap.parse_args()
     only = set(args.only.split(","))
     print(f"compiled loops loaded in {load_compiled():.2f} s (once per process, before any timing)")
@@ -420,9 +461,9 @@ def main():
     if "sipp" in only:
         bench_sipp()
     if "fleet" in only:
-        bench_fleet([int(x) for x in args.fleet_sizes.split(",")])
+        bench_fleet([int(x) for x in args.fleet_sizes.split(",")], args.repeat)
     if "spread" in only:
-        bench_spread([int(x) for x in args.fleet_sizes.split(",")])
+        bench_spread([int(x) for x in args.fleet_sizes.split(",")], args.repeat)
 
 
 if __name__ == "__main__":
