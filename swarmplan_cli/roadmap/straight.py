@@ -33,8 +33,8 @@ STRAIGHT_REACH = 3.0
 #: Half-width of the corridor around the static shortest path, in median edge lengths.
 STRAIGHT_CORRIDOR = 1.5
 TURN_TO_NODE = False  # a heading layer's copy also turns on the spot to its graph node (see docs/design/roadmap.md)
-# moves checked, shared by the robots of one world and footprint (docs/design/roadmap.md, 'Straight moves checked
-# once per fleet'); a store past CHECKED_LIMIT moves starts again
+# moves checked, shared by the robots of one world and footprint (docs/design/roadmap.md, 'Straight moves in
+# fleets'); a store past CHECKED_LIMIT moves starts again
 CHECKED_KEPT = 4
 CHECKED_LIMIT = 4_000_000
 _CHECKED = Kept(limit=CHECKED_KEPT)  # (world id, footprint, resolution, max_edge) -> (world, _Checked)
