@@ -117,7 +117,7 @@ def test_moves_default_to_straight_on_a_prm_and_on_a_lattice():
     prm = Scenario.model_validate(BASE).planner
     lattice = Scenario.model_validate({**BASE, "planner": {**BASE["planner"], "roadmap": {"lattice": {}}}}).planner
     assert prm.moves is None and prm.straight_moves and prm.lattice_reach is None
-    assert lattice.moves is None and lattice.straight_moves and lattice.lattice_reach == 5.0 and lattice.lattice_corners
+    assert lattice.moves is None and lattice.straight_moves and lattice.lattice_reach == 5.1 and lattice.lattice_corners
     plain = lattice.model_copy(update={"moves": "roadmap"})
     assert not plain.straight_moves and plain.lattice_reach is None and not plain.lattice_corners
     assert not prm.model_copy(update={"moves": "roadmap"}).straight_moves

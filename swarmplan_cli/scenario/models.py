@@ -70,7 +70,7 @@ class Resolution(_Model):
     rotation: Positive = Field(5.0, description="Degrees between checked poses.")
 
 
-LATTICE_REACH = 5.0  # cells: docs/design/roadmap.md, 'Any-angle lattice'
+LATTICE_REACH = 5.1  # cells (5 and the (5, 1) steps): docs/design/roadmap.md, 'Any-angle lattice'
 
 
 class Lattice(_Model):
