@@ -184,7 +184,7 @@ class _MissionSafety:
         self._park = None  # the parking node's (counts, lo, hi)
         self._dwell = None  # the dwell moves' forbidden starts, (ptr, lo, hi)
         # each layer's edge checks in the array form the search takes; the layers' edges are consecutive blocks
-        self.asks = [layer.safety.departures if layer.safety.batched
+        self.asks = [layer.safety.departures if layer.safety.arrays
                      else per_traversal(partial(layer.safety.unsafe_many, windows=True)) for layer in layers]
         self.first_edge = np.concatenate([[0], np.cumsum([len(layer.edges) for layer in layers])])
         self.one_leg = len(layers) == 1  # then the layer's edges keep their ids and the one dwell move follows them

@@ -122,6 +122,16 @@ class EdgeSafety:
         # one heading, every departure, asked traversal by traversal: each edge's contacts, swept once for both
         # ways (edge -> (t0, t1, s_lo, s_hi)); see docs/design/safety.md, 'Both ways from one sweep'
         self._contacts: dict[int, tuple] = {}
+        # one heading and every departure without edge boxes (a PRM robot's own query graph): answered in arrays
+        # too, the traversals asked for only, kept per key (docs/design/safety.md, 'Traversals in arrays')
+        self.direct = self.whole and self.fixed and not self.batched
+        self._known = IntervalStore(2 * len(edges)) if self.direct else None
+        self._key_done = np.zeros(2 * len(edges), dtype=bool) if self.direct else None
+
+    @property
+    def arrays(self) -> bool:
+        """Whether :meth:`departures` answers (batched, or direct: whole-horizon at one heading)."""
+        return self.batched or self.direct
 
     def unsafe(self, edge: int, forward: bool, t_lo: float = 0.0, t_hi: float = INF):
         """Sorted, disjoint closed intervals of forbidden departure times of one traversal.
@@ -219,7 +229,7 @@ class EdgeSafety:
             ``(lo, hi, known_lo, known_hi)``, where the answer is exact for
             departures in ``[known_lo, known_hi]``, which holds the window asked for.
         """
-        if self.batched:
+        if self.batched or self.direct:
             return self._batched_answers(edges, forwards, t_los, t_his, windows)
         out = [self._empty] * len(edges)
         known = [(-INF, INF)] * len(edges)  # what no moving body comes near, and imprints, hold for all times
@@ -275,8 +285,10 @@ class EdgeSafety:
         every departure, and the keys come sorted. Batched mode only (see
         :attr:`batched`); :meth:`unsafe_many` answers in every mode.
         """
+        if self.direct:
+            return self._direct_departures(unique(np.asarray(keys, dtype=np.int64)))
         if not self.batched:
-            raise ValueError("departures: only in batched mode (one heading, every departure, edge boxes)")
+            raise ValueError("departures: only at one heading for every departure (see arrays)")
         keys = np.asarray(keys, dtype=np.int64)
         edges = keys // 2
         unknown = edges[self.near[edges] < 0]
@@ -292,6 +304,48 @@ class EdgeSafety:
         _, lo, hi = store.gather(keys)
         n = len(keys)
         return keys, np.concatenate([[0], np.cumsum(store.count[keys])]), lo, hi, np.full(n, -INF), np.full(n, INF)
+
+    def _direct_departures(self, keys: np.ndarray) -> tuple:
+        """:meth:`departures` of the traversals ``keys`` (sorted, distinct) alone, without edge boxes.
+
+        The same answers as :meth:`unsafe_many` computes request by request: imprinted edges read from the
+        imprints, edges no moving body comes near clear, the others computed together, in the order asked, for
+        every departure (so the same sweeps, of the same edges, as that would make).
+        """
+        edges = keys // 2
+        n = len(keys)
+        imprinted = (self.imprint_id_array[edges] >= 0) if self.imprints is not None else np.zeros(n, dtype=bool)
+        unknown = edges[~imprinted & (self.near[edges] < 0)]
+        if len(unknown):
+            self._learn_near(unknown)
+        mine = ~imprinted & (self.near[edges] == 1)
+        new = keys[mine & ~self._key_done[keys]]
+        if len(new):
+            ptr, lo, hi = self._compute(new // 2, (new % 2).astype(bool), np.full(len(new), -INF),
+                                        np.full(len(new), INF), csr=True)
+            self._known.put(new, ptr, lo, hi)
+            self._key_done[new] = True
+        counts = np.zeros(n, dtype=np.int64)
+        parts = []  # (rows, their intervals' owner among the rows, lo, hi)
+        rows = np.flatnonzero(mine)
+        if len(rows):
+            owner, lo, hi = self._known.gather(keys[rows])
+            counts[rows] = self._known.count[keys[rows]]
+            parts.append((rows, owner, lo, hi))
+        rows = np.flatnonzero(imprinted)
+        if len(rows):
+            e = edges[rows]
+            theirs = 2 * self.imprint_id_array[e] + ((keys[rows] % 2 == 1) != self.imprint_flip_array[e])
+            store = self.imprints.edge_store
+            owner, lo, hi = store.gather(theirs)
+            counts[rows] = store.count[theirs]
+            parts.append((rows, owner, lo, hi))
+        ptr = np.concatenate([[0], np.cumsum(counts)])
+        lo_all, hi_all = np.zeros(int(ptr[-1])), np.zeros(int(ptr[-1]))
+        for rows, owner, lo, hi in parts:  # each row's intervals at its place, in order
+            at = ptr[rows][owner] + (np.arange(len(owner)) - (np.cumsum(counts[rows]) - counts[rows])[owner])
+            lo_all[at], hi_all[at] = lo, hi
+        return keys, ptr, lo_all, hi_all, np.full(n, -INF), np.full(n, INF)
 
     def _copy_imprinted(self, edges: np.ndarray) -> None:
         """Imprinted edges among ``edges`` are read from the imprints into the store, both ways, once.
