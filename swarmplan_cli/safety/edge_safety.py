@@ -119,6 +119,19 @@ class EdgeSafety:
         self.batched = self.whole and self.fixed and edge_boxes is not None
         self._store = IntervalStore(2 * len(edges)) if self.batched else None
         self._done = np.zeros(len(edges), dtype=bool) if self.batched else None
+        # one heading, every departure, asked traversal by traversal: each edge's contacts, swept once for both
+        # ways (edge -> (t0, t1, s_lo, s_hi)); see docs/design/safety.md, 'Both ways from one sweep'
+        self._contacts: dict[int, tuple] = {}
+        # one heading and every departure without edge boxes (a PRM robot's own query graph): answered in arrays
+        # too, the traversals asked for only, kept per key (docs/design/safety.md, 'Traversals in arrays')
+        self.direct = self.whole and self.fixed and not self.batched
+        self._known = IntervalStore(2 * len(edges)) if self.direct else None
+        self._key_done = np.zeros(2 * len(edges), dtype=bool) if self.direct else None
+
+    @property
+    def arrays(self) -> bool:
+        """Whether :meth:`departures` answers (batched, or direct: whole-horizon at one heading)."""
+        return self.batched or self.direct
 
     def unsafe(self, edge: int, forward: bool, t_lo: float = 0.0, t_hi: float = INF):
         """Sorted, disjoint closed intervals of forbidden departure times of one traversal.
@@ -216,7 +229,7 @@ class EdgeSafety:
             ``(lo, hi, known_lo, known_hi)``, where the answer is exact for
             departures in ``[known_lo, known_hi]``, which holds the window asked for.
         """
-        if self.batched:
+        if self.batched or self.direct:
             return self._batched_answers(edges, forwards, t_los, t_his, windows)
         out = [self._empty] * len(edges)
         known = [(-INF, INF)] * len(edges)  # what no moving body comes near, and imprints, hold for all times
@@ -272,8 +285,10 @@ class EdgeSafety:
         every departure, and the keys come sorted. Batched mode only (see
         :attr:`batched`); :meth:`unsafe_many` answers in every mode.
         """
+        if self.direct:
+            return self._direct_departures(unique(np.asarray(keys, dtype=np.int64)))
         if not self.batched:
-            raise ValueError("departures: only in batched mode (one heading, every departure, edge boxes)")
+            raise ValueError("departures: only at one heading for every departure (see arrays)")
         keys = np.asarray(keys, dtype=np.int64)
         edges = keys // 2
         unknown = edges[self.near[edges] < 0]
@@ -289,6 +304,48 @@ class EdgeSafety:
         _, lo, hi = store.gather(keys)
         n = len(keys)
         return keys, np.concatenate([[0], np.cumsum(store.count[keys])]), lo, hi, np.full(n, -INF), np.full(n, INF)
+
+    def _direct_departures(self, keys: np.ndarray) -> tuple:
+        """:meth:`departures` of the traversals ``keys`` (sorted, distinct) alone, without edge boxes.
+
+        The same answers as :meth:`unsafe_many` computes request by request: imprinted edges read from the
+        imprints, edges no moving body comes near clear, the others computed together, in the order asked, for
+        every departure (so the same sweeps, of the same edges, as that would make).
+        """
+        edges = keys // 2
+        n = len(keys)
+        imprinted = (self.imprint_id_array[edges] >= 0) if self.imprints is not None else np.zeros(n, dtype=bool)
+        unknown = edges[~imprinted & (self.near[edges] < 0)]
+        if len(unknown):
+            self._learn_near(unknown)
+        mine = ~imprinted & (self.near[edges] == 1)
+        new = keys[mine & ~self._key_done[keys]]
+        if len(new):
+            ptr, lo, hi = self._compute(new // 2, (new % 2).astype(bool), np.full(len(new), -INF),
+                                        np.full(len(new), INF), csr=True)
+            self._known.put(new, ptr, lo, hi)
+            self._key_done[new] = True
+        counts = np.zeros(n, dtype=np.int64)
+        parts = []  # (rows, their intervals' owner among the rows, lo, hi)
+        rows = np.flatnonzero(mine)
+        if len(rows):
+            owner, lo, hi = self._known.gather(keys[rows])
+            counts[rows] = self._known.count[keys[rows]]
+            parts.append((rows, owner, lo, hi))
+        rows = np.flatnonzero(imprinted)
+        if len(rows):
+            e = edges[rows]
+            theirs = 2 * self.imprint_id_array[e] + ((keys[rows] % 2 == 1) != self.imprint_flip_array[e])
+            store = self.imprints.edge_store
+            owner, lo, hi = store.gather(theirs)
+            counts[rows] = store.count[theirs]
+            parts.append((rows, owner, lo, hi))
+        ptr = np.concatenate([[0], np.cumsum(counts)])
+        lo_all, hi_all = np.zeros(int(ptr[-1])), np.zeros(int(ptr[-1]))
+        for rows, owner, lo, hi in parts:  # each row's intervals at its place, in order
+            at = ptr[rows][owner] + (np.arange(len(owner)) - (np.cumsum(counts[rows]) - counts[rows])[owner])
+            lo_all[at], hi_all[at] = lo, hi
+        return keys, ptr, lo_all, hi_all, np.full(n, -INF), np.full(n, INF)
 
     def _copy_imprinted(self, edges: np.ndarray) -> None:
         """Imprinted edges among ``edges`` are read from the imprints into the store, both ways, once.
@@ -338,7 +395,10 @@ class EdgeSafety:
         self.computed += len(edges)
         tau = self.durations[edges]
         if self.fixed:
-            q, t0, t1, f_lo, f_hi = self._translations(edges, t_lo, t_hi + tau)
+            if self.whole and np.all(t_lo == -INF) and np.all(t_hi == INF):
+                q, t0, t1, f_lo, f_hi = self._swept_once(edges)
+            else:
+                q, t0, t1, f_lo, f_hi = self._translations(edges, t_lo, t_hi + tau)
             out = _departures(q, t0, t1, f_lo, f_hi, tau[q], ~np.asarray(forwards, dtype=bool)[q], len(edges))
             return out if csr else _split(*out)
         if self.kinematics is not None:
@@ -426,6 +486,31 @@ class EdgeSafety:
         q, p, f_lo, f_hi = self.obstacles.sweeps(self.verts, a[:, :2], b[:, :2], a[:, 2], grow, t_lo, t_hi, cache=True)
         t0, t1 = self.obstacles.spans(p)
         return q, t0, t1, f_lo, f_hi
+
+    def _swept_once(self, edges):
+        """:meth:`_translations` for every departure, each edge swept once whichever way it is asked for.
+
+        Sweeping an edge again (the other way, later) would meet the same pieces with the same half-planes (made
+        when it was first swept) and give the same contacts, so they are kept per edge instead; the sweep of
+        the edges not met yet is the one the search would make, less repeated rows.
+        """
+        edges = np.asarray(edges, dtype=np.int64)
+        kept = self._contacts
+        new = [e for e in dict.fromkeys(edges.tolist()) if e not in kept]
+        if new:
+            new_arr = np.array(new, dtype=np.int64)
+            q, t0, t1, f_lo, f_hi = self._translations(new_arr, np.full(len(new), -INF), np.full(len(new), INF))
+            order = np.argsort(q, kind="stable")
+            q, t0, t1, f_lo, f_hi = q[order], t0[order], t1[order], f_lo[order], f_hi[order]
+            ends = np.searchsorted(q, np.arange(len(new) + 1))
+            for k, e in enumerate(new):
+                a, b = ends[k], ends[k + 1]
+                kept[e] = (t0[a:b], t1[a:b], f_lo[a:b], f_hi[a:b])
+        parts = [kept[e] for e in edges.tolist()]
+        counts = np.fromiter((len(p[0]) for p in parts), np.int64, len(parts))
+        q = np.repeat(np.arange(len(parts)), counts)
+        cols = [np.concatenate([p[c] for p in parts]) if len(parts) else np.zeros(0) for c in range(4)]
+        return q, cols[0], cols[1], cols[2], cols[3]
 
     def both_ways(self, edges):
         """Unsafe departures of both traversals of each edge, for all times.
