@@ -160,6 +160,7 @@ def test_imprinted_corner_moves_plan_as_the_searches_check_them(tmp_path, monkey
     data["robots"] = [{"name": f"r{i}", "shape": {"regular": {"sides": 8, "radius": 0.2}},
                        "start": [0.5 + 0.3 * (i % 2), 0.6 + 1.1 * i, 0.0], "goal": [9.5 - 0.3 * (i % 2), 9.4 - 1.1 * i, 0.0]}
                       for i in range(bodies.IMPRINT_FROM)]
+    monkeypatch.setattr(bodies, "IMPRINT_CORNERS", False)
     _, asked = _planned(data, tmp_path)
     monkeypatch.setattr(bodies, "IMPRINT_CORNERS", True)
     _, imprinted = _planned(data, tmp_path)

@@ -108,10 +108,10 @@ def parking_disc(robot) -> tuple[float, float, float]:
 
 IMPRINT_FROM = 8  # robots of one roadmap, footprint and speed: docs/design/fleet.md, "Imprint from eight robots"
 # a PRM class's imprints hold the moves to and between its robots' corner poses too (hall, 25 robots: 3.4 -> 1.9 s
-# of CPU); off, because an imprinted move's departures differ from those its search computes in the last bits
-# (up to 2e-14 s on the hall: the half-planes are made from another piece), so plans are not byte-identical
-# (docs/design/fleet.md, 'Corner moves imprinted')
-IMPRINT_CORNERS = False
+# of CPU); an imprinted move's departures differ from those its search would compute in the last bits (up to
+# 2e-14 s on the hall: the half-planes are made from another piece), so turning this on changed plans by that
+# much (docs/design/fleet.md, 'Corner moves imprinted')
+IMPRINT_CORNERS = True
 
 
 def _imprint_classes(scenario, legs_of, obstacles: ObstacleSet, bodies: list, graph_of=None):
