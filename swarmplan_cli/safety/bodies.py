@@ -60,6 +60,7 @@ class ObstacleSet:
         self._parts: list[tuple] = []
         self.names: list[str] = []
         self._built = None
+        self._store = None  # the pieces in flat arrays, appended to body by body (:class:`_Store`)
         self._planes = _HalfPlanes()  # the half-plane caches, per footprint and heading
         self._n_shapes = 0  # pieces of one shape (heading and scale) are translations of each other
 
@@ -104,34 +105,39 @@ class ObstacleSet:
         return other
 
     def _arrays(self):
-        """The pieces of every body in flat arrays, built when first asked for after a body was added.
+        """The pieces of every body in flat arrays, brought up to date when first asked for after a body was added.
 
         ``(t0, t1, pad, owner, centre, reach, n_parts, start, edges, angles,
         first, chain)``: each piece's span, pad, body, centre, reach and number of
         convex parts; each part's start; the edge chains of each shape's parts;
         each piece's first part; each part's chain.
+
+        The arrays are appended to body by body (:class:`_Store`), and the grids over them are levels of
+        geometrically shrinking size (:class:`_Levels`), so that a set that grows by one body between
+        queries (a fleet, each planned robot a body for the next) does not copy and bin all it holds again
+        each time (see docs/design/safety.md, 'Sets that grow body by body').
         """
         if self._built is None:
-            cols, edges, angles, base, shape, chain = _stacked(self._parts)
-            c, r = cols[4], cols[5]
+            if self._store is None:
+                self._store = _Store()
+            st = self._store
+            for part in self._parts[st.bodies:]:
+                st.append(part)
             # the grid holds one piece of each kind; a repeating body's later laps are found through it
             # (see docs/design/safety.md, 'Laps of repeating bodies')
-            kinds = np.flatnonzero(base == np.arange(len(base)))
-            self._laps = _lap_index(cols[0], base, kinds)
-            self._boxes = np.stack([c[kinds, 0] - r[kinds], c[kinds, 1] - r[kinds],
-                                    c[kinds, 0] + r[kinds], c[kinds, 1] + r[kinds]])
-            self._chunk_cells = None  # the chunks binned on a grid, when a query first needs them
-            self._by_cell = None  # the kinds binned on a grid, when a query first needs them
-            self._kind_reach = None  # centres and reach of the kinds, for repeating bodies
-            first = np.concatenate([[0], np.cumsum(cols[6])[:-1]]).astype(np.int64)
-            # each part of each piece: which shape's part it translates (the same key, the same half-planes but their offsets)
-            piece, local = ragged(cols[6])
-            self._elem_key = shape[piece] * (int(cols[6].max()) if len(piece) else 1) + local
-            self._convex = bool(np.all(cols[6] == 1))
-            self._chunks = _chunk_boxes(cols[3][kinds], c[kinds], r[kinds])
-            self._kinds = kinds
-            self._built = (*cols, edges, angles, first, chain)
+            self._laps = st.laps()
+            self._convex = st.convex
+            self._elem_key = st.elem_key.view
+            self._chunks = st.chunks()
+            self._kinds = st.kinds_view()
+            self._built = st.views()
         return self._built
+
+    @property
+    def _boxes(self) -> np.ndarray:
+        """``(4, K)`` boxes ``x0, y0, x1, y1`` of the kinds of piece (made when asked: the grids hold their own)."""
+        self._arrays()
+        return self._store.kind_boxes(0, len(self._kinds))
 
     def __len__(self) -> int:
         return len(self._arrays()[0])
@@ -186,38 +192,42 @@ class ObstacleSet:
             return self._sweep_pieces(query, lo, hi, r, t_lo, t_hi, cache)
         return self._sweep_laps(query, lo, hi, r, t_lo, t_hi, cache)
 
-    def _grid(self) -> _ByCell:
-        """The boxes of the kinds of piece binned on a grid, made when a query first needs them."""
-        if self._by_cell is None:
-            kb = self._boxes
-            self._by_cell = _ByCell(kb[:2].T, kb[2:].T)
-        return self._by_cell
+    def _grid(self) -> list:
+        """The boxes of the kinds of piece binned on grids, one per level: ``[(first kind, end, _ByCell)]``,
+        brought up to date when a query first needs them."""
+        self._arrays()
+        st = self._store
+        return st.kind_levels.update(len(self._kinds), st.kind_boxes_lohi)
 
     def _sweep_pieces(self, query, lo, hi, r, t_lo, t_hi, cache):
         """:meth:`sweeps` when no body repeats: the pieces near each segment (box ``[lo, hi]``, its time window,
-        reach within ``r``) in one compiled pass over the grid of piece boxes, then their exact clip."""
+        reach within ``r``) in one compiled pass over each level's grid of piece boxes, then their exact clip."""
         verts, a, b, heading, grow, still = query
         t0, t1, _pad, _owner, pc, reach = self._arrays()[:6]
-        g = self._grid()
         c = np.ascontiguousarray
         win = t_lo is not None
-        args = (c(lo), c(hi), c(a), c(b), c(r), c(t_lo, dtype=float) if win else np.zeros(0),
-                c(t_hi, dtype=float) if win else np.zeros(0), win, g.origin, g.cell, g.shape,
-                g.ptr, g.order, g.big, g.lo, g.hi, t0, t1, pc, reach)
+        head = (c(lo), c(hi), c(a), c(b), c(r), c(t_lo, dtype=float) if win else np.zeros(0),
+                c(t_hi, dtype=float) if win else np.zeros(0), win)
+        levels = self._grid()
+
+        def level_args(s, e, g):
+            return (*head, g.origin, g.cell, g.shape, g.ptr, g.order, g.big, g.lo, g.hi, t0[s:e], t1[s:e], pc[s:e],
+                    reach[s:e])
+
         if (cache and self._convex and np.ptp(heading) == 0.0 and len(convex_parts(verts)) == 1
                 and self._n_shapes <= FUSED_SHAPES):
-            return self._fused_contacts(verts, float(heading[0]), grow, still, args)
-        q, p = _near_pieces(*args)
+            return self._fused_contacts(verts, float(heading[0]), grow, still, levels, level_args)
+        q, p = _by_query([_shifted(_near_pieces(*level_args(s, e, g)), s) for s, e, g in levels])
         row, s_lo, s_hi = self._contacts(verts, a, b, heading, grow, q, p, cache, still)
         return q[row], p[row], s_lo, s_hi
 
-    def _fused_contacts(self, verts, heading: float, grow, still, near_args):
-        """Candidates and their exact clip in one compiled pass (:func:`_near_contacts`), over half-planes made
-        ahead for every piece (one row per shape).
+    def _fused_contacts(self, verts, heading: float, grow, still, levels, level_args):
+        """Candidates and their exact clip in one compiled pass (:func:`_near_contacts`) per level, over
+        half-planes made ahead for every piece (one row per shape).
 
         For one convex footprint at one heading against convex pieces of few
-        shapes (robots that do not turn); ``near_args`` are those of
-        :func:`_near_pieces`.
+        shapes (robots that do not turn); ``level_args(s, e, grid)`` are the
+        arguments of :func:`_near_pieces` for the pieces ``s..e`` of a level.
         """
         built = self._arrays()
         pieces = (*built[7:10], built[11])
@@ -225,8 +235,10 @@ class ObstacleSet:
         plane_cache.complete(self._planes.rows(plane_cache, pieces, self._elem_key))
         nx, ny, sup = plane_cache.planes
         first, pad = built[10], built[2]
-        return _near_contacts(*near_args, first, pad, plane_cache.slot, plane_cache.shift, nx, ny, sup,
-                              np.ascontiguousarray(grow, dtype=float), still)
+        g_row = np.ascontiguousarray(grow, dtype=float)
+        outs = [_shifted(_near_contacts(*level_args(s, e, g), first[s:e], pad[s:e], plane_cache.slot, plane_cache.shift,
+                                        nx, ny, sup, g_row, still), s) for s, e, g in levels]
+        return _by_query(outs)
 
     def _sweep_laps(self, query, lo, hi, r, t_lo, t_hi, cache):
         """:meth:`sweeps` with repeating bodies: each kind of piece is tested once (its span is not its laps', so
@@ -248,14 +260,13 @@ class ObstacleSet:
     def _near_kinds(self, lo, hi, a, b, r):
         """``(query, kind)`` of the kinds of piece whose box meets query box ``[lo, hi]`` and whose reach comes
         within ``r[q]`` of segment ``a[q] -> b[q]``, at any time; ``kind`` indexes ``self._kinds``."""
-        g = self._grid()
+        levels = self._grid()
         c = np.ascontiguousarray
-        if self._kind_reach is None:
-            pc, reach = self._arrays()[4:6]
-            self._kind_reach = (c(pc[self._kinds]), c(reach[self._kinds]))
+        kc, kr = self._store.kind_centre.view, self._store.kind_reach.view
         none_t = np.zeros(0)
-        return _near_pieces(c(lo), c(hi), c(a), c(b), c(r), none_t, none_t, False, g.origin, g.cell, g.shape,
-                            g.ptr, g.order, g.big, g.lo, g.hi, none_t, none_t, *self._kind_reach)
+        head = (c(lo), c(hi), c(a), c(b), c(r), none_t, none_t, False)
+        return _by_query([_shifted(_near_pieces(*head, g.origin, g.cell, g.shape, g.ptr, g.order, g.big, g.lo, g.hi,
+                                                none_t, none_t, kc[s:e], kr[s:e]), s) for s, e, g in levels])
 
     def _laps_in_window(self, q, j, t_lo, t_hi):
         """The (query ``q``, kind ``j``) pairs with a lap in the query's window ``[t_lo[q], t_hi[q]]``.
@@ -372,9 +383,212 @@ class ObstacleSet:
         if self._chunks is None or len(a) == 0:
             return np.zeros(len(a), dtype=bool)
         lo, hi = np.minimum(a, b) - grow, np.maximum(a, b) + grow
-        if self._chunk_cells is None:
-            self._chunk_cells = _ByCell(*self._chunks[:2])
-        return self._chunk_cells.meeting(lo, hi, mark_binned=False)
+        st = self._store
+        out = np.zeros(len(a), dtype=bool)
+        for _s, _e, g in st.chunk_levels.update(st.chunk_lo.n, st.chunk_lohi):
+            out |= g.meeting(lo, hi, mark_binned=False)
+        return out
+
+
+# Levels: see docs/design/safety.md, 'Sets that grow body by body'
+GROWTH = 1.5  # an appended array's capacity grows by this factor when full
+LEVEL_RATIO = 4  # a level of boxes is merged into the one before it once it holds a quarter as many
+
+
+class _Grow:
+    """An array appended to in place, its capacity grown geometrically (``view``: the part in use)."""
+
+    def __init__(self, tail: tuple = (), dtype=float):
+        self.a = np.zeros((0, *tail), dtype=dtype)
+        self.n = 0
+
+    def extend(self, x: np.ndarray) -> None:
+        need = self.n + len(x)
+        if need > len(self.a):
+            grown = np.empty((max(need, int(GROWTH * len(self.a)) + 64), *self.a.shape[1:]), dtype=self.a.dtype)
+            grown[:self.n] = self.a[:self.n]
+            self.a = grown
+        self.a[self.n:need] = x
+        self.n = need
+
+    def widen(self, width: int) -> None:
+        """Pad every row on axis 1 to ``width`` with zeros in front (edge chains: zero-length edges, angle 0)."""
+        old = self.a.shape[1]
+        if width > old:
+            grown = np.zeros((len(self.a), width, *self.a.shape[2:]), dtype=self.a.dtype)
+            grown[:self.n, width - old:] = self.a[:self.n]
+            self.a = grown
+
+    @property
+    def view(self) -> np.ndarray:
+        return self.a[:self.n]
+
+
+class _Levels:
+    """Boxes binned on grids (:class:`_ByCell`) level by level: boxes ``s..e`` of each level ``(s, e, grid)``.
+
+    Boxes are only appended. New ones make a new last level, merged with
+    the one before while it holds at least ``1 / LEVEL_RATIO`` as many, so
+    the levels shrink geometrically: a few of them, and each box is binned
+    again only a few times as the set grows. A query asks every level; the
+    grid passes keep exactly the boxes that meet, so the pairs found are those of one grid over all.
+    """
+
+    def __init__(self):
+        self.levels: list = []
+
+    def update(self, n: int, boxes) -> list:
+        """The levels holding boxes ``0..n``; ``boxes(s, e)`` gives ``(lo, hi)`` of boxes ``s..e``."""
+        end = self.levels[-1][1] if self.levels else 0
+        if n > end:
+            levels = self.levels + [(end, n, None)]
+            while len(levels) >= 2 and LEVEL_RATIO * (levels[-1][1] - levels[-1][0]) >= levels[-2][1] - levels[-2][0]:
+                (s, _, _), (_, e, _) = levels[-2:]
+                levels[-2:] = [(s, e, None)]
+            self.levels = [(s, e, _ByCell(*boxes(s, e)) if g is None else g) for s, e, g in levels]
+        return self.levels
+
+
+class _Store:
+    """The pieces of a set's bodies in flat arrays, appended to body by body.
+
+    Each body's pieces follow those of the bodies before it: their base (first piece of their kind), their
+    parts' chains and their first parts count from the set's first. The kinds, the laps and the chunk boxes
+    are appended per body too: a body's kinds are among its own pieces, its laps among its kinds, its chunks
+    never reach past it. Once a body repeats, every piece before it is a kind of one lap.
+    """
+
+    def __init__(self):
+        self.bodies = 0
+        self.t0, self.t1, self.pad, self.reach = _Grow(), _Grow(), _Grow(), _Grow()
+        self.owner, self.n_parts, self.base, self.shape = (_Grow(dtype=np.int64) for _ in range(4))
+        self.first = _Grow(dtype=np.int64)
+        self.centre = _Grow((2,))
+        self.start, self.chain, self.elem_key = _Grow((2,)), _Grow(dtype=np.int64), _Grow(dtype=np.int64)
+        self.edges, self.angles = _Grow((1, 2)), _Grow((1,))
+        self.width = 0  # of the widest chain
+        self.max_parts = 0
+        self.convex = True
+        self.repeats = False  # some body repeats: kinds, their centres and reach, and the laps are kept
+        self.kinds, self.kind_centre, self.kind_reach = _Grow(dtype=np.int64), _Grow((2,)), _Grow()
+        self.lap_start, self.lap_count, self.lap_order = (_Grow(dtype=np.int64) for _ in range(3))
+        self.period = _Grow()
+        self.chunk_lo, self.chunk_hi, self.chunk_cut = _Grow((2,)), _Grow((2,)), _Grow(dtype=np.int64)
+        self.kind_levels, self.chunk_levels = _Levels(), _Levels()
+
+    def append(self, part: tuple) -> None:
+        """Append one body's pieces (a tuple of :meth:`ObstacleSet.add`)."""
+        t0, t1, pad, owner, centre, reach, n_parts, start, edges, angles, base, shape, chain = part
+        off, n, off_elem, off_chain = self.t0.n, len(t0), self.start.n, self.edges.n
+        for store, x in ((self.t0, t0), (self.t1, t1), (self.pad, pad), (self.owner, owner), (self.centre, centre),
+                         (self.reach, reach), (self.n_parts, n_parts), (self.start, start), (self.base, base + off),
+                         (self.shape, shape), (self.chain, chain + off_chain)):
+            store.extend(x)
+        # every chain padded to the widest's width with zero-length edges in front (angle 0 keeps them sorted)
+        w = edges.shape[1]
+        self.width = width = max(self.width, w)
+        self.edges.widen(width)
+        self.angles.widen(width)
+        self.edges.extend(edges if w == width else np.pad(edges, ((0, 0), (width - w, 0), (0, 0))))
+        self.angles.extend(angles if w == width else np.pad(angles, ((0, 0), (width - w, 0))))
+        self.first.extend((off_elem + np.concatenate([[0], np.cumsum(n_parts)[:-1]])).astype(np.int64)
+                          if n else np.zeros(0, dtype=np.int64))
+        self.convex = self.convex and bool(np.all(n_parts == 1))
+        # each part of each piece: which shape's part it translates (the same key, the same half-planes but their offsets)
+        most = max(self.max_parts, int(n_parts.max()) if n else 0)
+        if most != self.max_parts and self.elem_key.n:  # the key's base grew: every key again
+            piece, local = ragged(self.n_parts.view[:off])
+            self.elem_key = _Grow(dtype=np.int64)
+            self.elem_key.extend(self.shape.view[piece] * most + local)
+        self.max_parts = most
+        piece, local = ragged(n_parts)
+        self.elem_key.extend(shape[piece] * (most if len(piece) else 1) + local)
+        kinds = np.flatnonzero(base == np.arange(n))
+        if len(kinds) < n and not self.repeats:
+            self._start_laps(off)
+        if self.repeats:
+            self._append_laps(off, base, kinds, n)
+        chunks = _chunk_boxes(owner[kinds], centre[kinds], reach[kinds])
+        if chunks is not None:
+            self.chunk_lo.extend(chunks[0])
+            self.chunk_hi.extend(chunks[1])
+            self.chunk_cut.extend(chunks[2] + (self.kinds.n - len(kinds) if self.repeats else off))
+        self.bodies += 1
+
+    def _start_laps(self, n: int) -> None:
+        """The first repeating body: the ``n`` pieces before it are each a kind of its own, of one lap."""
+        self.repeats = True
+        every = np.arange(n, dtype=np.int64)
+        for store, x in ((self.kinds, every), (self.kind_centre, self.centre.view[:n]),
+                         (self.kind_reach, self.reach.view[:n]), (self.lap_start, every),
+                         (self.lap_count, np.ones(n, dtype=np.int64)), (self.lap_order, every),
+                         (self.period, np.full(n, np.inf))):
+            store.extend(x)
+
+    def _append_laps(self, off: int, base: np.ndarray, kinds: np.ndarray, n: int) -> None:
+        """The kinds and laps of the body whose pieces start at ``off``: by kind, each kind's laps in time order,
+        and the period between them (inf when they are not evenly apart)."""
+        order = np.argsort(base, kind="stable") + off  # by kind, in time order within one
+        counts = np.bincount(base, minlength=n)[kinds]
+        start = self.lap_order.n + np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+        self.kinds.extend(kinds + off)
+        self.kind_centre.extend(self.centre.view[kinds + off])
+        self.kind_reach.extend(self.reach.view[kinds + off])
+        self.lap_order.extend(order)
+        self.lap_start.extend(start)
+        self.lap_count.extend(counts)
+        self.period.extend(_lap_periods(self.t0.view, start, counts, self.lap_order.view))
+
+    def views(self) -> tuple:
+        """The columns in use, as :meth:`ObstacleSet._arrays` gives them."""
+        return (self.t0.view, self.t1.view, self.pad.view, self.owner.view, self.centre.view, self.reach.view,
+                self.n_parts.view, self.start.view, self.edges.view, self.angles.view, self.first.view,
+                self.chain.view)
+
+    def laps(self):
+        """``(start, count, order, period)`` of the laps of each kind, None when no body repeats.
+
+        The laps of kind ``k`` are pieces ``order[start[k]:start[k] + count[k]]``, in time order.
+        """
+        if not self.repeats:
+            return None
+        return self.lap_start.view, self.lap_count.view, self.lap_order.view, self.period.view
+
+    def kinds_view(self) -> np.ndarray:
+        return self.kinds.view if self.repeats else np.arange(self.t0.n)
+
+    def chunks(self):
+        """``(lo, hi, first kind)`` of the chunk boxes (:func:`_chunk_boxes`), None with no piece."""
+        return None if self.chunk_lo.n == 0 else (self.chunk_lo.view, self.chunk_hi.view, self.chunk_cut.view)
+
+    def kind_boxes_lohi(self, s: int, e: int):
+        """``(lo, hi)`` of the boxes of kinds ``s..e`` (each kind's reach around its centre)."""
+        if self.repeats:
+            c, r = self.kind_centre.view[s:e], self.kind_reach.view[s:e]
+        else:
+            c, r = self.centre.view[s:e], self.reach.view[s:e]
+        return np.column_stack([c[:, 0] - r, c[:, 1] - r]), np.column_stack([c[:, 0] + r, c[:, 1] + r])
+
+    def kind_boxes(self, s: int, e: int) -> np.ndarray:
+        lo, hi = self.kind_boxes_lohi(s, e)
+        return np.concatenate([lo.T, hi.T])
+
+    def chunk_lohi(self, s: int, e: int):
+        return self.chunk_lo.view[s:e], self.chunk_hi.view[s:e]
+
+
+def _shifted(found: tuple, s: int) -> tuple:
+    """A level's ``(query, piece, ...)`` rows with its pieces counted from the set's first (``s`` before it)."""
+    return (found[0], found[1] + s, *found[2:])
+
+
+def _by_query(found: list) -> tuple:
+    """The rows ``(query, piece, ...)`` of every level, by query (a level's order kept within a query)."""
+    if len(found) == 1:
+        return found[0]
+    cols = [np.concatenate(c) for c in zip(*found)]
+    order = np.argsort(cols[0], kind="stable")
+    return tuple(c[order] for c in cols)
 
 
 def _first_of_kind(base: np.ndarray) -> np.ndarray:
@@ -408,46 +622,6 @@ def _part_chains(parts: np.ndarray, pose: np.ndarray, scale: np.ndarray, rep: np
     row = (shape[:, None] * k + np.arange(k)).ravel()
     start = r_start[row] + np.repeat(pose[:, :2] - pose[rep[shape], :2], k, axis=0)
     return start, r_edges, r_angles, row
-
-
-def _stacked(parts: list):
-    """The bodies' pieces (:meth:`ObstacleSet.add`) in flat arrays: ``(cols, edges, angles, base, shape, chain)``.
-
-    ``cols`` are the eight per-piece and per-part columns, ``edges`` and
-    ``angles`` the shapes' chains, ``base`` each piece's first of its kind,
-    ``shape`` each piece's shape, counted over the whole set, and ``chain``
-    each part's row in ``edges``.
-    """
-    if not parts:
-        cols = [np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, dtype=int), np.zeros((0, 2)),
-                np.zeros(0), np.zeros(0, dtype=int), np.zeros((0, 2))]
-        none = np.zeros(0, dtype=np.int64)
-        return cols, np.zeros((0, 1, 2)), np.zeros((0, 1)), none, none, none
-    width = max(part[8].shape[1] for part in parts)
-    cols = [np.concatenate(c) for c in zip(*(part[:8] for part in parts))]
-    # pad every chain to one width with zero-length edges in front (angle 0 keeps them sorted)
-    edges = np.concatenate([p[8] if p[8].shape[1] == width else
-                            np.pad(p[8], ((0, 0), (width - p[8].shape[1], 0), (0, 0))) for p in parts])
-    angles = np.concatenate([p[9] if p[9].shape[1] == width else
-                             np.pad(p[9], ((0, 0), (width - p[9].shape[1], 0))) for p in parts])
-    offsets = np.cumsum([0] + [len(p[0]) for p in parts[:-1]])
-    base = np.concatenate([p[10] + off for p, off in zip(parts, offsets)])
-    chain_offsets = np.cumsum([0] + [len(p[8]) for p in parts[:-1]])
-    chain = np.concatenate([p[12] + off for p, off in zip(parts, chain_offsets)])
-    return cols, edges, angles, base, np.concatenate([p[11] for p in parts]), chain
-
-
-def _lap_index(t0: np.ndarray, base: np.ndarray, kinds: np.ndarray):
-    """``(start, count, order, period)`` of the laps of each kind of piece (``kinds``), or None when no body repeats.
-
-    The laps of kind ``k`` are pieces ``order[start[k]:start[k] + count[k]]``, in time order.
-    """
-    if not len(kinds) < len(base):
-        return None
-    order = np.argsort(base, kind="stable")  # by kind, in time order within one
-    counts = np.bincount(base, minlength=len(base))[kinds]
-    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    return start, counts, order, _lap_periods(t0, start, counts, order)
 
 
 def _to_laps(q, row, s_lo, s_hi, piece, x_row):
