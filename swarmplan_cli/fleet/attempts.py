@@ -21,12 +21,12 @@ import numpy as np
 from ..util import Kept
 from ..safety import ObstacleSet
 from .bodies import _imprint_classes, footprint_schedule, obstacle_bodies, parking_disc, robot_bodies
-from .graph import Leg, MissionGraph, mission, mission_graph
+from .graph import Leg, MissionGraph, mission, mission_graph, packed_graph, unpacked_graph
 from .ordering import _blockers
 from .robot import plan_robot
 from .trajectory import RobotPlan
 
-__all__ = ["Attempts", "GRAPH_BUDGET", "KEEP_STATES", "PROJECTED_BUDGET", "STATE_BUDGET"]
+__all__ = ["Attempts", "GRAPH_BUDGET", "KEEP_STATES", "PACKED_BUDGET", "PROJECTED_BUDGET", "STATE_BUDGET"]
 
 KEEP_STATES = True  # with improve_attempts, attempts start from the state kept after a shared prefix
 STATE_BUDGET = 256 * 2**20  # bytes the kept states of one order may take (they are kept more sparsely beyond)
@@ -34,6 +34,9 @@ PROJECTED_BUDGET = 32 * 2**20  # bytes of robots' imprints kept for plans that c
 # bytes of robots' mission graphs kept for their next plan (in another order, or after the first pass of
 # planner.order shortest-first has made them all): a PRM robot's holds its query graph, a copy of the roadmap
 GRAPH_BUDGET = 128 * 2**20  # sized for fleets of PRM robots: docs/design/fleet.md, "What a fleet plan keeps"
+# bytes of packed mission graphs (what a graph dropped from the ones above is made again from, quickly):
+# docs/design/fleet.md, "Mission graphs packed"
+PACKED_BUDGET = 192 * 2**20
 
 
 class Attempts:
@@ -72,6 +75,8 @@ class Attempts:
             self.base.add(body)
         self.legs_of: dict[str, list[Leg]] = {}
         self.graphs = Kept(budget=GRAPH_BUDGET)  # robots' mission graphs by name: no order changes them
+        self.packed = Kept(budget=PACKED_BUDGET)  # the same packed, for those dropped from graphs
+        self.static_times: dict[str, float] = {}  # each robot's static shortest time, once its graph was made
         self.base_imprints, self.imprint_users = _imprint_classes(scenario, self.mission_of, self.base, base_bodies,
                                                                   self.graph_of)
         self.memo: dict[tuple, RobotPlan] = {}
@@ -98,12 +103,26 @@ class Attempts:
         return self.legs_of[robot.name]
 
     def graph_of(self, robot) -> MissionGraph:
-        """The robot's mission graph, kept (within ``GRAPH_BUDGET``) for its next plan."""
+        """The robot's mission graph, kept (within ``GRAPH_BUDGET``) for its next plan, and packed (within
+        ``PACKED_BUDGET``) for when it was dropped: made again from that, it is not attached again."""
         graph = self.graphs.get(robot.name)
         if graph is None:
-            graph = mission_graph(robot, self.mission_of(robot), self.world, self.scenario)
+            packed = self.packed.get(robot.name)
+            if packed is not None:
+                graph = unpacked_graph(packed, robot, self.mission_of(robot), self.world, self.scenario)
+            else:
+                graph = mission_graph(robot, self.mission_of(robot), self.world, self.scenario)
+                packed = packed_graph(graph, self.mission_of(robot))
+                if packed is not None:
+                    self.packed.put(robot.name, packed, packed.nbytes)
             self.graphs.put(robot.name, graph, graph.nbytes)
+            self.static_times[robot.name] = graph.static_time
         return graph
+
+    def static_time(self, robot) -> float:
+        """The robot's static shortest time through its mission (its mission graph's, made if not yet)."""
+        hit = self.static_times.get(robot.name)
+        return self.graph_of(robot).static_time if hit is None else hit
 
     def attempt(self, order, give_up, until=None):
         """Plan the robots in ``order``; plans of a prefix planned before are reused.

@@ -31,13 +31,14 @@ from ..util import Kept
 from ..geometry import StaticWorld, angle_delta, corner_poses, shape_vertices
 from ..safety import EdgeSafety, LazyNodeIntervals
 from ..scenario import lattice_frame
-from ..roadmap import Roadmap, StraightMoves, attach, attach_lattice, edge_times
+from ..roadmap import Roadmap, StraightMoves, attach, attach_lattice, edge_times, query_graph
 from ..search import lower_bounds
 from .kinematic import directed_times, kinematics_of
 
 INF = float("inf")
 
-__all__ = ["Leg", "MissionGraph", "imprint_key", "mission", "mission_graph", "roadmap_edge_ids"]
+__all__ = ["Leg", "MissionGraph", "PackedGraph", "imprint_key", "mission", "mission_graph", "packed_graph",
+           "roadmap_edge_ids", "unpacked_graph"]
 
 
 @dataclass(frozen=True)
@@ -252,6 +253,11 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
     """
     t0 = time.perf_counter()
     layers, degrees = _leg_layers(robot, legs, world, scenario)
+    return _assembled(robot, legs, layers, degrees, t0)
+
+
+def _assembled(robot, legs: list[Leg], layers: list[_Layer], degrees: list, t0: float) -> MissionGraph:
+    """The mission graph of the layers of :func:`_leg_layers` (``t0``: when building it began)."""
     park = sum(len(layer.nodes) for layer in layers)  # the parking node follows the layers' nodes
     edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges = _joined_edges(layers, legs, park)
     indptr, indices, edge_of = _mission_csr(layers, edges_all, n_layer_edges, park)
@@ -266,6 +272,84 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
                         indptr, indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
                         np.asarray(legs[-1].goal, dtype=float)[None, :], legs[-1].next_verts,
                         build_s=time.perf_counter() - t0, times_back=times_back, turns=turns)
+
+
+@dataclass(frozen=True)
+class PackedGraph:
+    """What a :class:`MissionGraph` is made again from, small: per layer, the query graph's nodes and edges
+    beyond its roadmap's (or the layer itself, when robots share its query graph).
+
+    The rest (CSR, travel times, the mission's arrays, the heuristic) is a function of those and is made
+    again by :func:`unpacked_graph`, much more quickly than the attachment and straight moves that found
+    them (docs/design/fleet.md, "Mission graphs packed").
+    """
+
+    layers: tuple  # per layer: the _Layer (shared), or (extra nodes or all nodes, extra edges or all edges, entry, exit, extra)
+    degrees: tuple
+
+    @property
+    def nbytes(self) -> int:
+        return sum(a.nbytes for layer in self.layers if not isinstance(layer, _Layer) for a in layer[:2])
+
+
+def _edge_keys(edges: np.ndarray, n: int) -> np.ndarray:
+    """Undirected edges ``i <= j`` as the numbers ``i * n + j`` (sorted when the edges are)."""
+    return np.minimum(edges[:, 0], edges[:, 1]).astype(np.int64) * n + np.maximum(edges[:, 0], edges[:, 1])
+
+
+def _merged_edges(roadmap_edges: np.ndarray, extra: np.ndarray, n: int) -> np.ndarray:
+    """The sorted distinct edges of a query graph of ``n`` nodes: its roadmap's and the ``extra`` ones (sorted,
+    none of them the roadmap's)."""
+    own = _edge_keys(roadmap_edges, n)
+    more = _edge_keys(extra, n)
+    key = np.insert(own, np.searchsorted(own, more), more)
+    return np.column_stack([key // n, key % n])
+
+
+def packed_graph(graph: MissionGraph, legs: list[Leg]) -> PackedGraph | None:
+    """``graph`` packed (see :class:`PackedGraph`); None when a layer's query graph does not hold its roadmap
+    (so that packing would not save the work)."""
+    out = []
+    for layer, leg in zip(graph.layers, legs):
+        if layer.shared:
+            out.append(layer)
+            continue
+        rm = leg.roadmap
+        n_rm, n = len(rm.nodes), len(layer.nodes)
+        own = _edge_keys(rm.edges, n) if len(rm.edges) else np.zeros(0, dtype=np.int64)
+        if n < n_rm or layer.nodes[:n_rm].tobytes() != np.ascontiguousarray(rm.nodes, dtype=float).tobytes() \
+                or (len(own) and not np.all(own[1:] > own[:-1])):
+            return None
+        keys = _edge_keys(layer.edges, n)
+        at = np.minimum(np.searchsorted(own, keys), max(len(own) - 1, 0))
+        extra = layer.edges[~(own[at] == keys)] if len(own) else layer.edges
+        dtype = np.int32 if n < 2**31 else np.int64
+        if len(extra) + len(rm.edges) != len(layer.edges) or not np.array_equal(
+                _merged_edges(rm.edges, extra, n), layer.edges):
+            return None  # the roadmap's edges are not all among the layer's
+        out.append((layer.nodes[n_rm:].copy(), extra.astype(dtype), layer.entry, layer.exit, layer.offset))
+    return PackedGraph(tuple(out), tuple(graph.degrees))
+
+
+def unpacked_graph(packed: PackedGraph, robot, legs: list[Leg], world: StaticWorld, scenario) -> MissionGraph:
+    """The :class:`MissionGraph` that ``packed`` was made of, array for array (``build_s``: the time this took)."""
+    t0 = time.perf_counter()
+    planner = scenario.planner
+    kin = kinematics_of(robot)
+    layers = []
+    for item, leg in zip(packed.layers, legs):
+        if isinstance(item, _Layer):
+            layers.append(item)
+            continue
+        extra_nodes, extra, s, g, offset = item
+        rm = leg.roadmap
+        nodes = np.concatenate([rm.nodes, extra_nodes]) if len(extra_nodes) else rm.nodes.copy()
+        edges = _merged_edges(rm.edges, extra.astype(np.int64), len(nodes))
+        qg = query_graph(nodes, edges, np.array([s, g], dtype=np.int64))
+        durations = _edge_times(qg, leg, world, robot, planner, kin)
+        layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g,
+                             (qg.indptr, qg.indices, qg.edge_of), qg.shared))
+    return _assembled(robot, legs, layers, list(packed.degrees), t0)
 
 
 def _edge_turns(layers: list[_Layer], n_dwell: int) -> np.ndarray:

@@ -94,7 +94,7 @@ def plan_scenario(scenario, cache: RoadmapCache | None, progress: Callable[[str]
     _warn_about_dilation(scenario)
     maps = _roadmaps(scenario, world, cache, say)
     fleet = Attempts(scenario, world, maps.of, say, progress)
-    shortest = ([fleet.graph_of(r).static_time for r in scenario.robots]
+    shortest = ([fleet.static_time(r) for r in scenario.robots]
                 if scenario.planner.order == "shortest-first" else None)
     order, groups = initial_order(scenario, shortest), []
     best = None
