@@ -36,7 +36,7 @@ PROJECTED_BUDGET = 32 * 2**20  # bytes of robots' imprints kept for plans that c
 GRAPH_BUDGET = 128 * 2**20  # sized for fleets of PRM robots: docs/design/fleet.md, "What a fleet plan keeps"
 # bytes of packed mission graphs (what a graph dropped from the ones above is made again from, quickly):
 # docs/design/fleet.md, "Mission graphs packed"
-PACKED_BUDGET = 192 * 2**20
+PACKED_BUDGET = 320 * 2**20
 
 
 class Attempts:

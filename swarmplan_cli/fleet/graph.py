@@ -256,15 +256,18 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
     return _assembled(robot, legs, layers, degrees, t0)
 
 
-def _assembled(robot, legs: list[Leg], layers: list[_Layer], degrees: list, t0: float) -> MissionGraph:
-    """The mission graph of the layers of :func:`_leg_layers` (``t0``: when building it began)."""
+def _assembled(robot, legs: list[Leg], layers: list[_Layer], degrees: list, t0: float,
+               heuristic: np.ndarray | None = None) -> MissionGraph:
+    """The mission graph of the layers of :func:`_leg_layers` (``t0``: when building it began; ``heuristic``:
+    its static shortest times when known)."""
     park = sum(len(layer.nodes) for layer in layers)  # the parking node follows the layers' nodes
     edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges = _joined_edges(layers, legs, park)
     indptr, indices, edge_of = _mission_csr(layers, edges_all, n_layer_edges, park)
     offsets = np.array([layer.offset for layer in layers] + [park])
     # the heuristic bounds both ways of an edge: the quicker one's time
     either = times_all if times_back is None else np.minimum(times_all, times_back)
-    heuristic = _mission_heuristic(robot, layers, either, indptr, indices, edge_of, park)
+    if heuristic is None:
+        heuristic = _mission_heuristic(robot, layers, either, indptr, indices, edge_of, park)
     # a query graph of this robot alone keeps no CSR of its own: the mission's (built from it) serves
     layers = [layer if layer.shared else replace(layer, csr=()) for layer in layers]
     turns = _edge_turns(layers, len(edges_all) - n_layer_edges) if robot.rotation else None
@@ -277,19 +280,22 @@ def _assembled(robot, legs: list[Leg], layers: list[_Layer], degrees: list, t0: 
 @dataclass(frozen=True)
 class PackedGraph:
     """What a :class:`MissionGraph` is made again from, small: per layer, the query graph's nodes and edges
-    beyond its roadmap's (or the layer itself, when robots share its query graph).
+    beyond its roadmap's (or the layer itself, when robots share its query graph), and the static shortest
+    times when some layer is the robot's own.
 
-    The rest (CSR, travel times, the mission's arrays, the heuristic) is a function of those and is made
-    again by :func:`unpacked_graph`, much more quickly than the attachment and straight moves that found
-    them (docs/design/fleet.md, "Mission graphs packed").
+    The rest (CSR, travel times, the mission's arrays) is a function of those and is made again by
+    :func:`unpacked_graph`, much more quickly than the attachment and straight moves that found them
+    (docs/design/fleet.md, "Mission graphs packed").
     """
 
-    layers: tuple  # per layer: the _Layer (shared), or (extra nodes or all nodes, extra edges or all edges, entry, exit, extra)
+    layers: tuple  # per layer: the _Layer (shared), or (extra nodes, extra edges, entry, exit, offset)
     degrees: tuple
+    heuristic: np.ndarray | None = None
 
     @property
     def nbytes(self) -> int:
-        return sum(a.nbytes for layer in self.layers if not isinstance(layer, _Layer) for a in layer[:2])
+        own = [a for layer in self.layers if not isinstance(layer, _Layer) for a in layer[:2]]
+        return sum(a.nbytes for a in own) + (0 if self.heuristic is None else self.heuristic.nbytes)
 
 
 def _edge_keys(edges: np.ndarray, n: int) -> np.ndarray:
@@ -297,13 +303,33 @@ def _edge_keys(edges: np.ndarray, n: int) -> np.ndarray:
     return np.minimum(edges[:, 0], edges[:, 1]).astype(np.int64) * n + np.maximum(edges[:, 0], edges[:, 1])
 
 
-def _merged_edges(roadmap_edges: np.ndarray, extra: np.ndarray, n: int) -> np.ndarray:
+def _merged_edges(roadmap_edges: np.ndarray, extra: np.ndarray, n: int):
     """The sorted distinct edges of a query graph of ``n`` nodes: its roadmap's and the ``extra`` ones (sorted,
-    none of them the roadmap's)."""
+    none of them the roadmap's); and where the extra ones go among the roadmap's (for :func:`numpy.insert`)."""
     own = _edge_keys(roadmap_edges, n)
     more = _edge_keys(extra, n)
-    key = np.insert(own, np.searchsorted(own, more), more)
-    return np.column_stack([key // n, key % n])
+    at = np.searchsorted(own, more)
+    key = np.insert(own, at, more)
+    return np.column_stack([key // n, key % n]), at
+
+
+_ROADMAP_TIMES = Kept(limit=4)  # (roadmap arrays' ids, speed, turn rate, whether no node turns) -> (arrays, times)
+
+
+def _merged_times(rm: Roadmap, nodes: np.ndarray, extra: np.ndarray, at: np.ndarray, speed: float,
+                  turn_rate: float) -> np.ndarray:
+    """:func:`roadmap.edge_times` of the edges of :func:`_merged_edges`, the roadmap's edges' times kept.
+
+    Each edge's time is its own (elementwise), once it is known whether any node of ``nodes`` turns; the
+    roadmap's nodes lead ``nodes``.
+    """
+    th = nodes[:, 2]
+    key = (id(rm.nodes), id(rm.edges), float(speed), float(turn_rate), bool(len(th) and np.all(th == th[0])))
+    hit = _ROADMAP_TIMES.get(key)
+    if hit is None or hit[0][0] is not rm.nodes or hit[0][1] is not rm.edges:
+        hit = ((rm.nodes, rm.edges), edge_times(nodes, rm.edges, speed, turn_rate))
+        _ROADMAP_TIMES.put(key, hit)
+    return np.insert(hit[1], at, edge_times(nodes, extra, speed, turn_rate))
 
 
 def packed_graph(graph: MissionGraph, legs: list[Leg]) -> PackedGraph | None:
@@ -323,12 +349,17 @@ def packed_graph(graph: MissionGraph, legs: list[Leg]) -> PackedGraph | None:
         keys = _edge_keys(layer.edges, n)
         at = np.minimum(np.searchsorted(own, keys), max(len(own) - 1, 0))
         extra = layer.edges[~(own[at] == keys)] if len(own) else layer.edges
-        dtype = np.int32 if n < 2**31 else np.int64
         if len(extra) + len(rm.edges) != len(layer.edges) or not np.array_equal(
-                _merged_edges(rm.edges, extra, n), layer.edges):
+                _merged_edges(rm.edges, extra, n)[0], layer.edges):
             return None  # the roadmap's edges are not all among the layer's
-        out.append((layer.nodes[n_rm:].copy(), extra.astype(dtype), layer.entry, layer.exit, layer.offset))
-    return PackedGraph(tuple(out), tuple(graph.degrees))
+        out.append((layer.nodes[n_rm:].copy(), extra.astype(np.int32 if n < 2**31 else np.int64), layer.entry,
+                    layer.exit, layer.offset))
+    # the static times too when they are what a graph of the robot's own layers holds most of (roadmap moves: a
+    # Dijkstra less each time); not when its straight moves take more (more graphs fit the budget)
+    extra_bytes = sum(a.nbytes for item in out if not isinstance(item, _Layer) for a in item[:2])
+    own_layer = any(not isinstance(item, _Layer) for item in out)
+    keep = own_layer and extra_bytes <= graph.heuristic.nbytes
+    return PackedGraph(tuple(out), tuple(graph.degrees), graph.heuristic if keep else None)
 
 
 def unpacked_graph(packed: PackedGraph, robot, legs: list[Leg], world: StaticWorld, scenario) -> MissionGraph:
@@ -344,12 +375,16 @@ def unpacked_graph(packed: PackedGraph, robot, legs: list[Leg], world: StaticWor
         extra_nodes, extra, s, g, offset = item
         rm = leg.roadmap
         nodes = np.concatenate([rm.nodes, extra_nodes]) if len(extra_nodes) else rm.nodes.copy()
-        edges = _merged_edges(rm.edges, extra.astype(np.int64), len(nodes))
+        extra = extra.astype(np.int64)
+        edges, at = _merged_edges(rm.edges, extra, len(nodes))
         qg = query_graph(nodes, edges, np.array([s, g], dtype=np.int64))
-        durations = _edge_times(qg, leg, world, robot, planner, kin)
+        if kin is None:
+            durations = _merged_times(rm, qg.nodes, extra, at, robot.speed, robot.turn_rate)
+        else:
+            durations = _edge_times(qg, leg, world, robot, planner, kin)
         layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g,
                              (qg.indptr, qg.indices, qg.edge_of), qg.shared))
-    return _assembled(robot, legs, layers, list(packed.degrees), t0)
+    return _assembled(robot, legs, layers, list(packed.degrees), t0, packed.heuristic)
 
 
 def _edge_turns(layers: list[_Layer], n_dwell: int) -> np.ndarray:
