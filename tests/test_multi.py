@@ -269,7 +269,8 @@ def test_shortest_first_keeps_priorities_and_breaks_ties_in_file_order(tmp_path)
 
 
 def test_kept_graphs_and_imprints_change_no_plan(tmp_path, monkeypatch):
-    # with nothing kept, every re-plan builds its mission graph and projects its imprint again
+    # with nothing kept, every re-plan builds its mission graph and projects its imprint again (or, with packed
+    # graphs kept, makes its graph again from that)
     import swarmplan_cli.fleet.attempts as attempts
 
     data = copy.deepcopy(OPEN)
@@ -281,10 +282,13 @@ def test_kept_graphs_and_imprints_change_no_plan(tmp_path, monkeypatch):
     kept, _ = plan(data, tmp_path)
     assert kept.solved and kept.improve["tried"] == 4 and kept.searches > 2 * len(kept.robots)
     monkeypatch.setattr(attempts, "GRAPH_BUDGET", 0)
+    unpacked, _ = plan(data, tmp_path)  # every graph made again from its packed form
+    monkeypatch.setattr(attempts, "PACKED_BUDGET", 0)
     monkeypatch.setattr(attempts, "PROJECTED_BUDGET", 0)
     fresh, _ = plan(data, tmp_path)
-    assert fresh.order == kept.order and fresh.searches == kept.searches
-    assert [r.trajectory for r in fresh.robots] == [r.trajectory for r in kept.robots]
+    for other in (unpacked, fresh):
+        assert other.order == kept.order and other.searches == kept.searches
+        assert [r.trajectory for r in other.robots] == [r.trajectory for r in kept.robots]
 
 
 def test_improvement_that_strands_a_robot_is_not_kept(tmp_path):
