@@ -261,16 +261,34 @@ def _crossings(graph: MissionGraph, layers: list, legs: list[Leg], later_goals, 
     for layer, leg in zip(layers, legs):
         nodes = layer.nodes
         reach = circumradius(leg.verts)
-        tree = _of_shared(layer.shared, (nodes,), "tree", lambda: cKDTree(nodes[:, :2]))
-        near = tree.query_ball_point(goals[:, :2], (goals[:, 2] + reach + margin) * (1 + 1e-9) + 1e-12)
-        of = np.repeat(np.arange(len(goals)), [len(k) for k in near])
-        hits = np.concatenate([np.asarray(k, dtype=np.int64) for k in near] + [np.zeros(0, dtype=np.int64)])
+        # a query graph of the robot's own that holds its roadmap's nodes first: the roadmap's tree (kept) for
+        # those, the few others tested against every goal
+        rm_nodes = leg.roadmap.nodes
+        if layer.shared:
+            tree, n_tree = _of_shared(True, (nodes,), "tree", lambda: cKDTree(nodes[:, :2])), len(nodes)
+        elif len(nodes) >= len(rm_nodes) > 0 and np.array_equal(nodes[:len(rm_nodes), :2], rm_nodes[:, :2]):
+            tree = _of_shared(True, (rm_nodes,), "roadmap tree", lambda: cKDTree(rm_nodes[:, :2]))
+            n_tree = len(rm_nodes)
+        else:
+            tree, n_tree = cKDTree(nodes[:, :2]), len(nodes)
+        wide = (goals[:, 2] + reach + margin) * (1 + 1e-9) + 1e-12
+        hits, of = _near_goals(tree, goals, wide)
+        if n_tree < len(nodes):  # the nodes past the roadmap's, from a tree of their own
+            more, who = _near_goals(cKDTree(nodes[n_tree:, :2]), goals, wide)
+            hits, of = np.concatenate([hits, n_tree + more]), np.concatenate([of, who])
         keep = np.hypot(nodes[hits, 0] - goals[of, 0], nodes[hits, 1] - goals[of, 1]) < reach + goals[of, 2] + margin
         crossings[layer.offset:layer.offset + len(nodes)] = np.bincount(hits[keep], minlength=len(nodes))
     park_pose = graph.park_pose
     crossings[graph.park] = np.count_nonzero(np.hypot(park_pose[0, 0] - goals[:, 0], park_pose[0, 1] - goals[:, 1])
                                              < circumradius(graph.park_verts) + goals[:, 2] + margin)
     return crossings
+
+
+def _near_goals(tree: cKDTree, goals: np.ndarray, radius: np.ndarray):
+    """``(point, goal)`` of the tree's points within ``radius[k]`` of each goal ``k``."""
+    near = tree.query_ball_point(goals[:, :2], radius)
+    of = np.repeat(np.arange(len(goals)), [len(k) for k in near])
+    return np.concatenate([np.asarray(k, dtype=np.int64) for k in near] + [np.zeros(0, dtype=np.int64)]), of
 
 
 def _search(graph: MissionGraph, asked: _MissionSafety, robot, horizon: float, crossings, known_edges, from_start,

@@ -30,26 +30,29 @@ class _PlaneCache:
         self.robot = robot  # chains of the reflected robot parts
         self.corners = corners
         self.width = width  # chain width of the pieces it was made for
-        self.slot = np.full(n_elems, -1, dtype=np.int64)
+        self.slot = np.full(n_elems, -1, dtype=np.int64)  # (room for more: elements past n are not yet asked for)
         self.shift = np.zeros((n_elems, 2))
+        self.n = n_elems
         self.planes = None  # (nx, ny, support), rows by slot
         self.used = 0
         self.complete_to = 0  # every element before this one has a row
 
     def grow(self, n_elems: int) -> None:
         """Make room for pieces appended to the set (their ids follow the old ones)."""
-        if n_elems > len(self.slot):
-            self.slot = np.concatenate([self.slot, np.full(n_elems - len(self.slot), -1, dtype=np.int64)])
-            self.shift = np.concatenate([self.shift, np.zeros((n_elems - len(self.shift), 2))])
+        if n_elems > len(self.slot):  # room grown geometrically: a set that grows body by body copies little
+            room = max(n_elems, int(1.5 * len(self.slot)) + 64)
+            self.slot = np.concatenate([self.slot[:self.n], np.full(room - self.n, -1, dtype=np.int64)])
+            self.shift = np.concatenate([self.shift[:self.n], np.zeros((room - self.n, 2))])
+        self.n = max(self.n, n_elems)
 
     def complete(self, compute) -> None:
         """Rows for every element not known yet (see :meth:`lookup`)."""
-        missing = self.complete_to + np.flatnonzero(self.slot[self.complete_to:] < 0)
+        missing = self.complete_to + np.flatnonzero(self.slot[self.complete_to:self.n] < 0)
         if len(missing):
             self.lookup(missing, compute)
         elif self.planes is None:
             self.planes = tuple(np.zeros((1, 1)) for _ in range(3))
-        self.complete_to = len(self.slot)  # elements are only appended: those before are known from now on
+        self.complete_to = self.n  # elements are only appended: those before are known from now on
 
     def lookup(self, elem: np.ndarray, compute):
         """``(planes, rows, shift)`` of elements ``elem``; ``compute(ids)`` gives ``(planes, row, shift)`` of new ones."""
