@@ -155,6 +155,9 @@ def imprint_key(roadmap: Roadmap, verts: np.ndarray, speed: float, turn_rate: fl
     return key if kin is None else key + (kin,)
 
 
+_EDGE_ORDER = Kept(limit=8)  # id of a roadmap's edge array -> (it, the order of its edges, their nodes in it, top node)
+
+
 def roadmap_edge_ids(edges: np.ndarray, roadmap_edges: np.ndarray, n_nodes: int):
     """Index of each edge of a query graph among the roadmap's edges, and whether it is reversed there.
 
@@ -176,13 +179,26 @@ def roadmap_edge_ids(edges: np.ndarray, roadmap_edges: np.ndarray, n_nodes: int)
     """
     if len(roadmap_edges) == 0:
         return np.full(len(edges), -1, dtype=np.int64), np.zeros(len(edges), dtype=bool)
-    lo, hi = np.minimum(roadmap_edges[:, 0], roadmap_edges[:, 1]), np.maximum(roadmap_edges[:, 0], roadmap_edges[:, 1])
-    keys = lo.astype(np.int64) * n_nodes + hi
-    order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
+    # the order of the roadmap's edges by (lower, higher) node is kept (every robot on it asks): it is the
+    # order of their numbers for any node count above their nodes
+    hit = _EDGE_ORDER.get(id(roadmap_edges))
+    if hit is None or hit[0] is not roadmap_edges:
+        lo = np.minimum(roadmap_edges[:, 0], roadmap_edges[:, 1]).astype(np.int64)
+        hi = np.maximum(roadmap_edges[:, 0], roadmap_edges[:, 1]).astype(np.int64)
+        order = np.argsort(lo * (int(hi.max()) + 1) + hi, kind="stable")
+        hit = (roadmap_edges, order, lo[order], hi[order], int(hi.max()))
+        _EDGE_ORDER.put(id(roadmap_edges), hit)
+    _, order, lo_sorted, hi_sorted, top = hit
+    if n_nodes <= top:  # not a node count above them: sorted by this one's numbers
+        lo, hi = np.minimum(roadmap_edges[:, 0], roadmap_edges[:, 1]), np.maximum(roadmap_edges[:, 0], roadmap_edges[:, 1])
+        keys = lo.astype(np.int64) * n_nodes + hi
+        order = np.argsort(keys, kind="stable")
+        sorted_keys = keys[order]
+    else:
+        sorted_keys = lo_sorted * n_nodes + hi_sorted
     q_lo, q_hi = np.minimum(edges[:, 0], edges[:, 1]), np.maximum(edges[:, 0], edges[:, 1])
     q = q_lo.astype(np.int64) * n_nodes + q_hi
-    pos = np.minimum(np.searchsorted(sorted_keys, q), len(keys) - 1)
+    pos = np.minimum(np.searchsorted(sorted_keys, q), len(sorted_keys) - 1)
     found = sorted_keys[pos] == q
     ids = np.where(found, order[pos], -1)
     flip = found & (edges[:, 0] != roadmap_edges[np.maximum(ids, 0), 0])
