@@ -401,3 +401,48 @@ def test_a_long_search_reports_progress(monkeypatch):
     assert fleet.solved
     ticks = [m for m in heard if "states expanded in" in m]
     assert ticks and all(m.startswith("planning ") for m in ticks)
+
+
+def _same_arrays(a, b, path="graph"):
+    """Every field of two mission graphs (build time aside) equal, arrays bit for bit."""
+    import dataclasses
+
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), path
+    elif dataclasses.is_dataclass(a):
+        for f in dataclasses.fields(a):
+            if f.name != "build_s":
+                _same_arrays(getattr(a, f.name), getattr(b, f.name), f"{path}.{f.name}")
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b), path
+        for k, (x, y) in enumerate(zip(a, b)):
+            _same_arrays(x, y, f"{path}[{k}]")
+    else:
+        assert a == b, (path, a, b)
+
+
+@pytest.mark.parametrize("moves", ["roadmap", "any-angle"])
+def test_a_packed_mission_graph_unpacks_to_the_graph_built(moves):
+    """A mission graph made again from its packed form is the one built: legs, rotation and both moves."""
+    from swarmplan_cli.fleet.graph import mission, mission_graph, packed_graph, unpacked_graph
+    from swarmplan_cli.fleet.prioritized import _roadmaps
+    from swarmplan_cli.roadmap import static_world
+
+    data = copy.deepcopy(CORRIDOR)
+    data["planner"]["moves"] = moves
+    data["robots"] = [
+        {"name": "a", "shape": OCT, "start": [0.5, 1.5, 0], "goal": [13.0, 1.5, 0]},
+        {"name": "b", "shape": OCT, "start": [10.3, 1.5, 0], "goal": [0.5, 1.5, 0],
+         "legs": [{"goal": [8.2, 2.35, 0], "dwell": 2.0}, {"goal": [0.5, 1.5, 0]}]},
+        {"name": "c", "shape": {"rectangle": {"width": 0.6, "height": 0.4}}, "rotation": True,
+         "start": [1.0, 1.5, 0], "goal": [12.5, 1.5, 90]},
+    ]
+    sc = Scenario.model_validate(data)
+    world = static_world(sc)
+    maps = _roadmaps(sc, world, None, lambda _m: None)
+    for robot in sc.robots:
+        legs = mission(robot, lambda shape: maps.of(robot, shape))
+        built = mission_graph(robot, legs, world, sc)
+        packed = packed_graph(built, legs)
+        assert packed is not None and packed.nbytes < built.nbytes
+        _same_arrays(built, unpacked_graph(packed, robot, legs, world, sc))
