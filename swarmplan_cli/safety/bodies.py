@@ -391,7 +391,7 @@ class ObstacleSet:
 
 
 # Levels: see docs/design/safety.md, 'Sets that grow body by body'
-GROWTH = 1.5  # an appended array's capacity grows by this factor when full
+GROWTH = 1.25  # an appended array's capacity grows by this factor when full (a fleet's set holds 100s of MB)
 LEVEL_RATIO = 4  # a level of boxes is merged into the one before it once it holds a quarter as many
 
 
@@ -461,7 +461,7 @@ class _Store:
     def __init__(self):
         self.bodies = 0
         self.t0, self.t1, self.pad, self.reach = _Grow(), _Grow(), _Grow(), _Grow()
-        self.owner, self.n_parts, self.base, self.shape = (_Grow(dtype=np.int64) for _ in range(4))
+        self.owner, self.n_parts, self.shape = (_Grow(dtype=np.int64) for _ in range(3))
         self.first = _Grow(dtype=np.int64)
         self.centre = _Grow((2,))
         self.start, self.chain, self.elem_key = _Grow((2,)), _Grow(dtype=np.int64), _Grow(dtype=np.int64)
@@ -481,7 +481,7 @@ class _Store:
         t0, t1, pad, owner, centre, reach, n_parts, start, edges, angles, base, shape, chain = part
         off, n, off_elem, off_chain = self.t0.n, len(t0), self.start.n, self.edges.n
         for store, x in ((self.t0, t0), (self.t1, t1), (self.pad, pad), (self.owner, owner), (self.centre, centre),
-                         (self.reach, reach), (self.n_parts, n_parts), (self.start, start), (self.base, base + off),
+                         (self.reach, reach), (self.n_parts, n_parts), (self.start, start),
                          (self.shape, shape), (self.chain, chain + off_chain)):
             store.extend(x)
         # every chain padded to the widest's width with zero-length edges in front (angle 0 keeps them sorted)
