@@ -31,13 +31,14 @@ from ..util import Kept
 from ..geometry import StaticWorld, angle_delta, corner_poses, shape_vertices
 from ..safety import EdgeSafety, LazyNodeIntervals
 from ..scenario import lattice_frame
-from ..roadmap import Roadmap, StraightMoves, attach, attach_lattice, edge_times
+from ..roadmap import Roadmap, StraightMoves, attach, attach_lattice, edge_times, query_graph
 from ..search import lower_bounds
 from .kinematic import directed_times, kinematics_of
 
 INF = float("inf")
 
-__all__ = ["Leg", "MissionGraph", "imprint_key", "mission", "mission_graph", "roadmap_edge_ids"]
+__all__ = ["Leg", "MissionGraph", "PackedGraph", "imprint_key", "mission", "mission_graph", "packed_graph",
+           "roadmap_edge_ids", "unpacked_graph"]
 
 
 @dataclass(frozen=True)
@@ -154,6 +155,9 @@ def imprint_key(roadmap: Roadmap, verts: np.ndarray, speed: float, turn_rate: fl
     return key if kin is None else key + (kin,)
 
 
+_EDGE_ORDER = Kept(limit=8)  # id of a roadmap's edge array -> (it, the order of its edges, their nodes in it, top node)
+
+
 def roadmap_edge_ids(edges: np.ndarray, roadmap_edges: np.ndarray, n_nodes: int):
     """Index of each edge of a query graph among the roadmap's edges, and whether it is reversed there.
 
@@ -175,13 +179,26 @@ def roadmap_edge_ids(edges: np.ndarray, roadmap_edges: np.ndarray, n_nodes: int)
     """
     if len(roadmap_edges) == 0:
         return np.full(len(edges), -1, dtype=np.int64), np.zeros(len(edges), dtype=bool)
-    lo, hi = np.minimum(roadmap_edges[:, 0], roadmap_edges[:, 1]), np.maximum(roadmap_edges[:, 0], roadmap_edges[:, 1])
-    keys = lo.astype(np.int64) * n_nodes + hi
-    order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
+    # the order of the roadmap's edges by (lower, higher) node is kept (every robot on it asks): it is the
+    # order of their numbers for any node count above their nodes
+    hit = _EDGE_ORDER.get(id(roadmap_edges))
+    if hit is None or hit[0] is not roadmap_edges:
+        lo = np.minimum(roadmap_edges[:, 0], roadmap_edges[:, 1]).astype(np.int64)
+        hi = np.maximum(roadmap_edges[:, 0], roadmap_edges[:, 1]).astype(np.int64)
+        order = np.argsort(lo * (int(hi.max()) + 1) + hi, kind="stable")
+        hit = (roadmap_edges, order, lo[order], hi[order], int(hi.max()))
+        _EDGE_ORDER.put(id(roadmap_edges), hit)
+    _, order, lo_sorted, hi_sorted, top = hit
+    if n_nodes <= top:  # not a node count above them: sorted by this one's numbers
+        lo, hi = np.minimum(roadmap_edges[:, 0], roadmap_edges[:, 1]), np.maximum(roadmap_edges[:, 0], roadmap_edges[:, 1])
+        keys = lo.astype(np.int64) * n_nodes + hi
+        order = np.argsort(keys, kind="stable")
+        sorted_keys = keys[order]
+    else:
+        sorted_keys = lo_sorted * n_nodes + hi_sorted
     q_lo, q_hi = np.minimum(edges[:, 0], edges[:, 1]), np.maximum(edges[:, 0], edges[:, 1])
     q = q_lo.astype(np.int64) * n_nodes + q_hi
-    pos = np.minimum(np.searchsorted(sorted_keys, q), len(keys) - 1)
+    pos = np.minimum(np.searchsorted(sorted_keys, q), len(sorted_keys) - 1)
     found = sorted_keys[pos] == q
     ids = np.where(found, order[pos], -1)
     flip = found & (edges[:, 0] != roadmap_edges[np.maximum(ids, 0), 0])
@@ -252,13 +269,21 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
     """
     t0 = time.perf_counter()
     layers, degrees = _leg_layers(robot, legs, world, scenario)
+    return _assembled(robot, legs, layers, degrees, t0)
+
+
+def _assembled(robot, legs: list[Leg], layers: list[_Layer], degrees: list, t0: float,
+               heuristic: np.ndarray | None = None) -> MissionGraph:
+    """The mission graph of the layers of :func:`_leg_layers` (``t0``: when building it began; ``heuristic``:
+    its static shortest times when known)."""
     park = sum(len(layer.nodes) for layer in layers)  # the parking node follows the layers' nodes
     edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges = _joined_edges(layers, legs, park)
     indptr, indices, edge_of = _mission_csr(layers, edges_all, n_layer_edges, park)
     offsets = np.array([layer.offset for layer in layers] + [park])
     # the heuristic bounds both ways of an edge: the quicker one's time
     either = times_all if times_back is None else np.minimum(times_all, times_back)
-    heuristic = _mission_heuristic(robot, layers, either, indptr, indices, edge_of, park)
+    if heuristic is None:
+        heuristic = _mission_heuristic(robot, layers, either, indptr, indices, edge_of, park)
     # a query graph of this robot alone keeps no CSR of its own: the mission's (built from it) serves
     layers = [layer if layer.shared else replace(layer, csr=()) for layer in layers]
     turns = _edge_turns(layers, len(edges_all) - n_layer_edges) if robot.rotation else None
@@ -266,6 +291,116 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
                         indptr, indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
                         np.asarray(legs[-1].goal, dtype=float)[None, :], legs[-1].next_verts,
                         build_s=time.perf_counter() - t0, times_back=times_back, turns=turns)
+
+
+@dataclass(frozen=True)
+class PackedGraph:
+    """What a :class:`MissionGraph` is made again from, small: per layer, the query graph's nodes and edges
+    beyond its roadmap's (or the layer itself, when robots share its query graph), and the static shortest
+    times when some layer is the robot's own.
+
+    The rest (CSR, travel times, the mission's arrays) is a function of those and is made again by
+    :func:`unpacked_graph`, much more quickly than the attachment and straight moves that found them
+    (docs/design/fleet.md, "Mission graphs packed").
+    """
+
+    layers: tuple  # per layer: the _Layer (shared), or (extra nodes, extra edges, entry, exit, offset)
+    degrees: tuple
+    heuristic: np.ndarray | None = None
+
+    @property
+    def nbytes(self) -> int:
+        own = [a for layer in self.layers if not isinstance(layer, _Layer) for a in layer[:2]]
+        return sum(a.nbytes for a in own) + (0 if self.heuristic is None else self.heuristic.nbytes)
+
+
+def _edge_keys(edges: np.ndarray, n: int) -> np.ndarray:
+    """Undirected edges ``i <= j`` as the numbers ``i * n + j`` (sorted when the edges are)."""
+    return np.minimum(edges[:, 0], edges[:, 1]).astype(np.int64) * n + np.maximum(edges[:, 0], edges[:, 1])
+
+
+def _merged_edges(roadmap_edges: np.ndarray, extra: np.ndarray, n: int):
+    """The sorted distinct edges of a query graph of ``n`` nodes: its roadmap's and the ``extra`` ones (sorted,
+    none of them the roadmap's); and where the extra ones go among the roadmap's (for :func:`numpy.insert`)."""
+    own = _edge_keys(roadmap_edges, n)
+    more = _edge_keys(extra, n)
+    at = np.searchsorted(own, more)
+    key = np.insert(own, at, more)
+    return np.column_stack([key // n, key % n]), at
+
+
+_ROADMAP_TIMES = Kept(limit=4)  # (roadmap arrays' ids, speed, turn rate, whether no node turns) -> (arrays, times)
+
+
+def _merged_times(rm: Roadmap, nodes: np.ndarray, extra: np.ndarray, at: np.ndarray, speed: float,
+                  turn_rate: float) -> np.ndarray:
+    """:func:`roadmap.edge_times` of the edges of :func:`_merged_edges`, the roadmap's edges' times kept.
+
+    Each edge's time is its own (elementwise), once it is known whether any node of ``nodes`` turns; the
+    roadmap's nodes lead ``nodes``.
+    """
+    th = nodes[:, 2]
+    key = (id(rm.nodes), id(rm.edges), float(speed), float(turn_rate), bool(len(th) and np.all(th == th[0])))
+    hit = _ROADMAP_TIMES.get(key)
+    if hit is None or hit[0][0] is not rm.nodes or hit[0][1] is not rm.edges:
+        hit = ((rm.nodes, rm.edges), edge_times(nodes, rm.edges, speed, turn_rate))
+        _ROADMAP_TIMES.put(key, hit)
+    return np.insert(hit[1], at, edge_times(nodes, extra, speed, turn_rate))
+
+
+def packed_graph(graph: MissionGraph, legs: list[Leg]) -> PackedGraph | None:
+    """``graph`` packed (see :class:`PackedGraph`); None when a layer's query graph does not hold its roadmap
+    (so that packing would not save the work)."""
+    out = []
+    for layer, leg in zip(graph.layers, legs):
+        if layer.shared:
+            out.append(layer)
+            continue
+        rm = leg.roadmap
+        n_rm, n = len(rm.nodes), len(layer.nodes)
+        own = _edge_keys(rm.edges, n) if len(rm.edges) else np.zeros(0, dtype=np.int64)
+        if n < n_rm or layer.nodes[:n_rm].tobytes() != np.ascontiguousarray(rm.nodes, dtype=float).tobytes() \
+                or (len(own) and not np.all(own[1:] > own[:-1])):
+            return None
+        keys = _edge_keys(layer.edges, n)
+        at = np.minimum(np.searchsorted(own, keys), max(len(own) - 1, 0))
+        extra = layer.edges[~(own[at] == keys)] if len(own) else layer.edges
+        if len(extra) + len(rm.edges) != len(layer.edges) or not np.array_equal(
+                _merged_edges(rm.edges, extra, n)[0], layer.edges):
+            return None  # the roadmap's edges are not all among the layer's
+        out.append((layer.nodes[n_rm:].copy(), extra.astype(np.int32 if n < 2**31 else np.int64), layer.entry,
+                    layer.exit, layer.offset))
+    # the static times too when they are what a graph of the robot's own layers holds most of (roadmap moves: a
+    # Dijkstra less each time); not when its straight moves take more (more graphs fit the budget)
+    extra_bytes = sum(a.nbytes for item in out if not isinstance(item, _Layer) for a in item[:2])
+    own_layer = any(not isinstance(item, _Layer) for item in out)
+    keep = own_layer and extra_bytes <= graph.heuristic.nbytes
+    return PackedGraph(tuple(out), tuple(graph.degrees), graph.heuristic if keep else None)
+
+
+def unpacked_graph(packed: PackedGraph, robot, legs: list[Leg], world: StaticWorld, scenario) -> MissionGraph:
+    """The :class:`MissionGraph` that ``packed`` was made of, array for array (``build_s``: the time this took)."""
+    t0 = time.perf_counter()
+    planner = scenario.planner
+    kin = kinematics_of(robot)
+    layers = []
+    for item, leg in zip(packed.layers, legs):
+        if isinstance(item, _Layer):
+            layers.append(item)
+            continue
+        extra_nodes, extra, s, g, offset = item
+        rm = leg.roadmap
+        nodes = np.concatenate([rm.nodes, extra_nodes]) if len(extra_nodes) else rm.nodes.copy()
+        extra = extra.astype(np.int64)
+        edges, at = _merged_edges(rm.edges, extra, len(nodes))
+        qg = query_graph(nodes, edges, np.array([s, g], dtype=np.int64))
+        if kin is None:
+            durations = _merged_times(rm, qg.nodes, extra, at, robot.speed, robot.turn_rate)
+        else:
+            durations = _edge_times(qg, leg, world, robot, planner, kin)
+        layers.append(_Layer(offset, qg.nodes, qg.edges, durations, None, None, s, g,
+                             (qg.indptr, qg.indices, qg.edge_of), qg.shared))
+    return _assembled(robot, legs, layers, list(packed.degrees), t0, packed.heuristic)
 
 
 def _edge_turns(layers: list[_Layer], n_dwell: int) -> np.ndarray:
