@@ -317,52 +317,10 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross, edge_pen,
 def dijkstra(indptr, indices, weights, source):
     """Static shortest times from ``source`` over a CSR graph (``weights`` per entry, none negative); inf where unreachable.
 
-    A binary heap with lazy deletion; parallel entries are fine (the fastest wins).
+    A binary heap with lazy deletion; parallel entries are fine (the fastest wins): :func:`dijkstra_within`
+    with no bound.
     """
-    n = len(indptr) - 1
-    dist = np.full(n, np.inf)
-    done = np.zeros(n, dtype=np.bool_)
-    heap_d = np.empty(max(len(indices) + 1, 1))
-    heap_v = np.empty(max(len(indices) + 1, 1), dtype=np.int64)
-    size = 1
-    heap_d[0], heap_v[0] = 0.0, source
-    dist[source] = 0.0
-    while size:
-        d, u = heap_d[0], heap_v[0]
-        size -= 1
-        # sift the last entry down from the root
-        k, last_d, last_v = 0, heap_d[size], heap_v[size]
-        while True:
-            c = 2 * k + 1
-            if c >= size:
-                break
-            if c + 1 < size and heap_d[c + 1] < heap_d[c]:
-                c += 1
-            if heap_d[c] >= last_d:
-                break
-            heap_d[k], heap_v[k] = heap_d[c], heap_v[c]
-            k = c
-        if size:
-            heap_d[k], heap_v[k] = last_d, last_v
-        if done[u]:
-            continue
-        done[u] = True
-        for e in range(indptr[u], indptr[u + 1]):
-            v = indices[e]
-            nd = d + weights[e]
-            if nd < dist[v]:
-                dist[v] = nd
-                # sift up
-                k = size
-                size += 1
-                while k > 0:
-                    p = (k - 1) // 2
-                    if heap_d[p] <= nd:
-                        break
-                    heap_d[k], heap_v[k] = heap_d[p], heap_v[p]
-                    k = p
-                heap_d[k], heap_v[k] = nd, v
-    return dist
+    return dijkstra_within(indptr, indices, weights, source, -1, 0.0, 0.0, np.inf)
 
 
 @njit(cache=True)
