@@ -7,11 +7,8 @@ import numpy as np
 import pytest
 import shapely
 
-from helpers import BASE
-from swarmplan_cli.check import validate_plan
-from swarmplan_cli.fleet import plan_scenario
+from helpers import BASE, validated_plan
 from swarmplan_cli.geometry import StaticWorld
-from swarmplan_cli.output import plan_document
 from swarmplan_cli.roadmap import OFFSETS, any_angle_offsets, attach_lattice, build_lattice, roadmap_specs
 from swarmplan_cli.scenario import Scenario
 
@@ -98,10 +95,7 @@ def _lattice_fleet(moves: str, **lattice) -> dict:
 
 def _planned(data, tmp_path):
     sc = Scenario.model_validate(data)
-    fleet = plan_scenario(sc, None)
-    path = tmp_path / "s.yaml"
-    path.write_text("x")
-    report = validate_plan(sc, plan_document(sc, path, fleet))
+    fleet, _, report = validated_plan(sc, tmp_path)
     assert report.ok, [str(v) for v in report.violations]
     return sc, fleet
 

@@ -8,12 +8,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from helpers import BASE
+from helpers import BASE, validated_plan
 from test_search import INF, brute_force, check_path, random_problem
-from swarmplan_cli.check import validate_plan
-from swarmplan_cli.fleet import plan_scenario
 from swarmplan_cli.geometry import angle_delta
-from swarmplan_cli.output import plan_document
 from swarmplan_cli.scenario import Scenario
 from swarmplan_cli.search import SearchProblem, per_traversal, sipp
 
@@ -111,10 +108,7 @@ def _cell(seed: int) -> dict:
 
 def _planned(data, tmp_path):
     sc = Scenario.model_validate(data)
-    fleet = plan_scenario(sc, None)
-    path = tmp_path / "s.yaml"
-    path.write_text("x")
-    report = validate_plan(sc, plan_document(sc, path, fleet))
+    fleet, _, report = validated_plan(sc, tmp_path)
     assert report.ok, [str(v) for v in report.violations]
     return fleet.robots[0]
 
