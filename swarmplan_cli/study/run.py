@@ -96,7 +96,7 @@ def run_study(sc, path, jobs, *, out_dir, sizes=None, trials=None, seed=None, su
 
     interrupted = True
     try:
-        jobs.run(run_trial, work, done, name="trial")
+        jobs.run(run_trial, work, done, name="trial", costs=[job["size"] for job in work])  # larger fleets take longer
         interrupted = False
     finally:
         doc = _document(sc, path, settings, [results[i] for i in sorted(results)], sizes, interrupted,

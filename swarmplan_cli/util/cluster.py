@@ -121,12 +121,15 @@ class Jobs:
             return {}
         return dict(self.client.run(os.getpid))
 
-    def run(self, fn: Callable, items: Iterable, done: Callable[[int, bool, object], None], *, name: str = "job") -> None:
+    def run(self, fn: Callable, items: Iterable, done: Callable[[int, bool, object], None], *, name: str = "job",
+            costs: Iterable[float] | None = None) -> None:
         """Run ``fn(item)`` for every item; ``done(index, ok, value)`` as each finishes (in this process).
 
         ``ok`` is False when the job raised (or kept killing its workers): ``value`` is then the exception.
         In serial mode an exception of ``fn`` is handed over the same way. An exception of ``done``, or an
-        interruption (Ctrl-C), cancels the jobs not yet finished and is raised.
+        interruption (Ctrl-C), cancels the jobs not yet finished and is raised. ``costs`` (a guess of each
+        job's work) makes a cluster start the dearest jobs first, so that no long job is left for the end
+        while the other workers idle; results do not depend on it.
         """
         items = list(items)
         if self.serial:
@@ -139,7 +142,11 @@ class Jobs:
             return
         from distributed import as_completed
 
-        futures = [self.client.submit(fn, item, key=f"{name}-{i}-{os.getpid()}-{id(items)}", pure=False)
+        costs = [0.0] * len(items) if costs is None else list(costs)
+        # dearest first: a job's priority is the rank of its cost (Dask runs higher priorities first)
+        rank = {i: r for r, i in enumerate(sorted(range(len(items)), key=lambda i: (costs[i], -i)))}
+        futures = [self.client.submit(fn, item, key=f"{name}-{i}-{os.getpid()}-{id(items)}", pure=False,
+                                      priority=rank[i])
                    for i, item in enumerate(items)]
         index = {f.key: i for i, f in enumerate(futures)}
         try:
