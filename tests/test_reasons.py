@@ -134,3 +134,25 @@ def test_blocked_by_robots_planned_earlier_names_them(tmp_path):
     assert why["a"] is None
     m = re.fullmatch(r"blocked by robots planned earlier: a \(without them it would arrive at ([0-9.]+) s\)", why["b"])
     assert m, why["b"]
+
+
+def test_a_robot_parked_on_a_looping_carts_track_is_warned_of_its_next_pass(tmp_path):
+    # the cart passes the goal at about 2 s and again at about 18 s; the robot parks there at 8 s; the horizon is 15 s
+    cart = {"name": "cart", "shape": {"rectangle": {"width": 0.6, "height": 0.6}},
+            "motion": {"waypoints": [{"t": 0, "pose": [1.5, 8.5, 0]}, {"t": 2, "pose": [5.5, 8.5, 0]},
+                                     {"t": 4, "pose": [9.5, 8.5, 0]}, {"t": 16, "pose": [9.5, 8.5, 0]},
+                                     {"t": 20, "pose": [1.5, 8.5, 0]}], "repeat": True}}
+    path = write(tmp_path, scenario(time={"horizon": 15.0, "step": 0.05}, dynamic_obstacles=[cart]))
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["run", str(path), "--out", str(out), "--cache-dir", str(tmp_path / "c"), "--no-pictures"])
+    assert res.exit_code == 0, res.output
+    m = re.search(r"warning: r parks at \(5\.50, 8\.50\) where cart comes at ([0-9.]+) s, after the horizon \(15 s\)",
+                  res.output)
+    assert m and 15.0 <= float(m.group(1)) < 18.5, res.output
+    assert validate_plan(load_scenario(path), json.loads((out / "plan.json").read_text())).ok
+    # a goal beside the track: nothing is said
+    data = scenario(time={"horizon": 15.0, "step": 0.05}, dynamic_obstacles=[cart])
+    data["robots"][0]["goal"] = [5.5, 6.5, 0]
+    res = runner.invoke(app, ["run", str(write(tmp_path, data)), "--out", str(out), "--cache-dir", str(tmp_path / "c"),
+                              "--no-pictures"])
+    assert res.exit_code == 0 and "parks at" not in res.output, res.output

@@ -34,6 +34,7 @@ from .attempts import Attempts
 from .bodies import obstacle_bodies, robot_bodies
 from .groups import all_in_one_group, group_record, groups_for_unplanned, note_groups, say_why
 from .ordering import _another_order, _next_order, _waiting_order, initial_order
+from .parking import parking_warnings
 from .reasons import explain_unplanned
 from .trajectory import RobotPlan
 
@@ -259,6 +260,8 @@ def _fleet_plan(fleet: Attempts, maps: _Roadmaps, best, t0: float, groups: list 
     explain_unplanned(fleet, plans, order)
     _note_blocked_starts(fleet.scenario, plans, order)
     note_groups(plans)
+    for message in parking_warnings(fleet.scenario, [robots[i] for i in order], plans):
+        warnings.warn(message, UserWarning, stacklevel=3)
     stats = [p.stats for p in fleet.memo.values()]  # every search made, in orders kept or not
     timing = {
         "roadmap_s": maps.seconds,
