@@ -11,16 +11,9 @@ from helpers import BASE, validated_plan
 from swarmplan_cli.geometry import StaticWorld
 from swarmplan_cli.roadmap import OFFSETS, any_angle_offsets, attach_lattice, build_lattice, roadmap_specs
 from swarmplan_cli.scenario import Scenario
+from test_maps import SMALL, _Planner as _LatticePlanner
 
-SMALL = np.array([[0.2, 0.0], [0.0, 0.2], [-0.2, 0.0], [0.0, -0.2]])
-
-
-class _Planner:
-    class resolution:
-        translation = 0.05
-        rotation = 5.0
-
-    max_edge = None
+class _Planner(_LatticePlanner):
     dilation = 0.05
 
 
