@@ -17,11 +17,11 @@ __all__ = ["parking_warnings"]
 
 
 def _moves_until(motion, horizon: float) -> float:
-    """How long after ``horizon`` the body may still move (one lap more for one that repeats)."""
+    """Until when after ``horizon`` the body is looked at: one lap more for one that repeats, until it settles
+    for one that does not; never past twice the horizon (a body that moves on for ever, as on a circle)."""
     rep = motion.period()
-    if rep is not None:
-        return horizon + rep[0] + rep[1]
-    return max(horizon, motion.path.settles(), motion.scale.settles())
+    until = horizon + rep[0] + rep[1] if rep is not None else max(motion.path.settles(), motion.scale.settles())
+    return float(min(max(until, horizon), 2.0 * horizon))
 
 
 def parking_warnings(scenario, robots, plans) -> list[str]:
