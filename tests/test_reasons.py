@@ -156,3 +156,15 @@ def test_a_robot_parked_on_a_looping_carts_track_is_warned_of_its_next_pass(tmp_
     res = runner.invoke(app, ["run", str(write(tmp_path, data)), "--out", str(out), "--cache-dir", str(tmp_path / "c"),
                               "--no-pictures"])
     assert res.exit_code == 0 and "parks at" not in res.output, res.output
+
+
+def test_an_obstacle_circling_for_ever_is_looked_at_up_to_twice_the_horizon(tmp_path):
+    # regression (fuzzer's fast slice): a circling body that also grows does not repeat and never settles, and
+    # the parking check swept it to infinity
+    spinner = {"name": "spinner", "shape": {"rectangle": {"width": 0.4, "height": 0.4}},
+               "motion": {"circle": {"center": [5.5, 7.5], "radius": 1.0, "period": 30.0}},
+               "scale": [{"t": 5.0, "value": 1.0}, {"t": 10.0, "value": 1.3}]}
+    path = write(tmp_path, scenario(time={"horizon": 20.0, "step": 0.05}, dynamic_obstacles=[spinner]))
+    res = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "o"), "--cache-dir", str(tmp_path / "c"),
+                              "--no-pictures"])
+    assert res.exit_code in (0, 1) and isinstance(res.exception, (SystemExit, type(None))), res.exception
