@@ -255,13 +255,14 @@ def _draw(sc, doc: dict, out_dir: Path, fleet, say, **kw) -> list:
 PICTURES = ("snapshots.png", "animation.gif", "roadmap.png", "intervals.png")
 
 
-def _drop_stale_pictures(out_dir: Path, written) -> None:
-    """Remove pictures of an earlier run that this run did not redraw (they would show another plan)."""
+def _drop_stale_pictures(out_dir: Path, written) -> list[Path]:
+    """Remove pictures of an earlier run that this run did not redraw (they would show another plan); returns them."""
     keep = {Path(p).name for p in written}
     pages = [p.name for p in out_dir.glob("intervals-*.png") if p.stem.split("-", 1)[1].isdigit()]
-    for name in (*PICTURES, *pages):
-        if name not in keep and (out_dir / name).is_file():
-            (out_dir / name).unlink()
+    gone = [out_dir / name for name in (*PICTURES, *pages) if name not in keep and (out_dir / name).is_file()]
+    for path in gone:
+        path.unlink()
+    return gone
 
 
 def _intervals_shown(value: str):
@@ -354,14 +355,13 @@ def validate(
         typer.echo(f"info: {plan} was made for scenario '{named}', not '{sc.name}'")
     elif made_for and made_for != hashlib.sha256(scenario.read_bytes()).hexdigest():
         typer.echo(f"info: {plan} was made for another version of {scenario} (sha256 differs)")
-    unplanned = [r.get("name") for r in doc.get("robots", []) if isinstance(r, dict) and r.get("solved") is False]
-    for r in doc.get("robots", []):
-        if isinstance(r, dict) and r.get("solved") is False:
-            typer.echo(f"info: {r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
+    unplanned = [r for r in doc.get("robots", []) if isinstance(r, dict) and r.get("solved") is False]
+    for r in unplanned:
+        typer.echo(f"info: {r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
     typer.echo(format_report(report))
     if all_planned and unplanned and report.ok:
         typer.echo(f"FAIL (--all-planned): {len(unplanned)} robot{'s' if len(unplanned) > 1 else ''} not planned: "
-                   f"{', '.join(map(str, unplanned))}")
+                   f"{', '.join(str(r.get('name')) for r in unplanned)}")
     raise typer.Exit(0 if report.ok and not (all_planned and unplanned) else 1)
 
 
@@ -416,11 +416,8 @@ def render(
         typer.echo(f"wrote {p}")
     # pictures in the folder older than the plan and not redrawn show another plan
     made = plan.stat().st_mtime_ns
-    older = [p for p in out_dir.iterdir() if p.stat().st_mtime_ns < made]
-    before = {p.name for p in older}
-    _drop_stale_pictures(out_dir, [p for p in out_dir.iterdir() if p not in older])
-    for name in sorted(before - {p.name for p in out_dir.iterdir()}):
-        typer.echo(f"removed {out_dir / name} (drawn before this plan was written)")
+    for path in _drop_stale_pictures(out_dir, [p for p in out_dir.iterdir() if p.stat().st_mtime_ns >= made]):
+        typer.echo(f"removed {path} (drawn before this plan was written)")
 
 
 @app.command()
