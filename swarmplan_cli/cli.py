@@ -169,7 +169,7 @@ def build_roadmap_cmd(
             rows.append({
                 "robots": list(spec.robots), "footprint_size": [round(float(size[0]), 4), round(float(size[1]), 4)],
                 "key": spec.key, "nodes": int(len(rm.nodes)),
-                "edges": int(len(rm.edges)), "seconds": round(secs, 4), "file": str(cache.path(spec.key)),
+                "edges": int(len(rm.edges)), "seconds": round(secs, 4), "file": str(cache.path(spec.key).resolve()),
                 "cached": cached,
             })
     for w in caught:

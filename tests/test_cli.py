@@ -523,3 +523,37 @@ def test_rotate_on_every_shape_kind(tmp_path):
     schema = json.loads(invoke("schema").output)
     for kind in ("Rectangle", "Regular", "Circle", "Ellipse", "Shape"):
         assert "rotate" in schema["$defs"][kind]["properties"], kind
+
+
+def test_roadmap_file_in_plan_is_the_same_however_the_folders_are_written(tmp_path, monkeypatch):
+    sc = SCENARIOS / "paper-case-1.yaml"
+    monkeypatch.chdir(tmp_path)
+    docs = []
+    for out, cache in (("a", "roadmaps"), ("./b", "./roadmaps"), (tmp_path / "c", tmp_path / "roadmaps"),
+                       ("sub/../d", "sub/../roadmaps")):
+        (tmp_path / "sub").mkdir(exist_ok=True)
+        res = invoke("run", sc, "--out", out, "--cache-dir", cache, "--no-pictures")
+        assert res.exit_code == 0, res.output
+        doc = json.loads((tmp_path / out / "plan.json").read_text())
+        assert_valid(sc, doc)
+        docs.append(doc)
+    files = {r["file"] for doc in docs for r in doc["roadmaps"]}
+    assert len(files) == 1
+    file = Path(files.pop())
+    assert file.is_absolute() and file == file.resolve() and file.parent == (tmp_path / "roadmaps").resolve()
+    assert file.is_file()
+    for doc in docs:  # byte for byte, apart from the timing and whether the roadmap came from the cache
+        doc.pop("timing")
+        for rm in doc["roadmaps"]:
+            rm.pop("cached")
+    assert all(doc == docs[0] for doc in docs)
+    # a reader of the plan finds the roadmap from any folder: render draws roadmap.png from elsewhere
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    res = invoke("render", sc, tmp_path / "a" / "plan.json", "--no-gif")
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "a" / "roadmap.png").is_file()
+    # build-roadmap names the same file
+    res = invoke("build-roadmap", sc, "--cache-dir", Path("..") / "roadmaps", "--json")
+    assert res.exit_code == 0 and json.loads(res.output)["roadmaps"][0]["file"] == str(file)

@@ -478,3 +478,51 @@ def test_update_reads_a_map_beside_the_folder_from_anywhere(tmp_path, monkeypatc
     code, lines = run(tmp_path / "scen", update=True)
     assert code == 0, lines
     assert "expect:" in path.read_text() and not any("would not load" in line for line in lines)
+
+
+# Two robots with long names: the "expected vs actual" summary is longer than its column.
+LONG_NAMES = TINY.replace("""  - name: r1          # the only robot
+    shape: {{regular: {{sides: 8, radius: 0.3}}}}
+    start: [1.0, 1.0, 0]
+    goal: [5.0, 5.0, 0]
+""", """  - name: south-shuttle-number-one
+    shape: {{regular: {{sides: 8, radius: 0.3}}}}
+    start: [1.0, 1.0, 0]
+    goal: [5.0, 1.0, 0]
+  - name: north-shuttle-number-two
+    shape: {{regular: {{sides: 8, radius: 0.3}}}}
+    start: [1.0, 5.0, 0]
+    goal: [5.0, 5.0, 0]
+""")
+
+
+def test_check_table_wraps_a_long_summary_without_cutting_it(tmp_path):
+    from typer.testing import CliRunner
+    from swarmplan_cli.cli import app
+    from swarmplan_cli.check.regress.reports import SUMMARY_WIDTH
+
+    probe = scenario_file(tmp_path / "probe", "p.yaml", template=LONG_NAMES)
+    got = check_scenario(probe, cache_dir=None)
+    assert got.passed and got.solved
+    arrivals = ", ".join(f"{k}: {v:.4f}" for k, v in got.arrival.items())
+    scenario_file(tmp_path / "s", "long.yaml", template=LONG_NAMES,
+                  expect=f"expect:\n  solved: true\n  arrival: {{{arrivals}}}\n  tolerance: 0.05\n")
+    junit = tmp_path / "junit.xml"
+    res = CliRunner().invoke(app, ["check", str(tmp_path / "s"), "--jobs", "1", "--cache-dir", str(tmp_path / "c"),
+                                   "--junit", str(junit)])
+    assert res.exit_code == 0, res.output
+    lines = res.output.splitlines()
+    assert lines[-1] == "1 passed, 0 failed"
+    first = next(k for k, line in enumerate(lines) if line.startswith("long.yaml "))
+    summary = lines[first].split()  # the row: file, solved, makespan, summary..., validator, seconds
+    assert summary[-2] == "OK"
+    column = lines[0].index("expected vs actual")
+    # the summary goes on in its own column on the lines below the row, up to the final line, nothing cut
+    rest = [line for line in lines[first + 1:-1]]
+    assert rest and all(line[:column].strip() == "" and len(line) <= column + SUMMARY_WIDTH for line in rest)
+    text = " ".join([lines[first][column:column + SUMMARY_WIDTH].strip()] + [line.strip() for line in rest])
+    want = "solved yes vs yes, " + ", ".join(f"{k} {v:.2f} vs {v:.2f}" for k, v in got.arrival.items())
+    assert text == want and "..." not in res.output
+    # the JUnit report is as before: one passing test case, no failure
+    case = ET.parse(junit).getroot().find(".//testcase")
+    assert case.get("name") == "long.yaml" and case.find("failure") is None

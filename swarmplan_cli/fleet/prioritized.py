@@ -174,7 +174,7 @@ def _roadmaps(scenario, world, cache: RoadmapCache | None, say: Callable[[str], 
         for name in spec.robots:
             roadmaps.append({
                 "robot": name, "nodes": int(len(rm.nodes)), "edges": int(len(rm.edges)), "key": spec.key,
-                "file": str(cache.path(spec.key)) if cache is not None else None, "cached": cached,
+                "file": str(cache.path(spec.key).resolve()) if cache is not None else None, "cached": cached,
             })
     return _Roadmaps(specs, by_key, roadmaps, roadmap_s, roadmap_data)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import textwrap
 import xml.etree.ElementTree as ET
 from typing import Callable
 
@@ -10,7 +11,7 @@ from .results import ScenarioResult, _display, _num, _validator_cell, _yes
 
 __all__ = ["junit_xml"]
 
-#: Width of the "expected vs actual" column; longer summaries are cut (details follow the row).
+#: Width of the "expected vs actual" column; longer summaries go on over the lines below the row.
 SUMMARY_WIDTH = 56
 
 _JUNIT_CLASS = "swarmplan.check"
@@ -59,16 +60,38 @@ def junit_xml(results: list[ScenarioResult], *, suite: str = _JUNIT_CLASS) -> by
     return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"
 
 
+def _wrap(text: str, width: int) -> list[str]:
+    """``text`` in lines of at most ``width`` characters, broken after the commas of its list where it can.
+
+    Nothing is dropped: only spaces after commas, and those where a long item is broken, are left out (a word
+    longer than ``width`` is split).
+    """
+    if len(text) <= width:
+        return [text]
+    items = text.split(", ")
+    pieces = [item + ("," if k < len(items) - 1 else "") for k, item in enumerate(items)]
+    lines: list[str] = []
+    for piece in pieces:
+        if lines and len(lines[-1]) + 1 + len(piece) <= width:
+            lines[-1] += " " + piece
+        elif len(piece) <= width:
+            lines.append(piece)
+        else:  # one item longer than the column: broken at its spaces
+            lines.extend(textwrap.wrap(piece, width, break_on_hyphens=False))
+    return lines
+
+
 class _Table:
     def __init__(self, names: list[str], echo: Callable[[str], None]):
         self.width = max([4] + [len(n) for n in names])
         self.echo = echo
 
     def _row(self, file, solved, makespan, summary, validator, seconds) -> str:
-        if len(summary) > SUMMARY_WIDTH:
-            summary = summary[: SUMMARY_WIDTH - 3] + "..."
-        return (f"{file:<{self.width}}  {solved:<6}  {makespan:>8}  {summary:<{SUMMARY_WIDTH}}  "
-                f"{validator:<9}  {seconds:>7}").rstrip()
+        first, *more = _wrap(summary, SUMMARY_WIDTH)
+        lines = [f"{file:<{self.width}}  {solved:<6}  {makespan:>8}  {first:<{SUMMARY_WIDTH}}  "
+                 f"{validator:<9}  {seconds:>7}".rstrip()]
+        indent = " " * (self.width + 2 + 6 + 2 + 8 + 2)
+        return "\n".join(lines + [(indent + line).rstrip() for line in more])
 
     def header(self) -> None:
         self.echo(self._row("file", "solved", "makespan", "expected vs actual", "validator", "seconds"))
