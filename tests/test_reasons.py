@@ -168,3 +168,91 @@ def test_an_obstacle_circling_for_ever_is_looked_at_up_to_twice_the_horizon(tmp_
     res = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "o"), "--cache-dir", str(tmp_path / "c"),
                               "--no-pictures"])
     assert res.exit_code in (0, 1) and isinstance(res.exception, (SystemExit, type(None))), res.exception
+
+
+# A wall across the floor at x = 5 with a 1 m gap at 2.5 < y < 3.5 (0.9 m once the walls are grown by the
+# dilation); start and goal low on either side, so that no straight move passes the gap
+GAP = {
+    "version": 1, "name": "gap", "floor": {"width": 10.0, "height": 6.0}, "time": {"horizon": 60.0, "step": 0.05},
+    "planner": {"samples": 400, "dilation": 0.05, "seed": 1},
+    "static_obstacles": [
+        {"name": "wall-s", "shape": {"rectangle": {"width": 0.4, "height": 2.5}}, "pose": [5.0, 1.25, 0]},
+        {"name": "wall-n", "shape": {"rectangle": {"width": 0.4, "height": 2.5}}, "pose": [5.0, 4.75, 0]},
+    ],
+    "robots": [{"name": "r", "shape": OCTAGON, "start": [1.5, 0.8, 0], "goal": [8.5, 0.8, 0]}],
+}
+NOT_CONNECTED = "start and goal are not connected on the roadmap (no path even without moving obstacles): "
+FITS = "the footprint fits through the free space between start and goal with at least 1 cm to spare, so the roadmap is too sparse there: "
+
+
+def sub(tmp_path, name):
+    (tmp_path / name).mkdir()
+    return tmp_path / name
+
+
+def gap(shape=OCTAGON, planner=None, **robot):
+    data = copy.deepcopy(GAP)
+    data["planner"].update(planner or {})
+    data["robots"][0].update(shape=shape, **robot)
+    return data
+
+
+def test_not_connected_footprint_too_big_for_the_gap(tmp_path):
+    big = {"regular": {"sides": 8, "radius": 0.6}}  # 1.1 m across its flats
+    assert reasons_of(sub(tmp_path, "a"), gap(big))["r"] == NOT_CONNECTED + (
+        "the footprint does not fit through the free space between start and goal (static obstacles grown by"
+        " planner.dilation = 0.05 m, floor edges): no roadmap can join them")
+    # turning does not help: even the disc inside it at every heading is wider than the gap
+    assert reasons_of(sub(tmp_path, "b"), gap(big, rotation=True))["r"] == NOT_CONNECTED + (
+        "the footprint does not fit through the free space between start and goal, not even turning on the way"
+        " (static obstacles grown by planner.dilation = 0.05 m, floor edges): no roadmap can join them")
+
+
+def test_not_connected_footprint_fits_with_less_than_a_centimetre(tmp_path):
+    tight = {"rectangle": {"width": 0.6, "height": 0.895}}  # 2.5 mm either side in the 0.9 m gap
+    assert reasons_of(tmp_path, gap(tight))["r"] == NOT_CONNECTED + (
+        "the footprint fits between start and goal only with less than 1 cm to spare somewhere on the way (static"
+        " obstacles grown by planner.dilation = 0.05 m), too tight for the roadmap: widen the gap or lower"
+        " planner.dilation")
+
+
+def test_not_connected_roadmap_too_sparse_and_a_denser_one_plans_it(tmp_path):
+    # lattice centres 1 m (and 0.5 m) apart miss the 0.35 m band of centres the octagon passes the gap at
+    coarse = {"roadmap": {"lattice": {"connect": 8, "cell": 1.0}}, "moves": "roadmap"}
+    assert reasons_of(sub(tmp_path, "a"), gap(planner=coarse))["r"] == NOT_CONNECTED + FITS + (
+        "use a finer lattice (planner.roadmap.lattice.cell, 1 m now)")
+    # the hint is true: a finer lattice plans it
+    fine = copy.deepcopy(coarse)
+    fine["roadmap"]["lattice"]["cell"] = 0.25
+    path = write(tmp_path, gap(planner=fine), "fine.yaml")
+    res = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "fine"), "--cache-dir", str(tmp_path / "c"),
+                              "--no-pictures"])
+    assert res.exit_code == 0, res.output
+    report = validate_plan(load_scenario(path), json.loads((tmp_path / "fine" / "plan.json").read_text()))
+    assert report.ok, [str(v) for v in report.violations]
+    # a PRM of one sample: the start has no edge to it, and the same hint follows
+    assert reasons_of(sub(tmp_path, "b"), gap(planner={"samples": 1}))["r"] == (
+        "the start cannot be connected to the roadmap: " + FITS + "raise planner.samples (1 now)")
+
+
+def test_not_connected_turning_footprint_that_cannot_be_told(tmp_path):
+    # a 1.4 x 0.4 m bar passes the gap lengthwise, but must also turn a quarter on the way, which is not worked out
+    bar = {"rectangle": {"width": 1.4, "height": 0.4}}
+    why = reasons_of(tmp_path, gap(bar, planner={"samples": 1}, rotation=True, goal=[8.5, 0.8, 90]))["r"]
+    assert why.endswith(
+        ": could not tell whether the turning footprint fits through the free space between start and goal (a disc"
+        " around it at every heading does not with 1 cm to spare, a disc inside it at every heading does); if it"
+        " does, the roadmap is too sparse: raise planner.samples (1 now)")
+
+
+def test_not_connected_names_the_leg_whose_footprint_does_not_fit(tmp_path):
+    # small to a stop west of the wall, then loaded (1.2 m wide) on the way east
+    data = gap(goal=None)
+    del data["robots"][0]["goal"]
+    data["robots"][0]["legs"] = [
+        {"goal": [2.5, 3.0, 0], "dwell": 1.0, "shape": {"rectangle": {"width": 1.2, "height": 1.2}}},
+        {"goal": [8.0, 3.0, 0], "dwell": 1.0},
+    ]
+    assert reasons_of(tmp_path, data)["r"] == NOT_CONNECTED + (
+        "the footprint does not fit through the free space between stop 0 and stop 1 (static obstacles grown by"
+        " planner.dilation = 0.05 m, floor edges): no roadmap can join them")

@@ -9,7 +9,10 @@ precise (docs/design/fleet.md, "Reasons that say why"):
   planned before it are left out (they are named); or the goal is free for good only later than the robot
   could be there (the body that comes back last is named); or the start is hit by a body (named, with
   the time); else the search's words stay;
-- the start or the goal refused: the bodies there and when.
+- the start or the goal refused: the bodies there and when;
+- start and goal not connected on the roadmap: whether the footprint fits through the free space between them
+  at all (``geometry.free``: no motion joins them, only with less than ``SPARE`` to spare, or with room to
+  spare, so the roadmap is too sparse there), when that can be told.
 
 The search, and the plans, are not changed: only ``RobotPlan.reason``.
 """
@@ -19,8 +22,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 
-from ..geometry import circumradius, shape_vertices
+from ..geometry import (APART, JOINED, NARROW, angle_delta, circumradius, disc_free_space, footprint_free_space,
+                        inradius, joined_in, shape_vertices)
+from ..scenario import lattice_frame
 from ..safety import INF, ObstacleSet, standing_bodies
 from .bodies import footprint_schedule, robot_bodies
 from .robot import plan_robot
@@ -32,6 +38,11 @@ NO_PATH = "no collision-free path on the roadmap before the horizon"
 START_AT_0 = "the start is not free of moving bodies at t="
 START_BEFORE_RELEASE = "the start is reached by a moving body at t="
 GOAL_NOT_FREE = "the goal is not free for good before the horizon"
+NOT_CONNECTED = "start and goal are not connected on the roadmap (no path even without moving obstacles)"  # robot.py
+# a start, stop or goal with no edge to the roadmap (trajectory.unsolved_plan), by their last words
+NO_EDGE = ("cannot be connected to the roadmap", "cannot be left on the roadmap")
+SPARE = 0.01  # m: room around the footprint along the way for "it fits, the roadmap is too sparse"
+FREE_SPACE_LIMIT = 200_000  # static obstacle vertices past which the free space is not worked out
 NEAR = 1e-9  # s: runs of bodies that begin this close together begin together
 
 
@@ -64,8 +75,8 @@ def explain_unplanned(fleet, plans: list, order: list) -> None:
     """
     robots = fleet.robots
     # a static failure's reason is final, but for one cut by the horizon (the search's NO_PATH), which says by how much
-    todo = [pos for pos, plan in enumerate(plans)
-            if not plan.solved and plan.reason and (not plan.stats.get("static") or plan.reason == NO_PATH)]
+    todo = [pos for pos, plan in enumerate(plans) if not plan.solved and plan.reason
+            and (not plan.stats.get("static") or plan.reason == NO_PATH or _off_the_roadmap(plan.reason))]
     if not todo:
         return
     obstacles = fleet.base.copy()  # the moving obstacles, then each robot as the order reaches it
@@ -113,7 +124,73 @@ class _Why:
             return said + ": " + "; ".join(f"{n} is there from {_s(lo)} on" for n, lo in stay) if stay else said
         if said == NO_PATH:
             return self._no_path() or said
+        if _off_the_roadmap(said):
+            return f"{said}: {self._not_connected()}"
         return said
+
+    def _not_connected(self) -> str:
+        """Does the footprint fit through the free space between start and goal: what can be told, and what to do."""
+        legs, robot, world = self.legs, self.robot, self.fleet.world
+        p = self.scenario.planner
+        if p.roadmap is None:
+            denser = f"raise planner.samples ({p.samples} now)"
+        else:
+            cell, _ = lattice_frame(self.scenario)
+            denser = f"use a finer lattice (planner.roadmap.lattice.cell, {cell:g} m now)"
+        grown = f"static obstacles grown by planner.dilation = {p.dilation:g} m"
+        if int(shapely.get_num_coordinates(world.dilated).sum()) > FREE_SPACE_LIMIT:
+            return (f"the static world is too large to tell here whether the footprint fits between start and goal;"
+                    f" if it does, the roadmap is too sparse: {denser}")
+        ends = [robot.start] + [leg.goal for leg in legs]
+        verdicts = [self._fits(leg.verts, ends[k], ends[k + 1]) for k, leg in enumerate(legs)]
+        where = [self._where(k) for k in range(len(legs))]
+        for k, v in enumerate(verdicts):
+            if v == APART:
+                turning = ", not even turning on the way" if robot.rotation else ""
+                return (f"the footprint does not fit through the free space between {where[k]}{turning}"
+                        f" ({grown}, floor edges): no roadmap can join them")
+        for k, v in enumerate(verdicts):
+            if v == NARROW:
+                return (f"the footprint fits between {where[k]} only with less than {SPARE * 100:g} cm to spare"
+                        f" somewhere on the way ({grown}), too tight for the roadmap: widen the gap or lower"
+                        f" planner.dilation")
+        if all(v == JOINED for v in verdicts):
+            ends_ = "start and goal" if len(legs) == 1 else "the ends of every leg"
+            return (f"the footprint fits through the free space between {ends_} with at least {SPARE * 100:g} cm to"
+                    f" spare, so the roadmap is too sparse there: {denser}")
+        k = next(k for k, v in enumerate(verdicts) if v is None)
+        inner = ", a disc inside it at every heading does" if inradius(legs[k].verts) > 0.0 else ""
+        return (f"could not tell whether the turning footprint fits through the free space between {where[k]} (a disc"
+                f" around it at every heading does not with {SPARE * 100:g} cm to spare{inner}); if it does, the"
+                f" roadmap is too sparse: {denser}")
+
+    def _where(self, k: int) -> str:
+        """The two ends of leg ``k``, in words."""
+        if len(self.legs) == 1:
+            return "start and goal"
+        src = "the start" if k == 0 else f"stop {k - 1}"  # stops counted from 0, as in plan.json
+        return f"{src} and stop {k}"
+
+    def _fits(self, verts: np.ndarray, a, b):
+        """``APART``, ``JOINED`` or ``NARROW`` for a leg from pose ``a`` to ``b`` with footprint ``verts``; None: not told.
+
+        Without rotation the footprint translates at its heading: the free space is exact. With rotation, the
+        disc inscribed about the origin (inside the footprint at every heading) tells ``APART``, the
+        circumscribed one (holding it at every heading, so it can turn anywhere) tells ``JOINED``, and a
+        holonomic robot whose ends share a heading may also translate at it.
+        """
+        world, robot = self.fleet.world, self.robot
+        if not robot.rotation:
+            return joined_in(footprint_free_space(world, verts, float(a[2])), a, b, SPARE)
+        r_in = inradius(verts)
+        if r_in > 0.0 and joined_in(disc_free_space(world, r_in, outside=False), a, b, SPARE) == APART:
+            return APART
+        if joined_in(disc_free_space(world, circumradius(verts), outside=True), a, b, SPARE) == JOINED:
+            return JOINED
+        if robot.kinematics != "differential" and abs(float(angle_delta(a[2], b[2]))) < 1e-9:
+            if joined_in(footprint_free_space(world, verts, float(a[2])), a, b, SPARE) == JOINED:
+                return JOINED
+        return None
 
     def _no_path(self) -> str | None:
         horizon, release = self.scenario.time.horizon, self.robot.release
@@ -161,6 +238,11 @@ class _Why:
         first = min(lo for _, lo in runs)
         who = _names(n for n, lo in runs if lo <= first + NEAR)
         return f"the start is hit by {who} at {_s(first)}, before the robot can get away"
+
+
+def _off_the_roadmap(reason: str) -> bool:
+    """Is ``reason`` the search's "not connected", or a start, stop or goal with no edge to the roadmap?"""
+    return reason == NOT_CONNECTED or reason.endswith(NO_EDGE)
 
 
 def _met_on(robot, plan, obstacles: ObstacleSet, margin: float) -> set:
