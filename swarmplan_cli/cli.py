@@ -365,12 +365,16 @@ def validate(
     raise typer.Exit(0 if report.ok and not (all_planned and unplanned) else 1)
 
 
-def _cached_roadmaps(doc: dict):
-    """The roadmaps a plan of ours names, from their cache files (None when any is missing)."""
+def _cached_roadmaps(doc: dict, sc=None):
+    """The roadmaps a plan of ours names, from their cache files (None when any is missing).
+
+    With the scenario ``sc``, each roadmap whose key is one of the scenario's also gets its footprint (``verts``).
+    """
     import warnings
 
-    from .roadmap import RoadmapCache
+    from .roadmap import RoadmapCache, roadmap_specs
 
+    footprints = {spec.key: spec.verts for spec in roadmap_specs(sc)} if sc is not None else {}
     out, seen = [], {}
     for entry in doc.get("roadmaps") or []:
         if not isinstance(entry, dict) or not entry.get("file") or not entry.get("key"):
@@ -382,7 +386,8 @@ def _cached_roadmaps(doc: dict):
                 rm = RoadmapCache(Path(entry["file"]).parent).load(key)
             if rm is None:
                 return None
-            seen[key] = {"robots": [], "nodes": rm.nodes, "edges": rm.edges, "rotation": rm.rotation}
+            seen[key] = {"robots": [], "nodes": rm.nodes, "edges": rm.edges, "rotation": rm.rotation,
+                         "verts": footprints.get(key)}
             out.append(seen[key])
         seen[key]["robots"].append(entry.get("robot"))
     return out or None
@@ -410,7 +415,7 @@ def render(
         _fail(f"--at {at:g}: must be a time within the scenario's [0, {sc.time.horizon:g}] s")
     out_dir = out if out is not None else plan.parent
     _folder(out_dir, "--out")
-    written = render_run(sc, doc, out_dir, roadmaps=_cached_roadmaps(doc), path_intervals=path_intervals_of_plan(sc, doc),
+    written = render_run(sc, doc, out_dir, roadmaps=_cached_roadmaps(doc, sc), path_intervals=path_intervals_of_plan(sc, doc),
                          gif=gif, frames=frames, dpi=dpi, at=at, intervals=shown)
     for p in written:
         typer.echo(f"wrote {p}")

@@ -328,3 +328,86 @@ def test_rendering_does_not_change_the_plan(tmp_path):
     before = copy.deepcopy(plan)
     render_run(sc, plan, tmp_path, frames=3, dpi=30)
     assert plan == before
+
+
+def _roadmap_titles(tmp_path, scenario_file, rendered_from_plan=False):
+    """Plan ``scenario_file`` through the CLI (pictures drawn), validate the plan, and give the roadmap figure's
+    panel titles and their boxes (in pixels), the figure's size, and the plan."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from swarmplan_cli.check import validate_plan
+    from swarmplan_cli.cli import _cached_roadmaps, app
+    from swarmplan_cli.output.pictures.diagnostics import _roadmaps
+    from swarmplan_cli.output.pictures.scene import _Scene
+    from swarmplan_cli.scenario import load_scenario
+
+    out = tmp_path / "out"
+    res = CliRunner().invoke(app, ["run", str(scenario_file), "--out", str(out), "--cache-dir", str(tmp_path / "c"),
+                                   "--no-gif", "--dpi", "40"])
+    assert res.exit_code == 0, res.output
+    assert (out / "roadmap.png").is_file()
+    sc = load_scenario(scenario_file)
+    plan = json.loads((out / "plan.json").read_text())
+    report = validate_plan(sc, plan)
+    assert report.ok, [str(v) for v in report.violations]
+    fig = _roadmaps(_Scene(sc, plan), _cached_roadmaps(plan, sc), 40)  # as render draws it, from the cache
+    renderer = fig.canvas.get_renderer()
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    titles = [ax.title.get_text() for ax in axes]
+    boxes = [ax.title.get_window_extent(renderer) for ax in axes] + [ax.get_window_extent(renderer) for ax in axes]
+    return titles, boxes, fig.bbox
+
+
+def test_roadmap_titles_name_the_footprint_and_the_legs_on_it(tmp_path):
+    nb = "\u00a0"
+    from pathlib import Path
+
+    titles, boxes, page = _roadmap_titles(tmp_path, Path(__file__).resolve().parents[1] / "scenarios" / "loaded-detour.yaml")
+    # the carrier has two footprints: each panel says which, and between which stops the carrier has it
+    assert [t.replace(nb, " ").split("\n") for t in titles] == [
+        ["footprint octagon r 0.25 m, fixed heading", "carrier (to stop 0, parked at stop 1)", "1200 nodes, 5629 edges"],
+        ["footprint rectangle 1.1 x 1.1 m, fixed heading", "carrier (stop 0 to 1)", "1200 nodes, 5584 edges"],
+    ]
+    _apart(boxes, page)
+
+
+def _apart(boxes, page):
+    """No two of the boxes (titles and panels) overlap, and all are on the page."""
+    for k, a in enumerate(boxes):
+        assert a.x0 >= page.x0 - 1 and a.x1 <= page.x1 + 1 and a.y0 >= page.y0 - 1 and a.y1 <= page.y1 + 1
+        for b in boxes[k + 1:]:
+            assert a.x1 <= b.x0 + 1 or b.x1 <= a.x0 + 1 or a.y1 <= b.y0 + 1 or b.y1 <= a.y0 + 1, (a, b)
+
+
+def test_roadmap_titles_of_narrow_panels_wrap_and_do_not_overlap(tmp_path):
+    import yaml
+
+    rect = {"rectangle": {"width": 1.2, "height": 0.6}}
+    ends = [((1.0, 1.0), (3.0, 11.0)), ((3.0, 1.0), (1.0, 11.0)), ((2.0, 3.0), (2.0, 9.0)), ((1.0, 5.0), (3.0, 7.0))]
+    robots = [{"name": f"forklift-north-bay-0{k + 1}", "shape": rect, "start": [*a, 0], "goal": [*b, 0]}
+              for k, (a, b) in enumerate(ends)]
+    robots += [
+        {"name": "tugger", "shape": {"polygon": [[-0.4, -0.3], [0.5, -0.3], [0.6, 0.0], [0.5, 0.3], [-0.4, 0.3]]},
+         "start": [3.0, 5.0, 0], "goal": [1.0, 7.0, 0]},
+        {"name": "amr", "shape": {"circle": {"radius": 0.3}}, "start": [2.0, 6.0, 0], "goal": [2.0, 1.0, 0], "rotation": True},
+        {"name": "ell", "shape": {"ellipse": {"width": 0.8, "height": 0.4}, "rotate": 30}, "start": [1.0, 9.0, 0],
+         "goal": [3.0, 3.0, 0]},
+    ]
+    data = {"version": 1, "name": "tall", "floor": {"width": 4.0, "height": 12.0}, "time": {"horizon": 60.0, "step": 0.05},
+            "planner": {"samples": 300, "seed": 1}, "robots": robots}
+    path = tmp_path / "tall.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    titles, boxes, page = _roadmap_titles(tmp_path, path)
+    assert len(titles) == 4
+    flat = sorted(t.replace("\u00a0", " ").replace("\n", " ") for t in titles)  # panels in the plan's order
+    assert flat[0].startswith("footprint circle r 0.3 m, turns amr 300 nodes")
+    assert flat[1].startswith("footprint ellipse 0.8 x 0.4 m, turned 30 deg, fixed heading ell 300 nodes")
+    assert flat[2].startswith("footprint polygon of 5 vertices, 1 x 0.6 m, fixed heading tugger 300 nodes")
+    assert flat[3].startswith("footprint rectangle 1.2 x 0.6 m, fixed heading forklift-north-bay-0")
+    assert "+3 more" in flat[3]  # four long names do not fit a narrow panel
+    sizes = ["r 0.3 m", "0.8 x 0.4 m", "1 x 0.6 m", "1.2 x 0.6 m"]  # each on one line of its title
+    lines = [line.replace("\u00a0", " ") for t in titles for line in t.split("\n")]
+    assert all(any(size in line for line in lines) for size in sizes)
+    _apart(boxes, page)

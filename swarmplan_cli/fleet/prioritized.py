@@ -170,7 +170,8 @@ def _roadmaps(scenario, world, cache: RoadmapCache | None, say: Callable[[str], 
         rm, cached, secs = get_roadmap(spec, world, scenario.planner, cache)
         roadmap_s += secs
         by_key[spec.key] = rm
-        roadmap_data.append({"robots": list(spec.robots), "nodes": rm.nodes, "edges": rm.edges, "rotation": rm.rotation})
+        roadmap_data.append({"robots": list(spec.robots), "nodes": rm.nodes, "edges": rm.edges, "rotation": rm.rotation,
+                             "verts": spec.verts})
         for name in spec.robots:
             roadmaps.append({
                 "robot": name, "nodes": int(len(rm.nodes)), "edges": int(len(rm.edges)), "key": spec.key,

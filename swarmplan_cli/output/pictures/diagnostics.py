@@ -4,12 +4,16 @@ intervals along each path (``intervals.png``)."""
 from __future__ import annotations
 
 import math
+import textwrap
 
 import numpy as np
 from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch
+from matplotlib.patches import Patch, Polygon
+
+from ...geometry import place, shape_vertices
+from ...geometry.shapes import _rotation_of
 
 from .draw import _draw_static, _fixed_grid, _frame_axes, _grid, _legend_handles, _new_figure, _panel_size
 from .scene import _Robot, _Scene
@@ -30,6 +34,7 @@ def _roadmap_handles(scene: _Scene, roadmaps: list[dict], by_name: dict) -> list
         Line2D([], [], color="#1f3f5f", marker="o", ms=3, ls="none", label="roadmap node"),
         Line2D([], [], color="0.3", marker="o", ms=6, ls="none", mec="k", label="start"),
         Line2D([], [], color="0.3", marker="*", ms=10, ls="none", mec="k", label="goal"),
+        Patch(fill=False, edgecolor="0.3", lw=1.3, label="footprint of the roadmap"),
     ]
     return handles
 
@@ -47,33 +52,175 @@ def _draw_roadmap(ax, nodes: np.ndarray, edges: np.ndarray, rotation: bool, tick
                                          linewidths=0.5, zorder=3))
 
 
-def _draw_planned_paths(ax, names: list, by_name: dict) -> None:
-    """The planned path of each named robot, with its start and goal."""
+def _draw_planned_paths(ax, names: list, by_name: dict, spans: dict) -> None:
+    """The planned path of each named robot where it drives on this roadmap, with its start and goal.
+
+    ``spans[name]``: the ``(from, to)`` times of its footprint on this roadmap (``(0, inf)``: all of it); the
+    start is marked when a span begins at 0, the goal when one lasts to the end, and the footprint is drawn
+    where the first span begins.
+    """
     for name in names:
         r = by_name.get(name)
         if r is None:
             continue
-        xy = r.rows[:, 1:3]
-        ax.plot(xy[:, 0], xy[:, 1], color="white", lw=3.6, zorder=6, solid_capstyle="round")
-        ax.plot(xy[:, 0], xy[:, 1], color=r.color, lw=2.0, zorder=6.5, marker=r.marker, ms=2.5,
-                solid_capstyle="round")
-        ax.plot([xy[0, 0]], [xy[0, 1]], marker="o", ms=6, color=r.color, mec="k", mew=0.6, zorder=7)
-        if r.goal is not None:
-            ax.plot([r.goal[0]], [r.goal[1]], marker="*", ms=10, color=r.color, mec="k", mew=0.6, zorder=7)
+        for k, (t0, t1) in enumerate(spans.get(name) or [(0.0, math.inf)]):
+            xy = _track_within(r.rows, t0, t1)
+            ax.plot(xy[:, 0], xy[:, 1], color="white", lw=3.6, zorder=6, solid_capstyle="round")
+            ax.plot(xy[:, 0], xy[:, 1], color=r.color, lw=2.0, zorder=6.5, marker=r.marker, ms=2.5,
+                    solid_capstyle="round")
+            if k == 0:
+                pose = r.poses([t0])[0]
+                foot = place(r.shapes[int(r.which([t0])[0])], pose[None])[0]
+                ax.add_patch(Polygon(foot, closed=True, fill=False, edgecolor=r.color, lw=1.3, zorder=7.5))
+            if t0 <= 0.0:
+                ax.plot([xy[0, 0]], [xy[0, 1]], marker="o", ms=6, color=r.color, mec="k", mew=0.6, zorder=7)
+            if r.goal is not None and not math.isfinite(t1):
+                ax.plot([r.goal[0]], [r.goal[1]], marker="*", ms=10, color=r.color, mec="k", mew=0.6, zorder=7)
 
 
-def _roadmap_panel(ax, scene: _Scene, rm: dict, by_name: dict, tick: float, *, xlabel: bool, ylabel: bool) -> None:
-    """One roadmap over the static scene, the paths of its robots, titled with its size and mode."""
+def _track_within(rows: np.ndarray, t0: float, t1: float) -> np.ndarray:
+    """``(k, 2)`` positions of trajectory ``rows`` from ``t0`` to ``t1``, ends interpolated."""
+    t = rows[:, 0]
+    inside = rows[(t > t0) & (t < t1), 1:3]
+    ends = [np.interp(x, t, rows[:, c]) for x in (t0, min(t1, t[-1])) for c in (1, 2)]
+    return np.vstack([[ends[:2]], inside, [ends[2:]]])
+
+
+NBSP = "\u00a0"
+_POLYGON_NAMES = {3: "triangle", 4: "square", 5: "pentagon", 6: "hexagon", 8: "octagon"}
+
+
+def footprint_label(shape) -> str:
+    """A scenario shape in words, with its size: ``"rectangle 1.2 x 0.4 m"``, ``"octagon r 0.3 m"``.
+
+    Parameters
+    ----------
+    shape : scenario.Shape
+
+    Returns
+    -------
+    str
+        Its kind and size (m), and its ``rotate`` when it has one; the spaces inside a size are no-break spaces.
+    """
+    if shape.rectangle is not None:
+        text = f"rectangle {shape.rectangle.width:g} x {shape.rectangle.height:g} m"
+    elif shape.regular is not None:
+        sides = int(shape.regular.sides)
+        text = f"{_POLYGON_NAMES.get(sides, f'{sides}-gon')} r {shape.regular.radius:g} m"
+    elif shape.circle is not None:
+        text = f"circle r {shape.circle.radius:g} m"
+    elif shape.ellipse is not None:
+        text = f"ellipse {shape.ellipse.width:g} x {shape.ellipse.height:g} m"
+    else:
+        verts = shape_vertices(shape)
+        w, h = np.ptp(verts, axis=0)
+        text = f"polygon of {len(verts)} vertices, {w:.3g} x {h:.3g} m"
+    turn = _rotation_of(shape)
+    text += f", turned {turn:g} deg" if turn else ""
+    # no line break inside a size ("1.2 x 0.4 m", "r 0.3 m") when a title is wrapped
+    return text.replace(" x ", NBSP + "x" + NBSP).replace(" m", NBSP + "m").replace("r ", "r" + NBSP)
+
+
+def _footprints(robot) -> list:
+    """``(shape, where)`` of each footprint of a scenario robot, in mission order: ``where`` names the stops it is
+    in force between (stops counted from 0, as in plan.json; ``""`` for a robot of one footprint)."""
+    legs = robot.legs or []
+    if all(leg.shape is None for leg in legs):
+        return [(robot.shape, "")]
+    out, shape, since = [], robot.shape, None
+    for k, leg in enumerate(legs):
+        if leg.shape is None:
+            continue
+        out.append((shape, f"to stop {k}" if since is None else f"stop {since} to {k}"))
+        shape, since = leg.shape, k
+    last = len(legs) - 1
+    out.append((shape, f"parked at stop {since}" if since == last else f"from stop {since}"))
+    return out
+
+
+def _roadmap_users(scene: _Scene, rm: dict) -> tuple[str | None, list, dict]:
+    """The footprint of a roadmap in words (None when not known), its users in words, and their time spans on it.
+
+    The footprint is the roadmap's ``verts`` when given, else that of its robots when each has one footprint.
+    """
+    verts = rm.get("verts")
+    specs = {r.name: r for r in scene.scenario.robots}
+    by_name = {r.name: r for r in scene.robots}
+    label, users, spans = None, [], {}
+    for name in rm.get("robots", []):
+        spec = specs.get(name)
+        if spec is None:
+            users.append(str(name))
+            continue
+        feet = _footprints(spec)
+        if verts is None and len(feet) > 1:
+            users.append(name)
+            continue
+        mine = [(shape, where) for shape, where in feet if verts is None or _same(shape_vertices(shape), verts)]
+        if not mine:
+            users.append(name)
+            continue
+        label = label or footprint_label(mine[0][0])
+        wheres = [w for _, w in mine if w]
+        users.append(f"{name} ({', '.join(wheres)})" if wheres and len(mine) < len(feet) else name)
+        r = by_name.get(name)
+        if r is not None and len(r.shapes) > 1:
+            spans[name] = _spans(r, verts if verts is not None else shape_vertices(mine[0][0]))
+    return label, users, spans
+
+
+def _same(a: np.ndarray, b) -> bool:
+    b = np.asarray(b, dtype=float)
+    return a.shape == b.shape and bool(np.allclose(a, b, atol=1e-9))
+
+
+def _spans(r: _Robot, verts) -> list:
+    """The ``(from, to)`` times the scene robot's footprint is ``verts``."""
+    ends = list(r.starts[1:]) + [math.inf]
+    out = []
+    for t0, t1, shape in zip(r.starts, ends, r.shapes):
+        if _same(shape, verts):
+            if out and out[-1][1] == t0:
+                out[-1] = (out[-1][0], t1)
+            else:
+                out.append((max(float(t0), 0.0), float(t1)))
+    return out or [(0.0, math.inf)]
+
+
+def _title_lines(label: str | None, users: list, n_nodes: int, n_edges: int, rotation: bool, width_in: float) -> list:
+    """The panel title, in lines that fit ``width_in`` at the title's font size: footprint and mode, then users
+    (shortened to ``+N more`` past what fits), then the roadmap's size."""
+    chars = max(int(width_in * 72 / (0.6 * TITLE_SIZE)), 20)  # a character is about 0.6 em wide
+    mode = "turns" if rotation else "fixed heading"
+    head = f"footprint {label}, {mode}" if label else f"footprint not known, {mode}"
+    lines = textwrap.wrap(head, chars)
+    shown = list(users)
+    while len(shown) > 1:
+        more = len(users) - len(shown)
+        text = ", ".join(shown) + (f" +{more} more" if more else "")
+        if len(textwrap.wrap(text, chars)) <= 2:
+            break
+        shown.pop()
+    more = len(users) - len(shown)
+    lines += textwrap.wrap(", ".join(shown) + (f" +{more} more" if more else ""), chars)[:2]
+    lines += textwrap.wrap(f"{n_nodes} nodes, {n_edges} edges", chars)
+    return lines
+
+
+TITLE_SIZE = 8.5  # pt: the panels' titles
+LINE_IN = TITLE_SIZE * 1.25 / 72  # in: one line of title
+
+
+def _roadmap_panel(ax, scene: _Scene, rm: dict, title: list, spans: dict, by_name: dict, tick: float, *,
+                   xlabel: bool, ylabel: bool) -> None:
+    """One roadmap over the static scene, the paths driven on it, titled with its footprint, users and size."""
     nodes = np.asarray(rm["nodes"], dtype=float).reshape(-1, 3)
     edges = np.asarray(rm["edges"], dtype=int).reshape(-1, 2)
     _frame_axes(ax, scene, xlabel=xlabel, ylabel=ylabel)
     _draw_static(ax, scene)
     _draw_roadmap(ax, nodes, edges, rm.get("rotation"), tick)
-    names = list(rm.get("robots", []))
-    _draw_planned_paths(ax, names, by_name)
-    who = ", ".join(names[:3]) + (f" +{len(names) - 3}" if len(names) > 3 else "")
-    mode = "with rotation" if rm.get("rotation") else "translation only"
-    ax.set_title(f"{who}: {len(nodes)} nodes, {len(edges)} edges\n({mode})", fontsize=9)
+    _draw_planned_paths(ax, list(rm.get("robots", [])), by_name, spans)
+    ax.set_title("\n".join(title), fontsize=TITLE_SIZE, linespacing=1.1)
 
 
 def _roadmaps(scene: _Scene, roadmaps: list[dict], dpi: int) -> Figure:
@@ -83,15 +230,25 @@ def _roadmaps(scene: _Scene, roadmaps: list[dict], dpi: int) -> Figure:
     w, h = _panel_size(scene, 4.2)
     by_name = {r.name: r for r in scene.robots}
     handles = _roadmap_handles(scene, roadmaps, by_name)
+    titles, spans = [], []
+    for rm in roadmaps:
+        label, users, span = _roadmap_users(scene, rm)
+        nodes = np.asarray(rm["nodes"]).reshape(-1, 3)
+        edges = np.asarray(rm["edges"]).reshape(-1, 2)
+        titles.append(_title_lines(label, users, len(nodes), len(edges), bool(rm.get("rotation")), w + 0.3))
+        spans.append(span)
+    lines = max(len(t) for t in titles)
     fig = _new_figure(1.0, 1.0, dpi, layout=None)
-    # every panel keeps its tick labels: room for them and a two-line title between panels
-    axes = _fixed_grid(fig, rows, cols, w, h, handles, top=0.85, wgap=0.45, hgap=0.85)
+    # every panel keeps its tick labels: room for them and the titles between panels
+    axes = _fixed_grid(fig, rows, cols, w, h, handles, top=0.45 + lines * LINE_IN, wgap=0.45,
+                       hgap=0.45 + lines * LINE_IN)
     tick = 0.015 * max(scene.width, scene.height)
     for k, ax in enumerate(axes.flat):
         if k >= n:
             ax.set_visible(False)
             continue
-        _roadmap_panel(ax, scene, roadmaps[k], by_name, tick, xlabel=k + cols >= n, ylabel=k % cols == 0)
+        _roadmap_panel(ax, scene, roadmaps[k], titles[k], spans[k], by_name, tick, xlabel=k + cols >= n,
+                       ylabel=k % cols == 0)
     fig.suptitle(f"{scene.scenario.name}: roadmaps and planned paths", fontsize=11,
                  y=1.0 - 0.08 / fig.get_size_inches()[1], va="top")
     return fig
