@@ -155,6 +155,7 @@ def build_roadmap_cmd(
 
     import numpy as np
 
+    from .geometry import describe_shape
     from .roadmap import get_roadmap, roadmap_specs, static_world
 
     sc = _load(scenario)
@@ -167,7 +168,8 @@ def build_roadmap_cmd(
             rm, cached, secs = get_roadmap(spec, world, sc.planner, cache)
             size = np.ptp(spec.verts, axis=0)
             rows.append({
-                "robots": list(spec.robots), "footprint_size": [round(float(size[0]), 4), round(float(size[1]), 4)],
+                "robots": list(spec.robots), "footprint": describe_shape(spec.shape), "rotation": bool(spec.rotation),
+                "footprint_size": [round(float(size[0]), 4), round(float(size[1]), 4)],
                 "key": spec.key, "nodes": int(len(rm.nodes)),
                 "edges": int(len(rm.edges)), "seconds": round(secs, 4), "file": str(cache.path(spec.key).resolve()),
                 "cached": cached,
@@ -179,7 +181,7 @@ def build_roadmap_cmd(
         return
     for r in rows:
         typer.echo(
-            f"{', '.join(r['robots'])} ({r['footprint_size'][0]:g} x {r['footprint_size'][1]:g} m footprint): "
+            f"{', '.join(r['robots'])} (footprint {r['footprint']}, {'turns' if r['rotation'] else 'fixed heading'}): "
             f"{r['nodes']} nodes, {r['edges']} edges, {r['seconds']:.3f} s, "
             f"{'cached' if r['cached'] else 'built'} -> {r['file']}"
         )

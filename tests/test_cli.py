@@ -127,7 +127,10 @@ def test_build_roadmap_reports_cache(tmp_path):
     assert (ra["cached"], rb["cached"]) == (False, True)
     assert ra["nodes"] == 300 and Path(ra["file"]).exists()
     text = invoke("build-roadmap", sc, "--cache-dir", tmp_path / "c")
-    assert "cached" in text.output and "nodes" in text.output and " m footprint)" in text.output
+    assert "cached" in text.output and "nodes" in text.output
+    # the footprint as the scenario gives it (an octagon of radius 0.3), not the extent of its polygon
+    assert text.output.startswith("r1 (footprint octagon r 0.3 m, fixed heading): 300 nodes")
+    assert ra["footprint"] == "octagon r 0.3 m" and ra["rotation"] is False
     assert len(ra["footprint_size"]) == 2 and min(ra["footprint_size"]) > 0
 
 

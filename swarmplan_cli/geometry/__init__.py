@@ -21,6 +21,6 @@ __getattr__, __dir__, __all__ = face(__name__, {
     "moves": ["Kinematics", "ROW_TOL", "differential_valid", "move_pieces", "move_rows", "move_segments", "move_times", "profile_times"],
     "contact": ["TOUCH", "chains", "clip", "clip_one", "clip_segments", "convex_parts", "gentle", "halfplanes", "sum_clip"],
     "poses": ["angle_delta", "interpolate_motions", "turn_between"],
-    "shapes": ["circumradius", "inradius", "place", "polygon_problem", "polygons", "shape_to_dict", "shape_vertices"],
+    "shapes": ["circumradius", "describe_shape", "inradius", "place", "polygon_problem", "polygons", "shape_to_dict", "shape_vertices"],
     "static": ["StaticWorld"],
 })

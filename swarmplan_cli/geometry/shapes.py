@@ -122,6 +122,39 @@ def _rotation_of(shape) -> float:
     return float(turn or 0.0)
 
 
+_POLYGON_NAMES = {3: "triangle", 4: "square", 5: "pentagon", 6: "hexagon", 8: "octagon"}
+
+
+def describe_shape(shape) -> str:
+    """A scenario shape in words, with its size: ``"rectangle 1.2 x 0.4 m"``, ``"octagon r 0.3 m"``.
+
+    Parameters
+    ----------
+    shape : scenario.Shape
+
+    Returns
+    -------
+    str
+        Its kind and size (m) as the scenario gives them (a polygon: its vertices and extent), and its
+        ``rotate`` when it has one.
+    """
+    if getattr(shape, "rectangle", None) is not None:
+        text = f"rectangle {shape.rectangle.width:g} x {shape.rectangle.height:g} m"
+    elif getattr(shape, "regular", None) is not None:
+        sides = int(shape.regular.sides)
+        text = f"{_POLYGON_NAMES.get(sides, f'{sides}-gon')} r {shape.regular.radius:g} m"
+    elif getattr(shape, "circle", None) is not None:
+        text = f"circle r {shape.circle.radius:g} m"
+    elif getattr(shape, "ellipse", None) is not None:
+        text = f"ellipse {shape.ellipse.width:g} x {shape.ellipse.height:g} m"
+    else:
+        verts = shape_vertices(shape)
+        w, h = np.ptp(verts, axis=0)
+        text = f"polygon of {len(verts)} vertices, {w:.3g} x {h:.3g} m"
+    turn = _rotation_of(shape)
+    return text + (f", turned {turn:g} deg" if turn else "")
+
+
 def shape_to_dict(shape) -> dict:
     """The shape as a plain mapping in the scenario format (for plan.json)."""
     if hasattr(shape, "model_dump"):

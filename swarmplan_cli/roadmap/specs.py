@@ -29,6 +29,7 @@ class RoadmapSpec:
     robots: tuple[str, ...]
     lattice: tuple | None = None  # (cell, (x, y) origin, connect) of a lattice roadmap; None: PRM
     reach: float | None = None  # a lattice's any-angle reach in cells (planner.moves any-angle); None: connect only
+    shape: object = None  # the scenario shape of the footprint (the first robot's that has it)
 
 
 def _payload(scenario, verts, rotation, heading, lattice, static, reach=None) -> dict:
@@ -95,10 +96,10 @@ def roadmap_specs(scenario) -> list[RoadmapSpec]:
             if ask not in keys:
                 keys[ask] = roadmap_key(_payload(scenario, verts, robot.rotation, heading, lattice, static, reach))
             key = keys[ask]
-            entry = found.setdefault(key, [verts, robot.rotation, heading, []])
+            entry = found.setdefault(key, [verts, robot.rotation, heading, [], shape])
             if robot.name not in entry[3]:
                 entry[3].append(robot.name)
-    return [RoadmapSpec(k, v[0], v[1], v[2], tuple(v[3]), lattice, reach) for k, v in found.items()]
+    return [RoadmapSpec(k, v[0], v[1], v[2], tuple(v[3]), lattice, reach, v[4]) for k, v in found.items()]
 
 
 def get_roadmap(spec: RoadmapSpec, world: StaticWorld, planner, cache: RoadmapCache | None):

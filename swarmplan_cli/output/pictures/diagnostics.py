@@ -12,8 +12,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
 
-from ...geometry import place, shape_vertices
-from ...geometry.shapes import _rotation_of
+from ...geometry import describe_shape, place, shape_vertices
 
 from .draw import _draw_static, _fixed_grid, _frame_axes, _grid, _legend_handles, _new_figure, _panel_size
 from .scene import _Robot, _Scene
@@ -87,37 +86,12 @@ def _track_within(rows: np.ndarray, t0: float, t1: float) -> np.ndarray:
 
 
 NBSP = "\u00a0"
-_POLYGON_NAMES = {3: "triangle", 4: "square", 5: "pentagon", 6: "hexagon", 8: "octagon"}
 
 
 def footprint_label(shape) -> str:
-    """A scenario shape in words, with its size: ``"rectangle 1.2 x 0.4 m"``, ``"octagon r 0.3 m"``.
-
-    Parameters
-    ----------
-    shape : scenario.Shape
-
-    Returns
-    -------
-    str
-        Its kind and size (m), and its ``rotate`` when it has one; the spaces inside a size are no-break spaces.
-    """
-    if shape.rectangle is not None:
-        text = f"rectangle {shape.rectangle.width:g} x {shape.rectangle.height:g} m"
-    elif shape.regular is not None:
-        sides = int(shape.regular.sides)
-        text = f"{_POLYGON_NAMES.get(sides, f'{sides}-gon')} r {shape.regular.radius:g} m"
-    elif shape.circle is not None:
-        text = f"circle r {shape.circle.radius:g} m"
-    elif shape.ellipse is not None:
-        text = f"ellipse {shape.ellipse.width:g} x {shape.ellipse.height:g} m"
-    else:
-        verts = shape_vertices(shape)
-        w, h = np.ptp(verts, axis=0)
-        text = f"polygon of {len(verts)} vertices, {w:.3g} x {h:.3g} m"
-    turn = _rotation_of(shape)
-    text += f", turned {turn:g} deg" if turn else ""
-    # no line break inside a size ("1.2 x 0.4 m", "r 0.3 m") when a title is wrapped
+    """A scenario shape in words (``geometry.describe_shape``), the spaces inside its sizes no-break spaces (a
+    wrapped title never breaks ``1.2 x 0.4 m`` over two lines)."""
+    text = describe_shape(shape)
     return text.replace(" x ", NBSP + "x" + NBSP).replace(" m", NBSP + "m").replace("r ", "r" + NBSP)
 
 
