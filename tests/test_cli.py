@@ -560,3 +560,13 @@ def test_roadmap_file_in_plan_is_the_same_however_the_folders_are_written(tmp_pa
     # build-roadmap names the same file
     res = invoke("build-roadmap", sc, "--cache-dir", Path("..") / "roadmaps", "--json")
     assert res.exit_code == 0 and json.loads(res.output)["roadmaps"][0]["file"] == str(file)
+
+
+def test_a_mapping_written_as_a_list_is_told_its_keys(tmp_path):
+    cart = {"name": "cart", "shape": {"rectangle": {"width": 1.0, "height": 0.6}},
+            "motion": {"waypoints": [[1, 7, 0], [9, 7, 0]]}}
+    path = write(tmp_path, {**BASE, "dynamic_obstacles": [cart]})
+    res = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "o"), "--cache-dir", str(tmp_path / "c")])
+    assert res.exit_code == 2 and not (tmp_path / "o").exists()
+    assert res.stderr.splitlines()[0] == (
+        f"error: {path}: dynamic_obstacles[0].motion.waypoints[0]: must be a mapping with t, pose (got a list)")

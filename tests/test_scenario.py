@@ -234,7 +234,12 @@ def test_merge_keys_work(tmp_path):
         ("{circle: {radius: 0.2}}", "{regular: {sides: 2.5, radius: 1}}", "robots[0].shape.regular.sides",
          "whole number"),
         ("goal: [9, 9]", "goal: [9, 9]\n    rotation: 'yes'", "robots[0].rotation", "true or false"),
-        ("floor: {width: 10, height: 10}", "floor: [10, 10]", "floor", "must be a mapping"),
+        ("floor: {width: 10, height: 10}", "floor: [10, 10]", "floor", "must be a mapping with width, height (got a list)"),
+        # a mapping written as a list: the keys it needs are named
+        ("{circle: {radius: 0.2}}", "[[0, 0], [1, 0], [1, 1]]", "robots[0].shape",
+         "must be a mapping with one kind of shape: polygon, rectangle, regular, circle, ellipse (got a list)"),
+        ("goal: [9, 9]", "legs: [[9, 9, 0]]", "robots[0].legs[0]",
+         "must be a mapping with goal (and optionally dwell, shape) (got a list)"),
         # the robot list that follows becomes the description's text: one problem only
         ("robots:", "robots: []\ndescription: |", "robots", "at least 1 item"),
     ],

@@ -99,6 +99,27 @@ _TYPE_WANTED = {
 }
 
 
+SHOWN_KEYS = 6  # keys named in "must be a mapping with ..."
+
+
+def _keys_of(class_name) -> str:
+    """The keys of the format's mapping ``class_name`` in words (``"with t, pose"``), or "" when not one of ours."""
+    from . import models
+
+    model = getattr(models, str(class_name), None)
+    if not (isinstance(model, type) and issubclass(model, BaseModel)):
+        return ""
+    if model is Shape:
+        return "with one kind of shape: " + ", ".join(k for k in model.model_fields if k != "rotate")
+    needed = [k for k, f in model.model_fields.items() if f.is_required()]
+    other = [k for k, f in model.model_fields.items() if not f.is_required()]
+    if len(other) > SHOWN_KEYS:
+        other = other[:SHOWN_KEYS] + ["..."]
+    if needed:
+        return "with " + ", ".join(needed) + (f" (and optionally {', '.join(other)})" if other else "")
+    return "of " + ", ".join(other) if other else ""
+
+
 def _wanted(error: dict) -> str:
     """What a pydantic error asks for, in the words of the scenario format."""
     kind = error["type"]
@@ -106,6 +127,8 @@ def _wanted(error: dict) -> str:
     value = error.get("input")
     if kind == "missing":
         return "missing required key"
+    if kind in ("model_type", "model_attributes_type") and _keys_of(ctx.get("class_name")):
+        return f"must be a mapping {_keys_of(ctx.get('class_name'))} (got {_kind(value)})"
     if kind in _TYPE_WANTED:
         return f"{_TYPE_WANTED[kind]} (got {_kind(value)})"
     if kind == "finite_number":
