@@ -101,10 +101,12 @@ def test_unsolved_without_expect_fails_unless_allowed(tmp_path):
     assert code == 1 and final_counts(lines) == (1, 1)
     assert "unsolved (no expectation)" in row(lines, "walled.yaml")
     assert any(line.strip().startswith("FAIL unsolved (no expectation)") for line in lines)
+    said = [line.strip() for line in lines if line.strip().startswith("not planned: ")]
+    assert len(said) == 1 and said[0].startswith("not planned: r1: ") and len(said[0]) > len("not planned: r1: ") + 10
     code, lines = run(tmp_path, allow_unsolved=True)
     assert code == 0 and final_counts(lines) == (2, 0)
     assert "unsolved (no expectation)" in row(lines, "walled.yaml")
-    assert not any("FAIL" in line for line in lines)
+    assert not any("FAIL" in line or "not planned" in line for line in lines)  # a pass quotes no reasons
 
 
 def test_check_allow_unsolved_through_the_cli(tmp_path):
@@ -386,6 +388,19 @@ def test_junit_report(tmp_path):
     assert "solved: expected no, got yes" in by_name["sub/b.yaml"].get("message")
     assert by_name["c.yaml"].get("type") == "scenario"
     assert not list(report.parent.glob(".*"))  # no temporary file left
+
+
+def test_a_failing_unsolved_file_quotes_why_each_robot_was_not_planned(tmp_path):
+    folder = tmp_path / "scen"
+    scenario_file(folder, "walled.yaml", template=WALLED, expect="expect:\n  solved: true\n")
+    report = tmp_path / "junit.xml"
+    code, lines = run(folder, junit=report)
+    assert code == 1
+    result = check_scenario(folder / "walled.yaml", cache_dir=None)
+    assert list(result.unplanned) == ["r1"] and result.unplanned["r1"]
+    assert f"not planned: r1: {result.unplanned['r1']}" in [line.strip() for line in lines]
+    text = ET.parse(report).getroot().find(".//testcase/failure").text
+    assert f"not planned: r1: {result.unplanned['r1']}" in text.splitlines()
 
 
 def test_junit_unwritable_exits_2(tmp_path):

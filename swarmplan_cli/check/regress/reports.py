@@ -13,6 +13,8 @@ __all__ = ["junit_xml"]
 
 #: Width of the "expected vs actual" column; longer summaries go on over the lines below the row.
 SUMMARY_WIDTH = 56
+#: Unplanned robots whose reasons the table quotes under a failing row (JUnit quotes them all).
+QUOTED_UNPLANNED = 3
 
 _JUNIT_CLASS = "swarmplan.check"
 # Characters XML 1.0 cannot carry.
@@ -53,11 +55,24 @@ def junit_xml(results: list[ScenarioResult], *, suite: str = _JUNIT_CLASS) -> by
             failure = ET.SubElement(case, "failure", {"message": _xml_text(r.failures[0]), "type": r.kind})
             details = [f"solved: {_yes(r.solved)}", f"makespan: {_num(r.makespan)}",
                        f"expected vs actual: {r.summary}", f"validator: {_validator_cell(r)}"]
-            failure.text = _xml_text("\n".join(r.failures + [""] + details))
+            failure.text = _xml_text("\n".join(r.failures + [""] + details + _not_planned(r)))
         if r.warnings:
             ET.SubElement(case, "system-err").text = _xml_text("\n".join(f"warning: {w}" for w in r.warnings))
     ET.indent(root)
     return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"
+
+
+def _not_planned(r: ScenarioResult, most: int | None = None) -> list[str]:
+    """``not planned: <robot>: <reason>`` for a failing result's unplanned robots (the first ``most``, then a
+    count of the rest); nothing for a result that passes."""
+    if r.passed or not r.unplanned:
+        return []
+    items = list(r.unplanned.items())
+    shown = items if most is None else items[:most]
+    lines = [f"not planned: {name}: {reason}" for name, reason in shown]
+    if len(items) > len(shown):
+        lines.append(f"not planned: {len(items) - len(shown)} more robots (plan the file with `swarmplan run`)")
+    return lines
 
 
 def _wrap(text: str, width: int) -> list[str]:
@@ -101,5 +116,7 @@ class _Table:
                             f"{r.seconds:.2f}"))
         for failure in r.failures:
             self.echo(f"    FAIL {failure}")
+        for line in _not_planned(r, QUOTED_UNPLANNED):
+            self.echo(f"    {line}")
         for w in r.warnings:
             self.echo(f"    warning: {w}")

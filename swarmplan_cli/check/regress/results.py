@@ -55,6 +55,8 @@ class ScenarioResult:
         Digest of the file bytes that were planned.
     document : dict or None
         The plan.json mapping, when it was asked for.
+    unplanned : dict
+        The reason of each robot the plan could not plan, by name, in file order.
     """
 
     file: str
@@ -75,6 +77,7 @@ class ScenarioResult:
     expected: dict | None = None
     sha256: str | None = None
     document: dict | None = None
+    unplanned: dict = dataclasses.field(default_factory=dict)
 
     @property
     def passed(self) -> bool:

@@ -132,6 +132,8 @@ def _plan_into(result: ScenarioResult, sc, path: Path, cache_dir, keep_document:
         r.name: (float(by_name[r.name].arrival) if r.name in by_name and by_name[r.name].solved else None)
         for r in sc.robots
     }
+    result.unplanned = {r.name: by_name[r.name].reason or "no reason given" for r in sc.robots
+                        if r.name in by_name and not by_name[r.name].solved}
     if keep_document:
         result.document = doc
     return doc
