@@ -49,7 +49,10 @@ def robot_bodies(robot, plan: RobotPlan | None) -> list[Body]:
     if plan is None or not plan.solved:
         return [Body(robot.name, shape_vertices(robot.shape), stationary(robot.start))]
     rows = np.asarray(plan.trajectory, dtype=float)
-    motion = Motion(PathMotion(rows[:, 0], rows[:, 1:4]))
+    # an accelerated plan's rows sample its speed profile (1 cm apart from it): as a body it is cut by how far
+    # it moves, not at each row (docs/design/safety.md, 'Accelerated bodies cut by travel')
+    accelerated = robot.acceleration is not None or robot.angular_acceleration is not None
+    motion = Motion(PathMotion(rows[:, 0], rows[:, 1:4]), by_travel=accelerated)
     schedule = footprint_schedule(robot, plan)
     bodies = []
     for k, (t_from, shape) in enumerate(schedule):

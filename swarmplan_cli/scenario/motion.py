@@ -13,7 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..util import ragged
+
 INF = float("inf")
+TRAVEL_CUT = 1.0  # a piece cut by travel moves at most this many steps at the top rate (see Motion._cut_by_travel)
+# and lasts at most this many steps (inf: no bound). Measured (docs/design/safety.md, 'Accelerated bodies cut by
+# travel'): 1 keeps the pieces of a step (only the knots' cuts go) and saves little; inf saves the most
+TRAVEL_SPAN = float("inf")
 
 __all__ = ["Motion", "PathMotion", "CircleMotionQ", "ScaleProfile", "from_spec", "stationary"]
 
@@ -171,6 +177,9 @@ class Motion:
 
     path: object
     scale: ScaleProfile = field(default_factory=ScaleProfile)
+    # pieces cut by how far the body moves, not by time (see :meth:`pieces`): for a path of many rows that
+    # slows down and speeds up (an accelerated robot's plan), whose knots need no pieces of their own
+    by_travel: bool = False
 
     def pose(self, t) -> np.ndarray:
         """``(T, 3)`` poses ``[x, y, theta_deg]`` at times ``t``."""
@@ -221,6 +230,69 @@ class Motion:
         grid = grid[keep]
         return grid[:-1], grid[1:]
 
+    def _reach(self, t, body_radius: float) -> np.ndarray:
+        """How far a point of the body may have moved from time 0 to ``t`` (the sum :meth:`max_displacement`
+        bounds a span by, taken from 0): non-decreasing, piecewise linear between knots."""
+        t = np.asarray(t, dtype=float)
+        return self.path.travel(t) + body_radius * (self.scale.max_scale * self.path.turn(t) + self.scale.cumulative(t))
+
+    def _cut_by_travel(self, ta: float, tb: float, step: float, body_radius: float):
+        """Piece ends on ``[ta, tb]`` such that a point of the body moves at most ``step`` times the body's
+        fastest rate within each, and each stretch at rest is one piece.
+
+        A piece may hold knots (rows): the bound of :meth:`max_displacement` holds across them. So an
+        accelerated move gives pieces as far apart as a move at its top rate does, however many rows its
+        profile has, and none that is shorter for a knot.
+        """
+        settle = max(self.path.settles(), self.scale.settles())
+        knots = np.union1d([ta, tb], self.knots(ta, tb))
+        if ta < settle < tb:
+            knots = np.union1d(knots, [settle])
+        reach = self._reach(knots, body_radius)
+        dr, dt = np.diff(reach), np.diff(knots)
+        moving = dr > 1e-12
+        if not np.any(moving):
+            return np.array([ta]), np.array([tb])
+        budget = TRAVEL_CUT * step * float(np.max(dr[moving] / np.maximum(dt[moving], 1e-300)))
+        # stretches of consecutive moving spans, and their ends
+        edge = np.diff(np.concatenate([[False], moving, [False]]).astype(np.int8))
+        first, last = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1)  # spans first..last-1 move
+        grid = [knots[[0, -1]], knots[first], knots[last]]
+        for i, j in zip(first.tolist(), last.tolist()):
+            r, k = reach[i:j + 1], knots[i:j + 1]
+            n = max(int(np.ceil((r[-1] - r[0]) / budget - 1e-9)), 1)
+            if n > 1:
+                grid.append(np.interp(r[0] + (r[-1] - r[0]) * np.arange(1, n) / n, r, k))  # r rises strictly
+        grid = np.unique(np.concatenate(grid))
+        if np.isfinite(TRAVEL_SPAN):  # moving pieces no longer than TRAVEL_SPAN steps either
+            t0, t1 = grid[:-1], grid[1:]
+            still = self.max_displacement(t0, t1, body_radius) <= 1e-12
+            n = np.where(still, 1, np.maximum(np.ceil((t1 - t0) / (TRAVEL_SPAN * step) - 1e-9), 1)).astype(np.int64)
+            if np.any(n > 1):
+                owner, local = ragged(n)
+                grid = np.append(t0[owner] + (t1 - t0)[owner] * local / n[owner], grid[-1])
+        return grid[:-1], grid[1:]
+
+    def _centres(self, t0, t1, body_radius: float) -> np.ndarray:
+        """The time in each piece the body is placed at: its midpoint, or (cut by travel) where the body is
+        halfway through the piece's reach, so that its pad is half of what the piece moves."""
+        t0, t1 = np.asarray(t0, dtype=float), np.asarray(t1, dtype=float)
+        tm = 0.5 * (t0 + t1)
+        if not self.by_travel or not len(t0):
+            return tm
+        knots = np.union1d(np.concatenate([t0, t1]), self.knots(float(t0[0]), float(t1[-1])))
+        knots = knots[np.isfinite(knots)]
+        reach = self._reach(knots, body_radius)
+        r0, r1 = self._reach(t0, body_radius), self._reach(np.minimum(t1, knots[-1]), body_radius)
+        # reach is non-decreasing: the first time it is halfway (np.interp takes the last of equal values)
+        at = np.searchsorted(reach, 0.5 * (r0 + r1), side="left")
+        at = np.clip(at, 1, len(knots) - 1)
+        ka, kb, ra, rb = knots[at - 1], knots[at], reach[at - 1], reach[at]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mid = np.where(rb > ra, ka + (0.5 * (r0 + r1) - ra) / (rb - ra) * (kb - ka), ka)
+        keep = (r1 - r0 > 1e-12) & np.isfinite(t1)
+        return np.where(keep, np.clip(mid, t0, t1), tm)
+
     def pieces(self, horizon: float, step: float, body_radius: float):
         """Cut ``[0, horizon]`` into pieces with a conservative sweep bound each.
 
@@ -230,6 +302,13 @@ class Motion:
         of the piece. A body that repeats itself (see :meth:`period`) is cut
         into laps of identical pieces, so that their geometry can be shared.
 
+        With ``by_travel`` (and no repeat), pieces are cut by how far the body
+        moves instead (:meth:`_cut_by_travel`: no point moves more within one
+        than the fastest point of the body does in ``step``), and the body is
+        placed where it is halfway through each piece's motion: a pad is then at
+        most what a piece of ``step`` at the top rate has, whatever the speed
+        profile.
+
         Returns
         -------
         t0, t1, mid_pose, mid_scale, pad : numpy.ndarray
@@ -238,7 +317,10 @@ class Motion:
             (its own index for the first of each kind).
         """
         rep = self.period()
-        if rep is None or rep[0] + rep[1] >= horizon:
+        if self.by_travel and rep is None:
+            t0, t1 = self._cut_by_travel(0.0, horizon, step, body_radius)
+            k0, k1, base = t0, t1, np.arange(len(t0))
+        elif rep is None or rep[0] + rep[1] >= horizon:
             t0, t1 = self._cut(0.0, horizon, step, body_radius)
             k0, k1, base = t0, t1, np.arange(len(t0))
         else:
@@ -256,7 +338,7 @@ class Motion:
             base = np.concatenate([np.arange(len(h0)), len(h0) + np.tile(np.arange(len(l0)), laps)[keep]])
             k0, k1 = np.concatenate([h0, l0]), np.concatenate([h1, l1])
         # pose, scale and pad of each kind of piece, from the whole piece (before any cut at the horizon)
-        tm = 0.5 * (k0 + k1)
+        tm = self._centres(k0, k1, body_radius)
         pad = np.maximum(self.max_displacement(k0, tm, body_radius), self.max_displacement(tm, k1, body_radius))
         pose, scale = self.pose(tm), self.scales(tm)
         return t0, t1, pose[base], scale[base], pad[base], base
