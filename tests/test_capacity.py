@@ -12,6 +12,7 @@ import json
 import os
 import signal
 import shutil
+import sys
 from pathlib import Path
 
 import pytest
@@ -147,6 +148,18 @@ def test_a_two_worker_cluster_gives_the_serial_numbers(cluster, small, folder, s
     doc = run_study(load_scenario(small), small, cluster, out_dir=folder / "dask", cache_dir=folder / "cache")
     assert doc["settings"]["mode"] == "local 2"
     assert same_numbers(doc) == same_numbers(serial_doc)
+
+
+# asked of a worker through the builtin eval, which imports nothing there (a function of this module would
+# import this module, and the planner with it, to run)
+PLANNER_LOADED = "all(m in __import__('sys').modules for m in ('swarmplan_cli.fleet', 'swarmplan_cli.study.trial'))"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked on Linux only")
+def test_workers_start_with_the_planner_this_process_imported():
+    assert eval(PLANNER_LOADED)  # this test module imported it
+    with Jobs(workers=2) as jobs:
+        assert set(jobs.client.run(eval, PLANNER_LOADED).values()) == {True}  # before any job ran there
 
 
 def test_a_trial_that_raises_is_recorded_and_reasoned(small):

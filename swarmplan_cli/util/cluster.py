@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import os
 import re
+import sys
 from typing import Callable, Iterable
 
 __all__ = ["Jobs", "SchedulerUnreachable"]
@@ -95,6 +96,7 @@ class Jobs:
         # glibc hand freed memory back at once: time a planning trial does not have (docs/design/study.md,
         # 'Workers as fast as the serial process'); None unsets the variable, a user's own value is kept
         with dask.config.set({"distributed.worker.profile.enabled": False,
+                              "distributed.worker.multiprocessing-method": _start_method(dask),
                               "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                         dashboard_address=":0", silence_logs=logging.ERROR)
@@ -159,6 +161,14 @@ class Jobs:
         except BaseException:
             self.client.cancel(futures)
             raise
+
+
+def _start_method(dask) -> str:
+    """How the embedded cluster starts its workers: ``fork`` on Linux, so that a worker begins with the planner
+    this process has already imported (docs/design/study.md, 'Workers forked'); elsewhere, or when the user's
+    Dask config names another method than the default ``spawn``, that one."""
+    chosen = dask.config.get("distributed.worker.multiprocessing-method", "spawn")
+    return "fork" if chosen == "spawn" and sys.platform.startswith("linux") else chosen
 
 
 def _short(exc: BaseException) -> str:
