@@ -254,23 +254,61 @@ class EdgeSafety:
         """Compute the requests ``(k, edge, forward, lo, hi)`` of :meth:`_missing` into ``out[k]`` and ``known[k]``.
 
         A traversal asked twice in one batch is computed once, over both
-        windows; each answer is cached with the window it is exact over.
+        windows; each answer is cached with the window it is exact over. A
+        traversal known over part of its window already is computed over the
+        rest only (see :meth:`_widened`).
         """
         merged: dict = {}
         for k, e, fwd, lo, hi in todo:
             m = merged.get((e, fwd))
             merged[(e, fwd)] = (min(lo, m[0]), max(hi, m[1]), m[2] + [k]) if m else (lo, hi, [k])
         keys = list(merged)
-        es = np.array([e for e, _ in keys])
-        fw = np.array([f for _, f in keys])
-        los = np.array([merged[k][0] for k in keys])
-        his = np.array([merged[k][1] for k in keys])
-        for key, res in zip(keys, self._compute(es, fw, los, his)):
+        for key, res in zip(keys, self._widened(keys, merged)):
             lo, hi, ks = merged[key]
             self._cache[(int(key[0]), bool(key[1]))] = (lo, hi, res)
             for k in ks:
                 out[k] = res
                 known[k] = (lo, hi)
+
+    def _widened(self, keys: list, windows: dict) -> list:
+        """The ``(lo, hi)`` answers of traversals ``keys`` over ``windows[key][:2]``, each cached answer widened.
+
+        A traversal cached over ``[c_lo, c_hi]`` inside its window ``[lo, hi]``
+        is computed over ``[lo, c_lo]`` and ``[c_hi, hi]`` only, and those
+        departures joined to the cached ones: the pieces met over the three
+        windows are those met over ``[lo, hi]`` (each piece's contact is its
+        own), so the union is the answer a computation over ``[lo, hi]``
+        gives. A traversal whose waiting window grows step by step (a robot
+        waiting a long time near a moving body) is then swept once per instant,
+        not once per step.
+        """
+        cache = self._cache
+        rows, es, fw, los, his = [], [], [], [], []  # one row per window to compute, of key ``rows[j]``
+        for j, (e, fwd) in enumerate(keys):
+            lo, hi = windows[(e, fwd)][:2]
+            hit = cache.get((int(e), bool(fwd)))
+            parts = [(lo, hi)] if hit is None else [w for w in ((lo, hit[0]), (hit[1], hi)) if w[1] > w[0]]
+            for w_lo, w_hi in parts:
+                rows.append(j)
+                es.append(e)
+                fw.append(fwd)
+                los.append(w_lo)
+                his.append(w_hi)
+        ptr, lo, hi = self._compute(np.array(es, dtype=np.int64), np.array(fw, dtype=bool), np.array(los, dtype=float),
+                                    np.array(his, dtype=float), csr=True)
+        rows = np.array(rows, dtype=np.int64)
+        widen = [j for j, (e, fwd) in enumerate(keys) if (int(e), bool(fwd)) in cache]
+        if not widen:  # one computed window per key, in order
+            return _split(ptr, lo, hi)
+        # every key's new departures, and the cached ones of the keys widened, merged per key
+        group = [rows[np.repeat(np.arange(len(rows)), np.diff(ptr))]]
+        c_lo, c_hi = [lo], [hi]
+        for j in widen:
+            old = cache[(int(keys[j][0]), bool(keys[j][1]))][2]
+            group.append(np.full(len(old[0]), j, dtype=np.int64))
+            c_lo.append(np.asarray(old[0], dtype=float))
+            c_hi.append(np.asarray(old[1], dtype=float))
+        return _split(*merge_intervals(np.concatenate(group), np.concatenate(c_lo), np.concatenate(c_hi), len(keys)))
 
     def departures(self, keys, t_los, t_his) -> tuple:
         """Forbidden departure times of traversals ``keys`` (``2 * edge + forward``), in arrays.
