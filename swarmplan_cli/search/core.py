@@ -161,16 +161,41 @@ def _known(key, w_hi, e_start, e_len, pool_lo, pool_hi, x_map, x_start, x_count,
 
 
 @njit
+def _open_into(v, leave, tau, hi_u, h, first_state, n_states, iv_lo, iv_hi, closed):
+    """Whether a move of time ``tau`` out of ``[leave, hi_u]`` may reach a state of node ``v`` not closed yet.
+
+    A closed state keeps its arrival (SIPP never reopens one), and a node the
+    goal cannot be reached from is never entered: a move that can reach
+    neither changes nothing, so its forbidden departures need not be known.
+    True when ``v``'s intervals are not known yet (they may).
+    """
+    if first_state[v] < 0:
+        return True
+    if h[v] == np.inf:
+        return False
+    for sj in range(first_state[v], first_state[v] + n_states[v]):
+        if iv_hi[sj] < leave + tau:
+            continue
+        if iv_lo[sj] > hi_u + tau:
+            break
+        if not closed[sj]:
+            return True
+    return False
+
+
+@njit
 def _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, h, horizon, look_ahead,
-         w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n):
-    """Append the near windows of u's moves not known yet; returns the new request count."""
+         w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n, first_state, n_states, iv_lo, iv_hi, closed):
+    """Append the near windows of u's moves not known yet (and into a state still open); the new request count."""
     for k in range(indptr[u], indptr[u + 1]):
-        ok, e, tau, _, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, h, leave, horizon)
+        ok, e, tau, v, fwd = _move(u, k, indices, edge_of, edge_time, edge_tail, h, leave, horizon)
         if not ok:
             continue
         near = min(min(hi_u, horizon - tau), leave + look_ahead)
         key = 2 * e + fwd
         if x_map[key] != ASK or (w_lo[key] <= leave and near <= w_hi[key]):
+            continue
+        if not _open_into(v, leave, tau, hi_u, h, first_state, n_states, iv_lo, iv_hi, closed):
             continue
         req_e[n], req_f[n], req_lo[n], req_hi[n] = e, fwd, leave, near
         n += 1
@@ -241,7 +266,8 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross, edge_pen,
 
         # 2. the forbidden departures of every move, exact a short way ahead
         n_main = _ask(u, leave, hi_u, indptr, indices, edge_of, edge_time, edge_tail, h, horizon, look_ahead,
-                      w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, 0)
+                      w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, 0, first_state, n_states, iv_lo, iv_hi,
+                      closed)
         # 3. further ahead for the moves whose earliest free departure lies beyond what is known
         if n_main == 0:
             for k in range(indptr[u], indptr[u + 1]):
@@ -253,9 +279,11 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross, edge_pen,
                                            x_map, x_start, x_count, x_lo, x_hi)
                 if known >= full:
                     continue
+                if h[v] == np.inf:
+                    continue
                 for sj in range(first_state[v], first_state[v] + n_states[v]):
                     status, t, last = _into(sj, leave, tau, hi_u, iv_lo, iv_hi, lo_e, hi_e)
-                    if status < 0:
+                    if status < 0 or closed[sj]:
                         continue
                     if status > 0:
                         break
@@ -276,7 +304,8 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross, edge_pen,
                 asked[sw] = gw
                 w = node_of[sw]
                 n = _ask(w, _leave(w, gw, start, depart_floor), iv_hi[sw], indptr, indices, edge_of, edge_time,
-                         edge_tail, h, horizon, look_ahead, w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n)
+                         edge_tail, h, horizon, look_ahead, w_lo, w_hi, x_map, req_e, req_f, req_lo, req_hi, n,
+                         first_state, n_states, iv_lo, iv_hi, closed)
             ints[I_N_REQ] = n
             return NEED_EDGES
 
@@ -294,11 +323,11 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross, edge_pen,
                     continue
                 if status > 0:
                     break
+                if closed[sj] or h[v] == np.inf:
+                    continue  # nothing to gain (its departures may not be known: see _open_into)
                 arrive = max(t + tau, iv_lo[sj])  # no rounding below the interval's start
                 if arrive > horizon:
                     ints[I_PRUNED] = 1
-                    continue
-                if closed[sj] or h[v] == np.inf:
                     continue
                 c = pen[si] + (cross[v] if use_cross else 0) + (edge_pen[e] if use_turn else 0)
                 old = g[sj]
