@@ -421,3 +421,42 @@ def test_an_edge_swept_once_answers_both_ways_as_two_sweeps():
                 assert len(lo) == len(want[0])
                 assert np.allclose(lo, want[0], atol=1e-9) and np.allclose(hi, want[1], atol=1e-9)
         assert len(once._contacts) <= len(edges)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_widened_windows_give_what_one_window_gives(seed):
+    """A traversal asked again over a wider window is computed over the new part only and joined to what was
+    known: the very departures one computation over the whole window gives, for a turning robot near a
+    looping body and one that comes once."""
+    rng = np.random.default_rng(seed)
+    rect = np.array([[-0.5, -0.2], [0.5, -0.2], [0.5, 0.2], [-0.5, 0.2]])
+    loop = Motion(PathMotion([0.0, 3.0, 6.0], [[1.0, 5.0, 0.0], [9.0, 5.0, 90.0], [1.0, 5.0, 0.0]], repeat=True))
+    nodes = np.column_stack([rng.uniform(2, 8, (8, 2)), rng.uniform(-180, 180, 8)])
+    edges = np.column_stack([np.arange(0, 8, 2), np.arange(1, 8, 2)])
+    a, b = nodes[edges[:, 0]], nodes[edges[:, 1]]
+    dur = np.maximum(np.hypot(*(b[:, :2] - a[:, :2]).T) / 1.0, np.abs(angle_delta(a[:, 2], b[:, 2])) / 90.0)
+    once = random_motion(rng)
+
+    def made():
+        obs = ObstacleSet(horizon=20.0, step=0.1)
+        obs.add(Body("loop", BAR, loop))
+        obs.add(Body("once", BAR, once))
+        return EdgeSafety(obs, rect, nodes, edges, dur, margin=0.05, step=0.1)
+
+    grown = made()
+    windows = np.sort(rng.uniform(0.0, 20.0, (4, 2)), axis=1)
+    keys = [(e, fwd) for e in range(len(edges)) for fwd in (True, False)]
+    lo_all, hi_all = {}, {}
+    for w_lo, w_hi in windows:  # asked again and again, the windows growing (and jumping) each time
+        got = grown.unsafe_many([e for e, _ in keys], [f for _, f in keys], [w_lo] * len(keys), [w_hi] * len(keys),
+                                windows=True)
+        for key, (_, _, k_lo, k_hi) in zip(keys, got):
+            lo_all[key], hi_all[key] = k_lo, k_hi
+            assert k_lo <= w_lo and w_hi <= k_hi
+    fresh = made()
+    for e, fwd in keys:
+        lo, hi = grown.unsafe(e, fwd, lo_all[(e, fwd)], hi_all[(e, fwd)])  # what it has kept
+        f_lo, f_hi = fresh.unsafe(e, fwd, lo_all[(e, fwd)], hi_all[(e, fwd)])
+        assert np.array_equal(lo, f_lo) and np.array_equal(hi, f_hi)
+    assert sum(len(lo) for lo, _ in (fresh.unsafe(e, f) for e, f in keys)) > 0  # some edge meets a body

@@ -389,3 +389,54 @@ def test_bounded_shortest_times_are_exact_within_their_bound(seed):
     t = full[target]
     inside = full <= t + min(0.1 * t, 1.0) + 1e-9 * max(1.0, t)
     assert np.array_equal(part[inside], full[inside])
+
+
+def test_moves_only_into_closed_states_are_not_asked_for():
+    """A move that can only reach states already expanded changes nothing: its forbidden departures are not asked.
+
+    Chain 0 - 1 - 2, the goal 2 free only from t = 10: waiting at 1, the search never asks for the move
+    back to the start, whose only state is closed, nor for the moves out of the goal.
+    """
+    edges = np.array([[0, 1], [1, 2]])
+    times = np.array([1.0, 1.0])
+    indptr = np.array([0, 1, 3, 4])
+    indices = np.array([1, 0, 2, 1])
+    edge_of = np.array([0, 0, 1, 1])
+    ptr, ilo, ihi = np.array([0, 1, 2, 3]), np.array([0.0, 0.0, 10.0]), np.array([INF, INF, INF])
+    asked = []
+
+    def answer(es, fs, t_los, t_his):
+        asked.extend(zip(es, fs))
+        return [(np.zeros(0), np.zeros(0))] * len(es)
+
+    p = SearchProblem(indptr, indices, edge_of, times, edges[:, 0], ptr, ilo, ihi, per_traversal(answer),
+                      np.array([2.0, 1.0, 0.0]), 0, 2, horizon=30.0)
+    result = sipp(p)
+    assert result.solved and result.arrival == pytest.approx(10.0)
+    assert set(asked) == {(0, True), (1, True)}  # 0 -> 1 and 1 -> 2 only
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10**6))
+def test_skipped_moves_keep_the_optimum_with_long_waits(seed):
+    """Long node blockings (long waits, most neighbours closed by the time a state is expanded) with the
+    moves into closed states not asked for: still brute force's arrival, and a valid path."""
+    import dataclasses
+
+    problem, data = random_problem(seed, n=9, horizon=40.0)
+    ivs = data[2]
+    rng = np.random.default_rng(seed + 1)
+    goal = problem.goal
+    wait_until = float(rng.uniform(5.0, 20.0))  # the goal is free from then on only
+    ivs = list(ivs)
+    ivs[goal] = [(max(wait_until, ivs[goal][-1][0]), INF)]
+    ptr = np.cumsum([0] + [len(s) for s in ivs])
+    problem = dataclasses.replace(problem, iv_ptr=ptr, iv_lo=np.array([a for s in ivs for a, _ in s]),
+                                  iv_hi=np.array([b for s in ivs for _, b in s]))
+    data = (data[0], data[1], ivs, data[3])
+    expected = brute_force(problem, data)
+    result = sipp(problem)
+    assert result.solved == (expected is not None)
+    if result.solved:
+        assert result.arrival == pytest.approx(expected, abs=1e-6)
+        check_path(problem, data, result)
