@@ -16,7 +16,8 @@ import numpy as np
 
 from ..geometry import chains, circumradius, clip, convex_parts, gentle, place, sum_clip
 from ..util import ragged
-from .broad_phase import _ByCell, _chunk_boxes, _lap_periods, _near_contacts, _near_pieces
+from .broad_phase import (_ByCell, _chunk_boxes, _lap_periods, _laps_meeting, _near_contacts, _near_pieces,
+                          _near_pieces_runs)
 from .half_planes import _HalfPlanes, _robot_chains
 from .interval_sets import INF
 
@@ -265,8 +266,9 @@ class ObstacleSet:
         kc, kr = self._store.kind_centre.view, self._store.kind_reach.view
         none_t = np.zeros(0)
         head = (c(lo), c(hi), c(a), c(b), c(r), none_t, none_t, False)
-        return _by_query([_shifted(_near_pieces(*head, g.origin, g.cell, g.shape, g.ptr, g.order, g.big, g.lo, g.hi,
-                                                none_t, none_t, kc[s:e], kr[s:e]), s) for s, e, g in levels])
+        # runs of nearly the same box (a turning move's sub-motions) walk the grid once
+        return _by_query([_shifted(_near_pieces_runs(*head, g.origin, g.cell, g.shape, g.ptr, g.order, g.big, g.lo,
+                                                     g.hi, none_t, none_t, kc[s:e], kr[s:e]), s) for s, e, g in levels])
 
     def _laps_in_window(self, q, j, t_lo, t_hi):
         """The (query ``q``, kind ``j``) pairs with a lap in the query's window ``[t_lo[q], t_hi[q]]``.
@@ -275,9 +277,11 @@ class ObstacleSet:
         in a window (a piece), and the index among the pairs kept of each lap's pair.
         """
         t0, t1 = self._arrays()[:2]
-        src, piece = self._repeats(j, t_lo[q], t_hi[q])
-        keep = (t1[piece] >= t_lo[q[src]]) & (t0[piece] <= t_hi[q[src]])
-        src, piece = src[keep], piece[keep]
+        lap_start, lap_count, lap_order, period = self._laps
+        c = np.ascontiguousarray
+        # _repeats with the window, then the exact test of the spans, in one compiled pass
+        src, piece = _laps_meeting(c(j, dtype=np.int64), c(np.asarray(t_lo, float)[q]), c(np.asarray(t_hi, float)[q]),
+                                   lap_start, lap_count, lap_order, period, t0, t1)
         # the pairs with a lap in the window, and each lap's index among them (src is sorted)
         new = np.ones(len(src), dtype=bool)
         new[1:] = src[1:] != src[:-1]
