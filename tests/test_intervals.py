@@ -484,38 +484,3 @@ def test_compiled_laps_in_windows_are_those_of_the_lap_arithmetic():
         got = _laps_meeting(kind, lo, hi, *obs._laps, t0, t1)
         assert np.array_equal(got[0], src[keep]) and np.array_equal(got[1], piece[keep])
 
-
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.integers(0, 10**6))
-def test_runs_of_queries_find_the_pieces_each_query_finds(seed):
-    """The grid walked once per run of nearly coinciding query boxes (a turning move's sub-motions) finds, for
-    each query, the very pieces that walking it for that query alone finds, with and without a time window."""
-    from swarmplan_cli.safety.broad_phase import _ByCell, _near_pieces, _near_pieces_runs
-
-    rng = np.random.default_rng(seed)
-    centre = rng.uniform(0.0, 10.0, (400, 2))
-    reach = rng.uniform(0.05, 0.6, 400)
-    reach[:4] = 6.0  # a few boxes larger than a cell
-    t0 = rng.uniform(0.0, 30.0, 400)
-    t1 = t0 + rng.uniform(0.0, 2.0, 400)
-    grid = _ByCell(centre - reach[:, None], centre + reach[:, None])
-    # moves cut in sub-motions (consecutive queries), a few apart from the rest
-    ends = rng.uniform(-0.5, 10.5, (12, 4))
-    parts = rng.integers(1, 30, 12)
-    cut = np.concatenate([np.linspace(0.0, 1.0, k + 1) for k in parts])
-    move = np.repeat(np.arange(12), parts + 1)
-    keep = np.concatenate([np.arange(k + 1) < k for k in parts])
-    f0, f1 = cut[keep], np.concatenate([cut[1:], [1.0]])[keep]
-    mv = move[keep]
-    a = ends[mv, :2] + f0[:, None] * (ends[mv, 2:] - ends[mv, :2])
-    b = ends[mv, :2] + f1[:, None] * (ends[mv, 2:] - ends[mv, :2])
-    r = 0.4 + rng.uniform(0.0, 0.05, len(a))
-    lo, hi = np.minimum(a, b) - r[:, None], np.maximum(a, b) + r[:, None]
-    t_lo = rng.uniform(0.0, 30.0, len(a))
-    t_hi = t_lo + rng.uniform(0.0, 5.0, len(a))
-    for window in (False, True):
-        args = (lo, hi, a, b, r, t_lo, t_hi, window, grid.origin, grid.cell, grid.shape, grid.ptr, grid.order,
-                grid.big, grid.lo, grid.hi, t0, t1, centre, reach)
-        one, runs = _near_pieces(*args), _near_pieces_runs(*args)
-        assert np.array_equal(one[0], runs[0])  # by query
-        assert sorted(zip(*(x.tolist() for x in one))) == sorted(zip(*(x.tolist() for x in runs)))

@@ -16,8 +16,7 @@ import numpy as np
 
 from ..geometry import chains, circumradius, clip, convex_parts, gentle, place, sum_clip
 from ..util import ragged
-from .broad_phase import (_ByCell, _chunk_boxes, _lap_periods, _laps_meeting, _near_contacts, _near_pieces,
-                          _near_pieces_runs)
+from .broad_phase import _ByCell, _chunk_boxes, _lap_periods, _laps_meeting, _near_contacts, _near_pieces
 from .half_planes import _HalfPlanes, _robot_chains
 from .interval_sets import INF
 
@@ -266,9 +265,8 @@ class ObstacleSet:
         kc, kr = self._store.kind_centre.view, self._store.kind_reach.view
         none_t = np.zeros(0)
         head = (c(lo), c(hi), c(a), c(b), c(r), none_t, none_t, False)
-        # runs of nearly the same box (a turning move's sub-motions) walk the grid once
-        return _by_query([_shifted(_near_pieces_runs(*head, g.origin, g.cell, g.shape, g.ptr, g.order, g.big, g.lo,
-                                                     g.hi, none_t, none_t, kc[s:e], kr[s:e]), s) for s, e, g in levels])
+        return _by_query([_shifted(_near_pieces(*head, g.origin, g.cell, g.shape, g.ptr, g.order, g.big, g.lo, g.hi,
+                                                none_t, none_t, kc[s:e], kr[s:e]), s) for s, e, g in levels])
 
     def _laps_in_window(self, q, j, t_lo, t_hi):
         """The (query ``q``, kind ``j``) pairs with a lap in the query's window ``[t_lo[q], t_hi[q]]``.

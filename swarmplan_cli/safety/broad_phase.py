@@ -252,61 +252,6 @@ def _near_pieces(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, 
     return out_q[:n], out_p[:n]
 
 
-RUN_GROWTH = 1.5  # consecutive query boxes share one grid walk while their union is at most this much wider
-
-
-@njit(cache=True)
-def _near_pieces_runs(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, big, b_lo, b_hi, t0, t1,
-                      centre, reach):
-    """:func:`_near_pieces`, the grid walked once for each run of consecutive queries whose boxes nearly
-    coincide (the sub-motions of one turning move): the boxes meeting the run's union box, then each query's
-    own tests (box, time window, reach) on those. The same pairs; a query's pieces may come in another order.
-    """
-    cap = 64 + 8 * len(lo)
-    out_q = np.empty(cap, dtype=np.int64)
-    out_p = np.empty(cap, dtype=np.int64)
-    cand = np.empty(len(b_lo), dtype=np.int64)
-    n = 0
-    nq = len(lo)
-    q0 = 0
-    while q0 < nq:
-        ux0, uy0, ux1, uy1 = lo[q0, 0], lo[q0, 1], hi[q0, 0], hi[q0, 1]
-        wx, wy = RUN_GROWTH * (ux1 - ux0), RUN_GROWTH * (uy1 - uy0)
-        q1 = q0 + 1
-        while q1 < nq:
-            nx0, ny0 = min(ux0, lo[q1, 0]), min(uy0, lo[q1, 1])
-            nx1, ny1 = max(ux1, hi[q1, 0]), max(uy1, hi[q1, 1])
-            if not (nx1 - nx0 <= wx and ny1 - ny0 <= wy):
-                break
-            ux0, uy0, ux1, uy1 = nx0, ny0, nx1, ny1
-            q1 += 1
-        n_cand = _box_candidates(ux0, uy0, ux1, uy1, origin, cell, shape, ptr, order, big, b_lo, b_hi, cand,
-                                 len(b_lo))
-        for q in range(q0, q1):
-            dx, dy = b[q, 0] - a[q, 0], b[q, 1] - a[q, 1]
-            dd = max(dx * dx + dy * dy, 1e-300)
-            x_lo, y_lo, x_hi, y_hi = lo[q, 0], lo[q, 1], hi[q, 0], hi[q, 1]
-            for i in range(n_cand):
-                j = cand[i]
-                if not (x_lo <= b_hi[j, 0] and x_hi >= b_lo[j, 0] and y_lo <= b_hi[j, 1] and y_hi >= b_lo[j, 1]):
-                    continue
-                if window and not (t1[j] >= t_lo[q] and t0[j] <= t_hi[q]):
-                    continue
-                wx_, wy_ = centre[j, 0] - a[q, 0], centre[j, 1] - a[q, 1]
-                s = min(max((wx_ * dx + wy_ * dy) / dd, 0.0), 1.0)
-                if math.hypot(wx_ - s * dx, wy_ - s * dy) > r[q] + reach[j]:
-                    continue
-                if n == cap:
-                    cap *= 2
-                    out_q = np.concatenate((out_q, np.empty(cap - n, dtype=np.int64)))
-                    out_p = np.concatenate((out_p, np.empty(cap - n, dtype=np.int64)))
-                out_q[n] = q
-                out_p[n] = j
-                n += 1
-        q0 = q1
-    return out_q[:n], out_p[:n]
-
-
 @njit(cache=True)
 def _near_contacts(lo, hi, a, b, r, t_lo, t_hi, window, origin, cell, shape, ptr, order, big, b_lo, b_hi, t0, t1,
                    centre, reach, first, pad, slot, shift, nx, ny, sup, grow, still):
