@@ -72,6 +72,45 @@ def _lap_periods(t0: np.ndarray, start: np.ndarray, count: np.ndarray, order: np
     return period
 
 
+@njit(cache=True)
+def _laps_meeting(kind, t_lo, t_hi, lap_start, lap_count, lap_order, period, t0, t1):
+    """The laps of kinds ``kind[i]`` whose span meets ``[t_lo[i], t_hi[i]]``, in one compiled pass.
+
+    Returns ``(pair, lap)``: each lap found and the pair ``i`` it is of, pairs in order and each pair's laps
+    in time order. A kind whose laps are ``period`` apart has only the laps near the window looked at (a lap
+    more on each side, for rounding), the others all; the spans are then tested exactly. The same laps, in
+    the same order, as :meth:`ObstacleSet._repeats` with a window followed by the exact test of the spans.
+    """
+    n = len(kind)
+    cap = max(16, 2 * n)
+    out_i = np.empty(cap, dtype=np.int64)
+    out_p = np.empty(cap, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        k = kind[i]
+        count, s, p = lap_count[k], lap_start[k], period[k]
+        first = 0
+        if np.isfinite(p):
+            k0 = lap_order[s]  # the kind's own piece, lap 0
+            lo = np.floor((t_lo[i] - t1[k0]) / p) - 1.0
+            hi = np.ceil((t_hi[i] - t0[k0]) / p) + 1.0
+            lo = 0.0 if (lo != lo or lo == -np.inf) else (1e18 if lo == np.inf else min(max(lo, 0.0), 1e18))
+            hi = -1.0 if (hi != hi or hi == -np.inf) else (1e18 if hi == np.inf else min(max(hi, -1.0), 1e18))
+            first = int(min(lo, float(count)))
+            count = max(int(min(hi, float(count - 1))) - first + 1, 0)
+        for local in range(count):
+            piece = lap_order[s + first + local]
+            if t1[piece] >= t_lo[i] and t0[piece] <= t_hi[i]:
+                if m == cap:
+                    cap *= 2
+                    out_i = np.concatenate((out_i, np.empty(cap - m, dtype=np.int64)))
+                    out_p = np.concatenate((out_p, np.empty(cap - m, dtype=np.int64)))
+                out_i[m] = i
+                out_p[m] = piece
+                m += 1
+    return out_i[:m], out_p[:m]
+
+
 def _chunk_boxes(owner: np.ndarray, centre: np.ndarray, reach: np.ndarray):
     """Boxes ``(lo, hi)``, each holding the reach of up to CHUNK consecutive pieces of one body, and the first piece of each."""
     if len(owner) == 0:
