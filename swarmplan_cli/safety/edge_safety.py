@@ -20,6 +20,7 @@ from ..util import ragged, union, unique
 from .bodies import ObstacleSet
 from .broad_phase import SegmentBoxes
 from .interval_sets import INF, IntervalStore, _split, merge_intervals
+from .turns import StillContacts, grid_cell, turn_cells
 
 if TYPE_CHECKING:
     from .projections import Imprints
@@ -30,6 +31,9 @@ __all__ = ["EdgeSafety"]
 # see docs/design/safety.md, 'Spatial batches of edges' and 'Checking a search's edges all at once'
 NEAR_EDGES = 2.0  # m: computing an edge's departures, those of the edges this near it come along (see departures)
 BULK_NEAR = 4_000_000  # edge x chunk pairs up to which a search's edges are all checked for moving bodies at once
+# see docs/design/safety.md, 'Turns on a heading grid'
+TURN_GRID = True  # a kinematic robot's turns on the spot are cut on a heading grid shared by its edges
+TURN_CELL = 0.5  # the grid's cell turns a footprint's farthest point by at most this many steps
 
 
 def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> tuple:
@@ -111,6 +115,10 @@ class EdgeSafety:
         # whether a moving body may come near each edge: learnt for the edges asked for (-1 unknown)
         self.near = np.full(len(edges), -1, dtype=np.int8)
         self.kinematics = kinematics
+        # a kinematic robot's turns on the spot: cut on one heading grid, each still piece swept once
+        self._turn_cell = grid_cell(self.radius, TURN_CELL * max(self.step, 1e-3))
+        self._still = StillContacts(obstacles, verts) if kinematics is not None else None
+        self._places = None  # each node's place among the distinct (x, y) of the nodes, made when first needed
         # one heading and translations at constant speed: obstacles in C-space are reused
         self.fixed = kinematics is None and len(nodes) > 0 and np.ptp(nodes[:, 2]) == 0.0
         self._empty = (np.zeros(0), np.zeros(0))
@@ -427,12 +435,16 @@ class EdgeSafety:
         turn = p1[:, 2] - p0[:, 2]  # unwrapped along the move
         rot_sweep = self.radius * np.radians(np.abs(turn))
         parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
+        # turns on the spot are cut on the heading grid, their still pieces asked once (docs/design/safety.md,
+        # 'Turns on a heading grid'); the other segments as before
+        spot = (p0[:, 0] == p1[:, 0]) & (p0[:, 1] == p1[:, 1]) & (turn != 0.0) & TURN_GRID
+        parts[spot] = 0
         sg, sub = ragged(parts)
         frac0, frac1 = sub / parts[sg], (sub + 1) / parts[sg]
         seg_a = p0[sg, :2] + frac0[:, None] * (p1[sg, :2] - p0[sg, :2])
         seg_b = p0[sg, :2] + frac1[:, None] * (p1[sg, :2] - p0[sg, :2])
         heading = p0[sg, 2] + 0.5 * (frac0 + frac1) * turn[sg]
-        grow = self.margin + 0.5 * (rot_sweep / parts)[sg]
+        grow = self.margin + 0.5 * (rot_sweep / np.maximum(parts, 1))[sg]
         s_start, s_end = time_at(sg, frac0), time_at(sg, frac1)
         mv = move[sg]
         q, p, f_lo, f_hi = self.obstacles.sweeps(
@@ -441,7 +453,40 @@ class EdgeSafety:
         t0, t1 = self.obstacles.spans(p)
         span = frac1[q] - frac0[q]
         s_in, s_out = time_at(sg[q], frac0[q] + f_lo * span), time_at(sg[q], frac0[q] + f_hi * span)
-        return merge_intervals(mv[q], t0 - s_out, t1 - s_in, len(edges))
+        group, lo, hi = mv[q], t0 - s_out, t1 - s_in
+        turns = np.flatnonzero(spot)
+        if len(turns):
+            owner, lo_h, hi_h, frac0, frac1, cell_of, side = turn_cells(p0[turns, 2], p1[turns, 2], self._turn_cell)
+            sg = turns[owner]
+            mv = move[sg]
+            s_start, s_end = time_at(sg, frac0), time_at(sg, frac1)
+            names = self._turn_names(ij[mv], p0[sg], p1[sg], cell_of, side)
+            # an end piece named by its node's heading may be another edge's, headings equal within 1e-9 deg
+            grow = self.margin + self.radius * np.radians(0.5 * (hi_h - lo_h) + np.where(side > 0, 2e-9, 0.0))
+            q, t0, t1, f_lo, f_hi = self._still.contacts(names, p0[sg, :2], 0.5 * (lo_h + hi_h), grow,
+                                                         t_lo[mv] + s_start, t_hi[mv] + s_end)
+            span = frac1[q] - frac0[q]
+            s_in, s_out = time_at(sg[q], frac0[q] + f_lo * span), time_at(sg[q], frac0[q] + f_hi * span)
+            group, lo, hi = (np.concatenate(x) for x in ((group, mv[q]), (lo, t0 - s_out), (hi, t1 - s_in)))
+        return merge_intervals(group, lo, hi, len(edges))
+
+    def _turn_names(self, ij, p0, p1, cell_of, side):
+        """Names (:class:`StillContacts`) of turn pieces of moves ``ij`` (directed node pairs) on segments from
+        ``p0`` to ``p1``: a full cell by its place and cell, an end piece at its node's own heading by the node,
+        the end and the way it turns; -1 for the others (an edge's own heading of travel)."""
+        if self._places is None:
+            self._places = np.unique(self.nodes[:, :2], axis=0, return_inverse=True)[1].reshape(-1)
+        n_cells = int(round(360.0 / self._turn_cell))
+        at_a = (p0[:, 0] == self.nodes[ij[:, 0], 0]) & (p0[:, 1] == self.nodes[ij[:, 0], 1])
+        at_b = (p0[:, 0] == self.nodes[ij[:, 1], 0]) & (p0[:, 1] == self.nodes[ij[:, 1], 1])
+        node = np.where(at_a, ij[:, 0], ij[:, 1])
+        placed = at_a | at_b
+        names = np.where((cell_of >= 0) & placed, self._places[node] * n_cells + cell_of, -1)
+        for s, h in ((1, p0[:, 2]), (2, p1[:, 2])):  # an end piece holding the turn's start, or its end
+            own = (side == s) & placed & (np.abs(angle_delta(h, self.nodes[node, 2])) <= 1e-9)
+            up = p1[:, 2] > p0[:, 2]
+            names = np.where(own, len(self.nodes) * n_cells + 4 * node + 2 * (s - 1) + up, names)
+        return names
 
     def _turning(self, edges, forwards, t_lo, t_hi, tau):
         """Unsafe departures (CSR) of traversals that may turn, in windows ``[t_lo, t_hi]`` (travel times ``tau``).
