@@ -88,10 +88,12 @@ def test_kept_still_pieces_answer_as_sweeping_each(kin, monkeypatch):
     times = np.ones(len(edges))
     kept = EdgeSafety(_world(), VERTS, nodes, edges, times, 0.05, 0.05, kinematics=kin)
     each = EdgeSafety(_world(), VERTS, nodes, edges, times, 0.05, 0.05, kinematics=kin)
-    monkeypatch.setattr(each, "_turn_names", lambda ij, p0, p1, c, s: np.full(len(c), -1, dtype=np.int64))
+    ask = each._still.contacts
+    monkeypatch.setattr(each._still, "contacts", lambda names, *rest: ask(np.full(len(names), -1), *rest))
     fwd = np.tile([True, False], len(edges))
     es = np.repeat(np.arange(len(edges)), 2)
-    windows = [(np.full(len(es), -np.inf), np.full(len(es), np.inf)), (np.full(len(es), 1.0), np.full(len(es), 3.0))]
+    windows = [(np.full(len(es), 1.0), np.full(len(es), 3.0)), (np.full(len(es), 0.5), np.full(len(es), 5.0)),
+               (np.full(len(es), -np.inf), np.full(len(es), np.inf))]
     for t_lo, t_hi in windows:
         a = kept.unsafe_many(es, fwd, t_lo, t_hi)
         b = each.unsafe_many(es, fwd, t_lo, t_hi)
@@ -100,7 +102,9 @@ def test_kept_still_pieces_answer_as_sweeping_each(kin, monkeypatch):
             assert len(la) == len(lb)
             np.testing.assert_allclose(clip(la), clip(lb), atol=1e-9)
             np.testing.assert_allclose(clip(ha), clip(hb), atol=1e-9)
-    assert kept._still.swept < each._still.swept
+    whole = EdgeSafety(_world(), VERTS, nodes, edges, times, 0.05, 0.05, kinematics=kin)
+    whole.unsafe_many(es, fwd, np.full(len(es), -np.inf), np.full(len(es), np.inf))
+    assert whole._still.swept < whole._still.asked  # the hub's cells are swept once for all its edges
 
 
 @pytest.mark.parametrize("accel", [None, 0.8])

@@ -461,6 +461,11 @@ class EdgeSafety:
             mv = move[sg]
             s_start, s_end = time_at(sg, frac0), time_at(sg, frac1)
             names = self._turn_names(ij[mv], p0[sg], p1[sg], cell_of, side)
+            # the others are the traversal's own (its heading of travel): named by traversal, segment and end
+            k = sg - np.searchsorted(move, mv)
+            own = 2 * np.asarray(edges, dtype=np.int64)[mv] + np.asarray(forwards, dtype=bool)[mv]
+            base = (len(self.nodes) * int(round(360.0 / self._turn_cell)) + 4 * len(self.nodes))
+            names = np.where(names < 0, base + 8 * own + 2 * k + (side == 2), names)
             # an end piece named by its node's heading may be another edge's, headings equal within 1e-9 deg
             grow = self.margin + self.radius * np.radians(0.5 * (hi_h - lo_h) + np.where(side > 0, 2e-9, 0.0))
             q, t0, t1, f_lo, f_hi = self._still.contacts(names, p0[sg, :2], 0.5 * (lo_h + hi_h), grow,

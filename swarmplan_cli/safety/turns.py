@@ -24,6 +24,7 @@ from ..util import ragged
 
 __all__ = ["StillContacts", "grid_cell", "turn_cells"]
 
+STILL_REACH = 0.0  # s: a piece swept for a window is swept this much before and after it too
 EDGE_TOL = 1e-9  # deg: a grid line this near a turn's end cuts nothing there
 
 
@@ -140,46 +141,68 @@ class StillContacts:
         if len(kept) and (np.isfinite(w_lo[kept]).any() or np.isfinite(w_hi[kept]).any()):
             u_lo = np.minimum.reduceat(w_lo[kept][order], heads)
             u_hi = np.maximum.reduceat(w_hi[kept][order], heads)
+        wide_lo, wide_hi = u_lo - STILL_REACH, u_hi + STILL_REACH  # the window a piece is known over once swept
         at = np.minimum(np.searchsorted(self._names, uniq), max(len(self._names) - 1, 0))
         found = (self._names[at] == uniq) if len(self._names) else np.zeros(len(uniq), dtype=bool)
         slot = np.where(found, self._slot[at] if len(self._names) else 0, -1)
         w = self._w[np.maximum(slot, 0)] if len(self._w) else np.zeros((len(uniq), 2))
-        u_lo = np.where(found, np.minimum(u_lo, w[:, 0]), u_lo)
-        u_hi = np.where(found, np.maximum(u_hi, w[:, 1]), u_hi)
         redo = np.flatnonzero(~found | (u_lo < w[:, 0]) | (u_hi > w[:, 1]))
-        rows = np.concatenate([kept[first[redo]], once])
-        q, t0, t1, s_lo, s_hi = self._sweep(pos[rows], heading[rows], grow[rows],
-                                            np.concatenate([u_lo[redo], w_lo[once]]),
-                                            np.concatenate([u_hi[redo], w_hi[once]]))
-        n_redo = len(redo)
-        if n_redo:
-            new = ~found[redo]
-            slots = np.where(new, len(self._w) + np.cumsum(new) - 1, slot[redo])
-            if new.any():
-                add = int(new.sum())
-                self._w = np.concatenate([self._w, np.zeros((add, 2))])
-                self._start = np.concatenate([self._start, np.zeros(add, dtype=np.int64)])
-                self._count = np.concatenate([self._count, np.zeros(add, dtype=np.int64)])
-                names_all = np.concatenate([self._names, uniq[redo][new]])
-                order = np.argsort(names_all, kind="stable")
-                self._names = names_all[order]
-                self._slot = np.concatenate([self._slot, slots[new]])[order]
-            mine = q < n_redo
-            counts = np.bincount(q[mine], minlength=n_redo)
-            self._w[slots] = np.column_stack([u_lo[redo], u_hi[redo]])
-            self._count[slots] = counts
-            self._start[slots] = self._used + np.concatenate([[0], np.cumsum(counts)[:-1]])
-            self._append(np.stack([t0[mine], t1[mine], s_lo[mine], s_hi[mine]]))  # q sorted: by slot order
+        fnd, old_lo, old_hi = found[redo], w[redo, 0], w[redo, 1]
+        new_lo = np.where(fnd, np.minimum(wide_lo[redo], old_lo), wide_lo[redo])
+        new_hi = np.where(fnd, np.maximum(wide_hi[redo], old_hi), wide_hi[redo])
+        # a piece known over a window is swept only over what its new window adds, before and after it
+        left, right = ~fnd | (new_lo < old_lo), fnd & (new_hi > old_hi)
+        qj = np.concatenate([np.flatnonzero(left), np.flatnonzero(right)])
+        q_lo = np.concatenate([new_lo[left], old_hi[right]])
+        q_hi = np.concatenate([np.where(fnd, old_lo, new_hi)[left], new_hi[right]])
+        rows = np.concatenate([kept[first[redo]][qj], once])
+        q, t0, t1, s_lo, s_hi = self._sweep(pos[rows], heading[rows], grow[rows], np.concatenate([q_lo, w_lo[once]]),
+                                            np.concatenate([q_hi, w_hi[once]]))
+        n_q = len(qj)
+        if len(redo):
+            self._keep(uniq[redo], slot[redo], new_lo, new_hi, qj[q[q < n_q]],
+                       np.stack([t0[q < n_q], t1[q < n_q], s_lo[q < n_q], s_hi[q < n_q]]))
+            at = np.minimum(np.searchsorted(self._names, uniq[redo]), len(self._names) - 1)
             slot = slot.copy()
-            slot[redo] = slots
+            slot[redo] = self._slot[at]
         piece_slot = slot[inv]
         own, local = ragged(self._count[piece_slot])
-        flat = self._start[piece_slot][own] + local
-        cols = self._cols[:, flat]
-        other = q >= n_redo
-        return (np.concatenate([kept[own], once[q[other] - n_redo]]), np.concatenate([cols[0], t0[other]]),
+        cols = self._cols[:, self._start[piece_slot][own] + local]
+        meets = (cols[1] >= w_lo[kept][own]) & (cols[0] <= w_hi[kept][own])  # the body pieces its window asks for
+        own, cols = own[meets], cols[:, meets]
+        other = q >= n_q
+        return (np.concatenate([kept[own], once[q[other] - n_q]]), np.concatenate([cols[0], t0[other]]),
                 np.concatenate([cols[1], t1[other]]), np.concatenate([cols[2], s_lo[other]]),
                 np.concatenate([cols[3], s_hi[other]]))
+
+    def _keep(self, names, slot, lo, hi, key_of, block) -> None:
+        """Keep pieces ``names`` (slot -1: new) as known over ``[lo, hi]``: their old contacts and the new
+        ``block`` columns, row ``r`` of which is piece ``key_of[r]``'s."""
+        n = len(names)
+        new = slot < 0
+        if new.any():
+            add = int(new.sum())
+            fresh = len(self._w) + np.arange(add)
+            slot = slot.copy()
+            slot[new] = fresh
+            self._w = np.concatenate([self._w, np.zeros((add, 2))])
+            self._start = np.concatenate([self._start, np.zeros(add, dtype=np.int64)])
+            self._count = np.concatenate([self._count, np.zeros(add, dtype=np.int64)])
+            names_all = np.concatenate([self._names, names[new]])
+            order = np.argsort(names_all, kind="stable")
+            self._names = names_all[order]
+            self._slot = np.concatenate([self._slot, fresh])[order]
+        old_n = self._count[slot]
+        own, local = ragged(old_n)
+        old = self._cols[:, self._start[slot][own] + local]
+        key = np.concatenate([own, key_of])
+        order = np.argsort(key, kind="stable")
+        merged = np.concatenate([old, block], axis=1)[:, order]
+        counts = np.bincount(key, minlength=n)
+        self._w[slot] = np.column_stack([lo, hi])
+        self._count[slot] = counts
+        self._start[slot] = self._used + np.concatenate([[0], np.cumsum(counts)[:-1]])
+        self._append(merged)
 
     def _append(self, block: np.ndarray) -> None:
         need = self._used + block.shape[1]
