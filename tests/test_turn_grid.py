@@ -83,7 +83,7 @@ def _star():
 @pytest.mark.parametrize("kin", [Kinematics(1.0, 60.0, True, False, None, None, 0.45),
                                  Kinematics(1.0, 60.0, True, True, 0.8, 120.0, 0.45)])
 def test_kept_still_pieces_answer_as_sweeping_each(kin, monkeypatch):
-    """The same unsafe departures whether the named pieces are kept or each swept (up to the 2e-9 deg pad)."""
+    """The same unsafe departures whether the named pieces are kept or each swept (up to their 2e-9 deg pad)."""
     nodes, edges = _star()
     times = np.ones(len(edges))
     kept = EdgeSafety(_world(), VERTS, nodes, edges, times, 0.05, 0.05, kinematics=kin)
@@ -140,3 +140,21 @@ def test_differential_plan_through_a_crossing_validates(tmp_path):
     robot = cart(kinematics="differential", acceleration=1.0, angular_acceleration=180.0)
     _, fleet, _ = planned(cell(robot, dynamic=[crossing]), tmp_path)
     assert fleet.robots[0].solved
+
+
+def test_a_name_two_kinds_of_piece_share_sweeps_each_on_its_own():
+    from swarmplan_cli.safety.turns import StillContacts
+
+    obstacles = _world()
+    still = StillContacts(obstacles, VERTS)
+    pos = np.array([[2.0, 1.0], [2.0, 1.0], [2.0, 1.0]])
+    heading, grow = np.array([0.0, 90.0, 360.0]), np.array([0.05, 0.05, 0.05])
+    lo, hi = np.full(3, -np.inf), np.full(3, np.inf)
+    got = still.contacts(np.array([7, 7, 7]), pos, heading, grow, lo, hi)
+    q, p, _, _ = obstacles.sweeps(VERTS, pos, pos, heading, grow, cache=False)
+    t0, _ = obstacles.spans(p)
+    for i in range(3):
+        np.testing.assert_allclose(np.sort(got[1][got[0] == i]), np.sort(t0[q == i]))
+    assert still.swept == 2  # 0 and 360 deg are one piece; 90 deg is swept apart
+    again = still.contacts(np.array([7]), pos[:1], np.array([90.0]), grow[:1], lo[:1], hi[:1])
+    np.testing.assert_allclose(np.sort(again[1]), np.sort(t0[q == 1]))

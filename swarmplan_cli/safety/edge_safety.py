@@ -20,7 +20,7 @@ from ..util import ragged, union, unique
 from .bodies import ObstacleSet
 from .broad_phase import SegmentBoxes
 from .interval_sets import INF, IntervalStore, _split, merge_intervals
-from .turns import StillContacts, grid_cell, turn_cells
+from .turns import NAME_TOL, StillContacts, grid_cell, turn_cells
 
 if TYPE_CHECKING:
     from .projections import Imprints
@@ -465,9 +465,9 @@ class EdgeSafety:
             k = sg - np.searchsorted(move, mv)
             own = 2 * np.asarray(edges, dtype=np.int64)[mv] + np.asarray(forwards, dtype=bool)[mv]
             base = (len(self.nodes) * int(round(360.0 / self._turn_cell)) + 4 * len(self.nodes))
-            names = np.where(names < 0, base + 8 * own + 2 * k + (side == 2), names)
-            # an end piece named by its node's heading may be another edge's, headings equal within 1e-9 deg
-            grow = self.margin + self.radius * np.radians(0.5 * (hi_h - lo_h) + np.where(side > 0, 2e-9, 0.0))
+            names = np.where((names < 0) & (side > 0), base + 8 * own + 2 * k + (side == 2), names)
+            # a named piece may be swept as another edge's, its heading the same within NAME_TOL (unwrapped apart)
+            grow = self.margin + self.radius * np.radians(0.5 * (hi_h - lo_h) + 2.0 * NAME_TOL)
             q, t0, t1, f_lo, f_hi = self._still.contacts(names, p0[sg, :2], 0.5 * (lo_h + hi_h), grow,
                                                          t_lo[mv] + s_start, t_hi[mv] + s_end)
             span = frac1[q] - frac0[q]
@@ -478,7 +478,7 @@ class EdgeSafety:
     def _turn_names(self, ij, p0, p1, cell_of, side):
         """Names (:class:`StillContacts`) of turn pieces of moves ``ij`` (directed node pairs) on segments from
         ``p0`` to ``p1``: a full cell by its place and cell, an end piece at its node's own heading by the node,
-        the end and the way it turns; -1 for the others (an edge's own heading of travel)."""
+        the end and the way it turns; -1 for the others."""
         if self._places is None:
             self._places = np.unique(self.nodes[:, :2], axis=0, return_inverse=True)[1].reshape(-1)
         n_cells = int(round(360.0 / self._turn_cell))
@@ -488,7 +488,7 @@ class EdgeSafety:
         placed = at_a | at_b
         names = np.where((cell_of >= 0) & placed, self._places[node] * n_cells + cell_of, -1)
         for s, h in ((1, p0[:, 2]), (2, p1[:, 2])):  # an end piece holding the turn's start, or its end
-            own = (side == s) & placed & (np.abs(angle_delta(h, self.nodes[node, 2])) <= 1e-9)
+            own = (side == s) & placed & (np.abs(angle_delta(h, self.nodes[node, 2])) <= NAME_TOL)
             up = p1[:, 2] > p0[:, 2]
             names = np.where(own, len(self.nodes) * n_cells + 4 * node + 2 * (s - 1) + up, names)
         return names

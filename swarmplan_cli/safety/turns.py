@@ -25,6 +25,7 @@ from ..util import ragged
 __all__ = ["StillContacts", "grid_cell", "turn_cells"]
 
 STILL_REACH = 0.0  # s: a piece swept for a window is swept this much before and after it too
+NAME_TOL = 1e-9  # deg: pieces of one name are at headings this close (else they are swept on their own)
 EDGE_TOL = 1e-9  # deg: a grid line this near a turn's end cuts nothing there
 
 
@@ -102,6 +103,7 @@ class StillContacts:
         self._names = np.zeros(0, dtype=np.int64)  # sorted names known
         self._slot = np.zeros(0, dtype=np.int64)  # their slots
         self._w = np.zeros((0, 2))  # window each slot is exact over
+        self._geometry = np.zeros((0, 2))  # its heading and clearance
         self._start = np.zeros(0, dtype=np.int64)  # its contacts in the flat columns
         self._count = np.zeros(0, dtype=np.int64)
         self._cols = np.zeros((4, 0))  # t0, t1, s_lo, s_hi (grown by doubling)
@@ -127,7 +129,7 @@ class StillContacts:
             ``(i, t0, t1, s_lo, s_hi)`` per contact: the piece, the body piece's span, and the still
             footprint's parameter range (as :meth:`ObstacleSet.sweeps` gives them).
         """
-        names = np.asarray(names, dtype=np.int64)
+        names = self._checked(np.asarray(names, dtype=np.int64), heading, grow)
         self.asked += len(names)
         kept = np.flatnonzero(names >= 0)
         once = np.flatnonzero(names < 0)
@@ -160,8 +162,10 @@ class StillContacts:
                                             np.concatenate([q_hi, w_hi[once]]))
         n_q = len(qj)
         if len(redo):
+            ref = kept[first[redo]]
             self._keep(uniq[redo], slot[redo], new_lo, new_hi, qj[q[q < n_q]],
-                       np.stack([t0[q < n_q], t1[q < n_q], s_lo[q < n_q], s_hi[q < n_q]]))
+                       np.stack([t0[q < n_q], t1[q < n_q], s_lo[q < n_q], s_hi[q < n_q]]),
+                       np.column_stack([heading[ref], grow[ref]]))
             at = np.minimum(np.searchsorted(self._names, uniq[redo]), len(self._names) - 1)
             slot = slot.copy()
             slot[redo] = self._slot[at]
@@ -175,7 +179,28 @@ class StillContacts:
                 np.concatenate([cols[1], t1[other]]), np.concatenate([cols[2], s_lo[other]]),
                 np.concatenate([cols[3], s_hi[other]]))
 
-    def _keep(self, names, slot, lo, hi, key_of, block) -> None:
+    def _checked(self, names, heading, grow):
+        """``names`` with -1 for each piece whose heading or clearance is not its name's (kept, or the first
+        asked now): a name that two kinds of piece would share sweeps neither for the other."""
+        named = np.flatnonzero(names >= 0)
+        if not len(named):
+            return names
+        u, first, inv = np.unique(names[named], return_index=True, return_inverse=True)
+        ref_h, ref_g = heading[named][first], grow[named][first]
+        if len(self._names):
+            at = np.minimum(np.searchsorted(self._names, u), len(self._names) - 1)
+            found = self._names[at] == u
+            slot = self._slot[at[found]]
+            ref_h[found], ref_g[found] = self._geometry[slot, 0], self._geometry[slot, 1]
+        inv = inv.reshape(-1)
+        off = np.abs(np.mod(heading[named] - ref_h[inv] + 180.0, 360.0) - 180.0) > NAME_TOL
+        off |= np.abs(grow[named] - ref_g[inv]) > 1e-12
+        if off.any():
+            names = names.copy()
+            names[named[off]] = -1
+        return names
+
+    def _keep(self, names, slot, lo, hi, key_of, block, geometry) -> None:
         """Keep pieces ``names`` (slot -1: new) as known over ``[lo, hi]``: their old contacts and the new
         ``block`` columns, row ``r`` of which is piece ``key_of[r]``'s."""
         n = len(names)
@@ -186,6 +211,7 @@ class StillContacts:
             slot = slot.copy()
             slot[new] = fresh
             self._w = np.concatenate([self._w, np.zeros((add, 2))])
+            self._geometry = np.concatenate([self._geometry, geometry[new]])
             self._start = np.concatenate([self._start, np.zeros(add, dtype=np.int64)])
             self._count = np.concatenate([self._count, np.zeros(add, dtype=np.int64)])
             names_all = np.concatenate([self._names, names[new]])
