@@ -86,8 +86,8 @@ def test_kept_still_pieces_answer_as_sweeping_each(kin, monkeypatch):
     """The same unsafe departures whether the named pieces are kept or each swept (up to their 2e-9 deg pad)."""
     nodes, edges = _star()
     times = np.ones(len(edges))
-    kept = EdgeSafety(_world(), VERTS, nodes, edges, times, 0.05, 0.05, kinematics=kin)
-    each = EdgeSafety(_world(), VERTS, nodes, edges, times, 0.05, 0.05, kinematics=kin)
+    kept = EdgeSafety(_world(), VERTS, nodes, edges, times, 0.05, 0.05, whole=True, kinematics=kin)
+    each = EdgeSafety(_world(), VERTS, nodes, edges, times, 0.05, 0.05, whole=True, kinematics=kin)
     ask = each._still.contacts
     monkeypatch.setattr(each._still, "contacts", lambda names, *rest: ask(np.full(len(names), -1), *rest))
     fwd = np.tile([True, False], len(edges))
@@ -102,7 +102,7 @@ def test_kept_still_pieces_answer_as_sweeping_each(kin, monkeypatch):
             assert len(la) == len(lb)
             np.testing.assert_allclose(clip(la), clip(lb), atol=1e-9)
             np.testing.assert_allclose(clip(ha), clip(hb), atol=1e-9)
-    whole = EdgeSafety(_world(), VERTS, nodes, edges, times, 0.05, 0.05, kinematics=kin)
+    whole = EdgeSafety(_world(), VERTS, nodes, edges, times, 0.05, 0.05, whole=True, kinematics=kin)
     whole.unsafe_many(es, fwd, np.full(len(es), -np.inf), np.full(len(es), np.inf))
     assert whole._still.swept < whole._still.asked  # the hub's cells are swept once for all its edges
 
@@ -112,7 +112,7 @@ def test_turn_grid_departures_hold_every_meeting(accel):
     """Densely in time: a departure at which the turning robot touches the body is always forbidden."""
     kin = Kinematics(1.0, 45.0, True, False, accel, None if accel is None else 90.0, 0.45)
     nodes, edges = _star()
-    es = EdgeSafety(_world(), VERTS, nodes, edges, np.ones(len(edges)), 0.0, 0.05, kinematics=kin)
+    es = EdgeSafety(_world(), VERTS, nodes, edges, np.ones(len(edges)), 0.0, 0.05, whole=True, kinematics=kin)
     rows = np.array([[0.0, 2.0, -1.0, 0.0], [4.0, 2.0, 5.0, 0.0], [8.0, 2.0, -1.0, 0.0]])
     sweeper = np.array([[-0.3, -0.3], [0.3, -0.3], [0.3, 0.3], [-0.3, 0.3]])
     met = 0
@@ -158,3 +158,22 @@ def test_a_name_two_kinds_of_piece_share_sweeps_each_on_its_own():
     assert still.swept == 2  # 0 and 360 deg are one piece; 90 deg is swept apart
     again = still.contacts(np.array([7]), pos[:1], np.array([90.0]), grow[:1], lo[:1], hi[:1])
     np.testing.assert_allclose(np.sort(again[1]), np.sort(t0[q == 1]))
+
+
+def test_still_pieces_asked_over_growing_windows_meet_what_a_sweep_of_each_window_meets():
+    from swarmplan_cli.safety.turns import StillContacts
+
+    obstacles = _world()
+    still = StillContacts(obstacles, VERTS)
+    pos = np.array([[2.0, 1.0], [2.0, 3.0]])
+    heading, grow = np.array([10.0, 80.0]), np.array([0.05, 0.05])
+    for lo, hi in [(1.0, 2.0), (0.5, 5.0), (3.0, 7.5), (0.0, 8.0)]:
+        w_lo, w_hi = np.full(2, lo), np.full(2, hi)
+        got = still.contacts(np.array([3, 4]), pos, heading, grow, w_lo, w_hi)
+        q, p, _, _ = obstacles.sweeps(VERTS, pos, pos, heading, grow, w_lo, w_hi, cache=False)
+        t0, t1 = obstacles.spans(p)
+        for i in range(2):
+            want = set(zip(t0[q == i].tolist(), t1[q == i].tolist()))
+            have = set(zip(got[1][got[0] == i].tolist(), got[2][got[0] == i].tolist()))
+            assert want <= have  # every body piece the window's sweep meets (and perhaps a repeat)
+            assert all(b >= lo and a <= hi for a, b in have)

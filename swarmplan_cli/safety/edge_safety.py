@@ -435,9 +435,9 @@ class EdgeSafety:
         turn = p1[:, 2] - p0[:, 2]  # unwrapped along the move
         rot_sweep = self.radius * np.radians(np.abs(turn))
         parts = np.maximum(1, np.ceil(rot_sweep / max(self.step, 1e-3))).astype(int)
-        # turns on the spot are cut on the heading grid, their still pieces asked once (docs/design/safety.md,
-        # 'Turns on a heading grid'); the other segments as before
-        spot = (p0[:, 0] == p1[:, 0]) & (p0[:, 1] == p1[:, 1]) & (turn != 0.0) & TURN_GRID
+        # turns on the spot are cut on the heading grid, their still pieces asked once, when every traversal is
+        # asked for all times (docs/design/safety.md, 'Turns on a heading grid'); the other segments as before
+        spot = (p0[:, 0] == p1[:, 0]) & (p0[:, 1] == p1[:, 1]) & (turn != 0.0) & TURN_GRID & self.whole
         parts[spot] = 0
         sg, sub = ragged(parts)
         frac0, frac1 = sub / parts[sg], (sub + 1) / parts[sg]
