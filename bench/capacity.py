@@ -5,7 +5,11 @@ unmeasured run), timed end to end; the study's own wall time (capacity.json `wal
 start-up excluded) is given too. The two must give the same numbers (plan times aside). Timings are
 reported, never asserted.
 
-Usage: python bench/capacity.py [--scenario scenarios/hall-capacity.yaml] [--sizes 8,16,24] [--trials 4]
+The default study is the shipped hall's own sizes (8 to 32) with 6 trials each (24 trials, about a minute
+serially): a study a user runs is of this size or larger, and the cluster's few seconds of start-up weigh less
+in it than in a toy one (docs/design/study.md, 'Workers forked').
+
+Usage: python bench/capacity.py [--scenario scenarios/hall-capacity.yaml] [--sizes 8,16,24,32] [--trials 6]
                                 [--workers 2] [--rounds 1]
 """
 
@@ -44,8 +48,8 @@ def cpu(doc: dict) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "hall-capacity.yaml")
-    ap.add_argument("--sizes", default="8,16,24")
-    ap.add_argument("--trials", type=int, default=4)
+    ap.add_argument("--sizes", default="8,16,24,32")
+    ap.add_argument("--trials", type=int, default=6)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=1, help="Serial and distributed runs, interleaved.")
     args = ap.parse_args()
