@@ -85,7 +85,7 @@ def record_peers(out: Path) -> None:
 
 
 def _normal(path: Path) -> bytes:
-    """A file's bytes; in JSON, a path under a temporary folder (roadmap cache files) counts by its name only."""
+    """A file's bytes; in JSON, a path under a temporary folder or of a roadmap cache file counts by its name only."""
     data = path.read_bytes()
     if path.suffix != ".json":
         return data
@@ -95,8 +95,8 @@ def _normal(path: Path) -> bytes:
             return {k: walk(x) for k, x in v.items()}
         if isinstance(v, list):
             return [walk(x) for x in v]
-        if isinstance(v, str) and v.startswith(tempfile.gettempdir() + os.sep):
-            return Path(v).name
+        if isinstance(v, str) and (v.startswith(tempfile.gettempdir() + os.sep) or v.endswith(".npz")):
+            return Path(v).name  # a cache file's folder is the recording's own
         return v
 
     return json.dumps(walk(json.loads(data)), indent=1).encode()
