@@ -458,8 +458,7 @@ def export(
     out_dir = out if out is not None else (plan.parent if fmt == "csv" else plan.parent / "ros")
     _folder(out_dir, "--out")
     for name in skipped:
-        typer.echo(f"warning: {name} is not planned: left out; the robots planned after it did not see it standing at "
-                   "its start and may drive through it (swarmplan validate says where)", err=True)
+        typer.echo(f"warning: {_left_out(doc, name)}", err=True)
     try:
         written = [write_csv(samples, out_dir / "trajectories.csv")] if fmt == "csv" else \
             write_ros_paths(samples, out_dir, ros1=fmt == "ros1")
@@ -467,6 +466,20 @@ def export(
         _fail(f"{plan}: {exc}")
     for p in written:
         typer.echo(f"wrote {p}")
+
+
+def _left_out(doc: dict, name: str) -> str:
+    """The export's warning for unplanned robot ``name``: which planned robots may drive through its start."""
+    from .output import planned_before
+
+    before = planned_before(doc, name)
+    said = f"{name} is not planned: left out"
+    if before == []:
+        return said
+    who = "robots planned before it" if before is None else \
+        ", ".join(before[:3]) + (f" and {len(before) - 3} more" if len(before) > 3 else "")
+    return (f"{said}; {who} did not avoid it standing at its start and may drive through it there "
+            "(swarmplan validate says where)")
 
 
 @app.command()

@@ -113,7 +113,7 @@ def test_unplanned_robots_are_left_out_and_bad_input_exits_2(tmp_path):
     path.write_text(json.dumps(doc))
     res = runner.invoke(app, ["export", str(path), "--format", "ros", "--rate", "2"])
     assert res.exit_code == 0 and "warning: stuck is not planned: left out" in res.output
-    assert "may drive through it" in res.output
+    assert "robots planned before it did not avoid it standing at its start and may drive through it" in res.output
     (f,) = (tmp_path / "ros").iterdir()
     assert f.name == "a_b_c.yaml"
     msg = yaml.safe_load(f.read_text())
@@ -146,3 +146,19 @@ def test_with_rows_keeps_every_corner_of_the_plan(tmp_path):
     plain = runner.invoke(app, ["export", str(path), "--rate", "1", "--out", str(tmp_path / "plain")])
     assert plain.exit_code == 0
     assert sum(1 for r in csv.reader((tmp_path / "plain" / "trajectories.csv").open()) if r[0] == "d") == 4
+
+
+def test_the_left_out_warning_names_the_robots_planned_before_the_unplanned_one(tmp_path):
+    doc = plan_of(plan_entry("first", [[0, 1, 1, 0], [1, 2, 1, 0]]), plan_entry("stuck", [[0, 5, 5, 0]], solved=False),
+                  plan_entry("last", [[0, 3, 3, 0], [1, 3, 4, 0]]))
+    doc["order"] = {"planned": ["first", "stuck", "last"], "attempts": 1}
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(doc))
+    res = runner.invoke(app, ["export", str(path), "--format", "csv"])
+    assert res.exit_code == 0
+    assert "warning: stuck is not planned: left out; first did not avoid it standing at its start" in res.output
+    assert "last" not in res.output.split("warning:")[1].split("\n")[0]  # planned after it, so it kept clear
+    doc["order"]["planned"] = ["stuck", "first", "last"]
+    path.write_text(json.dumps(doc))
+    res = runner.invoke(app, ["export", str(path), "--format", "csv"])
+    assert res.exit_code == 0 and "warning: stuck is not planned: left out\n" in res.output

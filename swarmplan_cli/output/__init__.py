@@ -12,7 +12,7 @@ from ..util.lazy import face
 
 __getattr__, __dir__, __all__ = face(__name__, {
     "plan_json": ["plan_document", "write_json"],
-    "exports": ["EXPORT_FORMATS", "Samples", "plan_samples", "resample_trajectory", "ros_path_yaml", "write_csv",
+    "exports": ["EXPORT_FORMATS", "Samples", "plan_samples", "planned_before", "resample_trajectory", "ros_path_yaml", "write_csv",
                 "write_ros_paths"],
     "pictures": ["animation_frame_count", "render_run", "robot_colors", "snapshot_figure", "snapshot_times"],
 })

@@ -19,8 +19,8 @@ import numpy as np
 
 from ..util import write_bytes_atomic
 
-__all__ = ["EXPORT_FORMATS", "Samples", "resample_trajectory", "plan_samples", "write_csv", "ros_path_yaml",
-           "write_ros_paths"]
+__all__ = ["EXPORT_FORMATS", "Samples", "resample_trajectory", "plan_samples", "planned_before", "write_csv",
+           "ros_path_yaml", "write_ros_paths"]
 
 #: The formats of ``swarmplan export``: CSV rows, ROS 2 ``nav_msgs/msg/Path`` YAML, ROS 1 ``nav_msgs/Path`` YAML.
 EXPORT_FORMATS = ("csv", "ros", "ros1")
@@ -125,6 +125,18 @@ def plan_samples(plan: dict, rate: float, with_rows: bool = False) -> tuple[list
         except ValueError as exc:
             raise ValueError(f"robot {name}: {exc}") from None
     return out, skipped
+
+
+def planned_before(plan: dict, name: str) -> list[str] | None:
+    """The solved robots planned before ``name`` in the plan's final order (``order.planned``): those that did
+    not avoid its start, as only robots planned after a robot see it there. None when the plan gives no order.
+    """
+    order = plan.get("order") if isinstance(plan, dict) else None
+    planned = order.get("planned") if isinstance(order, dict) else None
+    if not isinstance(planned, list) or name not in planned:
+        return None
+    solved = {r.get("name") for r in plan.get("robots", []) if isinstance(r, dict) and r.get("solved")}
+    return [n for n in planned[:planned.index(name)] if n in solved]
 
 
 def write_csv(samples: list[Samples], path) -> Path:
