@@ -533,6 +533,9 @@ def _sizes_option(text: Optional[str]) -> Optional[list[int]]:
             start, stop, step = bits[0], bits[1], bits[2] if len(bits) == 3 else 1
             if step < 1:
                 raise ValueError
+            if stop < start:
+                _fail(f"--sizes {text}: from:to:step runs from {start} up to {stop}, which is smaller; give"
+                      f" {stop}:{start}:{step}")
             sizes = list(range(start, stop + 1, step))
         else:
             sizes = [int(b) for b in text.split(",") if b.strip()]
@@ -610,7 +613,13 @@ def capacity(
     except SchedulerUnreachable as exc:
         _fail(str(exc))
     _print_study(doc)
-    typer.echo(f"wrote {out_dir / 'capacity.json'}")
+    for name in ("capacity.json", "capacity.csv", "capacity.png"):
+        if name != "capacity.png" or (plot and doc["sizes"]):
+            typer.echo(f"wrote {out_dir / name}")
+
+
+def _many(n: int, word: str) -> str:
+    return f"{n} {word}" + ("" if n == 1 else "s")
 
 
 def _print_study(doc: dict) -> None:
@@ -625,7 +634,7 @@ def _print_study(doc: dict) -> None:
                    f" {num(r['makespan_mean']):>9} {num(r['makespan_p95']):>8} {num(r['delay_mean']):>7}"
                    f" {num(r['plan_s_mean']):>7}")
     s = doc["summary"]
-    cap = "none of the sizes" if s["capacity"] is None else f"{s['capacity']} robots"
+    cap = "none of the sizes" if s["capacity"] is None else _many(s["capacity"], "robot")
     rule = f"success rate >= {s['success_threshold']:g}"
     if s.get("capacity_is_lower_bound"):
         cap, rule = f"at least {cap}", rule + " up to the largest size tried; try larger --sizes"
@@ -637,8 +646,9 @@ def _print_study(doc: dict) -> None:
     typer.echo(f"capacity: {cap} ({rule}); {mode}, {doc['wall_s']:.1f} s")
     at = next((r for r in doc["sizes"] if r["size"] == s["capacity"]), None)
     if at is not None and at["wilson_low"] < s["success_threshold"]:
-        typer.echo(f"note: from {at['trials']} trials, the 95 % interval of the success rate at {at['size']} robots"
+        typer.echo(f"note: from {_many(at['trials'], 'trial')}, the 95 % interval of the success rate at"
+                   f" {_many(at['size'], 'robot')}"
                    f" reaches down to {at['wilson_low']:.2f}; more --trials narrow it")
     if s["delay_threshold"] is not None:
-        at = "no size" if s["delay_exceeded_at"] is None else f"{s['delay_exceeded_at']} robots"
+        at = "no size" if s["delay_exceeded_at"] is None else _many(s["delay_exceeded_at"], "robot")
         typer.echo(f"mean delay first exceeds {s['delay_threshold']:g} s at: {at}")

@@ -204,6 +204,15 @@ def test_cli_capacity_serial_prints_the_answer(small, folder):
     assert "mean delay first exceeds 0.1 s at" in res.output
     doc = json.loads((out / "capacity.json").read_text())
     assert doc["settings"] == {"sizes": [2, 5], "trials": 2, "seed": 9, "success": 0.5, "delay": 0.1, "mode": "serial"}
+    for name in ("capacity.json", "capacity.csv", "capacity.png"):
+        assert f"wrote {out / name}" in res.output and (out / name).is_file()
+    assert " 1 robots" not in res.output and " 1 trials" not in res.output
+
+
+def test_sizes_running_downwards_are_refused_with_the_way_round(small, folder):
+    res = runner.invoke(app, ["capacity", str(small), "--serial", "--out", str(folder / "down"), "--sizes", "10:4:2"])
+    assert res.exit_code == 2
+    assert "runs from 10 up to 4, which is smaller; give 4:10:2" in res.output
 
 
 def test_check_on_a_scheduler_started_here_keeps_table_and_junit(cluster, folder, tmp_path):
