@@ -295,7 +295,7 @@ def _print_plan(doc: dict) -> None:
     order = doc.get("order", {})
     improve = order.get("improve", {})
     if len(order.get("planned", [])) > 1 and order.get("attempts"):  # none with planner.fleet: conflict-based
-        parts = [f"{order['attempts']} attempt{'s' if order['attempts'] > 1 else ''}"]
+        parts = [_many(order["attempts"], "attempt")]
         if doc["settings"].get("improve_attempts"):
             if improve.get("tried"):
                 parts.append(f"{improve['tried']} more tried for a lower sum of arrival times, {improve['kept']} kept")
@@ -362,7 +362,7 @@ def validate(
         typer.echo(f"info: {r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
     typer.echo(format_report(report))
     if all_planned and unplanned and report.ok:
-        typer.echo(f"FAIL (--all-planned): {len(unplanned)} robot{'s' if len(unplanned) > 1 else ''} not planned: "
+        typer.echo(f"FAIL (--all-planned): {_many(len(unplanned), 'robot')} not planned: "
                    f"{', '.join(str(r.get('name')) for r in unplanned)}")
     raise typer.Exit(0 if report.ok and not (all_planned and unplanned) else 1)
 
@@ -619,6 +619,7 @@ def capacity(
 
 
 def _many(n: int, word: str) -> str:
+    """``"1 robot"``, ``"3 robots"``."""
     return f"{n} {word}" + ("" if n == 1 else "s")
 
 
