@@ -54,6 +54,7 @@ bench-gain: install
 # Needless turning of rotating carts in a machining cell (issue #24): turning per cart, slow against fast turners.
 bench-turning: install
 	$(BIN)/python bench/turning.py
+	$(BIN)/python bench/turning.py --cell bars --no-alone
 
 # Random scenarios through run, validate and render; failing ones are written to outputs/fuzz/.
 # More: make fuzz FUZZ_ARGS="--cases 10000 --start 3000".

@@ -13,7 +13,10 @@ still there) at ``turn_rate`` 60 and 10: its arrival at both and the ratio.
 Targets: median turning beyond need <= 45 deg, no cart over 360 deg in all; a slow turner within 10 % of a
 fast one where turning is not needed to fit.
 
-Usage: python bench/turning.py [--write cell.yaml] [--carts 20] [--samples 1500] [--seed 3] [--no-alone]
+``--cell bars`` plans a second cell instead: six long bars (1.6 x 0.4 m) through the one door of a wall, past
+a shuttle (a new user's case, where bars turned 378-801 degrees where none is needed).
+
+Usage: python bench/turning.py [--cell machining|bars] [--write cell.yaml] [--carts 20] [--samples 1500] [--seed 3] [--no-alone]
 """
 
 from __future__ import annotations
@@ -81,6 +84,28 @@ def cell(carts: int = 20, samples: int = 1500, seed: int = 3) -> dict:
             "static_obstacles": statics, "dynamic_obstacles": dynamics, "robots": robots}
 
 
+def bars(count: int = 6, samples: int = 900) -> dict:
+    """A new user's cell of issue #24 as a scenario mapping: ``count`` long bars (1.6 x 0.4 m, rotating,
+    ``turn_rate`` 60) cross a 12 x 10 m cell through the one 1.5 m door of a wall, the west side's bars to the
+    east side's stations in reverse order, past a shuttle that drives up and down the east half; start and goal
+    headings are 0 (along the wall's normal, the heading the door lets through)."""
+    walls = [("wall-a", 1.75, 3.5), ("wall-b", 5.0, 2.6), ("wall-c", 8.9, 2.2)]
+    ys = np.linspace(1.0, 9.0, count)
+    return {"version": 1, "name": "bars-cell",
+            "description": "Long bars cross a cell through one door past a shuttle (issue #24, turning).",
+            "floor": {"width": 12.0, "height": 10.0}, "time": {"horizon": 90.0, "step": 0.05},
+            "planner": {"samples": samples, "min_edges": 6, "dilation": 0.05, "seed": 5},
+            "static_obstacles": [{"name": n, "shape": {"rectangle": {"width": 0.3, "height": h}}, "pose": [6.0, y, 0]}
+                                 for n, y, h in walls],
+            "dynamic_obstacles": [{"name": "shuttle", "shape": {"rectangle": {"width": 0.8, "height": 0.6}},
+                                   "motion": {"waypoints": [{"t": 0.0, "pose": [8.5, 0.6, 90]},
+                                                            {"t": 10.0, "pose": [8.5, 9.4, 90]},
+                                                            {"t": 20.0, "pose": [8.5, 0.6, 90]}], "repeat": True}}],
+            "robots": [{"name": f"bar-{k + 1}", "shape": {"rectangle": {"width": 1.6, "height": 0.4}},
+                        "start": [1.5, float(ys[k]), 0.0], "goal": [10.5, float(ys[count - 1 - k]), 0.0],
+                        "rotation": True, "turn_rate": 60.0, "speed": 0.8} for k in range(count)]}
+
+
 def turning(rows, start, goal) -> tuple[float, float]:
     """``(total turning, turning beyond |angle_delta(start, goal)|)`` of trajectory rows, in degrees."""
     th = np.asarray(rows, dtype=float)[:, 3]
@@ -131,6 +156,8 @@ def alone(data: dict, name: str, rate: float):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cell", choices=("machining", "bars"), default="machining",
+                    help="machining: the 20-cart cell; bars: six long bars through one door")
     ap.add_argument("--carts", type=int, default=20)
     ap.add_argument("--samples", type=int, default=1500)
     ap.add_argument("--seed", type=int, default=3, help="seed of the carts' stations and headings")
@@ -138,7 +165,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-alone", action="store_true", help="skip the slow-against-fast turner runs")
     ap.add_argument("--alone", type=int, default=4, help="carts with equal start and goal headings planned alone")
     args = ap.parse_args(argv)
-    data = cell(args.carts, args.samples, args.seed)
+    data = cell(args.carts, args.samples, args.seed) if args.cell == "machining" else bars()
     if args.write:
         import yaml
 

@@ -41,5 +41,5 @@ robots:
     rotation: true
 expect:
   solved: true
-  arrival: {carrier: 15.06, crosser: 10.13}
+  arrival: {carrier: 15.23, crosser: 10.13}
   tolerance: 0.01

@@ -126,6 +126,7 @@ def test_heading_layers_never_arrive_later_and_never_wind(seed, tmp_path, monkey
     import swarmplan_cli.fleet.graph as graph
 
     data = _cell(seed)
+    data["planner"]["turning_slack"] = 0.0  # the fastest plans on both graphs
     layered = _planned(data, tmp_path)
     monkeypatch.setattr(graph, "HEADING_LAYERS", False)
     plain = _planned(data, tmp_path)
@@ -147,3 +148,73 @@ def test_a_slow_turner_whose_headings_agree_is_as_fast_as_a_fast_one(tmp_path):
     assert fast.solved and slow.solved
     assert slow.arrival <= 1.10 * fast.arrival
     assert _turning(slow)[0] <= 1e-6 and _turning(fast)[0] <= 1e-6
+
+
+def _bars(count: int = 3) -> dict:
+    """Long bars through one door past a shuttle (bench/turning.py's bars cell, fewer bars)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    import turning
+
+    data = turning.bars(count, samples=500)
+    data["time"]["horizon"] = 60.0
+    return data
+
+
+def _winds(plan, robot) -> int:
+    _, net = _turning(plan)
+    return int(round(abs(net - float(angle_delta(robot["start"][2], robot["goal"][2]))) / 360.0))
+
+
+def test_turning_slack_keeps_bars_from_turning_for_nothing(tmp_path):
+    """The fastest plans of bars whose headings agree turn, some a whole turn; with the default slack none
+    turns, and each arrives within the slack of its travel time when planned in the same order as the
+    fastest plans (the first bar plans against the same bodies either way)."""
+    data = _bars()
+    fast = copy.deepcopy(data)
+    fast["planner"]["turning_slack"] = 0.0
+    sc_fast, sc = Scenario.model_validate(fast), Scenario.model_validate(data)
+    (tmp_path / "fast").mkdir()
+    (tmp_path / "slack").mkdir()
+    fastest, _, report = validated_plan(sc_fast, tmp_path / "fast")
+    assert report.ok, [str(v) for v in report.violations]
+    slack, _, report = validated_plan(sc, tmp_path / "slack")
+    assert report.ok, [str(v) for v in report.violations]
+    assert sum(_turning(r)[0] for r in fastest.robots if r.solved) > 360.0  # what the slack is for
+    assert all(r.solved for r in slack.robots)
+    for r in slack.robots:
+        assert _turning(r)[0] <= 1e-6
+    first_fast, first = fastest.robots[0], slack.robots[0]
+    assert first.arrival <= first_fast.arrival + sc.planner.turning_slack * first_fast.arrival + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(8))  # seed 6: the fastest plan turns 403 deg, the slack's 0 (0.017 s later)
+def test_turning_slack_never_costs_more_than_the_slack_and_never_winds(seed, tmp_path):
+    """One rotating cart: with slack its arrival is within the slack of the fastest, it turns no more than the
+    fastest plan, and it never winds a whole turn past the short way."""
+    data = _cell(seed)
+    fast = copy.deepcopy(data)
+    fast["planner"]["turning_slack"] = 0.0
+    data["planner"]["turning_slack"] = 0.2
+    quick, easy = _planned(fast, tmp_path), _planned(data, tmp_path)
+    assert easy.solved == quick.solved
+    if not quick.solved:
+        return
+    assert easy.arrival <= quick.arrival * 1.2 + 1e-9
+    assert _turning(easy)[0] <= _turning(quick)[0] + 1e-6
+    need = abs(float(angle_delta(data["robots"][0]["start"][2], data["robots"][0]["goal"][2])))
+    if easy.arrival > quick.arrival + 1e-9:  # it gave up time: then it turns within its arc
+        assert _turning(easy)[0] <= need + 1.0 + 1e-6
+    assert _winds(easy, data["robots"][0]) == 0
+
+
+def test_turning_slack_is_a_planner_setting_with_a_clear_error():
+    from pydantic import ValidationError
+
+    data = _cell(0)
+    assert Scenario.model_validate(data).planner.turning_slack == 0.05
+    data["planner"]["turning_slack"] = -0.1
+    with pytest.raises(ValidationError, match="turning_slack"):
+        Scenario.model_validate(data)

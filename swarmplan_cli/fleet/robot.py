@@ -16,7 +16,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..util import ragged, unique
-from ..geometry import StaticWorld, circumradius
+from ..geometry import StaticWorld, angle_delta, circumradius
 from ..safety import INF, EdgeSafety, LazyNodeIntervals, ObstacleSet, SegmentBoxes, merge_intervals, node_intervals
 from ..search import SearchProblem, SearchResult, per_traversal, sipp
 from .graph import Leg, MissionGraph, _of_shared, imprint_key, mission_graph, roadmap_edge_ids
@@ -25,6 +25,9 @@ from .kinematic import kinematics_of
 from .trajectory import RobotPlan, solved_plan, unsolved_plan
 
 __all__ = ["plan_robot"]
+
+TURN_BEYOND_NEED = 1.0  # deg: a plan turning less than this beyond its legs' short arcs keeps its fastest path
+ARC_EPS = 1e-6  # deg: a node's heading this close to an arc's end lies on it
 
 
 def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSet, scenario, later_goals=(),
@@ -88,6 +91,9 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     tick = None if progress is None else partial(_say_expanded, progress, robot.name, t_start)
     searched = constraints.wrap(asked) if constraints else asked
     result = _search(graph, searched, robot, horizon, crossings, known_edges, from_start, tick)
+    slack = planner.turning_slack if constraints is None and kinematics_of(robot) is None else 0.0
+    if result.solved and slack > 0 and graph.turns is not None:
+        result = _turning_less(graph, searched, robot, result, poses, slack, crossings, known_edges, from_start, tick)
     t_end = time.perf_counter()
     stats = {
         "attach_s": t_graph - t_start + built_s,
@@ -305,20 +311,21 @@ def _near_goals(tree: cKDTree, goals: np.ndarray, radius: np.ndarray):
 
 
 def _search(graph: MissionGraph, asked: _MissionSafety, robot, horizon: float, crossings, known_edges, from_start,
-            tick) -> SearchResult:
+            tick, csr: tuple | None = None) -> SearchResult:
     """SIPP over the mission graph; while a move cut by the time cap may hide a path, again with the cap doubled.
 
     The cap starts at twice the static shortest time after the release (plus
     10 s) and never passes the horizon.
     """
     heuristic, s_node = graph.heuristic, graph.s_node
+    indptr, indices, edge_of = csr if csr is not None else (graph.indptr, graph.indices, graph.edge_of)
     cap = min(horizon, robot.release + 2.0 * float(min(heuristic[s_node], horizon)) + 10.0)
     while True:
         if not np.isfinite(heuristic[s_node]):
             return SearchResult(False, None, reason="start and goal are not connected on the roadmap "
                                 "(no path even without moving obstacles)")
         problem = SearchProblem(
-            graph.indptr, graph.indices, graph.edge_of, graph.times_all, graph.edge_tail, None, None, None,
+            indptr, indices, edge_of, graph.times_all, graph.edge_tail, None, None, None,
             asked.unsafe_departures, heuristic, s_node, graph.park, release=robot.release, horizon=cap,
             intervals=asked.intervals, crossings=crossings, known_edges=known_edges, from_start=from_start, tick=tick,
             edge_turn=graph.turns,
@@ -328,6 +335,35 @@ def _search(graph: MissionGraph, asked: _MissionSafety, robot, horizon: float, c
         if result.solved or not result.pruned or cap >= horizon:
             return result
         cap = min(horizon, 2.0 * cap)
+
+
+def _turning_less(graph: MissionGraph, asked, robot, fastest: SearchResult, poses: np.ndarray, slack: float,
+                  crossings, known_edges, from_start, tick) -> SearchResult:
+    """``fastest``, or a plan turning only within each leg's short arc from its start to its goal heading when it
+    turns more than that and the other arrives at most ``slack`` of its travel time later (docs/design/fleet.md,
+    "Turning slack")."""
+    nodes = [step[0] for step in fastest.steps]
+    heading = poses[:, 2]
+    turned = float(np.abs(angle_delta(heading[nodes[:-1]], heading[nodes[1:]])).sum())
+    ends = [(layer.offset + layer.entry, layer.offset + layer.exit) for layer in graph.layers]
+    arcs = np.array([float(angle_delta(heading[a], heading[b])) for a, b in ends])
+    if turned <= float(np.abs(arcs).sum()) + TURN_BEYOND_NEED:
+        return fastest
+    on_arc = np.ones(len(poses), dtype=bool)  # the parking node (last) keeps its place
+    for (a, _), arc, lo, hi in zip(ends, arcs, graph.offsets[:-1], graph.offsets[1:]):
+        along = np.mod((heading[lo:hi] - heading[a]) * (1.0 if arc >= 0 else -1.0) + ARC_EPS, 360.0) - ARC_EPS
+        on_arc[lo:hi] = along <= abs(arc) + ARC_EPS
+    rows = np.repeat(np.arange(len(graph.indptr) - 1), np.diff(graph.indptr))
+    keep = on_arc[rows] & on_arc[graph.indices]
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[keep], minlength=len(graph.indptr) - 1))])
+    limit = robot.release + (1.0 + slack) * (fastest.arrival - robot.release)
+    result = _search(graph, asked, robot, limit, crossings, known_edges, from_start, tick,
+                     csr=(indptr, graph.indices[keep], graph.edge_of[keep]))
+    if result.solved and result.arrival <= limit:
+        result.expansions += fastest.expansions
+        return result
+    fastest.expansions += result.expansions
+    return fastest
 
 
 def _say_expanded(progress: Callable[[str], None], name: str, t_start: float, n: int) -> None:

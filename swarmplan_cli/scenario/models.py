@@ -146,6 +146,11 @@ class Planner(_Model):
         60.0, description="Seconds after the fleet plan begins past which no conflict-based search goes on "
         "(the best plan found by then is kept; robots left unplanned say so)."
     )
+    turning_slack: NonNegative = Field(
+        0.05, description="A rotating robot may arrive up to this fraction of its travel time later than its "
+        "fastest plan to turn no further than its start and goal headings need (each leg the short way round); "
+        "0: the fastest plan, however much it turns."
+    )
     moves: Literal["any-angle", "roadmap"] | None = Field(
         None, description="any-angle (the default): a robot may also drive straight between roadmap nodes that see "
         "each other (on a PRM near its static shortest path; on a lattice, its any-angle neighbourhood, see "

@@ -244,6 +244,10 @@ def random_scenario(seed: int) -> dict:
         if fleet.random() < 0.5:
             planner["group_limit"] = int(fleet.integers(2, 9))
 
+    slack = np.random.default_rng([seed, 22])  # its own stream too; absent: the default 0.05
+    if slack.random() < 0.3:
+        planner["turning_slack"] = float(slack.choice([0.0, 0.01, 0.2]))
+
     statics = []
     for i in range(int(rng.integers(0, 5))):
         statics.append({

@@ -44,7 +44,7 @@ def test_the_generator_reaches_every_feature():
             pass
         p = data["planner"]
         seen["lattice" if "roadmap" in p else "prm"] += 1
-        for key in ("max_edge", "margin", "resolution", "order", "improve_attempts", "reorder_attempts"):
+        for key in ("max_edge", "margin", "resolution", "order", "improve_attempts", "reorder_attempts", "turning_slack"):
             seen[key] += key in p
         for o in data["static_obstacles"]:
             seen["static " + _kind(o["shape"])] += 1
@@ -67,6 +67,7 @@ def test_the_generator_reaches_every_feature():
                 seen["footprint change"] += "shape" in leg
     kinds = ("rectangle", "regular", "circle", "ellipse", "polygon", "polygon off-centre", "polygon non-convex")
     wanted = ["lattice", "prm", "max_edge", "margin", "resolution", "order", "improve_attempts", "reorder_attempts",
+              "turning_slack",
               "circle motion", "repeat", "waypoints", "heading tangent", "heading fixed", "scale pair", "scale number",
               "rotation", "no rotation", "turn_rate", "priority", "release", "speed", "leg", "dwell",
               "differential", "reverse", "acceleration", "angular_acceleration",
