@@ -256,3 +256,46 @@ def test_not_connected_names_the_leg_whose_footprint_does_not_fit(tmp_path):
     assert reasons_of(tmp_path, data)["r"] == NOT_CONNECTED + (
         "the footprint does not fit through the free space between stop 0 and stop 1 (static obstacles grown by"
         " planner.dilation = 0.05 m, floor edges): no roadmap can join them")
+
+
+# a cart loops round the top band every 6 s: right along the goal's row (over the goal at about 1 s, 7 s, 13 s,
+# 19 s, ...), then back along the top edge, clear of it
+LOOP = {"name": "loop-cart", "shape": {"rectangle": {"width": 0.6, "height": 0.6}},
+        "motion": {"waypoints": [{"t": 0, "pose": [1.5, 8.5, 0]}, {"t": 2, "pose": [9.5, 8.5, 0]},
+                                 {"t": 3, "pose": [9.5, 9.5, 0]}, {"t": 5, "pose": [1.5, 9.5, 0]},
+                                 {"t": 6, "pose": [1.5, 8.5, 0]}], "repeat": True}}
+
+
+def test_a_goal_swept_again_and_again_by_a_looping_cart_is_warned_of_with_its_period(tmp_path):
+    # the goal must stay free from the arrival to the horizon, so the robot (there at 8 s at the earliest) waits
+    # out every pass and arrives after the last one before the horizon (20 s): its arrival follows the horizon
+    path = write(tmp_path, scenario(time={"horizon": 20.0, "step": 0.05}, dynamic_obstacles=[LOOP]))
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["run", str(path), "--out", str(out), "--cache-dir", str(tmp_path / "c"), "--no-pictures"])
+    assert res.exit_code == 0, res.output
+    plan = json.loads((out / "plan.json").read_text())
+    assert validate_plan(load_scenario(path), plan).ok
+    arrival = plan["robots"][0]["arrival_time"]
+    assert 19.0 < arrival < 20.0, arrival
+    m = re.search(r"warning: r's goal \(5\.50, 8\.50\) is swept by loop-cart again and again \(every 6\.0 s, a repeating"
+                  r" motion\); the goal must stay free from the arrival to the horizon \(20 s\), so r can arrive only"
+                  r" after loop-cart's last pass before it: at ([0-9.]+) s, after waiting ([0-9.]+) s; loop-cart comes"
+                  r" again at ([0-9.]+) s, after the horizon, where the plan no longer holds", res.output)
+    assert m, res.output
+    assert float(m.group(1)) == round(arrival, 2) and float(m.group(2)) > 10.0 and 24.0 < float(m.group(3)) < 25.5
+    assert "parks at" not in res.output, res.output  # the one warning says it all
+
+
+def test_a_goal_a_looping_cart_is_on_at_the_horizon_names_its_period_in_the_reason(tmp_path):
+    # the horizon (19 s) falls in a pass over the goal: no wait there lasts to the horizon
+    path = write(tmp_path, scenario(time={"horizon": 19.0, "step": 0.05}, dynamic_obstacles=[LOOP]))
+    why = reasons_of(tmp_path, scenario(time={"horizon": 19.0, "step": 0.05}, dynamic_obstacles=[LOOP]))["r"]
+    m = re.fullmatch(r"the goal is not free for good before the horizon: loop-cart comes back every 6\.0 s \(a"
+                     r" repeating motion\) and is there from ([0-9.]+) s to past the horizon \(19 s\), so no wait at"
+                     r" the goal lasts to the horizon", why)
+    assert m and 18.5 < float(m.group(1)) < 19.0, why
+    res = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "o2"), "--cache-dir", str(tmp_path / "c"),
+                              "--no-pictures"])
+    assert ("warning: r's goal (5.50, 8.50) is swept by loop-cart again and again (every 6.0 s, a repeating motion);"
+            " the goal must stay free from the arrival to the horizon (19 s), so r can arrive only after loop-cart's"
+            " last pass before it; r is not planned (its reason says why)") in res.output, res.output

@@ -28,7 +28,7 @@ from ..geometry import (APART, JOINED, NARROW, angle_delta, circumradius, disc_f
                         inradius, joined_in, shape_vertices)
 from ..scenario import lattice_frame
 from ..safety import INF, ObstacleSet, standing_bodies
-from .bodies import footprint_schedule, robot_bodies
+from .bodies import footprint_schedule, obstacle_bodies, robot_bodies
 from .robot import plan_robot
 
 __all__ = ["explain_unplanned"]
@@ -99,6 +99,8 @@ class _Why:
         self.margin = self.scenario.planner.margin
         self.graph = fleet.graph_of(robot)
         self.legs = fleet.mission_of(robot)
+        # (start, period) of each moving obstacle that repeats itself, by name
+        self.periods = {b.name: b.motion.period() for b in obstacle_bodies(self.scenario) if b.motion.period()}
 
     def at_start(self, obstacles: ObstacleSet):
         return standing_bodies(obstacles, self.legs[0].verts, self.robot.start, self.margin)
@@ -121,12 +123,20 @@ class _Why:
             return f"the start is reached by {who} at {_s(first)}, before the release at {_s(self.robot.release)}"
         if said.startswith(GOAL_NOT_FREE):
             stay = [(n, lo) for n, lo, hi in self.at_goal(self.obstacles) if hi == INF]
-            return said + ": " + "; ".join(f"{n} is there from {_s(lo)} on" for n, lo in stay) if stay else said
+            return said + ": " + "; ".join(self._stays(n, lo) for n, lo in stay) if stay else said
         if said == NO_PATH:
             return self._no_path() or said
         if _off_the_roadmap(said):
             return f"{said}: {self._not_connected()}"
         return said
+
+    def _stays(self, name: str, lo: float) -> str:
+        """A body at the goal from ``lo`` to the horizon: for good, or (a repeating one) on this pass."""
+        rep = self.periods.get(name)
+        if rep is None:
+            return f"{name} is there from {_s(lo)} on"
+        return (f"{name} comes back every {rep[1]:.1f} s (a repeating motion) and is there from {_s(lo)} to past the"
+                f" horizon ({_s(self.scenario.time.horizon)}), so no wait at the goal lasts to the horizon")
 
     def _not_connected(self) -> str:
         """Does the footprint fit through the free space between start and goal: what can be told, and what to do."""
