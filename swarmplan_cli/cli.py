@@ -98,6 +98,9 @@ def main() -> None:
 
 # ---------------------------------------------------------------- commands
 
+_TIME_LIMIT_HELP = ("Override planner.time_limit: seconds after the fleet plan begins past which no "
+                    "conflict-based search goes on (above 0).")
+
 _INTERVALS_HELP = ("Robots in intervals.png, longest waits first (default 12); 'all' for every robot, "
                    "12 a page: intervals-1.png, intervals-2.png, ...")
 
@@ -193,6 +196,7 @@ def run(
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>/)."),
     cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ beside the output folder, in its parent; outputs/roadmaps/ without --out)."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Override planner.seed."),
+    time_limit: Optional[float] = typer.Option(None, "--time-limit", metavar="SECONDS", help=_TIME_LIMIT_HELP),
     pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw pictures beside plan.json (--no-pictures: none at all, GIF included)."),
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
     frames: Optional[int] = typer.Option(None, "--frames", min=2, help="Number of GIF frames (default 10 per simulated second, at most 300)."),
@@ -210,9 +214,12 @@ def run(
     from .fleet import plan_scenario
 
     shown = _intervals_shown(intervals)
+    limit = _time_limit_option(time_limit)
     sc = _load(scenario)
     if seed is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"seed": seed})})
+    if limit is not None:
+        sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"time_limit": limit})})
     out_dir = out if out is not None else Path("outputs") / sc.name
     if cache_dir is None:  # beside the output folder: outputs/roadmaps/ for the default outputs/<name>/
         cache_dir = out_dir.parent / "roadmaps"
@@ -265,6 +272,15 @@ def _drop_stale_pictures(out_dir: Path, written) -> list[Path]:
     for path in gone:
         path.unlink()
     return gone
+
+
+def _time_limit_option(value: Optional[float]) -> Optional[float]:
+    """``--time-limit``: None (the scenario's planner.time_limit), or a number of seconds above 0; else exit 2."""
+    import math
+
+    if value is not None and not (math.isfinite(value) and value > 0.0):
+        _fail(f"--time-limit {value:g}: must be a number of seconds above 0 (it overrides planner.time_limit)")
+    return value
 
 
 def _intervals_shown(value: str):
@@ -577,6 +593,8 @@ def capacity(
     sizes: Optional[str] = typer.Option(None, "--sizes", help="Fleet sizes: 5,10,20 or from:to:step (overrides capacity.sizes)."),
     trials: Optional[int] = typer.Option(None, "--trials", min=1, help="Trials per size (overrides capacity.trials)."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Seed of the draws (overrides capacity.seed)."),
+    time_limit: Optional[float] = typer.Option(None, "--time-limit", metavar="SECONDS",
+                                               help=_TIME_LIMIT_HELP.replace("Override", "Override in every trial")),
     success: float = typer.Option(0.95, "--success", min=0.0, max=1.0, help="Success rate a size needs to count."),
     delay: Optional[float] = typer.Option(None, "--delay", min=0.0, help="Also report the first size whose mean delay exceeds this (s)."),
     workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Worker processes of the local Dask cluster (default: cores; 1: serial)."),
@@ -593,6 +611,7 @@ def capacity(
     from .study import run_study, sizes_problem
     from .util import SchedulerUnreachable
 
+    limit = _time_limit_option(time_limit)
     sc = _load(scenario)
     if sc.capacity is None:
         _fail(f"{scenario}: capacity: the scenario has no capacity block (see docs/spec/scenario-format.md)")
@@ -609,7 +628,7 @@ def capacity(
         with engine:
             doc = run_study(sc, scenario, engine, out_dir=out_dir, sizes=chosen, trials=trials, seed=seed,
                             success=success, delay=delay, cache_dir=cache_dir.absolute(), plot=plot,
-                            progress=_trial_counter(quiet))
+                            progress=_trial_counter(quiet), time_limit=limit)
     except SchedulerUnreachable as exc:
         _fail(str(exc))
     _print_study(doc)

@@ -203,10 +203,30 @@ def test_cli_capacity_serial_prints_the_answer(small, folder):
     assert "capacity: " in res.output and "(success rate >= 0.5" in res.output
     assert "mean delay first exceeds 0.1 s at" in res.output
     doc = json.loads((out / "capacity.json").read_text())
-    assert doc["settings"] == {"sizes": [2, 5], "trials": 2, "seed": 9, "success": 0.5, "delay": 0.1, "mode": "serial"}
+    assert doc["settings"] == {"sizes": [2, 5], "trials": 2, "seed": 9, "success": 0.5, "delay": 0.1, "mode": "serial",
+                               "time_limit": 60.0}  # the scenario's planner.time_limit (its default)
     for name in ("capacity.json", "capacity.csv", "capacity.png"):
         assert f"wrote {out / name}" in res.output and (out / name).is_file()
     assert " 1 robots" not in res.output and " 1 trials" not in res.output
+
+
+def test_capacity_time_limit_goes_to_every_trial_and_the_failed_trials_scenario(small, folder):
+    out = folder / "limit"
+    res = runner.invoke(app, ["capacity", str(small), "--serial", "--out", str(out), "--cache-dir",
+                              str(folder / "cache"), "--sizes", "8", "--time-limit", "7.5", "--no-plot"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads((out / "capacity.json").read_text())
+    assert doc["settings"]["time_limit"] == 7.5
+    failed = out / "failed-n8"
+    assert failed.is_dir(), res.output  # this small hall fails some trials of 8 robots (a short horizon)
+    sc = load_scenario(failed / "scenario.yaml")
+    assert sc.planner.time_limit == 7.5  # it plans as the trial did
+    plan = json.loads((failed / "plan.json").read_text())
+    unplanned = {r["name"] for r in plan["robots"] if not r["solved"]}
+    assert unplanned and all({v.robot, v.other} & unplanned for v in validate_plan(sc, plan).violations)
+    for bad in ("0", "-1", "nan"):
+        res = runner.invoke(app, ["capacity", str(small), "--serial", "--out", str(folder / "bad"), "--time-limit", bad])
+        assert res.exit_code == 2 and f"error: --time-limit {bad}: must be a number of seconds above 0" in res.output
 
 
 def test_sizes_running_downwards_are_refused_with_the_way_round(small, folder):

@@ -279,6 +279,35 @@ def test_time_limit_keeps_the_priority_plan_and_says_so(tmp_path):
     assert all({v.robot, v.other} & {r.name for r in unplanned} for v in report.violations)
 
 
+def test_run_time_limit_overrides_the_scenarios(tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from helpers import write
+    from swarmplan_cli.check import validate_plan
+    from swarmplan_cli.cli import app
+    from swarmplan_cli.scenario import load_scenario
+
+    # the file gives 600 s; --time-limit 0.5 is what the search runs out of, and what plan.json records
+    path = write(tmp_path, corridor_instance(third=True, time_limit=600.0).model_dump(mode="json", exclude_none=True))
+    out = tmp_path / "out"
+    res = CliRunner().invoke(app, ["run", str(path), "--out", str(out), "--no-pictures", "--time-limit", "0.5"])
+    assert res.exit_code == 1, res.output
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["settings"]["time_limit"] == 0.5 and doc["groups"][0]["solved"] is False
+    unplanned = {r["name"] for r in doc["robots"] if not r["solved"]}
+    assert unplanned and all("ran out of planner.time_limit (0.5 s)" in r["reason"] for r in doc["robots"]
+                             if not r["solved"])
+    report = validate_plan(load_scenario(path), doc)
+    assert all({v.robot, v.other} & unplanned for v in report.violations)
+    for bad in ("0", "-2", "nan", "inf"):
+        res = CliRunner().invoke(app, ["run", str(path), "--out", str(tmp_path / "bad"), "--time-limit", bad])
+        assert res.exit_code == 2 and (f"error: --time-limit {bad}: must be a number of seconds above 0 (it"
+                                       " overrides planner.time_limit)") in res.output, res.output
+        assert not (tmp_path / "bad").exists()  # refused before anything is planned or written
+
+
 def test_legs_footprints_and_release_inside_a_group(tmp_path):
     sc = corridor_instance()
     data = sc.model_dump(mode="json", exclude_none=True)

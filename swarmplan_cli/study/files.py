@@ -32,18 +32,22 @@ def write_tables(doc: dict, out_dir: Path) -> None:
     write_bytes_atomic(out_dir / "capacity.csv", buf.getvalue().encode("utf-8"))
 
 
-def write_failed_trial(folder: Path, trial: dict, sc, path) -> None:
+def write_failed_trial(folder: Path, trial: dict, sc, path, planner: dict | None = None) -> None:
     """A failing trial as ``scenario.yaml`` and ``plan.json``, for ``swarmplan render``/``validate`` to read.
 
-    Map files are named by absolute path, so the copy reads the study's own maps.
+    Map files are named by absolute path, so the copy reads the study's own maps; ``planner``, the planner keys
+    the study overrode (``capacity --time-limit``), are written into its planner block, so that it plans as the
+    trial did.
     """
     data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     for o, model in zip(data.get("static_obstacles") or [], sc.static_obstacles):
         for kind, spec in (("grid", model.grid), ("occupancy", model.occupancy)):
             if spec is not None:
                 o[kind]["file"] = str(spec.path().absolute())
-    trial_yaml = yaml.safe_dump(trial_data(data, copy.deepcopy(trial["robots_data"]), trial["size"], trial["trial"]),
-                                sort_keys=False).encode("utf-8")
+    trial_doc = trial_data(data, copy.deepcopy(trial["robots_data"]), trial["size"], trial["trial"])
+    if planner:
+        trial_doc["planner"] = {**(trial_doc.get("planner") or {}), **planner}
+    trial_yaml = yaml.safe_dump(trial_doc, sort_keys=False).encode("utf-8")
     scenario_file = folder / "scenario.yaml"
     write_bytes_atomic(scenario_file, trial_yaml)
     plan = dict(trial["plan"])

@@ -34,17 +34,21 @@ def sizes_problem(sc, sizes: list[int] | None) -> str | None:
     return None
 
 
-def study_jobs(sc, path: Path, sizes: list[int], trials: int, seed: int, cache_dir=None) -> list[dict]:
-    """One job per ``(size, trial)``, sizes ascending, each carrying the scenario's text and map files."""
+def study_jobs(sc, path: Path, sizes: list[int], trials: int, seed: int, cache_dir=None,
+               planner: dict | None = None) -> list[dict]:
+    """One job per ``(size, trial)``, sizes ascending, each carrying the scenario's text and map files (and
+    ``planner``, keys of the scenario's planner block overridden in every trial, when given)."""
     text = Path(path).read_text(encoding="utf-8")
     payload = study_payload(text, str(path), map_file_bytes(sc, path))
+    extra = {"planner": dict(planner)} if planner else {}
     return [{"study": payload, "size": n, "trial": k, "seed": trial_seed(seed, n, k),
-             "cache_dir": str(cache_dir) if cache_dir is not None else None, "keep_plan": True}
+             "cache_dir": str(cache_dir) if cache_dir is not None else None, "keep_plan": True, **extra}
             for n in sizes for k in range(trials)]
 
 
 def run_study(sc, path, jobs, *, out_dir, sizes=None, trials=None, seed=None, success=0.95, delay=None,
-              cache_dir=None, plot=True, progress: Callable[[int, int], None] | None = None) -> dict:
+              cache_dir=None, plot=True, progress: Callable[[int, int], None] | None = None,
+              time_limit: float | None = None) -> dict:
     """Run a capacity study and write its files.
 
     Parameters
@@ -71,6 +75,9 @@ def run_study(sc, path, jobs, *, out_dir, sizes=None, trials=None, seed=None, su
         Draw ``capacity.png``.
     progress : callable, optional
         ``progress(finished, total)`` after each trial.
+    time_limit : float, optional
+        ``planner.time_limit`` of every trial (default the scenario's); ``settings.time_limit`` of the
+        document is the one used.
 
     Returns
     -------
@@ -81,9 +88,10 @@ def run_study(sc, path, jobs, *, out_dir, sizes=None, trials=None, seed=None, su
     sizes = sorted(set(sizes)) if sizes else cap.size_list()
     trials = trials if trials is not None else cap.trials
     seed = seed if seed is not None else cap.seed
-    work = study_jobs(sc, path, sizes, trials, seed, cache_dir)
+    planner = {"time_limit": float(time_limit)} if time_limit is not None else None
+    work = study_jobs(sc, path, sizes, trials, seed, cache_dir, planner)
     settings = {"sizes": sizes, "trials": trials, "seed": seed, "success": success, "delay": delay,
-                "mode": jobs.mode}
+                "mode": jobs.mode, "time_limit": planner["time_limit"] if planner else sc.planner.time_limit}
     results: dict[int, dict] = {}
     t0 = time.perf_counter()
 
@@ -101,7 +109,7 @@ def run_study(sc, path, jobs, *, out_dir, sizes=None, trials=None, seed=None, su
     finally:
         doc = _document(sc, path, settings, [results[i] for i in sorted(results)], sizes, interrupted,
                         time.perf_counter() - t0)
-        _write(doc, Path(out_dir), results, sc, path, plot and not interrupted)
+        _write(doc, Path(out_dir), results, sc, path, plot and not interrupted, planner)
     return doc
 
 
@@ -123,7 +131,7 @@ def _document(sc, path, settings: dict, trials: list[dict], sizes: list[int], in
             "sizes": per_size, "trials": rows}
 
 
-def _write(doc: dict, out_dir: Path, results: dict, sc, path, plot: bool) -> None:
+def _write(doc: dict, out_dir: Path, results: dict, sc, path, plot: bool, planner: dict | None = None) -> None:
     write_tables(doc, out_dir)
     first: dict[int, dict] = {}
     for t in sorted(results.values(), key=lambda t: (t["size"], t["trial"])):
@@ -133,7 +141,7 @@ def _write(doc: dict, out_dir: Path, results: dict, sc, path, plot: bool) -> Non
         if old.is_dir() and old.name not in {f"failed-n{n}" for n in first}:
             shutil.rmtree(old, ignore_errors=True)
     for t in first.values():
-        write_failed_trial(out_dir / f"failed-n{t['size']}", t, sc, path)
+        write_failed_trial(out_dir / f"failed-n{t['size']}", t, sc, path, planner)
     if plot and doc["sizes"]:
         from .plot import plot_study
 

@@ -94,7 +94,8 @@ def run_trial(job: dict) -> dict:
     ----------
     job : dict
         ``study`` (:func:`study_payload`), ``size``, ``trial``, ``seed`` (the trial's), ``cache_dir`` (the
-        user's roadmap cache, used when writable here) and ``keep_plan`` (return a failing trial's plan).
+        user's roadmap cache, used when writable here), ``keep_plan`` (return a failing trial's plan) and, when
+        given, ``planner`` (keys of the scenario's planner block overridden).
 
     Returns
     -------
@@ -121,6 +122,8 @@ def _run_into(out: dict, job: dict) -> None:
     study = _study(job)
     robots = draw_robots(study.scenario, job["size"], job["seed"], study.world)
     data = trial_data(study.data, robots, job["size"], job["trial"])
+    if job.get("planner"):  # planner keys the study overrides (capacity --time-limit)
+        data["planner"] = {**(data.get("planner") or {}), **job["planner"]}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sc = parse_scenario(yaml.safe_dump(data, sort_keys=False), job["study"]["source"], base_dir=study.folder)
