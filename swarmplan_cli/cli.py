@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import sys
@@ -9,11 +10,46 @@ from pathlib import Path
 from typing import Optional
 
 import typer
+from typer.core import TyperCommand, TyperGroup
 
 from . import __version__
 from .scenario import ScenarioError, load_scenario_warned, scenario_json_schema
 
+def _plain_flags(command, ctx) -> None:
+    """No type beside a flag in the help (Typer shows ``<bool>`` there, which reads as if ``--quiet true`` were
+    taken; a flag takes no value): an empty metavar, ``--help`` included."""
+    for param in command.get_params(ctx):
+        if getattr(param, "is_flag", False):
+            param.metavar = ""
+
+
+def _unwrapped(text: str | None) -> str | None:
+    """A docstring's paragraphs (blank-line separated) each on one line: its line breaks are the source's
+    wrapping, and the help, wrapped to the terminal, would break there too."""
+    if not text:
+        return text
+    return "\n\n".join(" ".join(p.split()) for p in inspect.cleandoc(text).split("\n\n"))
+
+
+class _Command(TyperCommand):
+    """A command whose help shows no ``<bool>`` beside its flags and wraps its text to the terminal only."""
+
+    def format_help(self, ctx, formatter):
+        _plain_flags(self, ctx)
+        self.help = _unwrapped(self.help)
+        return super().format_help(ctx, formatter)
+
+
+class _Group(TyperGroup):
+    """The ``swarmplan`` group, its help as :class:`_Command`'s."""
+
+    def format_help(self, ctx, formatter):
+        _plain_flags(self, ctx)
+        return super().format_help(ctx, formatter)
+
+
 app = typer.Typer(
+    cls=_Group,
     add_completion=False,
     no_args_is_help=True,
     help="Time-optimal, collision-free trajectories for shape-aware robot fleets.",
@@ -60,7 +96,7 @@ def _main(
     _state["debug"] = debug
 
 
-@app.command()
+@app.command(cls=_Command)
 def schema() -> None:
     """Print the JSON Schema of the scenario format."""
     typer.echo(json.dumps(scenario_json_schema(), indent=2))
@@ -147,7 +183,7 @@ def _cache(cache_dir: Path):
     return RoadmapCache(cache_dir)
 
 
-@app.command("build-roadmap")
+@app.command("build-roadmap", cls=_Command)
 def build_roadmap_cmd(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
@@ -190,7 +226,7 @@ def build_roadmap_cmd(
         )
 
 
-@app.command()
+@app.command(cls=_Command)
 def run(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>/)."),
@@ -342,7 +378,7 @@ def _load_plan(path: Path, sc):
     return plan
 
 
-@app.command()
+@app.command(cls=_Command)
 def validate(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     plan: Path = typer.Argument(..., help="plan.json to check (ours or another tool's)."),
@@ -411,7 +447,7 @@ def _cached_roadmaps(doc: dict, sc=None):
     return out or None
 
 
-@app.command()
+@app.command(cls=_Command)
 def render(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     plan: Path = typer.Argument(..., help="plan.json to draw (ours or another tool's)."),
@@ -443,7 +479,7 @@ def render(
         typer.echo(f"removed {path} (drawn before this plan was written)")
 
 
-@app.command()
+@app.command(cls=_Command)
 def export(
     plan: Path = typer.Argument(..., help="plan.json to export (ours or another tool's)."),
     fmt: str = typer.Option("csv", "--format", metavar="csv|ros|ros1",
@@ -498,7 +534,7 @@ def _left_out(doc: dict, name: str) -> str:
             "(swarmplan validate says where)")
 
 
-@app.command()
+@app.command(cls=_Command)
 def check(
     folder: Path = typer.Argument(..., help="Folder of scenarios (searched recursively for *.yaml)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Parallel processes of a local process pool instead of Dask (1: in this process)."),
@@ -516,6 +552,7 @@ def check(
 
     A scenario without an expect block that is not solved is reported "unsolved (no expectation)" and fails,
     unless --allow-unsolved is given.
+
     Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used, a scenario is unreadable
     or the scheduler does not answer.
     """
@@ -585,10 +622,10 @@ def _jobs(workers: Optional[int], serial: bool, scheduler: Optional[str]):
     return Jobs(workers=workers, scheduler=scheduler, serial=serial)
 
 
-@app.command()
+@app.command(cls=_Command)
 def capacity(
     scenario: Path = typer.Argument(..., help="Scenario YAML file with a capacity block."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>-capacity/)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: NAME-capacity/ in outputs/, NAME the scenario's name)."),
     cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ beside the output folder, in its parent)."),
     sizes: Optional[str] = typer.Option(None, "--sizes", help="Fleet sizes: 5,10,20 or from:to:step (overrides capacity.sizes)."),
     trials: Optional[int] = typer.Option(None, "--trials", min=1, help="Trials per size (overrides capacity.trials)."),

@@ -570,3 +570,26 @@ def test_a_mapping_written_as_a_list_is_told_its_keys(tmp_path):
     assert res.exit_code == 2 and not (tmp_path / "o").exists()
     assert res.stderr.splitlines()[0] == (
         f"error: {path}: dynamic_obstacles[0].motion.waypoints[0]: must be a mapping with t, pose (got a list)")
+
+
+COMMANDS = ["schema", "build-roadmap", "run", "validate", "render", "export", "check", "capacity"]
+
+
+@pytest.mark.parametrize("command", [None, *COMMANDS])
+def test_help_shows_no_type_beside_flags_and_cuts_nothing_at_80_columns(command):
+    # Typer showed <bool> beside every flag (--help too), so that '--all-planned true' looked valid; and rich cut
+    # a word too long for the help column with an ellipsis ('outputs/<name>-capacit…')
+    args = ([command] if command else []) + ["--help"]
+    res = runner.invoke(app, args, env={"COLUMNS": "80"})
+    assert res.exit_code == 0, res.output
+    assert "--help" in res.output and "<bool>" not in res.output and "…" not in res.output, res.output
+    assert max(len(line) for line in res.output.splitlines()) <= 80, res.output
+    # a docstring's source line breaks are not kept: a paragraph is wrapped to the terminal only
+    assert not any(line.rstrip().endswith(("the trials", "and fails,", "is unreadable")) for line in res.output.splitlines())
+
+
+def test_help_keeps_the_type_of_options_that_take_a_value():
+    res = runner.invoke(app, ["validate", "--help"], env={"COLUMNS": "100"})
+    assert res.exit_code == 0 and "<float range>" in res.output and "--all-planned" in res.output, res.output
+    res = runner.invoke(app, ["run", "--help"], env={"COLUMNS": "100"})
+    assert "--time-limit" in res.output and "SECONDS" in res.output, res.output
