@@ -176,6 +176,20 @@ def _folders(*wanted: tuple[Path, str]) -> None:
             _fail(f"{path}: cannot create the {what} folder: {exc.strerror or exc}")
 
 
+_CACHE_HELP = ("Roadmap cache folder (default: roadmaps/ beside the output folder, as for every command: "
+               "outputs/roadmaps/ without --out, runs/roadmaps/ for --out runs/x).")
+
+
+def _default_cache(out: Optional[Path]) -> Path:
+    """The roadmap cache of an output folder ``out`` (None: the default ``outputs/<name>/``): ``roadmaps/`` beside it.
+
+    One rule for run, capacity and build-roadmap (and check, whose plan folders are ``OUT/<name>/``), so that
+    ``build-roadmap --out DIR`` fills the cache ``run --out DIR`` reads (docs/design/roadmap.md, "Where the cache
+    goes").
+    """
+    return (out.parent if out is not None else Path("outputs")) / "roadmaps"
+
+
 def _cache(cache_dir: Path):
     from .roadmap import RoadmapCache
 
@@ -186,10 +200,17 @@ def _cache(cache_dir: Path):
 @app.command("build-roadmap", cls=_Command)
 def build_roadmap_cmd(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
-    cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
+    out: Optional[Path] = typer.Option(None, "--out", help="The output folder of the run to prepare, as run's --out: "
+                                       "the roadmaps go to the cache that run --out DIR reads. Nothing else is "
+                                       "written there."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help=_CACHE_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
-    """Build (or find in the cache) every roadmap a scenario needs."""
+    """Build (or find in the cache) every roadmap a scenario needs.
+
+    The cache is the one run reads: roadmaps/ beside the output folder (outputs/roadmaps/ by default, runs/roadmaps/
+    for --out runs/x).
+    """
     import warnings
 
     import numpy as np
@@ -198,7 +219,7 @@ def build_roadmap_cmd(
     from .roadmap import get_roadmap, roadmap_specs, static_world
 
     sc = _load(scenario)
-    cache = _cache(cache_dir)
+    cache = _cache(cache_dir if cache_dir is not None else _default_cache(out))
     world = static_world(sc)
     rows = []
     with warnings.catch_warnings(record=True) as caught:
@@ -230,7 +251,7 @@ def build_roadmap_cmd(
 def run(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>/)."),
-    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ beside the output folder, in its parent; outputs/roadmaps/ without --out)."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help=_CACHE_HELP),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Override planner.seed."),
     time_limit: Optional[float] = typer.Option(None, "--time-limit", metavar="SECONDS", help=_TIME_LIMIT_HELP),
     pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw pictures beside plan.json (--no-pictures: none at all, GIF included)."),
@@ -257,14 +278,17 @@ def run(
     if limit is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"time_limit": limit})})
     out_dir = out if out is not None else Path("outputs") / sc.name
-    if cache_dir is None:  # beside the output folder: outputs/roadmaps/ for the default outputs/<name>/
-        cache_dir = out_dir.parent / "roadmaps"
+    chosen_cache = cache_dir is not None
+    if cache_dir is None:
+        cache_dir = _default_cache(out)
     _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))  # before planning, which may take long
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         fleet = plan_scenario(sc, _cache(cache_dir), progress=_progress(quiet))
     for w in caught:
         typer.echo(f"warning: {w.message}", err=True)
+    if not chosen_cache:
+        _elsewhere_in_the_default_cache(fleet.roadmaps, cache_dir, out)
     doc = plan_document(sc, scenario, fleet)
     write_json(out_dir / "plan.json", doc)
     # the results first: drawing a large fleet takes a while, and a Ctrl-C while drawing keeps the plan
@@ -276,6 +300,18 @@ def run(
         written = _draw(sc, doc, out_dir, fleet, _progress(quiet), gif=gif, frames=frames, dpi=dpi, intervals=shown)
     _drop_stale_pictures(out_dir, written)
     raise typer.Exit(0 if doc["solved"] else 1)
+
+
+def _elsewhere_in_the_default_cache(rows: list, cache_dir: Path, out: Path) -> None:
+    """A note when ``run --out`` built roadmaps that ``outputs/roadmaps/`` (build-roadmap's cache without --out)
+    already held: how to use that one, or to fill this one."""
+    default = _default_cache(None)
+    if default.resolve() == cache_dir.resolve():
+        return
+    built = [r for r in rows if r.get("file") and not r.get("cached")]
+    if built and all((default / Path(r["file"]).name).is_file() for r in built):
+        typer.echo(f"note: {default} already held the roadmaps built now (build-roadmap without --out caches there);"
+                   f" --cache-dir {default} reads them, build-roadmap --out {out} fills {cache_dir}", err=True)
 
 
 def _draw(sc, doc: dict, out_dir: Path, fleet, say, **kw) -> list:
@@ -540,7 +576,9 @@ def check(
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Parallel processes of a local process pool instead of Dask (1: in this process)."),
     update: bool = typer.Option(False, "--update", help="Rewrite each file's expect block from the current results."),
     junit: Optional[Path] = typer.Option(None, "--junit", help="Also write a JUnit XML report here."),
-    cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ in "
+                                             "the --out folder, else outputs/roadmaps/: the one run reads for the "
+                                             "same plan folders)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Also write each plan to OUT/<name>/plan.json."),
     allow_unsolved: bool = typer.Option(False, "--allow-unsolved",
                                         help="A scenario without an expect block that is not solved passes."),
@@ -564,6 +602,8 @@ def check(
     if jobs is not None and (workers is not None or serial or scheduler is not None):
         _fail("--jobs runs a local process pool: leave out --workers, --serial and --scheduler")
     engine = None if jobs is not None else _jobs(workers, serial, scheduler)
+    if cache_dir is None:  # beside the plan folders OUT/<name>/, as run --out OUT/<name> has it
+        cache_dir = (out if out is not None else Path("outputs")) / "roadmaps"
     _folders((cache_dir, "--cache-dir"), *([(out, "--out")] if out is not None else []),
              *([(junit.parent, "--junit")] if junit is not None else []))
     try:
@@ -626,7 +666,7 @@ def _jobs(workers: Optional[int], serial: bool, scheduler: Optional[str]):
 def capacity(
     scenario: Path = typer.Argument(..., help="Scenario YAML file with a capacity block."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: NAME-capacity/ in outputs/, NAME the scenario's name)."),
-    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ beside the output folder, in its parent)."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help=_CACHE_HELP),
     sizes: Optional[str] = typer.Option(None, "--sizes", help="Fleet sizes: 5,10,20 or from:to:step (overrides capacity.sizes)."),
     trials: Optional[int] = typer.Option(None, "--trials", min=1, help="Trials per size (overrides capacity.trials)."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Seed of the draws (overrides capacity.seed)."),
@@ -657,8 +697,8 @@ def capacity(
     if problem:
         _fail(f"{scenario}: {problem}")
     out_dir = out if out is not None else Path("outputs") / f"{sc.name}-capacity"
-    if cache_dir is None:  # beside the output folder, as for run: outputs/roadmaps/ by default
-        cache_dir = out_dir.parent / "roadmaps"
+    if cache_dir is None:
+        cache_dir = _default_cache(out)
     _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))
     engine = _jobs(workers, serial, scheduler)
     try:

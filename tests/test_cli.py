@@ -593,3 +593,41 @@ def test_help_keeps_the_type_of_options_that_take_a_value():
     assert res.exit_code == 0 and "<float range>" in res.output and "--all-planned" in res.output, res.output
     res = runner.invoke(app, ["run", "--help"], env={"COLUMNS": "100"})
     assert "--time-limit" in res.output and "SECONDS" in res.output, res.output
+
+
+def test_build_roadmap_and_check_cache_where_run_reads(tmp_path, monkeypatch):
+    # a new user's trial: build-roadmap cached in ./outputs/roadmaps/ while run --out runs/x read runs/roadmaps/
+    monkeypatch.chdir(tmp_path)
+    sc = SCENARIOS / "paper-case-1.yaml"
+    res = invoke("build-roadmap", sc, "--out", tmp_path / "runs" / "x", "--json")
+    assert res.exit_code == 0, res.output
+    built = json.loads(res.output)["roadmaps"][0]
+    assert Path(built["file"]).parent == tmp_path / "runs" / "roadmaps" and not built["cached"]
+    assert not (tmp_path / "outputs").exists() and not (tmp_path / "runs" / "x").exists()
+    res = invoke("run", sc, "--out", tmp_path / "runs" / "x", "--no-pictures")
+    plan = json.loads((tmp_path / "runs" / "x" / "plan.json").read_text())
+    assert res.exit_code == 0 and plan["roadmaps"][0]["cached"] is True and "note:" not in res.output, res.output
+    assert_valid(sc, plan)
+    # build-roadmap without --out fills outputs/roadmaps/, which run without --out reads
+    assert invoke("build-roadmap", sc).exit_code == 0 and (tmp_path / "outputs" / "roadmaps").is_dir()
+    res = invoke("run", sc, "--no-pictures")
+    plan = json.loads((tmp_path / "outputs" / "paper-case-1" / "plan.json").read_text())
+    assert res.exit_code == 0 and plan["roadmaps"][0]["cached"] is True
+    assert_valid(sc, plan)
+    # a run --out elsewhere that builds what outputs/roadmaps/ holds says how to use it
+    res = runner.invoke(app, ["run", str(sc), "--out", str(tmp_path / "elsewhere" / "y"), "--no-pictures"])
+    assert res.exit_code == 0, res.output
+    assert (f"note: outputs/roadmaps already held the roadmaps built now (build-roadmap without --out caches there);"
+            f" --cache-dir outputs/roadmaps reads them, build-roadmap --out {tmp_path / 'elsewhere' / 'y'} fills"
+            f" {tmp_path / 'elsewhere' / 'roadmaps'}") in res.stderr, res.stderr
+    assert_valid(sc, json.loads((tmp_path / "elsewhere" / "y" / "plan.json").read_text()))
+    # check --out OUT writes OUT/<name>/plan.json and caches in OUT/roadmaps/, as run --out OUT/<name> does
+    folder = tmp_path / "scen"
+    folder.mkdir()
+    (folder / "paper-case-1.yaml").write_bytes(sc.read_bytes())
+    res = invoke("check", folder, "--serial", "--out", tmp_path / "checked")
+    assert res.exit_code == 0, res.output
+    assert any((tmp_path / "checked" / "roadmaps").glob("*.npz"))
+    plan = json.loads((tmp_path / "checked" / "paper-case-1" / "plan.json").read_text())
+    assert Path(plan["roadmaps"][0]["file"]).parent == tmp_path / "checked" / "roadmaps"
+    assert_valid(folder / "paper-case-1.yaml", plan)
