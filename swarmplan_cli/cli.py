@@ -441,14 +441,17 @@ def validate(
 
     header = doc.get("scenario") if isinstance(doc.get("scenario"), dict) else {}
     made_for, named = header.get("sha256"), header.get("name")
+    infos = []
     if isinstance(named, str) and named != sc.name:
-        typer.echo(f"info: {plan} was made for scenario '{named}', not '{sc.name}'")
+        infos.append(f"{plan} was made for scenario '{named}', not '{sc.name}'")
     elif made_for and made_for != hashlib.sha256(scenario.read_bytes()).hexdigest():
-        typer.echo(f"info: {plan} was made for another version of {scenario} (sha256 differs)")
+        infos.append(f"{plan} was made for another version of {scenario} (sha256 differs)")
     unplanned = [r for r in doc.get("robots", []) if isinstance(r, dict) and r.get("solved") is False]
     for r in unplanned:
-        typer.echo(f"info: {r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
-    typer.echo(format_report(report))
+        infos.append(f"{r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
+    for line in infos:
+        typer.echo(f"info: {line}")
+    typer.echo(format_report(report, infos=len(infos)))
     if all_planned and unplanned and report.ok:
         typer.echo(f"FAIL (--all-planned): {_many(len(unplanned), 'robot')} not planned: "
                    f"{', '.join(str(r.get('name')) for r in unplanned)}")

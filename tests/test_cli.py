@@ -228,11 +228,21 @@ def test_validate_lists_unplanned_robots_as_info_not_as_uncounted_notes(tmp_path
     v = invoke("validate", sc, tmp_path / "out" / "plan.json")
     assert "info: amr1 is not planned" in v.output
     assert not any(line.startswith("note:") for line in v.output.splitlines()) and "0 notes" in v.output
+    # the summary counts the info lines printed above it
+    infos = [line for line in v.output.splitlines() if line.startswith("info:")]
+    assert len(infos) == 1 and v.output.splitlines()[-1].startswith("OK: no violations, 0 notes, 1 info line, ")
     assert v.exit_code == 0
     strict = invoke("validate", sc, tmp_path / "out" / "plan.json", "--all-planned")
     assert strict.exit_code == 1 and "FAIL (--all-planned): 1 robot not planned: amr1" in strict.output
     other = invoke("validate", SCENARIOS / "paper-case-1.yaml", tmp_path / "out" / "plan.json")
     assert "was made for scenario 'paper-case-3-no-rotation', not 'paper-case-1'" in other.output, other.output
+    n = sum(line.startswith("info:") for line in other.output.splitlines())
+    assert n == 2 and other.output.splitlines()[-1].startswith("FAIL: 2 violations, 1 note, 2 info lines, "), other.output
+    # a plan with every robot planned, of this scenario: no info line, none counted
+    res, plan = run_plan(tmp_path, SCENARIOS / "paper-case-1.yaml")
+    assert res.exit_code == 0 and plan["solved"]
+    clean = invoke("validate", SCENARIOS / "paper-case-1.yaml", tmp_path / "out" / "plan.json")
+    assert clean.exit_code == 0 and "info" not in clean.output, clean.output
 
 
 def test_run_reports_the_order_found_for_a_lower_sum_of_arrival_times(tmp_path):

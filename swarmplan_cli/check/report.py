@@ -78,25 +78,30 @@ class ValidationReport:
         return not self.violations
 
 
-def format_report(report: ValidationReport) -> str:
+def format_report(report: ValidationReport, infos: int = 0) -> str:
     """Render a report for the terminal.
 
     Parameters
     ----------
     report : ValidationReport
         From :func:`validate_plan`.
+    infos : int, optional
+        How many ``info:`` lines the caller printed before it (robots not planned, a plan made for another
+        scenario); counted in the summary when there are any.
 
     Returns
     -------
     str
         One line per violation (``t=3.200 amr1 x cart: dynamic: ...``), then
         one per note (prefixed ``note:``), then a summary line starting with
-        ``OK`` or ``FAIL``. No trailing newline.
+        ``OK`` or ``FAIL`` (``OK: no violations, 0 notes, 1 info line, 2001 instants checked``). No trailing
+        newline.
     """
     lines = [_line(v) for v in report.violations]
     lines += ["note: " + _line(n) for n in report.notes]
     nv, nn = len(report.violations), len(report.notes)
-    counts = f"{nn} note{'s' if nn != 1 else ''}, {report.checked_times} instants checked"
+    said = f", {infos} info line{'s' if infos != 1 else ''}" if infos else ""
+    counts = f"{nn} note{'s' if nn != 1 else ''}{said}, {report.checked_times} instants checked"
     if report.ok:
         lines.append(f"OK: no violations, {counts}")
     else:
