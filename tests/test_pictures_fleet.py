@@ -53,13 +53,90 @@ def test_large_fleet_has_distinct_colours_and_numbers_paired_in_the_legend():
     assert [r.tag for r in scene.robots[:3]] == ["1", "2", "3"]
     assert scene.robots[4].label == "5: bot04"
     fig, ax = snapshot_figure(sc, plan, 9.0, dpi=40)
-    # one label per robot, each beside its robot (up and to the right by 0.75 of its reach)
+    # one label per robot, each beside its own body, inside the frame
     labels = label_collection(ax)
     assert len(labels.get_paths()) == 30
-    want = np.array([r.poses([9.0])[0, :2] + 0.75 * r.reach for r in scene.robots])
-    assert np.allclose(labels.get_offsets(), want)
+    assert_beside_their_bodies(ax, scene, 9.0, labels)
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "1: bot00" in legend and "30: bot29" in legend
+
+
+def label_boxes(ax, scene, labels) -> list:
+    """Each label's box (shapely, metres), from its offset, its glyphs' extents and the axes' scale."""
+    import shapely
+
+    from swarmplan_cli.output.pictures import draw as D
+
+    corners = ax.transData.transform([[0.0, 0.0], [1.0, 1.0]])
+    per_pt = ax.figure.dpi / 72.0 / np.abs(corners[1] - corners[0])
+    out = []
+    for r, (ox, oy) in zip(scene.robots, labels.get_offsets()):
+        x0, y0, x1, y1 = D._glyph_extents(r.tag, D._label_size(r))
+        out.append(shapely.box(ox + x0 * per_pt[0], oy + y0 * per_pt[1], ox + x1 * per_pt[0], oy + y1 * per_pt[1]))
+    return out, float(per_pt[0])
+
+
+def assert_beside_their_bodies(ax, scene, t, labels, others=()):
+    """Every label inside the axes' view, touching no body, its own body within 4 points of it."""
+    import shapely
+
+    boxes, per_pt = label_boxes(ax, scene, labels)
+    view = shapely.box(*sorted(ax.get_xlim())[:1], *sorted(ax.get_ylim())[:1], max(ax.get_xlim()), max(ax.get_ylim()))
+    bodies = [shapely.Polygon(r.footprints([t])[0]) for r in scene.robots]
+    for k, (r, box) in enumerate(zip(scene.robots, boxes)):
+        assert view.contains(box), (r.name, box.bounds, view.bounds)
+        assert not box.intersects(bodies[k]) and box.distance(bodies[k]) < 4.0 * per_pt, (r.name, box.bounds)
+        for other in [b for j, b in enumerate(bodies) if j != k] + [shapely.Polygon(o) for o in others]:
+            assert not box.intersects(other), (r.name, box.bounds, other.bounds)
+
+
+def test_labels_stay_inside_the_frame_beside_their_bodies_and_off_their_neighbours():
+    # a new user's trial: a label at the floor's right edge was cut (by the next panel, or the figure's edge), one
+    # at its top ran into the panel's title, and in a crowded frame a label sat on the neighbour up and right
+    robots = [{"name": "right-edge", "shape": OCTAGON, "start": [9.8, 2.0, 0], "goal": [9.8, 2.0, 0]},
+              {"name": "top-corner", "shape": OCTAGON, "start": [9.8, 4.8, 0], "goal": [9.8, 4.8, 0]},
+              {"name": "top-left", "shape": OCTAGON, "start": [0.2, 4.8, 0], "goal": [0.2, 4.8, 0]},
+              {"name": "crowded", "shape": OCTAGON, "start": [4.0, 2.0, 0], "goal": [4.0, 2.0, 0]},
+              {"name": "bar", "shape": {"rectangle": {"width": 1.6, "height": 0.3}}, "start": [4.9, 2.5, 0],
+               "goal": [4.9, 2.5, 0]}]
+    # a cart up and left of right-edge, where its label would go next
+    cart = {"name": "cart", "shape": {"rectangle": {"width": 0.6, "height": 0.4}},
+            "motion": {"waypoints": [{"t": 0, "pose": [9.1, 2.5, 0]}, {"t": 10, "pose": [9.1, 2.5, 0]}]}}
+    sc = Scenario.model_validate({"version": 1, "name": "labels", "floor": {"width": 10.0, "height": 5.0},
+                                  "time": {"horizon": 10.0, "step": 0.1}, "robots": robots,
+                                  "dynamic_obstacles": [cart]})
+    plan = plan_of(*[plan_entry(r["name"], [[0, *r["start"]], [1, *r["goal"]]]) for r in robots])
+    assert validate_plan(sc, plan).ok
+    scene = SC._Scene(sc, plan)
+    moving = [p[0] for p in scene.dynamic_at([1.0])]
+    for dpi in (40, 100):
+        fig, ax = snapshot_figure(sc, plan, 1.0, dpi=dpi)
+        assert_beside_their_bodies(ax, scene, 1.0, label_collection(ax), moving)
+    # and in a grid of panels (snapshots.png), whose panels are smaller
+    from swarmplan_cli.output.pictures import snapshots as S
+
+    fig = S._snapshots(scene, 60, None)
+    for ax in [a for a in fig.axes if a.get_visible()]:
+        assert_beside_their_bodies(ax, scene, 1.0, label_collection(ax), moving)
+
+
+def test_a_label_keeps_its_corner_on_a_tie_from_frame_to_frame():
+    from swarmplan_cli.output.pictures import draw as D
+
+    robots = [{"name": f"r{k}", "shape": OCTAGON, "start": [5.0 + 5.0 * k, 10.0, 0], "goal": [5.0 + 5.0 * k, 10.0, 0]}
+              for k in range(3)]  # far apart, far from the edges: every corner is free
+    sc = Scenario.model_validate({"version": 1, "name": "tie", "floor": {"width": 20.0, "height": 20.0},
+                                  "time": {"horizon": 10.0, "step": 0.1}, "robots": robots})
+    plan = plan_of(*[plan_entry(r["name"], [[0, *r["start"]], [1, *r["goal"]]]) for r in robots])
+    assert validate_plan(sc, plan).ok
+    scene = SC._Scene(sc, plan)
+    fig, ax = snapshot_figure(sc, plan, 1.0, dpi=40)
+    xy = [r.poses([1.0])[0, :2] for r in scene.robots]
+    feet = [r.footprints([1.0])[0] for r in scene.robots]
+    _, first = D._label_layout(ax, scene.robots, xy, feet)
+    assert list(first) == [0, 0, 0]  # up-right when it is free
+    _, kept = D._label_layout(ax, scene.robots, xy, feet, previous=np.array([1, 0, 1]))
+    assert list(kept) == [1, 0, 1]  # up-left, as in the frame before, is as free: no jump
 
 
 def test_small_fleet_is_labelled_by_name():

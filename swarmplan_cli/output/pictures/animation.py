@@ -18,7 +18,7 @@ from matplotlib.colors import to_rgb
 from PIL import Image
 
 from .draw import (
-    _draw_goals, _draw_static, _figure_legend, _fmt_time, _frame_axes, _label_offsets, _label_paths, _legend_handles,
+    _draw_goals, _draw_static, _figure_legend, _fmt_time, _frame_axes, _label_layout, _label_paths, _legend_handles,
     _moving_patch, _new_figure, _panel_size, _robot_bodies,
 )
 from .scene import _Scene
@@ -193,7 +193,10 @@ class _Movers:
                             c=[robots[i].color for i in sel], edgecolors="k", linewidths=0.4, zorder=7)
             self.groups.append((sc, sel))
         self.robots = robots
-        self.labels = [_label_paths(ax, robots, self.xy[0])] if robots else []
+        self.ax = ax
+        self.labels = [_label_paths(ax, robots, self.xy[0], [f[0] for f in self.feet], [m[0] for m in self.moving])
+                       ] if robots else []
+        self.sides = None  # each label's corner in the frame before (it keeps it on a tie)
 
     @property
     def artists(self) -> list:
@@ -208,7 +211,9 @@ class _Movers:
         for sc, sel in self.groups:
             sc.set_offsets(self.xy[k, sel])
         for label in self.labels:
-            label.set_offsets(_label_offsets(self.robots, self.xy[k]))
+            offsets, self.sides = _label_layout(self.ax, self.robots, self.xy[k], [f[k] for f in self.feet],
+                                                [m[k] for m in self.moving], self.sides)
+            label.set_offsets(offsets)
 
 
 def _freeze(fig, animated: list):

@@ -91,23 +91,30 @@ def _draw_goals(ax, scene: _Scene) -> None:
                    linewidths=1.2, zorder=3)
 
 
-def _label_offset(r: _Robot) -> float:
-    """Distance (m, along x and along y) from a robot's centre to the corner of its label."""
-    return 0.75 * r.reach
+#: The corners a label may take beside its body, in the order preferred: up-right first.
+LABEL_SIDES = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]])
+LABEL_GAP_PT = 1.5  # between the body and its label
 
 
-def _label_paths(ax, robots: list, xy) -> PathCollection:
-    """Each robot's name (its number in a large fleet) beside its body, up and to the right; one artist.
+def _label_size(r: _Robot) -> float:
+    return 6.5 if r.numbered else 7.5
+
+
+def _label_paths(ax, robots: list, xy, feet, moving=()) -> PathCollection:
+    """Each robot's name (its number in a large fleet) beside its body; one artist.
 
     The labels are glyph outlines (``TextPath``) in points, placed at offsets in metres, so
     a frame moves them all with ``set_offsets`` and draws them at the cost of one
-    collection (a text artist costs a layout and a rendering each time it is drawn).
+    collection (a text artist costs a layout and a rendering each time it is drawn). Where each goes:
+    :func:`_label_layout` (``xy`` the robots' centres, ``feet`` their footprints placed, ``moving`` the moving
+    obstacles placed, at that instant).
     """
-    paths = [_glyphs(r.tag, 6.5 if r.numbered else 7.5) for r in robots]
-    col = PathCollection(paths, offsets=_label_offsets(robots, xy), offset_transform=ax.transData,
+    paths = [_glyphs(r.tag, _label_size(r)) for r in robots]
+    offsets, _ = _label_layout(ax, robots, xy, feet, moving)
+    col = PathCollection(paths, offsets=offsets, offset_transform=ax.transData,
                          facecolors=[label_color(r.color) for r in robots], edgecolors="none", zorder=8)
     col.set_transform(Affine2D().scale(1 / 72) + ax.figure.dpi_scale_trans)
-    col.set_clip_on(False)  # a robot at the floor's right edge keeps its whole name, drawn past the frame
+    col.set_clip_on(False)  # a label that fits nowhere inside the frame is still drawn whole
     return ax.add_collection(col, autolim=False)
 
 
@@ -117,10 +124,88 @@ def _glyphs(text: str, size: float) -> TextPath:
     return TextPath((0, 0), text, size=size)
 
 
-def _label_offsets(robots: list, xy) -> np.ndarray:
-    """Where each label starts (m): ``xy`` (R, 2) moved up and right by :func:`_label_offset`."""
-    d = np.array([_label_offset(r) for r in robots]).reshape(-1, 1)
-    return np.asarray(xy, dtype=float).reshape(-1, 2) + d
+def _label_layout(ax, robots: list, xy, feet, moving=(), previous: np.ndarray | None = None):
+    """Where each label goes (m): beside its body at a corner that keeps it inside the frame, off other bodies.
+
+    Each label is tried at the four corners of its body (:data:`LABEL_SIDES`), starting at the footprint's vertex
+    farthest that way (plus a small gap), so that it touches its own body whatever its shape and heading. A
+    corner whose label would leave the axes (past the floor's right edge into the next panel or off the figure,
+    above the top into the panel's title) is taken only when none fits; among the others, the one whose label box
+    meets fewest other bodies, robots and moving obstacles (:func:`_crowding`), then the label's ``previous``
+    corner (frames of a GIF: no label jumps about on a tie), then up-right.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Its limits and its scale at this figure's layout say how large a label is in metres.
+    robots : list of _Robot
+    xy : array_like
+        ``(R, 2)`` centres.
+    feet : list of numpy.ndarray
+        Each robot's footprint placed, ``(N_i, 2)``.
+    moving : list of numpy.ndarray, optional
+        Each moving obstacle placed, ``(N_j, 2)``.
+    previous : numpy.ndarray, optional
+        ``(R,)`` corner of each label in the frame before.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        ``(R, 2)`` offsets of the glyph outlines (their origin, in metres) and ``(R,)`` the corner taken.
+    """
+    n = len(robots)
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if n == 0:
+        return np.zeros((0, 2)), np.zeros(0, dtype=int)
+    ax.apply_aspect()  # the scale of the laid-out axes (an equal aspect shrinks the box at drawing time)
+    corners = ax.transData.transform([[0.0, 0.0], [1.0, 1.0]])
+    per_pt = ax.figure.dpi / 72.0 / np.abs(corners[1] - corners[0])  # m per point (pixels per point / per m)
+    ext = np.array([_glyph_extents(r.tag, _label_size(r)) for r in robots])  # (R, 4) in points
+    size = (ext[:, 2:] - ext[:, :2]) * per_pt  # (R, 2) in metres
+    gap = LABEL_GAP_PT * per_pt
+    # the footprint's vertex farthest towards each corner
+    anchor = np.stack([f[np.argmax(f @ LABEL_SIDES.T, axis=0)] for f in feet]) + LABEL_SIDES * gap  # (R, 4, 2)
+    lo = np.where(LABEL_SIDES > 0, anchor, anchor - size[:, None, :])  # (R, 4, 2) box corners
+    hi = lo + size[:, None, :]
+    (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+    inside = (lo[..., 0] >= x0) & (hi[..., 0] <= x1) & (lo[..., 1] >= y0) & (hi[..., 1] <= y1)
+    score = np.where(inside, 0.0, 1e6)
+    if n + len(moving) > 1:
+        score += _crowding(xy, feet, moving, lo, hi, 2.0 * float(np.max(gap)))
+    score += 1e-3 * np.arange(len(LABEL_SIDES))  # up-right first on a tie
+    if previous is not None:
+        score[np.arange(n), previous] -= 0.5  # then the corner it had
+    side = np.argmin(score, axis=1)
+    box = lo[np.arange(n), side]
+    return box - ext[:, :2] * per_pt, side
+
+
+def _crowding(xy: np.ndarray, feet: list, moving, lo: np.ndarray, hi: np.ndarray, spare: float) -> np.ndarray:
+    """``(R, 4)``: how many other bodies (robots, then moving obstacles) each label box ``lo``-``hi`` meets.
+
+    A body is its disc about its centre through its farthest vertex, grown by ``spare``; only pairs of bodies
+    near enough for that to happen are tested (a k-d tree's pairs), so a frame costs about the fleet's size.
+    """
+    from scipy.spatial import cKDTree
+
+    n = len(xy)
+    centres = np.concatenate([xy, np.array([m.mean(axis=0) for m in moving]).reshape(-1, 2)])
+    radius = np.array([np.max(np.hypot(*(f - c).T)) for f, c in zip([*feet, *moving], centres)]) + spare
+    far = np.max(np.hypot(*(np.maximum(np.abs(lo - xy[:, None]), np.abs(hi - xy[:, None]))).reshape(-1, 2).T))
+    pairs = cKDTree(centres).query_pairs(far + float(radius.max()), output_type="ndarray")
+    i = np.concatenate([pairs[:, 0], pairs[:, 1]])  # both ways round; only robots have labels
+    j = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    i, j = i[i < n], j[i < n]
+    near = np.clip(centres[j][:, None, :], lo[i], hi[i])  # (P, 4, 2): each box's point nearest the other centre
+    meets = np.sum((near - centres[j][:, None, :]) ** 2, axis=-1) < radius[j][:, None] ** 2
+    return np.stack([np.bincount(i, weights=meets[:, c], minlength=n) for c in range(lo.shape[1])], axis=1)
+
+
+@functools.lru_cache(maxsize=4096)
+def _glyph_extents(text: str, size: float) -> tuple:
+    """``(x0, y0, x1, y1)`` of :func:`_glyphs`' outline (points, about its origin on the baseline)."""
+    b = _glyphs(text, size).get_extents()
+    return (b.x0, b.y0, b.x1, b.y1)
 
 
 def _moving_patch(verts) -> Polygon:

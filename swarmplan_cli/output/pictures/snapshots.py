@@ -110,8 +110,9 @@ def snapshot_figure(scenario, plan: dict, t: float, dpi: int = 100, *, at: bool 
 def _draw_instant(ax, scene: _Scene, t: float, *, alert: bool = False) -> None:
     """Moving obstacles, trails and robots at one instant on an axes that has the static scene."""
     hit_r, hit_s, hit_m = scene.colliding(t) if alert else (set(), set(), set())
-    for (name, _, _), placed in zip(scene.dynamic, scene.dynamic_at([t])):
-        p = _moving_patch(placed[0])
+    moving = [placed[0] for placed in scene.dynamic_at([t])]
+    for (name, _, _), verts in zip(scene.dynamic, moving):
+        p = _moving_patch(verts)
         if name in hit_m:
             p.set_edgecolor(ALERT)
             p.set_linewidth(2.2)
@@ -119,10 +120,10 @@ def _draw_instant(ax, scene: _Scene, t: float, *, alert: bool = False) -> None:
     for name, verts, _ in scene.static:
         if name in hit_s:
             ax.add_patch(Polygon(verts, closed=True, fill=False, edgecolor=ALERT, lw=2.2, zorder=5))
-    _draw_robots(ax, scene, t, hit_r)
+    _draw_robots(ax, scene, t, hit_r, moving)
 
 
-def _draw_robots(ax, scene: _Scene, t: float, hit_r: set) -> None:
+def _draw_robots(ax, scene: _Scene, t: float, hit_r: set, moving=()) -> None:
     """Trails up to ``t`` (one collection), bodies (outlined red when in ``hit_r``), centres and labels."""
     big = len(scene.robots) > NAMES_UP_TO
     trails = [(r.trail(0.0, t)[1], r.color) for r in scene.robots]
@@ -135,7 +136,7 @@ def _draw_robots(ax, scene: _Scene, t: float, hit_r: set) -> None:
     feet = [r.footprints([t])[0] for r in scene.robots]
     if scene.robots:
         ax.add_collection(_robot_bodies(scene.robots, feet), autolim=False)
-        _label_paths(ax, scene.robots, [p[:2] for p in poses])
+        _label_paths(ax, scene.robots, [p[:2] for p in poses], feet, moving)
     for r, verts in zip(scene.robots, feet):
         if r.name in hit_r:  # outlined in red over its body
             ax.add_patch(Polygon(verts, closed=True, fill=False, edgecolor=ALERT, lw=2.4, zorder=6.5))
