@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import sys
@@ -9,11 +10,46 @@ from pathlib import Path
 from typing import Optional
 
 import typer
+from typer.core import TyperCommand, TyperGroup
 
 from . import __version__
 from .scenario import ScenarioError, load_scenario_warned, scenario_json_schema
 
+def _plain_flags(command, ctx) -> None:
+    """No type beside a flag in the help (Typer shows ``<bool>`` there, which reads as if ``--quiet true`` were
+    taken; a flag takes no value): an empty metavar, ``--help`` included."""
+    for param in command.get_params(ctx):
+        if getattr(param, "is_flag", False):
+            param.metavar = ""
+
+
+def _unwrapped(text: str | None) -> str | None:
+    """A docstring's paragraphs (blank-line separated) each on one line: its line breaks are the source's
+    wrapping, and the help, wrapped to the terminal, would break there too."""
+    if not text:
+        return text
+    return "\n\n".join(" ".join(p.split()) for p in inspect.cleandoc(text).split("\n\n"))
+
+
+class _Command(TyperCommand):
+    """A command whose help shows no ``<bool>`` beside its flags and wraps its text to the terminal only."""
+
+    def format_help(self, ctx, formatter):
+        _plain_flags(self, ctx)
+        self.help = _unwrapped(self.help)
+        return super().format_help(ctx, formatter)
+
+
+class _Group(TyperGroup):
+    """The ``swarmplan`` group, its help as :class:`_Command`'s."""
+
+    def format_help(self, ctx, formatter):
+        _plain_flags(self, ctx)
+        return super().format_help(ctx, formatter)
+
+
 app = typer.Typer(
+    cls=_Group,
     add_completion=False,
     no_args_is_help=True,
     help="Time-optimal, collision-free trajectories for shape-aware robot fleets.",
@@ -60,7 +96,7 @@ def _main(
     _state["debug"] = debug
 
 
-@app.command()
+@app.command(cls=_Command)
 def schema() -> None:
     """Print the JSON Schema of the scenario format."""
     typer.echo(json.dumps(scenario_json_schema(), indent=2))
@@ -97,6 +133,9 @@ def main() -> None:
 
 
 # ---------------------------------------------------------------- commands
+
+_TIME_LIMIT_HELP = ("Override planner.time_limit: seconds after the fleet plan begins past which no "
+                    "conflict-based search goes on (above 0).")
 
 _INTERVALS_HELP = ("Robots in intervals.png, longest waits first (default 12); 'all' for every robot, "
                    "12 a page: intervals-1.png, intervals-2.png, ...")
@@ -137,6 +176,20 @@ def _folders(*wanted: tuple[Path, str]) -> None:
             _fail(f"{path}: cannot create the {what} folder: {exc.strerror or exc}")
 
 
+_CACHE_HELP = ("Roadmap cache folder (default: roadmaps/ beside the output folder, as for every command: "
+               "outputs/roadmaps/ without --out, runs/roadmaps/ for --out runs/x).")
+
+
+def _default_cache(out: Optional[Path]) -> Path:
+    """The roadmap cache of an output folder ``out`` (None: the default ``outputs/<name>/``): ``roadmaps/`` beside it.
+
+    One rule for run, capacity and build-roadmap (and check, whose plan folders are ``OUT/<name>/``), so that
+    ``build-roadmap --out DIR`` fills the cache ``run --out DIR`` reads (docs/design/roadmap.md, "Where the cache
+    goes").
+    """
+    return (out.parent if out is not None else Path("outputs")) / "roadmaps"
+
+
 def _cache(cache_dir: Path):
     from .roadmap import RoadmapCache
 
@@ -144,13 +197,20 @@ def _cache(cache_dir: Path):
     return RoadmapCache(cache_dir)
 
 
-@app.command("build-roadmap")
+@app.command("build-roadmap", cls=_Command)
 def build_roadmap_cmd(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
-    cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
+    out: Optional[Path] = typer.Option(None, "--out", help="The output folder of the run to prepare, as run's --out: "
+                                       "the roadmaps go to the cache that run --out DIR reads. Nothing else is "
+                                       "written there."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help=_CACHE_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
-    """Build (or find in the cache) every roadmap a scenario needs."""
+    """Build (or find in the cache) every roadmap a scenario needs.
+
+    The cache is the one run reads: roadmaps/ beside the output folder (outputs/roadmaps/ by default, runs/roadmaps/
+    for --out runs/x).
+    """
     import warnings
 
     import numpy as np
@@ -159,7 +219,7 @@ def build_roadmap_cmd(
     from .roadmap import get_roadmap, roadmap_specs, static_world
 
     sc = _load(scenario)
-    cache = _cache(cache_dir)
+    cache = _cache(cache_dir if cache_dir is not None else _default_cache(out))
     world = static_world(sc)
     rows = []
     with warnings.catch_warnings(record=True) as caught:
@@ -187,12 +247,13 @@ def build_roadmap_cmd(
         )
 
 
-@app.command()
+@app.command(cls=_Command)
 def run(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>/)."),
-    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ beside the output folder, in its parent; outputs/roadmaps/ without --out)."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help=_CACHE_HELP),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Override planner.seed."),
+    time_limit: Optional[float] = typer.Option(None, "--time-limit", metavar="SECONDS", help=_TIME_LIMIT_HELP),
     pictures: bool = typer.Option(True, "--pictures/--no-pictures", help="Draw pictures beside plan.json (--no-pictures: none at all, GIF included)."),
     gif: bool = typer.Option(True, "--gif/--no-gif", help="Draw the animation GIF."),
     frames: Optional[int] = typer.Option(None, "--frames", min=2, help="Number of GIF frames (default 10 per simulated second, at most 300)."),
@@ -210,18 +271,24 @@ def run(
     from .fleet import plan_scenario
 
     shown = _intervals_shown(intervals)
+    limit = _time_limit_option(time_limit)
     sc = _load(scenario)
     if seed is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"seed": seed})})
+    if limit is not None:
+        sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"time_limit": limit})})
     out_dir = out if out is not None else Path("outputs") / sc.name
-    if cache_dir is None:  # beside the output folder: outputs/roadmaps/ for the default outputs/<name>/
-        cache_dir = out_dir.parent / "roadmaps"
+    chosen_cache = cache_dir is not None
+    if cache_dir is None:
+        cache_dir = _default_cache(out)
     _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))  # before planning, which may take long
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         fleet = plan_scenario(sc, _cache(cache_dir), progress=_progress(quiet))
     for w in caught:
         typer.echo(f"warning: {w.message}", err=True)
+    if not chosen_cache:
+        _elsewhere_in_the_default_cache(fleet.roadmaps, cache_dir, out)
     doc = plan_document(sc, scenario, fleet)
     write_json(out_dir / "plan.json", doc)
     # the results first: drawing a large fleet takes a while, and a Ctrl-C while drawing keeps the plan
@@ -233,6 +300,18 @@ def run(
         written = _draw(sc, doc, out_dir, fleet, _progress(quiet), gif=gif, frames=frames, dpi=dpi, intervals=shown)
     _drop_stale_pictures(out_dir, written)
     raise typer.Exit(0 if doc["solved"] else 1)
+
+
+def _elsewhere_in_the_default_cache(rows: list, cache_dir: Path, out: Path) -> None:
+    """A note when ``run --out`` built roadmaps that ``outputs/roadmaps/`` (build-roadmap's cache without --out)
+    already held: how to use that one, or to fill this one."""
+    default = _default_cache(None)
+    if default.resolve() == cache_dir.resolve():
+        return
+    built = [r for r in rows if r.get("file") and not r.get("cached")]
+    if built and all((default / Path(r["file"]).name).is_file() for r in built):
+        typer.echo(f"note: {default} already held the roadmaps built now (build-roadmap without --out caches there);"
+                   f" --cache-dir {default} reads them, build-roadmap --out {out} fills {cache_dir}", err=True)
 
 
 def _draw(sc, doc: dict, out_dir: Path, fleet, say, **kw) -> list:
@@ -265,6 +344,15 @@ def _drop_stale_pictures(out_dir: Path, written) -> list[Path]:
     for path in gone:
         path.unlink()
     return gone
+
+
+def _time_limit_option(value: Optional[float]) -> Optional[float]:
+    """``--time-limit``: None (the scenario's planner.time_limit), or a number of seconds above 0; else exit 2."""
+    import math
+
+    if value is not None and not (math.isfinite(value) and value > 0.0):
+        _fail(f"--time-limit {value:g}: must be a number of seconds above 0 (it overrides planner.time_limit)")
+    return value
 
 
 def _intervals_shown(value: str):
@@ -326,7 +414,7 @@ def _load_plan(path: Path, sc):
     return plan
 
 
-@app.command()
+@app.command(cls=_Command)
 def validate(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     plan: Path = typer.Argument(..., help="plan.json to check (ours or another tool's)."),
@@ -353,14 +441,17 @@ def validate(
 
     header = doc.get("scenario") if isinstance(doc.get("scenario"), dict) else {}
     made_for, named = header.get("sha256"), header.get("name")
+    infos = []
     if isinstance(named, str) and named != sc.name:
-        typer.echo(f"info: {plan} was made for scenario '{named}', not '{sc.name}'")
+        infos.append(f"{plan} was made for scenario '{named}', not '{sc.name}'")
     elif made_for and made_for != hashlib.sha256(scenario.read_bytes()).hexdigest():
-        typer.echo(f"info: {plan} was made for another version of {scenario} (sha256 differs)")
+        infos.append(f"{plan} was made for another version of {scenario} (sha256 differs)")
     unplanned = [r for r in doc.get("robots", []) if isinstance(r, dict) and r.get("solved") is False]
     for r in unplanned:
-        typer.echo(f"info: {r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
-    typer.echo(format_report(report))
+        infos.append(f"{r.get('name')} is not planned and stays at its start: {r.get('reason') or 'no reason given'}")
+    for line in infos:
+        typer.echo(f"info: {line}")
+    typer.echo(format_report(report, infos=len(infos)))
     if all_planned and unplanned and report.ok:
         typer.echo(f"FAIL (--all-planned): {_many(len(unplanned), 'robot')} not planned: "
                    f"{', '.join(str(r.get('name')) for r in unplanned)}")
@@ -395,7 +486,7 @@ def _cached_roadmaps(doc: dict, sc=None):
     return out or None
 
 
-@app.command()
+@app.command(cls=_Command)
 def render(
     scenario: Path = typer.Argument(..., help="Scenario YAML file."),
     plan: Path = typer.Argument(..., help="plan.json to draw (ours or another tool's)."),
@@ -427,7 +518,7 @@ def render(
         typer.echo(f"removed {path} (drawn before this plan was written)")
 
 
-@app.command()
+@app.command(cls=_Command)
 def export(
     plan: Path = typer.Argument(..., help="plan.json to export (ours or another tool's)."),
     fmt: str = typer.Option("csv", "--format", metavar="csv|ros|ros1",
@@ -482,13 +573,15 @@ def _left_out(doc: dict, name: str) -> str:
             "(swarmplan validate says where)")
 
 
-@app.command()
+@app.command(cls=_Command)
 def check(
     folder: Path = typer.Argument(..., help="Folder of scenarios (searched recursively for *.yaml)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Parallel processes of a local process pool instead of Dask (1: in this process)."),
     update: bool = typer.Option(False, "--update", help="Rewrite each file's expect block from the current results."),
     junit: Optional[Path] = typer.Option(None, "--junit", help="Also write a JUnit XML report here."),
-    cache_dir: Path = typer.Option(Path("outputs/roadmaps"), "--cache-dir", help="Roadmap cache folder."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ in "
+                                             "the --out folder, else outputs/roadmaps/: the one run reads for the "
+                                             "same plan folders)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Also write each plan to OUT/<name>/plan.json."),
     allow_unsolved: bool = typer.Option(False, "--allow-unsolved",
                                         help="A scenario without an expect block that is not solved passes."),
@@ -500,6 +593,7 @@ def check(
 
     A scenario without an expect block that is not solved is reported "unsolved (no expectation)" and fails,
     unless --allow-unsolved is given.
+
     Exit code 0 when all pass, 1 when any fails, 2 when the folder cannot be used, a scenario is unreadable
     or the scheduler does not answer.
     """
@@ -511,6 +605,8 @@ def check(
     if jobs is not None and (workers is not None or serial or scheduler is not None):
         _fail("--jobs runs a local process pool: leave out --workers, --serial and --scheduler")
     engine = None if jobs is not None else _jobs(workers, serial, scheduler)
+    if cache_dir is None:  # beside the plan folders OUT/<name>/, as run --out OUT/<name> has it
+        cache_dir = (out if out is not None else Path("outputs")) / "roadmaps"
     _folders((cache_dir, "--cache-dir"), *([(out, "--out")] if out is not None else []),
              *([(junit.parent, "--junit")] if junit is not None else []))
     try:
@@ -569,14 +665,16 @@ def _jobs(workers: Optional[int], serial: bool, scheduler: Optional[str]):
     return Jobs(workers=workers, scheduler=scheduler, serial=serial)
 
 
-@app.command()
+@app.command(cls=_Command)
 def capacity(
     scenario: Path = typer.Argument(..., help="Scenario YAML file with a capacity block."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default outputs/<name>-capacity/)."),
-    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Roadmap cache folder (default: roadmaps/ beside the output folder, in its parent)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: NAME-capacity/ in outputs/, NAME the scenario's name)."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help=_CACHE_HELP),
     sizes: Optional[str] = typer.Option(None, "--sizes", help="Fleet sizes: 5,10,20 or from:to:step (overrides capacity.sizes)."),
     trials: Optional[int] = typer.Option(None, "--trials", min=1, help="Trials per size (overrides capacity.trials)."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Seed of the draws (overrides capacity.seed)."),
+    time_limit: Optional[float] = typer.Option(None, "--time-limit", metavar="SECONDS",
+                                               help=_TIME_LIMIT_HELP.replace("Override", "Override in every trial")),
     success: float = typer.Option(0.95, "--success", min=0.0, max=1.0, help="Success rate a size needs to count."),
     delay: Optional[float] = typer.Option(None, "--delay", min=0.0, help="Also report the first size whose mean delay exceeds this (s)."),
     workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Worker processes of the local Dask cluster (default: cores; 1: serial)."),
@@ -593,6 +691,7 @@ def capacity(
     from .study import run_study, sizes_problem
     from .util import SchedulerUnreachable
 
+    limit = _time_limit_option(time_limit)
     sc = _load(scenario)
     if sc.capacity is None:
         _fail(f"{scenario}: capacity: the scenario has no capacity block (see docs/spec/scenario-format.md)")
@@ -601,15 +700,15 @@ def capacity(
     if problem:
         _fail(f"{scenario}: {problem}")
     out_dir = out if out is not None else Path("outputs") / f"{sc.name}-capacity"
-    if cache_dir is None:  # beside the output folder, as for run: outputs/roadmaps/ by default
-        cache_dir = out_dir.parent / "roadmaps"
+    if cache_dir is None:
+        cache_dir = _default_cache(out)
     _folders((out_dir, "--out"), (cache_dir, "--cache-dir"))
     engine = _jobs(workers, serial, scheduler)
     try:
         with engine:
             doc = run_study(sc, scenario, engine, out_dir=out_dir, sizes=chosen, trials=trials, seed=seed,
                             success=success, delay=delay, cache_dir=cache_dir.absolute(), plot=plot,
-                            progress=_trial_counter(quiet))
+                            progress=_trial_counter(quiet), time_limit=limit)
     except SchedulerUnreachable as exc:
         _fail(str(exc))
     _print_study(doc)

@@ -228,11 +228,21 @@ def test_validate_lists_unplanned_robots_as_info_not_as_uncounted_notes(tmp_path
     v = invoke("validate", sc, tmp_path / "out" / "plan.json")
     assert "info: amr1 is not planned" in v.output
     assert not any(line.startswith("note:") for line in v.output.splitlines()) and "0 notes" in v.output
+    # the summary counts the info lines printed above it
+    infos = [line for line in v.output.splitlines() if line.startswith("info:")]
+    assert len(infos) == 1 and v.output.splitlines()[-1].startswith("OK: no violations, 0 notes, 1 info line, ")
     assert v.exit_code == 0
     strict = invoke("validate", sc, tmp_path / "out" / "plan.json", "--all-planned")
     assert strict.exit_code == 1 and "FAIL (--all-planned): 1 robot not planned: amr1" in strict.output
     other = invoke("validate", SCENARIOS / "paper-case-1.yaml", tmp_path / "out" / "plan.json")
     assert "was made for scenario 'paper-case-3-no-rotation', not 'paper-case-1'" in other.output, other.output
+    n = sum(line.startswith("info:") for line in other.output.splitlines())
+    assert n == 2 and other.output.splitlines()[-1].startswith("FAIL: 2 violations, 1 note, 2 info lines, "), other.output
+    # a plan with every robot planned, of this scenario: no info line, none counted
+    res, plan = run_plan(tmp_path, SCENARIOS / "paper-case-1.yaml")
+    assert res.exit_code == 0 and plan["solved"]
+    clean = invoke("validate", SCENARIOS / "paper-case-1.yaml", tmp_path / "out" / "plan.json")
+    assert clean.exit_code == 0 and "info" not in clean.output, clean.output
 
 
 def test_run_reports_the_order_found_for_a_lower_sum_of_arrival_times(tmp_path):
@@ -570,3 +580,64 @@ def test_a_mapping_written_as_a_list_is_told_its_keys(tmp_path):
     assert res.exit_code == 2 and not (tmp_path / "o").exists()
     assert res.stderr.splitlines()[0] == (
         f"error: {path}: dynamic_obstacles[0].motion.waypoints[0]: must be a mapping with t, pose (got a list)")
+
+
+COMMANDS = ["schema", "build-roadmap", "run", "validate", "render", "export", "check", "capacity"]
+
+
+@pytest.mark.parametrize("command", [None, *COMMANDS])
+def test_help_shows_no_type_beside_flags_and_cuts_nothing_at_80_columns(command):
+    # Typer showed <bool> beside every flag (--help too), so that '--all-planned true' looked valid; and rich cut
+    # a word too long for the help column with an ellipsis ('outputs/<name>-capacit…')
+    args = ([command] if command else []) + ["--help"]
+    res = runner.invoke(app, args, env={"COLUMNS": "80"})
+    assert res.exit_code == 0, res.output
+    assert "--help" in res.output and "<bool>" not in res.output and "…" not in res.output, res.output
+    assert max(len(line) for line in res.output.splitlines()) <= 80, res.output
+    # a docstring's source line breaks are not kept: a paragraph is wrapped to the terminal only
+    assert not any(line.rstrip().endswith(("the trials", "and fails,", "is unreadable")) for line in res.output.splitlines())
+
+
+def test_help_keeps_the_type_of_options_that_take_a_value():
+    res = runner.invoke(app, ["validate", "--help"], env={"COLUMNS": "100"})
+    assert res.exit_code == 0 and "<float range>" in res.output and "--all-planned" in res.output, res.output
+    res = runner.invoke(app, ["run", "--help"], env={"COLUMNS": "100"})
+    assert "--time-limit" in res.output and "SECONDS" in res.output, res.output
+
+
+def test_build_roadmap_and_check_cache_where_run_reads(tmp_path, monkeypatch):
+    # a new user's trial: build-roadmap cached in ./outputs/roadmaps/ while run --out runs/x read runs/roadmaps/
+    monkeypatch.chdir(tmp_path)
+    sc = SCENARIOS / "paper-case-1.yaml"
+    res = invoke("build-roadmap", sc, "--out", tmp_path / "runs" / "x", "--json")
+    assert res.exit_code == 0, res.output
+    built = json.loads(res.output)["roadmaps"][0]
+    assert Path(built["file"]).parent == tmp_path / "runs" / "roadmaps" and not built["cached"]
+    assert not (tmp_path / "outputs").exists() and not (tmp_path / "runs" / "x").exists()
+    res = invoke("run", sc, "--out", tmp_path / "runs" / "x", "--no-pictures")
+    plan = json.loads((tmp_path / "runs" / "x" / "plan.json").read_text())
+    assert res.exit_code == 0 and plan["roadmaps"][0]["cached"] is True and "note:" not in res.output, res.output
+    assert_valid(sc, plan)
+    # build-roadmap without --out fills outputs/roadmaps/, which run without --out reads
+    assert invoke("build-roadmap", sc).exit_code == 0 and (tmp_path / "outputs" / "roadmaps").is_dir()
+    res = invoke("run", sc, "--no-pictures")
+    plan = json.loads((tmp_path / "outputs" / "paper-case-1" / "plan.json").read_text())
+    assert res.exit_code == 0 and plan["roadmaps"][0]["cached"] is True
+    assert_valid(sc, plan)
+    # a run --out elsewhere that builds what outputs/roadmaps/ holds says how to use it
+    res = runner.invoke(app, ["run", str(sc), "--out", str(tmp_path / "elsewhere" / "y"), "--no-pictures"])
+    assert res.exit_code == 0, res.output
+    assert (f"note: outputs/roadmaps already held the roadmaps built now (build-roadmap without --out caches there);"
+            f" --cache-dir outputs/roadmaps reads them, build-roadmap --out {tmp_path / 'elsewhere' / 'y'} fills"
+            f" {tmp_path / 'elsewhere' / 'roadmaps'}") in res.stderr, res.stderr
+    assert_valid(sc, json.loads((tmp_path / "elsewhere" / "y" / "plan.json").read_text()))
+    # check --out OUT writes OUT/<name>/plan.json and caches in OUT/roadmaps/, as run --out OUT/<name> does
+    folder = tmp_path / "scen"
+    folder.mkdir()
+    (folder / "paper-case-1.yaml").write_bytes(sc.read_bytes())
+    res = invoke("check", folder, "--serial", "--out", tmp_path / "checked")
+    assert res.exit_code == 0, res.output
+    assert any((tmp_path / "checked" / "roadmaps").glob("*.npz"))
+    plan = json.loads((tmp_path / "checked" / "paper-case-1" / "plan.json").read_text())
+    assert Path(plan["roadmaps"][0]["file"]).parent == tmp_path / "checked" / "roadmaps"
+    assert_valid(folder / "paper-case-1.yaml", plan)
