@@ -297,6 +297,32 @@ def test_search_matches_brute_force(seed, extra, tmp_path):
     assert best - r.arrival <= 0.05 * (len(r.trajectory) + 3)
 
 
+@pytest.mark.parametrize("extra", [{"kinematics": "differential", "acceleration": 0.4, "angular_acceleration": 90.0},
+                                   {"acceleration": 0.5, "rotation": False}], ids=["differential", "holonomic"])
+def test_a_robot_that_stops_at_every_vertex_gets_long_straight_moves(extra, tmp_path, monkeypatch):
+    """An accelerated robot pays a ramp at every vertex: round a column, with the straight moves between all
+    nodes of its static paths it needs few (a new user's case: 39.35 s without them, 17.16 s with), and the plan
+    is valid."""
+    import swarmplan_cli.fleet.graph as graph
+
+    robot = {"name": "dd", "shape": {"rectangle": {"width": 0.9, "height": 0.6}}, "start": [1.0, 3.0, 0],
+             "goal": [9.0, 3.0, 0], "rotation": True, "turn_rate": 90.0, **extra}
+    data = cell(robot, {"samples": 700, "seed": 2}, floor=(10.0, 6.0))
+    data["static_obstacles"] = [{"name": "column", "shape": {"regular": {"sides": 6, "radius": 0.8}},
+                                 "pose": [5.0, 3.0, 0]}]
+    (tmp_path / "long").mkdir()
+    _, fleet, _ = planned(data, tmp_path / "long")
+    monkeypatch.setattr(graph, "CHAIN_MOVES", False)
+    _, short, _ = planned(data, tmp_path)
+    fast, slow = fleet.robots[0], short.robots[0]
+    assert fast.solved and slow.solved
+    assert fast.arrival < 0.8 * slow.arrival
+    # a move of length L from rest to rest takes at least L / speed + speed / acceleration when L is long, or
+    # 2 sqrt(L / acceleration): the plan's moves are few and long
+    speed, acc = 1.0, extra["acceleration"]
+    assert fast.arrival < 8.0 / speed + 4 * speed / acc  # at most a few moves' ramps
+
+
 # --- input ---------------------------------------------------------------------------------------------------
 
 def test_differential_without_rotation_is_an_input_error(tmp_path):

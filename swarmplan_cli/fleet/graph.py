@@ -97,6 +97,7 @@ STRAIGHT_SLACK = 0.1  # the first corridor holds the nodes of static paths this 
 STRAIGHT_SLACK_EDGES = 4.0  # ... but at most this many median edge times longer (a long path's would be wide)
 STRAIGHT_ROUNDS = 3  # corridors made around ever shorter static paths, at most
 HEADING_LAYERS = True  # a rotating robot on a PRM gets heading layers in its any-angle corridor (read when used)
+CHAIN_MOVES = True  # a robot with acceleration gets straight moves between all nodes of its static paths (read when used)
 LAYER_STEP = 90.0  # deg: heading layers from a rotating robot's start heading to its goal's are at most this apart
 # (60 spent 2-10x the search time of 90 on bench/turning.py's carts, for little less turning)
 CORNER_OFFSET = 0.1  # corner poses lie this fraction of the dilation (at least 1 cm's) outside the C-obstacles
@@ -486,7 +487,9 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
                                              turn_limit=float(robot.turn_rate / robot.speed) if leg.roadmap.rotation
                                              else None, headings=headings, layer_corners=layer_corners))
     # the rounds without layers first, so that the graph holds the one straight moves alone give
-    state = (np.zeros((0, 2)), INF, qg, times)
+    # a robot that stops at every vertex gets the straight moves between all nodes of its shortest paths so far
+    chain = np.zeros((0, 3)) if CHAIN_MOVES and kin is not None and kin.acceleration else None
+    state = (np.zeros((0, 2)), INF, qg, times, chain)
     state = _rounds(state, moves, (leg, world, robot, planner, kin), s, g, layers=False)
     if headings and len(state[0]):
         state = _rounds(state, moves, (leg, world, robot, planner, kin), s, g, layers=True)
@@ -495,14 +498,16 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
 
 def _rounds(state: tuple, moves: StraightMoves, timing: tuple, s: int, g: int, layers: bool) -> tuple:
     """Up to ``STRAIGHT_ROUNDS`` corridors, each around the points so far and the static shortest paths of the
-    graph before it, while they shorten the path; ``state`` is ``(points, best time, graph, its edge times)``.
+    graph before it, while they shorten the path; ``state`` is ``(points, best time, graph, its edge times, chain)``.
 
     With ``layers`` the corridors hold the heading layers, and the first is made whatever the path (the layers
     are new), around the paths that would be shortest if turning took no time (with slack): the layers' own
     nodes lie along them, not along the paths a slow turn makes shortest. ``timing`` is ``(leg, world, robot,
-    planner, kin)``, what the edges' travel times are made of.
+    planner, kin)``, what the edges' travel times are made of. ``chain`` (last in ``state``; None: not asked
+    for) is the poses of the nodes on the static shortest paths so far, each round's added, joined pairwise
+    whatever their distance.
     """
-    along, best, dense, times = state
+    along, best, dense, times, chain = state
     leg, world, robot, planner, kin = timing
     for k in range(STRAIGHT_ROUNDS):
         if layers and k == 0:  # around the paths that would be shortest if turning took no time
@@ -510,7 +515,7 @@ def _rounds(state: tuple, moves: StraightMoves, timing: tuple, s: int, g: int, l
             on_path, now = _on_shortest_paths(dense, free, s, g, True)
             if np.isfinite(now):
                 along = np.concatenate([along, dense.nodes[on_path, :2]])
-                dense = moves.around(along, layers=True)
+                dense = moves.around(along, layers=True, chain=chain)
                 times = _edge_times(dense, leg, world, robot, planner, kin)
             continue
         on_path, now = _on_shortest_paths(dense, _either(times), s, g, k == 0)
@@ -518,9 +523,12 @@ def _rounds(state: tuple, moves: StraightMoves, timing: tuple, s: int, g: int, l
             break
         best = now
         along = np.concatenate([along, dense.nodes[on_path, :2]])
-        dense = moves.around(along, layers=layers)
+        if chain is not None:
+            path = _on_shortest_paths(dense, _either(times), s, g)[0] if k == 0 else on_path  # no slack
+            chain = np.concatenate([chain, dense.nodes[path]])
+        dense = moves.around(along, layers=layers, chain=chain)
         times = _edge_times(dense, leg, world, robot, planner, kin)
-    return along, best, dense, times
+    return along, best, dense, times, chain
 
 
 def _layer_headings(qg, s: int, g: int) -> tuple:

@@ -124,12 +124,14 @@ class StraightMoves:
         # moves checked, by the poses they join (robots of one fleet share most of them)
         self._checked = _checked_store(world, verts, planner)
         self._gid = self._checked.ids(self.nodes)
+        self._pose_index = None  # pose bytes -> node number, made when a chain is first given
 
-    def around(self, along: np.ndarray, layers: bool = False) -> QueryGraph:
+    def around(self, along: np.ndarray, layers: bool = False, chain: np.ndarray | None = None) -> QueryGraph:
         """The query graph with the valid straight moves of the corridor around the points ``along``.
 
         With ``layers`` (and ``headings`` given), the corridor holds the heading layers too (:meth:`_copies_of`,
-        :meth:`_layer_rule`, :meth:`_turns_in_place`).
+        :meth:`_layer_rule`, :meth:`_turns_in_place`). ``chain``: poses of nodes (of any graph :meth:`around`
+        gave) joined pairwise by straight moves however far apart, for a robot that stops at every vertex.
         """
         qg, nodes, n = self.qg, self.nodes, len(self.nodes)
         if not self.step > 0.0 or not len(along):
@@ -142,6 +144,8 @@ class StraightMoves:
         pairs = _pairs_among(nodes, np.concatenate([corridor, copies]), self.reach)
         if len(copies):
             pairs = self._layer_rule(pairs)
+        if chain is not None and len(chain):
+            pairs = np.unique(np.concatenate([pairs, self._chain_pairs(chain)]), axis=0)
         pairs = _new_pairs(pairs, self._have, n)
         if self.turn_limit is not None:
             pairs = _turning_moves(nodes, pairs, self.turn_limit)
@@ -164,6 +168,19 @@ class StraightMoves:
             nodes, pairs = nodes[used], renumber[pairs]
         return query_graph(nodes, np.concatenate([qg.edges, pairs]), qg.query_nodes)
 
+
+    def _chain_pairs(self, chain: np.ndarray) -> np.ndarray:
+        """Pairs ``i < j`` of this graph's nodes at the poses ``chain`` (every pair whose positions differ)."""
+        if self._pose_index is None:
+            self._pose_index = {pose.tobytes(): k for k, pose in enumerate(np.ascontiguousarray(self.nodes))}
+        ids = np.array(sorted({self._pose_index[pose.tobytes()] for pose in np.ascontiguousarray(chain, dtype=float)
+                               if pose.tobytes() in self._pose_index}), dtype=np.int64)
+        if len(ids) < 2:
+            return np.zeros((0, 2), dtype=np.int64)
+        i, j = np.triu_indices(len(ids), 1)
+        pairs = np.column_stack([ids[i], ids[j]])
+        xy = self.nodes[:, :2]
+        return pairs[np.any(xy[pairs[:, 0]] != xy[pairs[:, 1]], axis=1)]
 
     def _copies_of(self, corridor: np.ndarray) -> np.ndarray:
         """The valid heading-layer copies of the graph's nodes among ``corridor`` (copies at a node's own heading
