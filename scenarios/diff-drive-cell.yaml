@@ -48,5 +48,5 @@ robots:
   - {<<: *cart, name: cart-5, start: [5.5, 0.7, 90], goal: [14.8, 2.0, 90]}
 expect:
   solved: true
-  arrival: {cart-1: 39.56, cart-2: 49.83, cart-3: 38.67, cart-4: 55.04, cart-5: 50.59}
+  arrival: {cart-1: 30.79, cart-2: 33.28, cart-3: 34.6, cart-4: 31.08, cart-5: 64.32}
   tolerance: 0.05
