@@ -575,7 +575,8 @@ def _left_out(doc: dict, name: str) -> str:
 
 @app.command(cls=_Command)
 def check(
-    folder: Path = typer.Argument(..., help="Folder of scenarios (searched recursively for *.yaml)."),
+    folder: Path = typer.Argument(..., help="Folder of scenarios (searched recursively for *.yaml), or one "
+                                  "scenario file."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Parallel processes of a local process pool instead of Dask (1: in this process)."),
     update: bool = typer.Option(False, "--update", help="Rewrite each file's expect block from the current results."),
     junit: Optional[Path] = typer.Option(None, "--junit", help="Also write a JUnit XML report here."),
@@ -589,7 +590,8 @@ def check(
     serial: bool = typer.Option(False, "--serial", help="No cluster: every scenario in this process."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786)."),
 ) -> None:
-    """Plan every scenario of a folder and compare with its expect block; every plan is validated too.
+    """Plan every scenario of a folder (or one scenario file) and compare with its expect block; every plan is
+    validated too.
 
     A scenario without an expect block that is not solved is reported "unsolved (no expectation)" and fails,
     unless --allow-unsolved is given.

@@ -218,6 +218,26 @@ def test_unusable_folder_exits_2(tmp_path, kind):
     assert not FINAL.match(lines[-1])
 
 
+def test_one_scenario_file_is_checked_and_updated_through_the_cli(tmp_path):
+    from typer.testing import CliRunner
+    from swarmplan_cli.cli import app
+
+    path = scenario_file(tmp_path / "s", "a.yaml", expect="expect:\n  solved: true\n  arrival: {r1: 99.0}\n")
+    scenario_file(tmp_path / "s", "other.yaml", template=WALLED)  # beside it, not checked
+    args = ["check", str(path), "--jobs", "1", "--cache-dir", str(tmp_path / "c")]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 1 and res.output.splitlines()[-1] == "0 passed, 1 failed"
+    assert row(res.output.splitlines(), "a.yaml") and "other.yaml" not in res.output
+    res = CliRunner().invoke(app, args + ["--update"])
+    assert "99.0" not in path.read_text()
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0 and res.output.splitlines()[-1] == "1 passed, 0 failed"
+    notes = tmp_path / "notes.txt"
+    notes.write_text("x")
+    res = CliRunner().invoke(app, ["check", str(notes), "--jobs", "1", "--cache-dir", str(tmp_path / "c")])
+    assert res.exit_code == 2 and "not a folder or a *.yaml scenario file" in res.output
+
+
 def test_jobs_must_be_positive(tmp_path):
     with pytest.raises(ValueError):
         check_folder(tmp_path, jobs=0)

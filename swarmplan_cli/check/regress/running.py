@@ -272,7 +272,7 @@ def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outp
     ----------
     folder : str or os.PathLike
         Folder searched recursively for ``*.yaml`` files (see
-        :func:`find_scenarios`).
+        :func:`find_scenarios`), or one ``*.yaml`` (``*.yml``) scenario file.
     jobs : int, optional
         Worker processes; default ``os.cpu_count()``. 1 runs every scenario
         in this process.
@@ -324,6 +324,8 @@ def check_folder(folder, *, jobs=None, update=False, junit=None, cache_dir="outp
     if listed is None:
         return 2
     files, problems = listed
+    if root.is_file():  # one scenario file: its row named as in a check of its folder
+        root = root.parent
     with engine if engine is not None else contextlib.nullcontext():
         run = _Run(root, files, problems, out_dir, echo, allow_unsolved)
         if engine is not None and not engine.serial:
@@ -352,8 +354,10 @@ def _scenario_files(root: Path, echo) -> tuple[list, list] | None:
     if not root.exists():
         echo(f"error: {_display(str(root))}: no such folder")
         return None
+    if root.is_file() and root.suffix in (".yaml", ".yml"):
+        return [root], []
     if not root.is_dir():
-        echo(f"error: {_display(str(root))}: not a folder")
+        echo(f"error: {_display(str(root))}: not a folder or a *.yaml scenario file")
         return None
     try:
         files, problems = find_scenarios(root)
