@@ -371,10 +371,11 @@ def packed_graph(graph: MissionGraph, legs: list[Leg]) -> PackedGraph | None:
         out.append((layer.nodes[n_rm:].copy(), extra.astype(np.int32 if n < 2**31 else np.int64), layer.entry,
                     layer.exit, layer.offset))
     # the static times too when they are what a graph of the robot's own layers holds most of (roadmap moves: a
-    # Dijkstra less each time); not when its straight moves take more (more graphs fit the budget)
+    # Dijkstra less each time); not when its straight moves take more (more graphs fit the budget). Layers all
+    # shared (a lattice's) pack to nothing but the static times: a Dijkstra over the whole lattice less each time
     extra_bytes = sum(a.nbytes for item in out if not isinstance(item, _Layer) for a in item[:2])
     own_layer = any(not isinstance(item, _Layer) for item in out)
-    keep = own_layer and extra_bytes <= graph.heuristic.nbytes
+    keep = not own_layer or extra_bytes <= graph.heuristic.nbytes
     return PackedGraph(tuple(out), tuple(graph.degrees), graph.heuristic if keep else None)
 
 

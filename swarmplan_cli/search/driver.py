@@ -105,7 +105,10 @@ def sipp(p: SearchProblem, max_expansions: int = 2_000_000) -> SearchResult:
     if refusal is not None:
         return SearchResult(False, None, reason=refusal)
     run = _Run(core, p, g, st, s_iv, goal_last, max_expansions)
-    status = run.until_done(nodes.learn)
+    try:
+        status = run.until_done(nodes.learn)
+    finally:
+        run.edges.release()
     return _outcome(core, status, st, goal_last, run.ints, max_expansions)
 
 
@@ -278,8 +281,9 @@ class _EdgeAnswers:
     """
 
     def __init__(self, core, n_edges: int, known_edges):
-        self.w_lo, self.w_hi = np.full(2 * n_edges, INF), np.full(2 * n_edges, -INF)
-        self.e_start, self.e_len = np.zeros(2 * n_edges, dtype=np.int64), np.zeros(2 * n_edges, dtype=np.int64)
+        self.n_keys = 2 * n_edges
+        self.w_lo, self.w_hi, self.e_start, self.e_len = _key_arrays(self.n_keys)
+        self._written = []  # the keys learnt, reset when the arrays go back to _FREE_KEY_ARRAYS
         self.pool = [np.zeros(256), np.zeros(256)]
         self.pool_n = 0
         if known_edges is not None:
@@ -314,11 +318,45 @@ class _EdgeAnswers:
         at = ptr[take][owner] + local
         self.pool[0][self.pool_n:size], self.pool[1][self.pool_n:size] = lo[at], hi[at]
         keys = got[take]
+        self._written.append(keys)
         self.e_start[keys], self.e_len[keys] = self.pool_n + np.cumsum(lens) - lens, lens
         self.pool_n = size
         holds = holds[take]
         self.w_lo[keys] = np.where(holds, k_lo[take], a_lo[take])
         self.w_hi[keys] = np.where(holds, k_hi[take], a_hi[take])
+
+    def release(self) -> None:
+        """Give the per-key arrays back, as fresh ones are (every key unknown), for the next search of this size."""
+        if self.w_lo is None:
+            return
+        for keys in self._written:
+            self.w_lo[keys], self.w_hi[keys], self.e_start[keys], self.e_len[keys] = INF, -INF, 0, 0
+        free = _FREE_KEY_ARRAYS.get(self.n_keys)
+        if free is None:
+            while len(_FREE_KEY_ARRAYS) >= KEY_ARRAYS_SIZES:
+                del _FREE_KEY_ARRAYS[next(iter(_FREE_KEY_ARRAYS))]
+            free = _FREE_KEY_ARRAYS[self.n_keys] = []
+        if len(free) < KEY_ARRAYS_KEPT:
+            free.append((self.w_lo, self.w_hi, self.e_start, self.e_len))
+        self.w_lo = self.w_hi = self.e_start = self.e_len = None
+        self._written = []
+
+
+# Per-key arrays of searches done, by size, reset (every key unknown): a search of a graph of that size takes
+# them instead of four new ones. On a large roadmap (an any-angle lattice of 170 000 edges: 11 MB) making them
+# afresh took about a third of a search; a search touches few of its keys, so resetting those is cheap.
+_FREE_KEY_ARRAYS: dict[int, list] = {}
+KEY_ARRAYS_KEPT = 1  # free sets kept per size (a search while another runs makes its own)
+KEY_ARRAYS_SIZES = 2  # sizes kept: the one first kept goes for a third
+
+
+def _key_arrays(n_keys: int) -> tuple:
+    """``(w_lo, w_hi, e_start, e_len)`` of ``n_keys`` traversal keys, every one unknown (INF, -INF, 0, 0)."""
+    free = _FREE_KEY_ARRAYS.get(n_keys)
+    if free:
+        return free.pop()
+    return (np.full(n_keys, INF), np.full(n_keys, -INF), np.zeros(n_keys, dtype=np.int64),
+            np.zeros(n_keys, dtype=np.int64))
 
 
 def _outcome(core, status: int, st: _States, goal_last: int, ints: np.ndarray, max_expansions: int) -> SearchResult:
