@@ -277,7 +277,13 @@ def _assembled(robot, legs: list[Leg], layers: list[_Layer], degrees: list, t0: 
     """The mission graph of the layers of :func:`_leg_layers` (``t0``: when building it began; ``heuristic``:
     its static shortest times when known)."""
     park = sum(len(layer.nodes) for layer in layers)  # the parking node follows the layers' nodes
-    edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges = _joined_edges(layers, legs, park)
+    if len(layers) == 1 and layers[0].shared:  # a lattice robot's: made from the layer's arrays, kept
+        edge_tail, times_all, times_back, edge_layer, edge_local, n_layer_edges = _one_shared_layer(layers[0],
+                                                                                                    legs[0])
+        edges_all = None
+    else:
+        edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges = _joined_edges(layers, legs, park)
+        edge_tail = edges_all[:, 0].copy()
     indptr, indices, edge_of = _mission_csr(layers, edges_all, n_layer_edges, park)
     offsets = np.array([layer.offset for layer in layers] + [park])
     # the heuristic bounds both ways of an edge: the quicker one's time
@@ -286,8 +292,8 @@ def _assembled(robot, legs: list[Leg], layers: list[_Layer], degrees: list, t0: 
         heuristic = _mission_heuristic(robot, layers, either, indptr, indices, edge_of, park)
     # a query graph of this robot alone keeps no CSR of its own: the mission's (built from it) serves
     layers = [layer if layer.shared else replace(layer, csr=()) for layer in layers]
-    turns = _edge_turns(layers, len(edges_all) - n_layer_edges) if robot.rotation else None
-    return MissionGraph(layers, degrees, park, edges_all[:, 0].copy(), times_all, n_layer_edges, edge_layer, edge_local,
+    turns = _edge_turns(layers, len(edge_tail) - n_layer_edges) if robot.rotation else None
+    return MissionGraph(layers, degrees, park, edge_tail, times_all, n_layer_edges, edge_layer, edge_local,
                         indptr, indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
                         np.asarray(legs[-1].goal, dtype=float)[None, :], legs[-1].next_verts,
                         build_s=time.perf_counter() - t0, times_back=times_back, turns=turns)
@@ -580,17 +586,51 @@ def _joined_edges(layers: list[_Layer], legs: list[Leg], park: int):
     return edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges
 
 
-def _mission_csr(layers: list[_Layer], edges_all: np.ndarray, n_layer_edges: int, park: int):
+def _one_shared_layer(layer: _Layer, leg: Leg):
+    """:func:`_joined_edges` of a mission of one leg on a query graph robots share, less the edges themselves:
+    ``(first node of each edge, travel times, times backward or None, layer of each edge, index in it, number of
+    layer edges)``, the same arrays. The layer and index of each edge are the same for every robot on it (kept,
+    read only); the rest is the layer's arrays with the dwell move appended.
+    """
+    m, d = len(layer.edges), layer.durations
+    edge_tail = np.empty(m + 1, dtype=np.int64)
+    edge_tail[:m], edge_tail[m] = layer.edges[:, 0], layer.exit
+    times_all = np.empty(m + 1)
+    times_all[:m], times_all[m] = (d if d.ndim == 1 else d[:, 0]), leg.dwell
+    times_back = None
+    if d.ndim == 2:
+        times_back = np.empty(m + 1)
+        times_back[:m], times_back[m] = d[:, 1], leg.dwell
+
+    def numbering():
+        edge_layer = np.concatenate([np.full(m, 0), np.full(1, -1)])
+        edge_local = np.concatenate([np.arange(m), np.arange(1)])
+        for arr in (edge_layer, edge_local):
+            arr.flags.writeable = False
+        return edge_layer, edge_local
+
+    edge_layer, edge_local = _of_shared(True, (layer.edges,), "edge numbering", numbering)
+    return edge_tail, times_all, times_back, edge_layer, edge_local, m
+
+
+def _inserted(a: np.ndarray, at: int, value) -> np.ndarray:
+    """``np.insert(a, at, value)`` of a 1-d array and one value, by slices."""
+    out = np.empty(len(a) + 1, dtype=a.dtype)
+    out[:at], out[at], out[at + 1:] = a[:at], value, a[at:]
+    return out
+
+
+def _mission_csr(layers: list[_Layer], edges_all: np.ndarray | None, n_layer_edges: int, park: int):
     """``(indptr, indices, edge_of)`` of the mission graph.
 
     Layer edges go both ways, dwell moves one way only; each row is sorted by neighbour.
     """
-    n_dwell = len(edges_all) - n_layer_edges
     if len(layers) == 1:  # the query graph's own CSR with the dwell move added at the end of its row (park is last)
         ip, ix, eo = layers[0].csr
         ex = layers[0].exit
         indptr = np.concatenate([ip[:ex + 1], ip[ex + 1:] + 1, [ip[-1] + 1]])
-        return indptr, np.insert(ix, ip[ex + 1], park), np.insert(eo, ip[ex + 1], n_layer_edges)
+        return indptr, _inserted(ix, int(ip[ex + 1]), park), _inserted(eo, int(ip[ex + 1]), n_layer_edges)
+    n_dwell = len(edges_all) - n_layer_edges
     src = np.concatenate([edges_all[:n_layer_edges, 0], edges_all[:n_layer_edges, 1], edges_all[n_layer_edges:, 0]])
     dst = np.concatenate([edges_all[:n_layer_edges, 1], edges_all[:n_layer_edges, 0], edges_all[n_layer_edges:, 1]])
     eid = np.concatenate([np.arange(n_layer_edges), np.arange(n_layer_edges), n_layer_edges + np.arange(n_dwell)])

@@ -75,7 +75,7 @@ def _merge_runs(group, lo, hi, n_groups):
             continue
         idx = bucket[a:b]
         if b - a > 1:
-            idx = idx[np.argsort(lo[idx], kind="mergesort")]
+            idx = _sorted_by(idx, lo)
         cur_lo, cur_hi = lo[idx[0]], hi[idx[0]]
         for k in range(1, b - a):
             i = idx[k]
@@ -94,6 +94,34 @@ def _merge_runs(group, lo, hi, n_groups):
     for g in range(n_groups):
         out[g + 1] = out[g] + counts[g]
     return out, m_lo[:n], m_hi[:n]
+
+
+INSERTION_SORT = 32  # a group up to this long is sorted in place (most hold a few intervals), longer ones by argsort
+
+
+@njit(cache=True)
+def _sorted_by(idx, lo):
+    """``idx`` in the order of a stable sort by ``lo[idx]``: the order ``np.argsort(lo[idx], kind="mergesort")``
+    gives, found in place by insertion for a short group without NaN (a sort by ``<`` alone is stable and
+    orders those alike), by that argsort otherwise."""
+    m = len(idx)
+    if m <= INSERTION_SORT:
+        finite = True
+        for k in range(m):
+            if lo[idx[k]] != lo[idx[k]]:
+                finite = False
+                break
+        if finite:
+            for k in range(1, m):
+                x = idx[k]
+                key = lo[x]
+                j = k - 1
+                while j >= 0 and key < lo[idx[j]]:
+                    idx[j + 1] = idx[j]
+                    j -= 1
+                idx[j + 1] = x
+            return idx
+    return idx[np.argsort(lo[idx], kind="mergesort")]
 
 
 def _split(ptr, lo, hi) -> list:

@@ -346,8 +346,7 @@ def run(indptr, indices, edge_of, edge_time, edge_tail, h, cross, edge_pen,
 def dijkstra(indptr, indices, weights, source):
     """Static shortest times from ``source`` over a CSR graph (``weights`` per entry, none negative); inf where unreachable.
 
-    A binary heap with lazy deletion; parallel entries are fine (the fastest wins): :func:`dijkstra_within`
-    with no bound.
+    Parallel entries are fine (the fastest wins): :func:`dijkstra_within` with no bound.
     """
     return dijkstra_within(indptr, indices, weights, source, -1, 0.0, 0.0, np.inf)
 
@@ -360,50 +359,58 @@ def dijkstra_within(indptr, indices, weights, source, target, ratio, cap, bound)
     The bound is ``bound``, or with ``target >= 0`` found when the target is settled at time ``t``:
     ``t + min(ratio * t, cap)`` plus a little (``1e-9 * max(1, t)`` and a relative and absolute 1e-9 more), as
     the caller's test of the paths within that of the shortest needs.
+
+    The heap holds each node once, moved up when its time drops (no stale entries: on a dense graph, such as an
+    any-angle lattice, a third quicker than pushing every improvement). The times are those of any exact
+    Dijkstra: each is the least of ``dist[u] + weight`` over the nodes settled before it, whatever the order of
+    ties, and the nodes settled are the same (all those within the bound).
     """
     n = len(indptr) - 1
     dist = np.full(n, np.inf)
-    done = np.zeros(n, dtype=np.bool_)
-    heap_d = np.empty(max(len(indices) + 1, 1))
-    heap_v = np.empty(max(len(indices) + 1, 1), dtype=np.int64)
+    pos = np.full(n, -1, dtype=np.int64)  # a node's place in the heap; -1: not reached, -2: settled
+    heap = np.empty(max(n, 1), dtype=np.int64)
     size = 1
-    heap_d[0], heap_v[0] = 0.0, source
-    dist[source] = 0.0
+    heap[0], pos[source], dist[source] = source, 0, 0.0
     while size:
-        d, u = heap_d[0], heap_v[0]
+        u = heap[0]
+        d = dist[u]
         if d > bound:
             break
         size -= 1
-        k, last_d, last_v = 0, heap_d[size], heap_v[size]
-        while True:
-            c = 2 * k + 1
-            if c >= size:
-                break
-            if c + 1 < size and heap_d[c + 1] < heap_d[c]:
-                c += 1
-            if heap_d[c] >= last_d:
-                break
-            heap_d[k], heap_v[k] = heap_d[c], heap_v[c]
-            k = c
-        if size:
-            heap_d[k], heap_v[k] = last_d, last_v
-        if done[u]:
-            continue
-        done[u] = True
+        pos[u] = -2
+        if size:  # the last entry sifted down from the root
+            last = heap[size]
+            last_d = dist[last]
+            k = 0
+            while True:
+                c = 2 * k + 1
+                if c >= size:
+                    break
+                if c + 1 < size and dist[heap[c + 1]] < dist[heap[c]]:
+                    c += 1
+                if dist[heap[c]] >= last_d:
+                    break
+                heap[k] = heap[c]
+                pos[heap[k]] = k
+                k = c
+            heap[k], pos[last] = last, k
         if u == target:
             bound = (d + min(ratio * d, cap) + 1e-9 * max(1.0, d)) * (1.0 + 1e-9) + 1e-9
         for e in range(indptr[u], indptr[u + 1]):
             v = indices[e]
             nd = d + weights[e]
-            if nd < dist[v]:
+            if nd < dist[v]:  # never a settled node: its time is at most d
                 dist[v] = nd
-                k = size
-                size += 1
+                k = pos[v]
+                if k == -1:
+                    k = size
+                    size += 1
                 while k > 0:
                     p = (k - 1) // 2
-                    if heap_d[p] <= nd:
+                    if dist[heap[p]] <= nd:
                         break
-                    heap_d[k], heap_v[k] = heap_d[p], heap_v[p]
+                    heap[k] = heap[p]
+                    pos[heap[k]] = k
                     k = p
-                heap_d[k], heap_v[k] = nd, v
+                heap[k], pos[v] = v, k
     return dist
