@@ -225,8 +225,11 @@ def _pairs_among(nodes: np.ndarray, ids: np.ndarray, reach: float) -> np.ndarray
     xy = nodes[:, :2]
     local = cKDTree(xy[ids]).query_pairs(reach, output_type="ndarray")
     pairs = ids[local]
-    moved = np.any(xy[pairs[:, 0]] != xy[pairs[:, 1]], axis=1)
-    return np.sort(pairs[moved], axis=1).astype(np.int64)
+    a, b = pairs[:, 0], pairs[:, 1]
+    moved = (xy[a, 0] != xy[b, 0]) | (xy[a, 1] != xy[b, 1])
+    a, b = a[moved], b[moved]
+    # each pair low node first (np.sort along rows, for two columns, at a tenth of the time)
+    return np.column_stack([np.minimum(a, b), np.maximum(a, b)]).astype(np.int64)
 
 
 def _new_pairs(pairs: np.ndarray, have: np.ndarray | None, n: int) -> np.ndarray:
