@@ -14,6 +14,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 
 from ..geometry import angle_delta, circumradius, move_pieces
 from ..util import ragged, union, unique
@@ -48,6 +49,21 @@ def _departures(q, t0, t1, f_lo, f_hi, tau, back, n: int) -> tuple:
     s_in = np.where(back, 1.0 - f_hi, f_lo) * tau
     s_out = np.where(back, 1.0 - f_lo, f_hi) * tau
     return merge_intervals(q, t0 - s_out, t1 - s_in, n)
+
+
+@njit(cache=True)
+def _both_ways_bounds(q, t0, t1, f_lo, f_hi, tau, n):
+    """``(group, lo, hi)`` that :func:`_departures` merges for the contacts read forward (groups ``q``, first)
+    and backward (``q + n``, after), each bound computed as it computes it."""
+    m = len(q)
+    group, lo, hi = np.empty(2 * m, dtype=np.int64), np.empty(2 * m), np.empty(2 * m)
+    for i in range(m):
+        group[i], group[m + i] = q[i], q[i] + n
+        lo[i] = t0[i] - f_hi[i] * tau[i]  # forward: s_out = f_hi * tau, s_in = f_lo * tau
+        hi[i] = t1[i] - f_lo[i] * tau[i]
+        lo[m + i] = t0[i] - (1.0 - f_lo[i]) * tau[i]  # backward: s_out = (1 - f_lo) tau, s_in = (1 - f_hi) tau
+        hi[m + i] = t1[i] - (1.0 - f_hi[i]) * tau[i]
+    return group, lo, hi
 
 
 class EdgeSafety:
@@ -207,7 +223,8 @@ class EdgeSafety:
         """
         m = len(self.edges)
         if self.imprints is not None:
-            key_map = self.imprints.key_map(self.imprint_id_array, self.imprint_flip_array, n_keys)
+            # the kept map itself: copied below only if some key is written (a lattice's robots write none)
+            key_map = self.imprints.key_map(self.imprint_id_array, self.imprint_flip_array, n_keys, copy=False)
             store = self.imprints.edge_store
             start, count, lo, hi = store.start, store.count, store.lo, store.hi
             ask = np.flatnonzero(self.imprint_id_array < 0)
@@ -219,7 +236,10 @@ class EdgeSafety:
         if len(unknown) and (self.edge_boxes is not None or len(unknown) * self.obstacles.n_chunks() <= BULK_NEAR):
             self._learn_near(unknown)
         clear = ask[self.near[ask] == 0]
-        key_map[2 * clear] = key_map[2 * clear + 1] = -2
+        if len(clear):
+            if self.imprints is not None:
+                key_map = key_map.copy()
+            key_map[2 * clear] = key_map[2 * clear + 1] = -2
         return key_map, start, count, lo, hi
 
     def unsafe_many(self, edges, forwards, t_los, t_his, windows: bool = False):
@@ -613,6 +633,9 @@ class EdgeSafety:
         self.computed += 2 * n
         tau = self.durations[edges]
         q, t0, t1, f_lo, f_hi = self._translations(edges, np.full(n, -INF), np.full(n, INF))
-        # every contact read forward (traversals 0..n-1), then backward (n..2n-1)
-        t0, t1, f_lo, f_hi, tq = (np.tile(x, 2) for x in (t0, t1, f_lo, f_hi, tau[q]))
-        return _departures(np.concatenate([q, q + n]), t0, t1, f_lo, f_hi, tq, np.repeat([False, True], len(q)), 2 * n)
+        # every contact read forward (traversals 0..n-1), then backward (n..2n-1): what _departures makes of the
+        # contacts tiled twice, in one compiled pass
+        c = np.ascontiguousarray
+        group, lo, hi = _both_ways_bounds(c(q, dtype=np.int64), c(t0, dtype=float), c(t1, dtype=float),
+                                          c(f_lo, dtype=float), c(f_hi, dtype=float), c(tau[q], dtype=float), n)
+        return merge_intervals(group, lo, hi, 2 * n)

@@ -137,12 +137,13 @@ class Imprints:
         self.edge_store.merge(*imprint.edge)
         self._node.merge(*imprint.node)
 
-    def key_map(self, ids: np.ndarray, flip: np.ndarray, n_keys: int) -> np.ndarray:
+    def key_map(self, ids: np.ndarray, flip: np.ndarray, n_keys: int, copy: bool = True) -> np.ndarray:
         """Traversal key ``2 * edge + forward`` of a query graph -> its roadmap edge's key here (-1: none); a fresh copy.
 
         ``ids[e]`` is the roadmap edge of query-graph edge ``e`` (-1: none, e.g. an
         attachment edge) and ``flip[e]`` whether it runs the roadmap edge backwards; the
-        map is kept for the last ``ids`` array seen (robots of a lattice share one).
+        map is kept for the last ``ids`` array seen (robots of a lattice share one). With ``copy`` False, the
+        kept map itself, which the caller must not write to.
         """
         hit = self._key_maps
         if hit is None or hit[0] is not ids or hit[1] is not flip or len(hit[2]) != n_keys:
@@ -150,7 +151,7 @@ class Imprints:
             on = np.flatnonzero(ids >= 0)
             key_map[2 * on + 1], key_map[2 * on] = self.traversal_keys(ids[on], flip[on])
             hit = self._key_maps = (ids, flip, key_map)
-        return hit[2].copy()
+        return hit[2].copy() if copy else hit[2]
 
     @staticmethod
     def traversal_keys(ids: np.ndarray, flip: np.ndarray) -> tuple:
