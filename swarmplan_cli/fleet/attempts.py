@@ -21,7 +21,7 @@ import numpy as np
 from ..util import Kept
 from ..safety import ObstacleSet
 from .bodies import _imprint_classes, footprint_schedule, obstacle_bodies, parking_disc, robot_bodies
-from .graph import Leg, MissionGraph, mission, mission_graph, packed_graph, unpacked_graph
+from .graph import Leg, MissionGraph, PackedGraph, mission, mission_graph, mission_static, packed_graph, unpacked_graph
 from .ordering import _blockers
 from .robot import plan_robot
 from .trajectory import RobotPlan
@@ -110,19 +110,40 @@ class Attempts:
             packed = self.packed.get(robot.name)
             if packed is not None:
                 graph = unpacked_graph(packed, robot, self.mission_of(robot), self.world, self.scenario)
+                self.graphs.put(robot.name, graph, graph.nbytes)
+                self.static_times[robot.name] = graph.static_time
             else:
                 graph = mission_graph(robot, self.mission_of(robot), self.world, self.scenario)
-                packed = packed_graph(graph, self.mission_of(robot))
-                if packed is not None:
-                    self.packed.put(robot.name, packed, packed.nbytes)
-            self.graphs.put(robot.name, graph, graph.nbytes)
-            self.static_times[robot.name] = graph.static_time
+                self._keep_graph(robot, graph)
         return graph
 
+    def _keep_graph(self, robot, graph: MissionGraph) -> None:
+        """Keep a mission graph just made, and its packed form, for the robot's next plans."""
+        packed = packed_graph(graph, self.mission_of(robot))
+        if packed is not None:
+            self.packed.put(robot.name, packed, packed.nbytes)
+        self.graphs.put(robot.name, graph, graph.nbytes)
+        self.static_times[robot.name] = graph.static_time
+
     def static_time(self, robot) -> float:
-        """The robot's static shortest time through its mission (its mission graph's, made if not yet)."""
+        """The robot's static shortest time through its mission (its mission graph's, made if not yet).
+
+        A lattice robot's is read from its packed graph (:func:`graph.mission_static`): its mission graph is
+        made when it is planned, once (made here too, it was made twice once more graphs were made than
+        ``GRAPH_BUDGET`` holds, as shortest-first makes them all before planning any).
+        """
         hit = self.static_times.get(robot.name)
-        return self.graph_of(robot).static_time if hit is None else hit
+        if hit is not None:
+            return hit
+        if self.graphs.get(robot.name) is None and self.packed.get(robot.name) is None:
+            made = mission_static(robot, self.mission_of(robot), self.world, self.scenario)
+            if isinstance(made, PackedGraph):
+                self.packed.put(robot.name, made, made.nbytes)
+                self.static_times[robot.name] = made.static_time
+                return made.static_time
+            self._keep_graph(robot, made)
+            return made.static_time
+        return self.graph_of(robot).static_time
 
     def attempt(self, order, give_up, until=None):
         """Plan the robots in ``order``; plans of a prefix planned before are reused.

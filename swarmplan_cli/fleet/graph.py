@@ -37,7 +37,8 @@ from .kinematic import directed_times, kinematics_of
 
 INF = float("inf")
 
-__all__ = ["Leg", "MissionGraph", "PackedGraph", "imprint_key", "mission", "mission_graph", "packed_graph",
+__all__ = ["Leg", "MissionGraph", "PackedGraph", "imprint_key", "mission", "mission_graph", "mission_static",
+           "packed_graph",
            "roadmap_edge_ids", "unpacked_graph"]
 
 
@@ -272,6 +273,21 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
     return _assembled(robot, legs, layers, degrees, t0)
 
 
+def mission_static(robot, legs: list[Leg], world: StaticWorld, scenario):
+    """What a robot's static shortest time is read from: the :class:`PackedGraph` of a mission of one leg on a
+    query graph robots share (a lattice robot's: its layer and static shortest times, without the mission's
+    arrays, which :func:`unpacked_graph` makes when the robot is planned), else its :func:`mission_graph`.
+
+    Either holds the same static times (:attr:`PackedGraph.static_time`, :attr:`MissionGraph.static_time`).
+    """
+    t0 = time.perf_counter()
+    layers, degrees = _leg_layers(robot, legs, world, scenario)
+    if len(layers) == 1 and layers[0].shared:
+        layer = layers[0]
+        return PackedGraph((layer,), tuple(degrees), _one_layer_heuristic(robot, layer, legs[0].dwell))
+    return _assembled(robot, legs, layers, degrees, t0)
+
+
 def _assembled(robot, legs: list[Leg], layers: list[_Layer], degrees: list, t0: float,
                heuristic: np.ndarray | None = None) -> MissionGraph:
     """The mission graph of the layers of :func:`_leg_layers` (``t0``: when building it began; ``heuristic``:
@@ -313,6 +329,15 @@ class PackedGraph:
     layers: tuple  # per layer: the _Layer (shared), or (extra nodes, extra edges, entry, exit, offset)
     degrees: tuple
     heuristic: np.ndarray | None = None
+
+    @property
+    def static_time(self) -> float | None:
+        """:attr:`MissionGraph.static_time` of the graph it packs, when its static times are kept (None else)."""
+        if self.heuristic is None:
+            return None
+        first = self.layers[0]
+        entry, offset = (first.entry, first.offset) if isinstance(first, _Layer) else (first[2], first[4])
+        return float(self.heuristic[offset + entry])
 
     @property
     def nbytes(self) -> int:
@@ -642,12 +667,23 @@ def _mission_csr(layers: list[_Layer], edges_all: np.ndarray | None, n_layer_edg
 def _mission_heuristic(robot, layers: list[_Layer], times_all, indptr, indices, edge_of, park: int) -> np.ndarray:
     """Consistent heuristic: the static shortest time from each node to the end of the mission over the whole graph."""
     if len(layers) == 1:
-        # reversed, the graph is the layer's (both ways alike) and the dwell move from the park node
-        ip, ix, eo = layers[0].csr
-        what = ("weights", float(robot.speed), float(robot.turn_rate), kinematics_of(robot))
-        weights = _of_shared(layers[0].shared, (eo,), what, lambda: times_all[eo])
-        if times_all[-1] == 0.0:  # no dwell: the times to the stop itself, the same, with no copy of the graph
-            return np.append(lower_bounds(ip, ix, weights, layers[0].exit, reversed_graph=True), 0.0)
-        return lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layers[0].exit),
-                            np.append(weights, times_all[-1]), park, reversed_graph=True)
+        return _one_layer_heuristic(robot, layers[0], times_all[-1], lambda eo: times_all[eo])
     return lower_bounds(indptr, indices, times_all[edge_of], park)
+
+
+def _one_layer_heuristic(robot, layer: _Layer, dwell: float, weights_of=None) -> np.ndarray:
+    """:func:`_mission_heuristic` of a mission of one leg: ``weights_of(edge_of)`` gives the times (the quicker
+    way) of the layer's CSR entries, from the layer's own durations by default (the same values)."""
+    # reversed, the graph is the layer's (both ways alike) and the dwell move from the park node
+    ip, ix, eo = layer.csr
+    if weights_of is None:
+        d = layer.durations
+        either = d if d.ndim == 1 else np.minimum(d[:, 0], d[:, 1])
+        weights_of = either.__getitem__
+    what = ("weights", float(robot.speed), float(robot.turn_rate), kinematics_of(robot))
+    weights = _of_shared(layer.shared, (eo,), what, lambda: weights_of(eo))
+    if dwell == 0.0:  # no dwell: the times to the stop itself, the same, with no copy of the graph
+        return np.append(lower_bounds(ip, ix, weights, layer.exit, reversed_graph=True), 0.0)
+    park = len(layer.nodes)
+    return lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layer.exit), np.append(weights, dwell), park,
+                        reversed_graph=True)
