@@ -131,3 +131,43 @@ def test_mission_heuristic_without_dwell_is_the_one_over_the_graph_with_its_park
     full = lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layer.exit),
                         np.append(graph.times_all[eo], 0.0), graph.park, reversed_graph=True)
     assert np.array_equal(graph.heuristic, full) and np.isfinite(graph.static_time)
+
+
+def test_a_lattice_robots_static_pack_is_its_mission_graph_packed():
+    """``mission_static`` of a robot on a shared lattice graph: the static time and packed form of its mission graph,
+    which unpacks to the graph built, array for array."""
+    from test_multi import _same_arrays
+    from swarmplan_cli.fleet.graph import PackedGraph, mission, mission_graph, mission_static, packed_graph, unpacked_graph
+    from swarmplan_cli.fleet.prioritized import _roadmaps
+    from swarmplan_cli.roadmap import static_world
+
+    sc = Scenario.model_validate(_lattice_fleet("any-angle"))
+    world = static_world(sc)
+    maps = _roadmaps(sc, world, None, lambda _m: None)
+    for robot in sc.robots:
+        legs = mission(robot, lambda shape: maps.of(robot, shape))
+        built = mission_graph(robot, legs, world, sc)
+        static = mission_static(robot, legs, world, sc)
+        assert isinstance(static, PackedGraph) and static.static_time == built.static_time
+        _same_arrays(packed_graph(built, legs), static)
+        _same_arrays(built, unpacked_graph(static, robot, legs, world, sc))
+
+
+def test_searches_reusing_per_key_arrays_plan_as_fresh_ones(tmp_path):
+    """Searches take the per-key arrays an earlier search of the same size gave back (reset): a fleet planned
+    again, with them, plans the same as with none kept."""
+    from swarmplan_cli.search import driver
+
+    sc = Scenario.model_validate(_lattice_fleet("any-angle"))
+    plans = []
+    for keep in (True, True, False):
+        if not keep:
+            driver._FREE_KEY_ARRAYS.clear()
+        fleet, _, report = validated_plan(sc, tmp_path)
+        assert report.ok, [str(v) for v in report.violations]
+        plans.append([np.asarray(r.trajectory, dtype=float).tobytes() for r in fleet.robots])
+        assert driver._FREE_KEY_ARRAYS  # given back by the searches, reset
+        for free in driver._FREE_KEY_ARRAYS.values():
+            for w_lo, w_hi, e_start, e_len in free:
+                assert np.all(w_lo == np.inf) and np.all(w_hi == -np.inf) and not e_start.any() and not e_len.any()
+    assert plans[0] == plans[1] == plans[2]

@@ -274,11 +274,23 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
 
 
 def mission_static(robot, legs: list[Leg], world: StaticWorld, scenario):
-    """What a robot's static shortest time is read from: the :class:`PackedGraph` of a mission of one leg on a
-    query graph robots share (a lattice robot's: its layer and static shortest times, without the mission's
-    arrays, which :func:`unpacked_graph` makes when the robot is planned), else its :func:`mission_graph`.
+    """What a robot's static shortest time is read from, made with no more than it needs.
 
-    Either holds the same static times (:attr:`PackedGraph.static_time`, :attr:`MissionGraph.static_time`).
+    Parameters
+    ----------
+    robot : scenario.Robot
+    legs : list of Leg
+        The robot's :func:`mission`.
+    world : StaticWorld
+    scenario : scenario.Scenario
+
+    Returns
+    -------
+    PackedGraph or MissionGraph
+        For a mission of one leg on a query graph robots share (a lattice robot's), its :class:`PackedGraph`:
+        the layer and the static shortest times, without the mission's arrays (:func:`unpacked_graph` makes
+        them when the robot is planned); else its :func:`mission_graph`. Either holds the same static times
+        (``static_time``).
     """
     t0 = time.perf_counter()
     layers, degrees = _leg_layers(robot, legs, world, scenario)
