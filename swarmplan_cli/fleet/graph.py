@@ -38,8 +38,7 @@ from .kinematic import directed_times, kinematics_of
 INF = float("inf")
 
 __all__ = ["Leg", "MissionGraph", "PackedGraph", "imprint_key", "mission", "mission_graph", "mission_static",
-           "packed_graph",
-           "roadmap_edge_ids", "unpacked_graph"]
+           "packed_graph", "roadmap_edge_ids", "unpacked_graph"]
 
 
 @dataclass(frozen=True)
