@@ -231,6 +231,13 @@ class EdgeSafety:
         else:
             key_map = np.full(n_keys, -1, dtype=np.int64)
             start, count, lo, hi = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
+            if n_keys >= 2 * m:  # every edge asked: by masks over all of them (a lattice's 170,000: a few ms less)
+                unknown = np.flatnonzero(self.near < 0)
+                if len(unknown) and (self.edge_boxes is not None
+                                     or len(unknown) * self.obstacles.n_chunks() <= BULK_NEAR):
+                    self._learn_near(unknown)
+                key_map[:2 * m].reshape(m, 2)[self.near == 0] = -2  # both traversals of each clear edge
+                return key_map, start, count, lo, hi
             ask = np.arange(m)
         unknown = ask[self.near[ask] < 0]
         if len(unknown) and (self.edge_boxes is not None or len(unknown) * self.obstacles.n_chunks() <= BULK_NEAR):
