@@ -37,8 +37,8 @@ from .kinematic import directed_times, kinematics_of
 
 INF = float("inf")
 
-__all__ = ["Leg", "MissionGraph", "PackedGraph", "imprint_key", "mission", "mission_graph", "packed_graph",
-           "roadmap_edge_ids", "unpacked_graph"]
+__all__ = ["Leg", "MissionGraph", "PackedGraph", "imprint_key", "mission", "mission_graph", "mission_static",
+           "packed_graph", "roadmap_edge_ids", "unpacked_graph"]
 
 
 @dataclass(frozen=True)
@@ -273,12 +273,45 @@ def mission_graph(robot, legs: list[Leg], world: StaticWorld, scenario) -> Missi
     return _assembled(robot, legs, layers, degrees, t0)
 
 
+def mission_static(robot, legs: list[Leg], world: StaticWorld, scenario):
+    """What a robot's static shortest time is read from, made with no more than it needs.
+
+    Parameters
+    ----------
+    robot : scenario.Robot
+    legs : list of Leg
+        The robot's :func:`mission`.
+    world : StaticWorld
+    scenario : scenario.Scenario
+
+    Returns
+    -------
+    PackedGraph or MissionGraph
+        For a mission of one leg on a query graph robots share (a lattice robot's), its :class:`PackedGraph`:
+        the layer and the static shortest times, without the mission's arrays (:func:`unpacked_graph` makes
+        them when the robot is planned); else its :func:`mission_graph`. Either holds the same static times
+        (``static_time``).
+    """
+    t0 = time.perf_counter()
+    layers, degrees = _leg_layers(robot, legs, world, scenario)
+    if len(layers) == 1 and layers[0].shared:
+        layer = layers[0]
+        return PackedGraph((layer,), tuple(degrees), _one_layer_heuristic(robot, layer, legs[0].dwell))
+    return _assembled(robot, legs, layers, degrees, t0)
+
+
 def _assembled(robot, legs: list[Leg], layers: list[_Layer], degrees: list, t0: float,
                heuristic: np.ndarray | None = None) -> MissionGraph:
     """The mission graph of the layers of :func:`_leg_layers` (``t0``: when building it began; ``heuristic``:
     its static shortest times when known)."""
     park = sum(len(layer.nodes) for layer in layers)  # the parking node follows the layers' nodes
-    edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges = _joined_edges(layers, legs, park)
+    if len(layers) == 1 and layers[0].shared:  # a lattice robot's: made from the layer's arrays, kept
+        edge_tail, times_all, times_back, edge_layer, edge_local, n_layer_edges = _one_shared_layer(layers[0],
+                                                                                                    legs[0])
+        edges_all = None
+    else:
+        edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges = _joined_edges(layers, legs, park)
+        edge_tail = edges_all[:, 0].copy()
     indptr, indices, edge_of = _mission_csr(layers, edges_all, n_layer_edges, park)
     offsets = np.array([layer.offset for layer in layers] + [park])
     # the heuristic bounds both ways of an edge: the quicker one's time
@@ -287,8 +320,8 @@ def _assembled(robot, legs: list[Leg], layers: list[_Layer], degrees: list, t0: 
         heuristic = _mission_heuristic(robot, layers, either, indptr, indices, edge_of, park)
     # a query graph of this robot alone keeps no CSR of its own: the mission's (built from it) serves
     layers = [layer if layer.shared else replace(layer, csr=()) for layer in layers]
-    turns = _edge_turns(layers, len(edges_all) - n_layer_edges) if robot.rotation else None
-    return MissionGraph(layers, degrees, park, edges_all[:, 0].copy(), times_all, n_layer_edges, edge_layer, edge_local,
+    turns = _edge_turns(layers, len(edge_tail) - n_layer_edges) if robot.rotation else None
+    return MissionGraph(layers, degrees, park, edge_tail, times_all, n_layer_edges, edge_layer, edge_local,
                         indptr, indices, edge_of, offsets, heuristic, layers[0].offset + layers[0].entry,
                         np.asarray(legs[-1].goal, dtype=float)[None, :], legs[-1].next_verts,
                         build_s=time.perf_counter() - t0, times_back=times_back, turns=turns)
@@ -308,6 +341,15 @@ class PackedGraph:
     layers: tuple  # per layer: the _Layer (shared), or (extra nodes, extra edges, entry, exit, offset)
     degrees: tuple
     heuristic: np.ndarray | None = None
+
+    @property
+    def static_time(self) -> float | None:
+        """:attr:`MissionGraph.static_time` of the graph it packs, when its static times are kept (None else)."""
+        if self.heuristic is None:
+            return None
+        first = self.layers[0]
+        entry, offset = (first.entry, first.offset) if isinstance(first, _Layer) else (first[2], first[4])
+        return float(self.heuristic[offset + entry])
 
     @property
     def nbytes(self) -> int:
@@ -372,10 +414,11 @@ def packed_graph(graph: MissionGraph, legs: list[Leg]) -> PackedGraph | None:
         out.append((layer.nodes[n_rm:].copy(), extra.astype(np.int32 if n < 2**31 else np.int64), layer.entry,
                     layer.exit, layer.offset))
     # the static times too when they are what a graph of the robot's own layers holds most of (roadmap moves: a
-    # Dijkstra less each time); not when its straight moves take more (more graphs fit the budget)
+    # Dijkstra less each time); not when its straight moves take more (more graphs fit the budget). Layers all
+    # shared (a lattice's) pack to nothing but the static times: a Dijkstra over the whole lattice less each time
     extra_bytes = sum(a.nbytes for item in out if not isinstance(item, _Layer) for a in item[:2])
     own_layer = any(not isinstance(item, _Layer) for item in out)
-    keep = own_layer and extra_bytes <= graph.heuristic.nbytes
+    keep = not own_layer or extra_bytes <= graph.heuristic.nbytes
     return PackedGraph(tuple(out), tuple(graph.degrees), graph.heuristic if keep else None)
 
 
@@ -587,17 +630,51 @@ def _joined_edges(layers: list[_Layer], legs: list[Leg], park: int):
     return edges_all, times_all, times_back, edge_layer, edge_local, n_layer_edges
 
 
-def _mission_csr(layers: list[_Layer], edges_all: np.ndarray, n_layer_edges: int, park: int):
+def _one_shared_layer(layer: _Layer, leg: Leg):
+    """:func:`_joined_edges` of a mission of one leg on a query graph robots share, less the edges themselves:
+    ``(first node of each edge, travel times, times backward or None, layer of each edge, index in it, number of
+    layer edges)``, the same arrays. The layer and index of each edge are the same for every robot on it (kept,
+    read only); the rest is the layer's arrays with the dwell move appended.
+    """
+    m, d = len(layer.edges), layer.durations
+    edge_tail = np.empty(m + 1, dtype=np.int64)
+    edge_tail[:m], edge_tail[m] = layer.edges[:, 0], layer.exit
+    times_all = np.empty(m + 1)
+    times_all[:m], times_all[m] = (d if d.ndim == 1 else d[:, 0]), leg.dwell
+    times_back = None
+    if d.ndim == 2:
+        times_back = np.empty(m + 1)
+        times_back[:m], times_back[m] = d[:, 1], leg.dwell
+
+    def numbering():
+        edge_layer = np.concatenate([np.full(m, 0), np.full(1, -1)])
+        edge_local = np.concatenate([np.arange(m), np.arange(1)])
+        for arr in (edge_layer, edge_local):
+            arr.flags.writeable = False
+        return edge_layer, edge_local
+
+    edge_layer, edge_local = _of_shared(True, (layer.edges,), "edge numbering", numbering)
+    return edge_tail, times_all, times_back, edge_layer, edge_local, m
+
+
+def _inserted(a: np.ndarray, at: int, value) -> np.ndarray:
+    """``np.insert(a, at, value)`` of a 1-d array and one value, by slices."""
+    out = np.empty(len(a) + 1, dtype=a.dtype)
+    out[:at], out[at], out[at + 1:] = a[:at], value, a[at:]
+    return out
+
+
+def _mission_csr(layers: list[_Layer], edges_all: np.ndarray | None, n_layer_edges: int, park: int):
     """``(indptr, indices, edge_of)`` of the mission graph.
 
     Layer edges go both ways, dwell moves one way only; each row is sorted by neighbour.
     """
-    n_dwell = len(edges_all) - n_layer_edges
     if len(layers) == 1:  # the query graph's own CSR with the dwell move added at the end of its row (park is last)
         ip, ix, eo = layers[0].csr
         ex = layers[0].exit
         indptr = np.concatenate([ip[:ex + 1], ip[ex + 1:] + 1, [ip[-1] + 1]])
-        return indptr, np.insert(ix, ip[ex + 1], park), np.insert(eo, ip[ex + 1], n_layer_edges)
+        return indptr, _inserted(ix, int(ip[ex + 1]), park), _inserted(eo, int(ip[ex + 1]), n_layer_edges)
+    n_dwell = len(edges_all) - n_layer_edges
     src = np.concatenate([edges_all[:n_layer_edges, 0], edges_all[:n_layer_edges, 1], edges_all[n_layer_edges:, 0]])
     dst = np.concatenate([edges_all[:n_layer_edges, 1], edges_all[:n_layer_edges, 0], edges_all[n_layer_edges:, 1]])
     eid = np.concatenate([np.arange(n_layer_edges), np.arange(n_layer_edges), n_layer_edges + np.arange(n_dwell)])
@@ -609,12 +686,23 @@ def _mission_csr(layers: list[_Layer], edges_all: np.ndarray, n_layer_edges: int
 def _mission_heuristic(robot, layers: list[_Layer], times_all, indptr, indices, edge_of, park: int) -> np.ndarray:
     """Consistent heuristic: the static shortest time from each node to the end of the mission over the whole graph."""
     if len(layers) == 1:
-        # reversed, the graph is the layer's (both ways alike) and the dwell move from the park node
-        ip, ix, eo = layers[0].csr
-        what = ("weights", float(robot.speed), float(robot.turn_rate), kinematics_of(robot))
-        weights = _of_shared(layers[0].shared, (eo,), what, lambda: times_all[eo])
-        if times_all[-1] == 0.0:  # no dwell: the times to the stop itself, the same, with no copy of the graph
-            return np.append(lower_bounds(ip, ix, weights, layers[0].exit, reversed_graph=True), 0.0)
-        return lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layers[0].exit),
-                            np.append(weights, times_all[-1]), park, reversed_graph=True)
+        return _one_layer_heuristic(robot, layers[0], times_all[-1], lambda eo: times_all[eo])
     return lower_bounds(indptr, indices, times_all[edge_of], park)
+
+
+def _one_layer_heuristic(robot, layer: _Layer, dwell: float, weights_of=None) -> np.ndarray:
+    """:func:`_mission_heuristic` of a mission of one leg: ``weights_of(edge_of)`` gives the times (the quicker
+    way) of the layer's CSR entries, from the layer's own durations by default (the same values)."""
+    # reversed, the graph is the layer's (both ways alike) and the dwell move from the park node
+    ip, ix, eo = layer.csr
+    if weights_of is None:
+        d = layer.durations
+        either = d if d.ndim == 1 else np.minimum(d[:, 0], d[:, 1])
+        weights_of = either.__getitem__
+    what = ("weights", float(robot.speed), float(robot.turn_rate), kinematics_of(robot))
+    weights = _of_shared(layer.shared, (eo,), what, lambda: weights_of(eo))
+    if dwell == 0.0:  # no dwell: the times to the stop itself, the same, with no copy of the graph
+        return np.append(lower_bounds(ip, ix, weights, layer.exit, reversed_graph=True), 0.0)
+    park = len(layer.nodes)
+    return lower_bounds(np.append(ip, ip[-1] + 1), np.append(ix, layer.exit), np.append(weights, dwell), park,
+                        reversed_graph=True)
