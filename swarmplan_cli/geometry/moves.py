@@ -239,7 +239,8 @@ def differential_valid(world, verts: np.ndarray, a: np.ndarray, b: np.ndarray, k
     """Which differential moves ``a[i] -> b[i]`` keep the footprint valid in the static world throughout.
 
     The turns on the spot are checked as a roadmap's motions are
-    (:meth:`StaticWorld.motions_valid`), the drive exactly
+    (:meth:`StaticWorld.motions_valid`, through :meth:`StaticWorld.turns_valid`'s arcs of
+    headings kept per position), the drive exactly
     (:meth:`StaticWorld.translations_valid`); the end poses are taken as valid.
     """
     p0, p1, rate, _ = move_segments(a, b, kin)
@@ -247,7 +248,7 @@ def differential_valid(world, verts: np.ndarray, a: np.ndarray, b: np.ndarray, k
     for k in (0, 2):  # the turns
         todo = np.flatnonzero(ok & np.isfinite(rate[:, k]))
         if len(todo):
-            ok[todo] = world.motions_valid(verts, p0[todo, k], p1[todo, k], res_translation, res_rotation)
+            ok[todo] = world.turns_valid(verts, p0[todo, k], p1[todo, k], res_translation, res_rotation)
     todo = np.flatnonzero(ok & np.isfinite(rate[:, 1]))
     if len(todo):
         ok[todo] = world.translations_valid(verts, p0[todo, 1], p1[todo, 1])

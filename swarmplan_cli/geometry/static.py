@@ -45,6 +45,8 @@ class StaticWorld:
         self.tree = shapely.STRtree(self.dilated)
         self._union = None  # built when clearance is first asked for (a map's many boxes take a while)
         self._bounds = None  # the dilated obstacles' boxes, for translations_valid
+        self._edges = None  # the dilated obstacles' edges and their tree, for turns_valid
+        self._headings = {}  # footprint bytes -> (positions, their HeadingSets), for turns_valid
 
     def poses_valid(self, verts: np.ndarray, poses: np.ndarray, floor_pad=0.0) -> np.ndarray:
         """Which of the ``(P, 3)`` poses place the footprint ``verts`` validly.
@@ -53,15 +55,26 @@ class StaticWorld:
         edges besides, for poses of a turn (see :meth:`motions_valid`).
         """
         poses = np.atleast_2d(poses)
-        placed = place(verts, poses)
-        pad = np.asarray(floor_pad, dtype=float)
-        ok = (
+        ok = self._inside_floor(place(verts, poses), floor_pad)
+        idx = np.flatnonzero(ok)
+        ok[idx[self.meets_obstacles(verts, poses[idx])]] = False
+        return ok
+
+    def _inside_floor(self, placed: np.ndarray, pad) -> np.ndarray:
+        """Which placed footprints ``(P, V, 2)`` keep ``pad`` (per pose, or one) inside the floor."""
+        pad = np.asarray(pad, dtype=float)
+        return (
             (placed[..., 0].min(axis=1) >= pad)
             & (placed[..., 0].max(axis=1) <= self.width - pad)
             & (placed[..., 1].min(axis=1) >= pad)
             & (placed[..., 1].max(axis=1) <= self.height - pad)
         )
-        idx = np.flatnonzero(ok)
+
+    def meets_obstacles(self, verts: np.ndarray, poses: np.ndarray) -> np.ndarray:
+        """Which of the ``(P, 3)`` poses place the footprint ``verts`` touching a dilated obstacle (floor aside)."""
+        poses = np.atleast_2d(poses)
+        hit = np.zeros(len(poses), dtype=bool)
+        idx = np.arange(len(poses))
         if len(idx) and len(self.dilated):
             # only a footprint whose centre is within its circumradius of an obstacle can meet it: the others
             # are not made polygons (a little wider, for rounding in the rotated vertices)
@@ -73,12 +86,12 @@ class StaticWorld:
             inside = np.zeros(0, dtype=np.int64)
             if inner > 0.0 and len(near):
                 inside = unique(self.tree.query(centres[near], predicate="dwithin", distance=inner)[0])
-                ok[idx[near[inside]]] = False
+                hit[idx[near[inside]]] = True
             idx = idx[np.delete(near, inside)]
         if len(idx) and len(self.dilated):
-            hit = self.tree.query(polygons(placed[idx]), predicate="intersects")[0]
-            ok[idx[hit]] = False
-        return ok
+            met = self.tree.query(polygons(place(verts, poses[idx])), predicate="intersects")[0]
+            hit[idx[met]] = True
+        return hit
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """Distance of ``(P, 2)`` points to the nearest dilated obstacle (inf when there is none)."""
@@ -126,6 +139,98 @@ class StaticWorld:
         counts, turn = self._pose_counts(a[todo], b[todo], radius, res_translation, res_rotation_deg)
         ok[todo] = ~self._blocked(verts, a[todo], b[todo], counts, turn, radius)
         return ok
+
+    def turns_valid(
+        self,
+        verts: np.ndarray,
+        a: np.ndarray,
+        b: np.ndarray,
+        res_translation: float,
+        res_rotation_deg: float,
+    ) -> np.ndarray:
+        """:meth:`motions_valid` of turns on the spot (``a[i]`` and ``b[i]`` at one position): the same answers.
+
+        The same poses are checked, the floor as there; whether each meets a dilated obstacle is looked
+        up in the arcs of headings of its position (:func:`headings.heading_sets`, found once per
+        position and footprint and kept), and only a pose at an arc's end is placed and checked.
+        Motions that translate are left to :meth:`motions_valid`.
+        """
+        a = np.atleast_2d(np.asarray(a, dtype=float))
+        b = np.atleast_2d(np.asarray(b, dtype=float))
+        ok = np.ones(len(a), dtype=bool)
+        moves = np.flatnonzero(np.any(a[:, :2] != b[:, :2], axis=1))
+        if len(moves):
+            ok[moves] = self.motions_valid(verts, a[moves], b[moves], res_translation, res_rotation_deg)
+        turns = np.flatnonzero(np.all(a[:, :2] == b[:, :2], axis=1))
+        if not len(turns):
+            return ok
+        radius = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
+        z = a[turns, 0] + 1j * a[turns, 1]  # positions as complex numbers: they sort by x, then y
+        spots = unique(z)
+        spot = np.searchsorted(spots, z)
+        xy = np.column_stack([spots.real, spots.imag])
+        keep = ~self._clear_without_poses(xy, xy, radius)[spot]  # the broad phase, once per position
+        todo, spot = turns[keep], spot[keep]
+        if not len(todo):
+            return ok
+        counts, turn = self._pose_counts(a[todo], b[todo], radius, res_translation, res_rotation_deg)
+        poses = interpolate_motions(a[todo], b[todo], counts)
+        step_turn = np.radians(turn) / np.maximum(counts - 1, 1)
+        bow = np.repeat(radius * (1.0 - np.cos(0.5 * step_turn)), counts)
+        owner = np.repeat(np.arange(len(todo)), counts)
+        bad = np.zeros(len(poses), dtype=bool)
+        # the floor: only a pose whose centre is within its circumradius (and bow) of a wall can leave it
+        reach = radius * (1.0 + 1e-9) + 1e-12 + bow
+        x, y = poses[:, 0], poses[:, 1]
+        walls = np.flatnonzero((x - reach < 0) | (x + reach > self.width) | (y - reach < 0) | (y + reach > self.height))
+        if len(walls):
+            bad[walls] = ~self._inside_floor(place(verts, poses[walls]), bow[walls])
+        if len(self.dilated):
+            sets, at = self._heading_sets_of(verts, spots)
+            meets, unsure = sets.blocked(at[spot[owner]], poses[:, 2])
+            bad |= meets & ~unsure
+            check = np.flatnonzero(unsure & ~bad)
+            bad[check] = self.meets_obstacles(verts, poses[check])
+        ok[todo] = np.bincount(owner[bad], minlength=len(todo)) == 0
+        return ok
+
+    def _heading_sets_of(self, verts: np.ndarray, z: np.ndarray) -> tuple:
+        """``(sets, at)``: :class:`headings.HeadingSets` holding positions ``z`` (``x + iy``), and each one's index
+        there; kept per footprint, grown by the positions not known yet."""
+        from .headings import HeadingSets, heading_sets
+
+        key = np.ascontiguousarray(verts, dtype=float).tobytes()
+        known, sets = self._headings.get(key, (np.zeros(0, dtype=complex), None))
+        found = np.zeros(len(z), dtype=bool)
+        idx = np.full(len(z), -1, dtype=np.int64)
+        if len(known):
+            order = np.argsort(known, kind="stable")
+            at = np.minimum(np.searchsorted(known[order], z), len(known) - 1)
+            found = known[order][at] == z
+            idx[found] = order[at[found]]
+        fresh = unique(z[~found])
+        if len(fresh):
+            new = heading_sets(self, verts, np.column_stack([fresh.real, fresh.imag]))
+            if sets is None:
+                sets = new
+            else:
+                sets = HeadingSets(np.concatenate([sets.ptr, sets.ptr[-1] + new.ptr[1:]]),
+                                   np.concatenate([sets.cuts, new.cuts]), np.concatenate([sets.meets, new.meets]),
+                                   np.concatenate([sets.constant, new.constant]))
+            at_fresh = len(known) + np.searchsorted(fresh, z[~found])
+            idx[~found] = at_fresh
+            known = np.concatenate([known, fresh])
+            self._headings[key] = (known, sets)
+        return sets, idx
+
+    def edge_tree(self) -> tuple:
+        """``(q0, q1, tree)``: the ends of the dilated obstacles' edges and an STRtree of them as segments."""
+        if self._edges is None:
+            from .headings import obstacle_edges
+
+            q0, q1 = obstacle_edges(self.dilated)
+            self._edges = (q0, q1, shapely.STRtree(shapely.linestrings(np.stack([q0, q1], axis=1))))
+        return self._edges
 
     def translations_valid(self, verts: np.ndarray, a: np.ndarray, b: np.ndarray, ends_valid: bool = False) -> np.ndarray:
         """Which straight translations ``a[i] -> b[i]`` (one heading at both ends) are valid, exactly.
