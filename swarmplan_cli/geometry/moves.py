@@ -97,6 +97,16 @@ def move_segments(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> tuple:
     last segment ends at ``b``'s heading up to whole turns. Holonomic: ``S = 1``;
     differential: ``S = 3`` (turn, drive, turn; a segment that does not move has rate inf).
     """
+    return _segments(a, b, kin)[:4]
+
+
+def _segments(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> tuple:
+    """:func:`move_segments` and the segments' profile times: ``(p0, p1, rate, acc, total, t1)``.
+
+    Every segment's limits and profile times are found in one pass over stacked rows (the
+    turns of each heading driven along, and the drive): the same arithmetic, row by row, as
+    asking for each apart.
+    """
     a, b = np.atleast_2d(np.asarray(a, dtype=float)), np.atleast_2d(np.asarray(b, dtype=float))
     dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
     d = np.hypot(dx, dy)
@@ -104,38 +114,42 @@ def move_segments(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> tuple:
         turn = angle_delta(a[:, 2], b[:, 2])
         p1 = np.column_stack([b[:, :2], a[:, 2] + turn])
         rate, acc = _limits(d, turn, kin)
-        return a[:, None, :], p1[:, None, :], rate[:, None], acc[:, None]
+        total, t1 = profile_times(rate, acc)
+        return a[:, None, :], p1[:, None, :], rate[:, None], acc[:, None], total[:, None], t1[:, None]
+    n = len(a)
     drives = d > STILL
     travel = np.degrees(np.arctan2(dy, dx))
     options = [travel, travel + 180.0] if kin.reverse else [travel]
-    best = None
-    for phi in options:  # the heading driven along: the quickest of the allowed ones (forward on a tie)
-        t_in = np.where(drives, angle_delta(a[:, 2], phi), angle_delta(a[:, 2], b[:, 2]))
-        t_out = np.where(drives, angle_delta(phi, b[:, 2]), 0.0)
-        t_in, t_out = (np.where(np.abs(x) <= TURN_TIE, 0.0, x) for x in (t_in, t_out))
-        total = sum(profile_times(*_limits(0.0, t, kin))[0] for t in (t_in, t_out))
-        if best is None:
-            best = (total, t_in, t_out)
-        else:
-            take = total < best[0]
-            best = tuple(np.where(take, x, y) for x, y in zip((total, t_in, t_out), best))
-    _, t_in, t_out = best
+    m = len(options)
+    # rows: the turn in of each option, the turn out of each, then the drive
+    turns = np.zeros((2 * m + 1, n))
+    dist = np.zeros((2 * m + 1, n))
+    for k, phi in enumerate(options):  # the heading driven along: the quickest of the allowed ones (forward on a tie)
+        turns[k] = np.where(drives, angle_delta(a[:, 2], phi), angle_delta(a[:, 2], b[:, 2]))
+        turns[m + k] = np.where(drives, angle_delta(phi, b[:, 2]), 0.0)
+    turns[:2 * m] = np.where(np.abs(turns[:2 * m]) <= TURN_TIE, 0.0, turns[:2 * m])
+    dist[2 * m] = np.where(drives, d, 0.0)
+    rate_r, acc_r = _limits(dist, turns, kin)
+    total_r, t1_r = profile_times(rate_r, acc_r)
+    pick = np.zeros(n, dtype=np.int64)
+    if m == 2:
+        pick = (total_r[1] + total_r[3] < total_r[0] + total_r[2]).astype(np.int64)
+    cols = np.arange(n)
+    rows = np.stack([pick, np.full(n, 2 * m), m + pick], axis=1)  # (n, 3): turn in, drive, turn out
+    t_in, t_out = turns[pick, cols], turns[m + pick, cols]
+    rate, acc, total, t1 = (x[rows, cols[:, None]] for x in (rate_r, acc_r, total_r, t1_r))
     h1 = a[:, 2] + t_in
     p0 = np.stack([a, np.column_stack([a[:, :2], h1]), np.column_stack([b[:, :2], h1])], axis=1)
     p1 = np.stack([p0[:, 1], p0[:, 2], np.column_stack([b[:, :2], h1 + t_out])], axis=1)
     p1[:, 1, :2] = np.where(drives[:, None], b[:, :2], a[:, :2])  # a move that does not drive stays put
     p0[:, 2, :2] = p1[:, 1, :2]
     p1[:, 2, :2] = p1[:, 1, :2]
-    lims = [_limits(0.0, t_in, kin), _limits(np.where(drives, d, 0.0), 0.0, kin), _limits(0.0, t_out, kin)]
-    rate = np.column_stack([r for r, _ in lims])
-    acc = np.column_stack([q for _, q in lims])
-    return p0, p1, rate, acc
+    return p0, p1, rate, acc, total, t1
 
 
 def move_times(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> np.ndarray:
     """Travel time of each move ``a[i] -> b[i]``: the sum of its segments' profile times."""
-    _, _, rate, acc = move_segments(a, b, kin)
-    return profile_times(rate, acc)[0].sum(axis=1)
+    return _segments(a, b, kin)[4].sum(axis=1)
 
 
 def _samples(total, t1, acc, extent):
@@ -187,9 +201,8 @@ def move_pieces(a: np.ndarray, b: np.ndarray, kin: Kinematics) -> tuple:
         increasing; in between it moves straight.
     """
     a = np.atleast_2d(np.asarray(a, dtype=float))
-    p0, p1, rate, acc = move_segments(a, b, kin)
+    p0, p1, rate, acc, total, t1 = _segments(a, b, kin)
     n, s = rate.shape
-    total, t1 = profile_times(rate, acc)
     d = np.hypot(p1[..., 0] - p0[..., 0], p1[..., 1] - p0[..., 1])
     extent = d + kin.radius * np.radians(np.abs(p1[..., 2] - p0[..., 2]))
     before = np.concatenate([np.zeros((n, 1)), np.cumsum(total, axis=1)[:, :-1]], axis=1)
