@@ -87,3 +87,34 @@ def test_turns_valid_is_motions_valid(seed):
         want = world.motions_valid(verts, a, b, 0.05, res)
         assert np.array_equal(world.turns_valid(verts, a, b, 0.05, res), want)
         assert np.array_equal(world.turns_valid(verts, a[::-1], b[::-1], 0.05, res), want[::-1])  # kept arcs
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_spot_poses_valid_is_poses_valid(seed):
+    rng = np.random.default_rng(200 + seed)
+    for _ in range(10):
+        world, verts = random_world(rng), random_footprint(rng)
+        poses = np.column_stack([rng.uniform(0, 6, (30, 2))[rng.integers(0, 30, 2000)], rng.uniform(-360, 360, 2000)])
+        pad = rng.choice([0.0, 0.01], 2000)
+        assert np.array_equal(world.spot_poses_valid(verts, poses, pad), world.poses_valid(verts, poses, pad))
+
+
+def test_differential_moves_checked_as_turns_then_drive():
+    from swarmplan_cli.geometry import Kinematics, differential_valid, move_segments
+
+    rng = np.random.default_rng(7)
+    for reverse in (False, True):
+        world, verts = random_world(rng), random_footprint(rng)
+        nodes = np.column_stack([rng.uniform(0, 6, (40, 2)), rng.choice([0.0, 45.0, 90.0, 180.0, -90.0], 40)])
+        ij = rng.integers(0, 40, (600, 2))
+        a, b = nodes[ij[:, 0]], nodes[ij[:, 1]]
+        kin = Kinematics(1.0, 90.0, differential=True, reverse=reverse, radius=float(np.hypot(*verts.T).max()))
+        p0, p1, rate, _ = move_segments(a, b, kin)
+        want = np.ones(len(a), dtype=bool)  # pose by pose: each turn as a roadmap motion, the drive exactly
+        for k in (0, 2):
+            todo = np.flatnonzero(want & np.isfinite(rate[:, k]))
+            want[todo] = world.motions_valid(verts, p0[todo, k], p1[todo, k], 0.05, 3.0)
+        todo = np.flatnonzero(want & np.isfinite(rate[:, 1]))
+        want[todo] = world.translations_valid(verts, p0[todo, 1], p1[todo, 1])
+        assert 0 < want.sum() < len(want)
+        assert np.array_equal(differential_valid(world, verts, a, b, kin, 0.05, 3.0), want)

@@ -253,8 +253,8 @@ def differential_valid(world, verts: np.ndarray, a: np.ndarray, b: np.ndarray, k
 
     The turns on the spot are checked as a roadmap's motions are
     (:meth:`StaticWorld.motions_valid`, through :meth:`StaticWorld.turns_valid`'s arcs of
-    headings kept per position), the drive exactly
-    (:meth:`StaticWorld.translations_valid`); the end poses are taken as valid.
+    headings kept per position), the drive exactly (:meth:`StaticWorld.translations_valid`, its
+    ends through the same arcs); the end poses are taken as valid.
     """
     p0, p1, rate, _ = move_segments(a, b, kin)
     ok = np.ones(len(p0), dtype=bool)
@@ -263,6 +263,9 @@ def differential_valid(world, verts: np.ndarray, a: np.ndarray, b: np.ndarray, k
         if len(todo):
             ok[todo] = world.turns_valid(verts, p0[todo, k], p1[todo, k], res_translation, res_rotation)
     todo = np.flatnonzero(ok & np.isfinite(rate[:, 1]))
-    if len(todo):
-        ok[todo] = world.translations_valid(verts, p0[todo, 1], p1[todo, 1])
+    if len(todo):  # the drive's ends (at the nodes' positions) in the arcs of headings the turns found
+        ends = world.spot_poses_valid(verts, np.concatenate([p0[todo, 1], p1[todo, 1]]))
+        ok[todo] = ends[:len(todo)] & ends[len(todo):]
+        todo = todo[ok[todo]]
+        ok[todo] = world.translations_valid(verts, p0[todo, 1], p1[todo, 1], ends_valid=True)
     return ok

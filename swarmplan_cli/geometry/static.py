@@ -178,21 +178,41 @@ class StaticWorld:
         step_turn = np.radians(turn) / np.maximum(counts - 1, 1)
         bow = np.repeat(radius * (1.0 - np.cos(0.5 * step_turn)), counts)
         owner = np.repeat(np.arange(len(todo)), counts)
+        bad = ~self.spot_poses_valid(verts, poses, bow, radius=radius, spots=(spots, spot[owner]))
+        ok[todo] = np.bincount(owner[bad], minlength=len(todo)) == 0
+        return ok
+
+    def spot_poses_valid(self, verts: np.ndarray, poses: np.ndarray, floor_pad=0.0, radius=None,
+                         spots=None) -> np.ndarray:
+        """:meth:`poses_valid`'s answers, the obstacles looked up in the arcs of headings kept per position.
+
+        For many poses at few positions (the turns and drives of moves between nodes): each position's
+        arcs (:func:`headings.heading_sets`) are found once per footprint; a pose at an arc's end is
+        placed and checked. ``radius``: the footprint's circumradius, when known; ``spots``: ``(z, at)``,
+        the sorted distinct positions (``x + iy``) and each pose's index among them, when known.
+        """
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        if radius is None:
+            radius = float(np.max(np.hypot(verts[:, 0], verts[:, 1])))
+        pad = np.broadcast_to(np.asarray(floor_pad, dtype=float), (len(poses),))
         bad = np.zeros(len(poses), dtype=bool)
-        # the floor: only a pose whose centre is within its circumradius (and bow) of a wall can leave it
-        reach = radius * (1.0 + 1e-9) + 1e-12 + bow
+        # the floor: only a pose whose centre is within its circumradius (and pad) of a wall can leave it
+        reach = radius * (1.0 + 1e-9) + 1e-12 + pad
         x, y = poses[:, 0], poses[:, 1]
         walls = np.flatnonzero((x - reach < 0) | (x + reach > self.width) | (y - reach < 0) | (y + reach > self.height))
         if len(walls):
-            bad[walls] = ~self._inside_floor(place(verts, poses[walls]), bow[walls])
-        if len(self.dilated):
-            sets, at = self._heading_sets_of(verts, spots)
-            meets, unsure = sets.blocked(at[spot[owner]], poses[:, 2])
+            bad[walls] = ~self._inside_floor(place(verts, poses[walls]), pad[walls])
+        if len(self.dilated) and len(poses):
+            if spots is None:
+                z = poses[:, 0] + 1j * poses[:, 1]  # positions as complex numbers: they sort by x, then y
+                spots = (unique(z), None)
+                spots = (spots[0], np.searchsorted(spots[0], z))
+            sets, at = self._heading_sets_of(verts, spots[0])
+            meets, unsure = sets.blocked(at[spots[1]], poses[:, 2])
             bad |= meets & ~unsure
             check = np.flatnonzero(unsure & ~bad)
             bad[check] = self.meets_obstacles(verts, poses[check])
-        ok[todo] = np.bincount(owner[bad], minlength=len(todo)) == 0
-        return ok
+        return ~bad
 
     def _heading_sets_of(self, verts: np.ndarray, z: np.ndarray) -> tuple:
         """``(sets, at)``: :class:`headings.HeadingSets` holding positions ``z`` (``x + iy``), and each one's index
