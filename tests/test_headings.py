@@ -60,7 +60,8 @@ def test_arcs_at_contact_angles_are_unsure():
     cuts = np.degrees(sets.cuts[sets.ptr[0]:sets.ptr[1]])
     # the corner at radius sqrt(0.5) meets x = 0.6 at 45 deg -+ acos(0.6 / sqrt(0.5)), every quarter turn
     first = 45.0 - np.degrees(np.arccos(0.6 / np.sqrt(0.5)))
-    assert np.min(np.abs((cuts[:, None] - (first + 90.0 * np.arange(4))[None, :] + 180) % 360 - 180), axis=0).max() < 1e-9
+    off = (cuts[:, None] - (first + 90.0 * np.arange(4))[None, :] + 180) % 360 - 180
+    assert np.min(np.abs(off), axis=0).max() < 1e-9
     meets, unsure = sets.blocked(np.zeros(len(cuts), dtype=int), cuts)
     assert unsure.all()
     meets, unsure = sets.blocked(np.zeros(2, dtype=int), np.array([0.0, 45.0]))

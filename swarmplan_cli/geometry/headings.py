@@ -21,7 +21,7 @@ import numpy as np
 import shapely
 
 from ..util import ragged
-from .shapes import circumradius, place, polygons
+from .shapes import circumradius
 
 __all__ = ["HeadingSets", "heading_sets", "obstacle_edges"]
 
