@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..geometry import move_rows, turn_between
+from ..util import Kept
 
 __all__ = ["RobotPlan", "trajectory_rows", "solved_plan", "unsolved_plan"]
 
@@ -42,6 +43,7 @@ class RobotPlan:
 
 
 POSE_TIE = 1e-9  # m and degrees: consecutive visits this close are one pose held
+_MOVES = Kept(limit=4096)  # (from pose, to pose, kinematics) -> a move's inner rows (times, poses), its time, end heading
 
 
 def _move_inner(row: list, pose: tuple, arrive: float, kin) -> tuple:
@@ -53,11 +55,17 @@ def _move_inner(row: list, pose: tuple, arrive: float, kin) -> tuple:
     b = np.asarray(pose, dtype=float)
     if np.hypot(*(b[:2] - a[:2])) <= POSE_TIE and abs(turn_between(a[2], b[2])) <= POSE_TIE:
         return a[2] + turn_between(a[2], b[2]), []  # a stop's copy in the next layer, or a wait
-    _, t, p = move_rows(a[None, :], b[None, :], kin)
+    key = (a.tobytes(), b.tobytes(), kin)
+    got = _MOVES.get(key)
+    if got is None:  # conflict-based search plans one robot's same moves again and again
+        _, t, p = move_rows(a[None, :], b[None, :], kin)
+        got = (t[1:-1].tolist(), p[1:-1].tolist(), float(t[-1]), float(p[-1, 2]))
+        _MOVES.put(key, got)
+    t_in, p_in, total, theta = got
     depart = row[0]
-    scale = (arrive - depart) / t[-1] if t[-1] > 0 else 0.0
-    inner = [[float(depart + tk * scale), *map(float, pk)] for tk, pk in zip(t[1:-1].tolist(), p[1:-1])]
-    return float(p[-1, 2]), inner
+    scale = (arrive - depart) / total if total > 0 else 0.0
+    inner = [[float(depart + tk * scale), *pk] for tk, pk in zip(t_in, p_in)]
+    return theta, inner
 
 
 def trajectory_rows(poses: np.ndarray, steps: list, start_time: float = 0.0, arrival: float | None = None,
