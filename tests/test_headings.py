@@ -119,3 +119,17 @@ def test_differential_moves_checked_as_turns_then_drive():
         want[todo] = world.translations_valid(verts, p0[todo, 1], p1[todo, 1])
         assert 0 < want.sum() < len(want)
         assert np.array_equal(differential_valid(world, verts, a, b, kin, 0.05, 3.0), want)
+
+
+def test_many_vertices_and_a_footprint_off_its_origin():
+    rng = np.random.default_rng(11)
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    for verts in (np.column_stack([0.8 * np.cos(t), 0.3 * np.sin(t)]),  # a long 40-gon
+                  np.array([[0.2, -0.2], [0.9, -0.2], [0.9, 0.3], [0.2, 0.3]])):  # the origin outside it
+        world = random_world(rng)
+        centres = rng.uniform(0, 6, (50, 2))
+        sets = heading_sets(world, verts, centres)
+        pos, head = rng.integers(0, 50, 4000), rng.uniform(0, 360, 4000)
+        meets, unsure = sets.blocked(pos, head)
+        want = world.meets_obstacles(verts, np.column_stack([centres[pos], head]))
+        assert np.array_equal(meets[~unsure], want[~unsure]) and want.any() and not want.all()

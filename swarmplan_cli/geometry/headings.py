@@ -28,7 +28,7 @@ __all__ = ["HeadingSets", "heading_sets", "obstacle_edges"]
 TWO_PI = 2.0 * np.pi
 NEAR_CUT = 1e-7  # rad: a heading this close to a contact angle is checked as a pose
 ON_EDGE = 1e-9  # a contact point this far (relative to the edge) past an edge's end still counts
-CHUNK = 20000  # (position, edge) pairs handled at once (bounded memory)
+CHUNK = 200_000  # (position, edge, footprint vertex) rows handled at once (bounded memory)
 
 
 @dataclass
@@ -150,8 +150,9 @@ def heading_sets(world, verts: np.ndarray, centres: np.ndarray) -> HeadingSets:
     v0, v1 = verts, np.roll(verts, -1, axis=0)
     n_v = len(verts)
     own, ang = [], []
-    for k in range(0, len(ci), CHUNK):
-        c, e = ci[k:k + CHUNK], ei[k:k + CHUNK]
+    step = max(1, CHUNK // n_v)
+    for k in range(0, len(ci), step):
+        c, e = ci[k:k + step], ei[k:k + step]
         a0, a1 = q0[e] - centres[c], q1[e] - centres[c]
         m = len(c)
         # a footprint vertex on an obstacle edge
