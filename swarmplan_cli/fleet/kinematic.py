@@ -22,6 +22,7 @@ __all__ = ["kinematics_of", "directed_times"]
 INF = float("inf")
 KEPT = 8
 _VALID = Kept(limit=KEPT)  # (roadmap key, footprint, kinematics) -> validity of the roadmap's edges both ways
+_TIMES = Kept(limit=KEPT)  # (roadmap key, kinematics) -> travel times of the roadmap's edges forward and backward
 _OTHER = Kept(limit=KEPT)  # (id of a query graph's nodes, footprint, kinematics) -> (nodes, edge keys, validity)
 
 
@@ -64,28 +65,54 @@ def directed_times(nodes: np.ndarray, edges: np.ndarray, kin: Kinematics, world,
     -------
     (ndarray, ndarray)
     """
-    a, b = nodes[edges[:, 0]], nodes[edges[:, 1]]
-    forward, backward = move_times(a, b, kin), move_times(b, a, kin)
+    from .graph import roadmap_edge_ids  # graph imports this module
+
+    on_roadmap = roadmap is not None and len(roadmap.edges) > 0 and len(edges) > 0
+    if on_roadmap:
+        ids, flip = roadmap_edge_ids(edges, roadmap.edges, len(nodes))
+        found = ids >= 0
+        forward, backward = _times(nodes, edges, kin, roadmap, ids, flip)
+    else:
+        a, b = nodes[edges[:, 0]], nodes[edges[:, 1]]
+        forward, backward = move_times(a, b, kin), move_times(b, a, kin)
     if not kin.differential or not len(edges):
         return forward, backward
-    from .graph import roadmap_edge_ids  # graph imports this module
 
     ok = np.ones((len(edges), 2), dtype=bool)
     todo = np.arange(len(edges))
-    if roadmap is not None and len(roadmap.edges):
+    if on_roadmap:
         key = (roadmap.key, np.ascontiguousarray(verts, dtype=float).tobytes(), kin)
         own = _VALID.get(key)
         if own is None:
             own = _valid_both_ways(world, verts, roadmap.nodes, roadmap.edges, kin, planner)
             _VALID.put(key, own)
-        ids, flip = roadmap_edge_ids(edges, roadmap.edges, len(nodes))
-        found = ids >= 0
         got = own[np.maximum(ids, 0)]
         ok[found] = np.where(flip[found, None], got[found][:, ::-1], got[found])
         todo = np.flatnonzero(~found)
     if len(todo):
         ok[todo] = _other_edges_valid(world, verts, nodes, edges[todo], kin, planner)
     return np.where(ok[:, 0], forward, INF), np.where(ok[:, 1], backward, INF)
+
+
+def _times(nodes, edges, kin: Kinematics, roadmap, ids, flip) -> tuple:
+    """``(forward, backward)`` travel times of a query graph's edges, those of the roadmap's edges (``ids``, -1 for
+    the others; ``flip``: reversed there) kept per roadmap and kinematics for the next graph."""
+    key = (roadmap.key, kin)
+    own = _TIMES.get(key)
+    if own is None:
+        a, b = roadmap.nodes[roadmap.edges[:, 0]], roadmap.nodes[roadmap.edges[:, 1]]
+        own = (move_times(a, b, kin), move_times(b, a, kin))
+        _TIMES.put(key, own)
+    found = ids >= 0
+    at, back = ids[found], flip[found]
+    forward, backward = np.empty(len(edges)), np.empty(len(edges))
+    forward[found] = np.where(back, own[1][at], own[0][at])
+    backward[found] = np.where(back, own[0][at], own[1][at])
+    rest = np.flatnonzero(~found)
+    if len(rest):
+        a, b = nodes[edges[rest, 0]], nodes[edges[rest, 1]]
+        forward[rest], backward[rest] = move_times(a, b, kin), move_times(b, a, kin)
+    return forward, backward
 
 
 def _other_edges_valid(world, verts, nodes, edges, kin: Kinematics, planner) -> np.ndarray:
