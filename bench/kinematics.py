@@ -10,11 +10,13 @@ For each shipped scenario (``scenarios/*.yaml``) and the ``make bench`` hall (``
   after every move arrive later); the search's time cap keeps it from costing time by itself.
 
 Prints, per case, the planning time (``plan_scenario`` less its roadmaps' time), solved robots and sum of
-arrivals, and the time ratio to holonomic. One run each (the machine is shared): read ratios near 1 as equal.
+arrivals, and the time ratio to holonomic. One run each (the machine is shared): read ratios near 1 as equal;
+``--cpu`` times the process's CPU instead of the wall clock (less swayed by other work on the machine; the
+roadmaps' time taken off is still the planner's wall-clock count).
 
 Usage, from the repository root::
 
-    .venv/bin/python bench/kinematics.py [--hall 25] [--accel 1.0] [--angular 180] [--only NAME]
+    .venv/bin/python bench/kinematics.py [--hall 25] [--accel 1.0] [--angular 180] [--only NAME] [--cpu]
 """
 
 from __future__ import annotations
@@ -58,12 +60,16 @@ def rotating(data: dict) -> dict:
     return out
 
 
+CLOCK = [time.perf_counter]  # time.process_time with --cpu
+
+
 def timed(data: dict, name: str) -> tuple:
     """``(seconds, solved, robots, sum of arrivals)`` of planning ``data``, its roadmaps' time left out."""
     sc = parse_scenario(yaml.safe_dump(data, sort_keys=False), f"{name}.yaml")
-    t = time.perf_counter()
+    clock = CLOCK[0]
+    t = clock()
     fleet = plan_scenario(sc, None)
-    dt = time.perf_counter() - t - fleet.timing.get("roadmap_s", 0.0)
+    dt = clock() - t - fleet.timing.get("roadmap_s", 0.0)
     arr = [r.arrival for r in fleet.robots if r.solved]
     return dt, len(arr), len(fleet.robots), sum(arr)
 
@@ -80,7 +86,10 @@ def main(argv=None) -> int:
     ap.add_argument("--accel", type=float, default=1.0, help="m/s^2 (0: none, differential drive alone)")
     ap.add_argument("--angular", type=float, default=180.0, help="deg/s^2 (0: none)")
     ap.add_argument("--only", default=None, help="only the scenario of this name")
+    ap.add_argument("--cpu", action="store_true", help="the process's CPU time, not the wall clock")
     args = ap.parse_args(argv)
+    if args.cpu:
+        CLOCK[0] = time.process_time
     timed(yaml.safe_load((REPO / "scenarios" / "paper-case-1.yaml").read_text()), "warm-up")  # compiled kernels
     print(f"{'case':28s} {'variant':14s} {'plan s':>8} {'solved':>7} {'sum arr':>9} ratio")
     cases = []
