@@ -133,3 +133,18 @@ def test_many_vertices_and_a_footprint_off_its_origin():
         meets, unsure = sets.blocked(pos, head)
         want = world.meets_obstacles(verts, np.column_stack([centres[pos], head]))
         assert np.array_equal(meets[~unsure], want[~unsure]) and want.any() and not want.all()
+
+
+def test_kept_arcs_are_bounded_and_answer_the_same(monkeypatch):
+    """Past HEADING_POSITIONS_KEPT positions a world's arcs start afresh; the answers stay the same."""
+    import swarmplan_cli.geometry.static as static
+
+    rng = np.random.default_rng(7)
+    world, verts = random_world(rng), random_footprint(rng)
+    monkeypatch.setattr(static, "HEADING_POSITIONS_KEPT", 25)
+    for _ in range(4):
+        centres = rng.uniform(0, 6, (30, 2))[rng.integers(0, 30, 300)]
+        a = np.column_stack([centres, rng.uniform(-400, 400, 300)])
+        b = a + np.column_stack([np.zeros((300, 2)), rng.uniform(-180, 180, 300)])
+        assert np.array_equal(world.turns_valid(verts, a, b, 0.05, 3.0), world.motions_valid(verts, a, b, 0.05, 3.0))
+        assert all(len(known) <= 25 + 30 for known, _ in world._headings.values())

@@ -23,6 +23,9 @@ BUFFER_SEGMENTS = 8  # segments per quarter circle of the dilated obstacles' rou
 DENSE_BOXES = 256  # up to this many obstacles, translations are filtered by their boxes in numpy
 
 
+HEADING_POSITIONS_KEPT = 50_000  # positions whose arcs of headings a world keeps per footprint, at most
+
+
 class StaticWorld:
     """Floor and dilated static obstacles, with vectorized pose and motion checks.
 
@@ -221,6 +224,8 @@ class StaticWorld:
 
         key = np.ascontiguousarray(verts, dtype=float).tobytes()
         known, sets = self._headings.get(key, (np.zeros(0, dtype=complex), None))
+        if len(known) > HEADING_POSITIONS_KEPT:  # bounded: started afresh (the answers do not depend on it)
+            known, sets = np.zeros(0, dtype=complex), None
         found = np.zeros(len(z), dtype=bool)
         idx = np.full(len(z), -1, dtype=np.int64)
         if len(known):
