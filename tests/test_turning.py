@@ -218,3 +218,24 @@ def test_turning_slack_is_a_planner_setting_with_a_clear_error():
     data["planner"]["turning_slack"] = -0.1
     with pytest.raises(ValidationError, match="turning_slack"):
         Scenario.model_validate(data)
+
+
+def test_turning_slack_never_takes_a_plan_that_turns_more(tmp_path):
+    """A new user's bar through a door (the door-passing heading between its start and goal headings): the plan
+    on its arc zig-zagged within it, 255.8 deg against the fastest plan's 252.1; such a plan is not taken."""
+    bar = {"rectangle": {"width": 1.8, "height": 0.3}}
+    data = {"version": 1, "name": "door-arc", "floor": {"width": 12.0, "height": 6.0},
+            "time": {"horizon": 60.0, "step": 0.05}, "planner": {"samples": 600, "min_edges": 6, "dilation": 0.05,
+                                                                 "seed": 3},
+            "static_obstacles": [{"name": "wall-s", "shape": {"rectangle": {"width": 0.3, "height": 2.6}},
+                                  "pose": [6.0, 1.3, 0]},
+                                 {"name": "wall-n", "shape": {"rectangle": {"width": 0.3, "height": 2.6}},
+                                  "pose": [6.0, 4.7, 0]}],
+            "robots": [{"name": "bar-a", "shape": bar, "start": [1.5, 1.0, 0], "goal": [10.5, 4.5, 90],
+                        "rotation": True, "turn_rate": 45}]}
+    fast = copy.deepcopy(data)
+    fast["planner"]["turning_slack"] = 0.0
+    quick, easy = _planned(fast, tmp_path), _planned(data, tmp_path)
+    assert easy.solved and quick.solved
+    assert _turning(easy)[0] <= _turning(quick)[0] + 1e-6
+    assert easy.arrival <= quick.arrival * 1.05 + 1e-9

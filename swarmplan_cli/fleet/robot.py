@@ -340,11 +340,10 @@ def _search(graph: MissionGraph, asked: _MissionSafety, robot, horizon: float, c
 def _turning_less(graph: MissionGraph, asked, robot, fastest: SearchResult, poses: np.ndarray, slack: float,
                   crossings, known_edges, from_start, tick) -> SearchResult:
     """``fastest``, or a plan turning only within each leg's short arc from its start to its goal heading when it
-    turns more than that and the other arrives at most ``slack`` of its travel time later (docs/design/fleet.md,
-    "Turning slack")."""
-    nodes = [step[0] for step in fastest.steps]
+    turns more than that, when the other arrives at most ``slack`` of its travel time later and turns less
+    (docs/design/fleet.md, "Turning slack")."""
     heading = poses[:, 2]
-    turned = float(np.abs(angle_delta(heading[nodes[:-1]], heading[nodes[1:]])).sum())
+    turned = _turned(fastest, heading)
     ends = [(layer.offset + layer.entry, layer.offset + layer.exit) for layer in graph.layers]
     arcs = np.array([float(angle_delta(heading[a], heading[b])) for a, b in ends])
     if turned <= float(np.abs(arcs).sum()) + TURN_BEYOND_NEED:
@@ -359,11 +358,17 @@ def _turning_less(graph: MissionGraph, asked, robot, fastest: SearchResult, pose
     limit = robot.release + (1.0 + slack) * (fastest.arrival - robot.release)
     result = _search(graph, asked, robot, limit, crossings, known_edges, from_start, tick,
                      csr=(indptr, graph.indices[keep], graph.edge_of[keep]))
-    if result.solved and result.arrival <= limit:
+    if result.solved and result.arrival <= limit and _turned(result, heading) < turned - TURN_BEYOND_NEED:
         result.expansions += fastest.expansions
         return result
     fastest.expansions += result.expansions
     return fastest
+
+
+def _turned(result: SearchResult, heading: np.ndarray) -> float:
+    """Total turning (deg) of a search path, each move the short way from its node's heading to the next's."""
+    nodes = [step[0] for step in result.steps]
+    return float(np.abs(angle_delta(heading[nodes[:-1]], heading[nodes[1:]])).sum())
 
 
 def _say_expanded(progress: Callable[[str], None], name: str, t_start: float, n: int) -> None:
