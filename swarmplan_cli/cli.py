@@ -310,7 +310,7 @@ def _elsewhere_in_the_default_cache(rows: list, cache_dir: Path, out: Path) -> N
         return
     built = [r for r in rows if r.get("file") and not r.get("cached")]
     if built and all((default / Path(r["file"]).name).is_file() for r in built):
-        typer.echo(f"note: {default} already held the roadmaps built now (build-roadmap without --out caches there);"
+        typer.echo(f"note: {default} already held the roadmaps built now (build-roadmap and check without --out cache there);"
                    f" --cache-dir {default} reads them, build-roadmap --out {out} fills {cache_dir}", err=True)
 
 

@@ -627,7 +627,7 @@ def test_build_roadmap_and_check_cache_where_run_reads(tmp_path, monkeypatch):
     # a run --out elsewhere that builds what outputs/roadmaps/ holds says how to use it
     res = runner.invoke(app, ["run", str(sc), "--out", str(tmp_path / "elsewhere" / "y"), "--no-pictures"])
     assert res.exit_code == 0, res.output
-    assert (f"note: outputs/roadmaps already held the roadmaps built now (build-roadmap without --out caches there);"
+    assert (f"note: outputs/roadmaps already held the roadmaps built now (build-roadmap and check without --out cache there);"
             f" --cache-dir outputs/roadmaps reads them, build-roadmap --out {tmp_path / 'elsewhere' / 'y'} fills"
             f" {tmp_path / 'elsewhere' / 'roadmaps'}") in res.stderr, res.stderr
     assert_valid(sc, json.loads((tmp_path / "elsewhere" / "y" / "plan.json").read_text()))
