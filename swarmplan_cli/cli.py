@@ -442,9 +442,8 @@ def validate(
     header = doc.get("scenario") if isinstance(doc.get("scenario"), dict) else {}
     made_for, named = header.get("sha256"), header.get("name")
     infos = []
-    if isinstance(named, str) and named != sc.name:
-        infos.append(f"{plan} was made for scenario '{named}', not '{sc.name}'")
-    elif made_for and made_for != hashlib.sha256(scenario.read_bytes()).hexdigest():
+    renamed = isinstance(named, str) and named != sc.name  # the validator's own note says so, not said twice
+    if not renamed and made_for and made_for != hashlib.sha256(scenario.read_bytes()).hexdigest():
         infos.append(f"{plan} was made for another version of {scenario} (sha256 differs)")
     unplanned = [r for r in doc.get("robots", []) if isinstance(r, dict) and r.get("solved") is False]
     for r in unplanned:

@@ -235,9 +235,11 @@ def test_validate_lists_unplanned_robots_as_info_not_as_uncounted_notes(tmp_path
     strict = invoke("validate", sc, tmp_path / "out" / "plan.json", "--all-planned")
     assert strict.exit_code == 1 and "FAIL (--all-planned): 1 robot not planned: amr1" in strict.output
     other = invoke("validate", SCENARIOS / "paper-case-1.yaml", tmp_path / "out" / "plan.json")
-    assert "was made for scenario 'paper-case-3-no-rotation', not 'paper-case-1'" in other.output, other.output
+    # another scenario's plan: said once, as the validator's note
+    assert "plan is for scenario 'paper-case-3-no-rotation', validating against 'paper-case-1'" in other.output
+    assert "was made for scenario" not in other.output, other.output
     n = sum(line.startswith("info:") for line in other.output.splitlines())
-    assert n == 2 and other.output.splitlines()[-1].startswith("FAIL: 2 violations, 1 note, 2 info lines, "), other.output
+    assert n == 1 and other.output.splitlines()[-1].startswith("FAIL: 2 violations, 1 note, 1 info line, "), other.output
     # a plan with every robot planned, of this scenario: no info line, none counted
     res, plan = run_plan(tmp_path, SCENARIOS / "paper-case-1.yaml")
     assert res.exit_code == 0 and plan["solved"]
