@@ -48,5 +48,5 @@ robots:
   - {<<: *cart, name: cart-5, start: [5.5, 0.7, 90], goal: [14.8, 2.0, 90]}
 expect:
   solved: true
-  arrival: {cart-1: 30.79, cart-2: 33.28, cart-3: 34.6, cart-4: 31.08, cart-5: 64.32}
+  arrival: {cart-1: 22.44, cart-2: 26.13, cart-3: 22.14, cart-4: 27.58, cart-5: 57.73}
   tolerance: 0.05

@@ -525,10 +525,11 @@ def _straightened(qg, leg: Leg, world: StaticWorld, robot, planner, s: int, g: i
                        lambda: _edge_times(qg, leg, world, robot, planner, kin))
     # robots on a graph they share would share the moves checked on it (a PRM's query graph is the robot's own)
     moves = _of_shared(qg.shared, (qg.nodes, qg.edges, world),
-                       ("straight moves", np.ascontiguousarray(leg.verts, dtype=float).tobytes(), planner.max_edge),
+                       ("straight moves", np.ascontiguousarray(leg.verts, dtype=float).tobytes(), planner.max_edge, differential),
                        lambda: StraightMoves(qg, world, leg.verts, planner, corners=corners,
                                              turn_limit=float(robot.turn_rate / robot.speed) if leg.roadmap.rotation
-                                             else None, headings=headings, layer_corners=layer_corners))
+                                             else None, headings=headings, layer_corners=layer_corners,
+                                             checked_later=differential))
     # the rounds without layers first, so that the graph holds the one straight moves alone give
     # a robot that stops at every vertex gets the straight moves between all nodes of its shortest paths so far
     chain = np.zeros((0, 3)) if CHAIN_MOVES and kin is not None and kin.acceleration else None

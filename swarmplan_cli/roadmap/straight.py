@@ -92,9 +92,12 @@ class StraightMoves:
 
     def __init__(self, qg: QueryGraph, world: StaticWorld, verts: np.ndarray, planner, *,
                  corners: np.ndarray | None = None, turn_limit: float | None = None, headings=(),
-                 layer_corners: np.ndarray | None = None):
+                 layer_corners: np.ndarray | None = None, checked_later: bool = False):
         self.qg, self.world, self.verts, self.planner = qg, world, verts, planner
         self.turn_limit = turn_limit
+        # the caller checks every move by the robot's own motion (a differential robot turns, drives, turns):
+        # moves are not first checked as translation and rotation together, which would cut some it can drive
+        self.checked_later = checked_later
         # every corner pose is numbered after the graph's nodes, so that a move keeps its number across corridors
         self.nodes = qg.nodes if corners is None or not len(corners) else np.concatenate([qg.nodes, corners])
         # heading layers: a copy of every node of the graph at each of ``headings``, then the layers' corner
@@ -152,12 +155,14 @@ class StraightMoves:
         if len(copies):
             pairs = np.concatenate([pairs, self._turns_in_place(copies)])
         # a move from pose a to pose b, whoever's graph it is in: checked once (from a, as the graph lists it)
-        keys = self._gid[pairs[:, 0]] * _Checked.SPAN + self._gid[pairs[:, 1]]
-        ok, fresh = self._checked.lookup(keys)
-        if len(fresh):
-            ok[fresh] = _valid(self.world, self.verts, nodes[pairs[fresh, 0]], nodes[pairs[fresh, 1]], self.planner)
-            self._checked.keep(keys[fresh], ok[fresh])
-        pairs = pairs[ok]
+        if not self.checked_later:  # (the store of checked moves is shared with robots that do not check later)
+            keys = self._gid[pairs[:, 0]] * _Checked.SPAN + self._gid[pairs[:, 1]]
+            ok, fresh = self._checked.lookup(keys)
+            if len(fresh):
+                ok[fresh] = _valid(self.world, self.verts, nodes[pairs[fresh, 0]], nodes[pairs[fresh, 1]],
+                                   self.planner)
+                self._checked.keep(keys[fresh], ok[fresh])
+            pairs = pairs[ok]
         if not len(pairs):
             return qg
         if n > len(qg.nodes):  # corner poses that no move reaches are left out
