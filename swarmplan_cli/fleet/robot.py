@@ -91,7 +91,8 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     tick = None if progress is None else partial(_say_expanded, progress, robot.name, t_start)
     searched = constraints.wrap(asked) if constraints else asked
     result = _search(graph, searched, robot, horizon, crossings, known_edges, from_start, tick)
-    slack = planner.turning_slack if constraints is None and kinematics_of(robot) is None else 0.0
+    kin = kinematics_of(robot)
+    slack = planner.turning_slack if constraints is None and kin is None else 0.0
     if result.solved and slack > 0 and graph.turns is not None:
         result = _turning_less(graph, searched, robot, result, poses, slack, crossings, known_edges, from_start, tick)
     t_end = time.perf_counter()
@@ -108,7 +109,7 @@ def plan_robot(robot, legs: list[Leg], world: StaticWorld, obstacles: ObstacleSe
     }
     if not result.solved:
         return unsolved_plan(robot.name, start, legs, graph.degrees, result.reason, stats)
-    return solved_plan(robot.name, legs, layers, graph.offsets, poses, result, stats, kin=kinematics_of(robot))
+    return solved_plan(robot.name, legs, layers, graph.offsets, poses, result, stats, kin=kin)
 
 
 def _attach_safety(layers: list, legs: list[Leg], robot, obstacles: ObstacleSet, scenario,

@@ -173,7 +173,6 @@ class StraightMoves:
             nodes, pairs = nodes[used], renumber[pairs]
         return query_graph(nodes, np.concatenate([qg.edges, pairs]), qg.query_nodes)
 
-
     def _chain_pairs(self, chain: np.ndarray) -> np.ndarray:
         """Pairs ``i < j`` of this graph's nodes at the poses ``chain`` (every pair whose positions differ)."""
         if self._pose_index is None:
@@ -183,9 +182,9 @@ class StraightMoves:
         if len(ids) < 2:
             return np.zeros((0, 2), dtype=np.int64)
         i, j = np.triu_indices(len(ids), 1)
-        pairs = np.column_stack([ids[i], ids[j]])
-        xy = self.nodes[:, :2]
-        return pairs[np.any(xy[pairs[:, 0]] != xy[pairs[:, 1]], axis=1)]
+        a, b = ids[i], ids[j]
+        apart = _apart(self.nodes[:, :2], a, b)
+        return np.column_stack([a[apart], b[apart]])
 
     def _copies_of(self, corridor: np.ndarray) -> np.ndarray:
         """The valid heading-layer copies of the graph's nodes among ``corridor`` (copies at a node's own heading
@@ -248,10 +247,15 @@ def _pairs_among(nodes: np.ndarray, ids: np.ndarray, reach: float) -> np.ndarray
     local = cKDTree(xy[ids]).query_pairs(reach, output_type="ndarray")
     pairs = ids[local]
     a, b = pairs[:, 0], pairs[:, 1]
-    moved = (xy[a, 0] != xy[b, 0]) | (xy[a, 1] != xy[b, 1])
+    moved = _apart(xy, a, b)
     a, b = a[moved], b[moved]
     # each pair low node first (np.sort along rows, for two columns, at a tenth of the time)
     return np.column_stack([np.minimum(a, b), np.maximum(a, b)]).astype(np.int64)
+
+
+def _apart(xy: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Which node pairs ``(a[k], b[k])`` lie at different positions (a pair at one position is a pure turn)."""
+    return (xy[a, 0] != xy[b, 0]) | (xy[a, 1] != xy[b, 1])
 
 
 def _new_pairs(pairs: np.ndarray, have: np.ndarray | None, n: int) -> np.ndarray:
